@@ -1,0 +1,18 @@
+//! Pure motion core: effectors, tracks, curves, recorder, key reduction, edits, transforms.
+//! Must not touch: files, clocks, threads, GPU, windows, XR or HID types (glam + std only).
+#![forbid(unsafe_code)]
+
+pub mod edit;
+pub mod effector;
+pub mod euler;
+pub mod history;
+pub mod pchip;
+pub mod recorder;
+pub mod reduce;
+pub mod take;
+pub mod track;
+pub mod transform;
+
+pub use effector::Effector;
+pub use take::Take;
+pub use track::{Key, Track, TrackCursor, TrackError};

@@ -1,0 +1,281 @@
+//! One effector's keys `(t, position, rotation)`: validation at construction, then
+//! infallible evaluation (PCHIP positions, shortest-arc slerp rotations). No I/O.
+
+use glam::{Quat, Vec3};
+
+use super::pchip;
+
+/// Largest accepted deviation of a key rotation's length from 1 (it is renormalised).
+pub const UNIT_QUAT_TOLERANCE: f32 = 1e-3;
+
+/// A key: time in seconds since the take's start, position in scene space (metres),
+/// rotation as a unit quaternion (scene from effector).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Key {
+    pub t: f64,
+    pub pos: Vec3,
+    pub rot: Quat,
+}
+
+impl Key {
+    pub fn new(t: f64, pos: Vec3, rot: Quat) -> Key {
+        Key { t, pos, rot }
+    }
+}
+
+/// Why a list of keys is not a valid track. `index` is the key's position in the input.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TrackError {
+    #[error("a track needs at least one key")]
+    Empty,
+    #[error("key {index}: {field} is not a finite number")]
+    NonFinite { index: usize, field: &'static str },
+    #[error("key {index}: time {t} is not after the previous key's time {prev}")]
+    NotIncreasing { index: usize, t: f64, prev: f64 },
+    #[error("key {index}: rotation is not a unit quaternion (length {length})")]
+    NotUnit { index: usize, length: f32 },
+}
+
+impl TrackError {
+    /// The index of the offending key, when there is one.
+    pub fn index(&self) -> Option<usize> {
+        match self {
+            TrackError::Empty => None,
+            TrackError::NonFinite { index, .. }
+            | TrackError::NotIncreasing { index, .. }
+            | TrackError::NotUnit { index, .. } => Some(*index),
+        }
+    }
+}
+
+/// A validated track: at least one key, strictly increasing finite times, finite
+/// positions, unit rotations. PCHIP slopes are computed once here.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Track {
+    keys: Vec<Key>,
+    /// d position / dt at every key (metres per second), per axis.
+    slopes: Vec<Vec3>,
+}
+
+impl Track {
+    /// Validates `keys` and builds the track. Rotations within
+    /// [`UNIT_QUAT_TOLERANCE`] of unit length are renormalised.
+    pub fn new(mut keys: Vec<Key>) -> Result<Track, TrackError> {
+        if keys.is_empty() {
+            return Err(TrackError::Empty);
+        }
+        let mut prev = f64::NEG_INFINITY;
+        for (index, k) in keys.iter_mut().enumerate() {
+            if !k.t.is_finite() {
+                return Err(TrackError::NonFinite { index, field: "t" });
+            }
+            if !k.pos.is_finite() {
+                return Err(TrackError::NonFinite { index, field: "position" });
+            }
+            if !k.rot.is_finite() {
+                return Err(TrackError::NonFinite { index, field: "rotation" });
+            }
+            let length = k.rot.length();
+            if (length - 1.0).abs() > UNIT_QUAT_TOLERANCE {
+                return Err(TrackError::NotUnit { index, length });
+            }
+            k.rot = k.rot / length;
+            if k.t <= prev {
+                return Err(TrackError::NotIncreasing { index, t: k.t, prev });
+            }
+            prev = k.t;
+        }
+        let slopes = compute_slopes(&keys);
+        Ok(Track { keys, slopes })
+    }
+
+    /// A one-key track holding `pos`, `rot` at time `t`.
+    pub fn constant(t: f64, pos: Vec3, rot: Quat) -> Result<Track, TrackError> {
+        Track::new(vec![Key::new(t, pos, rot)])
+    }
+
+    pub fn keys(&self) -> &[Key] {
+        &self.keys
+    }
+
+    /// The keys, for building an edited track (which validates again).
+    pub fn into_keys(self) -> Vec<Key> {
+        self.keys
+    }
+
+    pub fn len(&self) -> usize {
+        self.keys.len()
+    }
+
+    /// Always false: a track has at least one key.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    pub fn first(&self) -> &Key {
+        &self.keys[0]
+    }
+
+    pub fn last(&self) -> &Key {
+        &self.keys[self.keys.len() - 1]
+    }
+
+    pub fn start_time(&self) -> f64 {
+        self.first().t
+    }
+
+    pub fn end_time(&self) -> f64 {
+        self.last().t
+    }
+
+    /// PCHIP slope of the position at key `i` (metres per second).
+    pub fn slope(&self, i: usize) -> Vec3 {
+        self.slopes[i]
+    }
+
+    /// Index of the last key with `t_i <= t` (0 before the first key). O(log n).
+    pub fn interval(&self, t: f64) -> usize {
+        self.keys.partition_point(|k| k.t <= t).saturating_sub(1)
+    }
+
+    /// Position and rotation at time `t` (held outside the key range). O(log n).
+    pub fn sample(&self, t: f64) -> (Vec3, Quat) {
+        self.sample_in(self.interval(t), t)
+    }
+
+    /// Position only.
+    pub fn position(&self, t: f64) -> Vec3 {
+        self.sample(t).0
+    }
+
+    /// A playback cursor at the first key.
+    pub fn cursor(&self) -> TrackCursor {
+        TrackCursor { index: 0 }
+    }
+
+    /// Evaluates within interval `i` (`keys[i].t <= t < keys[i+1].t`, or the ends).
+    fn sample_in(&self, i: usize, t: f64) -> (Vec3, Quat) {
+        let n = self.keys.len();
+        let k0 = &self.keys[i];
+        if t <= k0.t || i + 1 >= n {
+            return (k0.pos, k0.rot);
+        }
+        let k1 = &self.keys[i + 1];
+        let h = k1.t - k0.t;
+        let s = ((t - k0.t) / h).clamp(0.0, 1.0);
+        let [w00, w10, w01, w11] = pchip::hermite_weights(s);
+        let (d0, d1) = (self.slopes[i].as_dvec3(), self.slopes[i + 1].as_dvec3());
+        let p = k0.pos.as_dvec3() * w00 + d0 * (w10 * h) + k1.pos.as_dvec3() * w01 + d1 * (w11 * h);
+        (p.as_vec3(), k0.rot.slerp(k1.rot, s as f32))
+    }
+}
+
+fn compute_slopes(keys: &[Key]) -> Vec<Vec3> {
+    let x: Vec<f64> = keys.iter().map(|k| k.t).collect();
+    let mut axis = vec![Vec::new(), Vec::new(), Vec::new()];
+    let mut y = Vec::with_capacity(keys.len());
+    for (a, out) in axis.iter_mut().enumerate() {
+        y.clear();
+        y.extend(keys.iter().map(|k| k.pos[a] as f64));
+        pchip::slopes(&x, &y, out);
+    }
+    (0..keys.len())
+        .map(|i| Vec3::new(axis[0][i] as f32, axis[1][i] as f32, axis[2][i] as f32))
+        .collect()
+}
+
+/// Caches the current interval so that forward playback is amortised O(1);
+/// any jump falls back to a binary search. One cursor per track being played.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TrackCursor {
+    index: usize,
+}
+
+impl TrackCursor {
+    /// Number of neighbouring intervals tried before a binary search.
+    const LINEAR_STEPS: usize = 4;
+
+    /// Same result as [`Track::sample`].
+    pub fn sample(&mut self, track: &Track, t: f64) -> (Vec3, Quat) {
+        self.seek(track, t);
+        track.sample_in(self.index, t)
+    }
+
+    /// Moves the cursor to the interval containing `t` and returns its first key index.
+    pub fn seek(&mut self, track: &Track, t: f64) -> usize {
+        let keys = track.keys();
+        let n = keys.len();
+        let mut i = self.index.min(n - 1);
+        if keys[i].t <= t {
+            let mut steps = 0;
+            while i + 1 < n && keys[i + 1].t <= t && steps < Self::LINEAR_STEPS {
+                i += 1;
+                steps += 1;
+            }
+            if i + 1 < n && keys[i + 1].t <= t {
+                i = track.interval(t);
+            }
+        } else {
+            i = track.interval(t);
+        }
+        self.index = i;
+        i
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn k(t: f64, x: f32) -> Key {
+        Key::new(t, Vec3::new(x, 0.0, 0.0), Quat::IDENTITY)
+    }
+
+    #[test]
+    fn rejects_each_kind_of_bad_key() {
+        assert_eq!(Track::new(vec![]), Err(TrackError::Empty));
+        let e = Track::new(vec![k(0.0, 0.0), k(0.0, 1.0)]).unwrap_err();
+        assert!(matches!(e, TrackError::NotIncreasing { index: 1, .. }));
+        let e = Track::new(vec![k(0.0, 0.0), k(f64::NAN, 1.0)]).unwrap_err();
+        assert_eq!(e, TrackError::NonFinite { index: 1, field: "t" });
+        let e = Track::new(vec![k(0.0, f32::INFINITY)]).unwrap_err();
+        assert_eq!(e, TrackError::NonFinite { index: 0, field: "position" });
+        let bad = Key::new(0.0, Vec3::ZERO, Quat::from_xyzw(0.0, 0.0, 0.0, 2.0));
+        assert!(matches!(Track::new(vec![bad]), Err(TrackError::NotUnit { index: 0, .. })));
+    }
+
+    #[test]
+    fn one_key_is_constant_two_keys_are_linear_and_ends_hold() {
+        let one = Track::new(vec![k(1.0, 3.0)]).unwrap();
+        assert_eq!(one.position(-5.0).x, 3.0);
+        assert_eq!(one.position(9.0).x, 3.0);
+        let two = Track::new(vec![k(0.0, 0.0), k(2.0, 4.0)]).unwrap();
+        assert!((two.position(0.5).x - 1.0).abs() < 1e-6);
+        assert_eq!(two.position(-1.0).x, 0.0);
+        assert_eq!(two.position(3.0).x, 4.0);
+    }
+
+    #[test]
+    fn rotations_take_the_shorter_arc() {
+        let a = Quat::from_rotation_y(0.1);
+        // The same orientation as rotation_y(-0.1), with the opposite sign.
+        let b = -Quat::from_rotation_y(-0.1);
+        let t = Track::new(vec![Key::new(0.0, Vec3::ZERO, a), Key::new(1.0, Vec3::ZERO, b)]).unwrap();
+        let (_, mid) = t.sample(0.5);
+        assert!(mid.angle_between(Quat::IDENTITY) < 1e-4, "{mid:?}");
+    }
+
+    #[test]
+    fn cursor_agrees_with_random_access_forwards_and_backwards() {
+        let keys: Vec<Key> = (0..50).map(|i| k(i as f64 * 0.1, ((i * 7) % 5) as f32)).collect();
+        let t = Track::new(keys).unwrap();
+        let mut c = t.cursor();
+        for step in 0..300 {
+            let time = -0.2 + step as f64 * 0.0187;
+            assert_eq!(c.sample(&t, time), t.sample(time));
+        }
+        for time in [4.0, 0.3, 2.2, -1.0, 10.0, 1.0] {
+            assert_eq!(c.sample(&t, time), t.sample(time));
+        }
+    }
+}

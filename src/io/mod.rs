@@ -1,0 +1,2 @@
+//! Files: take files, plain-text logs, captures, glTF/BVH import and export -> core types.
+//! Must not touch: GPU, windows, input devices.
