@@ -1,1 +1,68 @@
-fn main() {}
+//! Build script: compiles every GLSL shader in `shaders/` (`*.vert`, `*.frag`) to SPIR-V in
+//! `OUT_DIR` with naga (no system shader compiler). A shader error fails the build with the
+//! shader's file name and line. Must not touch anything outside `shaders/` and `OUT_DIR`.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    println!("cargo:rerun-if-changed=shaders");
+    let out_dir = match std::env::var_os("OUT_DIR") {
+        Some(d) => PathBuf::from(d),
+        None => {
+            println!("cargo:warning=OUT_DIR is not set");
+            return ExitCode::FAILURE;
+        }
+    };
+    let dir = Path::new("shaders");
+    let mut entries: Vec<PathBuf> = match fs::read_dir(dir) {
+        Ok(rd) => rd.filter_map(|e| e.ok().map(|e| e.path())).collect(),
+        Err(e) => {
+            eprintln!("error: cannot read shaders/: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    entries.sort();
+    let mut failed = false;
+    for path in entries {
+        let stage = match path.extension().and_then(|e| e.to_str()) {
+            Some("vert") => naga::ShaderStage::Vertex,
+            Some("frag") => naga::ShaderStage::Fragment,
+            _ => continue,
+        };
+        println!("cargo:rerun-if-changed={}", path.display());
+        if let Err(msg) = compile(&path, stage, &out_dir) {
+            // Cargo shows a build script's stderr when it fails; one block per shader.
+            eprintln!("{msg}");
+            failed = true;
+        }
+    }
+    if failed {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    }
+}
+
+fn compile(path: &Path, stage: naga::ShaderStage, out_dir: &Path) -> Result<(), String> {
+    let shown = path.display().to_string();
+    let source = fs::read_to_string(path).map_err(|e| format!("error: {shown}: {e}"))?;
+    let module = naga::front::glsl::Frontend::default()
+        .parse(&naga::front::glsl::Options::from(stage), &source)
+        .map_err(|e| format!("error: shader {shown} does not compile:\n{}", e.emit_to_string_with_path(&source, &shown)))?;
+    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+        .validate(&module)
+        .map_err(|e| format!("error: shader {shown} is invalid:\n{}", e.emit_to_string_with_path(&source, &shown)))?;
+    let options = naga::back::spv::Options {
+        lang_version: (1, 3),
+        ..naga::back::spv::Options::default()
+    };
+    let pipeline = naga::back::spv::PipelineOptions { shader_stage: stage, entry_point: "main".into() };
+    let words = naga::back::spv::write_vec(&module, &info, &options, Some(&pipeline))
+        .map_err(|e| format!("error: shader {shown}: SPIR-V output failed: {e}"))?;
+    let name = path.file_name().and_then(|n| n.to_str()).ok_or_else(|| format!("error: {shown}: bad file name"))?;
+    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+    let out = out_dir.join(format!("{name}.spv"));
+    fs::write(&out, bytes).map_err(|e| format!("error: {}: {e}", out.display()))
+}

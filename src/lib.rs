@@ -8,3 +8,4 @@ pub mod cli;
 pub mod core;
 pub mod editor;
 pub mod io;
+pub mod gpu;

@@ -1,0 +1,116 @@
+//! Physical device choice: discrete > integrated > virtual > CPU, filtered by
+//! `AIRPUPPET_GPU=<substring of the device name>`; needs Vulkan 1.3, dynamic rendering and a
+//! graphics queue (that can present, when a surface is given). Must not create anything.
+
+use ash::vk;
+
+use super::error::{vk_err, GpuError, GpuResult};
+use super::instance::Instance;
+use super::surface::Surface;
+
+/// The chosen device and what the renderer needs to know about it.
+#[derive(Clone, Debug)]
+pub struct PhysicalDevice {
+    pub raw: vk::PhysicalDevice,
+    pub name: String,
+    pub kind: vk::PhysicalDeviceType,
+    pub queue_family: u32,
+    /// The largest of 4 / 2 / 1 samples that colour and depth attachments both support.
+    pub samples: vk::SampleCountFlags,
+    pub limits: vk::PhysicalDeviceLimits,
+}
+
+fn rank(kind: vk::PhysicalDeviceType) -> u32 {
+    match kind {
+        vk::PhysicalDeviceType::DISCRETE_GPU => 4,
+        vk::PhysicalDeviceType::INTEGRATED_GPU => 3,
+        vk::PhysicalDeviceType::VIRTUAL_GPU => 2,
+        vk::PhysicalDeviceType::CPU => 1,
+        _ => 0,
+    }
+}
+
+/// Picks the best device; `filter` (e.g. from `AIRPUPPET_GPU`) keeps only names containing it
+/// (case-insensitive).
+pub fn choose(instance: &Instance, surface: Option<&Surface>, filter: Option<&str>) -> GpuResult<PhysicalDevice> {
+    // SAFETY: a valid instance.
+    let devices = unsafe { instance.raw.enumerate_physical_devices() }.map_err(|r| match r {
+        vk::Result::ERROR_INITIALIZATION_FAILED => GpuError::NoDevice("the Vulkan driver failed to initialise".into()),
+        r => vk_err("vkEnumeratePhysicalDevices")(r),
+    })?;
+    if devices.is_empty() {
+        return Err(GpuError::NoDevice("the Vulkan loader lists no physical device".into()));
+    }
+    let filter = filter.map(str::to_lowercase).filter(|f| !f.is_empty());
+    let mut rejected: Vec<String> = Vec::new();
+    let mut best: Option<(u32, PhysicalDevice)> = None;
+    let mut queue_missing = false;
+    for pd in devices {
+        // SAFETY: `pd` comes from this instance.
+        let props = unsafe { instance.raw.get_physical_device_properties(pd) };
+        let name = props.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
+        if let Some(f) = &filter {
+            if !name.to_lowercase().contains(f.as_str()) {
+                rejected.push(format!("{name} (does not match AIRPUPPET_GPU)"));
+                continue;
+            }
+        }
+        if props.api_version < vk::API_VERSION_1_3 {
+            rejected.push(format!("{name} (Vulkan 1.3 needed)"));
+            continue;
+        }
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+        let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+        // SAFETY: valid device and chained structure.
+        unsafe { instance.raw.get_physical_device_features2(pd, &mut f2) };
+        if f13.dynamic_rendering == vk::FALSE {
+            rejected.push(format!("{name} (no dynamic rendering)"));
+            continue;
+        }
+        if surface.is_some() {
+            // SAFETY: valid device.
+            let exts = unsafe { instance.raw.enumerate_device_extension_properties(pd) }
+                .map_err(vk_err("vkEnumerateDeviceExtensionProperties"))?;
+            if !exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(ash::khr::swapchain::NAME)) {
+                rejected.push(format!("{name} (no VK_KHR_swapchain)"));
+                continue;
+            }
+        }
+        // SAFETY: valid device.
+        let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
+        let mut family = None;
+        for (i, fam) in families.iter().enumerate() {
+            let i = i as u32;
+            if !fam.queue_flags.contains(vk::QueueFlags::GRAPHICS) {
+                continue;
+            }
+            if let Some(s) = surface {
+                if !s.supports(pd, i)? {
+                    continue;
+                }
+            }
+            family = Some(i);
+            break;
+        }
+        let Some(queue_family) = family else {
+            queue_missing = true;
+            rejected.push(format!("{name} (no graphics queue{})", if surface.is_some() { " that can present" } else { "" }));
+            continue;
+        };
+        let both = props.limits.framebuffer_color_sample_counts & props.limits.framebuffer_depth_sample_counts;
+        let samples = [vk::SampleCountFlags::TYPE_4, vk::SampleCountFlags::TYPE_2]
+            .into_iter()
+            .find(|s| both.contains(*s))
+            .unwrap_or(vk::SampleCountFlags::TYPE_1);
+        let score = rank(props.device_type);
+        let candidate = PhysicalDevice { raw: pd, name, kind: props.device_type, queue_family, samples, limits: props.limits };
+        if best.as_ref().is_none_or(|(s, _)| score > *s) {
+            best = Some((score, candidate));
+        }
+    }
+    match best {
+        Some((_, pd)) => Ok(pd),
+        None if queue_missing => Err(GpuError::NoQueue(rejected.join(", "))),
+        None => Err(GpuError::NoDevice(format!("no device meets the needs: {}", rejected.join(", ")))),
+    }
+}

@@ -1,0 +1,200 @@
+//! The descriptor set layout, pipeline layout and graphics pipelines (dynamic rendering) of the
+//! scene: lit skinned meshes (opaque and ghost), ground grid, screen-space lines. Must not
+//! record draws.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::device::Device;
+use super::error::{vk_err, GpuResult};
+use super::shader::{self, ShaderModule};
+
+/// Bytes of push constants shared by every pipeline (the guaranteed minimum).
+pub const PUSH_BYTES: u32 = 128;
+
+/// One vertex of a (skinned) mesh as the vertex shader reads it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct MeshVertex {
+    pub position: [f32; 3],
+    pub normal: [f32; 3],
+    pub joints: [u16; 4],
+    pub weights: [f32; 4],
+}
+
+/// How a pipeline treats colour blending and depth.
+#[derive(Clone, Copy)]
+struct Fixed {
+    blend: bool,
+    depth_test: bool,
+    depth_write: bool,
+    cull: vk::CullModeFlags,
+    mesh_input: bool,
+}
+
+pub struct Pipelines {
+    device: Arc<Device>,
+    pub(crate) set_layout: vk::DescriptorSetLayout,
+    pub(crate) layout: vk::PipelineLayout,
+    pub(crate) mesh: vk::Pipeline,
+    pub(crate) ghost: vk::Pipeline,
+    pub(crate) grid: vk::Pipeline,
+    pub(crate) line: vk::Pipeline,
+}
+
+impl Pipelines {
+    pub fn new(
+        device: &Arc<Device>,
+        colour_format: vk::Format,
+        depth_format: vk::Format,
+        samples: vk::SampleCountFlags,
+    ) -> GpuResult<Pipelines> {
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let bindings = [
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(0)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(stages),
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(1)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::VERTEX),
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(2)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::VERTEX),
+        ];
+        let set_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings);
+        // SAFETY: valid device.
+        let set_layout = unsafe { device.raw.create_descriptor_set_layout(&set_info, None) }
+            .map_err(vk_err("vkCreateDescriptorSetLayout"))?;
+        let mut p = Pipelines {
+            device: device.clone(),
+            set_layout,
+            layout: vk::PipelineLayout::null(),
+            mesh: vk::Pipeline::null(),
+            ghost: vk::Pipeline::null(),
+            grid: vk::Pipeline::null(),
+            line: vk::Pipeline::null(),
+        };
+        let push = [vk::PushConstantRange { stage_flags: stages, offset: 0, size: PUSH_BYTES }];
+        let set_layouts = [set_layout];
+        let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts).push_constant_ranges(&push);
+        // SAFETY: valid device.
+        p.layout = unsafe { device.raw.create_pipeline_layout(&layout_info, None) }
+            .map_err(vk_err("vkCreatePipelineLayout"))?;
+
+        let mesh_vs = ShaderModule::new(device, shader::MESH_VERT, "mesh.vert")?;
+        let mesh_fs = ShaderModule::new(device, shader::MESH_FRAG, "mesh.frag")?;
+        let grid_vs = ShaderModule::new(device, shader::GRID_VERT, "grid.vert")?;
+        let grid_fs = ShaderModule::new(device, shader::GRID_FRAG, "grid.frag")?;
+        let line_vs = ShaderModule::new(device, shader::LINE_VERT, "line.vert")?;
+        let line_fs = ShaderModule::new(device, shader::LINE_FRAG, "line.frag")?;
+        let formats = (colour_format, depth_format, samples);
+        let opaque = Fixed { blend: false, depth_test: true, depth_write: true, cull: vk::CullModeFlags::NONE, mesh_input: true };
+        p.mesh = p.build(&mesh_vs, &mesh_fs, opaque, formats, "mesh")?;
+        p.ghost = p.build(&mesh_vs, &mesh_fs, Fixed { blend: true, depth_write: false, ..opaque }, formats, "ghost")?;
+        let overlay = Fixed { blend: true, depth_test: true, depth_write: false, cull: vk::CullModeFlags::NONE, mesh_input: false };
+        p.grid = p.build(&grid_vs, &grid_fs, overlay, formats, "grid")?;
+        p.line = p.build(&line_vs, &line_fs, Fixed { depth_test: false, ..overlay }, formats, "line")?;
+        Ok(p)
+    }
+
+    fn build(
+        &self,
+        vs: &ShaderModule,
+        fs: &ShaderModule,
+        fixed: Fixed,
+        (colour_format, depth_format, samples): (vk::Format, vk::Format, vk::SampleCountFlags),
+        name: &str,
+    ) -> GpuResult<vk::Pipeline> {
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs.raw).name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs.raw).name(c"main"),
+        ];
+        let vertex_bindings = [vk::VertexInputBindingDescription {
+            binding: 0,
+            stride: std::mem::size_of::<MeshVertex>() as u32,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
+        let attrs = [
+            vk::VertexInputAttributeDescription { location: 0, binding: 0, format: vk::Format::R32G32B32_SFLOAT, offset: 0 },
+            vk::VertexInputAttributeDescription { location: 1, binding: 0, format: vk::Format::R32G32B32_SFLOAT, offset: 12 },
+            vk::VertexInputAttributeDescription { location: 2, binding: 0, format: vk::Format::R16G16B16A16_UINT, offset: 24 },
+            vk::VertexInputAttributeDescription { location: 3, binding: 0, format: vk::Format::R32G32B32A32_SFLOAT, offset: 32 },
+        ];
+        let vertex_input = if fixed.mesh_input {
+            vk::PipelineVertexInputStateCreateInfo::default()
+                .vertex_binding_descriptions(&vertex_bindings)
+                .vertex_attribute_descriptions(&attrs)
+        } else {
+            vk::PipelineVertexInputStateCreateInfo::default()
+        };
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(fixed.cull)
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
+        let depth = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(fixed.depth_test)
+            .depth_write_enable(fixed.depth_write)
+            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+        let attachment = vk::PipelineColorBlendAttachmentState::default()
+            .blend_enable(fixed.blend)
+            .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+            .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+            .color_blend_op(vk::BlendOp::ADD)
+            .src_alpha_blend_factor(vk::BlendFactor::ONE)
+            .dst_alpha_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
+            .alpha_blend_op(vk::BlendOp::ADD)
+            .color_write_mask(vk::ColorComponentFlags::RGBA);
+        let attachments = [attachment];
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachments);
+        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let colour_formats = [colour_format];
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(&colour_formats)
+            .depth_attachment_format(depth_format);
+        let info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .depth_stencil_state(&depth)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(self.layout)
+            .push_next(&mut rendering);
+        // SAFETY: every referenced object is alive during the call.
+        let pipelines = unsafe { self.device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
+            .map_err(|(_, r)| vk_err(format!("vkCreateGraphicsPipelines ({name})"))(r))?;
+        Ok(pipelines[0])
+    }
+}
+
+impl Drop for Pipelines {
+    fn drop(&mut self) {
+        // SAFETY: the renderer waits for the device to be idle before dropping its pipelines.
+        unsafe {
+            for p in [self.mesh, self.ghost, self.grid, self.line] {
+                if p != vk::Pipeline::null() {
+                    self.device.raw.destroy_pipeline(p, None);
+                }
+            }
+            if self.layout != vk::PipelineLayout::null() {
+                self.device.raw.destroy_pipeline_layout(self.layout, None);
+            }
+            self.device.raw.destroy_descriptor_set_layout(self.set_layout, None);
+        }
+    }
+}

@@ -1,0 +1,224 @@
+//! Plain scene data that the editor and the CLI fill in each frame, and the trajectory
+//! geometry built from a take (rebuilt only when the take changes). Must not hold Vulkan
+//! objects.
+
+use glam::{Mat4, Quat, Vec3};
+
+use super::renderer::MeshId;
+use crate::core::camera::OrbitCamera;
+use crate::core::{Effector, Take};
+
+/// Colour of a path at its first instant (linear RGB, 0..1); paths blend to [`PATH_END`].
+pub const PATH_START: [f32; 3] = [0.0, 0.85, 1.0];
+/// Colour of a path at the end of the take.
+pub const PATH_END: [f32; 3] = [1.0, 0.1, 0.85];
+/// Colour of the selected segment `[start, end]` of a path.
+pub const SEGMENT_HIGHLIGHT: [f32; 3] = [1.0, 0.72, 0.1];
+/// Background clear colour.
+pub const BACKGROUND: [f32; 3] = [0.11, 0.12, 0.14];
+/// How far faded paths are mixed towards the background (0: not at all, 1: invisible).
+pub const FADE: f32 = 0.72;
+/// Path points per second of take between keys (at most [`MAX_SUBDIVISIONS`] per interval).
+pub const SAMPLES_PER_SECOND: f64 = 60.0;
+pub const MAX_SUBDIVISIONS: usize = 16;
+
+/// The colour of a path at normalised time `s` in 0..1 (`t / duration`).
+pub fn path_colour(s: f32) -> [f32; 3] {
+    let s = if s.is_finite() { s.clamp(0.0, 1.0) } else { 0.0 };
+    [0, 1, 2].map(|i| PATH_START[i] + (PATH_END[i] - PATH_START[i]) * s)
+}
+
+/// How an effector cube is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum EffectorState {
+    #[default]
+    Normal,
+    /// The selected effector (Tab): highlighted.
+    Selected,
+    /// Held by a hand right now: a distinct colour.
+    Grabbed,
+}
+
+/// One control cube.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EffectorCube {
+    pub effector: Effector,
+    /// World space, metres.
+    pub position: Vec3,
+    pub rotation: Quat,
+    pub state: EffectorState,
+}
+
+/// A tracked hand's cursor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HandCursor {
+    /// World space, metres.
+    pub position: Vec3,
+    pub grabbing: bool,
+}
+
+/// A skinned mesh in one pose.
+#[derive(Clone, Copy, Debug)]
+pub struct CharacterPose<'a> {
+    pub mesh: MeshId,
+    /// Per joint of the mesh's skin: `model_from_bind` (joint world matrix times inverse bind
+    /// matrix), in the mesh's model space.
+    pub skinning: &'a [Mat4],
+    pub world_from_model: Mat4,
+}
+
+/// An onion-skin pose drawn with the character's mesh at reduced opacity.
+#[derive(Clone, Copy, Debug)]
+pub struct Ghost<'a> {
+    pub skinning: &'a [Mat4],
+    /// 0..1.
+    pub alpha: f32,
+}
+
+/// What the trajectories show this frame (cheap to change every frame).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct TrajectoryView {
+    /// The playhead, seconds.
+    pub time: f64,
+    /// The effector whose path is shown in full outside inspection mode.
+    pub selected: Option<Effector>,
+    /// The selected segment `[start, end]`, seconds; `end < 0` is open.
+    pub segment: Option<(f64, f64)>,
+    /// Inspection mode: every path in full (else only the selected one, the rest faded).
+    pub inspect: bool,
+    /// Draw a dot at every key (inspection mode).
+    pub key_dots: bool,
+}
+
+/// Everything a frame draws. The camera defines the view; the viewport size is the target's.
+#[derive(Clone, Copy, Debug)]
+pub struct FrameInput<'a> {
+    pub camera: OrbitCamera,
+    pub background: [f32; 3],
+    pub grid: bool,
+    pub character: Option<CharacterPose<'a>>,
+    pub ghosts: &'a [Ghost<'a>],
+    pub cubes: &'a [EffectorCube],
+    pub cursors: &'a [HandCursor],
+    /// Uploaded to the GPU only when its generation differs from the last one drawn.
+    pub trajectories: Option<&'a Trajectories>,
+    pub view: TrajectoryView,
+}
+
+impl<'a> FrameInput<'a> {
+    /// An empty scene (clear colour only) seen by `camera`.
+    pub fn empty(camera: OrbitCamera) -> FrameInput<'a> {
+        FrameInput {
+            camera,
+            background: BACKGROUND,
+            grid: false,
+            character: None,
+            ghosts: &[],
+            cubes: &[],
+            cursors: &[],
+            trajectories: None,
+            view: TrajectoryView::default(),
+        }
+    }
+}
+
+/// One effector's path: dense points along the evaluated curve, and its keys.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryPath {
+    pub effector: Effector,
+    /// `[x, y, z, t]`: world position (metres) and time (seconds), increasing `t`.
+    pub points: Vec<[f32; 4]>,
+    /// `[x, y, z, t]` of every key.
+    pub keys: Vec<[f32; 4]>,
+}
+
+/// The paths of every track of a take, tagged with the take's generation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectories {
+    /// Changes whenever the take changes; the renderer re-uploads only then.
+    pub generation: u64,
+    /// The take's duration, seconds (colours are normalised by it).
+    pub duration: f64,
+    pub paths: Vec<TrajectoryPath>,
+}
+
+impl Trajectories {
+    /// Evaluates every track of `take` along its whole length (forward, amortised O(1) per
+    /// point): each key, plus up to [`MAX_SUBDIVISIONS`] points per key interval.
+    pub fn from_take(take: &Take, generation: u64) -> Trajectories {
+        let mut paths = Vec::new();
+        for (effector, track) in take.tracks() {
+            let keys = track.keys();
+            let mut cursor = track.cursor();
+            let mut points = Vec::with_capacity(keys.len());
+            let at = |p: Vec3, t: f64| [p.x, p.y, p.z, t as f32];
+            for (i, k) in keys.iter().enumerate() {
+                points.push(at(k.pos, k.t));
+                if let Some(next) = keys.get(i + 1) {
+                    let dt = next.t - k.t;
+                    let n = ((dt * SAMPLES_PER_SECOND).ceil() as usize).clamp(1, MAX_SUBDIVISIONS);
+                    for j in 1..n {
+                        let t = k.t + dt * j as f64 / n as f64;
+                        points.push(at(cursor.sample(track, t).0, t));
+                    }
+                }
+            }
+            let keys = keys.iter().map(|k| at(k.pos, k.t)).collect();
+            paths.push(TrajectoryPath { effector, points, keys });
+        }
+        Trajectories { generation, duration: take.duration(), paths }
+    }
+
+    pub fn path(&self, e: Effector) -> Option<&TrajectoryPath> {
+        self.paths.iter().find(|p| p.effector == e)
+    }
+
+    /// The point of `e`'s path at time `t` (linear between path points; held at the ends).
+    pub fn point_at(&self, e: Effector, t: f64) -> Option<Vec3> {
+        let pts = &self.path(e)?.points;
+        let first = pts.first()?;
+        let t = t as f32;
+        let i = pts.partition_point(|p| p[3] <= t);
+        let v = |p: &[f32; 4]| Vec3::new(p[0], p[1], p[2]);
+        if i == 0 {
+            return Some(v(first));
+        }
+        let a = &pts[i - 1];
+        let Some(b) = pts.get(i) else { return Some(v(a)) };
+        let span = b[3] - a[3];
+        let s = if span > 0.0 { (t - a[3]) / span } else { 0.0 };
+        Some(v(a).lerp(v(b), s))
+    }
+
+    /// Total number of points of all paths.
+    pub fn point_count(&self) -> usize {
+        self.paths.iter().map(|p| p.points.len()).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::{Key, Track};
+
+    #[test]
+    fn paths_pass_through_every_key_in_time_order() {
+        let mut take = Take::new("t");
+        let keys = (0..5).map(|i| Key::new(i as f64 * 0.5, Vec3::new(i as f32, 1.0, 0.0), Quat::IDENTITY)).collect();
+        take.set_track(Effector::LeftHand, Track::new(keys).expect("valid keys"));
+        let tr = Trajectories::from_take(&take, 7);
+        let path = tr.path(Effector::LeftHand).expect("path");
+        assert_eq!(path.keys.len(), 5);
+        assert!(path.points.len() > 5 && path.points.len() <= 4 * MAX_SUBDIVISIONS + 1);
+        assert!(path.points.windows(2).all(|w| w[0][3] < w[1][3]));
+        for k in &path.keys {
+            assert!(path.points.contains(k));
+        }
+        let mid = tr.point_at(Effector::LeftHand, 1.0).expect("point");
+        assert!((mid - Vec3::new(2.0, 1.0, 0.0)).length() < 1e-5);
+        assert_eq!(tr.point_at(Effector::LeftHand, 99.0), Some(Vec3::new(4.0, 1.0, 0.0)));
+        assert_eq!(tr.point_at(Effector::Head, 0.0), None);
+        assert_eq!(path_colour(0.0), PATH_START);
+        assert_eq!(path_colour(f32::NAN), PATH_START);
+    }
+}
