@@ -54,10 +54,9 @@ fn compile(path: &Path, stage: naga::ShaderStage, out_dir: &Path) -> Result<(), 
     let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
         .validate(&module)
         .map_err(|e| format!("error: shader {shown} is invalid:\n{}", e.emit_to_string_with_path(&source, &shown)))?;
-    let options = naga::back::spv::Options {
-        lang_version: (1, 3),
-        ..naga::back::spv::Options::default()
-    };
+    let mut options = naga::back::spv::Options { lang_version: (1, 3), ..naga::back::spv::Options::default() };
+    // Shaders are written for Vulkan's clip space (Y down); naga must not flip Y.
+    options.flags.remove(naga::back::spv::WriterFlags::ADJUST_COORDINATE_SPACE);
     let pipeline = naga::back::spv::PipelineOptions { shader_stage: stage, entry_point: "main".into() };
     let words = naga::back::spv::write_vec(&module, &info, &options, Some(&pipeline))
         .map_err(|e| format!("error: shader {shown}: SPIR-V output failed: {e}"))?;

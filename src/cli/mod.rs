@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod render;
 mod take;
 
 /// A command's failure, mapped to an exit code exactly once, here.
@@ -43,6 +44,8 @@ enum Command {
     /// Read and edit take files.
     #[command(subcommand)]
     Take(take::TakeCmd),
+    /// Draw a take offscreen to a PNG (no display needed).
+    Render(render::RenderArgs),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -57,6 +60,7 @@ pub fn main() -> i32 {
     };
     let result = match cli.command {
         Some(Command::Take(cmd)) => take::run(cmd),
+        Some(Command::Render(args)) => render::run(args),
         None => Err(Failure::bad("no command given; try `airpuppet --help`")),
     };
     match result {

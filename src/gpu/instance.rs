@@ -54,6 +54,9 @@ impl Default for InstanceOptions {
 pub struct ValidationLog {
     count: AtomicUsize,
     messages: Mutex<Vec<String>>,
+    /// While set, messages are recorded but not printed (instance creation, whose failure is
+    /// reported as one error instead).
+    quiet: std::sync::atomic::AtomicBool,
 }
 
 impl ValidationLog {
@@ -68,6 +71,9 @@ impl ValidationLog {
     }
 
     fn push(&self, msg: String) {
+        if !self.quiet.load(Ordering::SeqCst) {
+            eprintln!("{msg}");
+        }
         self.count.fetch_add(1, Ordering::SeqCst);
         if let Ok(mut m) = self.messages.lock() {
             if m.len() < 50 {
@@ -107,7 +113,6 @@ unsafe extern "system" fn on_message(
             CStr::from_ptr((*data).p_message).to_string_lossy().into_owned()
         };
         let line = format!("vulkan {severity:?} {kind:?}: {text}");
-        eprintln!("{line}");
         if !user.is_null() {
             (*(user as *const ValidationLog)).push(line);
         }
@@ -189,13 +194,19 @@ impl Instance {
             // Also reports problems in vkCreateInstance / vkDestroyInstance themselves.
             info = info.push_next(&mut messenger_info);
         }
+        log.quiet.store(true, Ordering::SeqCst);
         // SAFETY: every pointer in `info` outlives the call.
-        let raw = unsafe { entry.create_instance(&info, None) }.map_err(|r| match r {
+        let created = unsafe { entry.create_instance(&info, None) }.map_err(|r| match r {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
                 GpuError::NoDevice("the Vulkan loader found no driver (ICD)".into())
             }
             r => GpuError::Vulkan { what: "vkCreateInstance".into(), result: r },
-        })?;
+        });
+        log.quiet.store(false, Ordering::SeqCst);
+        let raw = created?;
+        for m in log.messages() {
+            eprintln!("{m}");
+        }
         let messenger = if validation && debug_utils {
             let loader = ash::ext::debug_utils::Instance::new(&entry, &raw);
             let info = vk::DebugUtilsMessengerCreateInfoEXT::default()

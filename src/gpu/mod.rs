@@ -10,7 +10,6 @@ pub mod buffer;
 pub mod command;
 pub mod device;
 pub mod error;
-pub mod frames;
 pub mod image;
 pub mod instance;
 pub mod offscreen;
@@ -21,8 +20,7 @@ pub mod scene;
 pub mod shader;
 pub mod stand_in;
 pub mod surface;
-pub mod swapchain;
-pub mod window;
+pub mod take_scene;
 
 pub use error::GpuError;
 pub use offscreen::{Offscreen, RgbaImage};

@@ -573,7 +573,7 @@ impl Renderer {
             if view.key_dots && view.inspect && r.keys_count <= 5000 {
                 let push = LinePush {
                     colour0: [0.92, 0.92, 0.95, 1.0],
-                    shape: [1.6, 0.8, 0.0, 0.0],
+                    shape: [1.2, 0.0, 0.0, 0.0],
                     params: [r.keys_first, MODE_DOTS, r.keys_count, 0],
                     ..LinePush::default()
                 };

@@ -1,0 +1,324 @@
+//! Rendering tests on whatever Vulkan device exists (lavapipe without a GPU), validation layer
+//! required and zero validation messages allowed; assertions on pixels.
+
+use std::process::Command;
+
+use airpuppet::core::camera::{project, OrbitCamera};
+use airpuppet::core::{Effector, Key, Take, Track};
+use airpuppet::gpu::instance::{InstanceOptions, Validation};
+use airpuppet::gpu::offscreen::{Headless, RgbaImage};
+use airpuppet::gpu::renderer::PATH_HALF_WIDTH;
+use airpuppet::gpu::scene::{path_colour, CharacterPose, FrameInput, Trajectories, BACKGROUND};
+use airpuppet::gpu::take_scene::{ShowOptions, StandIn, TakeScene};
+use glam::{Mat4, Quat, Vec2, Vec3};
+
+const W: u32 = 320;
+const H: u32 = 240;
+
+fn headless(w: u32, h: u32) -> Headless {
+    let opts = InstanceOptions { validation: Validation::Required, display: None };
+    match Headless::new(&opts, w, h) {
+        Ok(h) => h,
+        Err(e) => panic!("no Vulkan device for the rendering tests: {e}"),
+    }
+}
+
+fn assert_no_validation(h: &Headless) {
+    let log = h.instance.validation_log();
+    assert!(h.instance.validation_enabled());
+    assert_eq!(log.count(), 0, "validation messages: {:#?}", log.messages());
+}
+
+fn track(keys: impl Iterator<Item = (f64, Vec3)>) -> Track {
+    Track::new(keys.map(|(t, p)| Key::new(t, p, Quat::IDENTITY)).collect()).expect("valid keys")
+}
+
+/// A left hand sweeping an arc in front of the character over 2 s.
+fn left_hand_arc() -> Track {
+    track((0..=20).map(|i| {
+        let s = i as f32 / 20.0;
+        let a = s * std::f32::consts::PI;
+        (i as f64 * 0.1, Vec3::new(0.25 + 0.35 * a.cos(), 1.0 + 0.35 * a.sin(), 0.35))
+    }))
+}
+
+fn full_take() -> Take {
+    let mut take = Take::new("demo");
+    take.set_track(Effector::LeftHand, left_hand_arc());
+    let line = |from: Vec3, to: Vec3| track((0..=10).map(move |i| (i as f64 * 0.2, from.lerp(to, i as f32 / 10.0))));
+    take.set_track(Effector::RightHand, line(Vec3::new(-0.35, 0.8, 0.2), Vec3::new(-0.6, 1.5, 0.1)));
+    take.set_track(Effector::LeftFoot, line(Vec3::new(0.12, 0.05, -0.2), Vec3::new(0.12, 0.3, 0.4)));
+    take.set_track(Effector::RightFoot, line(Vec3::new(-0.12, 0.05, 0.3), Vec3::new(-0.3, 0.05, -0.3)));
+    take.set_track(Effector::Head, line(Vec3::new(-0.5, 1.9, 0.8), Vec3::new(0.5, 1.9, 0.8)));
+    take.set_track(Effector::Root, line(Vec3::new(-0.3, 0.95, 0.0), Vec3::new(0.3, 0.95, 0.0)));
+    take
+}
+
+fn camera() -> OrbitCamera {
+    OrbitCamera::from_degrees(20.0, 10.0, 3.2)
+}
+
+/// Within `tol` (0..255 per channel) of some colour of the path gradient.
+fn is_path_colour(p: [u8; 4], tol: f32) -> bool {
+    (0..=200).any(|i| {
+        let c = path_colour(i as f32 / 200.0);
+        (0..3).all(|k| (p[k] as f32 - c[k] * 255.0).abs() <= tol)
+    })
+}
+
+fn near(img: &RgbaImage, at: Vec2, radius: i64, f: impl Fn([u8; 4]) -> bool) -> bool {
+    let (cx, cy) = (at.x.floor() as i64, at.y.floor() as i64);
+    (-radius..=radius).any(|dy| (-radius..=radius).any(|dx| img.pixel(cx + dx, cy + dy).is_some_and(&f)))
+}
+
+fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
+    let ab = b - a;
+    let h = if ab.length_squared() > 0.0 { ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
+    (p - a - ab * h).length()
+}
+
+/// The track's curve projected to pixels (dense samples).
+fn projected_curve(track: &Track, cam: &OrbitCamera) -> Vec<Vec2> {
+    let m = cam.clip_from_world(W, H);
+    let (t0, t1) = (track.start_time(), track.end_time());
+    (0..=2000).filter_map(|i| project(m, track.position(t0 + (t1 - t0) * i as f64 / 2000.0), W, H)).collect()
+}
+
+fn distance_to_curve(p: Vec2, curve: &[Vec2]) -> f32 {
+    curve.windows(2).map(|w| segment_distance(p, w[0], w[1])).fold(f32::INFINITY, f32::min)
+}
+
+#[test]
+fn scene_renders_more_than_the_background_without_validation_messages() {
+    let mut h = headless(W, H);
+    let scene = TakeScene::new(&mut h, full_take(), StandIn, 1).expect("scene");
+    let opts = ShowOptions { camera: camera(), time: 1.0, selected: Some(Effector::LeftHand), ..ShowOptions::default() };
+    let img = scene.render(&mut h, &opts).expect("render");
+    let bg = BACKGROUND.map(|c| (c * 255.0).round() as u8);
+    let mut colours = std::collections::HashSet::new();
+    let mut not_bg = 0;
+    for p in img.pixels.chunks_exact(4) {
+        colours.insert([p[0], p[1], p[2]]);
+        if (0..3).any(|k| (p[k] as i32 - bg[k] as i32).abs() > 3) {
+            not_bg += 1;
+        }
+    }
+    assert!(colours.len() > 50, "only {} colours", colours.len());
+    assert!(not_bg > (W * H / 50) as usize, "only {not_bg} pixels differ from the background");
+    assert!(img.pixels.chunks_exact(4).all(|p| p[3] == 255), "opaque output");
+    if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
+        let _ = img.write_png(&std::path::Path::new(&dir).join("scene.png"));
+    }
+    assert_no_validation(&h);
+}
+
+#[test]
+fn trajectory_colour_is_at_the_projected_keys_and_nowhere_else() {
+    let mut h = headless(W, H);
+    let mut take = Take::new("arc");
+    let arc = left_hand_arc();
+    take.set_track(Effector::LeftHand, arc.clone());
+    let scene = TakeScene::new(&mut h, take, StandIn, 1).expect("scene");
+    let cam = camera();
+    let opts = ShowOptions { camera: cam, time: 0.0, selected: Some(Effector::LeftHand), ..ShowOptions::default() };
+    let img = scene.render(&mut h, &opts).expect("render");
+    if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
+        let _ = img.write_png(&std::path::Path::new(&dir).join("trajectory.png"));
+    }
+    let m = cam.clip_from_world(W, H);
+    let marker = project(m, arc.first().pos, W, H).expect("first key visible");
+    let duration = arc.end_time() as f32;
+    let mut checked = 0;
+    for k in arc.keys() {
+        let p = project(m, k.pos, W, H).expect("keys are in view");
+        if (p - marker).length() < 10.0 {
+            continue; // under the current-time marker
+        }
+        let expected = path_colour(k.t as f32 / duration);
+        let close = |px: [u8; 4]| (0..3).all(|i| (px[i] as f32 - expected[i] * 255.0).abs() <= 40.0);
+        assert!(near(&img, p, 1, close), "no path colour {expected:?} near key t={} at {p}", k.t);
+        checked += 1;
+    }
+    assert!(checked >= 15);
+    let curve = projected_curve(&arc, &cam);
+    let mut path_pixels = 0;
+    for y in 0..H {
+        for x in 0..W {
+            let px = img.pixel(x as i64, y as i64).expect("in image");
+            if is_path_colour(px, 24.0) {
+                path_pixels += 1;
+                let d = distance_to_curve(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &curve);
+                assert!(d <= PATH_HALF_WIDTH + 2.0, "path colour {px:?} at ({x}, {y}), {d} px from the path");
+            }
+        }
+    }
+    assert!(path_pixels > 100, "only {path_pixels} path pixels");
+    assert_no_validation(&h);
+}
+
+#[test]
+fn inspection_shows_every_path_and_other_modes_only_the_selected_one() {
+    let mut h = headless(W, H);
+    let take = full_take();
+    let scene = TakeScene::new(&mut h, take.clone(), StandIn, 1).expect("scene");
+    let cam = OrbitCamera::from_degrees(30.0, 15.0, 3.6);
+    let m = cam.clip_from_world(W, H);
+    let visible_fraction = |img: &RgbaImage, e: Effector| {
+        let t = take.track(e).expect("track");
+        let pts: Vec<Vec2> = (0..=40)
+            .filter_map(|i| project(m, t.position(t.end_time() * i as f64 / 40.0), W, H))
+            .collect();
+        let hits = pts.iter().filter(|&&p| near(img, p, 2, |px| is_path_colour(px, 30.0))).count();
+        hits as f32 / pts.len().max(1) as f32
+    };
+    let inspect = ShowOptions { camera: cam, time: 0.0, inspect: true, ..ShowOptions::default() };
+    let img = scene.render(&mut h, &inspect).expect("render");
+    if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
+        let _ = img.write_png(&std::path::Path::new(&dir).join("inspect.png"));
+    }
+    for e in Effector::ALL {
+        let f = visible_fraction(&img, e);
+        assert!(f > 0.6, "{e}: only {f} of its path shows in inspection mode");
+    }
+    let edit = ShowOptions { inspect: false, selected: Some(Effector::Head), ..inspect };
+    let img = scene.render(&mut h, &edit).expect("render");
+    assert!(visible_fraction(&img, Effector::Head) > 0.6);
+    for e in [Effector::LeftFoot, Effector::RightFoot] {
+        let f = visible_fraction(&img, e);
+        assert!(f < 0.2, "{e}: faded path shows in full ({f})");
+    }
+    assert_no_validation(&h);
+}
+
+#[test]
+fn segment_is_highlighted() {
+    let mut h = headless(W, H);
+    let mut take = Take::new("arc");
+    let arc = left_hand_arc();
+    take.set_track(Effector::LeftHand, arc.clone());
+    let scene = TakeScene::new(&mut h, take, StandIn, 1).expect("scene");
+    let cam = camera();
+    let opts = ShowOptions {
+        camera: cam,
+        time: 2.0,
+        selected: Some(Effector::LeftHand),
+        segment: Some((0.5, 1.0)),
+        ..ShowOptions::default()
+    };
+    let img = scene.render(&mut h, &opts).expect("render");
+    let m = cam.clip_from_world(W, H);
+    let hl = airpuppet::gpu::scene::SEGMENT_HIGHLIGHT;
+    let is_hl = |px: [u8; 4]| (0..3).all(|i| (px[i] as f32 - hl[i] * 255.0).abs() <= 40.0);
+    let at = |t: f64| project(m, arc.position(t), W, H).expect("visible");
+    assert!(near(&img, at(0.75), 1, is_hl), "inside the segment");
+    assert!(!near(&img, at(0.2), 1, is_hl), "before the segment");
+    assert!(!near(&img, at(1.5), 1, is_hl), "after the segment");
+    assert!(near(&img, at(0.2), 1, |p| is_path_colour(p, 40.0)));
+    assert_no_validation(&h);
+}
+
+fn centroid_of_non_background(img: &RgbaImage) -> Vec2 {
+    let bg = BACKGROUND.map(|c| (c * 255.0).round() as i32);
+    let mut sum = Vec2::ZERO;
+    let mut n = 0.0;
+    for y in 0..img.height {
+        for x in 0..img.width {
+            let p = img.pixel(x as i64, y as i64).expect("in image");
+            if (0..3).any(|k| (p[k] as i32 - bg[k]).abs() > 6) {
+                sum += Vec2::new(x as f32, y as f32);
+                n += 1.0;
+            }
+        }
+    }
+    assert!(n > 100.0, "the character is visible");
+    sum / n
+}
+
+#[test]
+fn a_different_time_moves_the_character() {
+    let mut h = headless(W, H);
+    let take = full_take();
+    let mesh = h.renderer.upload_mesh(&airpuppet::gpu::stand_in::mesh()).expect("mesh");
+    let cam = OrbitCamera::from_degrees(0.0, 0.0, 3.5);
+    let mut centres = Vec::new();
+    for t in [0.0, 2.0] {
+        let skinning = airpuppet::gpu::stand_in::skinning(&take.sample(t));
+        let input = FrameInput {
+            character: Some(CharacterPose { mesh, skinning: &skinning, world_from_model: Mat4::IDENTITY }),
+            ..FrameInput::empty(cam)
+        };
+        let img = h.render(&input).expect("render");
+        centres.push(centroid_of_non_background(&img));
+    }
+    // The root moves 0.6 m along +X (screen right from the front).
+    assert!(centres[1].x - centres[0].x > 15.0, "centroids {centres:?}");
+    assert_no_validation(&h);
+}
+
+#[test]
+fn trajectories_upload_only_when_the_take_changes() {
+    let mut h = headless(64, 48);
+    let take = full_take();
+    let cam = camera();
+    let tr1 = Trajectories::from_take(&take, 1);
+    for _ in 0..3 {
+        let input = FrameInput { trajectories: Some(&tr1), ..FrameInput::empty(cam) };
+        h.render(&input).expect("render");
+    }
+    assert_eq!(h.renderer.trajectory_uploads(), 1);
+    let tr2 = Trajectories::from_take(&take, 2);
+    for _ in 0..2 {
+        let input = FrameInput { trajectories: Some(&tr2), ..FrameInput::empty(cam) };
+        h.render(&input).expect("render");
+    }
+    assert_eq!(h.renderer.trajectory_uploads(), 2);
+    assert_no_validation(&h);
+}
+
+#[test]
+fn render_without_a_vulkan_driver_exits_1_with_one_line() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("x.png");
+    let result = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
+        .args(["render", "--out"])
+        .arg(&out)
+        .env("VK_ICD_FILENAMES", dir.path().join("missing_icd.json"))
+        .env("VK_DRIVER_FILES", dir.path().join("missing_icd.json"))
+        .env("RUST_BACKTRACE", "0")
+        .output()
+        .expect("run airpuppet");
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(1), "stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "one line: {stderr}");
+    assert!(lines[0].contains("apt-get install mesa-vulkan-drivers libvulkan1"), "{stderr}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn render_command_writes_a_png() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let out = dir.path().join("rest.png");
+    let result = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
+        .args(["render", "--size", "96x64", "--camera", "10,5,3", "--out"])
+        .arg(&out)
+        .env("AIRPUPPET_VALIDATION", "1")
+        .output()
+        .expect("run airpuppet");
+    let stderr = String::from_utf8_lossy(&result.stderr);
+    assert_eq!(result.status.code(), Some(0), "stderr: {stderr}");
+    assert!(!stderr.contains("vulkan"), "validation output: {stderr}");
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).expect("png written")));
+    let reader = decoder.read_info().expect("png header");
+    assert_eq!((reader.info().width, reader.info().height), (96, 64));
+    for bad in [["--size", "0x10"], ["--camera", "1,2"], ["--time", "nan"]] {
+        let r = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
+            .args(["render", "--out"])
+            .arg(&out)
+            .args(bad)
+            .output()
+            .expect("run airpuppet");
+        assert_eq!(r.status.code(), Some(2), "{bad:?}: {}", String::from_utf8_lossy(&r.stderr));
+    }
+}
