@@ -84,6 +84,16 @@ impl Image {
     }
 }
 
+impl Image {
+    pub fn format(&self) -> vk::Format {
+        self.format
+    }
+
+    pub fn extent(&self) -> vk::Extent2D {
+        self.extent
+    }
+}
+
 impl Drop for Image {
     fn drop(&mut self) {
         // SAFETY: owners wait for the device to be idle first.

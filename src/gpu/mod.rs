@@ -10,6 +10,7 @@ pub mod buffer;
 pub mod command;
 pub mod device;
 pub mod error;
+pub mod frames;
 pub mod image;
 pub mod instance;
 pub mod offscreen;
@@ -20,7 +21,9 @@ pub mod scene;
 pub mod shader;
 pub mod stand_in;
 pub mod surface;
+pub mod swapchain;
 pub mod take_scene;
+pub mod window;
 
 pub use error::GpuError;
 pub use offscreen::{Offscreen, RgbaImage};

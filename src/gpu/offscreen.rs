@@ -57,7 +57,8 @@ pub struct Offscreen {
     readback: Buffer,
     fence: Fence,
     cmd: vk::CommandBuffer,
-    pool: CommandPool,
+    /// Owns `cmd`.
+    _pool: CommandPool,
     depth: Image,
     resolve: Option<Image>,
     colour: Image,
@@ -110,7 +111,7 @@ impl Offscreen {
             MemoryLocation::GpuToCpu,
             "offscreen readback",
         )?;
-        Ok(Offscreen { readback, fence, cmd, pool, depth, resolve, colour, device: device.clone(), extent })
+        Ok(Offscreen { readback, fence, cmd, _pool: pool, depth, resolve, colour, device: device.clone(), extent })
     }
 
     pub fn size(&self) -> (u32, u32) {

@@ -10,7 +10,8 @@ use super::error::{vk_err, GpuError, GpuResult};
 use super::instance::Instance;
 
 pub struct Surface {
-    pub(crate) instance: Arc<Instance>,
+    /// The surface must not outlive its instance.
+    _instance: Arc<Instance>,
     pub(crate) loader: ash::khr::surface::Instance,
     pub(crate) raw: vk::SurfaceKHR,
 }
@@ -26,7 +27,7 @@ impl Surface {
         let raw = unsafe { ash_window::create_surface(&instance.entry, &instance.raw, display, window, None) }
             .map_err(vk_err("creating the window surface"))?;
         let loader = ash::khr::surface::Instance::new(&instance.entry, &instance.raw);
-        Ok(Surface { instance, loader, raw })
+        Ok(Surface { _instance: instance, loader, raw })
     }
 
     /// Whether queue family `family` of `pd` can present to this surface.

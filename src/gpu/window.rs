@@ -1,0 +1,202 @@
+//! Rendering to a window: instance + surface + device + swapchain + frames in flight around
+//! a [`Renderer`]. Takes raw-window-handle types only (never a windowing library's window);
+//! resize, minimise (0x0: frames are skipped) and out-of-date swapchains are handled here by
+//! rebuilding. Must not know the editor.
+
+use std::sync::Arc;
+
+use ash::vk;
+use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
+
+use super::device::Device;
+use super::error::{vk_err, GpuResult};
+use super::frames::{FramesInFlight, FRAMES_IN_FLIGHT};
+use super::image::transition;
+use super::instance::{Instance, InstanceOptions};
+use super::renderer::{Attachments, Renderer};
+use super::scene::FrameInput;
+use super::surface::Surface;
+use super::swapchain::{choose_format, Acquired, Swapchain};
+
+/// What happened to a frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameStatus {
+    /// Drawn and queued for presentation.
+    Presented,
+    /// The window is minimised (0x0): nothing drawn.
+    Skipped,
+    /// The swapchain was out of date and was rebuilt; nothing drawn this time.
+    Rebuilt,
+}
+
+pub struct WindowRenderer {
+    // Dropped top to bottom after `Drop::drop` waited for the device.
+    frames: FramesInFlight,
+    swapchain: Option<Swapchain>,
+    pub renderer: Renderer,
+    surface: Surface,
+    pub device: Arc<Device>,
+    pub instance: Arc<Instance>,
+    format: vk::SurfaceFormatKHR,
+    size: (u32, u32),
+    rebuild: bool,
+    rebuilds: u64,
+}
+
+impl WindowRenderer {
+    /// # Safety
+    /// The handles must describe a live window that outlives the returned renderer.
+    pub unsafe fn new(
+        validation: super::instance::Validation,
+        display: RawDisplayHandle,
+        window: RawWindowHandle,
+        width: u32,
+        height: u32,
+    ) -> GpuResult<WindowRenderer> {
+        let instance = Instance::new(&InstanceOptions { validation, display: Some(display) })?;
+        // SAFETY: forwarded from the caller.
+        let surface = unsafe { Surface::new(instance.clone(), display, window)? };
+        let device = Device::new(instance.clone(), Some(&surface))?;
+        let format = choose_format(&device, &surface)?;
+        let samples = device.physical().samples;
+        let renderer = Renderer::new(&device, format.format, samples, FRAMES_IN_FLIGHT)?;
+        let frames = FramesInFlight::new(&device, FRAMES_IN_FLIGHT)?;
+        let swapchain = Swapchain::new(&device, &surface, format, samples, width, height, None)?;
+        Ok(WindowRenderer {
+            frames,
+            swapchain,
+            renderer,
+            surface,
+            device,
+            instance,
+            format,
+            size: (width, height),
+            rebuild: false,
+            rebuilds: 0,
+        })
+    }
+
+    /// The window's new inner size in pixels (0x0 when minimised).
+    pub fn resize(&mut self, width: u32, height: u32) {
+        if (width, height) != self.size {
+            self.size = (width, height);
+            self.rebuild = true;
+        }
+    }
+
+    /// How many times the swapchain was rebuilt.
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    /// The current swapchain size (`None` while minimised).
+    pub fn extent(&self) -> Option<(u32, u32)> {
+        self.swapchain.as_ref().map(|s| (s.extent.width, s.extent.height))
+    }
+
+    fn rebuild_swapchain(&mut self) -> GpuResult<()> {
+        self.device.wait_idle()?;
+        let samples = self.renderer.samples();
+        let (w, h) = self.size;
+        let new = Swapchain::new(&self.device, &self.surface, self.format, samples, w, h, self.swapchain.as_ref())?;
+        self.swapchain = new;
+        self.rebuild = false;
+        self.rebuilds += 1;
+        Ok(())
+    }
+
+    /// Draws and presents one frame.
+    pub fn render(&mut self, input: &FrameInput<'_>) -> GpuResult<FrameStatus> {
+        if self.size.0 == 0 || self.size.1 == 0 {
+            return Ok(FrameStatus::Skipped);
+        }
+        if self.rebuild || self.swapchain.is_none() {
+            self.rebuild_swapchain()?;
+            if self.swapchain.is_none() {
+                return Ok(FrameStatus::Skipped);
+            }
+        }
+        let (frame_index, frame) = self.frames.current();
+        let (cmd, done, acquired) = (frame.cmd, frame.done.raw, frame.acquired.raw);
+        self.device.wait_fence(done, "the previous use of this frame")?;
+        let Some(sc) = self.swapchain.as_ref() else { return Ok(FrameStatus::Skipped) };
+        let (index, suboptimal) = match sc.acquire(acquired)? {
+            Acquired::Image { index, suboptimal } => (index, suboptimal),
+            Acquired::Rebuild => {
+                self.rebuild_swapchain()?;
+                return Ok(FrameStatus::Rebuilt);
+            }
+        };
+        let d = &self.device.raw;
+        // SAFETY: the fence was waited for above, so the command buffer is not in use; the
+        // fence is reset only now that a submission will signal it.
+        unsafe {
+            d.reset_fences(&[done]).map_err(vk_err("vkResetFences (frame)"))?;
+            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty()).map_err(vk_err("vkResetCommandBuffer (frame)"))?;
+            let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            d.begin_command_buffer(cmd, &begin).map_err(vk_err("vkBeginCommandBuffer (frame)"))?;
+        }
+        let colour = vk::ImageAspectFlags::COLOR;
+        let none = (vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT, vk::AccessFlags::empty());
+        let out = (vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT, vk::AccessFlags::COLOR_ATTACHMENT_WRITE);
+        let attach = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+        let image = sc.images[index as usize];
+        transition(d, cmd, image, colour, vk::ImageLayout::UNDEFINED, attach, none, out);
+        if let Some(c) = &sc.colour {
+            transition(d, cmd, c.raw, colour, vk::ImageLayout::UNDEFINED, attach, none, out);
+        }
+        let depth_stages = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+        let depth_access = vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
+        transition(
+            d,
+            cmd,
+            sc.depth.raw,
+            vk::ImageAspectFlags::DEPTH,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            (depth_stages, depth_access),
+            (depth_stages, depth_access),
+        );
+        let targets = match &sc.colour {
+            Some(c) => Attachments { colour: c.view, resolve: Some(sc.view(index)), depth: sc.depth.view, extent: sc.extent },
+            None => Attachments { colour: sc.view(index), resolve: None, depth: sc.depth.view, extent: sc.extent },
+        };
+        let recorded = self.renderer.record(cmd, frame_index, input, &targets);
+        let sc = self.swapchain.as_ref().ok_or_else(|| super::GpuError::Invalid("swapchain vanished".into()))?;
+        transition(
+            d,
+            cmd,
+            image,
+            colour,
+            attach,
+            vk::ImageLayout::PRESENT_SRC_KHR,
+            out,
+            (vk::PipelineStageFlags::BOTTOM_OF_PIPE, vk::AccessFlags::empty()),
+        );
+        // SAFETY: ends the recording begun above.
+        unsafe { d.end_command_buffer(cmd) }.map_err(vk_err("vkEndCommandBuffer (frame)"))?;
+        recorded?;
+        let waits = [acquired];
+        let stages = [vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT];
+        let signals = [sc.render_finished[index as usize].raw];
+        let cmds = [cmd];
+        let submit = vk::SubmitInfo::default()
+            .wait_semaphores(&waits)
+            .wait_dst_stage_mask(&stages)
+            .command_buffers(&cmds)
+            .signal_semaphores(&signals);
+        self.device.submit(&[submit], done, "window frame")?;
+        let stale = sc.present(index)?;
+        self.frames.advance();
+        if stale || suboptimal {
+            self.rebuild = true;
+        }
+        Ok(FrameStatus::Presented)
+    }
+}
+
+impl Drop for WindowRenderer {
+    fn drop(&mut self) {
+        let _ = self.device.wait_idle();
+    }
+}

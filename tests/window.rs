@@ -1,0 +1,170 @@
+//! Swapchain smoke test in a real X11 window: under `Xvfb` (started here when `DISPLAY` is
+//! unset and `Xvfb` is installed; skipped with a notice otherwise). Presents frames, resizes,
+//! minimises (0x0 is skipped) and checks there were no validation messages.
+
+use std::process::{Child, Command};
+use std::time::{Duration, Instant};
+
+use airpuppet::core::camera::OrbitCamera;
+use airpuppet::gpu::instance::Validation;
+use airpuppet::gpu::scene::FrameInput;
+use airpuppet::gpu::window::{FrameStatus, WindowRenderer};
+use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::WindowEvent;
+use winit::event_loop::{ActiveEventLoop, EventLoop};
+use winit::platform::x11::EventLoopBuilderExtX11;
+use winit::window::{Window, WindowId};
+
+struct Xvfb(Child);
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn start_xvfb() -> Option<Xvfb> {
+    let n = 90 + std::process::id() % 100;
+    let child = Command::new("Xvfb").arg(format!(":{n}")).args(["-screen", "0", "1024x768x24", "-nolisten", "tcp"]).spawn().ok()?;
+    let guard = Xvfb(child);
+    let socket = format!("/tmp/.X11-unix/X{n}");
+    let start = Instant::now();
+    while !std::path::Path::new(&socket).exists() {
+        if start.elapsed() > Duration::from_secs(10) {
+            return None;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // SAFETY (edition 2021: safe fn): the only thread of this test binary that reads the
+    // environment is this one, before the event loop starts.
+    std::env::set_var("DISPLAY", format!(":{n}"));
+    std::env::remove_var("WAYLAND_DISPLAY");
+    Some(guard)
+}
+
+#[derive(Default)]
+struct App {
+    // The renderer is dropped before the window it draws into.
+    renderer: Option<WindowRenderer>,
+    window: Option<Window>,
+    presented: u32,
+    skipped: u32,
+    resized: bool,
+    minimised_checked: bool,
+    error: Option<String>,
+    started: Option<Instant>,
+}
+
+impl App {
+    fn fail(&mut self, event_loop: &ActiveEventLoop, msg: String) {
+        self.error = Some(msg);
+        event_loop.exit();
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.window.is_some() {
+            return;
+        }
+        let attrs = Window::default_attributes().with_title("airpuppet swapchain test").with_inner_size(PhysicalSize::new(320, 240));
+        let window = match event_loop.create_window(attrs) {
+            Ok(w) => w,
+            Err(e) => return self.fail(event_loop, format!("create_window: {e}")),
+        };
+        let (display, handle) = match (window.display_handle(), window.window_handle()) {
+            (Ok(d), Ok(w)) => (d.as_raw(), w.as_raw()),
+            _ => return self.fail(event_loop, "no raw window handle".into()),
+        };
+        let size = window.inner_size();
+        // SAFETY: the window outlives the renderer (dropped first, see `App`).
+        match unsafe { WindowRenderer::new(Validation::Required, display, handle, size.width, size.height) } {
+            Ok(r) => self.renderer = Some(r),
+            Err(e) => return self.fail(event_loop, format!("WindowRenderer::new: {e}")),
+        }
+        self.window = Some(window);
+        self.started = Some(Instant::now());
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        match event {
+            WindowEvent::Resized(size) => {
+                if let Some(r) = &mut self.renderer {
+                    r.resize(size.width, size.height);
+                    if size.width == 480 {
+                        self.resized = true;
+                    }
+                }
+            }
+            WindowEvent::CloseRequested => event_loop.exit(),
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        let Some(r) = &mut self.renderer else { return };
+        if self.started.is_some_and(|s| s.elapsed() > Duration::from_secs(60)) {
+            return self.fail(event_loop, "timed out".into());
+        }
+        let input = FrameInput { grid: true, ..FrameInput::empty(OrbitCamera::default()) };
+        if self.presented == 5 && !self.minimised_checked {
+            // Minimised: a 0x0 window draws nothing and is no error.
+            r.resize(0, 0);
+            match r.render(&input) {
+                Ok(FrameStatus::Skipped) => self.skipped += 1,
+                other => return self.fail(event_loop, format!("0x0 frame: {other:?}")),
+            }
+            self.minimised_checked = true;
+            if let Some(w) = &self.window {
+                let s = w.inner_size();
+                r.resize(s.width, s.height);
+                let _ = w.request_inner_size(PhysicalSize::new(480, 320));
+            }
+        }
+        match r.render(&input) {
+            Ok(FrameStatus::Presented) => self.presented += 1,
+            Ok(_) => {}
+            Err(e) => return self.fail(event_loop, format!("render: {e}")),
+        }
+        if self.resized && self.presented >= 12 {
+            event_loop.exit();
+        }
+        if let Some(w) = &self.window {
+            w.request_redraw();
+        }
+    }
+}
+
+#[test]
+fn swapchain_presents_resizes_and_skips_when_minimised() {
+    let _xvfb = if std::env::var_os("DISPLAY").is_some() {
+        None
+    } else {
+        match start_xvfb() {
+            Some(x) => Some(x),
+            None => {
+                println!("notice: no DISPLAY and no Xvfb (apt-get install xvfb): swapchain test skipped");
+                return;
+            }
+        }
+    };
+    let event_loop = match EventLoop::builder().with_any_thread(true).build() {
+        Ok(l) => l,
+        Err(e) => panic!("no X11 event loop: {e}"),
+    };
+    let mut app = App::default();
+    event_loop.run_app(&mut app).expect("event loop");
+    if let Some(e) = &app.error {
+        panic!("{e}");
+    }
+    let r = app.renderer.as_ref().expect("renderer created");
+    let log = r.instance.validation_log();
+    assert_eq!(log.count(), 0, "validation messages: {:#?}", log.messages());
+    assert!(app.presented >= 12 && app.skipped == 1 && app.resized);
+    assert!(r.rebuilds() >= 1, "the resize rebuilt the swapchain");
+    assert_eq!(r.extent(), Some((480, 320)));
+    drop(app);
+}
