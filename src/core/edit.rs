@@ -1,1 +1,337 @@
-//! placeholder
+//! Track edits of a recording session: overwrite a segment with new keys (DESIGN §3.3) and
+//! smooth its splices (§3.4: `retime`, `retime-local`, `blend`). Pure; every edit returns a
+//! new validated track and leaves its input untouched.
+
+use glam::DQuat;
+
+use super::pchip;
+use super::{Key, Track, TrackError};
+
+/// Default stretch factor of the splice gaps for `retime` / `retime-local`.
+pub const DEFAULT_FACTOR: f64 = 10.0;
+/// Default window (seconds) for `retime-local` and `blend`.
+pub const DEFAULT_WINDOW: f64 = 0.5;
+
+/// A time range `[start, end]` on the timeline; `end: None` is open (an extension).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segment {
+    pub start: f64,
+    pub end: Option<f64>,
+}
+
+impl Segment {
+    /// `end < 0` (the `-1` of the command line) means open.
+    pub fn new(start: f64, end: f64) -> Result<Segment, EditError> {
+        let end = if end < 0.0 { None } else { Some(end) };
+        let seg = Segment { start, end };
+        seg.check()?;
+        Ok(seg)
+    }
+
+    fn check(&self) -> Result<(), EditError> {
+        if !self.start.is_finite() || self.end.is_some_and(|e| !e.is_finite()) {
+            return Err(EditError::Invalid(
+                "segment bounds must be finite numbers".into(),
+            ));
+        }
+        if let Some(e) = self.end {
+            if e < self.start {
+                return Err(EditError::Invalid(format!(
+                    "segment end {e} is before its start {}",
+                    self.start
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn contains(&self, t: f64) -> bool {
+        t >= self.start && self.end.is_none_or(|e| t <= e)
+    }
+}
+
+/// Where the new keys of an overwrite sit in the resulting track (inclusive indices).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Splice {
+    pub first: usize,
+    pub last: usize,
+}
+
+/// How to smooth the splices of an overwrite.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Smoothing {
+    /// Stretch the splice gaps by `factor`, scale every other gap to keep the duration.
+    Retime { factor: f64 },
+    /// Stretch the splice gaps by `factor`, taking the time only from gaps within `window`.
+    RetimeLocal { factor: f64, window: f64 },
+    /// Offset the new keys so the curve meets the old motion, fading out over `window`.
+    Blend { window: f64 },
+}
+
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum EditError {
+    #[error("{0}")]
+    Invalid(String),
+    #[error("the result is not a valid track: {0}")]
+    Track(#[from] TrackError),
+}
+
+/// Replaces `[seg.start, seg.end]` of `old` with `new` (times from 0 at the segment start).
+///
+/// Result: old keys with `t < s`, then new keys shifted by `s` (for a closed segment only
+/// those with `t <= e`), then old keys with `t > e`. An open segment drops every old key at
+/// or after `s`.
+pub fn overwrite(old: &Track, seg: Segment, new: &Track) -> Result<(Track, Splice), EditError> {
+    seg.check()?;
+    if new.start_time() < 0.0 {
+        return Err(EditError::Invalid(
+            "new keys must start at time 0 or later".into(),
+        ));
+    }
+    let s = seg.start;
+    let old_keys = old.keys();
+    let before = old_keys.partition_point(|k| k.t < s);
+    let mut keys = Vec::with_capacity(old_keys.len() + new.len());
+    keys.extend_from_slice(&old_keys[..before]);
+    let first = keys.len();
+    keys.extend(
+        new.keys()
+            .iter()
+            .map(|k| Key { t: k.t + s, ..*k })
+            .filter(|k| seg.end.is_none_or(|e| k.t <= e)),
+    );
+    if keys.len() == first {
+        return Err(EditError::Invalid(
+            "no new key falls inside the segment".into(),
+        ));
+    }
+    let last = keys.len() - 1;
+    if let Some(e) = seg.end {
+        let after = old_keys.partition_point(|k| k.t <= e);
+        keys.extend_from_slice(&old_keys[after..]);
+    }
+    Ok((Track::new(keys)?, Splice { first, last }))
+}
+
+/// The splice of a track without an edit history: the first key at or after `seg.start`
+/// and the last key at or before `seg.end` (or the last key for an open segment).
+pub fn splice_from_segment(track: &Track, seg: Segment) -> Result<Splice, EditError> {
+    seg.check()?;
+    let keys = track.keys();
+    let first = keys.partition_point(|k| k.t < seg.start);
+    let end = match seg.end {
+        Some(e) => keys.partition_point(|k| k.t <= e),
+        None => keys.len(),
+    };
+    if first >= end {
+        return Err(EditError::Invalid(format!(
+            "no key lies inside the segment [{}, {}]",
+            seg.start,
+            seg.end.map_or("open".to_string(), |e| e.to_string())
+        )));
+    }
+    Ok(Splice {
+        first,
+        last: end - 1,
+    })
+}
+
+/// The gaps a splice stretches: `g_a` (before the first new key) and `g_(b+1)` (after the
+/// last), by the index of the key that ends each gap, for those that exist.
+fn splice_gaps(track: &Track, splice: Splice) -> Result<Vec<usize>, EditError> {
+    if splice.first > splice.last || splice.last >= track.len() {
+        return Err(EditError::Invalid(format!(
+            "splice keys {}..={} do not fit a track of {} keys",
+            splice.first,
+            splice.last,
+            track.len()
+        )));
+    }
+    let mut gaps = Vec::new();
+    if splice.first > 0 {
+        gaps.push(splice.first);
+    }
+    if splice.last + 1 < track.len() {
+        gaps.push(splice.last + 1);
+    }
+    if gaps.is_empty() {
+        return Err(EditError::Invalid(
+            "the new keys cover the whole track: there is no splice to smooth".into(),
+        ));
+    }
+    Ok(gaps)
+}
+
+fn check_factor(factor: f64) -> Result<(), EditError> {
+    if !(factor.is_finite() && factor > 0.0) {
+        return Err(EditError::Invalid(format!(
+            "factor must be a positive number, not {factor}"
+        )));
+    }
+    Ok(())
+}
+
+/// Smooths the splices of `track` (the result of an overwrite). `old` is the track before the
+/// overwrite; only `blend` uses it (the motion the new keys must meet).
+pub fn smooth(
+    track: &Track,
+    splice: Splice,
+    how: Smoothing,
+    old: &Track,
+) -> Result<Track, EditError> {
+    match how {
+        Smoothing::Retime { factor } => retime(track, splice, factor),
+        Smoothing::RetimeLocal { factor, window } => retime_local(track, splice, factor, window),
+        Smoothing::Blend { window } => blend(track, splice, old, window),
+    }
+}
+
+/// `retime`: multiply the splice gaps by `factor` and scale every other gap by one common
+/// factor so that the track's duration is unchanged.
+pub fn retime(track: &Track, splice: Splice, factor: f64) -> Result<Track, EditError> {
+    check_factor(factor)?;
+    let gaps = splice_gaps(track, splice)?;
+    let keys = track.keys();
+    let total = track.end_time() - track.start_time();
+    let splice_sum: f64 = gaps.iter().map(|&i| keys[i].t - keys[i - 1].t).sum();
+    let other = total - splice_sum;
+    let scale = (total - factor * splice_sum) / other;
+    if !(other > 0.0 && scale > 0.0 && scale.is_finite()) {
+        return Err(EditError::Invalid(format!(
+            "cannot retime: stretching the splice gaps ({splice_sum:.4} s) by {factor} leaves no time \
+             for the rest of the track ({total:.4} s); use a smaller factor or retime-local"
+        )));
+    }
+    let mut out = Vec::with_capacity(keys.len());
+    out.push(keys[0]);
+    let mut t = keys[0].t;
+    for i in 1..keys.len() {
+        let g = keys[i].t - keys[i - 1].t;
+        t += if gaps.contains(&i) {
+            g * factor
+        } else {
+            g * scale
+        };
+        out.push(Key { t, ..keys[i] });
+    }
+    // The end stays exactly where it was.
+    let n = out.len();
+    out[n - 1].t = keys[n - 1].t;
+    Ok(Track::new(out)?)
+}
+
+/// `retime-local`: the same stretch, but each splice takes its time only from the other gaps
+/// within `window` seconds on either side of it; keys outside those windows keep their times.
+pub fn retime_local(
+    track: &Track,
+    splice: Splice,
+    factor: f64,
+    window: f64,
+) -> Result<Track, EditError> {
+    check_factor(factor)?;
+    if !(window.is_finite() && window > 0.0) {
+        return Err(EditError::Invalid(format!(
+            "window must be a positive number of seconds, not {window}"
+        )));
+    }
+    let gaps = splice_gaps(track, splice)?;
+    let mut keys = track.keys().to_vec();
+    for g in gaps {
+        let (t0, t1) = (keys[g - 1].t, keys[g].t);
+        let lo = keys.partition_point(|k| k.t < t0 - window);
+        let hi = keys.partition_point(|k| k.t <= t1 + window) - 1;
+        let splice_gap = t1 - t0;
+        let others = (keys[hi].t - keys[lo].t) - splice_gap;
+        let scale = 1.0 - (factor - 1.0) * splice_gap / others;
+        if !(others > 0.0 && scale > 0.0 && scale.is_finite()) {
+            return Err(EditError::Invalid(format!(
+                "cannot retime locally: the {window} s windows around the splice at {t0:.4} s hold \
+                 {others:.4} s of other gaps, too little to stretch a {splice_gap:.4} s gap by {factor}; \
+                 widen the window or lower the factor"
+            )));
+        }
+        let mut t = keys[lo].t;
+        let original: Vec<f64> = keys[lo..=hi].iter().map(|k| k.t).collect();
+        for i in lo + 1..hi {
+            let gap = original[i - lo] - original[i - lo - 1];
+            t += if i == g { gap * factor } else { gap * scale };
+            keys[i].t = t;
+        }
+        // keys[hi] keeps its time: the window's total is unchanged.
+    }
+    Ok(Track::new(keys)?)
+}
+
+/// `blend`: no retiming. The new keys get an offset that makes the curve meet the old motion
+/// in value and slope at both seams and fades smoothly to zero inside the new segment over
+/// `window` seconds (a cubic Hermite fade). Rotations get the matching rotation offset, faded
+/// the same way. Keys outside the new segment are untouched.
+pub fn blend(track: &Track, splice: Splice, old: &Track, window: f64) -> Result<Track, EditError> {
+    if !(window.is_finite() && window > 0.0) {
+        return Err(EditError::Invalid(format!(
+            "window must be a positive number of seconds, not {window}"
+        )));
+    }
+    splice_gaps(track, splice)?;
+    let keys = track.keys();
+    let (a, b) = (splice.first, splice.last);
+    let (ta, tb) = (keys[a].t, keys[b].t);
+    // The new segment's own curve, for its slopes at the seams.
+    let new_seg = Track::new(keys[a..=b].to_vec())?;
+    // A fade may not reach the other seam, or the other seam would move.
+    let w = if b > a { window.min(tb - ta) } else { window };
+    // Seams that exist: the old motion is there on the other side.
+    let start_seam = a > 0 && old.start_time() <= ta;
+    let end_seam = b + 1 < keys.len() && old.end_time() >= tb;
+    let seam = |t: f64, i_new: usize| {
+        let (p_old, q_old) = old.sample(t);
+        let value = p_old - keys[i_new].pos;
+        let slope = old_slope(old, t) - new_seg.slope(i_new - a);
+        let rot = q_old * keys[i_new].rot.inverse();
+        (value, slope, rot)
+    };
+    let start = start_seam.then(|| seam(ta, a));
+    let end = end_seam.then(|| seam(tb, b));
+    let mut out = keys.to_vec();
+    for k in &mut out[a..=b] {
+        let mut dp = glam::DVec3::ZERO;
+        let mut dq = DQuat::IDENTITY;
+        if let Some((value, slope, rot)) = start {
+            let u = (k.t - ta) / w;
+            if u < 1.0 {
+                let [h00, h10, _, _] = pchip::hermite_weights(u);
+                dp += value * h00 + slope * (w * h10);
+                dq = DQuat::IDENTITY.slerp(rot, h00) * dq;
+            }
+        }
+        if let Some((value, slope, rot)) = end {
+            let u = (tb - k.t) / w;
+            if u < 1.0 {
+                let [h00, h10, _, _] = pchip::hermite_weights(u);
+                dp += value * h00 - slope * (w * h10);
+                dq = DQuat::IDENTITY.slerp(rot, h00) * dq;
+            }
+        }
+        k.pos += dp;
+        k.rot = (dq * k.rot).normalize();
+    }
+    Ok(Track::new(out)?)
+}
+
+/// The slope of the old track's position curve at `t` (zero outside its keys, where it holds).
+fn old_slope(old: &Track, t: f64) -> glam::DVec3 {
+    let keys = old.keys();
+    if old.len() < 2 || t < old.start_time() || t > old.end_time() {
+        return glam::DVec3::ZERO;
+    }
+    let i = old.interval(t).min(old.len() - 2);
+    let (k0, k1) = (&keys[i], &keys[i + 1]);
+    let h = k1.t - k0.t;
+    let s = ((t - k0.t) / h).clamp(0.0, 1.0);
+    let (d0, d1) = (old.slope(i), old.slope(i + 1));
+    glam::DVec3::new(
+        pchip::hermite_derivative(s, h, k0.pos.x, k1.pos.x, d0.x, d1.x),
+        pchip::hermite_derivative(s, h, k0.pos.y, k1.pos.y, d0.y, d1.y),
+        pchip::hermite_derivative(s, h, k0.pos.z, k1.pos.z, d0.z, d1.z),
+    )
+}

@@ -2,6 +2,7 @@
 //! Must not touch: files, clocks, threads, GPU, windows, XR or HID types (glam + std only).
 #![forbid(unsafe_code)]
 
+pub mod demo;
 pub mod edit;
 pub mod effector;
 pub mod euler;

@@ -5,6 +5,7 @@
 ///
 /// `x` must be strictly increasing and as long as `y`. One knot: slope 0. Two knots:
 /// the secant at both ends (linear interpolation), as scipy does.
+#[allow(clippy::needless_range_loop)] // x, y and out are indexed together
 pub fn slopes(x: &[f64], y: &[f64], out: &mut Vec<f64>) {
     let n = x.len();
     debug_assert_eq!(n, y.len());

@@ -16,12 +16,20 @@ pub struct Take {
     tracks: BTreeMap<Effector, Arc<Track>>,
 }
 
-/// Where every effector is at one instant: `None` for an effector without a track.
+/// Where every effector is at one instant, in scene space (f32, as IK and the GPU
+/// take it): `None` for an effector without a track. Indexed by [`Effector::index`].
 pub type EffectorTargets = [Option<(Vec3, Quat)>; 6];
+
+fn to_target((p, q): (glam::DVec3, glam::DQuat)) -> (Vec3, Quat) {
+    (p.as_vec3(), q.as_quat())
+}
 
 impl Take {
     pub fn new(name: impl Into<String>) -> Take {
-        Take { name: name.into(), tracks: BTreeMap::new() }
+        Take {
+            name: name.into(),
+            tracks: BTreeMap::new(),
+        }
     }
 
     pub fn track(&self, e: Effector) -> Option<&Track> {
@@ -60,14 +68,17 @@ impl Take {
 
     /// The time of the last key of any track (0 for an empty take).
     pub fn duration(&self) -> f64 {
-        self.tracks.values().map(|t| t.end_time()).fold(0.0, f64::max)
+        self.tracks
+            .values()
+            .map(|t| t.end_time())
+            .fold(0.0, f64::max)
     }
 
     /// Evaluates every track at `t` (O(log n) each).
     pub fn sample(&self, t: f64) -> EffectorTargets {
         let mut out = [None; 6];
         for (e, track) in &self.tracks {
-            out[e.index()] = Some(track.sample(t));
+            out[e.index()] = Some(to_target(track.sample(t)));
         }
         out
     }
@@ -88,7 +99,7 @@ impl TakeCursor {
     pub fn sample(&mut self, take: &Take, t: f64) -> EffectorTargets {
         let mut out = [None; 6];
         for (e, track) in &take.tracks {
-            out[e.index()] = Some(self.cursors[e.index()].sample(track, t));
+            out[e.index()] = Some(to_target(self.cursors[e.index()].sample(track, t)));
         }
         out
     }

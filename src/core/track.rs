@@ -1,24 +1,25 @@
 //! One effector's keys `(t, position, rotation)`: validation at construction, then
 //! infallible evaluation (PCHIP positions, shortest-arc slerp rotations). No I/O.
 
-use glam::{Quat, Vec3};
+use glam::{DQuat, DVec3};
 
 use super::pchip;
 
 /// Largest accepted deviation of a key rotation's length from 1 (it is renormalised).
-pub const UNIT_QUAT_TOLERANCE: f32 = 1e-3;
+pub const UNIT_QUAT_TOLERANCE: f64 = 1e-3;
 
 /// A key: time in seconds since the take's start, position in scene space (metres),
-/// rotation as a unit quaternion (scene from effector).
+/// rotation as a unit quaternion (scene from effector). Stored in f64 so that file
+/// round trips and long edit chains lose nothing; the renderer and IK take f32.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Key {
     pub t: f64,
-    pub pos: Vec3,
-    pub rot: Quat,
+    pub pos: DVec3,
+    pub rot: DQuat,
 }
 
 impl Key {
-    pub fn new(t: f64, pos: Vec3, rot: Quat) -> Key {
+    pub fn new(t: f64, pos: DVec3, rot: DQuat) -> Key {
         Key { t, pos, rot }
     }
 }
@@ -33,7 +34,7 @@ pub enum TrackError {
     #[error("key {index}: time {t} is not after the previous key's time {prev}")]
     NotIncreasing { index: usize, t: f64, prev: f64 },
     #[error("key {index}: rotation is not a unit quaternion (length {length})")]
-    NotUnit { index: usize, length: f32 },
+    NotUnit { index: usize, length: f64 },
 }
 
 impl TrackError {
@@ -54,7 +55,7 @@ impl TrackError {
 pub struct Track {
     keys: Vec<Key>,
     /// d position / dt at every key (metres per second), per axis.
-    slopes: Vec<Vec3>,
+    slopes: Vec<DVec3>,
 }
 
 impl Track {
@@ -70,18 +71,28 @@ impl Track {
                 return Err(TrackError::NonFinite { index, field: "t" });
             }
             if !k.pos.is_finite() {
-                return Err(TrackError::NonFinite { index, field: "position" });
+                return Err(TrackError::NonFinite {
+                    index,
+                    field: "position",
+                });
             }
             if !k.rot.is_finite() {
-                return Err(TrackError::NonFinite { index, field: "rotation" });
+                return Err(TrackError::NonFinite {
+                    index,
+                    field: "rotation",
+                });
             }
             let length = k.rot.length();
             if (length - 1.0).abs() > UNIT_QUAT_TOLERANCE {
                 return Err(TrackError::NotUnit { index, length });
             }
-            k.rot = k.rot / length;
+            k.rot /= length;
             if k.t <= prev {
-                return Err(TrackError::NotIncreasing { index, t: k.t, prev });
+                return Err(TrackError::NotIncreasing {
+                    index,
+                    t: k.t,
+                    prev,
+                });
             }
             prev = k.t;
         }
@@ -90,7 +101,7 @@ impl Track {
     }
 
     /// A one-key track holding `pos`, `rot` at time `t`.
-    pub fn constant(t: f64, pos: Vec3, rot: Quat) -> Result<Track, TrackError> {
+    pub fn constant(t: f64, pos: DVec3, rot: DQuat) -> Result<Track, TrackError> {
         Track::new(vec![Key::new(t, pos, rot)])
     }
 
@@ -129,7 +140,7 @@ impl Track {
     }
 
     /// PCHIP slope of the position at key `i` (metres per second).
-    pub fn slope(&self, i: usize) -> Vec3 {
+    pub fn slope(&self, i: usize) -> DVec3 {
         self.slopes[i]
     }
 
@@ -139,12 +150,12 @@ impl Track {
     }
 
     /// Position and rotation at time `t` (held outside the key range). O(log n).
-    pub fn sample(&self, t: f64) -> (Vec3, Quat) {
+    pub fn sample(&self, t: f64) -> (DVec3, DQuat) {
         self.sample_in(self.interval(t), t)
     }
 
     /// Position only.
-    pub fn position(&self, t: f64) -> Vec3 {
+    pub fn position(&self, t: f64) -> DVec3 {
         self.sample(t).0
     }
 
@@ -154,7 +165,7 @@ impl Track {
     }
 
     /// Evaluates within interval `i` (`keys[i].t <= t < keys[i+1].t`, or the ends).
-    fn sample_in(&self, i: usize, t: f64) -> (Vec3, Quat) {
+    fn sample_in(&self, i: usize, t: f64) -> (DVec3, DQuat) {
         let n = self.keys.len();
         let k0 = &self.keys[i];
         if t <= k0.t || i + 1 >= n {
@@ -164,23 +175,23 @@ impl Track {
         let h = k1.t - k0.t;
         let s = ((t - k0.t) / h).clamp(0.0, 1.0);
         let [w00, w10, w01, w11] = pchip::hermite_weights(s);
-        let (d0, d1) = (self.slopes[i].as_dvec3(), self.slopes[i + 1].as_dvec3());
-        let p = k0.pos.as_dvec3() * w00 + d0 * (w10 * h) + k1.pos.as_dvec3() * w01 + d1 * (w11 * h);
-        (p.as_vec3(), k0.rot.slerp(k1.rot, s as f32))
+        let (d0, d1) = (self.slopes[i], self.slopes[i + 1]);
+        let p = k0.pos * w00 + d0 * (w10 * h) + k1.pos * w01 + d1 * (w11 * h);
+        (p, k0.rot.slerp(k1.rot, s))
     }
 }
 
-fn compute_slopes(keys: &[Key]) -> Vec<Vec3> {
+fn compute_slopes(keys: &[Key]) -> Vec<DVec3> {
     let x: Vec<f64> = keys.iter().map(|k| k.t).collect();
-    let mut axis = vec![Vec::new(), Vec::new(), Vec::new()];
+    let mut axis = [Vec::new(), Vec::new(), Vec::new()];
     let mut y = Vec::with_capacity(keys.len());
     for (a, out) in axis.iter_mut().enumerate() {
         y.clear();
-        y.extend(keys.iter().map(|k| k.pos[a] as f64));
+        y.extend(keys.iter().map(|k| k.pos[a]));
         pchip::slopes(&x, &y, out);
     }
     (0..keys.len())
-        .map(|i| Vec3::new(axis[0][i] as f32, axis[1][i] as f32, axis[2][i] as f32))
+        .map(|i| DVec3::new(axis[0][i], axis[1][i], axis[2][i]))
         .collect()
 }
 
@@ -196,7 +207,7 @@ impl TrackCursor {
     const LINEAR_STEPS: usize = 4;
 
     /// Same result as [`Track::sample`].
-    pub fn sample(&mut self, track: &Track, t: f64) -> (Vec3, Quat) {
+    pub fn sample(&mut self, track: &Track, t: f64) -> (DVec3, DQuat) {
         self.seek(track, t);
         track.sample_in(self.index, t)
     }
@@ -227,8 +238,8 @@ impl TrackCursor {
 mod tests {
     use super::*;
 
-    fn k(t: f64, x: f32) -> Key {
-        Key::new(t, Vec3::new(x, 0.0, 0.0), Quat::IDENTITY)
+    fn k(t: f64, x: f64) -> Key {
+        Key::new(t, DVec3::new(x, 0.0, 0.0), DQuat::IDENTITY)
     }
 
     #[test]
@@ -237,11 +248,26 @@ mod tests {
         let e = Track::new(vec![k(0.0, 0.0), k(0.0, 1.0)]).unwrap_err();
         assert!(matches!(e, TrackError::NotIncreasing { index: 1, .. }));
         let e = Track::new(vec![k(0.0, 0.0), k(f64::NAN, 1.0)]).unwrap_err();
-        assert_eq!(e, TrackError::NonFinite { index: 1, field: "t" });
-        let e = Track::new(vec![k(0.0, f32::INFINITY)]).unwrap_err();
-        assert_eq!(e, TrackError::NonFinite { index: 0, field: "position" });
-        let bad = Key::new(0.0, Vec3::ZERO, Quat::from_xyzw(0.0, 0.0, 0.0, 2.0));
-        assert!(matches!(Track::new(vec![bad]), Err(TrackError::NotUnit { index: 0, .. })));
+        assert_eq!(
+            e,
+            TrackError::NonFinite {
+                index: 1,
+                field: "t"
+            }
+        );
+        let e = Track::new(vec![k(0.0, f64::INFINITY)]).unwrap_err();
+        assert_eq!(
+            e,
+            TrackError::NonFinite {
+                index: 0,
+                field: "position"
+            }
+        );
+        let bad = Key::new(0.0, DVec3::ZERO, DQuat::from_xyzw(0.0, 0.0, 0.0, 2.0));
+        assert!(matches!(
+            Track::new(vec![bad]),
+            Err(TrackError::NotUnit { index: 0, .. })
+        ));
     }
 
     #[test]
@@ -257,17 +283,23 @@ mod tests {
 
     #[test]
     fn rotations_take_the_shorter_arc() {
-        let a = Quat::from_rotation_y(0.1);
+        let a = DQuat::from_rotation_y(0.1);
         // The same orientation as rotation_y(-0.1), with the opposite sign.
-        let b = -Quat::from_rotation_y(-0.1);
-        let t = Track::new(vec![Key::new(0.0, Vec3::ZERO, a), Key::new(1.0, Vec3::ZERO, b)]).unwrap();
+        let b = -DQuat::from_rotation_y(-0.1);
+        let t = Track::new(vec![
+            Key::new(0.0, DVec3::ZERO, a),
+            Key::new(1.0, DVec3::ZERO, b),
+        ])
+        .unwrap();
         let (_, mid) = t.sample(0.5);
-        assert!(mid.angle_between(Quat::IDENTITY) < 1e-4, "{mid:?}");
+        assert!(mid.angle_between(DQuat::IDENTITY) < 1e-9, "{mid:?}");
     }
 
     #[test]
     fn cursor_agrees_with_random_access_forwards_and_backwards() {
-        let keys: Vec<Key> = (0..50).map(|i| k(i as f64 * 0.1, ((i * 7) % 5) as f32)).collect();
+        let keys: Vec<Key> = (0..50)
+            .map(|i| k(i as f64 * 0.1, ((i * 7) % 5) as f64))
+            .collect();
         let t = Track::new(keys).unwrap();
         let mut c = t.cursor();
         for step in 0..300 {

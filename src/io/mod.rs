@@ -1,2 +1,6 @@
 //! Files: take files, plain-text logs, captures, glTF/BVH import and export -> core types.
 //! Must not touch: GPU, windows, input devices.
+
+pub mod atomic;
+pub mod log;
+pub mod take_file;

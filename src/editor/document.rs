@@ -1,0 +1,250 @@
+//! The open document: the take, the selected effector, the segment markers, the last splice
+//! and the undo history. Every edit goes through [`Document::edit`], so every edit is undoable.
+
+use std::sync::Arc;
+
+use crate::core::edit::{self, EditError, Segment, Smoothing, Splice};
+use crate::core::history::History;
+use crate::core::transform::{self, Plan, TransformError};
+use crate::core::{Effector, Take, Track};
+
+/// The splice left by the last overwrite, for smoothing it afterwards.
+#[derive(Clone, Debug)]
+pub struct LastSplice {
+    pub effector: Effector,
+    pub splice: Splice,
+    /// The track before the overwrite (the motion `blend` meets).
+    pub before: Arc<Track>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum DocError {
+    #[error("no track for {0}")]
+    NoTrack(Effector),
+    #[error("nothing to undo")]
+    NothingToUndo,
+    #[error("nothing to redo")]
+    NothingToRedo,
+    #[error("no overwrite to smooth yet")]
+    NoSplice,
+    #[error("the clipboard is empty (copy a track first)")]
+    EmptyClipboard,
+    #[error(transparent)]
+    Edit(#[from] EditError),
+    #[error(transparent)]
+    Transform(#[from] TransformError),
+}
+
+#[derive(Clone, Debug, Default)]
+struct State {
+    take: Take,
+    last_splice: Option<LastSplice>,
+}
+
+/// The document. Saving does not clear the history.
+#[derive(Debug, Default)]
+pub struct Document {
+    state: State,
+    history: History<State>,
+    pub selected: Option<Effector>,
+    pub segment_start: Option<f64>,
+    pub segment_end: Option<f64>,
+    clipboard: Option<Arc<Track>>,
+    /// Bumped on every change of the take (for caches such as GPU trajectory buffers).
+    generation: u64,
+    saved_generation: u64,
+}
+
+impl Document {
+    pub fn new(take: Take) -> Document {
+        Document {
+            state: State {
+                take,
+                last_splice: None,
+            },
+            ..Document::default()
+        }
+    }
+
+    pub fn take(&self) -> &Take {
+        &self.state.take
+    }
+
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    pub fn is_dirty(&self) -> bool {
+        self.generation != self.saved_generation
+    }
+
+    /// Marks the current state as saved (the history is kept).
+    pub fn mark_saved(&mut self) {
+        self.saved_generation = self.generation;
+    }
+
+    pub fn can_undo(&self) -> bool {
+        self.history.can_undo()
+    }
+
+    pub fn can_redo(&self) -> bool {
+        self.history.can_redo()
+    }
+
+    /// Label of the edit that undo would revert.
+    pub fn undo_label(&self) -> Option<&str> {
+        self.history.undo_label()
+    }
+
+    pub fn last_splice(&self) -> Option<&LastSplice> {
+        self.state.last_splice.as_ref()
+    }
+
+    /// The segment of the markers (start defaults to 0, no end = open).
+    pub fn segment(&self) -> Segment {
+        Segment {
+            start: self.segment_start.unwrap_or(0.0),
+            end: self.segment_end,
+        }
+    }
+
+    /// Tab: the next effector (the first Tab selects `left_hand`).
+    pub fn select_next(&mut self) -> Effector {
+        let next = self.selected.map_or(Effector::LeftHand, Effector::next);
+        self.selected = Some(next);
+        next
+    }
+
+    /// Runs an undoable edit of the take.
+    pub fn edit<E>(
+        &mut self,
+        label: &str,
+        f: impl FnOnce(&mut Take) -> Result<Option<LastSplice>, E>,
+    ) -> Result<(), E> {
+        let before = self.state.clone();
+        let mut take = self.state.take.clone();
+        let splice = f(&mut take)?;
+        self.history.record(label, before);
+        self.state = State {
+            take,
+            last_splice: splice,
+        };
+        self.generation += 1;
+        Ok(())
+    }
+
+    pub fn undo(&mut self) -> Result<String, DocError> {
+        let current = std::mem::take(&mut self.state);
+        match self.history.undo(current) {
+            Ok((label, s)) => {
+                self.state = s;
+                self.generation += 1;
+                Ok(label)
+            }
+            Err(current) => {
+                self.state = current;
+                Err(DocError::NothingToUndo)
+            }
+        }
+    }
+
+    pub fn redo(&mut self) -> Result<String, DocError> {
+        let current = std::mem::take(&mut self.state);
+        match self.history.redo(current) {
+            Ok((label, s)) => {
+                self.state = s;
+                self.generation += 1;
+                Ok(label)
+            }
+            Err(current) => {
+                self.state = current;
+                Err(DocError::NothingToRedo)
+            }
+        }
+    }
+
+    /// Sets (or replaces) a whole track, e.g. a first recording.
+    pub fn set_track(&mut self, e: Effector, track: Track) {
+        let _ = self.edit::<DocError>(&format!("record {e}"), |take| {
+            take.set_track(e, track);
+            Ok(None)
+        });
+    }
+
+    /// Overwrites `seg` of `e` with `new` and remembers the splice for smoothing.
+    pub fn overwrite(
+        &mut self,
+        e: Effector,
+        seg: Segment,
+        new: &Track,
+    ) -> Result<Splice, DocError> {
+        let before = self
+            .state
+            .take
+            .track_arc(e)
+            .cloned()
+            .ok_or(DocError::NoTrack(e))?;
+        let (track, splice) = edit::overwrite(&before, seg, new)?;
+        self.edit::<DocError>(&format!("overwrite {e}"), |take| {
+            take.set_track(e, track);
+            Ok(Some(LastSplice {
+                effector: e,
+                splice,
+                before,
+            }))
+        })?;
+        Ok(splice)
+    }
+
+    /// Smooths the splices of the last overwrite.
+    pub fn smooth_last(&mut self, how: Smoothing) -> Result<(), DocError> {
+        let last = self.state.last_splice.clone().ok_or(DocError::NoSplice)?;
+        let current = self
+            .state
+            .take
+            .track(last.effector)
+            .ok_or(DocError::NoTrack(last.effector))?;
+        let smoothed = edit::smooth(current, last.splice, how, &last.before)?;
+        self.edit::<DocError>(&format!("smooth {}", last.effector), |take| {
+            take.set_track(last.effector, smoothed);
+            // Smoothing twice would stretch twice: the splice is used up.
+            Ok(None)
+        })
+    }
+
+    /// C: copies the track of `e`.
+    pub fn copy(&mut self, e: Effector) -> Result<(), DocError> {
+        self.clipboard = Some(
+            self.state
+                .take
+                .track_arc(e)
+                .cloned()
+                .ok_or(DocError::NoTrack(e))?,
+        );
+        Ok(())
+    }
+
+    /// V: pastes the copied track onto `e`, mirrored in the sagittal plane.
+    pub fn paste_mirrored(&mut self, e: Effector) -> Result<(), DocError> {
+        let src = self.clipboard.clone().ok_or(DocError::EmptyClipboard)?;
+        self.edit::<DocError>(&format!("paste mirrored onto {e}"), |take| {
+            take.set_track(e, transform::mirror(&src));
+            Ok(None)
+        })
+    }
+
+    /// Applies a transform plan to the given effectors' tracks.
+    pub fn transform(&mut self, effectors: &[Effector], plan: &Plan) -> Result<(), DocError> {
+        let tracks: Vec<&Track> = effectors
+            .iter()
+            .map(|e| self.state.take.track(*e).ok_or(DocError::NoTrack(*e)))
+            .collect::<Result<_, _>>()?;
+        let results = transform::apply_plan(&tracks, plan)?;
+        self.edit::<DocError>("transform", |take| {
+            for (e, t) in effectors.iter().zip(results) {
+                take.set_track(*e, t);
+            }
+            Ok(None)
+        })
+    }
+}
