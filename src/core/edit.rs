@@ -222,42 +222,47 @@ pub fn retime(track: &Track, splice: Splice, factor: f64) -> Result<Track, EditE
 
 /// `retime-local`: the same stretch, but each splice takes its time only from the other gaps
 /// within `window` seconds on either side of it; keys outside those windows keep their times.
-pub fn retime_local(
-    track: &Track,
-    splice: Splice,
-    factor: f64,
-    window: f64,
-) -> Result<Track, EditError> {
+/// Windows are found on the original times; two that overlap share one region.
+pub fn retime_local(track: &Track, splice: Splice, factor: f64, window: f64) -> Result<Track, EditError> {
     check_factor(factor)?;
     if !(window.is_finite() && window > 0.0) {
-        return Err(EditError::Invalid(format!(
-            "window must be a positive number of seconds, not {window}"
-        )));
+        return Err(EditError::Invalid(format!("window must be a positive number of seconds, not {window}")));
     }
     let gaps = splice_gaps(track, splice)?;
-    let mut keys = track.keys().to_vec();
+    let orig = track.keys();
+    // Regions (first key, last key, splice gaps inside), on the original times.
+    let mut regions: Vec<(usize, usize, Vec<usize>)> = Vec::new();
     for g in gaps {
-        let (t0, t1) = (keys[g - 1].t, keys[g].t);
-        let lo = keys.partition_point(|k| k.t < t0 - window);
-        let hi = keys.partition_point(|k| k.t <= t1 + window) - 1;
-        let splice_gap = t1 - t0;
-        let others = (keys[hi].t - keys[lo].t) - splice_gap;
-        let scale = 1.0 - (factor - 1.0) * splice_gap / others;
+        let lo = orig.partition_point(|k| k.t < orig[g - 1].t - window);
+        let hi = orig.partition_point(|k| k.t <= orig[g].t + window) - 1;
+        match regions.last_mut() {
+            Some(r) if lo < r.1 => {
+                r.1 = r.1.max(hi);
+                r.2.push(g);
+            }
+            _ => regions.push((lo, hi, vec![g])),
+        }
+    }
+    let mut keys = orig.to_vec();
+    for (lo, hi, splices) in regions {
+        let gap = |i: usize| orig[i].t - orig[i - 1].t;
+        let stretched: f64 = splices.iter().map(|&g| gap(g)).sum();
+        let others = (orig[hi].t - orig[lo].t) - stretched;
+        let scale = 1.0 - (factor - 1.0) * stretched / others;
         if !(others > 0.0 && scale > 0.0 && scale.is_finite()) {
             return Err(EditError::Invalid(format!(
-                "cannot retime locally: the {window} s windows around the splice at {t0:.4} s hold \
-                 {others:.4} s of other gaps, too little to stretch a {splice_gap:.4} s gap by {factor}; \
-                 widen the window or lower the factor"
+                "cannot retime locally: the {window} s windows around the splice at {:.4} s hold \
+                 {others:.4} s of other gaps, too little to stretch {stretched:.4} s of splice gaps by \
+                 {factor}; widen the window or lower the factor",
+                orig[splices[0]].t
             )));
         }
-        let mut t = keys[lo].t;
-        let original: Vec<f64> = keys[lo..=hi].iter().map(|k| k.t).collect();
+        let mut t = orig[lo].t;
         for i in lo + 1..hi {
-            let gap = original[i - lo] - original[i - lo - 1];
-            t += if i == g { gap * factor } else { gap * scale };
+            t += gap(i) * if splices.contains(&i) { factor } else { scale };
             keys[i].t = t;
         }
-        // keys[hi] keeps its time: the window's total is unchanged.
+        // keys[hi] keeps its time: the region's total is unchanged.
     }
     Ok(Track::new(keys)?)
 }
@@ -296,12 +301,14 @@ pub fn blend(track: &Track, splice: Splice, old: &Track, window: f64) -> Result<
     for k in &mut out[a..=b] {
         let mut dp = glam::DVec3::ZERO;
         let mut dq = DQuat::IDENTITY;
+        let mut touched = false;
         if let Some((value, slope, rot)) = start {
             let u = (k.t - ta) / w;
             if u < 1.0 {
                 let [h00, h10, _, _] = pchip::hermite_weights(u);
                 dp += value * h00 + slope * (w * h10);
                 dq = DQuat::IDENTITY.slerp(rot, h00) * dq;
+                touched = true;
             }
         }
         if let Some((value, slope, rot)) = end {
@@ -310,10 +317,14 @@ pub fn blend(track: &Track, splice: Splice, old: &Track, window: f64) -> Result<
                 let [h00, h10, _, _] = pchip::hermite_weights(u);
                 dp += value * h00 - slope * (w * h10);
                 dq = DQuat::IDENTITY.slerp(rot, h00) * dq;
+                touched = true;
             }
         }
-        k.pos += dp;
-        k.rot = (dq * k.rot).normalize();
+        // Keys beyond both fades stay exactly as recorded.
+        if touched {
+            k.pos += dp;
+            k.rot = (dq * k.rot).normalize();
+        }
     }
     Ok(Track::new(out)?)
 }

@@ -86,7 +86,11 @@ impl Track {
             if (length - 1.0).abs() > UNIT_QUAT_TOLERANCE {
                 return Err(TrackError::NotUnit { index, length });
             }
-            k.rot /= length;
+            // Renormalise only what is not already unit, so that rebuilding a track from
+            // its own keys (every edit does) keeps untouched keys bit-identical.
+            if (length - 1.0).abs() > 4.0 * f64::EPSILON {
+                k.rot /= length;
+            }
             if k.t <= prev {
                 return Err(TrackError::NotIncreasing {
                     index,
