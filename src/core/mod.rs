@@ -3,6 +3,7 @@
 #![forbid(unsafe_code)]
 
 pub mod camera;
+pub mod demo;
 pub mod edit;
 pub mod effector;
 pub mod euler;
