@@ -10,7 +10,7 @@ use airpuppet::gpu::offscreen::{Headless, RgbaImage};
 use airpuppet::gpu::renderer::PATH_HALF_WIDTH;
 use airpuppet::gpu::scene::{path_colour, CharacterPose, FrameInput, Trajectories, BACKGROUND};
 use airpuppet::gpu::take_scene::{ShowOptions, StandIn, TakeScene};
-use glam::{Mat4, Quat, Vec2, Vec3};
+use glam::{DQuat, Mat4, Vec2, Vec3};
 
 const W: u32 = 320;
 const H: u32 = 240;
@@ -30,7 +30,7 @@ fn assert_no_validation(h: &Headless) {
 }
 
 fn track(keys: impl Iterator<Item = (f64, Vec3)>) -> Track {
-    Track::new(keys.map(|(t, p)| Key::new(t, p, Quat::IDENTITY)).collect()).expect("valid keys")
+    Track::new(keys.map(|(t, p)| Key::new(t, p.as_dvec3(), DQuat::IDENTITY)).collect()).expect("valid keys")
 }
 
 /// A left hand sweeping an arc in front of the character over 2 s.
@@ -81,7 +81,7 @@ fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
 fn projected_curve(track: &Track, cam: &OrbitCamera) -> Vec<Vec2> {
     let m = cam.clip_from_world(W, H);
     let (t0, t1) = (track.start_time(), track.end_time());
-    (0..=2000).filter_map(|i| project(m, track.position(t0 + (t1 - t0) * i as f64 / 2000.0), W, H)).collect()
+    (0..=2000).filter_map(|i| project(m, track.position(t0 + (t1 - t0) * i as f64 / 2000.0).as_vec3(), W, H)).collect()
 }
 
 fn distance_to_curve(p: Vec2, curve: &[Vec2]) -> f32 {
@@ -126,11 +126,11 @@ fn trajectory_colour_is_at_the_projected_keys_and_nowhere_else() {
         let _ = img.write_png(&std::path::Path::new(&dir).join("trajectory.png"));
     }
     let m = cam.clip_from_world(W, H);
-    let marker = project(m, arc.first().pos, W, H).expect("first key visible");
+    let marker = project(m, arc.first().pos.as_vec3(), W, H).expect("first key visible");
     let duration = arc.end_time() as f32;
     let mut checked = 0;
     for k in arc.keys() {
-        let p = project(m, k.pos, W, H).expect("keys are in view");
+        let p = project(m, k.pos.as_vec3(), W, H).expect("keys are in view");
         if (p - marker).length() < 10.0 {
             continue; // under the current-time marker
         }
@@ -166,7 +166,7 @@ fn inspection_shows_every_path_and_other_modes_only_the_selected_one() {
     let visible_fraction = |img: &RgbaImage, e: Effector| {
         let t = take.track(e).expect("track");
         let pts: Vec<Vec2> = (0..=40)
-            .filter_map(|i| project(m, t.position(t.end_time() * i as f64 / 40.0), W, H))
+            .filter_map(|i| project(m, t.position(t.end_time() * i as f64 / 40.0).as_vec3(), W, H))
             .collect();
         let hits = pts.iter().filter(|&&p| near(img, p, 2, |px| is_path_colour(px, 30.0))).count();
         hits as f32 / pts.len().max(1) as f32
@@ -209,7 +209,7 @@ fn segment_is_highlighted() {
     let m = cam.clip_from_world(W, H);
     let hl = airpuppet::gpu::scene::SEGMENT_HIGHLIGHT;
     let is_hl = |px: [u8; 4]| (0..3).all(|i| (px[i] as f32 - hl[i] * 255.0).abs() <= 40.0);
-    let at = |t: f64| project(m, arc.position(t), W, H).expect("visible");
+    let at = |t: f64| project(m, arc.position(t).as_vec3(), W, H).expect("visible");
     assert!(near(&img, at(0.75), 1, is_hl), "inside the segment");
     assert!(!near(&img, at(0.2), 1, is_hl), "before the segment");
     assert!(!near(&img, at(1.5), 1, is_hl), "after the segment");
@@ -321,4 +321,57 @@ fn render_command_writes_a_png() {
             .expect("run airpuppet");
         assert_eq!(r.status.code(), Some(2), "{bad:?}: {}", String::from_utf8_lossy(&r.stderr));
     }
+}
+
+fn read_png(path: &std::path::Path) -> RgbaImage {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).expect("png written")));
+    let mut reader = decoder.read_info().expect("png header");
+    let mut buf = vec![0; reader.output_buffer_size().expect("size")];
+    let info = reader.next_frame(&mut buf).expect("png data");
+    buf.truncate(info.buffer_size());
+    RgbaImage { width: info.width, height: info.height, pixels: buf }
+}
+
+fn differing_pixels(a: &RgbaImage, b: &RgbaImage) -> usize {
+    a.pixels.chunks_exact(4).zip(b.pixels.chunks_exact(4)).filter(|(p, q)| (0..3).any(|k| p[k].abs_diff(q[k]) > 8)).count()
+}
+
+#[test]
+fn render_command_draws_a_take_file_at_two_times_and_in_inspection_mode() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let take_path = dir.path().join("full.take.json");
+    airpuppet::io::take_file::save(&take_path, &full_take()).expect("save take");
+    let render = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let r = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
+            .arg("render")
+            .arg(&take_path)
+            .args(["--size", "200x150", "--camera", "20,10,3.5", "--out"])
+            .arg(&out)
+            .args(extra)
+            .env("AIRPUPPET_VALIDATION", "1")
+            .output()
+            .expect("run airpuppet");
+        let stderr = String::from_utf8_lossy(&r.stderr);
+        assert_eq!(r.status.code(), Some(0), "{stderr}");
+        assert!(!stderr.contains("vulkan"), "validation output: {stderr}");
+        read_png(&out)
+    };
+    let a = render("a.png", &["--time", "0"]);
+    let b = render("b.png", &["--time", "2"]);
+    let inspect = render("i.png", &["--time", "0", "--inspect"]);
+    assert_eq!((a.width, a.height), (200, 150));
+    assert!(differing_pixels(&a, &b) > 300, "the character moved between t=0 and t=2");
+    let count_path = |img: &RgbaImage| img.pixels.chunks_exact(4).filter(|p| is_path_colour([p[0], p[1], p[2], 255], 24.0)).count();
+    assert!(count_path(&inspect) > count_path(&a) + 100, "inspection shows every path in full");
+
+    std::fs::write(dir.path().join("bad.take.json"), b"{ not json").expect("write");
+    let r = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
+        .arg("render")
+        .arg(dir.path().join("bad.take.json"))
+        .arg("--out")
+        .arg(dir.path().join("bad.png"))
+        .output()
+        .expect("run airpuppet");
+    assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));
 }

@@ -8,7 +8,8 @@ use glam::Vec3;
 
 use super::{CmdResult, Failure};
 use crate::core::camera::OrbitCamera;
-use crate::core::{Effector, Take};
+use crate::core::demo::{demo_take, RestTargets};
+use crate::core::Effector;
 use crate::gpu::instance::InstanceOptions;
 use crate::gpu::offscreen::{Headless, MAX_EDGE};
 use crate::gpu::take_scene::{take_centre, ShowOptions, StandIn, TakeScene};
@@ -16,7 +17,7 @@ use crate::gpu::GpuError;
 
 #[derive(Args, Debug)]
 pub struct RenderArgs {
-    /// Take file to draw (default: the character at rest, no trajectories).
+    /// Take file to draw (default: the built-in demo take).
     pub take: Option<PathBuf>,
     /// PNG file to write.
     #[arg(long)]
@@ -72,10 +73,14 @@ pub fn run(args: RenderArgs) -> CmdResult {
         return Err(Failure::bad(format!("--rig {}: loading glTF rigs is not available in this build", rig.display())));
     }
     let take = match &args.take {
-        Some(path) => {
-            return Err(Failure::bad(format!("{}: reading take files is not available in this build", path.display())));
-        }
-        None => Take::new("rest"),
+        Some(path) => crate::io::take_file::load(path).map_err(|e| {
+            if e.is_bad_input() {
+                Failure::bad(e.to_string())
+            } else {
+                Failure::Other(anyhow::anyhow!("{e}"))
+            }
+        })?,
+        None => demo_take(&RestTargets::default()),
     };
     let mut camera = match cam {
         Some((y, p, d)) => OrbitCamera::from_degrees(y, p, d),

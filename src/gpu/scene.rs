@@ -151,7 +151,7 @@ impl Trajectories {
             let keys = track.keys();
             let mut cursor = track.cursor();
             let mut points = Vec::with_capacity(keys.len());
-            let at = |p: Vec3, t: f64| [p.x, p.y, p.z, t as f32];
+            let at = |p: glam::DVec3, t: f64| [p.x as f32, p.y as f32, p.z as f32, t as f32];
             for (i, k) in keys.iter().enumerate() {
                 points.push(at(k.pos, k.t));
                 if let Some(next) = keys.get(i + 1) {
@@ -204,7 +204,7 @@ mod tests {
     #[test]
     fn paths_pass_through_every_key_in_time_order() {
         let mut take = Take::new("t");
-        let keys = (0..5).map(|i| Key::new(i as f64 * 0.5, Vec3::new(i as f32, 1.0, 0.0), Quat::IDENTITY)).collect();
+        let keys = (0..5).map(|i| Key::new(i as f64 * 0.5, glam::DVec3::new(i as f64, 1.0, 0.0), glam::DQuat::IDENTITY)).collect();
         take.set_track(Effector::LeftHand, Track::new(keys).expect("valid keys"));
         let tr = Trajectories::from_take(&take, 7);
         let path = tr.path(Effector::LeftHand).expect("path");

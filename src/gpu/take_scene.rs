@@ -117,7 +117,7 @@ pub fn take_centre(take: &Take) -> Option<Vec3> {
     let mut n = 0usize;
     for (_, t) in take.tracks() {
         for k in t.keys() {
-            sum += k.pos;
+            sum += k.pos.as_vec3();
             n += 1;
         }
     }
