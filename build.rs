@@ -50,17 +50,41 @@ fn compile(path: &Path, stage: naga::ShaderStage, out_dir: &Path) -> Result<(), 
     let source = fs::read_to_string(path).map_err(|e| format!("error: {shown}: {e}"))?;
     let module = naga::front::glsl::Frontend::default()
         .parse(&naga::front::glsl::Options::from(stage), &source)
-        .map_err(|e| format!("error: shader {shown} does not compile:\n{}", e.emit_to_string_with_path(&source, &shown)))?;
-    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
-        .validate(&module)
-        .map_err(|e| format!("error: shader {shown} is invalid:\n{}", e.emit_to_string_with_path(&source, &shown)))?;
-    let mut options = naga::back::spv::Options { lang_version: (1, 3), ..naga::back::spv::Options::default() };
+        .map_err(|e| {
+            format!(
+                "error: shader {shown} does not compile:\n{}",
+                e.emit_to_string_with_path(&source, &shown)
+            )
+        })?;
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .map_err(|e| {
+        format!(
+            "error: shader {shown} is invalid:\n{}",
+            e.emit_to_string_with_path(&source, &shown)
+        )
+    })?;
+    let mut options = naga::back::spv::Options {
+        lang_version: (1, 3),
+        ..naga::back::spv::Options::default()
+    };
     // Shaders are written for Vulkan's clip space (Y down); naga must not flip Y.
-    options.flags.remove(naga::back::spv::WriterFlags::ADJUST_COORDINATE_SPACE);
-    let pipeline = naga::back::spv::PipelineOptions { shader_stage: stage, entry_point: "main".into() };
+    options
+        .flags
+        .remove(naga::back::spv::WriterFlags::ADJUST_COORDINATE_SPACE);
+    let pipeline = naga::back::spv::PipelineOptions {
+        shader_stage: stage,
+        entry_point: "main".into(),
+    };
     let words = naga::back::spv::write_vec(&module, &info, &options, Some(&pipeline))
         .map_err(|e| format!("error: shader {shown}: SPIR-V output failed: {e}"))?;
-    let name = path.file_name().and_then(|n| n.to_str()).ok_or_else(|| format!("error: {shown}: bad file name"))?;
+    let name = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .ok_or_else(|| format!("error: {shown}: bad file name"))?;
     let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
     let out = out_dir.join(format!("{name}.spv"));
     fs::write(&out, bytes).map_err(|e| format!("error: {}: {e}", out.display()))

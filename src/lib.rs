@@ -7,5 +7,5 @@
 pub mod cli;
 pub mod core;
 pub mod editor;
-pub mod io;
 pub mod gpu;
+pub mod io;

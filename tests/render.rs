@@ -16,7 +16,10 @@ const W: u32 = 320;
 const H: u32 = 240;
 
 fn headless(w: u32, h: u32) -> Headless {
-    let opts = InstanceOptions { validation: Validation::Required, display: None };
+    let opts = InstanceOptions {
+        validation: Validation::Required,
+        display: None,
+    };
     match Headless::new(&opts, w, h) {
         Ok(h) => h,
         Err(e) => panic!("no Vulkan device for the rendering tests: {e}"),
@@ -30,7 +33,11 @@ fn assert_no_validation(h: &Headless) {
 }
 
 fn track(keys: impl Iterator<Item = (f64, Vec3)>) -> Track {
-    Track::new(keys.map(|(t, p)| Key::new(t, p.as_dvec3(), DQuat::IDENTITY)).collect()).expect("valid keys")
+    Track::new(
+        keys.map(|(t, p)| Key::new(t, p.as_dvec3(), DQuat::IDENTITY))
+            .collect(),
+    )
+    .expect("valid keys")
 }
 
 /// A left hand sweeping an arc in front of the character over 2 s.
@@ -38,19 +45,39 @@ fn left_hand_arc() -> Track {
     track((0..=20).map(|i| {
         let s = i as f32 / 20.0;
         let a = s * std::f32::consts::PI;
-        (i as f64 * 0.1, Vec3::new(0.25 + 0.35 * a.cos(), 1.0 + 0.35 * a.sin(), 0.35))
+        (
+            i as f64 * 0.1,
+            Vec3::new(0.25 + 0.35 * a.cos(), 1.0 + 0.35 * a.sin(), 0.35),
+        )
     }))
 }
 
 fn full_take() -> Take {
     let mut take = Take::new("demo");
     take.set_track(Effector::LeftHand, left_hand_arc());
-    let line = |from: Vec3, to: Vec3| track((0..=10).map(move |i| (i as f64 * 0.2, from.lerp(to, i as f32 / 10.0))));
-    take.set_track(Effector::RightHand, line(Vec3::new(-0.35, 0.8, 0.2), Vec3::new(-0.6, 1.5, 0.1)));
-    take.set_track(Effector::LeftFoot, line(Vec3::new(0.12, 0.05, -0.2), Vec3::new(0.12, 0.3, 0.4)));
-    take.set_track(Effector::RightFoot, line(Vec3::new(-0.12, 0.05, 0.3), Vec3::new(-0.3, 0.05, -0.3)));
-    take.set_track(Effector::Head, line(Vec3::new(-0.5, 1.9, 0.8), Vec3::new(0.5, 1.9, 0.8)));
-    take.set_track(Effector::Root, line(Vec3::new(-0.3, 0.95, 0.0), Vec3::new(0.3, 0.95, 0.0)));
+    let line = |from: Vec3, to: Vec3| {
+        track((0..=10).map(move |i| (i as f64 * 0.2, from.lerp(to, i as f32 / 10.0))))
+    };
+    take.set_track(
+        Effector::RightHand,
+        line(Vec3::new(-0.35, 0.8, 0.2), Vec3::new(-0.6, 1.5, 0.1)),
+    );
+    take.set_track(
+        Effector::LeftFoot,
+        line(Vec3::new(0.12, 0.05, -0.2), Vec3::new(0.12, 0.3, 0.4)),
+    );
+    take.set_track(
+        Effector::RightFoot,
+        line(Vec3::new(-0.12, 0.05, 0.3), Vec3::new(-0.3, 0.05, -0.3)),
+    );
+    take.set_track(
+        Effector::Head,
+        line(Vec3::new(-0.5, 1.9, 0.8), Vec3::new(0.5, 1.9, 0.8)),
+    );
+    take.set_track(
+        Effector::Root,
+        line(Vec3::new(-0.3, 0.95, 0.0), Vec3::new(0.3, 0.95, 0.0)),
+    );
     take
 }
 
@@ -68,12 +95,17 @@ fn is_path_colour(p: [u8; 4], tol: f32) -> bool {
 
 fn near(img: &RgbaImage, at: Vec2, radius: i64, f: impl Fn([u8; 4]) -> bool) -> bool {
     let (cx, cy) = (at.x.floor() as i64, at.y.floor() as i64);
-    (-radius..=radius).any(|dy| (-radius..=radius).any(|dx| img.pixel(cx + dx, cy + dy).is_some_and(&f)))
+    (-radius..=radius)
+        .any(|dy| (-radius..=radius).any(|dx| img.pixel(cx + dx, cy + dy).is_some_and(&f)))
 }
 
 fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
     let ab = b - a;
-    let h = if ab.length_squared() > 0.0 { ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
+    let h = if ab.length_squared() > 0.0 {
+        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     (p - a - ab * h).length()
 }
 
@@ -81,18 +113,35 @@ fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {
 fn projected_curve(track: &Track, cam: &OrbitCamera) -> Vec<Vec2> {
     let m = cam.clip_from_world(W, H);
     let (t0, t1) = (track.start_time(), track.end_time());
-    (0..=2000).filter_map(|i| project(m, track.position(t0 + (t1 - t0) * i as f64 / 2000.0).as_vec3(), W, H)).collect()
+    (0..=2000)
+        .filter_map(|i| {
+            project(
+                m,
+                track.position(t0 + (t1 - t0) * i as f64 / 2000.0).as_vec3(),
+                W,
+                H,
+            )
+        })
+        .collect()
 }
 
 fn distance_to_curve(p: Vec2, curve: &[Vec2]) -> f32 {
-    curve.windows(2).map(|w| segment_distance(p, w[0], w[1])).fold(f32::INFINITY, f32::min)
+    curve
+        .windows(2)
+        .map(|w| segment_distance(p, w[0], w[1]))
+        .fold(f32::INFINITY, f32::min)
 }
 
 #[test]
 fn scene_renders_more_than_the_background_without_validation_messages() {
     let mut h = headless(W, H);
-    let scene = TakeScene::new(&mut h, full_take(), StandIn, 1).expect("scene");
-    let opts = ShowOptions { camera: camera(), time: 1.0, selected: Some(Effector::LeftHand), ..ShowOptions::default() };
+    let mut scene = TakeScene::new(&mut h, full_take(), StandIn, 1).expect("scene");
+    let opts = ShowOptions {
+        camera: camera(),
+        time: 1.0,
+        selected: Some(Effector::LeftHand),
+        ..ShowOptions::default()
+    };
     let img = scene.render(&mut h, &opts).expect("render");
     let bg = BACKGROUND.map(|c| (c * 255.0).round() as u8);
     let mut colours = std::collections::HashSet::new();
@@ -104,8 +153,14 @@ fn scene_renders_more_than_the_background_without_validation_messages() {
         }
     }
     assert!(colours.len() > 50, "only {} colours", colours.len());
-    assert!(not_bg > (W * H / 50) as usize, "only {not_bg} pixels differ from the background");
-    assert!(img.pixels.chunks_exact(4).all(|p| p[3] == 255), "opaque output");
+    assert!(
+        not_bg > (W * H / 50) as usize,
+        "only {not_bg} pixels differ from the background"
+    );
+    assert!(
+        img.pixels.chunks_exact(4).all(|p| p[3] == 255),
+        "opaque output"
+    );
     if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
         let _ = img.write_png(&std::path::Path::new(&dir).join("scene.png"));
     }
@@ -118,9 +173,14 @@ fn trajectory_colour_is_at_the_projected_keys_and_nowhere_else() {
     let mut take = Take::new("arc");
     let arc = left_hand_arc();
     take.set_track(Effector::LeftHand, arc.clone());
-    let scene = TakeScene::new(&mut h, take, StandIn, 1).expect("scene");
+    let mut scene = TakeScene::new(&mut h, take, StandIn, 1).expect("scene");
     let cam = camera();
-    let opts = ShowOptions { camera: cam, time: 0.0, selected: Some(Effector::LeftHand), ..ShowOptions::default() };
+    let opts = ShowOptions {
+        camera: cam,
+        time: 0.0,
+        selected: Some(Effector::LeftHand),
+        ..ShowOptions::default()
+    };
     let img = scene.render(&mut h, &opts).expect("render");
     if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
         let _ = img.write_png(&std::path::Path::new(&dir).join("trajectory.png"));
@@ -135,8 +195,13 @@ fn trajectory_colour_is_at_the_projected_keys_and_nowhere_else() {
             continue; // under the current-time marker
         }
         let expected = path_colour(k.t as f32 / duration);
-        let close = |px: [u8; 4]| (0..3).all(|i| (px[i] as f32 - expected[i] * 255.0).abs() <= 40.0);
-        assert!(near(&img, p, 1, close), "no path colour {expected:?} near key t={} at {p}", k.t);
+        let close =
+            |px: [u8; 4]| (0..3).all(|i| (px[i] as f32 - expected[i] * 255.0).abs() <= 40.0);
+        assert!(
+            near(&img, p, 1, close),
+            "no path colour {expected:?} near key t={} at {p}",
+            k.t
+        );
         checked += 1;
     }
     assert!(checked >= 15);
@@ -148,7 +213,10 @@ fn trajectory_colour_is_at_the_projected_keys_and_nowhere_else() {
             if is_path_colour(px, 24.0) {
                 path_pixels += 1;
                 let d = distance_to_curve(Vec2::new(x as f32 + 0.5, y as f32 + 0.5), &curve);
-                assert!(d <= PATH_HALF_WIDTH + 2.0, "path colour {px:?} at ({x}, {y}), {d} px from the path");
+                assert!(
+                    d <= PATH_HALF_WIDTH + 2.0,
+                    "path colour {px:?} at ({x}, {y}), {d} px from the path"
+                );
             }
         }
     }
@@ -160,27 +228,49 @@ fn trajectory_colour_is_at_the_projected_keys_and_nowhere_else() {
 fn inspection_shows_every_path_and_other_modes_only_the_selected_one() {
     let mut h = headless(W, H);
     let take = full_take();
-    let scene = TakeScene::new(&mut h, take.clone(), StandIn, 1).expect("scene");
+    let mut scene = TakeScene::new(&mut h, take.clone(), StandIn, 1).expect("scene");
     let cam = OrbitCamera::from_degrees(30.0, 15.0, 3.6);
     let m = cam.clip_from_world(W, H);
     let visible_fraction = |img: &RgbaImage, e: Effector| {
         let t = take.track(e).expect("track");
         let pts: Vec<Vec2> = (0..=40)
-            .filter_map(|i| project(m, t.position(t.end_time() * i as f64 / 40.0).as_vec3(), W, H))
+            .filter_map(|i| {
+                project(
+                    m,
+                    t.position(t.end_time() * i as f64 / 40.0).as_vec3(),
+                    W,
+                    H,
+                )
+            })
             .collect();
-        let hits = pts.iter().filter(|&&p| near(img, p, 2, |px| is_path_colour(px, 30.0))).count();
+        let hits = pts
+            .iter()
+            .filter(|&&p| near(img, p, 2, |px| is_path_colour(px, 30.0)))
+            .count();
         hits as f32 / pts.len().max(1) as f32
     };
-    let inspect = ShowOptions { camera: cam, time: 0.0, inspect: true, ..ShowOptions::default() };
+    let inspect = ShowOptions {
+        camera: cam,
+        time: 0.0,
+        inspect: true,
+        ..ShowOptions::default()
+    };
     let img = scene.render(&mut h, &inspect).expect("render");
     if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
         let _ = img.write_png(&std::path::Path::new(&dir).join("inspect.png"));
     }
     for e in Effector::ALL {
         let f = visible_fraction(&img, e);
-        assert!(f > 0.6, "{e}: only {f} of its path shows in inspection mode");
+        assert!(
+            f > 0.6,
+            "{e}: only {f} of its path shows in inspection mode"
+        );
     }
-    let edit = ShowOptions { inspect: false, selected: Some(Effector::Head), ..inspect };
+    let edit = ShowOptions {
+        inspect: false,
+        selected: Some(Effector::Head),
+        ..inspect
+    };
     let img = scene.render(&mut h, &edit).expect("render");
     assert!(visible_fraction(&img, Effector::Head) > 0.6);
     for e in [Effector::LeftFoot, Effector::RightFoot] {
@@ -196,7 +286,7 @@ fn segment_is_highlighted() {
     let mut take = Take::new("arc");
     let arc = left_hand_arc();
     take.set_track(Effector::LeftHand, arc.clone());
-    let scene = TakeScene::new(&mut h, take, StandIn, 1).expect("scene");
+    let mut scene = TakeScene::new(&mut h, take, StandIn, 1).expect("scene");
     let cam = camera();
     let opts = ShowOptions {
         camera: cam,
@@ -238,13 +328,20 @@ fn centroid_of_non_background(img: &RgbaImage) -> Vec2 {
 fn a_different_time_moves_the_character() {
     let mut h = headless(W, H);
     let take = full_take();
-    let mesh = h.renderer.upload_mesh(&airpuppet::gpu::stand_in::mesh()).expect("mesh");
+    let mesh = h
+        .renderer
+        .upload_mesh(&airpuppet::gpu::stand_in::mesh())
+        .expect("mesh");
     let cam = OrbitCamera::from_degrees(0.0, 0.0, 3.5);
     let mut centres = Vec::new();
     for t in [0.0, 2.0] {
         let skinning = airpuppet::gpu::stand_in::skinning(&take.sample(t));
         let input = FrameInput {
-            character: Some(CharacterPose { mesh, skinning: &skinning, world_from_model: Mat4::IDENTITY }),
+            character: Some(CharacterPose {
+                meshes: &[mesh],
+                skinning: &skinning,
+                world_from_model: Mat4::IDENTITY,
+            }),
             ..FrameInput::empty(cam)
         };
         let img = h.render(&input).expect("render");
@@ -262,13 +359,19 @@ fn trajectories_upload_only_when_the_take_changes() {
     let cam = camera();
     let tr1 = Trajectories::from_take(&take, 1);
     for _ in 0..3 {
-        let input = FrameInput { trajectories: Some(&tr1), ..FrameInput::empty(cam) };
+        let input = FrameInput {
+            trajectories: Some(&tr1),
+            ..FrameInput::empty(cam)
+        };
         h.render(&input).expect("render");
     }
     assert_eq!(h.renderer.trajectory_uploads(), 1);
     let tr2 = Trajectories::from_take(&take, 2);
     for _ in 0..2 {
-        let input = FrameInput { trajectories: Some(&tr2), ..FrameInput::empty(cam) };
+        let input = FrameInput {
+            trajectories: Some(&tr2),
+            ..FrameInput::empty(cam)
+        };
         h.render(&input).expect("render");
     }
     assert_eq!(h.renderer.trajectory_uploads(), 2);
@@ -292,7 +395,10 @@ fn render_without_a_vulkan_driver_exits_1_with_one_line() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
     assert_eq!(lines.len(), 1, "one line: {stderr}");
-    assert!(lines[0].contains("apt-get install mesa-vulkan-drivers libvulkan1"), "{stderr}");
+    assert!(
+        lines[0].contains("apt-get install mesa-vulkan-drivers libvulkan1"),
+        "{stderr}"
+    );
     assert!(!out.exists());
 }
 
@@ -309,7 +415,9 @@ fn render_command_writes_a_png() {
     let stderr = String::from_utf8_lossy(&result.stderr);
     assert_eq!(result.status.code(), Some(0), "stderr: {stderr}");
     assert!(!stderr.contains("vulkan"), "validation output: {stderr}");
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).expect("png written")));
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(&out).expect("png written"),
+    ));
     let reader = decoder.read_info().expect("png header");
     assert_eq!((reader.info().width, reader.info().height), (96, 64));
     for bad in [["--size", "0x10"], ["--camera", "1,2"], ["--time", "nan"]] {
@@ -319,21 +427,36 @@ fn render_command_writes_a_png() {
             .args(bad)
             .output()
             .expect("run airpuppet");
-        assert_eq!(r.status.code(), Some(2), "{bad:?}: {}", String::from_utf8_lossy(&r.stderr));
+        assert_eq!(
+            r.status.code(),
+            Some(2),
+            "{bad:?}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
     }
 }
 
 fn read_png(path: &std::path::Path) -> RgbaImage {
-    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).expect("png written")));
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(path).expect("png written"),
+    ));
     let mut reader = decoder.read_info().expect("png header");
     let mut buf = vec![0; reader.output_buffer_size().expect("size")];
     let info = reader.next_frame(&mut buf).expect("png data");
     buf.truncate(info.buffer_size());
-    RgbaImage { width: info.width, height: info.height, pixels: buf }
+    RgbaImage {
+        width: info.width,
+        height: info.height,
+        pixels: buf,
+    }
 }
 
 fn differing_pixels(a: &RgbaImage, b: &RgbaImage) -> usize {
-    a.pixels.chunks_exact(4).zip(b.pixels.chunks_exact(4)).filter(|(p, q)| (0..3).any(|k| p[k].abs_diff(q[k]) > 8)).count()
+    a.pixels
+        .chunks_exact(4)
+        .zip(b.pixels.chunks_exact(4))
+        .filter(|(p, q)| (0..3).any(|k| p[k].abs_diff(q[k]) > 8))
+        .count()
 }
 
 #[test]
@@ -361,9 +484,20 @@ fn render_command_draws_a_take_file_at_two_times_and_in_inspection_mode() {
     let b = render("b.png", &["--time", "2"]);
     let inspect = render("i.png", &["--time", "0", "--inspect"]);
     assert_eq!((a.width, a.height), (200, 150));
-    assert!(differing_pixels(&a, &b) > 300, "the character moved between t=0 and t=2");
-    let count_path = |img: &RgbaImage| img.pixels.chunks_exact(4).filter(|p| is_path_colour([p[0], p[1], p[2], 255], 24.0)).count();
-    assert!(count_path(&inspect) > count_path(&a) + 100, "inspection shows every path in full");
+    assert!(
+        differing_pixels(&a, &b) > 300,
+        "the character moved between t=0 and t=2"
+    );
+    let count_path = |img: &RgbaImage| {
+        img.pixels
+            .chunks_exact(4)
+            .filter(|p| is_path_colour([p[0], p[1], p[2], 255], 24.0))
+            .count()
+    };
+    assert!(
+        count_path(&inspect) > count_path(&a) + 100,
+        "inspection shows every path in full"
+    );
 
     std::fs::write(dir.path().join("bad.take.json"), b"{ not json").expect("write");
     let r = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
@@ -373,5 +507,10 @@ fn render_command_draws_a_take_file_at_two_times_and_in_inspection_mode() {
         .arg(dir.path().join("bad.png"))
         .output()
         .expect("run airpuppet");
-    assert_eq!(r.status.code(), Some(2), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(
+        r.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
 }

@@ -28,7 +28,11 @@ impl Drop for Xvfb {
 
 fn start_xvfb() -> Option<Xvfb> {
     let n = 90 + std::process::id() % 100;
-    let child = Command::new("Xvfb").arg(format!(":{n}")).args(["-screen", "0", "1024x768x24", "-nolisten", "tcp"]).spawn().ok()?;
+    let child = Command::new("Xvfb")
+        .arg(format!(":{n}"))
+        .args(["-screen", "0", "1024x768x24", "-nolisten", "tcp"])
+        .spawn()
+        .ok()?;
     let guard = Xvfb(child);
     let socket = format!("/tmp/.X11-unix/X{n}");
     let start = Instant::now();
@@ -70,7 +74,9 @@ impl ApplicationHandler for App {
         if self.window.is_some() {
             return;
         }
-        let attrs = Window::default_attributes().with_title("airpuppet swapchain test").with_inner_size(PhysicalSize::new(320, 240));
+        let attrs = Window::default_attributes()
+            .with_title("airpuppet swapchain test")
+            .with_inner_size(PhysicalSize::new(320, 240));
         let window = match event_loop.create_window(attrs) {
             Ok(w) => w,
             Err(e) => return self.fail(event_loop, format!("create_window: {e}")),
@@ -81,7 +87,15 @@ impl ApplicationHandler for App {
         };
         let size = window.inner_size();
         // SAFETY: the window outlives the renderer (dropped first, see `App`).
-        match unsafe { WindowRenderer::new(Validation::Required, display, handle, size.width, size.height) } {
+        match unsafe {
+            WindowRenderer::new(
+                Validation::Required,
+                display,
+                handle,
+                size.width,
+                size.height,
+            )
+        } {
             Ok(r) => self.renderer = Some(r),
             Err(e) => return self.fail(event_loop, format!("WindowRenderer::new: {e}")),
         }
@@ -106,10 +120,16 @@ impl ApplicationHandler for App {
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
         let Some(r) = &mut self.renderer else { return };
-        if self.started.is_some_and(|s| s.elapsed() > Duration::from_secs(60)) {
+        if self
+            .started
+            .is_some_and(|s| s.elapsed() > Duration::from_secs(60))
+        {
             return self.fail(event_loop, "timed out".into());
         }
-        let input = FrameInput { grid: true, ..FrameInput::empty(OrbitCamera::default()) };
+        let input = FrameInput {
+            grid: true,
+            ..FrameInput::empty(OrbitCamera::default())
+        };
         if self.presented == 5 && !self.minimised_checked {
             // Minimised: a 0x0 window draws nothing and is no error.
             r.resize(0, 0);
@@ -146,7 +166,9 @@ fn swapchain_presents_resizes_and_skips_when_minimised() {
         match start_xvfb() {
             Some(x) => Some(x),
             None => {
-                println!("notice: no DISPLAY and no Xvfb (apt-get install xvfb): swapchain test skipped");
+                println!(
+                    "notice: no DISPLAY and no Xvfb (apt-get install xvfb): swapchain test skipped"
+                );
                 return;
             }
         }

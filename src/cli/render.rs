@@ -40,7 +40,11 @@ pub struct RenderArgs {
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), Failure> {
-    let bad = || Failure::bad(format!("--size {s:?}: expected WIDTHxHEIGHT with each in 1..={MAX_EDGE}, e.g. 1280x720"));
+    let bad = || {
+        Failure::bad(format!(
+            "--size {s:?}: expected WIDTHxHEIGHT with each in 1..={MAX_EDGE}, e.g. 1280x720"
+        ))
+    };
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
     let w: u32 = w.trim().parse().map_err(|_| bad())?;
     let h: u32 = h.trim().parse().map_err(|_| bad())?;
@@ -51,8 +55,16 @@ fn parse_size(s: &str) -> Result<(u32, u32), Failure> {
 }
 
 fn parse_camera(s: &str) -> Result<(f32, f32, f32), Failure> {
-    let bad = || Failure::bad(format!("--camera {s:?}: expected YAW,PITCH,DISTANCE (degrees, degrees, metres > 0)"));
-    let parts: Vec<f32> = s.split(',').map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| bad())?;
+    let bad = || {
+        Failure::bad(format!(
+            "--camera {s:?}: expected YAW,PITCH,DISTANCE (degrees, degrees, metres > 0)"
+        ))
+    };
+    let parts: Vec<f32> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| bad())?;
     match parts[..] {
         [y, p, d] if y.is_finite() && p.is_finite() && d.is_finite() && d > 0.0 => Ok((y, p, d)),
         _ => Err(bad()),
@@ -66,11 +78,17 @@ fn gpu_failure(e: GpuError) -> Failure {
 pub fn run(args: RenderArgs) -> CmdResult {
     let (width, height) = parse_size(&args.size)?;
     if !args.time.is_finite() {
-        return Err(Failure::bad(format!("--time {}: not a finite number of seconds", args.time)));
+        return Err(Failure::bad(format!(
+            "--time {}: not a finite number of seconds",
+            args.time
+        )));
     }
     let cam = args.camera.as_deref().map(parse_camera).transpose()?;
     if let Some(rig) = &args.rig {
-        return Err(Failure::bad(format!("--rig {}: loading glTF rigs is not available in this build", rig.display())));
+        return Err(Failure::bad(format!(
+            "--rig {}: loading glTF rigs is not available in this build",
+            rig.display()
+        )));
     }
     let take = match &args.take {
         Some(path) => crate::io::take_file::load(path).map_err(|e| {
@@ -89,17 +107,33 @@ pub fn run(args: RenderArgs) -> CmdResult {
     if let Some(c) = take_centre(&take) {
         camera.target = Vec3::new(c.x, c.y.max(0.5), c.z);
     }
-    let mut headless = Headless::new(&InstanceOptions::default(), width, height).map_err(gpu_failure)?;
-    let selected = take.effectors().first().copied().or(Some(Effector::LeftHand));
-    let scene = TakeScene::new(&mut headless, take, StandIn, 1).map_err(gpu_failure)?;
-    let opts = ShowOptions { time: args.time, camera, inspect: args.inspect, selected, ..ShowOptions::default() };
+    let mut headless =
+        Headless::new(&InstanceOptions::default(), width, height).map_err(gpu_failure)?;
+    let selected = take
+        .effectors()
+        .first()
+        .copied()
+        .or(Some(Effector::LeftHand));
+    let mut scene = TakeScene::new(&mut headless, take, StandIn, 1).map_err(gpu_failure)?;
+    let opts = ShowOptions {
+        time: args.time,
+        camera,
+        inspect: args.inspect,
+        selected,
+        ..ShowOptions::default()
+    };
     let image = scene.render(&mut headless, &opts).map_err(gpu_failure)?;
-    image
-        .write_png(&args.out)
-        .map_err(|e| Failure::Other(anyhow::anyhow!("{}: cannot write the PNG: {e}", args.out.display())))?;
+    image.write_png(&args.out).map_err(|e| {
+        Failure::Other(anyhow::anyhow!(
+            "{}: cannot write the PNG: {e}",
+            args.out.display()
+        ))
+    })?;
     let messages = headless.validation_messages();
     if messages > 0 {
-        return Err(Failure::Other(anyhow::anyhow!("{messages} Vulkan validation message(s) while rendering")));
+        return Err(Failure::Other(anyhow::anyhow!(
+            "{messages} Vulkan validation message(s) while rendering"
+        )));
     }
     Ok(())
 }

@@ -55,7 +55,10 @@ impl Default for OrbitCamera {
 impl OrbitCamera {
     /// A camera at `yaw`, `pitch` (degrees) and `distance` around the default target.
     pub fn from_degrees(yaw_deg: f32, pitch_deg: f32, distance: f32) -> OrbitCamera {
-        let mut c = OrbitCamera { yaw: yaw_deg.to_radians(), ..OrbitCamera::default() };
+        let mut c = OrbitCamera {
+            yaw: yaw_deg.to_radians(),
+            ..OrbitCamera::default()
+        };
         c.set_pitch(pitch_deg.to_radians());
         c.set_distance(distance);
         c
@@ -63,11 +66,19 @@ impl OrbitCamera {
 
     fn set_pitch(&mut self, pitch: f32) {
         let limit = std::f32::consts::FRAC_PI_2;
-        self.pitch = if pitch.is_finite() { pitch.clamp(-limit, limit) } else { 0.0 };
+        self.pitch = if pitch.is_finite() {
+            pitch.clamp(-limit, limit)
+        } else {
+            0.0
+        };
     }
 
     fn set_distance(&mut self, d: f32) {
-        self.distance = if d.is_finite() { d.clamp(MIN_DISTANCE, MAX_DISTANCE) } else { 4.0 };
+        self.distance = if d.is_finite() {
+            d.clamp(MIN_DISTANCE, MAX_DISTANCE)
+        } else {
+            4.0
+        };
     }
 
     /// Unit vector from the target towards the eye.
@@ -137,7 +148,11 @@ impl OrbitCamera {
     /// `clip_from_view` for a viewport of `aspect` = width / height: Vulkan clip space with
     /// Y down and depth 0 (near) .. 1 (far).
     pub fn clip_from_view(&self, aspect: f32) -> Mat4 {
-        let aspect = if aspect.is_finite() && aspect > 0.0 { aspect } else { 1.0 };
+        let aspect = if aspect.is_finite() && aspect > 0.0 {
+            aspect
+        } else {
+            1.0
+        };
         let mut m = Mat4::perspective_rh(self.fov_y, aspect, self.near, self.far);
         m.y_axis.y = -m.y_axis.y;
         m
@@ -162,7 +177,10 @@ pub fn project(clip_from_world: Mat4, point: Vec3, width: u32, height: u32) -> O
         return None;
     }
     let ndc = clip.truncate() / clip.w;
-    Some(Vec2::new((ndc.x * 0.5 + 0.5) * width as f32, (ndc.y * 0.5 + 0.5) * height as f32))
+    Some(Vec2::new(
+        (ndc.x * 0.5 + 0.5) * width as f32,
+        (ndc.y * 0.5 + 0.5) * height as f32,
+    ))
 }
 
 #[cfg(test)]
@@ -178,12 +196,21 @@ mod tests {
         let mut c = OrbitCamera::default();
         c.set_view(ViewPreset::Front);
         assert!(close(c.eye(), c.target + Vec3::Z * c.distance));
-        let centre = c.world_to_pixel(c.target, 200, 100).expect("target is visible");
+        let centre = c
+            .world_to_pixel(c.target, 200, 100)
+            .expect("target is visible");
         assert!((centre - Vec2::new(100.0, 50.0)).length() < 1e-3);
-        let right = c.world_to_pixel(c.target + Vec3::X * 0.1, 200, 100).expect("visible");
-        let up = c.world_to_pixel(c.target + Vec3::Y * 0.1, 200, 100).expect("visible");
+        let right = c
+            .world_to_pixel(c.target + Vec3::X * 0.1, 200, 100)
+            .expect("visible");
+        let up = c
+            .world_to_pixel(c.target + Vec3::Y * 0.1, 200, 100)
+            .expect("visible");
         assert!(right.x > centre.x + 1.0 && (right.y - centre.y).abs() < 1e-3);
-        assert!(up.y < centre.y - 1.0, "+Y is up on screen (smaller pixel y)");
+        assert!(
+            up.y < centre.y - 1.0,
+            "+Y is up on screen (smaller pixel y)"
+        );
     }
 
     #[test]
@@ -193,10 +220,16 @@ mod tests {
         assert!(close(c.back(), Vec3::X));
         c.set_view(ViewPreset::Top);
         assert!(close(c.back(), Vec3::Y));
-        assert!(close(c.up(), -Vec3::Z), "top view: scene -Z is up on screen, got {}", c.up());
+        assert!(
+            close(c.up(), -Vec3::Z),
+            "top view: scene -Z is up on screen, got {}",
+            c.up()
+        );
         assert!(c.view_from_world().is_finite());
         let centre = c.world_to_pixel(c.target, 100, 100).expect("visible");
-        let back = c.world_to_pixel(c.target - Vec3::Z * 0.1, 100, 100).expect("visible");
+        let back = c
+            .world_to_pixel(c.target - Vec3::Z * 0.1, 100, 100)
+            .expect("visible");
         assert!(back.y < centre.y);
     }
 
@@ -208,14 +241,20 @@ mod tests {
         let far = m * (c.eye() - c.back() * c.far).extend(1.0);
         assert!((near.z / near.w).abs() < 1e-4);
         assert!((far.z / far.w - 1.0).abs() < 1e-4);
-        assert!(c.world_to_pixel(c.eye() + c.back(), 100, 100).is_none(), "behind the eye");
+        assert!(
+            c.world_to_pixel(c.eye() + c.back(), 100, 100).is_none(),
+            "behind the eye"
+        );
     }
 
     #[test]
     fn orbit_pan_zoom_keep_invariants() {
         let mut c = OrbitCamera::default();
         c.orbit(0.3, 10.0);
-        assert!((c.pitch - std::f32::consts::FRAC_PI_2).abs() < 1e-6, "pitch clamps");
+        assert!(
+            (c.pitch - std::f32::consts::FRAC_PI_2).abs() < 1e-6,
+            "pitch clamps"
+        );
         assert!((c.right().dot(c.back())).abs() < 1e-6 && (c.up().length() - 1.0).abs() < 1e-5);
         let before = c.target;
         let d = c.distance;

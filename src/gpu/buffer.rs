@@ -28,9 +28,13 @@ impl Buffer {
         name: &str,
     ) -> GpuResult<Buffer> {
         let size = size.max(16);
-        let info = vk::BufferCreateInfo::default().size(size).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE);
+        let info = vk::BufferCreateInfo::default()
+            .size(size)
+            .usage(usage)
+            .sharing_mode(vk::SharingMode::EXCLUSIVE);
         // SAFETY: valid device and create info.
-        let raw = unsafe { device.raw.create_buffer(&info, None) }.map_err(vk_err(format!("vkCreateBuffer ({name})")))?;
+        let raw = unsafe { device.raw.create_buffer(&info, None) }
+            .map_err(vk_err(format!("vkCreateBuffer ({name})")))?;
         // SAFETY: `raw` was just created.
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
         let allocation = device.allocator().allocate(&AllocationCreateDesc {
@@ -48,7 +52,12 @@ impl Buffer {
                 return Err(alloc_err(format!("allocating {size} bytes for {name}"))(e));
             }
         };
-        let buffer = Buffer { device: device.clone(), raw, allocation: Some(allocation), size };
+        let buffer = Buffer {
+            device: device.clone(),
+            raw,
+            allocation: Some(allocation),
+            size,
+        };
         if let Some(a) = &buffer.allocation {
             // SAFETY: memory from the allocator, bound once.
             unsafe { device.raw.bind_buffer_memory(raw, a.memory(), a.offset()) }
@@ -58,9 +67,20 @@ impl Buffer {
     }
 
     /// A device-local buffer holding `bytes`, copied through a staging buffer (waits).
-    pub fn with_data(device: &Arc<Device>, usage: vk::BufferUsageFlags, bytes: &[u8], name: &str) -> GpuResult<Buffer> {
+    pub fn with_data(
+        device: &Arc<Device>,
+        usage: vk::BufferUsageFlags,
+        bytes: &[u8],
+        name: &str,
+    ) -> GpuResult<Buffer> {
         let size = bytes.len() as u64;
-        let buffer = Buffer::new(device, size, usage | vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuOnly, name)?;
+        let buffer = Buffer::new(
+            device,
+            size,
+            usage | vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuOnly,
+            name,
+        )?;
         if bytes.is_empty() {
             return Ok(buffer);
         }
@@ -75,7 +95,11 @@ impl Buffer {
         let region = vk::BufferCopy::default().size(size);
         one_shot(device, &format!("uploading {name}"), |cmd| {
             // SAFETY: both buffers are large enough; the one-shot waits for completion.
-            unsafe { device.raw.cmd_copy_buffer(cmd, staging.raw, buffer.raw, &[region]) };
+            unsafe {
+                device
+                    .raw
+                    .cmd_copy_buffer(cmd, staging.raw, buffer.raw, &[region])
+            };
         })?;
         Ok(buffer)
     }
@@ -83,9 +107,16 @@ impl Buffer {
     /// Writes `bytes` at `offset` into a host-visible buffer.
     pub fn write(&mut self, offset: usize, bytes: &[u8]) -> GpuResult<()> {
         let slice = self.mapped_mut()?;
-        let end = offset.checked_add(bytes.len()).filter(|&e| e <= slice.len()).ok_or_else(|| {
-            GpuError::Invalid(format!("write of {} bytes at {offset} overflows a buffer of {}", bytes.len(), slice.len()))
-        })?;
+        let end = offset
+            .checked_add(bytes.len())
+            .filter(|&e| e <= slice.len())
+            .ok_or_else(|| {
+                GpuError::Invalid(format!(
+                    "write of {} bytes at {offset} overflows a buffer of {}",
+                    bytes.len(),
+                    slice.len()
+                ))
+            })?;
         slice[offset..end].copy_from_slice(bytes);
         Ok(())
     }

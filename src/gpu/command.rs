@@ -31,7 +31,8 @@ impl CommandPool {
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(count);
         // SAFETY: valid pool.
-        unsafe { self.device.raw.allocate_command_buffers(&info) }.map_err(vk_err("vkAllocateCommandBuffers"))
+        unsafe { self.device.raw.allocate_command_buffers(&info) }
+            .map_err(vk_err("vkAllocateCommandBuffers"))
     }
 }
 
@@ -50,10 +51,18 @@ pub struct Fence {
 
 impl Fence {
     pub fn new(device: Arc<Device>, signaled: bool) -> GpuResult<Fence> {
-        let flags = if signaled { vk::FenceCreateFlags::SIGNALED } else { vk::FenceCreateFlags::empty() };
+        let flags = if signaled {
+            vk::FenceCreateFlags::SIGNALED
+        } else {
+            vk::FenceCreateFlags::empty()
+        };
         // SAFETY: valid device.
-        let raw = unsafe { device.raw.create_fence(&vk::FenceCreateInfo::default().flags(flags), None) }
-            .map_err(vk_err("vkCreateFence"))?;
+        let raw = unsafe {
+            device
+                .raw
+                .create_fence(&vk::FenceCreateInfo::default().flags(flags), None)
+        }
+        .map_err(vk_err("vkCreateFence"))?;
         Ok(Fence { device, raw })
     }
 
@@ -85,8 +94,12 @@ pub struct Semaphore {
 impl Semaphore {
     pub fn new(device: Arc<Device>) -> GpuResult<Semaphore> {
         // SAFETY: valid device.
-        let raw = unsafe { device.raw.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }
-            .map_err(vk_err("vkCreateSemaphore"))?;
+        let raw = unsafe {
+            device
+                .raw
+                .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+        }
+        .map_err(vk_err("vkCreateSemaphore"))?;
         Ok(Semaphore { device, raw })
     }
 }
@@ -99,16 +112,27 @@ impl Drop for Semaphore {
 }
 
 /// Records commands with `record`, submits them and waits for completion.
-pub fn one_shot(device: &Arc<Device>, what: &str, record: impl FnOnce(vk::CommandBuffer)) -> GpuResult<()> {
+pub fn one_shot(
+    device: &Arc<Device>,
+    what: &str,
+    record: impl FnOnce(vk::CommandBuffer),
+) -> GpuResult<()> {
     let pool = CommandPool::new(device.clone(), what)?;
     let cmd = pool.allocate(1)?[0];
     let fence = Fence::new(device.clone(), false)?;
-    let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+    let begin =
+        vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
     // SAFETY: a fresh command buffer recorded and submitted once; we wait before the pool dies.
     unsafe {
-        device.raw.begin_command_buffer(cmd, &begin).map_err(vk_err(format!("vkBeginCommandBuffer ({what})")))?;
+        device
+            .raw
+            .begin_command_buffer(cmd, &begin)
+            .map_err(vk_err(format!("vkBeginCommandBuffer ({what})")))?;
         record(cmd);
-        device.raw.end_command_buffer(cmd).map_err(vk_err(format!("vkEndCommandBuffer ({what})")))?;
+        device
+            .raw
+            .end_command_buffer(cmd)
+            .map_err(vk_err(format!("vkEndCommandBuffer ({what})")))?;
     }
     let cmds = [cmd];
     let submit = vk::SubmitInfo::default().command_buffers(&cmds);

@@ -62,10 +62,14 @@ impl Device {
             Err(e) => {
                 // SAFETY: nothing else was created from the device.
                 unsafe { raw.destroy_device(None) };
-                return Err(GpuError::Alloc { what: "creating the memory allocator".into(), source: e });
+                return Err(GpuError::Alloc {
+                    what: "creating the memory allocator".into(),
+                    source: e,
+                });
             }
         };
-        let swapchain_loader = surface.map(|_| ash::khr::swapchain::Device::new(&instance.raw, &raw));
+        let swapchain_loader =
+            surface.map(|_| ash::khr::swapchain::Device::new(&instance.raw, &raw));
         Ok(Arc::new(Device {
             instance,
             physical,
@@ -100,10 +104,16 @@ impl Device {
     }
 
     /// Submits to the graphics queue.
-    pub fn submit(&self, submits: &[vk::SubmitInfo<'_>], fence: vk::Fence, what: &str) -> GpuResult<()> {
+    pub fn submit(
+        &self,
+        submits: &[vk::SubmitInfo<'_>],
+        fence: vk::Fence,
+        what: &str,
+    ) -> GpuResult<()> {
         let _guard = self.queue_lock.lock().unwrap_or_else(|p| p.into_inner());
         // SAFETY: the caller built valid submit infos; access to the queue is serialised.
-        unsafe { self.raw.queue_submit(self.queue, submits, fence) }.map_err(vk_err(format!("vkQueueSubmit ({what})")))
+        unsafe { self.raw.queue_submit(self.queue, submits, fence) }
+            .map_err(vk_err(format!("vkQueueSubmit ({what})")))
     }
 
     /// Presents on the graphics queue (serialised with submissions).

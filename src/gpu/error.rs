@@ -41,7 +41,10 @@ pub enum GpuError {
 impl GpuError {
     /// True when the cause is a missing loader, driver, device or queue (the "install Mesa" case).
     pub fn is_missing_device(&self) -> bool {
-        matches!(self, GpuError::NoLoader(_) | GpuError::NoDevice(_) | GpuError::NoQueue(_))
+        matches!(
+            self,
+            GpuError::NoLoader(_) | GpuError::NoDevice(_) | GpuError::NoQueue(_)
+        )
     }
 }
 
@@ -58,7 +61,9 @@ pub fn vk_err(what: impl Into<String>) -> impl FnOnce(vk::Result) -> GpuError {
 }
 
 /// Same as [`vk_err`] for gpu-allocator errors.
-pub fn alloc_err(what: impl Into<String>) -> impl FnOnce(gpu_allocator::AllocationError) -> GpuError {
+pub fn alloc_err(
+    what: impl Into<String>,
+) -> impl FnOnce(gpu_allocator::AllocationError) -> GpuError {
     let what = what.into();
     move |source| GpuError::Alloc { what, source }
 }

@@ -34,9 +34,17 @@ impl FramesInFlight {
         let cmds = pool.allocate(count.max(1) as u32)?;
         let mut frames = Vec::with_capacity(cmds.len());
         for cmd in cmds {
-            frames.push(Frame { cmd, done: Fence::new(device.clone(), true)?, acquired: Semaphore::new(device.clone())? });
+            frames.push(Frame {
+                cmd,
+                done: Fence::new(device.clone(), true)?,
+                acquired: Semaphore::new(device.clone())?,
+            });
         }
-        Ok(FramesInFlight { frames, _pool: pool, next: 0 })
+        Ok(FramesInFlight {
+            frames,
+            _pool: pool,
+            next: 0,
+        })
     }
 
     /// The index and resources of the frame to record next; call [`FramesInFlight::advance`]

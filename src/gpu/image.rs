@@ -32,7 +32,11 @@ impl Image {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(format)
-            .extent(vk::Extent3D { width: extent.width, height: extent.height, depth: 1 })
+            .extent(vk::Extent3D {
+                width: extent.width,
+                height: extent.height,
+                depth: 1,
+            })
             .mip_levels(1)
             .array_layers(1)
             .samples(samples)
@@ -41,7 +45,8 @@ impl Image {
             .sharing_mode(vk::SharingMode::EXCLUSIVE)
             .initial_layout(vk::ImageLayout::UNDEFINED);
         // SAFETY: valid device and create info.
-        let raw = unsafe { device.raw.create_image(&info, None) }.map_err(vk_err(format!("vkCreateImage ({name})")))?;
+        let raw = unsafe { device.raw.create_image(&info, None) }
+            .map_err(vk_err(format!("vkCreateImage ({name})")))?;
         // SAFETY: just created.
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
         let allocation = device.allocator().allocate(&AllocationCreateDesc {
@@ -111,7 +116,13 @@ impl Drop for Image {
 
 /// The whole single-mip, single-layer subresource of `aspect`.
 pub fn range(aspect: vk::ImageAspectFlags) -> vk::ImageSubresourceRange {
-    vk::ImageSubresourceRange { aspect_mask: aspect, base_mip_level: 0, level_count: 1, base_array_layer: 0, layer_count: 1 }
+    vk::ImageSubresourceRange {
+        aspect_mask: aspect,
+        base_mip_level: 0,
+        level_count: 1,
+        base_array_layer: 0,
+        layer_count: 1,
+    }
 }
 
 /// One image layout transition with explicit stages and accesses.
@@ -137,6 +148,14 @@ pub fn transition(
         .subresource_range(range(aspect));
     // SAFETY: recording into a command buffer in the recording state (caller).
     unsafe {
-        device.cmd_pipeline_barrier(cmd, src.0, dst.0, vk::DependencyFlags::empty(), &[], &[], &[barrier]);
+        device.cmd_pipeline_barrier(
+            cmd,
+            src.0,
+            dst.0,
+            vk::DependencyFlags::empty(),
+            &[],
+            &[],
+            &[barrier],
+        );
     }
 }

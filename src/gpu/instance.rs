@@ -45,7 +45,10 @@ pub struct InstanceOptions {
 
 impl Default for InstanceOptions {
     fn default() -> Self {
-        InstanceOptions { validation: Validation::from_env(), display: None }
+        InstanceOptions {
+            validation: Validation::from_env(),
+            display: None,
+        }
     }
 }
 
@@ -110,7 +113,9 @@ unsafe extern "system" fn on_message(
         let text = if data.is_null() || (*data).p_message.is_null() {
             String::from("(no message)")
         } else {
-            CStr::from_ptr((*data).p_message).to_string_lossy().into_owned()
+            CStr::from_ptr((*data).p_message)
+                .to_string_lossy()
+                .into_owned()
         };
         let line = format!("vulkan {severity:?} {kind:?}: {text}");
         if !user.is_null() {
@@ -138,7 +143,9 @@ impl Instance {
         }
         let layers = unsafe { entry.enumerate_instance_layer_properties() }
             .map_err(vk_err("vkEnumerateInstanceLayerProperties"))?;
-        let have_layer = layers.iter().any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
+        let have_layer = layers
+            .iter()
+            .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
         let validation = match options.validation {
             Validation::Off => false,
             Validation::IfAvailable => have_layer,
@@ -147,8 +154,10 @@ impl Instance {
         };
         let exts = unsafe { entry.enumerate_instance_extension_properties(None) }
             .map_err(vk_err("vkEnumerateInstanceExtensionProperties"))?;
-        let has_ext =
-            |name: &CStr| exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(name));
+        let has_ext = |name: &CStr| {
+            exts.iter()
+                .any(|e| e.extension_name_as_c_str().ok() == Some(name))
+        };
         let mut ext_names: Vec<*const std::ffi::c_char> = Vec::new();
         let debug_utils = has_ext(ash::ext::debug_utils::NAME);
         if validation && debug_utils {
@@ -169,14 +178,19 @@ impl Instance {
                 ext_names.push(name);
             }
         }
-        let layer_names = if validation { vec![VALIDATION_LAYER.as_ptr()] } else { Vec::new() };
+        let layer_names = if validation {
+            vec![VALIDATION_LAYER.as_ptr()]
+        } else {
+            Vec::new()
+        };
         let app = vk::ApplicationInfo::default()
             .application_name(c"airpuppet")
             .application_version(1)
             .engine_name(c"airpuppet")
             .api_version(vk::API_VERSION_1_3);
         let log = Arc::new(ValidationLog::default());
-        let severity = vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR;
+        let severity = vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
+            | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR;
         let kinds = vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
             | vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
             | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE;
@@ -200,7 +214,10 @@ impl Instance {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
                 GpuError::NoDevice("the Vulkan loader found no driver (ICD)".into())
             }
-            r => GpuError::Vulkan { what: "vkCreateInstance".into(), result: r },
+            r => GpuError::Vulkan {
+                what: "vkCreateInstance".into(),
+                result: r,
+            },
         });
         log.quiet.store(false, Ordering::SeqCst);
         let raw = created?;

@@ -28,4 +28,6 @@ pub mod window;
 pub use error::GpuError;
 pub use offscreen::{Offscreen, RgbaImage};
 pub use renderer::{MeshData, MeshId, Renderer};
-pub use scene::{EffectorCube, EffectorState, FrameInput, HandCursor, Trajectories, TrajectoryView};
+pub use scene::{
+    EffectorCube, EffectorState, FrameInput, HandCursor, Trajectories, TrajectoryView,
+};

@@ -47,7 +47,8 @@ impl RgbaImage {
         enc.set_color(png::ColorType::Rgba);
         enc.set_depth(png::BitDepth::Eight);
         let mut w = enc.write_header().map_err(std::io::Error::other)?;
-        w.write_image_data(&self.pixels).map_err(std::io::Error::other)?;
+        w.write_image_data(&self.pixels)
+            .map_err(std::io::Error::other)?;
         w.finish().map_err(std::io::Error::other)
     }
 }
@@ -64,12 +65,20 @@ pub struct Offscreen {
     colour: Image,
     device: Arc<Device>,
     extent: vk::Extent2D,
+    last_cpu: std::time::Duration,
 }
 
 impl Offscreen {
-    pub fn new(device: &Arc<Device>, width: u32, height: u32, samples: vk::SampleCountFlags) -> GpuResult<Offscreen> {
+    pub fn new(
+        device: &Arc<Device>,
+        width: u32,
+        height: u32,
+        samples: vk::SampleCountFlags,
+    ) -> GpuResult<Offscreen> {
         if width == 0 || height == 0 || width > MAX_EDGE || height > MAX_EDGE {
-            return Err(GpuError::Invalid(format!("offscreen size {width}x{height} is outside 1..{MAX_EDGE}")));
+            return Err(GpuError::Invalid(format!(
+                "offscreen size {width}x{height} is outside 1..{MAX_EDGE}"
+            )));
         }
         let extent = vk::Extent2D { width, height };
         let msaa = samples != vk::SampleCountFlags::TYPE_1;
@@ -78,7 +87,15 @@ impl Offscreen {
         } else {
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC
         };
-        let colour = Image::new(device, extent, FORMAT, samples, colour_usage, vk::ImageAspectFlags::COLOR, "offscreen colour")?;
+        let colour = Image::new(
+            device,
+            extent,
+            FORMAT,
+            samples,
+            colour_usage,
+            vk::ImageAspectFlags::COLOR,
+            "offscreen colour",
+        )?;
         let resolve = if msaa {
             Some(Image::new(
                 device,
@@ -97,7 +114,8 @@ impl Offscreen {
             extent,
             DEPTH_FORMAT,
             samples,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
             vk::ImageAspectFlags::DEPTH,
             "offscreen depth",
         )?;
@@ -111,7 +129,18 @@ impl Offscreen {
             MemoryLocation::GpuToCpu,
             "offscreen readback",
         )?;
-        Ok(Offscreen { readback, fence, cmd, _pool: pool, depth, resolve, colour, device: device.clone(), extent })
+        Ok(Offscreen {
+            readback,
+            fence,
+            cmd,
+            _pool: pool,
+            depth,
+            resolve,
+            colour,
+            device: device.clone(),
+            extent,
+            last_cpu: std::time::Duration::ZERO,
+        })
     }
 
     pub fn size(&self) -> (u32, u32) {
@@ -120,30 +149,74 @@ impl Offscreen {
 
     /// Renders one frame and waits for it; with `read_back`, also copies the image to host
     /// memory (then [`Offscreen::image`] returns it).
-    pub fn render(&mut self, renderer: &mut Renderer, input: &FrameInput<'_>, read_back: bool) -> GpuResult<()> {
+    pub fn render(
+        &mut self,
+        renderer: &mut Renderer,
+        input: &FrameInput<'_>,
+        read_back: bool,
+    ) -> GpuResult<()> {
+        let started = std::time::Instant::now();
         let d = &self.device.raw;
         let cmd = self.cmd;
         let colour = vk::ImageAspectFlags::COLOR;
         let depth = vk::ImageAspectFlags::DEPTH;
-        let undefined = (vk::PipelineStageFlags::TOP_OF_PIPE, vk::AccessFlags::empty());
-        let colour_out = (vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT, vk::AccessFlags::COLOR_ATTACHMENT_WRITE);
+        let undefined = (
+            vk::PipelineStageFlags::TOP_OF_PIPE,
+            vk::AccessFlags::empty(),
+        );
+        let colour_out = (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        );
         let depth_out = (
-            vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS,
-            vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
+            vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+                | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS,
+            vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
+                | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
         );
         let attach = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
         let final_image = self.resolve.as_ref().unwrap_or(&self.colour).raw;
         // SAFETY: the previous submission of `cmd` was waited for (fence) before returning.
         unsafe {
-            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty()).map_err(vk_err("vkResetCommandBuffer (offscreen)"))?;
-            let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            d.begin_command_buffer(cmd, &begin).map_err(vk_err("vkBeginCommandBuffer (offscreen)"))?;
+            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .map_err(vk_err("vkResetCommandBuffer (offscreen)"))?;
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            d.begin_command_buffer(cmd, &begin)
+                .map_err(vk_err("vkBeginCommandBuffer (offscreen)"))?;
         }
-        transition(d, cmd, self.colour.raw, colour, vk::ImageLayout::UNDEFINED, attach, undefined, colour_out);
+        transition(
+            d,
+            cmd,
+            self.colour.raw,
+            colour,
+            vk::ImageLayout::UNDEFINED,
+            attach,
+            undefined,
+            colour_out,
+        );
         if let Some(r) = &self.resolve {
-            transition(d, cmd, r.raw, colour, vk::ImageLayout::UNDEFINED, attach, undefined, colour_out);
+            transition(
+                d,
+                cmd,
+                r.raw,
+                colour,
+                vk::ImageLayout::UNDEFINED,
+                attach,
+                undefined,
+                colour_out,
+            );
         }
-        transition(d, cmd, self.depth.raw, depth, vk::ImageLayout::UNDEFINED, vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL, undefined, depth_out);
+        transition(
+            d,
+            cmd,
+            self.depth.raw,
+            depth,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            undefined,
+            depth_out,
+        );
         let targets = Attachments {
             colour: self.colour.view,
             resolve: self.resolve.as_ref().map(|r| r.view),
@@ -160,11 +233,23 @@ impl Offscreen {
                 attach,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                 colour_out,
-                (vk::PipelineStageFlags::TRANSFER, vk::AccessFlags::TRANSFER_READ),
+                (
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_READ,
+                ),
             );
             let region = vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers { aspect_mask: colour, mip_level: 0, base_array_layer: 0, layer_count: 1 })
-                .image_extent(vk::Extent3D { width: self.extent.width, height: self.extent.height, depth: 1 });
+                .image_subresource(vk::ImageSubresourceLayers {
+                    aspect_mask: colour,
+                    mip_level: 0,
+                    base_array_layer: 0,
+                    layer_count: 1,
+                })
+                .image_extent(vk::Extent3D {
+                    width: self.extent.width,
+                    height: self.extent.height,
+                    depth: 1,
+                });
             let to_host = vk::BufferMemoryBarrier::default()
                 .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
                 .dst_access_mask(vk::AccessFlags::HOST_READ)
@@ -175,7 +260,13 @@ impl Offscreen {
                 .size(vk::WHOLE_SIZE);
             // SAFETY: recording; the buffer holds width * height * 4 bytes.
             unsafe {
-                d.cmd_copy_image_to_buffer(cmd, final_image, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, self.readback.raw, &[region]);
+                d.cmd_copy_image_to_buffer(
+                    cmd,
+                    final_image,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    self.readback.raw,
+                    &[region],
+                );
                 d.cmd_pipeline_barrier(
                     cmd,
                     vk::PipelineStageFlags::TRANSFER,
@@ -192,16 +283,31 @@ impl Offscreen {
         recorded?;
         let cmds = [cmd];
         let submit = vk::SubmitInfo::default().command_buffers(&cmds);
-        self.device.submit(&[submit], self.fence.raw, "offscreen frame")?;
+        self.last_cpu = started.elapsed();
+        self.device
+            .submit(&[submit], self.fence.raw, "offscreen frame")?;
         self.fence.wait_and_reset("the offscreen frame")
+    }
+
+    /// CPU time of the last [`Offscreen::render`] spent in this crate's code (uniform and joint
+    /// writes, trajectory upload checks, command recording), excluding the driver's execution.
+    pub fn last_cpu_time(&self) -> std::time::Duration {
+        self.last_cpu
     }
 
     /// The last read-back image.
     pub fn image(&mut self) -> GpuResult<RgbaImage> {
         let n = self.extent.width as usize * self.extent.height as usize * 4;
         let bytes = self.readback.mapped_mut()?;
-        let pixels = bytes.get(..n).ok_or_else(|| GpuError::Invalid("readback buffer too small".into()))?.to_vec();
-        Ok(RgbaImage { width: self.extent.width, height: self.extent.height, pixels })
+        let pixels = bytes
+            .get(..n)
+            .ok_or_else(|| GpuError::Invalid("readback buffer too small".into()))?
+            .to_vec();
+        Ok(RgbaImage {
+            width: self.extent.width,
+            height: self.extent.height,
+            pixels,
+        })
     }
 }
 
@@ -227,7 +333,12 @@ impl Headless {
         let samples = device.physical().samples;
         let renderer = Renderer::new(&device, FORMAT, samples, 1)?;
         let offscreen = Offscreen::new(&device, width, height, samples)?;
-        Ok(Headless { offscreen, renderer, device, instance })
+        Ok(Headless {
+            offscreen,
+            renderer,
+            device,
+            instance,
+        })
     }
 
     /// Renders `input` and returns the image.

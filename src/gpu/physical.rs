@@ -32,14 +32,22 @@ fn rank(kind: vk::PhysicalDeviceType) -> u32 {
 
 /// Picks the best device; `filter` (e.g. from `AIRPUPPET_GPU`) keeps only names containing it
 /// (case-insensitive).
-pub fn choose(instance: &Instance, surface: Option<&Surface>, filter: Option<&str>) -> GpuResult<PhysicalDevice> {
+pub fn choose(
+    instance: &Instance,
+    surface: Option<&Surface>,
+    filter: Option<&str>,
+) -> GpuResult<PhysicalDevice> {
     // SAFETY: a valid instance.
     let devices = unsafe { instance.raw.enumerate_physical_devices() }.map_err(|r| match r {
-        vk::Result::ERROR_INITIALIZATION_FAILED => GpuError::NoDevice("the Vulkan driver failed to initialise".into()),
+        vk::Result::ERROR_INITIALIZATION_FAILED => {
+            GpuError::NoDevice("the Vulkan driver failed to initialise".into())
+        }
         r => vk_err("vkEnumeratePhysicalDevices")(r),
     })?;
     if devices.is_empty() {
-        return Err(GpuError::NoDevice("the Vulkan loader lists no physical device".into()));
+        return Err(GpuError::NoDevice(
+            "the Vulkan loader lists no physical device".into(),
+        ));
     }
     let filter = filter.map(str::to_lowercase).filter(|f| !f.is_empty());
     let mut rejected: Vec<String> = Vec::new();
@@ -48,7 +56,10 @@ pub fn choose(instance: &Instance, surface: Option<&Surface>, filter: Option<&st
     for pd in devices {
         // SAFETY: `pd` comes from this instance.
         let props = unsafe { instance.raw.get_physical_device_properties(pd) };
-        let name = props.device_name_as_c_str().map(|c| c.to_string_lossy().into_owned()).unwrap_or_default();
+        let name = props
+            .device_name_as_c_str()
+            .map(|c| c.to_string_lossy().into_owned())
+            .unwrap_or_default();
         if let Some(f) = &filter {
             if !name.to_lowercase().contains(f.as_str()) {
                 rejected.push(format!("{name} (does not match AIRPUPPET_GPU)"));
@@ -71,7 +82,10 @@ pub fn choose(instance: &Instance, surface: Option<&Surface>, filter: Option<&st
             // SAFETY: valid device.
             let exts = unsafe { instance.raw.enumerate_device_extension_properties(pd) }
                 .map_err(vk_err("vkEnumerateDeviceExtensionProperties"))?;
-            if !exts.iter().any(|e| e.extension_name_as_c_str().ok() == Some(ash::khr::swapchain::NAME)) {
+            if !exts
+                .iter()
+                .any(|e| e.extension_name_as_c_str().ok() == Some(ash::khr::swapchain::NAME))
+            {
                 rejected.push(format!("{name} (no VK_KHR_swapchain)"));
                 continue;
             }
@@ -94,16 +108,31 @@ pub fn choose(instance: &Instance, surface: Option<&Surface>, filter: Option<&st
         }
         let Some(queue_family) = family else {
             queue_missing = true;
-            rejected.push(format!("{name} (no graphics queue{})", if surface.is_some() { " that can present" } else { "" }));
+            rejected.push(format!(
+                "{name} (no graphics queue{})",
+                if surface.is_some() {
+                    " that can present"
+                } else {
+                    ""
+                }
+            ));
             continue;
         };
-        let both = props.limits.framebuffer_color_sample_counts & props.limits.framebuffer_depth_sample_counts;
+        let both = props.limits.framebuffer_color_sample_counts
+            & props.limits.framebuffer_depth_sample_counts;
         let samples = [vk::SampleCountFlags::TYPE_4, vk::SampleCountFlags::TYPE_2]
             .into_iter()
             .find(|s| both.contains(*s))
             .unwrap_or(vk::SampleCountFlags::TYPE_1);
         let score = rank(props.device_type);
-        let candidate = PhysicalDevice { raw: pd, name, kind: props.device_type, queue_family, samples, limits: props.limits };
+        let candidate = PhysicalDevice {
+            raw: pd,
+            name,
+            kind: props.device_type,
+            queue_family,
+            samples,
+            limits: props.limits,
+        };
         if best.as_ref().is_none_or(|(s, _)| score > *s) {
             best = Some((score, candidate));
         }
@@ -111,6 +140,9 @@ pub fn choose(instance: &Instance, surface: Option<&Surface>, filter: Option<&st
     match best {
         Some((_, pd)) => Ok(pd),
         None if queue_missing => Err(GpuError::NoQueue(rejected.join(", "))),
-        None => Err(GpuError::NoDevice(format!("no device meets the needs: {}", rejected.join(", ")))),
+        None => Err(GpuError::NoDevice(format!(
+            "no device meets the needs: {}",
+            rejected.join(", ")
+        ))),
     }
 }

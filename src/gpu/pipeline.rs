@@ -81,9 +81,15 @@ impl Pipelines {
             grid: vk::Pipeline::null(),
             line: vk::Pipeline::null(),
         };
-        let push = [vk::PushConstantRange { stage_flags: stages, offset: 0, size: PUSH_BYTES }];
+        let push = [vk::PushConstantRange {
+            stage_flags: stages,
+            offset: 0,
+            size: PUSH_BYTES,
+        }];
         let set_layouts = [set_layout];
-        let layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts).push_constant_ranges(&push);
+        let layout_info = vk::PipelineLayoutCreateInfo::default()
+            .set_layouts(&set_layouts)
+            .push_constant_ranges(&push);
         // SAFETY: valid device.
         p.layout = unsafe { device.raw.create_pipeline_layout(&layout_info, None) }
             .map_err(vk_err("vkCreatePipelineLayout"))?;
@@ -95,12 +101,43 @@ impl Pipelines {
         let line_vs = ShaderModule::new(device, shader::LINE_VERT, "line.vert")?;
         let line_fs = ShaderModule::new(device, shader::LINE_FRAG, "line.frag")?;
         let formats = (colour_format, depth_format, samples);
-        let opaque = Fixed { blend: false, depth_test: true, depth_write: true, cull: vk::CullModeFlags::NONE, mesh_input: true };
+        let opaque = Fixed {
+            blend: false,
+            depth_test: true,
+            depth_write: true,
+            cull: vk::CullModeFlags::NONE,
+            mesh_input: true,
+        };
         p.mesh = p.build(&mesh_vs, &mesh_fs, opaque, formats, "mesh")?;
-        p.ghost = p.build(&mesh_vs, &mesh_fs, Fixed { blend: true, depth_write: false, ..opaque }, formats, "ghost")?;
-        let overlay = Fixed { blend: true, depth_test: true, depth_write: false, cull: vk::CullModeFlags::NONE, mesh_input: false };
+        p.ghost = p.build(
+            &mesh_vs,
+            &mesh_fs,
+            Fixed {
+                blend: true,
+                depth_write: false,
+                ..opaque
+            },
+            formats,
+            "ghost",
+        )?;
+        let overlay = Fixed {
+            blend: true,
+            depth_test: true,
+            depth_write: false,
+            cull: vk::CullModeFlags::NONE,
+            mesh_input: false,
+        };
         p.grid = p.build(&grid_vs, &grid_fs, overlay, formats, "grid")?;
-        p.line = p.build(&line_vs, &line_fs, Fixed { depth_test: false, ..overlay }, formats, "line")?;
+        p.line = p.build(
+            &line_vs,
+            &line_fs,
+            Fixed {
+                depth_test: false,
+                ..overlay
+            },
+            formats,
+            "line",
+        )?;
         Ok(p)
     }
 
@@ -113,8 +150,14 @@ impl Pipelines {
         name: &str,
     ) -> GpuResult<vk::Pipeline> {
         let stages = [
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs.raw).name(c"main"),
-            vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs.raw).name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(vs.raw)
+                .name(c"main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(fs.raw)
+                .name(c"main"),
         ];
         let vertex_bindings = [vk::VertexInputBindingDescription {
             binding: 0,
@@ -122,10 +165,30 @@ impl Pipelines {
             input_rate: vk::VertexInputRate::VERTEX,
         }];
         let attrs = [
-            vk::VertexInputAttributeDescription { location: 0, binding: 0, format: vk::Format::R32G32B32_SFLOAT, offset: 0 },
-            vk::VertexInputAttributeDescription { location: 1, binding: 0, format: vk::Format::R32G32B32_SFLOAT, offset: 12 },
-            vk::VertexInputAttributeDescription { location: 2, binding: 0, format: vk::Format::R16G16B16A16_UINT, offset: 24 },
-            vk::VertexInputAttributeDescription { location: 3, binding: 0, format: vk::Format::R32G32B32A32_SFLOAT, offset: 32 },
+            vk::VertexInputAttributeDescription {
+                location: 0,
+                binding: 0,
+                format: vk::Format::R32G32B32_SFLOAT,
+                offset: 0,
+            },
+            vk::VertexInputAttributeDescription {
+                location: 1,
+                binding: 0,
+                format: vk::Format::R32G32B32_SFLOAT,
+                offset: 12,
+            },
+            vk::VertexInputAttributeDescription {
+                location: 2,
+                binding: 0,
+                format: vk::Format::R16G16B16A16_UINT,
+                offset: 24,
+            },
+            vk::VertexInputAttributeDescription {
+                location: 3,
+                binding: 0,
+                format: vk::Format::R32G32B32A32_SFLOAT,
+                offset: 32,
+            },
         ];
         let vertex_input = if fixed.mesh_input {
             vk::PipelineVertexInputStateCreateInfo::default()
@@ -134,14 +197,18 @@ impl Pipelines {
         } else {
             vk::PipelineVertexInputStateCreateInfo::default()
         };
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-        let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
+            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(fixed.cull)
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
-        let multisample = vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
+        let multisample =
+            vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(samples);
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(fixed.depth_test)
             .depth_write_enable(fixed.depth_write)
@@ -176,8 +243,12 @@ impl Pipelines {
             .layout(self.layout)
             .push_next(&mut rendering);
         // SAFETY: every referenced object is alive during the call.
-        let pipelines = unsafe { self.device.raw.create_graphics_pipelines(vk::PipelineCache::null(), &[info], None) }
-            .map_err(|(_, r)| vk_err(format!("vkCreateGraphicsPipelines ({name})"))(r))?;
+        let pipelines = unsafe {
+            self.device
+                .raw
+                .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+        }
+        .map_err(|(_, r)| vk_err(format!("vkCreateGraphicsPipelines ({name})"))(r))?;
         Ok(pipelines[0])
     }
 }
@@ -194,7 +265,9 @@ impl Drop for Pipelines {
             if self.layout != vk::PipelineLayout::null() {
                 self.device.raw.destroy_pipeline_layout(self.layout, None);
             }
-            self.device.raw.destroy_descriptor_set_layout(self.set_layout, None);
+            self.device
+                .raw
+                .destroy_descriptor_set_layout(self.set_layout, None);
         }
     }
 }

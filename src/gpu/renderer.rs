@@ -52,13 +52,19 @@ impl MeshData {
             ));
         }
         if self.indices.len() % 3 != 0 {
-            return Err(format!("mesh has {} indices, not a multiple of 3", self.indices.len()));
+            return Err(format!(
+                "mesh has {} indices, not a multiple of 3",
+                self.indices.len()
+            ));
         }
         if let Some(i) = self.indices.iter().find(|&&i| i as usize >= n) {
             return Err(format!("mesh index {i} is out of range ({n} vertices)"));
         }
         let finite = |a: &[f32]| a.iter().all(|v| v.is_finite());
-        if !self.positions.iter().all(|p| finite(p)) || !self.normals.iter().all(|p| finite(p)) || !self.weights.iter().all(|p| finite(p)) {
+        if !self.positions.iter().all(|p| finite(p))
+            || !self.normals.iter().all(|p| finite(p))
+            || !self.weights.iter().all(|p| finite(p))
+        {
             return Err("mesh has a non-finite position, normal or weight".into());
         }
         Ok(())
@@ -66,7 +72,16 @@ impl MeshData {
 
     /// The largest joint index used, plus one.
     pub fn joint_count(&self) -> usize {
-        self.joints.iter().zip(&self.weights).flat_map(|(j, w)| (0..4).filter(move |&k| w[k] != 0.0).map(move |k| j[k] as usize + 1)).max().unwrap_or(0)
+        self.joints
+            .iter()
+            .zip(&self.weights)
+            .flat_map(|(j, w)| {
+                (0..4)
+                    .filter(move |&k| w[k] != 0.0)
+                    .map(move |k| j[k] as usize + 1)
+            })
+            .max()
+            .unwrap_or(0)
     }
 }
 
@@ -166,7 +181,10 @@ pub struct Renderer {
 const INITIAL_JOINTS: usize = 256;
 
 fn cube_mesh() -> MeshData {
-    let mut m = MeshData { base_colour: [1.0; 4], ..MeshData::default() };
+    let mut m = MeshData {
+        base_colour: [1.0; 4],
+        ..MeshData::default()
+    };
     for axis in 0..3 {
         for sign in [1.0f32, -1.0] {
             let n = Vec3::from_array({
@@ -182,12 +200,14 @@ fn cube_mesh() -> MeshData {
             let v = n.cross(u);
             let base = m.positions.len() as u32;
             for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-                m.positions.push((n * 0.5 + u * 0.5 * a + v * 0.5 * b).to_array());
+                m.positions
+                    .push((n * 0.5 + u * 0.5 * a + v * 0.5 * b).to_array());
                 m.normals.push(n.to_array());
                 m.joints.push([0; 4]);
                 m.weights.push([1.0, 0.0, 0.0, 0.0]);
             }
-            m.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+            m.indices
+                .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
         }
     }
     m
@@ -206,16 +226,30 @@ impl Renderer {
         let pipelines = Pipelines::new(device, colour_format, DEPTH_FORMAT, samples)?;
         let n = frames_in_flight as u32;
         let sizes = [
-            vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: n },
-            vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 * n },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::UNIFORM_BUFFER,
+                descriptor_count: n,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::STORAGE_BUFFER,
+                descriptor_count: 2 * n,
+            },
         ];
-        let pool_info = vk::DescriptorPoolCreateInfo::default().max_sets(n).pool_sizes(&sizes);
+        let pool_info = vk::DescriptorPoolCreateInfo::default()
+            .max_sets(n)
+            .pool_sizes(&sizes);
         // SAFETY: valid device.
         let descriptor_pool = unsafe { device.raw.create_descriptor_pool(&pool_info, None) }
             .map_err(vk_err("vkCreateDescriptorPool"))?;
         let mut renderer = Renderer {
             frames: Vec::new(),
-            points: Buffer::new(device, 16, vk::BufferUsageFlags::STORAGE_BUFFER, MemoryLocation::GpuOnly, "trajectory points (empty)")?,
+            points: Buffer::new(
+                device,
+                16,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::GpuOnly,
+                "trajectory points (empty)",
+            )?,
             meshes: Vec::new(),
             cube: MeshId(0),
             descriptor_pool,
@@ -230,9 +264,12 @@ impl Renderer {
         };
         renderer.cube = renderer.upload_mesh(&cube_mesh())?;
         let layouts = vec![renderer.pipelines.set_layout; frames_in_flight];
-        let alloc = vk::DescriptorSetAllocateInfo::default().descriptor_pool(descriptor_pool).set_layouts(&layouts);
+        let alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(descriptor_pool)
+            .set_layouts(&layouts);
         // SAFETY: the pool has room for these sets.
-        let sets = unsafe { device.raw.allocate_descriptor_sets(&alloc) }.map_err(vk_err("vkAllocateDescriptorSets"))?;
+        let sets = unsafe { device.raw.allocate_descriptor_sets(&alloc) }
+            .map_err(vk_err("vkAllocateDescriptorSets"))?;
         for (i, set) in sets.into_iter().enumerate() {
             let uniforms = Buffer::new(
                 device,
@@ -242,7 +279,12 @@ impl Renderer {
                 &format!("frame uniforms {i}"),
             )?;
             let joints = Self::joint_buffer(device, INITIAL_JOINTS, i)?;
-            renderer.frames.push(FrameData { uniforms, joints, set, points_version: 0 });
+            renderer.frames.push(FrameData {
+                uniforms,
+                joints,
+                set,
+                points_version: 0,
+            });
         }
         Ok(renderer)
     }
@@ -285,8 +327,18 @@ impl Renderer {
                 weights: data.weights[i],
             })
             .collect();
-        let vb = Buffer::with_data(&self.device, vk::BufferUsageFlags::VERTEX_BUFFER, bytemuck::cast_slice(&vertices), "mesh vertices")?;
-        let ib = Buffer::with_data(&self.device, vk::BufferUsageFlags::INDEX_BUFFER, bytemuck::cast_slice(&data.indices), "mesh indices")?;
+        let vb = Buffer::with_data(
+            &self.device,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            bytemuck::cast_slice(&vertices),
+            "mesh vertices",
+        )?;
+        let ib = Buffer::with_data(
+            &self.device,
+            vk::BufferUsageFlags::INDEX_BUFFER,
+            bytemuck::cast_slice(&data.indices),
+            "mesh indices",
+        )?;
         self.meshes.push(GpuMesh {
             vertices: vb,
             indices: ib,
@@ -324,7 +376,12 @@ impl Renderer {
         if data.iter().any(|p| !p.iter().all(|v| v.is_finite())) {
             return Err(GpuError::Invalid("a trajectory point is not finite".into()));
         }
-        let buffer = Buffer::with_data(&self.device, vk::BufferUsageFlags::STORAGE_BUFFER, bytemuck::cast_slice(&data), "trajectory points")?;
+        let buffer = Buffer::with_data(
+            &self.device,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            bytemuck::cast_slice(&data),
+            "trajectory points",
+        )?;
         self.device.wait_idle()?;
         self.points = buffer;
         self.paths = paths;
@@ -337,7 +394,13 @@ impl Renderer {
     /// Writes frame `frame`'s uniforms and joints and records its draws into `cmd` (between
     /// begin/end rendering on `targets`). The caller has waited for this frame's previous
     /// submission and put the attachments in the attachment layouts.
-    pub fn record(&mut self, cmd: vk::CommandBuffer, frame: usize, input: &FrameInput<'_>, targets: &Attachments) -> GpuResult<()> {
+    pub fn record(
+        &mut self,
+        cmd: vk::CommandBuffer,
+        frame: usize,
+        input: &FrameInput<'_>,
+        targets: &Attachments,
+    ) -> GpuResult<()> {
         let frame = frame % self.frames.len();
         self.sync_trajectories(input.trajectories)?;
         let extent = targets.extent;
@@ -352,7 +415,12 @@ impl Renderer {
             clip_from_world: clip_from_world.to_cols_array(),
             eye: eye.extend(1.0).to_array(),
             light_dir: light.extend(0.0).to_array(),
-            viewport: [extent.width as f32, extent.height as f32, 1.0 / extent.width as f32, 1.0 / extent.height as f32],
+            viewport: [
+                extent.width as f32,
+                extent.height as f32,
+                1.0 / extent.width as f32,
+                1.0 / extent.height as f32,
+            ],
         };
 
         // Joint matrices: the character first, then each ghost.
@@ -360,8 +428,14 @@ impl Renderer {
         let mut character = None;
         let mut ghosts = Vec::new();
         if let Some(c) = &input.character {
-            let mesh = self.meshes.get(c.mesh.0).ok_or_else(|| GpuError::Invalid("unknown mesh id".into()))?;
-            let needed = mesh.joint_count;
+            let mut needed = 0;
+            for id in c.meshes {
+                let mesh = self
+                    .meshes
+                    .get(id.0)
+                    .ok_or_else(|| GpuError::Invalid("unknown mesh id".into()))?;
+                needed = needed.max(mesh.joint_count);
+            }
             let fits = |s: &[Mat4]| s.len() >= needed && s.iter().all(|m| m.is_finite());
             if !fits(c.skinning) {
                 return Err(GpuError::Invalid(format!(
@@ -369,7 +443,7 @@ impl Renderer {
                     c.skinning.len()
                 )));
             }
-            character = Some((c.mesh, 0u32, c.world_from_model, mesh.colour));
+            character = Some((c.meshes, 0u32, c.world_from_model));
             joints.extend(c.skinning.iter().map(Mat4::to_cols_array));
             for g in input.ghosts {
                 if fits(g.skinning) {
@@ -393,13 +467,37 @@ impl Renderer {
                 f.joints.write(0, bytemuck::cast_slice(&joints))?;
             }
             if rebind {
-                let ub = [vk::DescriptorBufferInfo { buffer: f.uniforms.raw, offset: 0, range: vk::WHOLE_SIZE }];
-                let jb = [vk::DescriptorBufferInfo { buffer: f.joints.raw, offset: 0, range: vk::WHOLE_SIZE }];
-                let pb = [vk::DescriptorBufferInfo { buffer: points_raw, offset: 0, range: vk::WHOLE_SIZE }];
+                let ub = [vk::DescriptorBufferInfo {
+                    buffer: f.uniforms.raw,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }];
+                let jb = [vk::DescriptorBufferInfo {
+                    buffer: f.joints.raw,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }];
+                let pb = [vk::DescriptorBufferInfo {
+                    buffer: points_raw,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }];
                 let writes = [
-                    vk::WriteDescriptorSet::default().dst_set(f.set).dst_binding(0).descriptor_type(vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&ub),
-                    vk::WriteDescriptorSet::default().dst_set(f.set).dst_binding(1).descriptor_type(vk::DescriptorType::STORAGE_BUFFER).buffer_info(&jb),
-                    vk::WriteDescriptorSet::default().dst_set(f.set).dst_binding(2).descriptor_type(vk::DescriptorType::STORAGE_BUFFER).buffer_info(&pb),
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(f.set)
+                        .dst_binding(0)
+                        .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                        .buffer_info(&ub),
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(f.set)
+                        .dst_binding(1)
+                        .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                        .buffer_info(&jb),
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(f.set)
+                        .dst_binding(2)
+                        .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                        .buffer_info(&pb),
                 ];
                 // SAFETY: this frame's previous submission has completed (caller), so the set is
                 // not in use.
@@ -415,8 +513,16 @@ impl Renderer {
                 .image_view(targets.colour)
                 .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
                 .load_op(vk::AttachmentLoadOp::CLEAR)
-                .store_op(if targets.resolve.is_some() { vk::AttachmentStoreOp::DONT_CARE } else { vk::AttachmentStoreOp::STORE })
-                .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [bg[0], bg[1], bg[2], 1.0] } });
+                .store_op(if targets.resolve.is_some() {
+                    vk::AttachmentStoreOp::DONT_CARE
+                } else {
+                    vk::AttachmentStoreOp::STORE
+                })
+                .clear_value(vk::ClearValue {
+                    color: vk::ClearColorValue {
+                        float32: [bg[0], bg[1], bg[2], 1.0],
+                    },
+                });
             match targets.resolve {
                 Some(view) => a
                     .resolve_mode(vk::ResolveModeFlags::AVERAGE)
@@ -431,8 +537,16 @@ impl Renderer {
             .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
             .load_op(vk::AttachmentLoadOp::CLEAR)
             .store_op(vk::AttachmentStoreOp::DONT_CARE)
-            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } });
-        let area = vk::Rect2D { offset: vk::Offset2D { x: 0, y: 0 }, extent };
+            .clear_value(vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue {
+                    depth: 1.0,
+                    stencil: 0,
+                },
+            });
+        let area = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent,
+        };
         let rendering = vk::RenderingInfo::default()
             .render_area(area)
             .layer_count(1)
@@ -453,7 +567,14 @@ impl Renderer {
             d.cmd_begin_rendering(cmd, &rendering);
             d.cmd_set_viewport(cmd, 0, &[viewport]);
             d.cmd_set_scissor(cmd, 0, &[area]);
-            d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, p.layout, 0, &[set], &[]);
+            d.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                p.layout,
+                0,
+                &[set],
+                &[],
+            );
 
             let draw_mesh = |id: MeshId, push: &MeshPush| {
                 let m = &self.meshes[id.0];
@@ -465,9 +586,16 @@ impl Renderer {
 
             // Opaque: character, then the effector cubes.
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.mesh);
-            if let Some((mesh, offset, world, colour)) = character {
-                let push = MeshPush { world_from_model: world.to_cols_array(), colour, params: [offset, 1, 0, 0] };
-                draw_mesh(mesh, &push);
+            if let Some((meshes, offset, world)) = character {
+                for &id in meshes {
+                    let colour = self.meshes[id.0].colour;
+                    let push = MeshPush {
+                        world_from_model: world.to_cols_array(),
+                        colour,
+                        params: [offset, 1, 0, 0],
+                    };
+                    draw_mesh(id, &push);
+                }
             }
             for cube in input.cubes {
                 let colour = match cube.state {
@@ -475,11 +603,27 @@ impl Renderer {
                     EffectorState::Selected => [1.0, 0.84, 0.15, 1.0],
                     EffectorState::Grabbed => [0.95, 0.22, 0.18, 1.0],
                 };
-                let size = if cube.state == EffectorState::Normal { CUBE_SIZE } else { CUBE_SIZE * 1.3 };
-                let rot = if cube.rotation.is_finite() { cube.rotation.normalize() } else { Quat::IDENTITY };
-                let world = Mat4::from_scale_rotation_translation(Vec3::splat(size), rot, cube.position);
+                let size = if cube.state == EffectorState::Normal {
+                    CUBE_SIZE
+                } else {
+                    CUBE_SIZE * 1.3
+                };
+                let rot = if cube.rotation.is_finite() {
+                    cube.rotation.normalize()
+                } else {
+                    Quat::IDENTITY
+                };
+                let world =
+                    Mat4::from_scale_rotation_translation(Vec3::splat(size), rot, cube.position);
                 if world.is_finite() {
-                    draw_mesh(self.cube, &MeshPush { world_from_model: world.to_cols_array(), colour, params: [0, 0, 0, 0] });
+                    draw_mesh(
+                        self.cube,
+                        &MeshPush {
+                            world_from_model: world.to_cols_array(),
+                            colour,
+                            params: [0, 0, 0, 0],
+                        },
+                    );
                 }
             }
 
@@ -488,12 +632,18 @@ impl Renderer {
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.grid);
                 d.cmd_draw(cmd, 6, 1, 0, 0);
             }
-            if let Some((mesh, _, world, _)) = character {
+            if let Some((meshes, _, world)) = character {
                 if !ghosts.is_empty() {
                     d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ghost);
                     for &(offset, alpha) in &ghosts {
-                        let push = MeshPush { world_from_model: world.to_cols_array(), colour: [0.55, 0.68, 0.95, alpha], params: [offset, 1, 0, 0] };
-                        draw_mesh(mesh, &push);
+                        let push = MeshPush {
+                            world_from_model: world.to_cols_array(),
+                            colour: [0.55, 0.68, 0.95, alpha],
+                            params: [offset, 1, 0, 0],
+                        };
+                        for &id in meshes {
+                            draw_mesh(id, &push);
+                        }
                     }
                 }
             }
@@ -503,7 +653,11 @@ impl Renderer {
             self.draw_trajectories(cmd, input);
             for c in input.cursors {
                 if c.position.is_finite() {
-                    let colour = if c.grabbing { [0.3, 1.0, 0.4] } else { [0.95, 0.95, 0.95] };
+                    let colour = if c.grabbing {
+                        [0.3, 1.0, 0.4]
+                    } else {
+                        [0.95, 0.95, 0.95]
+                    };
                     let push = LinePush {
                         colour0: [colour[0], colour[1], colour[2], 1.0],
                         point: c.position.extend(1.0).to_array(),
@@ -544,8 +698,18 @@ impl Renderer {
             }
             let highlighted = !faded && (view.inspect || view.selected == Some(r.effector));
             let push = LinePush {
-                colour0: [scene::PATH_START[0], scene::PATH_START[1], scene::PATH_START[2], 1.0],
-                colour1: [scene::PATH_END[0], scene::PATH_END[1], scene::PATH_END[2], if faded { scene::FADE } else { 0.0 }],
+                colour0: [
+                    scene::PATH_START[0],
+                    scene::PATH_START[1],
+                    scene::PATH_START[2],
+                    1.0,
+                ],
+                colour1: [
+                    scene::PATH_END[0],
+                    scene::PATH_END[1],
+                    scene::PATH_END[2],
+                    if faded { scene::FADE } else { 0.0 },
+                ],
                 highlight: [
                     scene::SEGMENT_HIGHLIGHT[0],
                     scene::SEGMENT_HIGHLIGHT[1],
@@ -554,7 +718,16 @@ impl Renderer {
                 ],
                 point: [bg[0], bg[1], bg[2], 0.0],
                 times: [duration, seg_start, seg_end, 0.0],
-                shape: [if faded { FADED_HALF_WIDTH } else { PATH_HALF_WIDTH }, 0.0, 0.0, 0.0],
+                shape: [
+                    if faded {
+                        FADED_HALF_WIDTH
+                    } else {
+                        PATH_HALF_WIDTH
+                    },
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
                 params: [r.first, MODE_PATH, r.count, 0],
             };
             // SAFETY: recording; the range lies inside the points buffer.
@@ -605,7 +778,11 @@ impl Drop for Renderer {
     fn drop(&mut self) {
         let _ = self.device.wait_idle();
         // SAFETY: the device is idle; sets are freed with their pool.
-        unsafe { self.device.raw.destroy_descriptor_pool(self.descriptor_pool, None) };
+        unsafe {
+            self.device
+                .raw
+                .destroy_descriptor_pool(self.descriptor_pool, None)
+        };
         // Buffers, meshes and pipelines drop after this, each holding the device.
     }
 }

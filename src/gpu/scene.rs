@@ -24,7 +24,11 @@ pub const MAX_SUBDIVISIONS: usize = 16;
 
 /// The colour of a path at normalised time `s` in 0..1 (`t / duration`).
 pub fn path_colour(s: f32) -> [f32; 3] {
-    let s = if s.is_finite() { s.clamp(0.0, 1.0) } else { 0.0 };
+    let s = if s.is_finite() {
+        s.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
     [0, 1, 2].map(|i| PATH_START[i] + (PATH_END[i] - PATH_START[i]) * s)
 }
 
@@ -60,7 +64,8 @@ pub struct HandCursor {
 /// A skinned mesh in one pose.
 #[derive(Clone, Copy, Debug)]
 pub struct CharacterPose<'a> {
-    pub mesh: MeshId,
+    /// The character's meshes, all skinned by the same matrices.
+    pub meshes: &'a [MeshId],
     /// Per joint of the mesh's skin: `model_from_bind` (joint world matrix times inverse bind
     /// matrix), in the mesh's model space.
     pub skinning: &'a [Mat4],
@@ -164,9 +169,17 @@ impl Trajectories {
                 }
             }
             let keys = keys.iter().map(|k| at(k.pos, k.t)).collect();
-            paths.push(TrajectoryPath { effector, points, keys });
+            paths.push(TrajectoryPath {
+                effector,
+                points,
+                keys,
+            });
         }
-        Trajectories { generation, duration: take.duration(), paths }
+        Trajectories {
+            generation,
+            duration: take.duration(),
+            paths,
+        }
     }
 
     pub fn path(&self, e: Effector) -> Option<&TrajectoryPath> {
@@ -184,7 +197,9 @@ impl Trajectories {
             return Some(v(first));
         }
         let a = &pts[i - 1];
-        let Some(b) = pts.get(i) else { return Some(v(a)) };
+        let Some(b) = pts.get(i) else {
+            return Some(v(a));
+        };
         let span = b[3] - a[3];
         let s = if span > 0.0 { (t - a[3]) / span } else { 0.0 };
         Some(v(a).lerp(v(b), s))
@@ -204,7 +219,15 @@ mod tests {
     #[test]
     fn paths_pass_through_every_key_in_time_order() {
         let mut take = Take::new("t");
-        let keys = (0..5).map(|i| Key::new(i as f64 * 0.5, glam::DVec3::new(i as f64, 1.0, 0.0), glam::DQuat::IDENTITY)).collect();
+        let keys = (0..5)
+            .map(|i| {
+                Key::new(
+                    i as f64 * 0.5,
+                    glam::DVec3::new(i as f64, 1.0, 0.0),
+                    glam::DQuat::IDENTITY,
+                )
+            })
+            .collect();
         take.set_track(Effector::LeftHand, Track::new(keys).expect("valid keys"));
         let tr = Trajectories::from_take(&take, 7);
         let path = tr.path(Effector::LeftHand).expect("path");
@@ -216,7 +239,10 @@ mod tests {
         }
         let mid = tr.point_at(Effector::LeftHand, 1.0).expect("point");
         assert!((mid - Vec3::new(2.0, 1.0, 0.0)).length() < 1e-5);
-        assert_eq!(tr.point_at(Effector::LeftHand, 99.0), Some(Vec3::new(4.0, 1.0, 0.0)));
+        assert_eq!(
+            tr.point_at(Effector::LeftHand, 99.0),
+            Some(Vec3::new(4.0, 1.0, 0.0))
+        );
         assert_eq!(tr.point_at(Effector::Head, 0.0), None);
         assert_eq!(path_colour(0.0), PATH_START);
         assert_eq!(path_colour(f32::NAN), PATH_START);

@@ -35,7 +35,10 @@ impl ShaderModule {
         // SAFETY: valid SPIR-V words produced and validated by naga at build time.
         let raw = unsafe { device.raw.create_shader_module(&info, None) }
             .map_err(vk_err(format!("vkCreateShaderModule ({name})")))?;
-        Ok(ShaderModule { device: device.clone(), raw })
+        Ok(ShaderModule {
+            device: device.clone(),
+            raw,
+        })
     }
 }
 

@@ -52,17 +52,68 @@ pub fn complete(targets: &EffectorTargets) -> [(Vec3, Quat); 6] {
 /// The figure's mesh: one box per bone, from y = 0 to y = 1 in bind space (skinning scales
 /// it to the bone's length), skinned rigidly to its bone.
 pub fn mesh() -> MeshData {
-    let mut m = MeshData { base_colour: [0.78, 0.74, 0.68, 1.0], ..MeshData::default() };
+    let mut m = MeshData {
+        base_colour: [0.78, 0.74, 0.68, 1.0],
+        ..MeshData::default()
+    };
     for (joint, &(_, half)) in BONES.iter().enumerate() {
         let lo = Vec3::new(-half, 0.0, -half);
         let hi = Vec3::new(half, 1.0, half);
         let faces: [(Vec3, [Vec3; 4]); 6] = [
-            (Vec3::X, [Vec3::new(hi.x, lo.y, lo.z), Vec3::new(hi.x, hi.y, lo.z), Vec3::new(hi.x, hi.y, hi.z), Vec3::new(hi.x, lo.y, hi.z)]),
-            (-Vec3::X, [Vec3::new(lo.x, lo.y, hi.z), Vec3::new(lo.x, hi.y, hi.z), Vec3::new(lo.x, hi.y, lo.z), Vec3::new(lo.x, lo.y, lo.z)]),
-            (Vec3::Y, [Vec3::new(lo.x, hi.y, lo.z), Vec3::new(lo.x, hi.y, hi.z), Vec3::new(hi.x, hi.y, hi.z), Vec3::new(hi.x, hi.y, lo.z)]),
-            (-Vec3::Y, [Vec3::new(lo.x, lo.y, hi.z), Vec3::new(lo.x, lo.y, lo.z), Vec3::new(hi.x, lo.y, lo.z), Vec3::new(hi.x, lo.y, hi.z)]),
-            (Vec3::Z, [Vec3::new(hi.x, lo.y, hi.z), Vec3::new(hi.x, hi.y, hi.z), Vec3::new(lo.x, hi.y, hi.z), Vec3::new(lo.x, lo.y, hi.z)]),
-            (-Vec3::Z, [Vec3::new(lo.x, lo.y, lo.z), Vec3::new(lo.x, hi.y, lo.z), Vec3::new(hi.x, hi.y, lo.z), Vec3::new(hi.x, lo.y, lo.z)]),
+            (
+                Vec3::X,
+                [
+                    Vec3::new(hi.x, lo.y, lo.z),
+                    Vec3::new(hi.x, hi.y, lo.z),
+                    Vec3::new(hi.x, hi.y, hi.z),
+                    Vec3::new(hi.x, lo.y, hi.z),
+                ],
+            ),
+            (
+                -Vec3::X,
+                [
+                    Vec3::new(lo.x, lo.y, hi.z),
+                    Vec3::new(lo.x, hi.y, hi.z),
+                    Vec3::new(lo.x, hi.y, lo.z),
+                    Vec3::new(lo.x, lo.y, lo.z),
+                ],
+            ),
+            (
+                Vec3::Y,
+                [
+                    Vec3::new(lo.x, hi.y, lo.z),
+                    Vec3::new(lo.x, hi.y, hi.z),
+                    Vec3::new(hi.x, hi.y, hi.z),
+                    Vec3::new(hi.x, hi.y, lo.z),
+                ],
+            ),
+            (
+                -Vec3::Y,
+                [
+                    Vec3::new(lo.x, lo.y, hi.z),
+                    Vec3::new(lo.x, lo.y, lo.z),
+                    Vec3::new(hi.x, lo.y, lo.z),
+                    Vec3::new(hi.x, lo.y, hi.z),
+                ],
+            ),
+            (
+                Vec3::Z,
+                [
+                    Vec3::new(hi.x, lo.y, hi.z),
+                    Vec3::new(hi.x, hi.y, hi.z),
+                    Vec3::new(lo.x, hi.y, hi.z),
+                    Vec3::new(lo.x, lo.y, hi.z),
+                ],
+            ),
+            (
+                -Vec3::Z,
+                [
+                    Vec3::new(lo.x, lo.y, lo.z),
+                    Vec3::new(lo.x, hi.y, lo.z),
+                    Vec3::new(hi.x, hi.y, lo.z),
+                    Vec3::new(hi.x, lo.y, lo.z),
+                ],
+            ),
         ];
         for (n, quad) in faces {
             let base = m.positions.len() as u32;
@@ -72,7 +123,8 @@ pub fn mesh() -> MeshData {
                 m.joints.push([joint as u16, 0, 0, 0]);
                 m.weights.push([1.0, 0.0, 0.0, 0.0]);
             }
-            m.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+            m.indices
+                .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
         }
     }
     m
@@ -93,10 +145,14 @@ fn bone(a: Vec3, b: Vec3, facing: Quat) -> Mat4 {
 fn knee(root: Vec3, target: Vec3, l1: f32, l2: f32, pole: Vec3) -> Vec3 {
     let to = target - root;
     let dist = to.length().clamp(1e-4, (l1 + l2) * 0.9999);
-    let Some(dir) = to.try_normalize() else { return root + pole * l1 };
+    let Some(dir) = to.try_normalize() else {
+        return root + pole * l1;
+    };
     let along = (l1 * l1 - l2 * l2 + dist * dist) / (2.0 * dist);
     let up = (l1 * l1 - along * along).max(0.0).sqrt();
-    let side = (pole - dir * pole.dot(dir)).try_normalize().unwrap_or_else(|| dir.any_orthonormal_vector());
+    let side = (pole - dir * pole.dot(dir))
+        .try_normalize()
+        .unwrap_or_else(|| dir.any_orthonormal_vector());
     root + dir * along + side * up
 }
 
@@ -105,23 +161,38 @@ pub fn skinning(targets: &EffectorTargets) -> Vec<Mat4> {
     let t = complete(targets);
     let (hips, root_rot) = t[Effector::Root.index()];
     // Only the root's heading turns the figure.
-    let fwd = (root_rot * Vec3::Z).with_y(0.0).try_normalize().unwrap_or(Vec3::Z);
+    let fwd = (root_rot * Vec3::Z)
+        .with_y(0.0)
+        .try_normalize()
+        .unwrap_or(Vec3::Z);
     let facing = Quat::from_rotation_arc(Vec3::Z, fwd);
     let off = |v: Vec3| hips + facing * v;
     let chest = off(Vec3::new(0.0, 0.45, 0.0));
     let neck = off(Vec3::new(0.0, 0.52, 0.0));
-    let look = (t[Effector::Head.index()].0 - neck).try_normalize().unwrap_or(fwd);
+    let look = (t[Effector::Head.index()].0 - neck)
+        .try_normalize()
+        .unwrap_or(fwd);
     let head_up = (Vec3::Y + look * 0.25).try_normalize().unwrap_or(Vec3::Y);
     let back = facing * -Vec3::Z;
     let front = facing * Vec3::Z;
     let mut m = Vec::with_capacity(JOINT_COUNT);
-    m.push(bone(off(Vec3::new(0.0, -0.08, 0.0)), off(Vec3::new(0.0, 0.06, 0.0)), facing));
+    m.push(bone(
+        off(Vec3::new(0.0, -0.08, 0.0)),
+        off(Vec3::new(0.0, 0.06, 0.0)),
+        facing,
+    ));
     m.push(bone(off(Vec3::new(0.0, 0.06, 0.0)), chest, facing));
     m.push(bone(neck, neck + head_up * 0.24, facing));
     for (side, hand) in [(1.0f32, Effector::LeftHand), (-1.0, Effector::RightHand)] {
         let shoulder = off(Vec3::new(0.19 * side, 0.42, 0.0));
         let target = t[hand.index()].0;
-        let elbow = knee(shoulder, target, UPPER_ARM, FOREARM, back + Vec3::NEG_Y * 0.3);
+        let elbow = knee(
+            shoulder,
+            target,
+            UPPER_ARM,
+            FOREARM,
+            back + Vec3::NEG_Y * 0.3,
+        );
         let reach = (target - elbow).try_normalize().unwrap_or(Vec3::NEG_Y);
         m.push(bone(shoulder, elbow, facing));
         m.push(bone(elbow, elbow + reach * FOREARM, facing));
@@ -153,10 +224,14 @@ mod tests {
         assert!(s.iter().all(|m| m.is_finite()));
         // The left forearm's far end (bind y = 1) lands on the reachable hand target.
         let tip = s[4].transform_point3(Vec3::Y);
-        assert!((tip - Vec3::new(0.4, 1.2, 0.3)).length() < 1e-3, "tip {tip}");
+        assert!(
+            (tip - Vec3::new(0.4, 1.2, 0.3)).length() < 1e-3,
+            "tip {tip}"
+        );
         // Unreachable and degenerate targets stay finite.
         targets[Effector::RightHand.index()] = Some((Vec3::new(-5.0, 1.0, 0.0), Quat::IDENTITY));
-        targets[Effector::Root.index()] = Some((Vec3::new(0.0, 0.95, 0.0), Quat::from_rotation_x(1.5707964)));
+        targets[Effector::Root.index()] =
+            Some((Vec3::new(0.0, 0.95, 0.0), Quat::from_rotation_x(1.5707964)));
         assert!(skinning(&targets).iter().all(|m| m.is_finite()));
     }
 }

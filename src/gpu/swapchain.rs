@@ -41,11 +41,19 @@ pub struct Swapchain {
 /// The colour format a swapchain on `surface` will use.
 pub fn choose_format(device: &Device, surface: &Surface) -> GpuResult<vk::SurfaceFormatKHR> {
     // SAFETY: handles from the same instance.
-    let formats = unsafe { surface.loader.get_physical_device_surface_formats(device.physical.raw, surface.raw) }
-        .map_err(vk_err("vkGetPhysicalDeviceSurfaceFormatsKHR"))?;
+    let formats = unsafe {
+        surface
+            .loader
+            .get_physical_device_surface_formats(device.physical.raw, surface.raw)
+    }
+    .map_err(vk_err("vkGetPhysicalDeviceSurfaceFormatsKHR"))?;
     PREFERRED
         .iter()
-        .find_map(|&f| formats.iter().find(|s| s.format == f && s.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR))
+        .find_map(|&f| {
+            formats
+                .iter()
+                .find(|s| s.format == f && s.color_space == vk::ColorSpaceKHR::SRGB_NONLINEAR)
+        })
         .or_else(|| formats.first())
         .copied()
         .ok_or_else(|| GpuError::NoDevice("the window surface offers no colour format".into()))
@@ -63,13 +71,16 @@ impl Swapchain {
         height: u32,
         old: Option<&Swapchain>,
     ) -> GpuResult<Option<Swapchain>> {
-        let loader = device
-            .swapchain_loader
-            .as_ref()
-            .ok_or_else(|| GpuError::Invalid("the device was created without presentation".into()))?;
+        let loader = device.swapchain_loader.as_ref().ok_or_else(|| {
+            GpuError::Invalid("the device was created without presentation".into())
+        })?;
         // SAFETY: handles from the same instance.
-        let caps = unsafe { surface.loader.get_physical_device_surface_capabilities(device.physical.raw, surface.raw) }
-            .map_err(vk_err("vkGetPhysicalDeviceSurfaceCapabilitiesKHR"))?;
+        let caps = unsafe {
+            surface
+                .loader
+                .get_physical_device_surface_capabilities(device.physical.raw, surface.raw)
+        }
+        .map_err(vk_err("vkGetPhysicalDeviceSurfaceCapabilitiesKHR"))?;
         let extent = if caps.current_extent.width != u32::MAX {
             caps.current_extent
         } else {
@@ -109,14 +120,16 @@ impl Swapchain {
             .clipped(true)
             .old_swapchain(old.map(|o| o.raw).unwrap_or_default());
         // SAFETY: valid surface; the old swapchain (if any) is retired by this call.
-        let raw = unsafe { loader.create_swapchain(&info, None) }.map_err(vk_err("vkCreateSwapchainKHR"))?;
+        let raw = unsafe { loader.create_swapchain(&info, None) }
+            .map_err(vk_err("vkCreateSwapchainKHR"))?;
         let mut sc = Swapchain {
             depth: Image::new(
                 device,
                 extent,
                 DEPTH_FORMAT,
                 samples,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                    | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
                 vk::ImageAspectFlags::DEPTH,
                 "window depth",
             )?,
@@ -141,7 +154,8 @@ impl Swapchain {
             )?);
         }
         // SAFETY: a valid swapchain.
-        sc.images = unsafe { loader.get_swapchain_images(raw) }.map_err(vk_err("vkGetSwapchainImagesKHR"))?;
+        sc.images = unsafe { loader.get_swapchain_images(raw) }
+            .map_err(vk_err("vkGetSwapchainImagesKHR"))?;
         for &image in &sc.images {
             let view_info = vk::ImageViewCreateInfo::default()
                 .image(image)
@@ -159,9 +173,14 @@ impl Swapchain {
 
     /// Acquires the next image, signalling `acquired` when it is ready.
     pub fn acquire(&self, acquired: vk::Semaphore) -> GpuResult<Acquired> {
-        let loader = self.device.swapchain_loader.as_ref().ok_or_else(|| GpuError::Invalid("no swapchain loader".into()))?;
+        let loader = self
+            .device
+            .swapchain_loader
+            .as_ref()
+            .ok_or_else(|| GpuError::Invalid("no swapchain loader".into()))?;
         // SAFETY: valid swapchain and semaphore (unsignalled: its last wait was submitted).
-        match unsafe { loader.acquire_next_image(self.raw, u64::MAX, acquired, vk::Fence::null()) } {
+        match unsafe { loader.acquire_next_image(self.raw, u64::MAX, acquired, vk::Fence::null()) }
+        {
             Ok((index, suboptimal)) => Ok(Acquired::Image { index, suboptimal }),
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(Acquired::Rebuild),
             Err(e) => Err(vk_err("vkAcquireNextImageKHR")(e)),
@@ -174,7 +193,10 @@ impl Swapchain {
         let waits = [self.render_finished[index as usize].raw];
         let swapchains = [self.raw];
         let indices = [index];
-        let info = vk::PresentInfoKHR::default().wait_semaphores(&waits).swapchains(&swapchains).image_indices(&indices);
+        let info = vk::PresentInfoKHR::default()
+            .wait_semaphores(&waits)
+            .swapchains(&swapchains)
+            .image_indices(&indices);
         match self.device.present(&info) {
             Ok(suboptimal) => Ok(suboptimal),
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) | Err(vk::Result::SUBOPTIMAL_KHR) => Ok(true),

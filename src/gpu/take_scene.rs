@@ -2,12 +2,14 @@
 //! trajectories, ghost poses in inspection mode. Shared by `airpuppet render`, the tests and
 //! the benchmark. Must not load files or touch windows.
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Quat, Vec3};
 
 use super::error::GpuResult;
 use super::offscreen::{Headless, RgbaImage};
 use super::renderer::{MeshData, MeshId};
-use super::scene::{CharacterPose, EffectorCube, EffectorState, FrameInput, Ghost, Trajectories, TrajectoryView};
+use super::scene::{
+    CharacterPose, EffectorCube, EffectorState, FrameInput, Ghost, Trajectories, TrajectoryView,
+};
 use super::stand_in;
 use crate::core::camera::OrbitCamera;
 use crate::core::take::EffectorTargets;
@@ -15,10 +17,11 @@ use crate::core::{Effector, Take};
 
 /// Turns effector targets into skinning matrices for one mesh.
 pub trait Posing {
-    /// The mesh posed by [`Posing::skinning`].
-    fn mesh(&self) -> MeshData;
-    /// `model_from_bind` per joint of the mesh for these targets.
-    fn skinning(&self, targets: &EffectorTargets) -> Vec<Mat4>;
+    /// The meshes posed by [`Posing::pose`] (one skin shared by all).
+    fn meshes(&self) -> Vec<MeshData>;
+    /// World-space skinning matrices (`world_from_bind`, per skin joint) and where each
+    /// effector is in that pose, for these targets (`None`: at rest).
+    fn pose(&mut self, targets: &EffectorTargets) -> (Vec<Mat4>, [(Vec3, Quat); 6]);
 }
 
 /// The box figure of [`stand_in`].
@@ -26,11 +29,11 @@ pub trait Posing {
 pub struct StandIn;
 
 impl Posing for StandIn {
-    fn mesh(&self) -> MeshData {
-        stand_in::mesh()
+    fn meshes(&self) -> Vec<MeshData> {
+        vec![stand_in::mesh()]
     }
-    fn skinning(&self, targets: &EffectorTargets) -> Vec<Mat4> {
-        stand_in::skinning(targets)
+    fn pose(&mut self, targets: &EffectorTargets) -> (Vec<Mat4>, [(Vec3, Quat); 6]) {
+        (stand_in::skinning(targets), stand_in::complete(targets))
     }
 }
 
@@ -48,53 +51,87 @@ pub struct ShowOptions {
 
 impl Default for ShowOptions {
     fn default() -> Self {
-        ShowOptions { time: 0.0, camera: OrbitCamera::default(), inspect: false, selected: None, segment: None, ghosts: 8 }
+        ShowOptions {
+            time: 0.0,
+            camera: OrbitCamera::default(),
+            inspect: false,
+            selected: None,
+            segment: None,
+            ghosts: 8,
+        }
     }
 }
 
 /// A take prepared for drawing (mesh uploaded, trajectories built once).
 pub struct TakeScene<P: Posing> {
     pub posing: P,
-    pub mesh: MeshId,
+    pub meshes: Vec<MeshId>,
     pub trajectories: Trajectories,
     pub take: Take,
 }
 
 impl<P: Posing> TakeScene<P> {
-    pub fn new(headless: &mut Headless, take: Take, posing: P, generation: u64) -> GpuResult<TakeScene<P>> {
-        let mesh = headless.renderer.upload_mesh(&posing.mesh())?;
+    pub fn new(
+        headless: &mut Headless,
+        take: Take,
+        posing: P,
+        generation: u64,
+    ) -> GpuResult<TakeScene<P>> {
+        let meshes = posing
+            .meshes()
+            .iter()
+            .map(|m| headless.renderer.upload_mesh(m))
+            .collect::<GpuResult<Vec<_>>>()?;
         let trajectories = Trajectories::from_take(&take, generation);
-        Ok(TakeScene { posing, mesh, trajectories, take })
+        Ok(TakeScene {
+            posing,
+            meshes,
+            trajectories,
+            take,
+        })
     }
 
     /// Renders the take at `opts.time`.
-    pub fn render(&self, headless: &mut Headless, opts: &ShowOptions) -> GpuResult<RgbaImage> {
+    pub fn render(&mut self, headless: &mut Headless, opts: &ShowOptions) -> GpuResult<RgbaImage> {
         let targets = self.take.sample(opts.time);
-        let skinning = self.posing.skinning(&targets);
-        let complete = stand_in::complete(&targets);
+        let (skinning, complete) = self.posing.pose(&targets);
         let cubes: Vec<EffectorCube> = Effector::ALL
             .iter()
             .map(|&e| EffectorCube {
                 effector: e,
                 position: complete[e.index()].0,
                 rotation: complete[e.index()].1,
-                state: if opts.selected == Some(e) { EffectorState::Selected } else { EffectorState::Normal },
+                state: if opts.selected == Some(e) {
+                    EffectorState::Selected
+                } else {
+                    EffectorState::Normal
+                },
             })
             .collect();
         let duration = self.take.duration();
         let ghost_poses: Vec<Vec<Mat4>> = if opts.inspect && opts.ghosts > 0 && duration > 0.0 {
             (0..opts.ghosts)
                 .map(|i| duration * (i as f64 + 0.5) / opts.ghosts as f64)
-                .map(|t| self.posing.skinning(&self.take.sample(t)))
+                .map(|t| self.posing.pose(&self.take.sample(t)).0)
                 .collect()
         } else {
             Vec::new()
         };
-        let ghosts: Vec<Ghost> = ghost_poses.iter().map(|s| Ghost { skinning: s, alpha: 0.18 }).collect();
+        let ghosts: Vec<Ghost> = ghost_poses
+            .iter()
+            .map(|s| Ghost {
+                skinning: s,
+                alpha: 0.18,
+            })
+            .collect();
         let input = FrameInput {
             camera: opts.camera,
             grid: true,
-            character: Some(CharacterPose { mesh: self.mesh, skinning: &skinning, world_from_model: Mat4::IDENTITY }),
+            character: Some(CharacterPose {
+                meshes: &self.meshes,
+                skinning: &skinning,
+                world_from_model: Mat4::IDENTITY,
+            }),
             ghosts: &ghosts,
             cubes: &cubes,
             trajectories: Some(&self.trajectories),

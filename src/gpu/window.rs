@@ -53,7 +53,10 @@ impl WindowRenderer {
         width: u32,
         height: u32,
     ) -> GpuResult<WindowRenderer> {
-        let instance = Instance::new(&InstanceOptions { validation, display: Some(display) })?;
+        let instance = Instance::new(&InstanceOptions {
+            validation,
+            display: Some(display),
+        })?;
         // SAFETY: forwarded from the caller.
         let surface = unsafe { Surface::new(instance.clone(), display, window)? };
         let device = Device::new(instance.clone(), Some(&surface))?;
@@ -91,14 +94,24 @@ impl WindowRenderer {
 
     /// The current swapchain size (`None` while minimised).
     pub fn extent(&self) -> Option<(u32, u32)> {
-        self.swapchain.as_ref().map(|s| (s.extent.width, s.extent.height))
+        self.swapchain
+            .as_ref()
+            .map(|s| (s.extent.width, s.extent.height))
     }
 
     fn rebuild_swapchain(&mut self) -> GpuResult<()> {
         self.device.wait_idle()?;
         let samples = self.renderer.samples();
         let (w, h) = self.size;
-        let new = Swapchain::new(&self.device, &self.surface, self.format, samples, w, h, self.swapchain.as_ref())?;
+        let new = Swapchain::new(
+            &self.device,
+            &self.surface,
+            self.format,
+            samples,
+            w,
+            h,
+            self.swapchain.as_ref(),
+        )?;
         self.swapchain = new;
         self.rebuild = false;
         self.rebuilds += 1;
@@ -118,8 +131,11 @@ impl WindowRenderer {
         }
         let (frame_index, frame) = self.frames.current();
         let (cmd, done, acquired) = (frame.cmd, frame.done.raw, frame.acquired.raw);
-        self.device.wait_fence(done, "the previous use of this frame")?;
-        let Some(sc) = self.swapchain.as_ref() else { return Ok(FrameStatus::Skipped) };
+        self.device
+            .wait_fence(done, "the previous use of this frame")?;
+        let Some(sc) = self.swapchain.as_ref() else {
+            return Ok(FrameStatus::Skipped);
+        };
         let (index, suboptimal) = match sc.acquire(acquired)? {
             Acquired::Image { index, suboptimal } => (index, suboptimal),
             Acquired::Rebuild => {
@@ -131,22 +147,52 @@ impl WindowRenderer {
         // SAFETY: the fence was waited for above, so the command buffer is not in use; the
         // fence is reset only now that a submission will signal it.
         unsafe {
-            d.reset_fences(&[done]).map_err(vk_err("vkResetFences (frame)"))?;
-            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty()).map_err(vk_err("vkResetCommandBuffer (frame)"))?;
-            let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            d.begin_command_buffer(cmd, &begin).map_err(vk_err("vkBeginCommandBuffer (frame)"))?;
+            d.reset_fences(&[done])
+                .map_err(vk_err("vkResetFences (frame)"))?;
+            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .map_err(vk_err("vkResetCommandBuffer (frame)"))?;
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            d.begin_command_buffer(cmd, &begin)
+                .map_err(vk_err("vkBeginCommandBuffer (frame)"))?;
         }
         let colour = vk::ImageAspectFlags::COLOR;
-        let none = (vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT, vk::AccessFlags::empty());
-        let out = (vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT, vk::AccessFlags::COLOR_ATTACHMENT_WRITE);
+        let none = (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::empty(),
+        );
+        let out = (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        );
         let attach = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
         let image = sc.images[index as usize];
-        transition(d, cmd, image, colour, vk::ImageLayout::UNDEFINED, attach, none, out);
+        transition(
+            d,
+            cmd,
+            image,
+            colour,
+            vk::ImageLayout::UNDEFINED,
+            attach,
+            none,
+            out,
+        );
         if let Some(c) = &sc.colour {
-            transition(d, cmd, c.raw, colour, vk::ImageLayout::UNDEFINED, attach, none, out);
+            transition(
+                d,
+                cmd,
+                c.raw,
+                colour,
+                vk::ImageLayout::UNDEFINED,
+                attach,
+                none,
+                out,
+            );
         }
-        let depth_stages = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
-        let depth_access = vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
+        let depth_stages = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+        let depth_access = vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
+            | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
         transition(
             d,
             cmd,
@@ -158,11 +204,24 @@ impl WindowRenderer {
             (depth_stages, depth_access),
         );
         let targets = match &sc.colour {
-            Some(c) => Attachments { colour: c.view, resolve: Some(sc.view(index)), depth: sc.depth.view, extent: sc.extent },
-            None => Attachments { colour: sc.view(index), resolve: None, depth: sc.depth.view, extent: sc.extent },
+            Some(c) => Attachments {
+                colour: c.view,
+                resolve: Some(sc.view(index)),
+                depth: sc.depth.view,
+                extent: sc.extent,
+            },
+            None => Attachments {
+                colour: sc.view(index),
+                resolve: None,
+                depth: sc.depth.view,
+                extent: sc.extent,
+            },
         };
         let recorded = self.renderer.record(cmd, frame_index, input, &targets);
-        let sc = self.swapchain.as_ref().ok_or_else(|| super::GpuError::Invalid("swapchain vanished".into()))?;
+        let sc = self
+            .swapchain
+            .as_ref()
+            .ok_or_else(|| super::GpuError::Invalid("swapchain vanished".into()))?;
         transition(
             d,
             cmd,
@@ -171,7 +230,10 @@ impl WindowRenderer {
             attach,
             vk::ImageLayout::PRESENT_SRC_KHR,
             out,
-            (vk::PipelineStageFlags::BOTTOM_OF_PIPE, vk::AccessFlags::empty()),
+            (
+                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                vk::AccessFlags::empty(),
+            ),
         );
         // SAFETY: ends the recording begun above.
         unsafe { d.end_command_buffer(cmd) }.map_err(vk_err("vkEndCommandBuffer (frame)"))?;
