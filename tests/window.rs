@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 use airpuppet::core::camera::OrbitCamera;
 use airpuppet::gpu::instance::Validation;
 use airpuppet::gpu::scene::FrameInput;
+use airpuppet::gpu::ui::UiFrame;
 use airpuppet::gpu::window::{FrameStatus, WindowRenderer};
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::application::ApplicationHandler;
@@ -60,6 +61,7 @@ struct App {
     minimised_checked: bool,
     error: Option<String>,
     started: Option<Instant>,
+    egui: egui::Context,
 }
 
 impl App {
@@ -144,7 +146,39 @@ impl ApplicationHandler for App {
                 let _ = w.request_inner_size(PhysicalSize::new(480, 320));
             }
         }
-        match r.render(&input) {
+        // Every other frame carries an egui UI (the editor's overlay pass).
+        let size = self
+            .window
+            .as_ref()
+            .map(|w| w.inner_size())
+            .unwrap_or(PhysicalSize::new(1, 1));
+        let raw = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(size.width as f32, size.height as f32),
+            )),
+            ..egui::RawInput::default()
+        };
+        let mut out = self.egui.run_ui(raw, |ui| {
+            ui.label("t = 1.25 s");
+            let _ = ui.button("record (R)");
+        });
+        let primitives = self
+            .egui
+            .tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
+        let with_ui = self.presented % 2 == 0 || !out.textures_delta.is_empty();
+        let pixels_per_point = out.pixels_per_point;
+        let mut ui = UiFrame {
+            primitives: &primitives,
+            textures: &mut out.textures_delta,
+            pixels_per_point,
+        };
+        let result = if with_ui {
+            r.render_with_ui(&input, Some(&mut ui))
+        } else {
+            r.render(&input)
+        };
+        match result {
             Ok(FrameStatus::Presented) => self.presented += 1,
             Ok(_) => {}
             Err(e) => return self.fail(event_loop, format!("render: {e}")),

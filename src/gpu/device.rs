@@ -20,7 +20,9 @@ pub struct Device {
     pub(crate) queue: vk::Queue,
     /// Serialises queue submissions from several owners (window, offscreen, uploads).
     queue_lock: Mutex<()>,
-    allocator: ManuallyDrop<Mutex<Allocator>>,
+    /// Shared with the egui pass (which takes an `Arc`); every holder is dropped before the
+    /// device.
+    allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
     pub(crate) swapchain_loader: Option<ash::khr::swapchain::Device>,
 }
 
@@ -76,7 +78,7 @@ impl Device {
             raw,
             queue,
             queue_lock: Mutex::new(()),
-            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
             swapchain_loader,
         }))
     }
@@ -101,6 +103,11 @@ impl Device {
     pub(crate) fn allocator(&self) -> MutexGuard<'_, Allocator> {
         // A panic while holding the lock leaves the allocator itself consistent.
         self.allocator.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The allocator itself, for libraries that allocate on their own (the egui pass).
+    pub(crate) fn shared_allocator(&self) -> Arc<Mutex<Allocator>> {
+        Arc::clone(&self.allocator)
     }
 
     /// Submits to the graphics queue.

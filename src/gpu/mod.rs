@@ -23,6 +23,7 @@ pub mod stand_in;
 pub mod surface;
 pub mod swapchain;
 pub mod take_scene;
+pub mod ui;
 pub mod window;
 
 pub use error::GpuError;

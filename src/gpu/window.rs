@@ -17,6 +17,7 @@ use super::renderer::{Attachments, Renderer};
 use super::scene::FrameInput;
 use super::surface::Surface;
 use super::swapchain::{choose_format, Acquired, Swapchain};
+use super::ui::{UiFrame, UiPass};
 
 /// What happened to a frame.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -31,6 +32,7 @@ pub enum FrameStatus {
 
 pub struct WindowRenderer {
     // Dropped top to bottom after `Drop::drop` waited for the device.
+    ui: Option<UiPass>,
     frames: FramesInFlight,
     swapchain: Option<Swapchain>,
     pub renderer: Renderer,
@@ -66,6 +68,7 @@ impl WindowRenderer {
         let frames = FramesInFlight::new(&device, FRAMES_IN_FLIGHT)?;
         let swapchain = Swapchain::new(&device, &surface, format, samples, width, height, None)?;
         Ok(WindowRenderer {
+            ui: None,
             frames,
             swapchain,
             renderer,
@@ -120,6 +123,27 @@ impl WindowRenderer {
 
     /// Draws and presents one frame.
     pub fn render(&mut self, input: &FrameInput<'_>) -> GpuResult<FrameStatus> {
+        self.render_with_ui(input, None)
+    }
+
+    /// Draws one frame with egui's output on top, and presents it.
+    pub fn render_with_ui(
+        &mut self,
+        input: &FrameInput<'_>,
+        mut ui: Option<&mut UiFrame<'_>>,
+    ) -> GpuResult<FrameStatus> {
+        if let Some(ui) = ui.as_deref_mut() {
+            if self.ui.is_none() {
+                self.ui = Some(UiPass::new(
+                    &self.device,
+                    self.format.format,
+                    FRAMES_IN_FLIGHT,
+                )?);
+            }
+            if let Some(pass) = &mut self.ui {
+                pass.update_textures(ui.textures)?;
+            }
+        }
         if self.size.0 == 0 || self.size.1 == 0 {
             return Ok(FrameStatus::Skipped);
         }
@@ -217,11 +241,26 @@ impl WindowRenderer {
                 extent: sc.extent,
             },
         };
-        let recorded = self.renderer.record(cmd, frame_index, input, &targets);
+        let mut recorded = self.renderer.record(cmd, frame_index, input, &targets);
         let sc = self
             .swapchain
             .as_ref()
             .ok_or_else(|| super::GpuError::Invalid("swapchain vanished".into()))?;
+        if let (Ok(()), Some(ui), Some(pass)) = (&recorded, ui.as_deref(), self.ui.as_mut()) {
+            let read_write =
+                vk::AccessFlags::COLOR_ATTACHMENT_READ | vk::AccessFlags::COLOR_ATTACHMENT_WRITE;
+            transition(
+                d,
+                cmd,
+                image,
+                colour,
+                attach,
+                attach,
+                out,
+                (vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT, read_write),
+            );
+            recorded = pass.record(cmd, sc.view(index), sc.extent, ui);
+        }
         transition(
             d,
             cmd,
