@@ -62,6 +62,7 @@ struct App {
     error: Option<String>,
     started: Option<Instant>,
     egui: egui::Context,
+    screenshot: Option<airpuppet::gpu::RgbaImage>,
 }
 
 impl App {
@@ -183,7 +184,13 @@ impl ApplicationHandler for App {
             Ok(_) => {}
             Err(e) => return self.fail(event_loop, format!("render: {e}")),
         }
-        if self.resized && self.presented >= 12 {
+        if self.resized && self.presented >= 12 && self.screenshot.is_none() {
+            if self.presented % 2 == 0 {
+                r.request_screenshot();
+            }
+            self.screenshot = r.take_screenshot();
+        }
+        if self.screenshot.is_some() {
             event_loop.exit();
         }
         if let Some(w) = &self.window {
@@ -222,5 +229,29 @@ fn swapchain_presents_resizes_and_skips_when_minimised() {
     assert!(app.presented >= 12 && app.skipped == 1 && app.resized);
     assert!(r.rebuilds() >= 1, "the resize rebuilt the swapchain");
     assert_eq!(r.extent(), Some((480, 320)));
+    let shot = app
+        .screenshot
+        .as_ref()
+        .expect("screenshot of a presented frame");
+    assert_eq!((shot.width, shot.height), (480, 320));
+    if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
+        let _ = shot.write_png(&std::path::Path::new(&dir).join("window.png"));
+    }
+    let bright = |x0: i64, x1: i64, y0: i64, y1: i64| {
+        (y0..y1).any(|y| {
+            (x0..x1).any(|x| {
+                shot.pixel(x, y)
+                    .is_some_and(|p| p.iter().take(3).all(|&c| c > 110))
+            })
+        })
+    };
+    assert!(
+        bright(0, 160, 0, 48),
+        "the egui label and button are drawn at the top left"
+    );
+    let grid = (0..shot.height as i64).any(|y| {
+        (0..shot.width as i64).any(|x| shot.pixel(x, y).is_some_and(|p| p[0].abs_diff(p[2]) > 20))
+    });
+    assert!(grid, "the grid's axis lines are drawn");
     drop(app);
 }

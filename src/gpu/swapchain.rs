@@ -36,6 +36,7 @@ pub struct Swapchain {
     device: Arc<Device>,
     pub(crate) format: vk::Format,
     pub(crate) extent: vk::Extent2D,
+    pub(crate) can_capture: bool,
 }
 
 /// The colour format a swapchain on `surface` will use.
@@ -105,6 +106,15 @@ impl Swapchain {
         .into_iter()
         .find(|a| caps.supported_composite_alpha.contains(*a))
         .unwrap_or(vk::CompositeAlphaFlagsKHR::OPAQUE);
+        // Screenshots copy from swapchain images when the surface allows it.
+        let can_capture = caps
+            .supported_usage_flags
+            .contains(vk::ImageUsageFlags::TRANSFER_SRC);
+        let usage = if can_capture {
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC
+        } else {
+            vk::ImageUsageFlags::COLOR_ATTACHMENT
+        };
         let info = vk::SwapchainCreateInfoKHR::default()
             .surface(surface.raw)
             .min_image_count(count)
@@ -112,7 +122,7 @@ impl Swapchain {
             .image_color_space(format.color_space)
             .image_extent(extent)
             .image_array_layers(1)
-            .image_usage(vk::ImageUsageFlags::COLOR_ATTACHMENT)
+            .image_usage(usage)
             .image_sharing_mode(vk::SharingMode::EXCLUSIVE)
             .pre_transform(caps.current_transform)
             .composite_alpha(alpha)
@@ -141,6 +151,7 @@ impl Swapchain {
             device: device.clone(),
             format: format.format,
             extent,
+            can_capture,
         };
         if samples != vk::SampleCountFlags::TYPE_1 {
             sc.colour = Some(Image::new(

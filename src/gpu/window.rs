@@ -8,11 +8,13 @@ use std::sync::Arc;
 use ash::vk;
 use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 
+use super::buffer::Buffer;
 use super::device::Device;
 use super::error::{vk_err, GpuResult};
 use super::frames::{FramesInFlight, FRAMES_IN_FLIGHT};
 use super::image::transition;
 use super::instance::{Instance, InstanceOptions};
+use super::offscreen::RgbaImage;
 use super::renderer::{Attachments, Renderer};
 use super::scene::FrameInput;
 use super::surface::Surface;
@@ -43,6 +45,9 @@ pub struct WindowRenderer {
     size: (u32, u32),
     rebuild: bool,
     rebuilds: u64,
+    capture: bool,
+    captured: Option<RgbaImage>,
+    readback: Option<Buffer>,
 }
 
 impl WindowRenderer {
@@ -79,6 +84,9 @@ impl WindowRenderer {
             size: (width, height),
             rebuild: false,
             rebuilds: 0,
+            capture: false,
+            captured: None,
+            readback: None,
         })
     }
 
@@ -88,6 +96,17 @@ impl WindowRenderer {
             self.size = (width, height);
             self.rebuild = true;
         }
+    }
+
+    /// Asks for a copy of the next presented frame (scene and UI), see
+    /// [`WindowRenderer::take_screenshot`]. Ignored when the surface cannot be copied from.
+    pub fn request_screenshot(&mut self) {
+        self.capture = true;
+    }
+
+    /// The frame captured after [`WindowRenderer::request_screenshot`], once presented.
+    pub fn take_screenshot(&mut self) -> Option<RgbaImage> {
+        self.captured.take()
     }
 
     /// How many times the swapchain was rebuilt.
@@ -261,14 +280,86 @@ impl WindowRenderer {
             );
             recorded = pass.record(cmd, sc.view(index), sc.extent, ui);
         }
+        let capture = self.capture && sc.can_capture && recorded.is_ok();
+        let mut layout = attach;
+        let mut after = out;
+        if capture {
+            let bytes = sc.extent.width as u64 * sc.extent.height as u64 * 4;
+            if self.readback.as_ref().is_none_or(|b| b.size() < bytes) {
+                self.readback = Some(Buffer::new(
+                    &self.device,
+                    bytes,
+                    vk::BufferUsageFlags::TRANSFER_DST,
+                    gpu_allocator::MemoryLocation::GpuToCpu,
+                    "window screenshot",
+                )?);
+            }
+            if let Some(buf) = &self.readback {
+                let transfer = (
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::AccessFlags::TRANSFER_READ,
+                );
+                transition(
+                    d,
+                    cmd,
+                    image,
+                    colour,
+                    attach,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    out,
+                    transfer,
+                );
+                let region = vk::BufferImageCopy::default()
+                    .image_subresource(vk::ImageSubresourceLayers {
+                        aspect_mask: colour,
+                        mip_level: 0,
+                        base_array_layer: 0,
+                        layer_count: 1,
+                    })
+                    .image_extent(vk::Extent3D {
+                        width: sc.extent.width,
+                        height: sc.extent.height,
+                        depth: 1,
+                    });
+                let to_host = vk::BufferMemoryBarrier::default()
+                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+                    .dst_access_mask(vk::AccessFlags::HOST_READ)
+                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .buffer(buf.raw)
+                    .offset(0)
+                    .size(vk::WHOLE_SIZE);
+                // SAFETY: recording; the buffer holds the whole image.
+                unsafe {
+                    d.cmd_copy_image_to_buffer(
+                        cmd,
+                        image,
+                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                        buf.raw,
+                        &[region],
+                    );
+                    d.cmd_pipeline_barrier(
+                        cmd,
+                        vk::PipelineStageFlags::TRANSFER,
+                        vk::PipelineStageFlags::HOST,
+                        vk::DependencyFlags::empty(),
+                        &[],
+                        &[to_host],
+                        &[],
+                    );
+                }
+                layout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+                after = transfer;
+            }
+        }
         transition(
             d,
             cmd,
             image,
             colour,
-            attach,
+            layout,
             vk::ImageLayout::PRESENT_SRC_KHR,
-            out,
+            after,
             (
                 vk::PipelineStageFlags::BOTTOM_OF_PIPE,
                 vk::AccessFlags::empty(),
@@ -288,6 +379,32 @@ impl WindowRenderer {
             .signal_semaphores(&signals);
         self.device.submit(&[submit], done, "window frame")?;
         let stale = sc.present(index)?;
+        if capture {
+            let (w, h, bgra) = (
+                sc.extent.width,
+                sc.extent.height,
+                sc.format == vk::Format::B8G8R8A8_UNORM,
+            );
+            self.device.wait_fence(done, "the captured frame")?;
+            if let Some(buf) = &mut self.readback {
+                let n = w as usize * h as usize * 4;
+                let mut pixels = buf
+                    .mapped_mut()?
+                    .get(..n)
+                    .map(<[u8]>::to_vec)
+                    .unwrap_or_default();
+                if bgra {
+                    pixels.chunks_exact_mut(4).for_each(|p| p.swap(0, 2));
+                }
+                pixels.chunks_exact_mut(4).for_each(|p| p[3] = 255);
+                self.captured = Some(RgbaImage {
+                    width: w,
+                    height: h,
+                    pixels,
+                });
+            }
+            self.capture = false;
+        }
         self.frames.advance();
         if stale || suboptimal {
             self.rebuild = true;
