@@ -4,6 +4,9 @@
 //! `core` (pure maths and motion) <- `io` (files) / `input` (devices) <- `editor` (document, history)
 //! <- `gpu` (Vulkan) / `xr` (OpenXR) <- `app` (windows, loops) <- `cli` (commands, exit codes).
 
+// Motion code indexes parallel arrays (keys, slopes, gaps) by design.
+#![allow(clippy::needless_range_loop)]
+
 pub mod cli;
 pub mod core;
 pub mod editor;

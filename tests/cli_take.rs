@@ -14,7 +14,11 @@ fn run(args: &[&str]) -> Output {
 
 fn ok(args: &[&str]) -> String {
     let out = run(args);
-    assert!(out.status.success(), "{args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     String::from_utf8(out.stdout).unwrap()
 }
 
@@ -53,7 +57,11 @@ fn refused(args: &[&str], needles: &[&str], out: Option<&Path>) {
     let o = run(args);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line expected: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one line expected: {err}"
+    );
     for n in needles {
         assert!(err.contains(n), "{args:?}: {err:?} lacks {n:?}");
     }
@@ -73,9 +81,24 @@ fn frozen_version_1_file_still_loads() {
     assert_eq!(tracks.len(), 2);
     assert_eq!(tracks[0]["effector"], "left_hand");
     assert_eq!(tracks[0]["keys"], 4);
-    let keys = csv(&ok(&["take", "keys", &fixture("take_v1.take.json"), "--effector", "left_hand"]));
+    let keys = csv(&ok(&[
+        "take",
+        "keys",
+        &fixture("take_v1.take.json"),
+        "--effector",
+        "left_hand",
+    ]));
     assert_eq!(keys.len(), 4);
-    let want = [1.0, 0.4, 1.3, 0.2, 0.0, 0.0, 0.19866933079506122, 0.9800665778412416];
+    let want = [
+        1.0,
+        0.4,
+        1.3,
+        0.2,
+        0.0,
+        0.0,
+        0.19866933079506122,
+        0.9800665778412416,
+    ];
     for (a, b) in keys[2].iter().zip(want) {
         assert!((a - b).abs() < 1e-15, "{:?}", keys[2]);
     }
@@ -84,13 +107,36 @@ fn frozen_version_1_file_still_loads() {
 #[test]
 fn sample_evaluates_at_times_and_every_dt() {
     let f = fixture("take_v1.take.json");
-    let rows = csv(&ok(&["take", "sample", &f, "--effector", "head", "--time", "0.5", "1", "-1", "9"]));
+    let rows = csv(&ok(&[
+        "take",
+        "sample",
+        &f,
+        "--effector",
+        "head",
+        "--time",
+        "0.5",
+        "1",
+        "-1",
+        "9",
+    ]));
     assert_eq!(rows.len(), 4);
-    assert!((rows[0][1] - 0.1).abs() < 1e-12, "two keys interpolate linearly: {:?}", rows[0]);
+    assert!(
+        (rows[0][1] - 0.1).abs() < 1e-12,
+        "two keys interpolate linearly: {:?}",
+        rows[0]
+    );
     assert!((rows[1][1] - 0.2).abs() < 1e-12);
     assert_eq!(rows[2][1], 0.0, "held before the first key");
     assert_eq!(rows[3][1], 0.4, "held after the last key");
-    let rows = csv(&ok(&["take", "sample", &f, "--effector", "left_hand", "--every", "0.25"]));
+    let rows = csv(&ok(&[
+        "take",
+        "sample",
+        &f,
+        "--effector",
+        "left_hand",
+        "--every",
+        "0.25",
+    ]));
     assert_eq!(rows.len(), 9, "0, 0.25, ..., 2.0");
     assert_eq!(rows[2][0], 0.5);
     assert_eq!(&rows[2][1..4], &[0.35, 1.1, 0.15], "a key is hit exactly");
@@ -104,12 +150,31 @@ fn import_export_log_round_trips_within_1e_6() {
         "lh.log",
         "0, 0.1, 1.2, 0.3, 10, 20, 30\n\n0.0083, 0.11, 1.21, 0.31, 11, -21.5, 31\n0.0084, 0.125, 1.19, 0.33, 85, 170, -179\n",
     );
-    let head = write(d.path(), "head.log", "0.5, 0, 1.6, 1, 0, 0, 0\n0.5, 0.2, 1.6, 1, 0, 45, 0\n");
+    let head = write(
+        d.path(),
+        "head.log",
+        "0.5, 0, 1.6, 1, 0, 0, 0\n0.5, 0.2, 1.6, 1, 0, 45, 0\n",
+    );
     let take = d.path().join("a.take.json");
-    ok(&["take", "import-log", "--effector", "left_hand", s(&log), "--effector", "head", s(&head), "--out", s(&take)]);
-    let info: serde_json::Value = serde_json::from_str(&ok(&["take", "info", s(&take), "--json"])).unwrap();
+    ok(&[
+        "take",
+        "import-log",
+        "--effector",
+        "left_hand",
+        s(&log),
+        "--effector",
+        "head",
+        s(&head),
+        "--out",
+        s(&take),
+    ]);
+    let info: serde_json::Value =
+        serde_json::from_str(&ok(&["take", "info", s(&take), "--json"])).unwrap();
     assert_eq!(info["tracks"][0]["effector"], "left_hand");
-    assert_eq!(info["tracks"][1]["start"], 0.5, "the first dt counts from the take's start");
+    assert_eq!(
+        info["tracks"][1]["start"], 0.5,
+        "the first dt counts from the take's start"
+    );
     let dir = d.path().join("logs");
     ok(&["take", "export-log", s(&take), "--dir", s(&dir)]);
     let parse = |p: &Path| -> Vec<Vec<f64>> {
@@ -139,21 +204,65 @@ fn bad_logs_name_the_file_and_line_and_write_nothing() {
     let d = tmp();
     let out = d.path().join("out.take.json");
     let cases = [
-        ("fields.log", "0, 1, 2, 3, 0, 0, 0\n0.1, 1, 2, 3, 0, 0\n", ":2:"),
-        ("nan.log", "0, 1, 2, 3, 0, 0, 0\n\n0.1, NaN, 2, 3, 0, 0, 0\n", ":3:"),
+        (
+            "fields.log",
+            "0, 1, 2, 3, 0, 0, 0\n0.1, 1, 2, 3, 0, 0\n",
+            ":2:",
+        ),
+        (
+            "nan.log",
+            "0, 1, 2, 3, 0, 0, 0\n\n0.1, NaN, 2, 3, 0, 0, 0\n",
+            ":3:",
+        ),
         ("inf.log", "0, 1, 2, inf, 0, 0, 0\n", ":1:"),
-        ("word.log", "0, 1, 2, 3, 0, 0, 0\n0.1, 1, two, 3, 0, 0, 0\n", ":2:"),
-        ("neg.log", "0, 1, 2, 3, 0, 0, 0\n-0.1, 1, 2, 3, 0, 0, 0\n", ":2:"),
-        ("zero.log", "0, 1, 2, 3, 0, 0, 0\n0, 1, 2, 3, 0, 0, 0\n", ":2:"),
+        (
+            "word.log",
+            "0, 1, 2, 3, 0, 0, 0\n0.1, 1, two, 3, 0, 0, 0\n",
+            ":2:",
+        ),
+        (
+            "neg.log",
+            "0, 1, 2, 3, 0, 0, 0\n-0.1, 1, 2, 3, 0, 0, 0\n",
+            ":2:",
+        ),
+        (
+            "zero.log",
+            "0, 1, 2, 3, 0, 0, 0\n0, 1, 2, 3, 0, 0, 0\n",
+            ":2:",
+        ),
         ("empty.log", "\n\n", "no keys"),
     ];
     for (name, text, needle) in cases {
         let p = write(d.path(), name, text);
-        refused(&["take", "import-log", "--effector", "left_hand", s(&p), "--out", s(&out)], &[name, needle], Some(&out));
+        refused(
+            &[
+                "take",
+                "import-log",
+                "--effector",
+                "left_hand",
+                s(&p),
+                "--out",
+                s(&out),
+            ],
+            &[name, needle],
+            Some(&out),
+        );
     }
     let bin = d.path().join("bin.log");
     std::fs::write(&bin, [0xff, 0xfe, 0x00, 0x41]).unwrap();
-    refused(&["take", "import-log", "--effector", "left_hand", s(&bin), "--out", s(&out)], &["bin.log"], Some(&out));
+    refused(
+        &[
+            "take",
+            "import-log",
+            "--effector",
+            "left_hand",
+            s(&bin),
+            "--out",
+            s(&out),
+        ],
+        &["bin.log"],
+        Some(&out),
+    );
 }
 
 #[test]
@@ -165,17 +274,55 @@ fn bad_takes_name_the_field_and_leave_out_untouched() {
         "unordered.take.json",
         r#"{"format":"airpuppet.take","version":1,"tracks":{"head":{"keys":[[0,0,0,0,0,0,0,1],[1,0,0,0,0,0,0,1],[0.5,0,0,0,0,0,0,1]]}}}"#,
     );
-    let args = ["take", "mirror", s(&unordered), "--from", "head", "--to", "head", "--out", s(&out)];
+    let args = [
+        "take",
+        "mirror",
+        s(&unordered),
+        "--from",
+        "head",
+        "--to",
+        "head",
+        "--out",
+        s(&out),
+    ];
     refused(&args, &["unordered.take.json", "tracks.head.keys[2]"], None);
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "precious");
     let cases = [
-        ("syntax.take.json", r#"{"format": "airpuppet.take", "version": 1, "tracks": {"#, ":1:"),
-        ("other.take.json", r#"{"format":"something","version":1}"#, "format"),
-        ("future.take.json", r#"{"format":"airpuppet.take","version":99}"#, "version"),
-        ("elbow.take.json", r#"{"format":"airpuppet.take","version":1,"tracks":{"elbow":{"keys":[]}}}"#, "tracks.elbow"),
-        ("short.take.json", r#"{"format":"airpuppet.take","version":1,"tracks":{"head":{"keys":[[0,1,2]]}}}"#, ":1:"),
-        ("quat.take.json", r#"{"format":"airpuppet.take","version":1,"tracks":{"head":{"keys":[[0,1,2,3,0,0,0,3]]}}}"#, "keys[0]"),
-        ("empty.take.json", r#"{"format":"airpuppet.take","version":1,"tracks":{"head":{"keys":[]}}}"#, "tracks.head"),
+        (
+            "syntax.take.json",
+            r#"{"format": "airpuppet.take", "version": 1, "tracks": {"#,
+            ":1:",
+        ),
+        (
+            "other.take.json",
+            r#"{"format":"something","version":1}"#,
+            "format",
+        ),
+        (
+            "future.take.json",
+            r#"{"format":"airpuppet.take","version":99}"#,
+            "version",
+        ),
+        (
+            "elbow.take.json",
+            r#"{"format":"airpuppet.take","version":1,"tracks":{"elbow":{"keys":[]}}}"#,
+            "tracks.elbow",
+        ),
+        (
+            "short.take.json",
+            r#"{"format":"airpuppet.take","version":1,"tracks":{"head":{"keys":[[0,1,2]]}}}"#,
+            ":1:",
+        ),
+        (
+            "quat.take.json",
+            r#"{"format":"airpuppet.take","version":1,"tracks":{"head":{"keys":[[0,1,2,3,0,0,0,3]]}}}"#,
+            "keys[0]",
+        ),
+        (
+            "empty.take.json",
+            r#"{"format":"airpuppet.take","version":1,"tracks":{"head":{"keys":[]}}}"#,
+            "tracks.head",
+        ),
     ];
     for (name, text, needle) in cases {
         let p = write(d.path(), name, text);
@@ -186,43 +333,153 @@ fn bad_takes_name_the_field_and_leave_out_untouched() {
 #[test]
 fn missing_effector_lists_the_ones_that_exist() {
     let f = fixture("take_v1.take.json");
-    refused(&["take", "keys", &f, "--effector", "right_foot"], &["right_foot", "left_hand, head"], None);
-    refused(&["take", "keys", &f, "--effector", "elbow"], &["elbow", "left_hand, head"], None);
+    refused(
+        &["take", "keys", &f, "--effector", "right_foot"],
+        &["right_foot", "left_hand, head"],
+        None,
+    );
+    refused(
+        &["take", "keys", &f, "--effector", "elbow"],
+        &["elbow", "left_hand, head"],
+        None,
+    );
     let d = tmp();
     let out = d.path().join("o.take.json");
-    refused(&["take", "mirror", &f, "--from", "left_hand", "--to", "knee", "--out", s(&out)], &["knee", "left_hand, right_hand"], Some(&out));
+    refused(
+        &[
+            "take",
+            "mirror",
+            &f,
+            "--from",
+            "left_hand",
+            "--to",
+            "knee",
+            "--out",
+            s(&out),
+        ],
+        &["knee", "left_hand, right_hand"],
+        Some(&out),
+    );
 }
 
 #[test]
 fn overwrite_optimize_transform_and_mirror_write_what_they_say() {
     let d = tmp();
     let f = fixture("take_v1.take.json");
-    let new = write(d.path(), "new.log", "0, 1, 1, 1, 0, 0, 0\n0.2, 1.1, 1, 1, 0, 0, 0\n");
+    let new = write(
+        d.path(),
+        "new.log",
+        "0, 1, 1, 1, 0, 0, 0\n0.2, 1.1, 1, 1, 0, 0, 0\n",
+    );
     let out = d.path().join("o.take.json");
-    ok(&["take", "overwrite", &f, "--effector", "left_hand", "--start", "0.4", "--end", "1.2", "--with", s(&new), "--out", s(&out)]);
+    ok(&[
+        "take",
+        "overwrite",
+        &f,
+        "--effector",
+        "left_hand",
+        "--start",
+        "0.4",
+        "--end",
+        "1.2",
+        "--with",
+        s(&new),
+        "--out",
+        s(&out),
+    ]);
     let keys = csv(&ok(&["take", "keys", s(&out), "--effector", "left_hand"]));
     let times: Vec<f64> = keys.iter().map(|k| k[0]).collect();
     assert_eq!(times, vec![0.0, 0.4, 0.6000000000000001, 1.5]);
     // Open end: the track ends where the new recording ends.
     let ext = d.path().join("ext.take.json");
-    ok(&["take", "overwrite", &f, "--effector", "left_hand", "--start", "0.75", "--end", "-1", "--with", s(&new), "--out", s(&ext)]);
+    ok(&[
+        "take",
+        "overwrite",
+        &f,
+        "--effector",
+        "left_hand",
+        "--start",
+        "0.75",
+        "--end",
+        "-1",
+        "--with",
+        s(&new),
+        "--out",
+        s(&ext),
+    ]);
     let keys = csv(&ok(&["take", "keys", s(&ext), "--effector", "left_hand"]));
     assert_eq!(keys.len(), 4);
     assert!((keys[3][0] - 0.95).abs() < 1e-12);
     // Blend: the seam meets the old motion; keys before it are untouched.
     let bl = d.path().join("bl.take.json");
-    ok(&["take", "overwrite", &f, "--effector", "left_hand", "--start", "0.4", "--end", "1.2", "--with", s(&new), "--smooth", "blend", "--window", "0.1", "--out", s(&bl)]);
-    let old_at = csv(&ok(&["take", "sample", &f, "--effector", "left_hand", "--time", "0.4"]));
+    ok(&[
+        "take",
+        "overwrite",
+        &f,
+        "--effector",
+        "left_hand",
+        "--start",
+        "0.4",
+        "--end",
+        "1.2",
+        "--with",
+        s(&new),
+        "--smooth",
+        "blend",
+        "--window",
+        "0.1",
+        "--out",
+        s(&bl),
+    ]);
+    let old_at = csv(&ok(&[
+        "take",
+        "sample",
+        &f,
+        "--effector",
+        "left_hand",
+        "--time",
+        "0.4",
+    ]));
     let keys = csv(&ok(&["take", "keys", s(&bl), "--effector", "left_hand"]));
     assert!((keys[1][1] - old_at[0][1]).abs() < 1e-9);
     assert_eq!(keys[0][1], 0.3);
     // Optimize: eleven keys 0.1 s apart, splice keys at 0.4 and 0.6.
-    let even: String = (0..11).map(|i| format!("{}, {}, 1, 0, 0, 0, 0\n", if i == 0 { 0.0 } else { 0.1 }, i as f64 * 0.1)).collect();
+    let even: String = (0..11)
+        .map(|i| {
+            format!(
+                "{}, {}, 1, 0, 0, 0, 0\n",
+                if i == 0 { 0.0 } else { 0.1 },
+                i as f64 * 0.1
+            )
+        })
+        .collect();
     let even = write(d.path(), "even.log", &even);
     let ev = d.path().join("ev.take.json");
-    ok(&["take", "import-log", "--effector", "right_hand", s(&even), "--out", s(&ev)]);
+    ok(&[
+        "take",
+        "import-log",
+        "--effector",
+        "right_hand",
+        s(&even),
+        "--out",
+        s(&ev),
+    ]);
     let op = d.path().join("op.take.json");
-    ok(&["take", "optimize", s(&ev), "--effector", "right_hand", "--start", "0.35", "--end", "0.65", "--factor", "2", "--out", s(&op)]);
+    ok(&[
+        "take",
+        "optimize",
+        s(&ev),
+        "--effector",
+        "right_hand",
+        "--start",
+        "0.35",
+        "--end",
+        "0.65",
+        "--factor",
+        "2",
+        "--out",
+        s(&op),
+    ]);
     let keys = csv(&ok(&["take", "keys", s(&op), "--effector", "right_hand"]));
     let gaps: Vec<f64> = keys.windows(2).map(|w| w[1][0] - w[0][0]).collect();
     for (i, g) in gaps.iter().enumerate() {
@@ -230,36 +487,107 @@ fn overwrite_optimize_transform_and_mirror_write_what_they_say() {
         let want = if i == 3 || i == 6 { 0.2 } else { 0.75 * 0.1 };
         assert!((g - want).abs() < 1e-9, "gap {i}: {gaps:?}");
     }
-    assert!((keys.last().unwrap()[0] - 1.0).abs() < 1e-12, "duration kept");
+    assert!(
+        (keys.last().unwrap()[0] - 1.0).abs() < 1e-12,
+        "duration kept"
+    );
     let lo = d.path().join("lo.take.json");
-    ok(&["take", "optimize", s(&ev), "--effector", "right_hand", "--start", "0.35", "--end", "0.65", "--factor", "2", "--method", "retime-local", "--window", "0.25", "--out", s(&lo)]);
+    ok(&[
+        "take",
+        "optimize",
+        s(&ev),
+        "--effector",
+        "right_hand",
+        "--start",
+        "0.35",
+        "--end",
+        "0.65",
+        "--factor",
+        "2",
+        "--method",
+        "retime-local",
+        "--window",
+        "0.25",
+        "--out",
+        s(&lo),
+    ]);
     let keys = csv(&ok(&["take", "keys", s(&lo), "--effector", "right_hand"]));
     let base = csv(&ok(&["take", "keys", s(&ev), "--effector", "right_hand"]));
     assert_eq!(keys[0][0], base[0][0]);
     assert_eq!(keys[10][0], base[10][0]);
     assert!((keys[4][0] - keys[3][0] - 0.2).abs() < 1e-9);
-    let o = run(&["take", "optimize", s(&out), "--effector", "left_hand", "--start", "0.4", "--end", "1.2", "--factor", "10", "--out", s(&op)]);
+    let o = run(&[
+        "take",
+        "optimize",
+        s(&out),
+        "--effector",
+        "left_hand",
+        "--start",
+        "0.4",
+        "--end",
+        "1.2",
+        "--factor",
+        "10",
+        "--out",
+        s(&op),
+    ]);
     assert_eq!(o.status.code(), Some(2), "impossible retime is refused");
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot retime"));
     // Transform: translate one track over a range.
     let tr = d.path().join("tr.take.json");
-    ok(&["take", "transform", &f, "--effector", "left_hand", "--range", "0.4:1.2", "--translate", "0,-1,0.5", "--out", s(&tr)]);
+    ok(&[
+        "take",
+        "transform",
+        &f,
+        "--effector",
+        "left_hand",
+        "--range",
+        "0.4:1.2",
+        "--translate",
+        "0,-1,0.5",
+        "--out",
+        s(&tr),
+    ]);
     let keys = csv(&ok(&["take", "keys", s(&tr), "--effector", "left_hand"]));
     assert_eq!(keys[0][2], 1.0);
     assert!((keys[1][2] - 0.1).abs() < 1e-12 && (keys[2][3] - 0.7).abs() < 1e-12);
     assert_eq!(keys[3][2], 1.25);
     // Speed on all tracks doubles the pace.
     let sp = d.path().join("sp.take.json");
-    ok(&["take", "transform", &f, "--effector", "all", "--speed", "2", "--out", s(&sp)]);
-    let info: serde_json::Value = serde_json::from_str(&ok(&["take", "info", s(&sp), "--json"])).unwrap();
+    ok(&[
+        "take",
+        "transform",
+        &f,
+        "--effector",
+        "all",
+        "--speed",
+        "2",
+        "--out",
+        s(&sp),
+    ]);
+    let info: serde_json::Value =
+        serde_json::from_str(&ok(&["take", "info", s(&sp), "--json"])).unwrap();
     assert_eq!(info["duration"], 1.0);
     // Mirror: left hand to right hand.
     let mi = d.path().join("mi.take.json");
-    ok(&["take", "mirror", &f, "--from", "left_hand", "--to", "right_hand", "--out", s(&mi)]);
+    ok(&[
+        "take",
+        "mirror",
+        &f,
+        "--from",
+        "left_hand",
+        "--to",
+        "right_hand",
+        "--out",
+        s(&mi),
+    ]);
     let l = csv(&ok(&["take", "keys", &f, "--effector", "left_hand"]));
     let r = csv(&ok(&["take", "keys", s(&mi), "--effector", "right_hand"]));
     for (a, b) in l.iter().zip(&r) {
-        assert_eq!([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]], [a[0], -a[1], a[2], a[3], a[4], -a[5], -a[6], a[7]]);
+        assert_eq!(
+            [b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]],
+            [a[0], -a[1], a[2], a[3], a[4], -a[5], -a[6], a[7]]
+        );
     }
 }
 
@@ -268,10 +596,58 @@ fn bad_arguments_are_usage_errors() {
     let f = fixture("take_v1.take.json");
     let d = tmp();
     let out = d.path().join("o.take.json");
-    refused(&["take", "transform", &f, "--effector", "all", "--translate", "1,2", "--out", s(&out)], &["--translate"], Some(&out));
-    refused(&["take", "transform", &f, "--effector", "all", "--range", "3:1", "--speed", "2", "--out", s(&out)], &["--range"], Some(&out));
-    refused(&["take", "transform", &f, "--effector", "all", "--speed", "0", "--out", s(&out)], &["speed"], Some(&out));
-    refused(&["take", "sample", &f, "--effector", "head", "--every", "0"], &["--every"], None);
+    refused(
+        &[
+            "take",
+            "transform",
+            &f,
+            "--effector",
+            "all",
+            "--translate",
+            "1,2",
+            "--out",
+            s(&out),
+        ],
+        &["--translate"],
+        Some(&out),
+    );
+    refused(
+        &[
+            "take",
+            "transform",
+            &f,
+            "--effector",
+            "all",
+            "--range",
+            "3:1",
+            "--speed",
+            "2",
+            "--out",
+            s(&out),
+        ],
+        &["--range"],
+        Some(&out),
+    );
+    refused(
+        &[
+            "take",
+            "transform",
+            &f,
+            "--effector",
+            "all",
+            "--speed",
+            "0",
+            "--out",
+            s(&out),
+        ],
+        &["speed"],
+        Some(&out),
+    );
+    refused(
+        &["take", "sample", &f, "--effector", "head", "--every", "0"],
+        &["--every"],
+        None,
+    );
     let o = run(&["take", "frobnicate"]);
     assert_eq!(o.status.code(), Some(2));
     let o = run(&["take", "info", "/nonexistent/x.take.json"]);
@@ -284,8 +660,17 @@ fn demo_take_regenerates_identically() {
     let d = tmp();
     let out = d.path().join("demo.take.json");
     ok(&["take", "demo", "--out", s(&out)]);
-    let committed = std::fs::read(format!("{}/recordings/demo.take.json", env!("CARGO_MANIFEST_DIR"))).unwrap();
-    assert_eq!(std::fs::read(&out).unwrap(), committed, "recordings/demo.take.json is stale: run `make demo`");
-    let info: serde_json::Value = serde_json::from_str(&ok(&["take", "info", s(&out), "--json"])).unwrap();
+    let committed = std::fs::read(format!(
+        "{}/recordings/demo.take.json",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    assert_eq!(
+        std::fs::read(&out).unwrap(),
+        committed,
+        "recordings/demo.take.json is stale: run `make demo`"
+    );
+    let info: serde_json::Value =
+        serde_json::from_str(&ok(&["take", "info", s(&out), "--json"])).unwrap();
     assert_eq!(info["tracks"].as_array().unwrap().len(), 6);
 }

@@ -12,25 +12,35 @@ use proptest::prelude::*;
 
 fn arb_quat() -> impl Strategy<Value = DQuat> {
     (-1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0, -1.0f64..1.0)
-        .prop_filter("non-degenerate", |(x, y, z, w)| x * x + y * y + z * z + w * w > 0.05)
+        .prop_filter("non-degenerate", |(x, y, z, w)| {
+            x * x + y * y + z * z + w * w > 0.05
+        })
         .prop_map(|(x, y, z, w)| DQuat::from_xyzw(x, y, z, w).normalize())
 }
 
 fn arb_keys(min: usize, max: usize) -> impl Strategy<Value = Vec<Key>> {
-    prop::collection::vec((0.01f64..0.5, -2.0f64..2.0, -2.0f64..2.0, -2.0f64..2.0, arb_quat()), min..max).prop_map(
-        |v| {
-            let mut t = 0.0;
-            v.into_iter()
-                .enumerate()
-                .map(|(i, (g, x, y, z, q))| {
-                    if i > 0 {
-                        t += g;
-                    }
-                    Key::new(t, DVec3::new(x, y, z), q)
-                })
-                .collect()
-        },
+    prop::collection::vec(
+        (
+            0.01f64..0.5,
+            -2.0f64..2.0,
+            -2.0f64..2.0,
+            -2.0f64..2.0,
+            arb_quat(),
+        ),
+        min..max,
     )
+    .prop_map(|v| {
+        let mut t = 0.0;
+        v.into_iter()
+            .enumerate()
+            .map(|(i, (g, x, y, z, q))| {
+                if i > 0 {
+                    t += g;
+                }
+                Key::new(t, DVec3::new(x, y, z), q)
+            })
+            .collect()
+    })
 }
 
 fn arb_track(min: usize, max: usize) -> impl Strategy<Value = Track> {
@@ -102,11 +112,20 @@ fn evaluation_matches_scipy_pchip() {
     let file: ScipyFile = serde_json::from_str(text).unwrap();
     assert!(file.cases.len() >= 20);
     for case in &file.cases {
-        let keys = case.x.iter().zip(&case.y).map(|(t, y)| Key::new(*t, DVec3::new(0.0, *y, -*y), DQuat::IDENTITY));
+        let keys = case
+            .x
+            .iter()
+            .zip(&case.y)
+            .map(|(t, y)| Key::new(*t, DVec3::new(0.0, *y, -*y), DQuat::IDENTITY));
         let track = Track::new(keys.collect()).unwrap();
         for (t, want) in case.xs.iter().zip(&case.ys) {
             let p = track.position(*t);
-            assert!((p.y - want).abs() < 1e-9, "n={} t={t}: {} vs scipy {want}", case.x.len(), p.y);
+            assert!(
+                (p.y - want).abs() < 1e-9,
+                "n={} t={t}: {} vs scipy {want}",
+                case.x.len(),
+                p.y
+            );
             assert!((p.z + want).abs() < 1e-9);
         }
     }
@@ -118,7 +137,10 @@ fn slerp_ref(a: DQuat, b: DQuat, u: f64) -> DQuat {
     if theta < 1e-9 {
         return a;
     }
-    let (sa, sb) = (((1.0 - u) * theta).sin() / theta.sin(), (u * theta).sin() / theta.sin());
+    let (sa, sb) = (
+        ((1.0 - u) * theta).sin() / theta.sin(),
+        (u * theta).sin() / theta.sin(),
+    );
     (a * sa + b * sb).normalize()
 }
 
@@ -201,6 +223,8 @@ proptest! {
         match result {
             Ok((track, splice)) => {
                 prop_assert_eq!(track.keys(), &want[..]);
+                // The incremental rebuild (copied slopes) equals a full rebuild.
+                prop_assert_eq!(&track, &Track::new(want.clone()).unwrap());
                 prop_assert_eq!(splice, Splice { first, last });
             }
             Err(_) => prop_assert_eq!(want.len(), old.keys().iter().filter(|k| k.t < s || end.is_some_and(|e| k.t > e)).count(), "refused only when no new key fits"),
@@ -231,7 +255,7 @@ proptest! {
                 }
                 prop_assert_eq!(out.end_time(), track.end_time());
             }
-            Err(_) => prop_assert!(splice_sum == 0.0 || !(c > 0.0) || other <= 0.0 || out_of_order(c, &gaps)),
+            Err(_) => prop_assert!(splice_sum == 0.0 || c.is_nan() || c <= 0.0 || other <= 0.0 || out_of_order(c, &gaps)),
         }
     }
 
@@ -243,6 +267,7 @@ proptest! {
         let splice = Splice { first: a, last: b };
         let keys = track.keys();
         if let Ok(out) = edit::retime_local(&track, splice, factor, window) {
+            prop_assert_eq!(&out, &Track::new(out.keys().to_vec()).unwrap());
             let mut windows = vec![(keys[a - 1].t - window, keys[a].t + window)];
             if b + 1 < n { windows.push((keys[b].t - window, keys[b + 1].t + window)); }
             for (i, (k, o)) in keys.iter().zip(out.keys()).enumerate() {
@@ -267,6 +292,7 @@ proptest! {
         let e = s + new.end_time() + 1e-3;
         let Ok((track, splice)) = edit::overwrite(&old, Segment { start: s, end: Some(e) }, &new) else { return Ok(()); };
         let Ok(out) = edit::blend(&track, splice, &old, window) else { return Ok(()); };
+        prop_assert_eq!(&out, &Track::new(out.keys().to_vec()).unwrap());
         let (a, b) = (splice.first, splice.last);
         for (i, (k, o)) in track.keys().iter().zip(out.keys()).enumerate() {
             prop_assert_eq!(k.t.to_bits(), o.t.to_bits());
@@ -352,7 +378,9 @@ fn out_of_order(c: f64, gaps: &[f64]) -> bool {
 
 #[test]
 fn retime_refuses_with_a_clear_error_when_the_stretch_cannot_fit() {
-    let keys: Vec<Key> = (0..10).map(|i| Key::new(i as f64, DVec3::splat(i as f64), DQuat::IDENTITY)).collect();
+    let keys: Vec<Key> = (0..10)
+        .map(|i| Key::new(i as f64, DVec3::splat(i as f64), DQuat::IDENTITY))
+        .collect();
     let track = Track::new(keys).unwrap();
     let err = edit::retime(&track, Splice { first: 3, last: 5 }, 10.0).unwrap_err();
     assert!(err.to_string().contains("cannot retime"), "{err}");
@@ -364,12 +392,41 @@ fn retime_refuses_with_a_clear_error_when_the_stretch_cannot_fit() {
 
 #[test]
 fn smoothing_dispatch_uses_each_method() {
-    let keys: Vec<Key> = (0..30).map(|i| Key::new(i as f64 * 0.1, DVec3::new(i as f64, 0.0, 0.0), DQuat::IDENTITY)).collect();
+    let keys: Vec<Key> = (0..30)
+        .map(|i| {
+            Key::new(
+                i as f64 * 0.1,
+                DVec3::new(i as f64, 0.0, 0.0),
+                DQuat::IDENTITY,
+            )
+        })
+        .collect();
     let old = Track::new(keys).unwrap();
-    let new = Track::new(vec![Key::new(0.0, DVec3::new(50.0, 0.0, 0.0), DQuat::IDENTITY), Key::new(0.5, DVec3::new(55.0, 0.0, 0.0), DQuat::IDENTITY)]).unwrap();
-    let (track, splice) = edit::overwrite(&old, Segment { start: 1.0, end: Some(1.6) }, &new).unwrap();
+    let new = Track::new(vec![
+        Key::new(0.0, DVec3::new(50.0, 0.0, 0.0), DQuat::IDENTITY),
+        Key::new(0.5, DVec3::new(55.0, 0.0, 0.0), DQuat::IDENTITY),
+    ])
+    .unwrap();
+    let (track, splice) = edit::overwrite(
+        &old,
+        Segment {
+            start: 1.0,
+            end: Some(1.6),
+        },
+        &new,
+    )
+    .unwrap();
     let r = edit::smooth(&track, splice, Smoothing::Retime { factor: 3.0 }, &old).unwrap();
-    let l = edit::smooth(&track, splice, Smoothing::RetimeLocal { factor: 3.0, window: 0.5 }, &old).unwrap();
+    let l = edit::smooth(
+        &track,
+        splice,
+        Smoothing::RetimeLocal {
+            factor: 3.0,
+            window: 0.5,
+        },
+        &old,
+    )
+    .unwrap();
     let b = edit::smooth(&track, splice, Smoothing::Blend { window: 0.5 }, &old).unwrap();
     assert_ne!(r, l);
     assert_eq!(b.keys()[splice.first].pos.x, old.position(1.0).x);

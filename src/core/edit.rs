@@ -91,26 +91,26 @@ pub fn overwrite(old: &Track, seg: Segment, new: &Track) -> Result<(Track, Splic
     let s = seg.start;
     let old_keys = old.keys();
     let before = old_keys.partition_point(|k| k.t < s);
-    let mut keys = Vec::with_capacity(old_keys.len() + new.len());
-    keys.extend_from_slice(&old_keys[..before]);
-    let first = keys.len();
-    keys.extend(
-        new.keys()
-            .iter()
-            .map(|k| Key { t: k.t + s, ..*k })
-            .filter(|k| seg.end.is_none_or(|e| k.t <= e)),
-    );
-    if keys.len() == first {
+    let after = match seg.end {
+        Some(e) => old_keys.partition_point(|k| k.t <= e),
+        None => old_keys.len(),
+    };
+    let inserted: Vec<Key> = new
+        .keys()
+        .iter()
+        .map(|k| Key { t: k.t + s, ..*k })
+        .filter(|k| seg.end.is_none_or(|e| k.t <= e))
+        .collect();
+    if inserted.is_empty() {
         return Err(EditError::Invalid(
             "no new key falls inside the segment".into(),
         ));
     }
-    let last = keys.len() - 1;
-    if let Some(e) = seg.end {
-        let after = old_keys.partition_point(|k| k.t <= e);
-        keys.extend_from_slice(&old_keys[after..]);
-    }
-    Ok((Track::new(keys)?, Splice { first, last }))
+    let splice = Splice {
+        first: before,
+        last: before + inserted.len() - 1,
+    };
+    Ok((old.splice_keys(before, after - before, &inserted)?, splice))
 }
 
 /// The splice of a track without an edit history: the first key at or after `seg.start`
@@ -223,10 +223,17 @@ pub fn retime(track: &Track, splice: Splice, factor: f64) -> Result<Track, EditE
 /// `retime-local`: the same stretch, but each splice takes its time only from the other gaps
 /// within `window` seconds on either side of it; keys outside those windows keep their times.
 /// Windows are found on the original times; two that overlap share one region.
-pub fn retime_local(track: &Track, splice: Splice, factor: f64, window: f64) -> Result<Track, EditError> {
+pub fn retime_local(
+    track: &Track,
+    splice: Splice,
+    factor: f64,
+    window: f64,
+) -> Result<Track, EditError> {
     check_factor(factor)?;
     if !(window.is_finite() && window > 0.0) {
-        return Err(EditError::Invalid(format!("window must be a positive number of seconds, not {window}")));
+        return Err(EditError::Invalid(format!(
+            "window must be a positive number of seconds, not {window}"
+        )));
     }
     let gaps = splice_gaps(track, splice)?;
     let orig = track.keys();
@@ -244,6 +251,7 @@ pub fn retime_local(track: &Track, splice: Splice, factor: f64, window: f64) -> 
         }
     }
     let mut keys = orig.to_vec();
+    let mut changed = Vec::new();
     for (lo, hi, splices) in regions {
         let gap = |i: usize| orig[i].t - orig[i - 1].t;
         let stretched: f64 = splices.iter().map(|&g| gap(g)).sum();
@@ -263,8 +271,9 @@ pub fn retime_local(track: &Track, splice: Splice, factor: f64, window: f64) -> 
             keys[i].t = t;
         }
         // keys[hi] keeps its time: the region's total is unchanged.
+        changed.push(lo + 1..hi);
     }
-    Ok(Track::new(keys)?)
+    Ok(track.with_changed_keys(keys, &changed)?)
 }
 
 /// `blend`: no retiming. The new keys get an offset that makes the curve meet the old motion
@@ -326,7 +335,7 @@ pub fn blend(track: &Track, splice: Splice, old: &Track, window: f64) -> Result<
             k.rot = (dq * k.rot).normalize();
         }
     }
-    Ok(Track::new(out)?)
+    Ok(track.with_changed_keys(out, std::slice::from_ref(&(a..b + 1)))?)
 }
 
 /// The slope of the old track's position curve at `t` (zero outside its keys, where it holds).

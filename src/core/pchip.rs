@@ -5,36 +5,40 @@
 ///
 /// `x` must be strictly increasing and as long as `y`. One knot: slope 0. Two knots:
 /// the secant at both ends (linear interpolation), as scipy does.
-#[allow(clippy::needless_range_loop)] // x, y and out are indexed together
 pub fn slopes(x: &[f64], y: &[f64], out: &mut Vec<f64>) {
-    let n = x.len();
-    debug_assert_eq!(n, y.len());
+    debug_assert_eq!(x.len(), y.len());
     out.clear();
-    out.resize(n, 0.0);
+    out.extend((0..x.len()).map(|k| slope_at(x.len(), k, |i| x[i], |i| y[i])));
+}
+
+/// The PCHIP slope at knot `k` of `n` knots `(x(i), y(i))`. It depends only on the knots
+/// `k-1 ..= k+1` (the ends on the first or last three), so an edit of some keys changes
+/// only the slopes next to them.
+#[inline]
+pub fn slope_at(n: usize, k: usize, x: impl Fn(usize) -> f64, y: impl Fn(usize) -> f64) -> f64 {
     if n < 2 {
-        return;
+        return 0.0;
     }
-    let h = |k: usize| x[k + 1] - x[k];
-    let m = |k: usize| (y[k + 1] - y[k]) / h(k);
+    let h = |i: usize| x(i + 1) - x(i);
+    let m = |i: usize| (y(i + 1) - y(i)) / h(i);
     if n == 2 {
-        let m0 = m(0);
-        out[0] = m0;
-        out[1] = m0;
-        return;
+        return m(0);
     }
-    for k in 1..n - 1 {
-        let (m0, m1) = (m(k - 1), m(k));
-        if m0 == 0.0 || m1 == 0.0 || m0.signum() != m1.signum() {
-            out[k] = 0.0;
-        } else {
-            let (h0, h1) = (h(k - 1), h(k));
-            let w1 = 2.0 * h1 + h0;
-            let w2 = h1 + 2.0 * h0;
-            out[k] = (w1 + w2) / (w1 / m0 + w2 / m1);
-        }
+    if k == 0 {
+        return edge(h(0), h(1), m(0), m(1));
     }
-    out[0] = edge(h(0), h(1), m(0), m(1));
-    out[n - 1] = edge(h(n - 2), h(n - 3), m(n - 2), m(n - 3));
+    if k == n - 1 {
+        return edge(h(n - 2), h(n - 3), m(n - 2), m(n - 3));
+    }
+    let (m0, m1) = (m(k - 1), m(k));
+    if m0 == 0.0 || m1 == 0.0 || m0.signum() != m1.signum() {
+        0.0
+    } else {
+        let (h0, h1) = (h(k - 1), h(k));
+        let w1 = 2.0 * h1 + h0;
+        let w2 = h1 + 2.0 * h0;
+        (w1 + w2) / (w1 / m0 + w2 / m1)
+    }
 }
 
 /// scipy's one-sided three-point end slope, limited to keep the shape.

@@ -65,45 +65,78 @@ impl Track {
         if keys.is_empty() {
             return Err(TrackError::Empty);
         }
-        let mut prev = f64::NEG_INFINITY;
-        for (index, k) in keys.iter_mut().enumerate() {
-            if !k.t.is_finite() {
-                return Err(TrackError::NonFinite { index, field: "t" });
-            }
-            if !k.pos.is_finite() {
-                return Err(TrackError::NonFinite {
-                    index,
-                    field: "position",
-                });
-            }
-            if !k.rot.is_finite() {
-                return Err(TrackError::NonFinite {
-                    index,
-                    field: "rotation",
-                });
-            }
-            let length = k.rot.length();
-            if (length - 1.0).abs() > UNIT_QUAT_TOLERANCE {
-                return Err(TrackError::NotUnit { index, length });
-            }
-            // Renormalise only what is not already unit, so that rebuilding a track from
-            // its own keys (every edit does) keeps untouched keys bit-identical.
-            if (length - 1.0).abs() > 4.0 * f64::EPSILON {
-                k.rot /= length;
-            }
-            if k.t <= prev {
-                return Err(TrackError::NotIncreasing {
-                    index,
-                    t: k.t,
-                    prev,
-                });
-            }
-            prev = k.t;
-        }
-        let slopes = compute_slopes(&keys);
+        validate(&mut keys, 0..usize::MAX)?;
+        let slopes = (0..keys.len()).map(|k| slope_at(&keys, k)).collect();
         Ok(Track { keys, slopes })
     }
 
+    /// This track with the keys `start .. start + remove` replaced by `insert`. Only the
+    /// inserted keys are validated and only the slopes next to them recomputed, so an edit
+    /// of a few seconds of an hour-long track costs a copy, not a rebuild.
+    pub fn splice_keys(
+        &self,
+        start: usize,
+        remove: usize,
+        insert: &[Key],
+    ) -> Result<Track, TrackError> {
+        let n = self.keys.len();
+        let start = start.min(n);
+        let end = start.saturating_add(remove).min(n);
+        let mut keys = Vec::with_capacity(n - (end - start) + insert.len());
+        keys.extend_from_slice(&self.keys[..start]);
+        keys.extend_from_slice(insert);
+        keys.extend_from_slice(&self.keys[end..]);
+        let mut slopes = Vec::with_capacity(keys.len());
+        slopes.extend_from_slice(&self.slopes[..start]);
+        slopes.resize(start + insert.len(), DVec3::ZERO);
+        slopes.extend_from_slice(&self.slopes[end..]);
+        self.patched(
+            keys,
+            slopes,
+            std::slice::from_ref(&(start..start + insert.len())),
+        )
+    }
+
+    /// This track with `keys` (same length) that differ from its own only inside `changed`.
+    pub fn with_changed_keys(
+        &self,
+        keys: Vec<Key>,
+        changed: &[std::ops::Range<usize>],
+    ) -> Result<Track, TrackError> {
+        debug_assert_eq!(keys.len(), self.keys.len());
+        let slopes = self.slopes.clone();
+        self.patched(keys, slopes, changed)
+    }
+
+    /// Validates the keys of `changed` (and the order at their borders), then recomputes the
+    /// slopes that depend on them.
+    fn patched(
+        &self,
+        mut keys: Vec<Key>,
+        mut slopes: Vec<DVec3>,
+        changed: &[std::ops::Range<usize>],
+    ) -> Result<Track, TrackError> {
+        if keys.is_empty() {
+            return Err(TrackError::Empty);
+        }
+        let n = keys.len();
+        for r in changed {
+            // One key before the range checks the order at its start; one after, at its end.
+            validate(&mut keys, r.start.saturating_sub(1)..(r.end + 1).min(n))?;
+        }
+        let mut redo = |lo: usize, hi: usize| {
+            for k in lo..hi.min(n) {
+                slopes[k] = slope_at(&keys, k);
+            }
+        };
+        for r in changed {
+            redo(r.start.saturating_sub(1), r.end + 1);
+        }
+        // End slopes depend on the first / last three keys; n == 2 makes both the secant.
+        redo(0, 3);
+        redo(n.saturating_sub(3), n);
+        Ok(Track { keys, slopes })
+    }
     /// A one-key track holding `pos`, `rot` at time `t`.
     pub fn constant(t: f64, pos: DVec3, rot: DQuat) -> Result<Track, TrackError> {
         Track::new(vec![Key::new(t, pos, rot)])
@@ -185,18 +218,62 @@ impl Track {
     }
 }
 
-fn compute_slopes(keys: &[Key]) -> Vec<DVec3> {
-    let x: Vec<f64> = keys.iter().map(|k| k.t).collect();
-    let mut axis = [Vec::new(), Vec::new(), Vec::new()];
-    let mut y = Vec::with_capacity(keys.len());
-    for (a, out) in axis.iter_mut().enumerate() {
-        y.clear();
-        y.extend(keys.iter().map(|k| k.pos[a]));
-        pchip::slopes(&x, &y, out);
+/// Checks the keys at `range` (clamped to the slice); the key before the range is the
+/// reference for the time order. Renormalises near-unit rotations.
+fn validate(keys: &mut [Key], range: std::ops::Range<usize>) -> Result<(), TrackError> {
+    let end = range.end.min(keys.len());
+    let mut prev = if range.start > 0 {
+        keys[range.start - 1].t
+    } else {
+        f64::NEG_INFINITY
+    };
+    for index in range.start..end {
+        let k = &mut keys[index];
+        if !k.t.is_finite() {
+            return Err(TrackError::NonFinite { index, field: "t" });
+        }
+        if !k.pos.is_finite() {
+            return Err(TrackError::NonFinite {
+                index,
+                field: "position",
+            });
+        }
+        if !k.rot.is_finite() {
+            return Err(TrackError::NonFinite {
+                index,
+                field: "rotation",
+            });
+        }
+        let length = k.rot.length();
+        if (length - 1.0).abs() > UNIT_QUAT_TOLERANCE {
+            return Err(TrackError::NotUnit { index, length });
+        }
+        // Renormalise only what is not already unit, so that rebuilding a track from
+        // its own keys (every edit does) keeps untouched keys bit-identical.
+        if (length - 1.0).abs() > 4.0 * f64::EPSILON {
+            k.rot /= length;
+        }
+        if k.t <= prev {
+            return Err(TrackError::NotIncreasing {
+                index,
+                t: k.t,
+                prev,
+            });
+        }
+        prev = k.t;
     }
-    (0..keys.len())
-        .map(|i| DVec3::new(axis[0][i], axis[1][i], axis[2][i]))
-        .collect()
+    Ok(())
+}
+
+/// The PCHIP slope of the position at key `k`, all three axes.
+fn slope_at(keys: &[Key], k: usize) -> DVec3 {
+    let n = keys.len();
+    let x = |i: usize| keys[i].t;
+    DVec3::new(
+        pchip::slope_at(n, k, x, |i| keys[i].pos.x),
+        pchip::slope_at(n, k, x, |i| keys[i].pos.y),
+        pchip::slope_at(n, k, x, |i| keys[i].pos.z),
+    )
 }
 
 /// Caches the current interval so that forward playback is amortised O(1);

@@ -6,13 +6,16 @@
 //! { "format": "airpuppet.take", "version": 1, "name": "demo",
 //!   "tracks": { "left_hand": { "keys": [[t, x, y, z, qx, qy, qz, qw], ...] } } }
 //! ```
+//! A track longer than [`TEXT_KEYS_MAX`] keys is written as `"keys_f64le": "<base64>"`
+//! instead: the same eight numbers per key as little-endian f64, so that an hour-long take
+//! loads and saves in well under a second. Readers accept both forms.
 
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
 use glam::{DQuat, DVec3};
-use serde::{Deserialize, Serialize};
+use serde::Deserialize;
 
 use crate::core::{Effector, Key, Take, Track};
 
@@ -20,6 +23,8 @@ use crate::core::{Effector, Key, Take, Track};
 pub const FORMAT: &str = "airpuppet.take";
 /// The version this build writes.
 pub const VERSION: u32 = 1;
+/// Longest track written as readable text; longer ones are written as base64 f64s.
+pub const TEXT_KEYS_MAX: usize = 50_000;
 /// File name suffix of take files.
 pub const SUFFIX: &str = ".take.json";
 
@@ -52,27 +57,63 @@ impl TakeFileError {
     }
 }
 
+/// Version 1, and the header of every version (`format`, `version`) in one pass.
 #[derive(Deserialize)]
-struct Header {
+struct FileV1 {
     format: Option<String>,
     version: Option<serde_json::Value>,
-}
-
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct FileV1 {
-    format: String,
-    version: u32,
     #[serde(default)]
     name: String,
     #[serde(default)]
     tracks: BTreeMap<String, TrackV1>,
 }
 
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Deserialize)]
 struct TrackV1 {
-    keys: Vec<[f64; 8]>,
+    keys: Option<Vec<[f64; 8]>>,
+    keys_f64le: Option<String>,
+}
+
+impl TrackV1 {
+    /// The keys as rows of eight numbers, from whichever form the file used.
+    fn rows(self) -> Result<Vec<[f64; 8]>, String> {
+        match (self.keys, self.keys_f64le) {
+            (Some(rows), None) => Ok(rows),
+            (None, Some(b64)) => {
+                use base64::Engine;
+                let bytes = base64::engine::general_purpose::STANDARD
+                    .decode(b64.as_bytes())
+                    .map_err(|e| format!("keys_f64le is not valid base64: {e}"))?;
+                if bytes.len() % 64 != 0 {
+                    return Err(format!(
+                        "keys_f64le: {} bytes is not a whole number of keys (64 bytes each)",
+                        bytes.len()
+                    ));
+                }
+                Ok(bytes
+                    .chunks_exact(64)
+                    .map(|key| {
+                        let mut row = [0.0; 8];
+                        for (v, b) in row.iter_mut().zip(key.chunks_exact(8)) {
+                            let mut le = [0u8; 8];
+                            le.copy_from_slice(b);
+                            *v = f64::from_le_bytes(le);
+                        }
+                        row
+                    })
+                    .collect())
+            }
+            (Some(_), Some(_)) => Err("has both keys and keys_f64le".into()),
+            (None, None) => Err("has no keys".into()),
+        }
+    }
+}
+
+/// Only the header, to explain why a file that is not version 1 did not parse.
+#[derive(Deserialize)]
+struct Header {
+    format: Option<String>,
+    version: Option<serde_json::Value>,
 }
 
 /// Reads a take file of any supported version.
@@ -98,33 +139,43 @@ pub fn parse(bytes: &[u8], path: &str) -> Result<Take, TakeFileError> {
         field: field.to_string(),
         msg,
     };
-    let header: Header = serde_json::from_slice(bytes).map_err(syntax)?;
-    match header.format.as_deref() {
-        Some(FORMAT) => {}
-        Some(other) => {
-            return Err(field(
-                "format",
-                format!("expected \"{FORMAT}\", found \"{other}\""),
-            ))
+    let check_header =
+        |format: Option<&str>, version: Option<&serde_json::Value>| -> Result<(), TakeFileError> {
+            match format {
+                Some(FORMAT) => {}
+                Some(other) => {
+                    return Err(field(
+                        "format",
+                        format!("expected \"{FORMAT}\", found \"{other}\""),
+                    ))
+                }
+                None => {
+                    return Err(field(
+                        "format",
+                        format!("missing (not an airpuppet take; expected \"{FORMAT}\")"),
+                    ))
+                }
+            }
+            match version.and_then(|v| v.as_u64()) {
+                Some(1) => Ok(()),
+                Some(v) => Err(field(
+                    "version",
+                    format!("version {v} is newer than this build reads (up to {VERSION})"),
+                )),
+                None => Err(field("version", "missing or not a whole number".into())),
+            }
+        };
+    let file: FileV1 = match serde_json::from_slice(bytes) {
+        Ok(f) => f,
+        Err(e) => {
+            // A wrong tag or a newer version explains the failure better than its syntax error.
+            if let Ok(h) = serde_json::from_slice::<Header>(bytes) {
+                check_header(h.format.as_deref(), h.version.as_ref())?;
+            }
+            return Err(syntax(e));
         }
-        None => {
-            return Err(field(
-                "format",
-                format!("missing (not an airpuppet take; expected \"{FORMAT}\")"),
-            ))
-        }
-    }
-    match header.version.as_ref().and_then(|v| v.as_u64()) {
-        Some(1) => {}
-        Some(v) => {
-            return Err(field(
-                "version",
-                format!("version {v} is newer than this build reads (up to {VERSION})"),
-            ))
-        }
-        None => return Err(field("version", "missing or not a whole number".into())),
-    }
-    let file: FileV1 = serde_json::from_slice(bytes).map_err(syntax)?;
+    };
+    check_header(file.format.as_deref(), file.version.as_ref())?;
     let mut take = Take::new(file.name);
     for (name, t) in file.tracks {
         let e = Effector::from_name(&name).ok_or_else(|| {
@@ -136,8 +187,10 @@ pub fn parse(bytes: &[u8], path: &str) -> Result<Take, TakeFileError> {
                 ),
             )
         })?;
-        let keys = t
-            .keys
+        let rows = t
+            .rows()
+            .map_err(|msg| field(&format!("tracks.{name}"), msg))?;
+        let keys = rows
             .iter()
             .map(|k| {
                 Key::new(
@@ -173,34 +226,60 @@ pub fn write(take: &Take, w: &mut dyn Write) -> std::io::Result<()> {
     )?;
     serde_json::to_writer(&mut *w, &take.name)?;
     write!(w, ",\n  \"tracks\": {{")?;
-    let mut buf = ryu::Buffer::new();
     for (n, (e, track)) in take.tracks().enumerate() {
-        write!(
-            w,
-            "{}\n    \"{}\": {{\n      \"keys\": [",
-            if n > 0 { "," } else { "" },
-            e.name()
-        )?;
-        for (i, k) in track.keys().iter().enumerate() {
-            w.write_all(if i > 0 {
-                b",\n        ["
-            } else {
-                b"\n        ["
-            })?;
-            let v = [
-                k.t, k.pos.x, k.pos.y, k.pos.z, k.rot.x, k.rot.y, k.rot.z, k.rot.w,
-            ];
-            for (j, x) in v.iter().enumerate() {
-                if j > 0 {
-                    w.write_all(b", ")?;
-                }
-                w.write_all(buf.format_finite(*x).as_bytes())?;
-            }
-            w.write_all(b"]")?;
+        let sep = if n > 0 { "," } else { "" };
+        write!(w, "{sep}\n    \"{}\": {{\n", e.name())?;
+        if track.len() > TEXT_KEYS_MAX {
+            write_blob(track, w)?;
+        } else {
+            write_rows(track, w)?;
         }
-        write!(w, "\n      ]\n    }}")?;
+        write!(w, "\n    }}")?;
     }
     writeln!(w, "\n  }}\n}}")
+}
+
+fn key_row(k: &Key) -> [f64; 8] {
+    [
+        k.t, k.pos.x, k.pos.y, k.pos.z, k.rot.x, k.rot.y, k.rot.z, k.rot.w,
+    ]
+}
+
+fn write_rows(track: &Track, w: &mut dyn Write) -> std::io::Result<()> {
+    let mut buf = ryu::Buffer::new();
+    write!(w, "      \"keys\": [")?;
+    for (i, k) in track.keys().iter().enumerate() {
+        w.write_all(if i > 0 {
+            b",\n        ["
+        } else {
+            b"\n        ["
+        })?;
+        for (j, x) in key_row(k).iter().enumerate() {
+            if j > 0 {
+                w.write_all(b", ")?;
+            }
+            w.write_all(buf.format_finite(*x).as_bytes())?;
+        }
+        w.write_all(b"]")?;
+    }
+    write!(w, "\n      ]")
+}
+
+fn write_blob(track: &Track, w: &mut dyn Write) -> std::io::Result<()> {
+    use base64::Engine;
+    let mut bytes = Vec::with_capacity(track.len() * 64);
+    for k in track.keys() {
+        for x in key_row(k) {
+            bytes.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    write!(w, "      \"keys_f64le\": \"")?;
+    w.write_all(
+        base64::engine::general_purpose::STANDARD
+            .encode(&bytes)
+            .as_bytes(),
+    )?;
+    write!(w, "\"")
 }
 
 /// Saves atomically: a temporary file, flushed and synced, renamed over `path`.
@@ -223,5 +302,62 @@ pub fn take_name(path: &Path) -> String {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn take_with(n: usize) -> Take {
+        let keys = (0..n)
+            .map(|i| {
+                let t = i as f64 / 120.0;
+                Key::new(
+                    t,
+                    DVec3::new(t.sin(), 1.0 + t.cos() / 3.0, -t),
+                    DQuat::from_rotation_y(t).normalize(),
+                )
+            })
+            .collect();
+        let mut take = Take::new("long");
+        take.set_track(
+            Effector::Root,
+            Track::new(keys).unwrap_or_else(|e| panic!("{e}")),
+        );
+        take
+    }
+
+    #[test]
+    fn long_tracks_use_the_binary_form_and_load_back_exactly() {
+        for n in [3, TEXT_KEYS_MAX + 1] {
+            let take = take_with(n);
+            let mut bytes = Vec::new();
+            write(&take, &mut bytes).unwrap();
+            let text = String::from_utf8(bytes.clone()).unwrap();
+            assert_eq!(text.contains("keys_f64le"), n > TEXT_KEYS_MAX);
+            assert_eq!(parse(&bytes, "x").unwrap(), take);
+        }
+    }
+
+    #[test]
+    fn a_broken_binary_track_names_its_field() {
+        let text =
+            r#"{"format":"airpuppet.take","version":1,"tracks":{"root":{"keys_f64le":"AAAA"}}}"#;
+        let e = parse(text.as_bytes(), "b.take.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("b.take.json: tracks.root: keys_f64le"), "{e}");
+        let text =
+            r#"{"format":"airpuppet.take","version":1,"tracks":{"root":{"keys_f64le":"%%"}}}"#;
+        assert!(parse(text.as_bytes(), "b")
+            .unwrap_err()
+            .to_string()
+            .contains("base64"));
+        let text = r#"{"format":"airpuppet.take","version":1,"tracks":{"root":{}}}"#;
+        assert!(parse(text.as_bytes(), "b")
+            .unwrap_err()
+            .to_string()
+            .contains("has no keys"));
     }
 }
