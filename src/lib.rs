@@ -7,4 +7,5 @@
 pub mod cli;
 pub mod core;
 pub mod editor;
+pub mod input;
 pub mod io;

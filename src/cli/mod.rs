@@ -32,7 +32,11 @@ impl Failure {
 pub type CmdResult = Result<(), Failure>;
 
 #[derive(Parser, Debug)]
-#[command(name = "airpuppet", version, about = "Performance-animation editor: act effector motion with a tracked hand")]
+#[command(
+    name = "airpuppet",
+    version,
+    about = "Performance-animation editor: act effector motion with a tracked hand"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,

@@ -5,6 +5,8 @@
 pub mod edit;
 pub mod effector;
 pub mod euler;
+pub mod filter;
+pub mod hand;
 pub mod history;
 pub mod pchip;
 pub mod recorder;

@@ -21,7 +21,10 @@ pub type EffectorTargets = [Option<(Vec3, Quat)>; 6];
 
 impl Take {
     pub fn new(name: impl Into<String>) -> Take {
-        Take { name: name.into(), tracks: BTreeMap::new() }
+        Take {
+            name: name.into(),
+            tracks: BTreeMap::new(),
+        }
     }
 
     pub fn track(&self, e: Effector) -> Option<&Track> {
@@ -60,7 +63,10 @@ impl Take {
 
     /// The time of the last key of any track (0 for an empty take).
     pub fn duration(&self) -> f64 {
-        self.tracks.values().map(|t| t.end_time()).fold(0.0, f64::max)
+        self.tracks
+            .values()
+            .map(|t| t.end_time())
+            .fold(0.0, f64::max)
     }
 
     /// Evaluates every track at `t` (O(log n) each).

@@ -70,10 +70,16 @@ impl Track {
                 return Err(TrackError::NonFinite { index, field: "t" });
             }
             if !k.pos.is_finite() {
-                return Err(TrackError::NonFinite { index, field: "position" });
+                return Err(TrackError::NonFinite {
+                    index,
+                    field: "position",
+                });
             }
             if !k.rot.is_finite() {
-                return Err(TrackError::NonFinite { index, field: "rotation" });
+                return Err(TrackError::NonFinite {
+                    index,
+                    field: "rotation",
+                });
             }
             let length = k.rot.length();
             if (length - 1.0).abs() > UNIT_QUAT_TOLERANCE {
@@ -81,7 +87,11 @@ impl Track {
             }
             k.rot = k.rot / length;
             if k.t <= prev {
-                return Err(TrackError::NotIncreasing { index, t: k.t, prev });
+                return Err(TrackError::NotIncreasing {
+                    index,
+                    t: k.t,
+                    prev,
+                });
             }
             prev = k.t;
         }
@@ -237,11 +247,26 @@ mod tests {
         let e = Track::new(vec![k(0.0, 0.0), k(0.0, 1.0)]).unwrap_err();
         assert!(matches!(e, TrackError::NotIncreasing { index: 1, .. }));
         let e = Track::new(vec![k(0.0, 0.0), k(f64::NAN, 1.0)]).unwrap_err();
-        assert_eq!(e, TrackError::NonFinite { index: 1, field: "t" });
+        assert_eq!(
+            e,
+            TrackError::NonFinite {
+                index: 1,
+                field: "t"
+            }
+        );
         let e = Track::new(vec![k(0.0, f32::INFINITY)]).unwrap_err();
-        assert_eq!(e, TrackError::NonFinite { index: 0, field: "position" });
+        assert_eq!(
+            e,
+            TrackError::NonFinite {
+                index: 0,
+                field: "position"
+            }
+        );
         let bad = Key::new(0.0, Vec3::ZERO, Quat::from_xyzw(0.0, 0.0, 0.0, 2.0));
-        assert!(matches!(Track::new(vec![bad]), Err(TrackError::NotUnit { index: 0, .. })));
+        assert!(matches!(
+            Track::new(vec![bad]),
+            Err(TrackError::NotUnit { index: 0, .. })
+        ));
     }
 
     #[test]
@@ -260,14 +285,20 @@ mod tests {
         let a = Quat::from_rotation_y(0.1);
         // The same orientation as rotation_y(-0.1), with the opposite sign.
         let b = -Quat::from_rotation_y(-0.1);
-        let t = Track::new(vec![Key::new(0.0, Vec3::ZERO, a), Key::new(1.0, Vec3::ZERO, b)]).unwrap();
+        let t = Track::new(vec![
+            Key::new(0.0, Vec3::ZERO, a),
+            Key::new(1.0, Vec3::ZERO, b),
+        ])
+        .unwrap();
         let (_, mid) = t.sample(0.5);
         assert!(mid.angle_between(Quat::IDENTITY) < 1e-4, "{mid:?}");
     }
 
     #[test]
     fn cursor_agrees_with_random_access_forwards_and_backwards() {
-        let keys: Vec<Key> = (0..50).map(|i| k(i as f64 * 0.1, ((i * 7) % 5) as f32)).collect();
+        let keys: Vec<Key> = (0..50)
+            .map(|i| k(i as f64 * 0.1, ((i * 7) % 5) as f32))
+            .collect();
         let t = Track::new(keys).unwrap();
         let mut c = t.cursor();
         for step in 0..300 {
