@@ -3,6 +3,8 @@
 
 use clap::{Parser, Subcommand};
 
+mod devices;
+mod stream;
 mod take;
 
 /// A command's failure, mapped to an exit code exactly once, here.
@@ -47,6 +49,11 @@ enum Command {
     /// Read and edit take files.
     #[command(subcommand)]
     Take(take::TakeCmd),
+    /// Capture a tracking service's stream, or filter a capture into a CSV.
+    #[command(subcommand)]
+    Stream(stream::StreamCmd),
+    /// Which input devices, tracking service and XR runtime are present.
+    Devices(devices::DevicesArgs),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -61,6 +68,8 @@ pub fn main() -> i32 {
     };
     let result = match cli.command {
         Some(Command::Take(cmd)) => take::run(cmd),
+        Some(Command::Stream(cmd)) => stream::run(cmd),
+        Some(Command::Devices(args)) => devices::run(args),
         None => Err(Failure::bad("no command given; try `airpuppet --help`")),
     };
     match result {

@@ -11,3 +11,4 @@ pub mod pipeline;
 pub mod replay;
 pub mod source;
 pub mod spacemouse;
+pub mod xr_runtime;

@@ -35,17 +35,25 @@ impl HandPipeline {
     /// The followed hand of `frame`, filtered and mapped (its `t` on the source's clock made
     /// monotonic), or `None` when the frame has no such hand or is out of order.
     pub fn process(&mut self, frame: &HandFrame) -> Option<HandSample> {
+        self.process_both(frame).map(|(_, filtered)| filtered)
+    }
+
+    /// Like [`Self::process`], also returning the selected sample before filtering (mapped
+    /// with this pipeline's mapping, on the same clock).
+    pub fn process_both(&mut self, frame: &HandFrame) -> Option<(HandSample, HandSample)> {
         let Some(t) = self.clock.map(frame.t) else {
             self.out_of_order += 1;
             return None;
         };
-        let mut s = *self.selector.select(frame)?;
-        s.t = t;
+        let mut raw = *self.selector.select(frame)?;
+        raw.t = t;
+        raw.palm_scene = self.mapping.to_scene(raw.palm_source);
+        let mut s = raw;
         if let Some(f) = self.filter.as_mut() {
             f.apply(&mut s);
+            s.palm_scene = self.mapping.to_scene(s.palm_source);
         }
-        s.palm_scene = self.mapping.to_scene(s.palm_source);
-        Some(s)
+        Some((raw, s))
     }
 }
 
