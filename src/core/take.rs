@@ -16,8 +16,13 @@ pub struct Take {
     tracks: BTreeMap<Effector, Arc<Track>>,
 }
 
-/// Where every effector is at one instant: `None` for an effector without a track.
+/// Where every effector is at one instant, in scene space (f32, as IK and the GPU
+/// take it): `None` for an effector without a track. Indexed by [`Effector::index`].
 pub type EffectorTargets = [Option<(Vec3, Quat)>; 6];
+
+fn to_target((p, q): (glam::DVec3, glam::DQuat)) -> (Vec3, Quat) {
+    (p.as_vec3(), q.as_quat())
+}
 
 impl Take {
     pub fn new(name: impl Into<String>) -> Take {
@@ -73,7 +78,7 @@ impl Take {
     pub fn sample(&self, t: f64) -> EffectorTargets {
         let mut out = [None; 6];
         for (e, track) in &self.tracks {
-            out[e.index()] = Some(track.sample(t));
+            out[e.index()] = Some(to_target(track.sample(t)));
         }
         out
     }
@@ -94,7 +99,7 @@ impl TakeCursor {
     pub fn sample(&mut self, take: &Take, t: f64) -> EffectorTargets {
         let mut out = [None; 6];
         for (e, track) in &take.tracks {
-            out[e.index()] = Some(self.cursors[e.index()].sample(track, t));
+            out[e.index()] = Some(to_target(self.cursors[e.index()].sample(track, t)));
         }
         out
     }
