@@ -1,12 +1,15 @@
 //! The Leap client against a real WebSocket service on loopback: reconnection, order,
 //! malformed messages, the focused message, a service that starts late.
 
-mod common;
+mod input_common;
+use input_common as common;
 
 use std::time::{Duration, Instant};
 
 use airpuppet::core::hand::SceneMapping;
-use airpuppet::input::leap::{LeapClient, LeapConfig, LeapUrl, LinkState, Received, FOCUSED_MESSAGE};
+use airpuppet::input::leap::{
+    LeapClient, LeapConfig, LeapUrl, LinkState, Received, FOCUSED_MESSAGE,
+};
 use common::End;
 
 fn client(port: u16) -> LeapClient {
@@ -47,17 +50,27 @@ fn reconnects_after_the_service_drops_and_keeps_every_frame_in_order() {
     let (l, port) = common::listener();
     let first = common::frames(1_000_000, 40, 0.0);
     let second = common::frames(1_000_000 + 40 * 8333, 40, 40.0);
-    let script = vec![(common::with_noise(&first), End::Drop), (common::with_noise(&second), End::Hold)];
+    let script = vec![
+        (common::with_noise(&first), End::Drop),
+        (common::with_noise(&second), End::Hold),
+    ];
     let (_server, seen) = common::serve(l, script);
     let c = client(port);
     let (times, states) = collect(&c, 80, Duration::from_secs(15));
     let mut want = expected_times(1_000_000, 40);
     want.extend(expected_times(1_000_000 + 40 * 8333, 40));
-    assert_eq!(times, want, "every well-formed frame, in order, across the reconnection");
+    assert_eq!(
+        times, want,
+        "every well-formed frame, in order, across the reconnection"
+    );
     assert!(states.contains(&LinkState::Streaming), "{states:?}");
     for _ in 0..2 {
         let s = seen.recv_timeout(Duration::from_secs(5)).unwrap();
-        assert_eq!(s.first_message.as_deref(), Some(FOCUSED_MESSAGE), "compact focused message on each connection");
+        assert_eq!(
+            s.first_message.as_deref(),
+            Some(FOCUSED_MESSAGE),
+            "compact focused message on each connection"
+        );
     }
     let st = c.stats();
     assert_eq!(st.connections, 2);
@@ -107,7 +120,9 @@ fn waits_for_a_service_that_is_not_running_yet() {
 fn more_than_two_hands_and_bad_hands_are_tolerated() {
     let (l, port) = common::listener();
     let hand = |id: i32, side: &str| {
-        format!(r#"{{"id":{id},"type":"{side}","palmPosition":[1,2,3],"palmNormal":[0,-1,0],"direction":[0,0,-1],"grabStrength":1,"pinchStrength":0}}"#)
+        format!(
+            r#"{{"id":{id},"type":"{side}","palmPosition":[1,2,3],"palmNormal":[0,-1,0],"direction":[0,0,-1],"grabStrength":1,"pinchStrength":0}}"#
+        )
     };
     let crowded = format!(
         r#"{{"timestamp":10,"hands":[{},{},{},{{"id":9,"type":"left"}}],"unknown":{{"x":[1,2]}}}}"#,
@@ -124,7 +139,10 @@ fn more_than_two_hands_and_bad_hands_are_tolerated() {
         }
         assert!(Instant::now() < deadline, "no frame");
     };
-    assert_eq!(frame.hands.iter().map(|h| h.id).collect::<Vec<_>>(), vec![1, 2, 3]);
+    assert_eq!(
+        frame.hands.iter().map(|h| h.id).collect::<Vec<_>>(),
+        vec![1, 2, 3]
+    );
     let st = c.stats();
     assert_eq!((st.bad_hands, st.crowded_frames), (1, 1));
 }

@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod devices;
+mod record;
 mod stream;
 mod take;
 
@@ -54,6 +55,8 @@ enum Command {
     Stream(stream::StreamCmd),
     /// Which input devices, tracking service and XR runtime are present.
     Devices(devices::DevicesArgs),
+    /// Record one effector from a source without a window (bound to the hand from the first frame).
+    Record(record::RecordArgs),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -70,6 +73,7 @@ pub fn main() -> i32 {
         Some(Command::Take(cmd)) => take::run(cmd),
         Some(Command::Stream(cmd)) => stream::run(cmd),
         Some(Command::Devices(args)) => devices::run(args),
+        Some(Command::Record(args)) => record::run(args),
         None => Err(Failure::bad("no command given; try `airpuppet --help`")),
     };
     match result {

@@ -2,7 +2,7 @@
 //! runs a capture through the jitter filter into a CSV. Argument checks and exit codes only;
 //! the work is in `input` and `core`.
 
-use std::io::{BufWriter, ErrorKind, Write};
+use std::io::{ErrorKind, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;
@@ -300,30 +300,12 @@ fn filter(a: FilterArgs) -> CmdResult {
     Ok(())
 }
 
-/// Writes `bytes` to `path` through a temporary file in the same folder, then renames it.
-pub(super) fn write_file(path: &Path, bytes: &[u8]) -> CmdResult {
-    let fail = |e: std::io::Error| Failure::Other(anyhow::anyhow!("{}: {e}", path.display()));
-    let name = path
-        .file_name()
-        .ok_or_else(|| Failure::bad(format!("{}: not a file name", path.display())))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(".tmp");
-    let tmp = path.with_file_name(tmp_name);
-    let file = std::fs::File::create(&tmp).map_err(|e| match e.kind() {
-        ErrorKind::NotFound | ErrorKind::PermissionDenied => {
-            Failure::bad(format!("{}: cannot create: {e}", path.display()))
+/// Writes `bytes` to `path` atomically.
+fn write_file(path: &Path, bytes: &[u8]) -> CmdResult {
+    crate::io::atomic::write_atomic(path, |w| w.write_all(bytes)).map_err(|e| match e.kind() {
+        ErrorKind::NotFound | ErrorKind::PermissionDenied | ErrorKind::InvalidInput => {
+            Failure::bad(format!("{}: cannot write: {e}", path.display()))
         }
-        _ => fail(e),
-    })?;
-    let mut w = BufWriter::new(file);
-    let done = w
-        .write_all(bytes)
-        .and_then(|_| w.flush())
-        .and_then(|_| w.get_ref().sync_all());
-    if let Err(e) = done.and_then(|_| std::fs::rename(&tmp, path)) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(fail(e));
-    }
-    Ok(())
+        _ => Failure::Other(anyhow::anyhow!("{}: {e}", path.display())),
+    })
 }

@@ -54,13 +54,18 @@ pub enum End {
 /// Serves one connection per script entry, in order, on `listener`: waits for the client's
 /// first message, sends the entry's messages, then ends the connection as told. Reports each
 /// connection's first client message on the returned channel.
-pub fn serve(listener: TcpListener, script: Vec<(Vec<String>, End)>) -> (JoinHandle<()>, mpsc::Receiver<Seen>) {
+pub fn serve(
+    listener: TcpListener,
+    script: Vec<(Vec<String>, End)>,
+) -> (JoinHandle<()>, mpsc::Receiver<Seen>) {
     let (tx, rx) = mpsc::channel();
     let h = std::thread::Builder::new()
         .name("test-leap-service".into())
         .spawn(move || {
             for (messages, end) in script {
-                let Ok((stream, _)) = listener.accept() else { return };
+                let Ok((stream, _)) = listener.accept() else {
+                    return;
+                };
                 serve_one(stream, &messages, end, &tx);
             }
         })
@@ -69,13 +74,17 @@ pub fn serve(listener: TcpListener, script: Vec<(Vec<String>, End)>) -> (JoinHan
 }
 
 fn serve_one(stream: TcpStream, messages: &[String], end: End, tx: &mpsc::Sender<Seen>) {
-    stream.set_read_timeout(Some(Duration::from_secs(5))).unwrap();
+    stream
+        .set_read_timeout(Some(Duration::from_secs(5)))
+        .unwrap();
     let mut ws = tungstenite::accept(stream).unwrap();
     let first = match ws.read() {
         Ok(Message::Text(t)) => Some(t.as_str().to_owned()),
         _ => None,
     };
-    let _ = tx.send(Seen { first_message: first });
+    let _ = tx.send(Seen {
+        first_message: first,
+    });
     for m in messages {
         ws.send(Message::text(m.clone())).unwrap();
     }
@@ -100,7 +109,9 @@ pub fn listener() -> (TcpListener, u16) {
 
 /// `n` frames from `start_us`, 120 Hz, x moving 1 mm per frame from `x0`.
 pub fn frames(start_us: u64, n: usize, x0: f64) -> Vec<String> {
-    (0..n).map(|i| frame(start_us + i as u64 * 8333, x0 + i as f64)).collect()
+    (0..n)
+        .map(|i| frame(start_us + i as u64 * 8333, x0 + i as f64))
+        .collect()
 }
 
 /// `good` with the malformed messages and a greeting mixed in.

@@ -1,0 +1,242 @@
+//! `airpuppet record`: headless recording of one effector from a source, through the same
+//! pipeline as the editor (source -> filter -> mapping -> recorder -> reduction -> overwrite
+//! into a base take -> atomic save). Argument checks and exit codes only.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use clap::{Args, ValueEnum};
+
+use super::stream::{duration_arg, interrupted, next_frame, FilterFlags, HandArg};
+use super::{CmdResult, Failure};
+use crate::core::edit::{self, Segment};
+use crate::core::hand::{HandFrame, Handedness, SceneMapping};
+use crate::core::recorder::Recorder;
+use crate::core::reduce::{Reduction, DEFAULT_EPS, DEFAULT_EPS_ROT_DEG};
+use crate::core::{Effector, Key, Take, Track};
+use crate::input::capture::CaptureReader;
+use crate::input::pipeline::HandPipeline;
+use crate::input::source::{LiveSource, SourceSpec};
+use crate::io::take_file;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ReduceArg {
+    Bounded,
+    Threshold,
+}
+
+#[derive(Args, Debug)]
+pub struct RecordArgs {
+    /// Where the hand comes from: auto, leap[:URL], spacemouse, replay:FILE.
+    #[arg(long)]
+    pub source: String,
+    /// The effector that follows the hand.
+    #[arg(long)]
+    pub effector: String,
+    /// The take to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// A take to record into (its other tracks are kept).
+    #[arg(long)]
+    pub base: Option<PathBuf>,
+    /// Start of the segment to overwrite in the base take, seconds.
+    #[arg(long, allow_negative_numbers = true)]
+    pub start: Option<f64>,
+    /// End of the segment, or -1 for an open segment (the track ends with the recording).
+    #[arg(long, allow_negative_numbers = true, default_value_t = -1.0)]
+    pub end: f64,
+    /// Seconds to record: of the capture's own time for a replay, of wall-clock time for a
+    /// live source (default: the whole capture, or until Ctrl-C).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Which hand (default: the first hand seen, followed by its id).
+    #[arg(long, value_enum)]
+    pub hand: Option<HandArg>,
+    /// Key reduction precision, metres.
+    #[arg(long, default_value_t = DEFAULT_EPS)]
+    pub precision: f64,
+    /// Key reduction method.
+    #[arg(long, value_enum, default_value = "bounded")]
+    pub reduce: ReduceArg,
+    /// Record the raw positions, without the jitter filter.
+    #[arg(long)]
+    pub no_filter: bool,
+    #[command(flatten)]
+    pub filter: FilterFlags,
+    /// Scene metres per tracker metre.
+    #[arg(long, default_value_t = SceneMapping::DEFAULT_GAIN)]
+    pub leap_gain: f32,
+    /// Scene position of the tracker's origin, metres: X,Y,Z.
+    #[arg(long, allow_negative_numbers = true)]
+    pub leap_offset: Option<String>,
+}
+
+pub fn run(a: RecordArgs) -> CmdResult {
+    super::stream::init_logging();
+    let effector = Effector::from_name(&a.effector).ok_or_else(|| {
+        Failure::bad(format!(
+            "--effector: unknown effector {:?}; effectors are {}",
+            a.effector,
+            Effector::all_names()
+        ))
+    })?;
+    let spec = SourceSpec::parse(&a.source).map_err(Failure::bad)?;
+    let duration = duration_arg(a.duration)?;
+    if !(a.precision.is_finite() && a.precision > 0.0) {
+        return Err(Failure::bad(format!(
+            "--precision {}: must be a positive number of metres",
+            a.precision
+        )));
+    }
+    if !(a.leap_gain.is_finite() && a.leap_gain > 0.0) {
+        return Err(Failure::bad(format!(
+            "--leap-gain {}: must be a positive number",
+            a.leap_gain
+        )));
+    }
+    let offset = match &a.leap_offset {
+        Some(s) => super::take::parse_vec3(s, "--leap-offset")?.as_vec3(),
+        None => SceneMapping::DEFAULT_OFFSET,
+    };
+    let mapping = SceneMapping::new(offset, a.leap_gain);
+    let filter = if a.no_filter {
+        None
+    } else {
+        Some(a.filter.params()?)
+    };
+    let reduction = match a.reduce {
+        ReduceArg::Bounded => Reduction::Bounded {
+            eps: a.precision,
+            eps_rot_deg: DEFAULT_EPS_ROT_DEG,
+        },
+        ReduceArg::Threshold => Reduction::Threshold { eps: a.precision },
+    };
+    // Check the base take and segment before recording anything.
+    let base = match (&a.base, a.start) {
+        (Some(path), Some(start)) => {
+            let seg = Segment::new(start, a.end)
+                .map_err(|e| Failure::bad(format!("--start/--end: {e}")))?;
+            Some((load(path)?, seg))
+        }
+        (Some(_), None) => {
+            return Err(Failure::bad("--base needs --start (and --end, default -1)"))
+        }
+        (None, Some(_)) => {
+            return Err(Failure::bad(
+                "--start needs --base, the take to record into",
+            ))
+        }
+        (None, None) => None,
+    };
+    let want = a.hand.map(Handedness::from);
+    let mut pipeline = HandPipeline::new(want, filter, mapping);
+    let mut recorder = Recorder::new();
+    let mut feed = |frame: &HandFrame| {
+        if let Some(s) = pipeline.process(frame) {
+            recorder.push(s.t, s.palm_scene, s.rot);
+        }
+    };
+    match &spec {
+        SourceSpec::Replay(path) => {
+            let mut reader = CaptureReader::open(path, mapping)
+                .map_err(|e| Failure::bad(format!("{}: cannot open: {e}", path.display())))?;
+            let mut first = None;
+            while let Some(frame) = next_frame(&mut reader)? {
+                let t0 = *first.get_or_insert(frame.t);
+                if duration.is_some_and(|d| frame.t - t0 > d) {
+                    break;
+                }
+                feed(&frame);
+            }
+        }
+        SourceSpec::Mouse => {
+            return Err(Failure::bad(
+                "--source mouse: the mouse drives effectors only in the editor",
+            ))
+        }
+        SourceSpec::OpenXr => {
+            return Err(Failure::bad(
+                "--source openxr works only inside `airpuppet vr`",
+            ))
+        }
+        live => {
+            let mut source =
+                LiveSource::open(live, mapping).map_err(|e| Failure::Other(anyhow::anyhow!(e)))?;
+            if matches!(source, LiveSource::Mouse) {
+                return Err(Failure::Other(anyhow::anyhow!(
+                    "--source auto: no tracking service or SpaceMouse answered"
+                )));
+            }
+            eprintln!("recording {effector} from {} (Ctrl-C stops)", source.name());
+            let stop = interrupted();
+            let deadline = duration.map(|d| Instant::now() + Duration::from_secs_f64(d));
+            let mut frames = Vec::new();
+            while !stop.load(Ordering::SeqCst) && deadline.is_none_or(|d| Instant::now() < d) {
+                frames.clear();
+                source.poll(&mut frames);
+                frames.iter().for_each(&mut feed);
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            frames.clear();
+            source.poll(&mut frames);
+            frames.iter().for_each(&mut feed);
+        }
+    }
+    let samples = recorder.samples().len();
+    let recorded = recorder.finish(reduction).ok_or_else(|| {
+        Failure::bad(format!(
+            "--source {}: no sample of a {} hand was recorded",
+            spec.describe(),
+            want.map_or("tracked", |h| h.name())
+        ))
+    })?;
+    let take = match base {
+        Some((mut take, seg)) => {
+            let track = match take.track(effector) {
+                Some(old) => {
+                    edit::overwrite(old, seg, &recorded)
+                        .map_err(|e| Failure::bad(format!("{effector}: {e}")))?
+                        .0
+                }
+                // A new effector in the base take: the recording placed at the segment start.
+                None => {
+                    let keys = recorded
+                        .keys()
+                        .iter()
+                        .map(|k| Key {
+                            t: k.t + seg.start,
+                            ..*k
+                        })
+                        .filter(|k| seg.contains(k.t))
+                        .collect();
+                    Track::new(keys).map_err(|e| Failure::bad(format!("{effector}: {e}")))?
+                }
+            };
+            take.set_track(effector, track);
+            take
+        }
+        None => {
+            let mut take = Take::new(take_file::take_name(&a.out));
+            take.set_track(effector, recorded);
+            take
+        }
+    };
+    take_file::save(&a.out, &take).map_err(|e| Failure::Other(anyhow::Error::new(e)))?;
+    let keys = take.track(effector).map_or(0, |t| t.len());
+    eprintln!(
+        "wrote {} ({effector}: {samples} samples -> {keys} keys)",
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn load(path: &Path) -> Result<Take, Failure> {
+    take_file::load(path).map_err(|e| {
+        if e.is_bad_input() {
+            Failure::bad(e.to_string())
+        } else {
+            Failure::Other(anyhow::Error::new(e))
+        }
+    })
+}
