@@ -2,7 +2,7 @@
 //! runs a capture through the jitter filter into a CSV. Argument checks and exit codes only;
 //! the work is in `input` and `core`.
 
-use std::io::{ErrorKind, Write};
+use std::io::ErrorKind;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::OnceLock;

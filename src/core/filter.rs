@@ -7,7 +7,7 @@
 //! `fc = min_cutoff + beta·|dx̂|`; `x̂ = x̂_prev + alpha(fc)·(x - x̂_prev)`.
 //! The first sample is returned unchanged (with `dx̂ = 0`).
 
-use glam::{Quat, Vec3};
+use glam::{DVec3, Quat, Vec3};
 
 use super::hand::HandSample;
 
@@ -83,8 +83,8 @@ impl Default for FilterParams {
 
 /// Smoothing factor of a first-order low-pass with cutoff `cutoff` Hz at period `te` s.
 #[inline]
-pub fn smoothing_factor(te: f32, cutoff: f32) -> f32 {
-    let r = std::f32::consts::TAU * cutoff * te;
+pub fn smoothing_factor(te: f64, cutoff: f64) -> f64 {
+    let r = std::f64::consts::TAU * cutoff * te;
     r / (r + 1.0)
 }
 
@@ -98,8 +98,9 @@ pub struct OneEuro {
 #[derive(Clone, Copy, Debug)]
 struct State {
     t: f64,
-    x: Vec3,
-    dx: Vec3,
+    /// Last output and smoothed velocity, in doubles like the reference implementation.
+    x: DVec3,
+    dx: DVec3,
     rot: Quat,
 }
 
@@ -133,45 +134,36 @@ impl OneEuro {
     pub fn filter_pose(&mut self, t: f64, x: Vec3, rot: Quat) -> (Vec3, Quat) {
         let Some(s) = self.state.as_mut() else {
             if t.is_finite() && x.is_finite() && rot.is_finite() {
-                self.state = Some(State {
-                    t,
-                    x,
-                    dx: Vec3::ZERO,
-                    rot,
-                });
+                self.state = Some(State { t, x: x.as_dvec3(), dx: DVec3::ZERO, rot });
             }
             return (x, rot);
         };
-        let te = (t - s.t) as f32;
+        let te = t - s.t;
         if !(te > 0.0 && te.is_finite() && x.is_finite() && rot.is_finite()) {
-            return (s.x, s.rot);
+            return (s.x.as_vec3(), s.rot);
         }
+        let x = x.as_dvec3();
         let p = &self.params;
-        let a_d = smoothing_factor(te, p.d_cutoff);
+        let (min_cutoff, beta) = (p.min_cutoff as f64, p.beta as f64);
+        let a_d = smoothing_factor(te, p.d_cutoff as f64);
         let dx = (x - s.x) / te;
-        let dx_hat = s.dx + (dx - s.dx) * a_d;
+        let dx_hat = a_d * dx + (1.0 - a_d) * s.dx;
         let (x_hat, a_rot) = match p.mode {
             FilterMode::Axis => {
-                let cutoff = Vec3::splat(p.min_cutoff) + dx_hat.abs() * p.beta;
-                let r = cutoff * (std::f32::consts::TAU * te);
-                let a = r / (r + Vec3::ONE);
-                // Rotations have no axes of their own: they follow the mean cutoff.
-                let c_rot = p.min_cutoff + p.beta * dx_hat.length();
-                (s.x + (x - s.x) * a, smoothing_factor(te, c_rot))
+                let r = (DVec3::splat(min_cutoff) + dx_hat.abs() * beta) * (std::f64::consts::TAU * te);
+                let a = r / (r + DVec3::ONE);
+                // Rotations have no axes of their own: they use the speed's cutoff.
+                let a_rot = smoothing_factor(te, min_cutoff + beta * dx_hat.length());
+                (a * x + (DVec3::ONE - a) * s.x, a_rot)
             }
             FilterMode::Vector => {
-                let a = smoothing_factor(te, p.min_cutoff + p.beta * dx_hat.length());
-                (s.x + (x - s.x) * a, a)
+                let a = smoothing_factor(te, min_cutoff + beta * dx_hat.length());
+                (a * x + (1.0 - a) * s.x, a)
             }
         };
-        let rot_hat = s.rot.slerp(rot, a_rot);
-        *s = State {
-            t,
-            x: x_hat,
-            dx: dx_hat,
-            rot: rot_hat,
-        };
-        (x_hat, rot_hat)
+        let rot_hat = s.rot.slerp(rot, a_rot as f32);
+        *s = State { t, x: x_hat, dx: dx_hat, rot: rot_hat };
+        (x_hat.as_vec3(), rot_hat)
     }
 }
 
