@@ -28,7 +28,14 @@ fn exponential_smoothing(a: f64, x: f64, x_prev: f64) -> f64 {
 
 impl Reference {
     fn new(t0: f64, x0: f64, min_cutoff: f64, beta: f64, d_cutoff: f64) -> Reference {
-        Reference { min_cutoff, beta, d_cutoff, x_prev: x0, dx_prev: 0.0, t_prev: t0 }
+        Reference {
+            min_cutoff,
+            beta,
+            d_cutoff,
+            x_prev: x0,
+            dx_prev: 0.0,
+            t_prev: t0,
+        }
     }
 
     fn call(&mut self, t: f64, x: f64) -> f64 {
@@ -75,7 +82,10 @@ fn stream() -> impl Strategy<Value = (Vec<f64>, Vec<[f64; 3]>)> {
         (
             prop::collection::vec(0.002f64..0.05, n),
             // Values the filter's f32 inputs hold exactly, so both sides see the same stream.
-            prop::collection::vec(prop::array::uniform3((-400.0f64..400.0).prop_map(|v| v as f32 as f64)), n),
+            prop::collection::vec(
+                prop::array::uniform3((-400.0f64..400.0).prop_map(|v| v as f32 as f64)),
+                n,
+            ),
         )
             .prop_map(|(dts, xs)| {
                 let mut t = 3.0;
@@ -131,7 +141,10 @@ proptest! {
 #[test]
 fn first_output_is_the_first_input_in_both_modes() {
     for mode in [FilterMode::Axis, FilterMode::Vector] {
-        let mut f = OneEuro::new(FilterParams { mode, ..FilterParams::default() });
+        let mut f = OneEuro::new(FilterParams {
+            mode,
+            ..FilterParams::default()
+        });
         let x = Vec3::new(12.5, 301.0, -44.0);
         assert_eq!(f.filter(1234.5, x), x);
     }
@@ -139,9 +152,17 @@ fn first_output_is_the_first_input_in_both_modes() {
 
 #[test]
 fn the_modes_differ_off_axis_and_agree_on_one_axis() {
-    let p = FilterParams { min_cutoff: 1.0, beta: 0.05, d_cutoff: 1.0, mode: FilterMode::Axis };
+    let p = FilterParams {
+        min_cutoff: 1.0,
+        beta: 0.05,
+        d_cutoff: 1.0,
+        mode: FilterMode::Axis,
+    };
     let mut axis = OneEuro::new(p);
-    let mut vector = OneEuro::new(FilterParams { mode: FilterMode::Vector, ..p });
+    let mut vector = OneEuro::new(FilterParams {
+        mode: FilterMode::Vector,
+        ..p
+    });
     // Motion along x only: |v| = |v_x|, the same cutoff.
     for i in 0..100 {
         let t = i as f64 / 120.0;
@@ -150,7 +171,13 @@ fn the_modes_differ_off_axis_and_agree_on_one_axis() {
     }
     // Motion along x with a still y: axis mode filters y with the rest cutoff, vector mode
     // with the fast one; both keep y where it is.
-    let (mut axis, mut vector) = (OneEuro::new(p), OneEuro::new(FilterParams { mode: FilterMode::Vector, ..p }));
+    let (mut axis, mut vector) = (
+        OneEuro::new(p),
+        OneEuro::new(FilterParams {
+            mode: FilterMode::Vector,
+            ..p
+        }),
+    );
     let mut diverged = false;
     for i in 0..100 {
         let t = i as f64 / 120.0;
@@ -158,6 +185,8 @@ fn the_modes_differ_off_axis_and_agree_on_one_axis() {
         let (a, v) = (axis.filter(t, x), vector.filter(t, x));
         diverged |= (a.y - v.y).abs() > 0.01;
     }
-    assert!(diverged, "a y blip is smoothed differently when x moves fast");
+    assert!(
+        diverged,
+        "a y blip is smoothed differently when x moves fast"
+    );
 }
-

@@ -48,13 +48,13 @@ pub struct RecordArgs {
     pub end: f64,
     /// Seconds to record: of the capture's own time for a replay, of wall-clock time for a
     /// live source (default: the whole capture, or until Ctrl-C).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
     /// Which hand (default: the first hand seen, followed by its id).
     #[arg(long, value_enum)]
     pub hand: Option<HandArg>,
     /// Key reduction precision, metres.
-    #[arg(long, default_value_t = DEFAULT_EPS)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = DEFAULT_EPS)]
     pub precision: f64,
     /// Key reduction method.
     #[arg(long, value_enum, default_value = "bounded")]
@@ -65,7 +65,7 @@ pub struct RecordArgs {
     #[command(flatten)]
     pub filter: FilterFlags,
     /// Scene metres per tracker metre.
-    #[arg(long, default_value_t = SceneMapping::DEFAULT_GAIN)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = SceneMapping::DEFAULT_GAIN)]
     pub leap_gain: f32,
     /// Scene position of the tracker's origin, metres: X,Y,Z.
     #[arg(long, allow_negative_numbers = true)]

@@ -36,7 +36,7 @@ pub struct CaptureArgs {
     #[arg(long)]
     pub out: PathBuf,
     /// Stop after this many seconds (default: at Ctrl-C).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub duration: Option<f64>,
 }
 
@@ -79,13 +79,13 @@ pub struct FilterFlags {
     #[arg(long, value_enum, default_value = "vector")]
     pub mode: ModeArg,
     /// Cutoff at rest, Hz.
-    #[arg(long, default_value_t = FilterParams::DEFAULT_MIN_CUTOFF)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = FilterParams::DEFAULT_MIN_CUTOFF)]
     pub min_cutoff: f32,
     /// Cutoff increase per mm/s of speed, Hz.
-    #[arg(long, default_value_t = FilterParams::DEFAULT_BETA)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = FilterParams::DEFAULT_BETA)]
     pub beta: f32,
     /// Cutoff of the speed estimate, Hz.
-    #[arg(long, default_value_t = FilterParams::DEFAULT_D_CUTOFF)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = FilterParams::DEFAULT_D_CUTOFF)]
     pub d_cutoff: f32,
 }
 
@@ -129,8 +129,10 @@ pub fn run(cmd: StreamCmd) -> CmdResult {
 pub(super) fn init_logging() {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("warn"));
+    use std::io::IsTerminal;
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
+        .with_ansi(std::io::stderr().is_terminal())
         .with_writer(std::io::stderr)
         .try_init();
 }
