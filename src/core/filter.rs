@@ -45,9 +45,9 @@ pub struct FilterParams {
 
 impl FilterParams {
     /// Tuned on `cargo bench --bench filter_tuning` (table in `docs/input.md`).
-    pub const DEFAULT_MIN_CUTOFF: f32 = 1.0;
+    pub const DEFAULT_MIN_CUTOFF: f32 = 0.5;
     pub const DEFAULT_BETA: f32 = 0.02;
-    pub const DEFAULT_D_CUTOFF: f32 = 1.0;
+    pub const DEFAULT_D_CUTOFF: f32 = 8.0;
 
     /// Checks the ranges; the error names the offending parameter.
     pub fn validate(&self) -> Result<(), String> {
@@ -134,7 +134,12 @@ impl OneEuro {
     pub fn filter_pose(&mut self, t: f64, x: Vec3, rot: Quat) -> (Vec3, Quat) {
         let Some(s) = self.state.as_mut() else {
             if t.is_finite() && x.is_finite() && rot.is_finite() {
-                self.state = Some(State { t, x: x.as_dvec3(), dx: DVec3::ZERO, rot });
+                self.state = Some(State {
+                    t,
+                    x: x.as_dvec3(),
+                    dx: DVec3::ZERO,
+                    rot,
+                });
             }
             return (x, rot);
         };
@@ -150,7 +155,8 @@ impl OneEuro {
         let dx_hat = a_d * dx + (1.0 - a_d) * s.dx;
         let (x_hat, a_rot) = match p.mode {
             FilterMode::Axis => {
-                let r = (DVec3::splat(min_cutoff) + dx_hat.abs() * beta) * (std::f64::consts::TAU * te);
+                let r =
+                    (DVec3::splat(min_cutoff) + dx_hat.abs() * beta) * (std::f64::consts::TAU * te);
                 let a = r / (r + DVec3::ONE);
                 // Rotations have no axes of their own: they use the speed's cutoff.
                 let a_rot = smoothing_factor(te, min_cutoff + beta * dx_hat.length());
@@ -162,7 +168,12 @@ impl OneEuro {
             }
         };
         let rot_hat = s.rot.slerp(rot, a_rot as f32);
-        *s = State { t, x: x_hat, dx: dx_hat, rot: rot_hat };
+        *s = State {
+            t,
+            x: x_hat,
+            dx: dx_hat,
+            rot: rot_hat,
+        };
         (x_hat.as_vec3(), rot_hat)
     }
 }
