@@ -86,6 +86,11 @@ impl<T> Receiver<T> {
         out.extend(self.shared.lock().queue.drain(..));
     }
 
+    /// Moves every queued item to `out` through `f` (which may drop it), oldest first.
+    pub fn drain_map_into<U>(&self, out: &mut Vec<U>, f: impl FnMut(T) -> Option<U>) {
+        out.extend(self.shared.lock().queue.drain(..).filter_map(f));
+    }
+
     /// The oldest item, waiting at most `timeout` for one. `None` on timeout or when the
     /// sender is gone and the queue is empty.
     pub fn recv_timeout(&self, timeout: Duration) -> Option<T> {

@@ -568,7 +568,7 @@ pub struct Received {
 }
 
 /// A running client: a thread named `leap-ws` that owns the socket. Dropping it stops and
-/// joins the thread (within about 50 ms).
+/// joins the thread (within about a second: the connect and handshake timeout).
 pub struct LeapClient {
     rx: Receiver<Received>,
     stats: Arc<LeapStats>,
@@ -629,6 +629,11 @@ impl LeapClient {
     /// Every message received since the last call; never waits.
     pub fn drain_into(&self, out: &mut Vec<Received>) {
         self.rx.drain_into(out);
+    }
+
+    /// The tracking frames received since the last call; never waits.
+    pub fn drain_frames_into(&self, out: &mut Vec<HandFrame>) {
+        self.rx.drain_map_into(out, |r| r.frame);
     }
 
     /// The next message, waiting at most `timeout`.

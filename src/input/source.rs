@@ -123,11 +123,7 @@ impl LiveSource {
     /// Every frame that arrived since the last call, oldest first; never waits.
     pub fn poll(&mut self, out: &mut Vec<HandFrame>) {
         match self {
-            LiveSource::Leap(c) => {
-                let mut got = Vec::new();
-                c.drain_into(&mut got);
-                out.extend(got.into_iter().filter_map(|r| r.frame));
-            }
+            LiveSource::Leap(c) => c.drain_frames_into(out),
             LiveSource::SpaceMouse(s) => s.drain_into(out),
             LiveSource::Replay(r) => r.drain_into(out),
             LiveSource::Mouse => {}

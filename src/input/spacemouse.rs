@@ -92,7 +92,7 @@ impl DeviceState {
 
     /// Button `n` (1-based) is pressed.
     pub fn button(&self, n: u32) -> bool {
-        n >= 1 && n <= 32 && self.buttons & (1 << (n - 1)) != 0
+        (1..=32).contains(&n) && self.buttons & (1 << (n - 1)) != 0
     }
 }
 
