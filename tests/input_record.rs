@@ -463,3 +463,30 @@ fn live_recording_keeps_the_service_timestamps() {
         keys[59].t
     );
 }
+
+#[test]
+fn live_recording_without_a_service_fails_with_exit_1() {
+    let (l, port) = common::listener();
+    drop(l);
+    let dir = tempfile::tempdir().unwrap();
+    let take = dir.path().join("none.take.json");
+    let url = format!("leap:ws://127.0.0.1:{port}/v6.json");
+    let r = airpuppet(&[
+        "record",
+        "--source",
+        &url,
+        "--effector",
+        "head",
+        "--out",
+        take.to_str().unwrap(),
+        "--duration",
+        "0.5",
+    ]);
+    assert_eq!(
+        r.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    assert!(!take.exists());
+}

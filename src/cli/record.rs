@@ -185,11 +185,17 @@ pub fn run(a: RecordArgs) -> CmdResult {
     }
     let samples = recorder.samples().len();
     let recorded = recorder.finish(reduction).ok_or_else(|| {
-        Failure::bad(format!(
+        let msg = format!(
             "--source {}: no sample of a {} hand was recorded",
             spec.describe(),
             want.map_or("tracked", |h| h.name())
-        ))
+        );
+        match spec {
+            // The capture's content is at fault.
+            SourceSpec::Replay(_) => Failure::bad(msg),
+            // A device that sent nothing.
+            _ => Failure::Other(anyhow::anyhow!(msg)),
+        }
     })?;
     let take = match base {
         Some((mut take, seg)) => {

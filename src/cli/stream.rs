@@ -5,7 +5,7 @@
 use std::io::ErrorKind;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::OnceLock;
+use std::sync::Once;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -139,14 +139,14 @@ pub(super) fn init_logging() {
 
 /// Set by Ctrl-C (the handler is installed on first use).
 pub(super) fn interrupted() -> &'static AtomicBool {
-    static FLAG: OnceLock<&'static AtomicBool> = OnceLock::new();
-    FLAG.get_or_init(|| {
-        static STOP: AtomicBool = AtomicBool::new(false);
+    static STOP: AtomicBool = AtomicBool::new(false);
+    static INSTALL: Once = Once::new();
+    INSTALL.call_once(|| {
         if let Err(e) = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst)) {
             tracing::warn!("Ctrl-C will not stop cleanly: {e}");
         }
-        &STOP
-    })
+    });
+    &STOP
 }
 
 /// Checks a `--duration` value.
@@ -198,6 +198,11 @@ fn capture(a: CaptureArgs) -> CmdResult {
             writer.flush().map_err(write_err)?;
             last_flush = now;
         }
+    }
+    let mut rest = Vec::new();
+    client.drain_into(&mut rest);
+    for raw in rest.iter().filter_map(|m| m.raw.as_deref()) {
+        writer.write_message(raw).map_err(write_err)?;
     }
     let stats = client.stats();
     let dropped = client.dropped();
