@@ -146,3 +146,51 @@ fn more_than_two_hands_and_bad_hands_are_tolerated() {
     let st = c.stats();
     assert_eq!((st.bad_hands, st.crowded_frames), (1, 1));
 }
+
+mod parsing {
+    use airpuppet::core::hand::SceneMapping;
+    use airpuppet::input::leap::{parse_message, LeapMessage};
+    use proptest::prelude::*;
+
+    #[test]
+    fn every_truncation_of_a_frame_is_an_error_or_a_frame_never_a_panic() {
+        let frame = super::common::frame(123_456, 12.5);
+        let m = SceneMapping::default();
+        for end in 0..frame.len() {
+            if let Ok(p) = parse_message(&frame[..end], &m) {
+                assert!(matches!(
+                    p.message,
+                    LeapMessage::Tracking(_) | LeapMessage::Info(_)
+                ));
+            }
+        }
+        assert!(matches!(
+            parse_message(&frame, &m).map(|p| p.message),
+            Ok(LeapMessage::Tracking(_))
+        ));
+    }
+
+    proptest! {
+        #[test]
+        fn arbitrary_text_never_panics(s in "\\PC*") {
+            let _ = parse_message(&s, &SceneMapping::default());
+        }
+
+        #[test]
+        fn mutated_frames_never_panic_or_give_non_finite_poses(pos in 0usize..600, byte in any::<u8>()) {
+            let mut bytes = super::common::frame(1000, 3.0).into_bytes();
+            let i = pos % bytes.len();
+            bytes[i] = byte;
+            let text = String::from_utf8_lossy(&bytes);
+            if let Ok(p) = parse_message(&text, &SceneMapping::default()) {
+                if let LeapMessage::Tracking(f) = p.message {
+                    for h in f.hands {
+                        prop_assert!(h.palm_source.is_finite() && h.palm_scene.is_finite());
+                        prop_assert!(h.rot.is_finite() && (h.rot.length() - 1.0).abs() < 1e-4);
+                        prop_assert!((0.0..=1.0).contains(&h.grab) && (0.0..=1.0).contains(&h.pinch));
+                    }
+                }
+            }
+        }
+    }
+}
