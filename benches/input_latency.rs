@@ -79,6 +79,8 @@ fn end_to_end(n: u64) {
         .name("bench-service".into())
         .spawn(move || {
             let (stream, _) = listener.accept().expect("accept");
+            // Send each frame at once (no Nagle delay on the service's side).
+            stream.set_nodelay(true).expect("nodelay");
             let mut ws = tungstenite::accept(stream).expect("handshake");
             let _ = ws.read(); // {"focused":true}
             for k in 0..n {
