@@ -10,4 +10,5 @@
 pub mod cli;
 pub mod core;
 pub mod editor;
+pub mod input;
 pub mod io;
