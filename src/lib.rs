@@ -4,8 +4,12 @@
 //! `core` (pure maths and motion) <- `io` (files) / `input` (devices) <- `editor` (document, history)
 //! <- `gpu` (Vulkan) / `xr` (OpenXR) <- `app` (windows, loops) <- `cli` (commands, exit codes).
 
+// Motion code indexes parallel arrays (keys, slopes, gaps) by design.
+#![allow(clippy::needless_range_loop)]
+
 pub mod cli;
 pub mod core;
 pub mod editor;
 pub mod gpu;
+pub mod input;
 pub mod io;

@@ -3,7 +3,10 @@
 
 use clap::{Parser, Subcommand};
 
+mod devices;
+mod record;
 mod render;
+mod stream;
 mod take;
 
 /// A command's failure, mapped to an exit code exactly once, here.
@@ -48,6 +51,13 @@ enum Command {
     /// Read and edit take files.
     #[command(subcommand)]
     Take(take::TakeCmd),
+    /// Capture a tracking service's stream, or filter a capture into a CSV.
+    #[command(subcommand)]
+    Stream(stream::StreamCmd),
+    /// Which input devices, tracking service and XR runtime are present.
+    Devices(devices::DevicesArgs),
+    /// Record one effector from a source without a window (bound to the hand from the first frame).
+    Record(record::RecordArgs),
     /// Draw a take offscreen to a PNG (no display needed).
     Render(render::RenderArgs),
 }
@@ -64,6 +74,9 @@ pub fn main() -> i32 {
     };
     let result = match cli.command {
         Some(Command::Take(cmd)) => take::run(cmd),
+        Some(Command::Stream(cmd)) => stream::run(cmd),
+        Some(Command::Devices(args)) => devices::run(args),
+        Some(Command::Record(args)) => record::run(args),
         Some(Command::Render(args)) => render::run(args),
         None => Err(Failure::bad("no command given; try `airpuppet --help`")),
     };

@@ -7,6 +7,8 @@ pub mod demo;
 pub mod edit;
 pub mod effector;
 pub mod euler;
+pub mod filter;
+pub mod hand;
 pub mod history;
 pub mod pchip;
 pub mod recorder;
