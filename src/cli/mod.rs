@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod rig;
 mod take;
 
 /// A command's failure, mapped to an exit code exactly once, here.
@@ -43,6 +44,9 @@ enum Command {
     /// Read and edit take files.
     #[command(subcommand)]
     Take(take::TakeCmd),
+    /// Inspect rigs, solve IK poses, generate the built-in rig.
+    #[command(subcommand)]
+    Rig(rig::RigCmd),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -57,6 +61,7 @@ pub fn main() -> i32 {
     };
     let result = match cli.command {
         Some(Command::Take(cmd)) => take::run(cmd),
+        Some(Command::Rig(cmd)) => rig::run(cmd),
         None => Err(Failure::bad("no command given; try `airpuppet --help`")),
     };
     match result {

@@ -1,2 +1,5 @@
 //! Files: take files, plain-text logs, captures, glTF/BVH import and export -> core types.
 //! Must not touch: GPU, windows, input devices.
+
+pub mod gltf_rig;
+pub mod humanoid_gen;
