@@ -121,8 +121,23 @@ impl Rig {
         };
         let hips = p(b(Bone::Hips));
         let ground = p(b(Bone::LeftFoot)).y.min(p(b(Bone::RightFoot)).y);
-        let top = pos_max_y(&rest_world);
-        let height = (top - ground).max(p(head).y - ground).max(1e-3);
+        // Height: from the lowest to the highest point of the skinned meshes at rest (joints
+        // when there is no mesh).
+        let mut skin = vec![glam::Mat4::IDENTITY; skeleton.skin_joints().len()];
+        skeleton.skinning(&rest_world, &mut skin);
+        let (mut lo, mut hi) = (f32::MAX, f32::MIN);
+        for m in &meshes {
+            for v in 0..m.positions.len() {
+                let y = m.skin_position(v, &skin).y;
+                lo = lo.min(y);
+                hi = hi.max(y);
+            }
+        }
+        if lo > hi {
+            lo = ground;
+            hi = pos_max_y(&rest_world);
+        }
+        let height = (hi - lo).max(p(head).y - ground).max(1e-3);
         let mut rest_targets = [(Vec3::ZERO, Quat::IDENTITY); 6];
         for (i, e) in LIMBS.into_iter().enumerate() {
             rest_targets[e.index()] = (p(limbs[i].end), Quat::IDENTITY);
@@ -185,7 +200,7 @@ impl Rig {
         self.forward
     }
 
-    /// Height from the lowest foot joint to the highest joint (metres).
+    /// Standing height at rest: mesh bounds, or joint bounds without a mesh (metres).
     pub fn height(&self) -> f32 {
         self.height
     }
