@@ -16,7 +16,11 @@ use glam::{Quat, Vec3};
 use proptest::prelude::*;
 
 const MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/testdata/models");
-const HUMANOIDS: [&str; 3] = ["RiggedFigure.gltf", "KayKit_Knight.glb", "KayKit_Rig_Medium_MovementBasic.glb"];
+const HUMANOIDS: [&str; 3] = [
+    "RiggedFigure.gltf",
+    "KayKit_Knight.glb",
+    "KayKit_Rig_Medium_MovementBasic.glb",
+];
 
 fn models() -> Option<PathBuf> {
     let p = PathBuf::from(MODELS);
@@ -33,25 +37,50 @@ fn builtin() -> Rig {
 }
 
 fn shared_rigs() -> Vec<Rig> {
-    let Some(dir) = models() else { return Vec::new() };
-    HUMANOIDS.iter().map(|f| load_rig(&dir.join(f), None).unwrap_or_else(|e| panic!("{e}")).rig).collect()
+    let Some(dir) = models() else {
+        return Vec::new();
+    };
+    HUMANOIDS
+        .iter()
+        .map(|f| {
+            load_rig(&dir.join(f), None)
+                .unwrap_or_else(|e| panic!("{e}"))
+                .rig
+        })
+        .collect()
 }
 
 fn bone_lengths(rig: &Rig, pose: &Pose) -> Vec<f32> {
     let s = rig.skeleton();
-    (0..s.len()).map(|j| s.parent(j).map_or(0.0, |p| pose.joint_position(j).distance(pose.joint_position(p)))).collect()
+    (0..s.len())
+        .map(|j| {
+            s.parent(j).map_or(0.0, |p| {
+                pose.joint_position(j).distance(pose.joint_position(p))
+            })
+        })
+        .collect()
 }
 
 fn rest_lengths(rig: &Rig) -> Vec<f32> {
     let s = rig.skeleton();
     let p = |j: usize| Vec3::from(rig.rest_world()[j].translation);
-    (0..s.len()).map(|j| s.parent(j).map_or(0.0, |q| p(j).distance(p(q)))).collect()
+    (0..s.len())
+        .map(|j| s.parent(j).map_or(0.0, |q| p(j).distance(p(q))))
+        .collect()
 }
 
 fn assert_lengths_kept(rig: &Rig, pose: &Pose) -> Result<(), TestCaseError> {
-    for (j, (got, want)) in bone_lengths(rig, pose).iter().zip(rest_lengths(rig)).enumerate() {
+    for (j, (got, want)) in bone_lengths(rig, pose)
+        .iter()
+        .zip(rest_lengths(rig))
+        .enumerate()
+    {
         // 1e-5 relative, with a floor at f32 resolution for metre-scale coordinates.
-        prop_assert!((got - want).abs() <= 1e-5 * want + 2e-7, "{}: joint {j} length {got} vs rest {want}", rig.name);
+        prop_assert!(
+            (got - want).abs() <= 1e-5 * want + 2e-7,
+            "{}: joint {j} length {got} vs rest {want}",
+            rig.name
+        );
     }
     Ok(())
 }
@@ -67,13 +96,21 @@ fn direction(x: f32, y: f32, z: f32) -> Vec3 {
 }
 
 /// Solves one limb towards a target `frac` of the way through its reachable shell, after a root move.
-fn check_reachable(rig: &Rig, e: Effector, dir: Vec3, frac: f32, root: Option<(Vec3, f32)>) -> Result<(), TestCaseError> {
+fn check_reachable(
+    rig: &Rig,
+    e: Effector,
+    dir: Vec3,
+    frac: f32,
+    root: Option<(Vec3, f32)>,
+) -> Result<(), TestCaseError> {
     let mut targets: EffectorTargets = [None; 6];
     let rest_root = rig.rest_targets()[Effector::Root.index()].0;
     let model = match root {
         Some((offset, yaw)) => {
-            targets[Effector::Root.index()] = Some((rest_root + offset, Quat::from_rotation_y(yaw)));
-            rig.root_motion().world_from_model(rest_root + offset, Quat::from_rotation_y(yaw))
+            targets[Effector::Root.index()] =
+                Some((rest_root + offset, Quat::from_rotation_y(yaw)));
+            rig.root_motion()
+                .world_from_model(rest_root + offset, Quat::from_rotation_y(yaw))
         }
         None => glam::Affine3A::IDENTITY,
     };
@@ -86,7 +123,11 @@ fn check_reachable(rig: &Rig, e: Effector, dir: Vec3, frac: f32, root: Option<(V
     let mut pose = Pose::new(rig);
     solve_pose(rig, &targets, &PoseOptions::default(), &mut pose);
     let end = pose.joint_position(c.end);
-    prop_assert!(end.distance(target) < 1e-3, "{} {e}: end {end:?} target {target:?}", rig.name);
+    prop_assert!(
+        end.distance(target) < 1e-3,
+        "{} {e}: end {end:?} target {target:?}",
+        rig.name
+    );
     prop_assert!(pose.reached[e.index()], "{} {e}: not reached", rig.name);
     prop_assert!(pose.world_from_joint.iter().all(|w| w.is_finite()));
     assert_lengths_kept(rig, &pose)
@@ -101,11 +142,27 @@ fn check_unreachable(rig: &Rig, e: Effector, dir: Vec3, times: f32) -> Result<()
     targets[e.index()] = Some((target, Quat::IDENTITY));
     let mut pose = Pose::new(rig);
     solve_pose(rig, &targets, &PoseOptions::default(), &mut pose);
-    prop_assert!(!pose.reached[e.index()], "{} {e}: reported reached", rig.name);
-    let (a, b, end) = (pose.joint_position(c.root), pose.joint_position(c.mid), pose.joint_position(c.end));
+    prop_assert!(
+        !pose.reached[e.index()],
+        "{} {e}: reported reached",
+        rig.name
+    );
+    let (a, b, end) = (
+        pose.joint_position(c.root),
+        pose.joint_position(c.mid),
+        pose.joint_position(c.end),
+    );
     let want = (target - a).normalize();
-    prop_assert!((b - a).normalize().dot(want) > 1.0 - 1e-5, "{} {e}: upper bone not towards target", rig.name);
-    prop_assert!((end - b).normalize().dot(want) > 1.0 - 1e-5, "{} {e}: lower bone not towards target", rig.name);
+    prop_assert!(
+        (b - a).normalize().dot(want) > 1.0 - 1e-5,
+        "{} {e}: upper bone not towards target",
+        rig.name
+    );
+    prop_assert!(
+        (end - b).normalize().dot(want) > 1.0 - 1e-5,
+        "{} {e}: lower bone not towards target",
+        rig.name
+    );
     assert_lengths_kept(rig, &pose)
 }
 
@@ -215,8 +272,16 @@ fn humanoid_maps_of_the_shared_models() {
         let hips = Vec3::from(rf.rig.rest_world()[rf.rig.map().required(Bone::Hips)].translation);
         let head = Vec3::from(rf.rig.rest_world()[rf.rig.map().required(Bone::Head)].translation);
         assert!(head.y > hips.y + 0.1, "{file}: head {head:?} hips {hips:?}");
-        assert!(rf.rig.forward().dot(Vec3::Z) > 0.99, "{file}: forward {:?}", rf.rig.forward());
-        assert!(rf.rig.height() > 0.5 && rf.rig.height() < 3.0, "{file}: height {}", rf.rig.height());
+        assert!(
+            rf.rig.forward().dot(Vec3::Z) > 0.99,
+            "{file}: forward {:?}",
+            rf.rig.forward()
+        );
+        assert!(
+            rf.rig.height() > 0.5 && rf.rig.height() < 3.0,
+            "{file}: height {}",
+            rf.rig.height()
+        );
     }
 }
 
@@ -225,7 +290,10 @@ fn non_humanoids_are_refused_naming_what_is_missing() {
     let Some(dir) = models() else { return };
     let fox = load_rig(&dir.join("Fox.glb"), None).unwrap_err();
     let msg = fox.to_string();
-    assert!(msg.contains("Fox.glb") && msg.contains("not a humanoid") && msg.contains("upright"), "{msg}");
+    assert!(
+        msg.contains("Fox.glb") && msg.contains("not a humanoid") && msg.contains("upright"),
+        "{msg}"
+    );
     let simple = load_rig(&dir.join("RiggedSimple.gltf"), None).unwrap_err();
     let msg = simple.to_string();
     for bone in ["hips", "head", "left_hand", "right_foot", "left_upper_arm"] {
@@ -238,17 +306,33 @@ fn non_humanoids_are_refused_naming_what_is_missing() {
 #[test]
 fn builtin_rig_is_the_generated_file() {
     let generated = generate_humanoid_glb();
-    assert_eq!(generated, BUILTIN_RIG_GLB, "assets/humanoid.glb is stale: run `airpuppet rig generate`");
-    assert_eq!(generate_humanoid_glb(), generated, "generation is deterministic");
-    let on_disk = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/humanoid.glb")).expect("asset present");
+    assert_eq!(
+        generated, BUILTIN_RIG_GLB,
+        "assets/humanoid.glb is stale: run `airpuppet rig generate`"
+    );
+    assert_eq!(
+        generate_humanoid_glb(),
+        generated,
+        "generation is deterministic"
+    );
+    let on_disk = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/humanoid.glb"))
+        .expect("asset present");
     assert_eq!(on_disk, generated);
 }
 
 #[test]
 fn builtin_rig_stands_faces_z_and_skins_to_its_mesh() {
     let rig = builtin();
-    assert_eq!(rig.map().iter().count(), Bone::COUNT, "every bone is mapped");
-    assert!((rig.height() - 1.72).abs() < 0.02, "height {}", rig.height());
+    assert_eq!(
+        rig.map().iter().count(),
+        Bone::COUNT,
+        "every bone is mapped"
+    );
+    assert!(
+        (rig.height() - 1.72).abs() < 0.02,
+        "height {}",
+        rig.height()
+    );
     assert_eq!(rig.forward(), Vec3::Z);
     let left = Vec3::from(rig.rest_world()[rig.map().required(Bone::LeftHand)].translation);
     assert!(left.x > 0.3, "the left hand is on +X");
@@ -258,7 +342,11 @@ fn builtin_rig_stands_faces_z_and_skins_to_its_mesh() {
     for m in rig.meshes() {
         assert!(!m.indices.is_empty() && m.base_colour.is_some());
         for v in 0..m.positions.len() {
-            assert!(m.skin_position(v, &pose.world_from_mesh).distance(m.positions[v]) < 1e-5);
+            assert!(
+                m.skin_position(v, &pose.world_from_mesh)
+                    .distance(m.positions[v])
+                    < 1e-5
+            );
             assert!((m.normals[v].length() - 1.0).abs() < 1e-5);
         }
     }
@@ -266,7 +354,11 @@ fn builtin_rig_stands_faces_z_and_skins_to_its_mesh() {
     targets[Effector::Root.index()] = Some((Vec3::new(1.0, 0.95, 2.0), Quat::IDENTITY));
     solve_pose(&rig, &targets, &PoseOptions::default(), &mut pose);
     let m = &rig.meshes()[0];
-    assert!((m.skin_position(0, &pose.world_from_mesh) - m.positions[0] - Vec3::new(1.0, 0.0, 2.0)).length() < 1e-5);
+    assert!(
+        (m.skin_position(0, &pose.world_from_mesh) - m.positions[0] - Vec3::new(1.0, 0.0, 2.0))
+            .length()
+            < 1e-5
+    );
 }
 
 #[test]
@@ -275,7 +367,11 @@ fn head_looks_at_its_target_within_limits() {
     let head = rig.map().required(Bone::Head);
     let at = Vec3::from(rig.rest_world()[head].translation);
     let look = rig.look_at();
-    for (target, reach) in [(at + Vec3::new(0.5, 0.2, 1.0), true), (at + Vec3::new(0.0, 0.0, -1.0), false), (at, false)] {
+    for (target, reach) in [
+        (at + Vec3::new(0.5, 0.2, 1.0), true),
+        (at + Vec3::new(0.0, 0.0, -1.0), false),
+        (at, false),
+    ] {
         let mut t: EffectorTargets = [None; 6];
         t[Effector::Head.index()] = Some((target, Quat::IDENTITY));
         let mut pose = Pose::new(&rig);
@@ -296,14 +392,30 @@ fn degenerate_targets_never_make_nan() {
     rigs.extend(shared_rigs());
     for rig in &rigs {
         for e in Effector::ALL {
-            let shoulder = rig.limb(e).map_or(Vec3::ZERO, |c| Vec3::from(rig.rest_world()[c.root].translation));
-            for p in [shoulder, Vec3::splat(f32::NAN), Vec3::splat(f32::INFINITY), Vec3::splat(1e30), Vec3::splat(-1e30)] {
+            let shoulder = rig.limb(e).map_or(Vec3::ZERO, |c| {
+                Vec3::from(rig.rest_world()[c.root].translation)
+            });
+            for p in [
+                shoulder,
+                Vec3::splat(f32::NAN),
+                Vec3::splat(f32::INFINITY),
+                Vec3::splat(1e30),
+                Vec3::splat(-1e30),
+            ] {
                 let mut t: EffectorTargets = [None; 6];
                 t[e.index()] = Some((p, Quat::from_xyzw(0.0, 0.0, 0.0, 0.0)));
                 let mut pose = Pose::new(rig);
                 solve_pose(rig, &t, &PoseOptions::default(), &mut pose);
-                assert!(pose.world_from_joint.iter().all(|w| w.is_finite()), "{} {e} {p:?}", rig.name);
-                assert!(pose.world_from_mesh.iter().all(|m| m.is_finite()), "{} {e} {p:?}", rig.name);
+                assert!(
+                    pose.world_from_joint.iter().all(|w| w.is_finite()),
+                    "{} {e} {p:?}",
+                    rig.name
+                );
+                assert!(
+                    pose.world_from_mesh.iter().all(|m| m.is_finite()),
+                    "{} {e} {p:?}",
+                    rig.name
+                );
                 // Non-finite targets are never met; nor are far ones for the limbs (root motion has no limit).
                 if !p.is_finite() || (rig.limb(e).is_some() && p.abs().max_element() > 1e20) {
                     assert!(!pose.reached[e.index()], "{} {e} {p:?}", rig.name);
@@ -322,7 +434,11 @@ fn pose_from_a_take_reaches_the_track_values_and_holds_the_rest() {
     let mut take = Take::new("t");
     take.set_track(
         Effector::LeftHand,
-        Track::new(vec![Key::new(0.0, a, Quat::IDENTITY), Key::new(1.0, b, Quat::from_rotation_x(0.5))]).unwrap(),
+        Track::new(vec![
+            Key::new(0.0, a, Quat::IDENTITY),
+            Key::new(1.0, b, Quat::from_rotation_x(0.5)),
+        ])
+        .unwrap(),
     );
     let mut pose = Pose::new(&rig);
     let hand = rig.map().required(Bone::LeftHand);
@@ -332,13 +448,23 @@ fn pose_from_a_take_reaches_the_track_values_and_holds_the_rest() {
         assert!(pose.joint_position(hand).distance(want) < 1e-3, "t={t}");
         assert!(pose.reached[Effector::LeftHand.index()]);
         // The right hand has no track: held at rest.
-        assert!(pose.joint_position(right).distance(Vec3::from(rig.rest_world()[right].translation)) < 1e-6);
-        assert_eq!(pose.effectors[Effector::RightHand.index()].0, rig.rest_targets()[Effector::RightHand.index()].0);
+        assert!(
+            pose.joint_position(right)
+                .distance(Vec3::from(rig.rest_world()[right].translation))
+                < 1e-6
+        );
+        assert_eq!(
+            pose.effectors[Effector::RightHand.index()].0,
+            rig.rest_targets()[Effector::RightHand.index()].0
+        );
     }
     // The end rotation goal: identity = rest orientation, the key's rotation turns the hand.
     pose_take(&rig, &take, 1.0, &PoseOptions::default(), &mut pose);
     let (_, r, _) = pose.world_from_joint[hand].to_scale_rotation_translation();
-    assert!(r.angle_between(Quat::from_rotation_x(0.5) * rig.rest_end_rotation(Effector::LeftHand)) < 1e-3);
+    assert!(
+        r.angle_between(Quat::from_rotation_x(0.5) * rig.rest_end_rotation(Effector::LeftHand))
+            < 1e-3
+    );
 }
 
 fn external_buffer_model(dir: &Path, uri: &str) -> PathBuf {
@@ -358,14 +484,24 @@ fn external_buffers_load_only_from_inside_the_model_folder() {
     let dir = tempfile::tempdir().unwrap();
     let model = external_buffer_model(dir.path(), "../humanoid.bin");
     let err = load_rig(&model, None).unwrap_err().to_string();
-    assert!(err.contains("humanoid.gltf") && err.contains("refused") && err.contains(".."), "{err}");
-    std::fs::copy(dir.path().join("humanoid.bin"), dir.path().join("model/humanoid.bin")).unwrap();
+    assert!(
+        err.contains("humanoid.gltf") && err.contains("refused") && err.contains(".."),
+        "{err}"
+    );
+    std::fs::copy(
+        dir.path().join("humanoid.bin"),
+        dir.path().join("model/humanoid.bin"),
+    )
+    .unwrap();
     let model = external_buffer_model(dir.path(), "humanoid.bin");
     let rf = load_rig(&model, None).unwrap();
     assert_eq!(rf.rig.skeleton().len(), builtin().skeleton().len());
     let abs = dir.path().join("humanoid.bin").display().to_string();
     let model = external_buffer_model(dir.path(), &abs);
-    assert!(load_rig(&model, None).unwrap_err().to_string().contains("refused"));
+    assert!(load_rig(&model, None)
+        .unwrap_err()
+        .to_string()
+        .contains("refused"));
 }
 
 #[test]
@@ -373,16 +509,36 @@ fn oversized_buffers_are_refused() {
     let glb = gltf::binary::Glb::from_slice(BUILTIN_RIG_GLB).unwrap();
     let mut json: serde_json::Value = serde_json::from_slice(&glb.json).unwrap();
     json["buffers"][0]["byteLength"] = serde_json::Value::from(1u64 << 40);
-    json["buffers"][0]["uri"] = serde_json::Value::from("data:application/octet-stream;base64,AAAA");
-    let err = load_rig_from_slice(&serde_json::to_vec(&json).unwrap(), "big.gltf", "big", None, &[]).unwrap_err().to_string();
-    assert!(err.contains("big.gltf") && err.contains("over the limit"), "{err}");
+    json["buffers"][0]["uri"] =
+        serde_json::Value::from("data:application/octet-stream;base64,AAAA");
+    let err = load_rig_from_slice(
+        &serde_json::to_vec(&json).unwrap(),
+        "big.gltf",
+        "big",
+        None,
+        &[],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("big.gltf") && err.contains("over the limit"),
+        "{err}"
+    );
 }
 
 // ---- the binary ----
 
 fn airpuppet(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_airpuppet")).args(args).current_dir(env!("CARGO_MANIFEST_DIR")).output().expect("runs");
-    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
+    let out = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
 }
 
 #[test]
@@ -396,22 +552,34 @@ fn cli_rig_info() {
     assert_eq!(v["humanoid"]["right_upper_leg"], "upper_leg.R");
     let (code, out, _) = airpuppet(&["rig", "info", "assets/humanoid.glb"]);
     assert_eq!(code, 0);
-    assert!(out.contains("joints: 21") && out.contains("left_lower_arm   lower_arm.L"), "{out}");
+    assert!(
+        out.contains("joints: 21") && out.contains("left_lower_arm   lower_arm.L"),
+        "{out}"
+    );
 
     let (code, _, err) = airpuppet(&["rig", "info", "Cargo.toml"]);
     assert_eq!(code, 2);
-    assert!(err.contains("Cargo.toml") && err.contains("not a glTF") && err.lines().count() == 1, "{err}");
+    assert!(
+        err.contains("Cargo.toml") && err.contains("not a glTF") && err.lines().count() == 1,
+        "{err}"
+    );
     let (code, _, err) = airpuppet(&["rig", "info", "no/such/file.glb"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("no/such/file.glb"));
 
     let Some(dir) = models() else { return };
-    for (file, needle) in [("Fox.glb", "not a humanoid"), ("RiggedSimple.gltf", "left_hand")] {
+    for (file, needle) in [
+        ("Fox.glb", "not a humanoid"),
+        ("RiggedSimple.gltf", "left_hand"),
+    ] {
         let path = dir.join(file).display().to_string();
         let (code, out, err) = airpuppet(&["rig", "info", &path]);
         assert_eq!(code, 2, "{file}");
         assert!(out.is_empty());
-        assert!(err.contains(file) && err.contains(needle) && err.lines().count() == 1, "{err}");
+        assert!(
+            err.contains(file) && err.contains(needle) && err.lines().count() == 1,
+            "{err}"
+        );
     }
     let path = dir.join("RiggedFigure.gltf").display().to_string();
     let (code, out, _) = airpuppet(&["rig", "info", &path, "--json"]);
@@ -426,9 +594,20 @@ fn cli_bone_map_override() {
     let Some(dir) = models() else { return };
     let tmp = tempfile::tempdir().unwrap();
     let map = tmp.path().join("knight.bonemap.json");
-    std::fs::write(&map, r#"{"format":"airpuppet-bonemap","version":1,"bones":{"left_hand":"wrist.l"}}"#).unwrap();
+    std::fs::write(
+        &map,
+        r#"{"format":"airpuppet-bonemap","version":1,"bones":{"left_hand":"wrist.l"}}"#,
+    )
+    .unwrap();
     let model = dir.join("KayKit_Knight.glb").display().to_string();
-    let (code, out, err) = airpuppet(&["rig", "info", &model, "--map", &map.display().to_string(), "--json"]);
+    let (code, out, err) = airpuppet(&[
+        "rig",
+        "info",
+        &model,
+        "--map",
+        &map.display().to_string(),
+        "--json",
+    ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["humanoid"]["left_hand"], "wrist.l");
@@ -440,7 +619,10 @@ fn cli_bone_map_override() {
     std::fs::write(&map, r#"{"bones":{"left_paw":"wrist.l"}}"#).unwrap();
     let (code, _, err) = airpuppet(&["rig", "info", &model, "--map", &map.display().to_string()]);
     assert_eq!(code, 2);
-    assert!(err.contains("knight.bonemap.json") && err.contains("left_paw"), "{err}");
+    assert!(
+        err.contains("knight.bonemap.json") && err.contains("left_paw"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -449,13 +631,25 @@ fn cli_rig_solve() {
     let rest = rig.rest_targets()[Effector::LeftHand.index()].0;
     let target = rest + Vec3::new(-0.2, 0.25, 0.3);
     let arg = format!("left_hand={},{},{}", target.x, target.y, target.z);
-    let (code, out, err) = airpuppet(&["rig", "solve", "--target", &arg, "--target", "right_foot=-0.1,0.2,5", "--json"]);
+    let (code, out, err) = airpuppet(&[
+        "rig",
+        "solve",
+        "--target",
+        &arg,
+        "--target",
+        "right_foot=-0.1,0.2,5",
+        "--json",
+    ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let joints = v["joints"].as_array().unwrap();
     assert_eq!(joints.len(), 21);
     let hand = joints.iter().find(|j| j["name"] == "hand.L").unwrap();
-    let p = Vec3::new(hand["position"][0].as_f64().unwrap() as f32, hand["position"][1].as_f64().unwrap() as f32, hand["position"][2].as_f64().unwrap() as f32);
+    let p = Vec3::new(
+        hand["position"][0].as_f64().unwrap() as f32,
+        hand["position"][1].as_f64().unwrap() as f32,
+        hand["position"][2].as_f64().unwrap() as f32,
+    );
     assert!(p.distance(target) < 1e-3, "{p:?} vs {target:?}");
     assert_eq!(v["effectors"]["left_hand"]["reached"], true);
     assert_eq!(v["effectors"]["right_foot"]["reached"], false);
@@ -463,19 +657,44 @@ fn cli_rig_solve() {
 
     let (code, out, _) = airpuppet(&["rig", "solve", "--target", &arg]);
     assert_eq!(code, 0);
-    assert!(out.lines().any(|l| l == "left_hand reached") && out.lines().any(|l| l == "right_hand rest"), "{out}");
+    assert!(
+        out.lines().any(|l| l == "left_hand reached")
+            && out.lines().any(|l| l == "right_hand rest"),
+        "{out}"
+    );
 
-    for bad in ["left_paw=0,1,0", "left_hand=0,1", "left_hand=a,b,c", "left_hand=nan,0,0", "left_hand"] {
+    for bad in [
+        "left_paw=0,1,0",
+        "left_hand=0,1",
+        "left_hand=a,b,c",
+        "left_hand=nan,0,0",
+        "left_hand",
+    ] {
         let (code, _, err) = airpuppet(&["rig", "solve", "--target", bad]);
         assert_eq!(code, 2, "{bad}");
         assert!(err.contains("--target"), "{err}");
     }
-    let (code, _, err) = airpuppet(&["rig", "solve", "--rig", "Cargo.toml", "--target", "head=0,1,1"]);
+    let (code, _, err) = airpuppet(&[
+        "rig",
+        "solve",
+        "--rig",
+        "Cargo.toml",
+        "--target",
+        "head=0,1,1",
+    ]);
     assert_eq!(code, 2, "{err}");
 
     let Some(dir) = models() else { return };
     let path = dir.join("RiggedFigure.gltf").display().to_string();
-    let (code, out, err) = airpuppet(&["rig", "solve", "--rig", &path, "--target", "left_foot=0.1,0.1,0.2", "--json"]);
+    let (code, out, err) = airpuppet(&[
+        "rig",
+        "solve",
+        "--rig",
+        &path,
+        "--target",
+        "left_foot=0.1,0.1,0.2",
+        "--json",
+    ]);
     assert_eq!(code, 0, "{err}");
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["effectors"]["left_foot"]["joint"], "leg_joint_L_3");

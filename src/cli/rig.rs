@@ -51,7 +51,12 @@ pub enum RigCmd {
 pub fn run(cmd: RigCmd) -> CmdResult {
     match cmd {
         RigCmd::Info { file, map, json } => info(&file, map.as_deref(), json),
-        RigCmd::Solve { rig, map, targets, json } => solve(rig.as_deref(), map.as_deref(), &targets, json),
+        RigCmd::Solve {
+            rig,
+            map,
+            targets,
+            json,
+        } => solve(rig.as_deref(), map.as_deref(), &targets, json),
         RigCmd::Generate { out } => generate(&out),
     }
 }
@@ -67,7 +72,9 @@ fn import_failure(e: RigImportError) -> Failure {
 fn load(rig: Option<&Path>, map: Option<&Path>) -> Result<RigFile, Failure> {
     match rig {
         Some(p) => load_rig(p, map).map_err(import_failure),
-        None if map.is_some() => Err(Failure::bad("--map needs --rig FILE (the built-in rig has its own map)")),
+        None if map.is_some() => Err(Failure::bad(
+            "--map needs --rig FILE (the built-in rig has its own map)",
+        )),
         None => builtin_rig().map_err(import_failure),
     }
 }
@@ -88,9 +95,16 @@ fn info(file: &Path, map: Option<&Path>, json: bool) -> CmdResult {
     let s = rig.skeleton();
     let vertices: usize = rig.meshes().iter().map(|m| m.positions.len()).sum();
     let triangles: usize = rig.meshes().iter().map(|m| m.indices.len() / 3).sum();
-    let bones: Vec<(Bone, &str)> = rig.map().iter().map(|(b, j)| (b, s.joint(j).name.as_str())).collect();
+    let bones: Vec<(Bone, &str)> = rig
+        .map()
+        .iter()
+        .map(|(b, j)| (b, s.joint(j).name.as_str()))
+        .collect();
     if json {
-        let map_obj: serde_json::Map<String, serde_json::Value> = bones.iter().map(|(b, n)| (b.name().to_string(), serde_json::Value::from(*n))).collect();
+        let map_obj: serde_json::Map<String, serde_json::Value> = bones
+            .iter()
+            .map(|(b, n)| (b.name().to_string(), serde_json::Value::from(*n)))
+            .collect();
         let v = serde_json::json!({
             "file": file.display().to_string(),
             "joints": s.skin_joints().len(),
@@ -105,16 +119,35 @@ fn info(file: &Path, map: Option<&Path>, json: bool) -> CmdResult {
             "humanoid": map_obj,
             "map_file": rf.map_file.as_ref().map(|p| p.display().to_string()),
         });
-        println!("{}", serde_json::to_string_pretty(&v).map_err(anyhow::Error::from)?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(anyhow::Error::from)?
+        );
         return Ok(());
     }
     let mut out = String::new();
     let _ = writeln!(out, "file: {}", file.display());
-    let _ = writeln!(out, "joints: {} ({} in the skeleton)", s.skin_joints().len(), s.len());
+    let _ = writeln!(
+        out,
+        "joints: {} ({} in the skeleton)",
+        s.skin_joints().len(),
+        s.len()
+    );
     let _ = writeln!(out, "skins: {}", rf.skin_count);
-    let _ = writeln!(out, "meshes: {} ({vertices} vertices, {triangles} triangles)", rig.meshes().len());
+    let _ = writeln!(
+        out,
+        "meshes: {} ({vertices} vertices, {triangles} triangles)",
+        rig.meshes().len()
+    );
     let f = rig.forward();
-    let _ = writeln!(out, "height: {:.3} m, facing ({:.3}, {:.3}, {:.3})", rig.height(), f.x, f.y, f.z);
+    let _ = writeln!(
+        out,
+        "height: {:.3} m, facing ({:.3}, {:.3}, {:.3})",
+        rig.height(),
+        f.x,
+        f.y,
+        f.z
+    );
     if let Some(m) = &rf.map_file {
         let _ = writeln!(out, "bone map override: {}", m.display());
     }
@@ -128,12 +161,20 @@ fn info(file: &Path, map: Option<&Path>, json: bool) -> CmdResult {
 
 /// Parses `E=X,Y,Z`.
 fn parse_target(s: &str) -> Result<(Effector, Vec3), Failure> {
-    let (name, coords) = s.split_once('=').ok_or_else(|| Failure::bad(format!("--target {s:?}: expected EFFECTOR=X,Y,Z")))?;
-    let e = Effector::from_name(name.trim())
-        .ok_or_else(|| Failure::bad(format!("--target {s:?}: unknown effector {name:?} (one of {})", Effector::all_names())))?;
+    let (name, coords) = s
+        .split_once('=')
+        .ok_or_else(|| Failure::bad(format!("--target {s:?}: expected EFFECTOR=X,Y,Z")))?;
+    let e = Effector::from_name(name.trim()).ok_or_else(|| {
+        Failure::bad(format!(
+            "--target {s:?}: unknown effector {name:?} (one of {})",
+            Effector::all_names()
+        ))
+    })?;
     let parts: Vec<&str> = coords.split(',').collect();
     if parts.len() != 3 {
-        return Err(Failure::bad(format!("--target {s:?}: expected three comma-separated numbers")));
+        return Err(Failure::bad(format!(
+            "--target {s:?}: expected three comma-separated numbers"
+        )));
     }
     let mut v = [0f32; 3];
     for (k, p) in parts.iter().enumerate() {
@@ -160,7 +201,11 @@ fn solve(rig: Option<&Path>, map: Option<&Path>, targets: &[String], json: bool)
     let rig = &rf.rig;
     let mut pose = Pose::new(rig);
     // Positions only: hands and feet keep their orientation relative to the forearm / shin.
-    let options = PoseOptions { hand_rotation: false, foot_rotation: false, ..PoseOptions::default() };
+    let options = PoseOptions {
+        hand_rotation: false,
+        foot_rotation: false,
+        ..PoseOptions::default()
+    };
     solve_pose(rig, &given, &options, &mut pose);
     let s = rig.skeleton();
     if json {
@@ -187,7 +232,10 @@ fn solve(rig: Option<&Path>, map: Option<&Path>, targets: &[String], json: bool)
             );
         }
         let v = serde_json::json!({ "rig": rig.name, "joints": joints, "effectors": effectors });
-        println!("{}", serde_json::to_string_pretty(&v).context("writing JSON")?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).context("writing JSON")?
+        );
         return Ok(());
     }
     let mut out = String::new();

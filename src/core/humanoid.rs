@@ -157,8 +157,15 @@ pub enum MapError {
     Missing { missing: Vec<Bone> },
     #[error("bone map override: no joint named {joint:?} (for {bone})")]
     UnknownJoint { bone: Bone, joint: String },
-    #[error("bone map: {child} ({child_joint}) is not below {parent} ({parent_joint}) in the skeleton")]
-    NotBelow { child: Bone, child_joint: String, parent: Bone, parent_joint: String },
+    #[error(
+        "bone map: {child} ({child_joint}) is not below {parent} ({parent_joint}) in the skeleton"
+    )]
+    NotBelow {
+        child: Bone,
+        child_joint: String,
+        parent: Bone,
+        parent_joint: String,
+    },
     #[error("bone map: {a} and {b} are the same joint ({joint})")]
     Shared { a: Bone, b: Bone, joint: String },
     #[error("not a humanoid: {0}")]
@@ -166,7 +173,11 @@ pub enum MapError {
 }
 
 fn list(bones: &[Bone]) -> String {
-    bones.iter().map(|b| b.name()).collect::<Vec<_>>().join(", ")
+    bones
+        .iter()
+        .map(|b| b.name())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A validated humanoid map: every required bone names a joint, limbs are chains in the skeleton.
@@ -188,11 +199,16 @@ impl HumanoidMap {
 
     /// Every mapped bone with its joint, in [`Bone::ALL`] order.
     pub fn iter(&self) -> impl Iterator<Item = (Bone, usize)> + '_ {
-        Bone::ALL.into_iter().filter_map(|b| self.joints[b.index()].map(|j| (b, j)))
+        Bone::ALL
+            .into_iter()
+            .filter_map(|b| self.joints[b.index()].map(|j| (b, j)))
     }
 
     /// Builds a map from explicit assignments and checks it (see [`HumanoidMap::detect`]).
-    pub fn from_joints(skeleton: &Skeleton, joints: [Option<usize>; Bone::COUNT]) -> Result<HumanoidMap, MapError> {
+    pub fn from_joints(
+        skeleton: &Skeleton,
+        joints: [Option<usize>; Bone::COUNT],
+    ) -> Result<HumanoidMap, MapError> {
         let map = HumanoidMap { joints };
         map.check(skeleton)?;
         Ok(map)
@@ -201,16 +217,35 @@ impl HumanoidMap {
     /// Finds the map from joint names and topology. `overrides` (bone, joint name) win over
     /// detection. `world_rest` holds the rest-pose world position of every joint (scene space,
     /// +Y up); it is used to check that the result stands like a humanoid.
-    pub fn detect(skeleton: &Skeleton, world_rest: &[Vec3], overrides: &[(Bone, String)]) -> Result<HumanoidMap, MapError> {
+    pub fn detect(
+        skeleton: &Skeleton,
+        world_rest: &[Vec3],
+        overrides: &[(Bone, String)],
+    ) -> Result<HumanoidMap, MapError> {
         let mut fixed: [Option<usize>; Bone::COUNT] = [None; Bone::COUNT];
         for (bone, name) in overrides {
-            let j = skeleton.find(name).ok_or_else(|| MapError::UnknownJoint { bone: *bone, joint: name.clone() })?;
+            let j = skeleton.find(name).ok_or_else(|| MapError::UnknownJoint {
+                bone: *bone,
+                joint: name.clone(),
+            })?;
             fixed[bone.index()] = Some(j);
         }
-        let names: Vec<NameInfo> = skeleton.joints().iter().map(|j| NameInfo::parse(&j.name)).collect();
-        let mut d = Detector { s: skeleton, names: &names, pos: world_rest, map: fixed };
+        let names: Vec<NameInfo> = skeleton
+            .joints()
+            .iter()
+            .map(|j| NameInfo::parse(&j.name))
+            .collect();
+        let mut d = Detector {
+            s: skeleton,
+            names: &names,
+            pos: world_rest,
+            map: fixed,
+        };
         d.run();
-        let missing: Vec<Bone> = Bone::REQUIRED.into_iter().filter(|b| d.map[b.index()].is_none()).collect();
+        let missing: Vec<Bone> = Bone::REQUIRED
+            .into_iter()
+            .filter(|b| d.map[b.index()].is_none())
+            .collect();
         if !missing.is_empty() {
             return Err(MapError::Missing { missing });
         }
@@ -222,7 +257,10 @@ impl HumanoidMap {
 
     /// Topology checks: each limb is a chain below its parent bone, no joint plays two bones.
     fn check(&self, s: &Skeleton) -> Result<(), MapError> {
-        let missing: Vec<Bone> = Bone::REQUIRED.into_iter().filter(|b| self.get(*b).is_none()).collect();
+        let missing: Vec<Bone> = Bone::REQUIRED
+            .into_iter()
+            .filter(|b| self.get(*b).is_none())
+            .collect();
         if !missing.is_empty() {
             return Err(MapError::Missing { missing });
         }
@@ -230,7 +268,11 @@ impl HumanoidMap {
             for b in Bone::ALL.into_iter().skip(i + 1) {
                 if let (Some(x), Some(y)) = (self.get(a), self.get(b)) {
                     if x == y {
-                        return Err(MapError::Shared { a, b, joint: s.joint(x).name.clone() });
+                        return Err(MapError::Shared {
+                            a,
+                            b,
+                            joint: s.joint(x).name.clone(),
+                        });
                     }
                 }
             }
@@ -273,7 +315,10 @@ impl HumanoidMap {
             }
         }
         // Arms must not hang below the legs, and the two sides must be separate chains.
-        for (arm, leg) in [(Bone::LeftUpperArm, Bone::LeftUpperLeg), (Bone::RightUpperArm, Bone::RightUpperLeg)] {
+        for (arm, leg) in [
+            (Bone::LeftUpperArm, Bone::LeftUpperLeg),
+            (Bone::RightUpperArm, Bone::RightUpperLeg),
+        ] {
             let (a, l) = (self.required(arm), self.required(leg));
             if s.is_ancestor_or_self(l, a) {
                 return Err(MapError::NotBelow {
@@ -284,10 +329,15 @@ impl HumanoidMap {
                 });
             }
         }
-        for (l, r) in [(Bone::LeftUpperArm, Bone::RightUpperArm), (Bone::LeftUpperLeg, Bone::RightUpperLeg)] {
+        for (l, r) in [
+            (Bone::LeftUpperArm, Bone::RightUpperArm),
+            (Bone::LeftUpperLeg, Bone::RightUpperLeg),
+        ] {
             let (a, b) = (self.required(l), self.required(r));
             if s.is_ancestor_or_self(a, b) || s.is_ancestor_or_self(b, a) {
-                return Err(MapError::NotHumanoid(format!("{l} and {r} are on one chain")));
+                return Err(MapError::NotHumanoid(format!(
+                    "{l} and {r} are on one chain"
+                )));
             }
         }
         Ok(())
@@ -335,7 +385,24 @@ struct NameInfo {
 
 /// Generic words that carry no meaning for the role (prefixes of exporters and rigs).
 const NOISE: &[&str] = &[
-    "mixamorig", "bip", "bip01", "bip001", "b", "j", "bn", "def", "org", "jnt", "joint", "bone", "c", "sk", "ik", "fk", "drv", "rig",
+    "mixamorig",
+    "bip",
+    "bip01",
+    "bip001",
+    "b",
+    "j",
+    "bn",
+    "def",
+    "org",
+    "jnt",
+    "joint",
+    "bone",
+    "c",
+    "sk",
+    "ik",
+    "fk",
+    "drv",
+    "rig",
 ];
 
 impl NameInfo {
@@ -499,7 +566,8 @@ impl Detector<'_> {
     }
 
     fn limbs(&mut self, side: Side) {
-        let [shoulder, upper_arm, lower_arm, hand, upper_leg, lower_leg, foot] = Bone::side_bones(side);
+        let [shoulder, upper_arm, lower_arm, hand, upper_leg, lower_leg, foot] =
+            Bone::side_bones(side);
         // Explicitly named bones first.
         let first = |d: &Detector, r: Role| d.candidates(r, Some(side)).first().copied();
         let named_hand = first(self, Role::Hand).or_else(|| first(self, Role::Wrist));
@@ -509,11 +577,17 @@ impl Detector<'_> {
         // Arm: walk up from the hand looking for the named bones.
         if let Some(h) = self.get(hand) {
             let up = self.ancestors(h);
-            let lower = up.iter().copied().find(|&j| matches!(self.role(j), Some(Role::LowerArm)));
+            let lower = up
+                .iter()
+                .copied()
+                .find(|&j| matches!(self.role(j), Some(Role::LowerArm)));
             self.set(lower_arm, lower);
             let from = self.get(lower_arm).unwrap_or(h);
             let up2 = self.ancestors(from);
-            let upper = up2.iter().copied().find(|&j| matches!(self.role(j), Some(Role::UpperArm | Role::Arm)));
+            let upper = up2
+                .iter()
+                .copied()
+                .find(|&j| matches!(self.role(j), Some(Role::UpperArm | Role::Arm)));
             self.set(upper_arm, upper);
             if self.get(lower_arm).is_none() {
                 // "LeftArm" / "LeftForeArm" style gave no lower arm: take the joint between upper arm and hand
@@ -524,20 +598,34 @@ impl Detector<'_> {
                 }
             }
             if let Some(u) = self.get(upper_arm) {
-                let sh = self.ancestors(u).into_iter().take(2).find(|&j| self.role(j) == Some(Role::Shoulder));
+                let sh = self
+                    .ancestors(u)
+                    .into_iter()
+                    .take(2)
+                    .find(|&j| self.role(j) == Some(Role::Shoulder));
                 self.set(shoulder, sh);
             }
         }
         if self.get(foot).is_some() {
             let fj = self.get(foot).unwrap_or(0);
             let up = self.ancestors(fj);
-            let lower = up.iter().copied().find(|&j| self.role(j) == Some(Role::LowerLeg));
+            let lower = up
+                .iter()
+                .copied()
+                .find(|&j| self.role(j) == Some(Role::LowerLeg));
             self.set(lower_leg, lower);
             let from = self.get(lower_leg).unwrap_or(fj);
-            let upper = self.ancestors(from).into_iter().find(|&j| matches!(self.role(j), Some(Role::UpperLeg)));
+            let upper = self
+                .ancestors(from)
+                .into_iter()
+                .find(|&j| matches!(self.role(j), Some(Role::UpperLeg)));
             self.set(upper_leg, upper);
             // Mixamo: "LeftUpLeg" -> "LeftLeg" -> "LeftFoot"; "leg" chains numbered 01, 02.
-            let legs: Vec<usize> = self.ancestors(fj).into_iter().filter(|&j| self.role(j) == Some(Role::Leg)).collect();
+            let legs: Vec<usize> = self
+                .ancestors(fj)
+                .into_iter()
+                .filter(|&j| self.role(j) == Some(Role::Leg))
+                .collect();
             match (self.get(upper_leg), self.get(lower_leg)) {
                 (Some(_), None) => {
                     let l = legs.first().copied();
@@ -563,7 +651,8 @@ impl Detector<'_> {
         // Numbered chains ("arm_joint_L_1" .. "_3", "leg_joint_L_1" .. "_5"): order by topology.
         if self.get(hand).is_none() {
             if let Some(chain) = self.numbered_chain(Role::Arm, side) {
-                let short_first = chain.len() >= 4 && self.dist(chain[0], chain[1]) < 0.6 * self.dist(chain[1], chain[2]);
+                let short_first = chain.len() >= 4
+                    && self.dist(chain[0], chain[1]) < 0.6 * self.dist(chain[1], chain[2]);
                 let c = if short_first { &chain[1..] } else { &chain[..] };
                 if short_first {
                     self.set(shoulder, Some(chain[0]));
@@ -589,14 +678,21 @@ impl Detector<'_> {
     /// Joints of one role and side that form a single parent-child line, top first.
     fn numbered_chain(&self, role: Role, side: Side) -> Option<Vec<usize>> {
         let mut members: Vec<usize> = (0..self.s.len())
-            .filter(|&j| self.role(j) == Some(role) && self.names[j].side == Some(side) && !self.used(j))
+            .filter(|&j| {
+                self.role(j) == Some(role) && self.names[j].side == Some(side) && !self.used(j)
+            })
             .collect();
         members.sort_by_key(|&j| self.s.depth(j));
         let top = *members.first()?;
         let mut chain = vec![top];
         let mut cur = top;
         loop {
-            let next = self.s.children(cur).iter().copied().find(|c| members.contains(c));
+            let next = self
+                .s
+                .children(cur)
+                .iter()
+                .copied()
+                .find(|c| members.contains(c));
             match next {
                 Some(n) => {
                     chain.push(n);
@@ -647,8 +743,12 @@ impl Detector<'_> {
     fn torso(&mut self) {
         let ul = self.get(Bone::LeftUpperLeg);
         let ur = self.get(Bone::RightUpperLeg);
-        let al = self.get(Bone::LeftShoulder).or(self.get(Bone::LeftUpperArm));
-        let ar = self.get(Bone::RightShoulder).or(self.get(Bone::RightUpperArm));
+        let al = self
+            .get(Bone::LeftShoulder)
+            .or(self.get(Bone::LeftUpperArm));
+        let ar = self
+            .get(Bone::RightShoulder)
+            .or(self.get(Bone::RightUpperArm));
         // Hips: named, else where the legs meet.
         let named_hips = self.candidates(Role::Hips, None).first().copied();
         self.set(Bone::Hips, named_hips);
@@ -660,7 +760,9 @@ impl Detector<'_> {
         }
         // A named "hips" that the legs do not hang from (an extra root above): keep it only when it is
         // an ancestor of the legs.
-        let Some(hips) = self.get(Bone::Hips) else { return };
+        let Some(hips) = self.get(Bone::Hips) else {
+            return;
+        };
         // Chest: named, else where the arms meet.
         let chest_named = self
             .candidates(Role::Chest, None)
@@ -672,24 +774,36 @@ impl Detector<'_> {
             _ => None,
         };
         if self.get(Bone::Chest).is_none() {
-            if let Some(c) = arms_meet.filter(|&c| c != hips && self.s.is_ancestor_or_self(hips, c)) {
+            if let Some(c) = arms_meet.filter(|&c| c != hips && self.s.is_ancestor_or_self(hips, c))
+            {
                 self.set(Bone::Chest, Some(c));
             }
         }
         // Head: named, else the end of the branch above the chest that is not an arm.
-        let head_named = self.candidates(Role::Head, None).into_iter().find(|&h| self.s.is_ancestor_or_self(hips, h));
+        let head_named = self
+            .candidates(Role::Head, None)
+            .into_iter()
+            .find(|&h| self.s.is_ancestor_or_self(hips, h));
         self.set(Bone::Head, head_named);
         let top = self.get(Bone::Chest).or(arms_meet).unwrap_or(hips);
         if self.get(Bone::Head).is_none() {
             let branch = self.s.children(top).iter().copied().find(|&c| {
-                ![al, ar, ul, ur].iter().flatten().any(|&limb| self.s.is_ancestor_or_self(c, limb))
-                    && matches!(self.role(c), Some(Role::Neck | Role::Head | Role::Torso | Role::Spine) | None)
+                ![al, ar, ul, ur]
+                    .iter()
+                    .flatten()
+                    .any(|&limb| self.s.is_ancestor_or_self(c, limb))
+                    && matches!(
+                        self.role(c),
+                        Some(Role::Neck | Role::Head | Role::Torso | Role::Spine) | None
+                    )
             });
             if let Some(first) = branch {
                 // Follow single children: neck_1 -> neck_2 (head).
                 let mut chain = vec![first];
                 while let [only] = self.s.children(chain[chain.len() - 1]) {
-                    if self.names[*only].stem.contains("end") || self.names[*only].stem.contains("top") {
+                    if self.names[*only].stem.contains("end")
+                        || self.names[*only].stem.contains("top")
+                    {
                         break;
                     }
                     chain.push(*only);
@@ -705,16 +819,21 @@ impl Detector<'_> {
                 }
             }
         }
-        let Some(head) = self.get(Bone::Head) else { return };
+        let Some(head) = self.get(Bone::Head) else {
+            return;
+        };
         // Neck: named, else the head's parent when it lies above the chest.
-        let neck_named = self
-            .candidates(Role::Neck, None)
-            .into_iter()
-            .find(|&n| n != head && self.s.is_ancestor_or_self(n, head) && self.s.is_ancestor_or_self(hips, n));
+        let neck_named = self.candidates(Role::Neck, None).into_iter().find(|&n| {
+            n != head && self.s.is_ancestor_or_self(n, head) && self.s.is_ancestor_or_self(hips, n)
+        });
         self.set(Bone::Neck, neck_named);
         if self.get(Bone::Neck).is_none() {
             if let Some(p) = self.s.parent(head) {
-                if p != hips && Some(p) != self.get(Bone::Chest) && Some(p) != arms_meet && !self.used(p) {
+                if p != hips
+                    && Some(p) != self.get(Bone::Chest)
+                    && Some(p) != arms_meet
+                    && !self.used(p)
+                {
                     self.set(Bone::Neck, Some(p));
                 }
             }
@@ -724,7 +843,11 @@ impl Detector<'_> {
             .candidates(Role::Spine, None)
             .into_iter()
             .chain(self.candidates(Role::Torso, None))
-            .find(|&sp| sp != hips && self.s.is_ancestor_or_self(hips, sp) && self.s.is_ancestor_or_self(sp, head));
+            .find(|&sp| {
+                sp != hips
+                    && self.s.is_ancestor_or_self(hips, sp)
+                    && self.s.is_ancestor_or_self(sp, head)
+            });
         self.set(Bone::Spine, spine_named);
         if self.get(Bone::Spine).is_none() {
             let target = self.get(Bone::Chest).unwrap_or(head);
@@ -740,7 +863,10 @@ impl Detector<'_> {
         if self.get(Bone::Chest).is_none() {
             // Several spine joints and no chest ("Spine", "Spine1", "Spine2"): the last one the arms hang from.
             if let (Some(sp), Some(meet)) = (self.get(Bone::Spine), arms_meet) {
-                if meet != sp && self.s.is_ancestor_or_self(sp, meet) && self.s.is_ancestor_or_self(meet, head) {
+                if meet != sp
+                    && self.s.is_ancestor_or_self(sp, meet)
+                    && self.s.is_ancestor_or_self(meet, head)
+                {
                     self.set(Bone::Chest, Some(meet));
                 }
             }
@@ -757,19 +883,68 @@ mod tests {
     #[test]
     fn names_split_into_side_stem_and_number() {
         let p = NameInfo::parse;
-        assert_eq!(p("mixamorig:LeftHand"), NameInfo { side: Some(Side::Left), stem: "hand".into(), number: None });
-        assert_eq!(p("hand.L"), NameInfo { side: Some(Side::Left), stem: "hand".into(), number: None });
-        assert_eq!(p("hand_r"), NameInfo { side: Some(Side::Right), stem: "hand".into(), number: None });
+        assert_eq!(
+            p("mixamorig:LeftHand"),
+            NameInfo {
+                side: Some(Side::Left),
+                stem: "hand".into(),
+                number: None
+            }
+        );
+        assert_eq!(
+            p("hand.L"),
+            NameInfo {
+                side: Some(Side::Left),
+                stem: "hand".into(),
+                number: None
+            }
+        );
+        assert_eq!(
+            p("hand_r"),
+            NameInfo {
+                side: Some(Side::Right),
+                stem: "hand".into(),
+                number: None
+            }
+        );
         assert_eq!(p("upperarm.l").stem, "upperarm");
         assert_eq!(p("upper_arm.L").stem, "upperarm");
         assert_eq!(p("LeftUpperArm").stem, "upperarm");
-        assert_eq!(p("arm_joint_L_3"), NameInfo { side: Some(Side::Left), stem: "arm".into(), number: Some(3) });
-        assert_eq!(p("J_Bip_R_LowerLeg"), NameInfo { side: Some(Side::Right), stem: "lowerleg".into(), number: None });
-        assert_eq!(p("Bip01 L Forearm"), NameInfo { side: Some(Side::Left), stem: "forearm".into(), number: Some(1) });
+        assert_eq!(
+            p("arm_joint_L_3"),
+            NameInfo {
+                side: Some(Side::Left),
+                stem: "arm".into(),
+                number: Some(3)
+            }
+        );
+        assert_eq!(
+            p("J_Bip_R_LowerLeg"),
+            NameInfo {
+                side: Some(Side::Right),
+                stem: "lowerleg".into(),
+                number: None
+            }
+        );
+        assert_eq!(
+            p("Bip01 L Forearm"),
+            NameInfo {
+                side: Some(Side::Left),
+                stem: "forearm".into(),
+                number: Some(1)
+            }
+        );
         assert_eq!(p("spine.001").number, Some(1));
         assert_eq!(p("mixamorig:LeftHandIndex1").stem, "handindex");
         assert_eq!(p("HeadTop_End").stem, "headtopend");
-        assert_eq!(p("b_LeftLeg01_015"), NameInfo { side: Some(Side::Left), stem: "leg".into(), number: Some(1) });
+        assert_eq!(
+            p("b_LeftLeg01_015"),
+            NameInfo {
+                side: Some(Side::Left),
+                stem: "leg".into(),
+                number: Some(1)
+            }
+        );
         assert_eq!(p("Lefthand").side, Some(Side::Left));
     }
 
@@ -777,16 +952,32 @@ mod tests {
     fn skeleton(names: &[(&str, Option<&str>, [f32; 3])]) -> (Skeleton, Vec<Vec3>) {
         let mut joints = Vec::new();
         for (name, parent, t) in names {
-            let parent = parent.map(|p| joints.iter().position(|j: &Joint| j.name == p).expect("parent listed first"));
-            joints.push(Joint { name: name.to_string(), parent, rest: Trs::new(Vec3::from(*t), Quat::IDENTITY, Vec3::ONE) });
+            let parent = parent.map(|p| {
+                joints
+                    .iter()
+                    .position(|j: &Joint| j.name == p)
+                    .expect("parent listed first")
+            });
+            joints.push(Joint {
+                name: name.to_string(),
+                parent,
+                rest: Trs::new(Vec3::from(*t), Quat::IDENTITY, Vec3::ONE),
+            });
         }
         let n = joints.len();
         let s = Skeleton::new(joints, (0..n).collect(), vec![Mat4::IDENTITY; n]).unwrap();
-        let pos = s.rest_world().iter().map(|a| Vec3::from(a.translation)).collect();
+        let pos = s
+            .rest_world()
+            .iter()
+            .map(|a| Vec3::from(a.translation))
+            .collect();
         (s, pos)
     }
 
-    fn body(f: impl Fn(&str, Option<Side>) -> String, numbered_spine: bool) -> Vec<(String, Option<String>, [f32; 3])> {
+    fn body(
+        f: impl Fn(&str, Option<Side>) -> String,
+        numbered_spine: bool,
+    ) -> Vec<(String, Option<String>, [f32; 3])> {
         let mut v: Vec<(String, Option<String>, [f32; 3])> = Vec::new();
         let mut add = |n: String, p: Option<String>, t: [f32; 3]| v.push((n, p, t));
         add(f("hips", None), None, [0.0, 1.0, 0.0]);
@@ -798,27 +989,50 @@ mod tests {
             add(f("spine", None), Some(f("hips", None)), [0.0, 0.15, 0.0]);
             add(f("chest", None), Some(f("spine", None)), [0.0, 0.2, 0.0]);
         }
-        let chest = if numbered_spine { f("spine2", None) } else { f("chest", None) };
+        let chest = if numbered_spine {
+            f("spine2", None)
+        } else {
+            f("chest", None)
+        };
         add(f("neck", None), Some(chest.clone()), [0.0, 0.15, 0.0]);
         add(f("head", None), Some(f("neck", None)), [0.0, 0.1, 0.0]);
         for (side, sx) in [(Side::Left, 1.0), (Side::Right, -1.0)] {
             let s = Some(side);
             add(f("shoulder", s), Some(chest.clone()), [0.05 * sx, 0.1, 0.0]);
-            add(f("upperarm", s), Some(f("shoulder", s)), [0.12 * sx, 0.0, 0.0]);
-            add(f("lowerarm", s), Some(f("upperarm", s)), [0.28 * sx, 0.0, 0.0]);
+            add(
+                f("upperarm", s),
+                Some(f("shoulder", s)),
+                [0.12 * sx, 0.0, 0.0],
+            );
+            add(
+                f("lowerarm", s),
+                Some(f("upperarm", s)),
+                [0.28 * sx, 0.0, 0.0],
+            );
             add(f("hand", s), Some(f("lowerarm", s)), [0.25 * sx, 0.0, 0.0]);
-            add(f("upperleg", s), Some(f("hips", None)), [0.1 * sx, -0.05, 0.0]);
+            add(
+                f("upperleg", s),
+                Some(f("hips", None)),
+                [0.1 * sx, -0.05, 0.0],
+            );
             add(f("lowerleg", s), Some(f("upperleg", s)), [0.0, -0.45, 0.0]);
             add(f("foot", s), Some(f("lowerleg", s)), [0.0, -0.42, 0.0]);
         }
         v
     }
 
-    fn detect_with(f: impl Fn(&str, Option<Side>) -> String, numbered_spine: bool) -> (HumanoidMap, Skeleton) {
+    fn detect_with(
+        f: impl Fn(&str, Option<Side>) -> String,
+        numbered_spine: bool,
+    ) -> (HumanoidMap, Skeleton) {
         let b = body(&f, numbered_spine);
-        let refs: Vec<(&str, Option<&str>, [f32; 3])> = b.iter().map(|(n, p, t)| (n.as_str(), p.as_deref(), *t)).collect();
+        let refs: Vec<(&str, Option<&str>, [f32; 3])> = b
+            .iter()
+            .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
+            .collect();
         let (s, pos) = skeleton(&refs);
-        let m = HumanoidMap::detect(&s, &pos, &[]).unwrap_or_else(|e| panic!("{e}: {:?}", refs.iter().map(|r| r.0).collect::<Vec<_>>()));
+        let m = HumanoidMap::detect(&s, &pos, &[])
+            .unwrap_or_else(|e| panic!("{e}: {:?}", refs.iter().map(|r| r.0).collect::<Vec<_>>()));
         (m, s)
     }
 
@@ -937,26 +1151,52 @@ mod tests {
 
     #[test]
     fn missing_limbs_are_named() {
-        let (s, pos) = skeleton(&[("Bone", None, [0.0, 0.0, 0.0]), ("Bone.001", Some("Bone"), [0.0, 1.0, 0.0])]);
+        let (s, pos) = skeleton(&[
+            ("Bone", None, [0.0, 0.0, 0.0]),
+            ("Bone.001", Some("Bone"), [0.0, 1.0, 0.0]),
+        ]);
         let err = HumanoidMap::detect(&s, &pos, &[]).unwrap_err();
         let msg = err.to_string();
-        assert!(msg.contains("left_hand") && msg.contains("right_foot") && msg.contains("hips"), "{msg}");
+        assert!(
+            msg.contains("left_hand") && msg.contains("right_foot") && msg.contains("hips"),
+            "{msg}"
+        );
     }
 
     #[test]
     fn overrides_win_and_unknown_names_are_refused() {
         let f = |g: &str, side: Option<Side>| format!("{g}{}", side_word(side, "_l", "_r"));
         let b = body(f, false);
-        let refs: Vec<(&str, Option<&str>, [f32; 3])> = b.iter().map(|(n, p, t)| (n.as_str(), p.as_deref(), *t)).collect();
+        let refs: Vec<(&str, Option<&str>, [f32; 3])> = b
+            .iter()
+            .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
+            .collect();
         let (s, pos) = skeleton(&refs);
         let m = HumanoidMap::detect(&s, &pos, &[(Bone::Neck, "chest".into())]).unwrap_err();
         // chest is then both chest? no: chest detection skips used joints, so the override stands.
-        assert!(matches!(m, MapError::NotBelow { .. } | MapError::Shared { .. }), "{m}");
+        assert!(
+            matches!(m, MapError::NotBelow { .. } | MapError::Shared { .. }),
+            "{m}"
+        );
         let m = HumanoidMap::detect(&s, &pos, &[(Bone::LeftHand, "lowerarm_l".into())]);
         assert!(m.is_err());
         let err = HumanoidMap::detect(&s, &pos, &[(Bone::LeftHand, "nope".into())]).unwrap_err();
-        assert_eq!(err, MapError::UnknownJoint { bone: Bone::LeftHand, joint: "nope".into() });
-        let ok = HumanoidMap::detect(&s, &pos, &[(Bone::Spine, "chest".into()), (Bone::Chest, "neck".into()), (Bone::Neck, "spine".into())]);
+        assert_eq!(
+            err,
+            MapError::UnknownJoint {
+                bone: Bone::LeftHand,
+                joint: "nope".into()
+            }
+        );
+        let ok = HumanoidMap::detect(
+            &s,
+            &pos,
+            &[
+                (Bone::Spine, "chest".into()),
+                (Bone::Chest, "neck".into()),
+                (Bone::Neck, "spine".into()),
+            ],
+        );
         assert!(ok.is_err(), "a spine chain out of order is refused");
     }
 
@@ -964,7 +1204,10 @@ mod tests {
     fn a_skeleton_lying_down_is_refused() {
         let f = |g: &str, side: Option<Side>| format!("{g}{}", side_word(side, "_l", "_r"));
         let b = body(f, false);
-        let refs: Vec<(&str, Option<&str>, [f32; 3])> = b.iter().map(|(n, p, t)| (n.as_str(), p.as_deref(), *t)).collect();
+        let refs: Vec<(&str, Option<&str>, [f32; 3])> = b
+            .iter()
+            .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
+            .collect();
         let (s, pos) = skeleton(&refs);
         // Swap Y and Z: head along +Z from the hips.
         let lying: Vec<Vec3> = pos.iter().map(|p| Vec3::new(p.x, p.z, p.y)).collect();

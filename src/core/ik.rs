@@ -75,7 +75,8 @@ impl PoseState<'_> {
 
     /// Recomputes every world transform (one forward pass).
     pub fn update_all(&mut self) {
-        self.skeleton.world_from_locals(self.world_from_model, self.locals, self.world);
+        self.skeleton
+            .world_from_locals(self.world_from_model, self.locals, self.world);
     }
 
     /// Sets a joint's world rotation by changing its local rotation (parent unchanged).
@@ -108,7 +109,9 @@ pub fn signed_angle(a: Vec3, b: Vec3, axis: Vec3) -> f32 {
 
 /// Any unit vector perpendicular to `v` (which need not be normalised).
 pub fn any_perpendicular(v: Vec3) -> Vec3 {
-    v.try_normalize().map(|u| u.any_orthonormal_vector()).unwrap_or(Vec3::X)
+    v.try_normalize()
+        .map(|u| u.any_orthonormal_vector())
+        .unwrap_or(Vec3::X)
 }
 
 /// A rotation taking direction `from` to direction `to` (identity when either is zero).
@@ -153,7 +156,9 @@ pub struct TwoBoneIk {
 
 impl Default for TwoBoneIk {
     fn default() -> Self {
-        TwoBoneIk { tolerance: DEFAULT_TOLERANCE }
+        TwoBoneIk {
+            tolerance: DEFAULT_TOLERANCE,
+        }
     }
 }
 
@@ -162,7 +167,13 @@ impl TwoBoneIk {
     /// plane turned towards the chain's pole. A target beyond reach stretches the chain straight
     /// towards it; one closer than the bones allow folds it. `end_rotation`, when given, is the
     /// world rotation the end joint takes. Updates `locals` of the chain and `world` along it.
-    pub fn solve(&self, state: &mut PoseState<'_>, chain: &TwoBoneChain, target: Vec3, end_rotation: Option<Quat>) -> IkReport {
+    pub fn solve(
+        &self,
+        state: &mut PoseState<'_>,
+        chain: &TwoBoneChain,
+        target: Vec3,
+        end_rotation: Option<Quat>,
+    ) -> IkReport {
         let (ri, mi, ei) = (chain.root, chain.mid, chain.end);
         let a = state.position(ri);
         let b = state.position(mi);
@@ -196,7 +207,8 @@ impl TwoBoneIk {
 
         // 1. Bend the lower bone about the hinge to the interior angle the distance needs.
         let q_bend = if l1 > 1e-9 && l2 > 1e-9 {
-            let cos_interior = ((l1 * l1 + l2 * l2 - dist * dist) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
+            let cos_interior =
+                ((l1 * l1 + l2 * l2 - dist * dist) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
             let bend_target = PI - cos_interior.acos();
             let bend_now = signed_angle(u, v, n);
             Quat::from_axis_angle(n, bend_target - bend_now)
@@ -212,7 +224,9 @@ impl TwoBoneIk {
         let elbow_dir = dhat.cross(n1);
         let pole_perp = (pole - pole.dot(dhat) * dhat).try_normalize();
         let s2 = match pole_perp {
-            Some(p) if elbow_dir.length_squared() > 1e-12 => Quat::from_axis_angle(dhat, signed_angle(elbow_dir, p, dhat)),
+            Some(p) if elbow_dir.length_squared() > 1e-12 => {
+                Quat::from_axis_angle(dhat, signed_angle(elbow_dir, p, dhat))
+            }
             _ => Quat::IDENTITY,
         };
         let swing = normalized(s2 * s1);
@@ -226,8 +240,15 @@ impl TwoBoneIk {
                 state.update_joint(ei);
             }
         }
-        let error = if finite_target { state.position(ei).distance(target) } else { f32::MAX };
-        IkReport { reached: error <= self.tolerance, error }
+        let error = if finite_target {
+            state.position(ei).distance(target)
+        } else {
+            f32::MAX
+        };
+        IkReport {
+            reached: error <= self.tolerance,
+            error,
+        }
     }
 }
 
@@ -244,7 +265,11 @@ pub struct LookAtLimits {
 
 impl Default for LookAtLimits {
     fn default() -> Self {
-        LookAtLimits { yaw: 75f32.to_radians(), pitch_up: 45f32.to_radians(), pitch_down: 60f32.to_radians() }
+        LookAtLimits {
+            yaw: 75f32.to_radians(),
+            pitch_up: 45f32.to_radians(),
+            pitch_down: 60f32.to_radians(),
+        }
     }
 }
 
@@ -269,23 +294,37 @@ impl LookAt {
         let j = self.joint;
         let head = state.position(j);
         let r = state.world_rotation(j);
-        let f0 = (r * self.forward_in_joint).try_normalize().unwrap_or(Vec3::Z);
+        let f0 = (r * self.forward_in_joint)
+            .try_normalize()
+            .unwrap_or(Vec3::Z);
         let up0 = (r * self.up_in_joint).try_normalize().unwrap_or(Vec3::Y);
-        let side0 = up0.cross(f0).try_normalize().unwrap_or_else(|| any_perpendicular(f0));
+        let side0 = up0
+            .cross(f0)
+            .try_normalize()
+            .unwrap_or_else(|| any_perpendicular(f0));
         let up0 = f0.cross(side0);
         let Some(d) = (target - head).try_normalize().filter(|d| d.is_finite()) else {
-            return IkReport { reached: false, error: PI };
+            return IkReport {
+                reached: false,
+                error: PI,
+            };
         };
         let yaw = d.dot(side0).atan2(d.dot(f0));
         let pitch = d.dot(up0).clamp(-1.0, 1.0).asin();
         let yaw_c = yaw.clamp(-self.limits.yaw, self.limits.yaw);
         let pitch_c = pitch.clamp(-self.limits.pitch_down, self.limits.pitch_up);
-        let look = normalized(Quat::from_axis_angle(up0, yaw_c) * Quat::from_axis_angle(side0, -pitch_c));
+        let look =
+            normalized(Quat::from_axis_angle(up0, yaw_c) * Quat::from_axis_angle(side0, -pitch_c));
         state.set_world_rotation(j, normalized(look * r));
         state.update_joint(j);
-        let aimed = (state.world_rotation(j) * self.forward_in_joint).try_normalize().unwrap_or(f0);
+        let aimed = (state.world_rotation(j) * self.forward_in_joint)
+            .try_normalize()
+            .unwrap_or(f0);
         let error = aimed.dot(d).clamp(-1.0, 1.0).acos();
-        IkReport { reached: error <= self.tolerance, error }
+        IkReport {
+            reached: error <= self.tolerance,
+            error,
+        }
     }
 }
 
@@ -300,9 +339,15 @@ impl RootMotion {
     /// The model transform that moves the rest root to `position` and turns the body about the
     /// vertical through it by the yaw (facing) part of `rotation`; tilt and roll are ignored.
     pub fn world_from_model(&self, position: Vec3, rotation: Quat) -> Affine3A {
-        let position = if position.is_finite() { position } else { self.rest_position };
+        let position = if position.is_finite() {
+            position
+        } else {
+            self.rest_position
+        };
         let yaw = facing_yaw(rotation);
-        Affine3A::from_translation(position) * Affine3A::from_rotation_y(yaw) * Affine3A::from_translation(-self.rest_position)
+        Affine3A::from_translation(position)
+            * Affine3A::from_rotation_y(yaw)
+            * Affine3A::from_translation(-self.rest_position)
     }
 }
 
@@ -334,7 +379,10 @@ pub struct Fabrik {
 
 impl Default for Fabrik {
     fn default() -> Self {
-        Fabrik { tolerance: DEFAULT_TOLERANCE, max_iterations: 32 }
+        Fabrik {
+            tolerance: DEFAULT_TOLERANCE,
+            max_iterations: 32,
+        }
     }
 }
 
@@ -353,10 +401,17 @@ impl Fabrik {
     /// keeping every segment length. Beyond reach: a straight chain towards the target.
     pub fn solve_points(&self, points: &mut [Vec3], target: Vec3) -> FabrikReport {
         let n = points.len();
-        if n < 2 || n > MAX_FABRIK_POINTS || !target.is_finite() || points.iter().any(|p| !p.is_finite()) {
+        if !(2..=MAX_FABRIK_POINTS).contains(&n)
+            || !target.is_finite()
+            || points.iter().any(|p| !p.is_finite())
+        {
             let error = points.last().map_or(0.0, |p| p.distance(target));
             let error = if error.is_finite() { error } else { f32::MAX };
-            return FabrikReport { reached: error <= self.tolerance, iterations: 0, error };
+            return FabrikReport {
+                reached: error <= self.tolerance,
+                iterations: 0,
+                error,
+            };
         }
         let mut lengths = [0f32; MAX_FABRIK_POINTS];
         let mut total = 0.0;
@@ -367,12 +422,19 @@ impl Fabrik {
         let root = points[0];
         let to_target = target - root;
         if to_target.length() >= total {
-            let dir = to_target.try_normalize().or_else(|| (points[n - 1] - root).try_normalize()).unwrap_or(Vec3::Y);
+            let dir = to_target
+                .try_normalize()
+                .or_else(|| (points[n - 1] - root).try_normalize())
+                .unwrap_or(Vec3::Y);
             for i in 1..n {
                 points[i] = points[i - 1] + dir * lengths[i - 1];
             }
             let error = points[n - 1].distance(target);
-            return FabrikReport { reached: error <= self.tolerance, iterations: 0, error };
+            return FabrikReport {
+                reached: error <= self.tolerance,
+                iterations: 0,
+                error,
+            };
         }
         let mut iterations = 0;
         let mut error = points[n - 1].distance(target);
@@ -381,23 +443,37 @@ impl Fabrik {
             // Backward: from the target to the root.
             points[n - 1] = target;
             for i in (0..n - 1).rev() {
-                let dir = (points[i] - points[i + 1]).try_normalize().unwrap_or(-Vec3::Y);
+                let dir = (points[i] - points[i + 1])
+                    .try_normalize()
+                    .unwrap_or(-Vec3::Y);
                 points[i] = points[i + 1] + dir * lengths[i];
             }
             // Forward: from the root to the end.
             points[0] = root;
             for i in 0..n - 1 {
-                let dir = (points[i + 1] - points[i]).try_normalize().unwrap_or(Vec3::Y);
+                let dir = (points[i + 1] - points[i])
+                    .try_normalize()
+                    .unwrap_or(Vec3::Y);
                 points[i + 1] = points[i] + dir * lengths[i];
             }
             error = points[n - 1].distance(target);
         }
-        FabrikReport { reached: error <= self.tolerance, iterations, error }
+        FabrikReport {
+            reached: error <= self.tolerance,
+            iterations,
+            error,
+        }
     }
 
     /// Solves a joint chain (`chain[0]` the top, each the parent of the next) and turns the joints
     /// to match. `scratch` is reused between calls (no allocation once it has grown).
-    pub fn solve_chain(&self, state: &mut PoseState<'_>, chain: &[usize], target: Vec3, scratch: &mut Vec<Vec3>) -> FabrikReport {
+    pub fn solve_chain(
+        &self,
+        state: &mut PoseState<'_>,
+        chain: &[usize],
+        target: Vec3,
+        scratch: &mut Vec<Vec3>,
+    ) -> FabrikReport {
         scratch.clear();
         scratch.extend(chain.iter().map(|&j| state.position(j)));
         let report = self.solve_points(scratch, target);
@@ -411,8 +487,14 @@ impl Fabrik {
                 state.update_path(j, last);
             }
         }
-        let error = chain.last().map_or(0.0, |&e| state.position(e).distance(target));
-        FabrikReport { reached: error <= self.tolerance, iterations: report.iterations, error }
+        let error = chain
+            .last()
+            .map_or(0.0, |&e| state.position(e).distance(target));
+        FabrikReport {
+            reached: error <= self.tolerance,
+            iterations: report.iterations,
+            error,
+        }
     }
 }
 
@@ -425,7 +507,11 @@ mod tests {
 
     /// shoulder(0) -> upper(1) -> lower(2) -> hand(3); arm along +X with a slight backward elbow.
     fn arm() -> (Skeleton, TwoBoneChain) {
-        let j = |name: &str, parent, t: Vec3| Joint { name: name.into(), parent, rest: Trs::new(t, Quat::IDENTITY, Vec3::ONE) };
+        let j = |name: &str, parent, t: Vec3| Joint {
+            name: name.into(),
+            parent,
+            rest: Trs::new(t, Quat::IDENTITY, Vec3::ONE),
+        };
         let joints = vec![
             j("shoulder", None, Vec3::new(0.0, 1.4, 0.0)),
             j("upper", Some(0), Vec3::new(0.1, 0.0, 0.0)),
@@ -442,7 +528,16 @@ mod tests {
             let ab = b - a;
             (ab - ab.dot(ac) * ac).normalize_or_zero()
         };
-        (s, TwoBoneChain { root: 1, mid: 2, end: 3, mid_axis: n, pole_in_parent: pole })
+        (
+            s,
+            TwoBoneChain {
+                root: 1,
+                mid: 2,
+                end: 3,
+                mid_axis: n,
+                pole_in_parent: pole,
+            },
+        )
     }
 
     fn posed(s: &Skeleton) -> (Vec<Trs>, Vec<Affine3A>) {
@@ -454,7 +549,11 @@ mod tests {
 
     fn lengths(world: &[Affine3A], s: &Skeleton) -> Vec<f32> {
         (0..s.len())
-            .map(|i| s.parent(i).map_or(0.0, |p| Vec3::from(world[i].translation).distance(Vec3::from(world[p].translation))))
+            .map(|i| {
+                s.parent(i).map_or(0.0, |p| {
+                    Vec3::from(world[i].translation).distance(Vec3::from(world[p].translation))
+                })
+            })
             .collect()
     }
 
@@ -464,7 +563,12 @@ mod tests {
         let (mut locals, mut world) = posed(&s);
         let rest = world.clone();
         let target = Vec3::from(world[3].translation);
-        let mut st = PoseState { skeleton: &s, world_from_model: Affine3A::IDENTITY, locals: &mut locals, world: &mut world };
+        let mut st = PoseState {
+            skeleton: &s,
+            world_from_model: Affine3A::IDENTITY,
+            locals: &mut locals,
+            world: &mut world,
+        };
         let r = TwoBoneIk::default().solve(&mut st, &chain, target, None);
         assert!(r.reached, "{r:?}");
         for i in 0..4 {
@@ -475,9 +579,18 @@ mod tests {
     #[test]
     fn unreachable_targets_stretch_straight_and_report_it() {
         let (s, chain) = arm();
-        for target in [Vec3::new(3.0, 1.0, 2.0), Vec3::new(-5.0, 1.4, 0.0), Vec3::new(0.1, -9.0, 0.0)] {
+        for target in [
+            Vec3::new(3.0, 1.0, 2.0),
+            Vec3::new(-5.0, 1.4, 0.0),
+            Vec3::new(0.1, -9.0, 0.0),
+        ] {
             let (mut locals, mut world) = posed(&s);
-            let mut st = PoseState { skeleton: &s, world_from_model: Affine3A::IDENTITY, locals: &mut locals, world: &mut world };
+            let mut st = PoseState {
+                skeleton: &s,
+                world_from_model: Affine3A::IDENTITY,
+                locals: &mut locals,
+                world: &mut world,
+            };
             let r = TwoBoneIk::default().solve(&mut st, &chain, target, None);
             assert!(!r.reached);
             let p = |i: usize| Vec3::from(world[i].translation);
@@ -492,9 +605,25 @@ mod tests {
         let (s, chain) = arm();
         let (mut locals, mut world) = posed(&s);
         let shoulder = Vec3::from(world[1].translation);
-        for target in [shoulder, Vec3::splat(f32::NAN), Vec3::splat(f32::INFINITY), Vec3::splat(1e30), shoulder + Vec3::new(1e-9, 0.0, 0.0)] {
-            let mut st = PoseState { skeleton: &s, world_from_model: Affine3A::IDENTITY, locals: &mut locals, world: &mut world };
-            let r = TwoBoneIk::default().solve(&mut st, &chain, target, Some(Quat::from_xyzw(0.0, 0.0, 0.0, 0.0)));
+        for target in [
+            shoulder,
+            Vec3::splat(f32::NAN),
+            Vec3::splat(f32::INFINITY),
+            Vec3::splat(1e30),
+            shoulder + Vec3::new(1e-9, 0.0, 0.0),
+        ] {
+            let mut st = PoseState {
+                skeleton: &s,
+                world_from_model: Affine3A::IDENTITY,
+                locals: &mut locals,
+                world: &mut world,
+            };
+            let r = TwoBoneIk::default().solve(
+                &mut st,
+                &chain,
+                target,
+                Some(Quat::from_xyzw(0.0, 0.0, 0.0, 0.0)),
+            );
             assert!(!r.reached || target == shoulder);
             for w in world.iter() {
                 assert!(w.is_finite(), "{target:?}");
@@ -504,11 +633,35 @@ mod tests {
 
     #[test]
     fn zero_length_bones_make_no_nan() {
-        let j = |name: &str, parent, t: Vec3| Joint { name: name.into(), parent, rest: Trs::new(t, Quat::IDENTITY, Vec3::ONE) };
-        let s = Skeleton::new(vec![j("a", None, Vec3::ZERO), j("b", Some(0), Vec3::ZERO), j("c", Some(1), Vec3::ZERO)], vec![], vec![]).unwrap();
-        let chain = TwoBoneChain { root: 0, mid: 1, end: 2, mid_axis: Vec3::ZERO, pole_in_parent: Vec3::ZERO };
+        let j = |name: &str, parent, t: Vec3| Joint {
+            name: name.into(),
+            parent,
+            rest: Trs::new(t, Quat::IDENTITY, Vec3::ONE),
+        };
+        let s = Skeleton::new(
+            vec![
+                j("a", None, Vec3::ZERO),
+                j("b", Some(0), Vec3::ZERO),
+                j("c", Some(1), Vec3::ZERO),
+            ],
+            vec![],
+            vec![],
+        )
+        .unwrap();
+        let chain = TwoBoneChain {
+            root: 0,
+            mid: 1,
+            end: 2,
+            mid_axis: Vec3::ZERO,
+            pole_in_parent: Vec3::ZERO,
+        };
         let (mut locals, mut world) = posed(&s);
-        let mut st = PoseState { skeleton: &s, world_from_model: Affine3A::IDENTITY, locals: &mut locals, world: &mut world };
+        let mut st = PoseState {
+            skeleton: &s,
+            world_from_model: Affine3A::IDENTITY,
+            locals: &mut locals,
+            world: &mut world,
+        };
         let r = TwoBoneIk::default().solve(&mut st, &chain, Vec3::ONE, None);
         assert!(!r.reached && r.error.is_finite());
         assert!(world.iter().all(|w| w.is_finite()));
@@ -522,7 +675,12 @@ mod tests {
         let (s, chain) = arm();
         let (mut locals, mut world) = posed(&s);
         let goal = Quat::from_rotation_y(0.7) * Quat::from_rotation_x(0.3);
-        let mut st = PoseState { skeleton: &s, world_from_model: Affine3A::IDENTITY, locals: &mut locals, world: &mut world };
+        let mut st = PoseState {
+            skeleton: &s,
+            world_from_model: Affine3A::IDENTITY,
+            locals: &mut locals,
+            world: &mut world,
+        };
         let r = TwoBoneIk::default().solve(&mut st, &chain, Vec3::new(0.4, 1.1, 0.3), Some(goal));
         assert!(r.reached, "{r:?}");
         assert!(rotation_of(&world[3]).angle_between(goal) < 1e-4);
@@ -534,19 +692,51 @@ mod tests {
         chain.pole_in_parent = Vec3::new(0.0, -1.0, 0.0);
         let (mut locals, mut world) = posed(&s);
         let target = Vec3::new(0.45, 1.4, 0.0);
-        let mut st = PoseState { skeleton: &s, world_from_model: Affine3A::IDENTITY, locals: &mut locals, world: &mut world };
-        assert!(TwoBoneIk::default().solve(&mut st, &chain, target, None).reached);
+        let mut st = PoseState {
+            skeleton: &s,
+            world_from_model: Affine3A::IDENTITY,
+            locals: &mut locals,
+            world: &mut world,
+        };
+        assert!(
+            TwoBoneIk::default()
+                .solve(&mut st, &chain, target, None)
+                .reached
+        );
         let p = |i: usize| Vec3::from(world[i].translation);
         assert!(p(2).y < 1.4 - 0.1, "elbow {:?} should point down", p(2));
     }
 
     #[test]
     fn look_at_aims_and_clamps() {
-        let j = |name: &str, parent, t: Vec3| Joint { name: name.into(), parent, rest: Trs::new(t, Quat::IDENTITY, Vec3::ONE) };
-        let s = Skeleton::new(vec![j("neck", None, Vec3::new(0.0, 1.5, 0.0)), j("head", Some(0), Vec3::new(0.0, 0.1, 0.0))], vec![], vec![]).unwrap();
-        let look = LookAt { joint: 1, forward_in_joint: Vec3::Z, up_in_joint: Vec3::Y, limits: LookAtLimits::default(), tolerance: 1e-3 };
+        let j = |name: &str, parent, t: Vec3| Joint {
+            name: name.into(),
+            parent,
+            rest: Trs::new(t, Quat::IDENTITY, Vec3::ONE),
+        };
+        let s = Skeleton::new(
+            vec![
+                j("neck", None, Vec3::new(0.0, 1.5, 0.0)),
+                j("head", Some(0), Vec3::new(0.0, 0.1, 0.0)),
+            ],
+            vec![],
+            vec![],
+        )
+        .unwrap();
+        let look = LookAt {
+            joint: 1,
+            forward_in_joint: Vec3::Z,
+            up_in_joint: Vec3::Y,
+            limits: LookAtLimits::default(),
+            tolerance: 1e-3,
+        };
         let (mut locals, mut world) = posed(&s);
-        let mut st = PoseState { skeleton: &s, world_from_model: Affine3A::IDENTITY, locals: &mut locals, world: &mut world };
+        let mut st = PoseState {
+            skeleton: &s,
+            world_from_model: Affine3A::IDENTITY,
+            locals: &mut locals,
+            world: &mut world,
+        };
         let target = Vec3::new(0.5, 1.8, 1.0);
         let r = look.solve(&mut st, target);
         assert!(r.reached, "{r:?}");
@@ -554,7 +744,12 @@ mod tests {
         assert!(fwd.dot((target - Vec3::new(0.0, 1.6, 0.0)).normalize()) > 0.9999);
         // Behind the head: clamped to the yaw limit.
         let (mut locals, mut world) = posed(&s);
-        let mut st = PoseState { skeleton: &s, world_from_model: Affine3A::IDENTITY, locals: &mut locals, world: &mut world };
+        let mut st = PoseState {
+            skeleton: &s,
+            world_from_model: Affine3A::IDENTITY,
+            locals: &mut locals,
+            world: &mut world,
+        };
         let r = look.solve(&mut st, Vec3::new(0.3, 1.6, -1.0));
         assert!(!r.reached);
         let fwd = rotation_of(&world[1]) * Vec3::Z;
@@ -562,16 +757,29 @@ mod tests {
         assert!((yaw - 75f32.to_radians()).abs() < 1e-3, "{yaw}");
         // At the head: no direction, no NaN.
         let (mut locals, mut world) = posed(&s);
-        let mut st = PoseState { skeleton: &s, world_from_model: Affine3A::IDENTITY, locals: &mut locals, world: &mut world };
+        let mut st = PoseState {
+            skeleton: &s,
+            world_from_model: Affine3A::IDENTITY,
+            locals: &mut locals,
+            world: &mut world,
+        };
         assert!(!look.solve(&mut st, Vec3::new(0.0, 1.6, 0.0)).reached);
         assert!(world.iter().all(|w| w.is_finite()));
     }
 
     #[test]
     fn root_motion_moves_and_turns() {
-        let root = RootMotion { rest_position: Vec3::new(0.0, 1.0, 0.0) };
-        let m = root.world_from_model(Vec3::new(1.0, 1.0, 2.0), Quat::from_rotation_y(PI / 2.0) * Quat::from_rotation_x(0.4));
-        assert!((m.transform_point3(Vec3::new(0.0, 1.0, 0.0)) - Vec3::new(1.0, 1.0, 2.0)).length() < 1e-6);
+        let root = RootMotion {
+            rest_position: Vec3::new(0.0, 1.0, 0.0),
+        };
+        let m = root.world_from_model(
+            Vec3::new(1.0, 1.0, 2.0),
+            Quat::from_rotation_y(PI / 2.0) * Quat::from_rotation_x(0.4),
+        );
+        assert!(
+            (m.transform_point3(Vec3::new(0.0, 1.0, 0.0)) - Vec3::new(1.0, 1.0, 2.0)).length()
+                < 1e-6
+        );
         // +Z turns to +X; the tilt is ignored.
         assert!((m.transform_vector3(Vec3::Z) - Vec3::X).length() < 1e-6);
         assert_eq!(facing_yaw(Quat::from_rotation_x(PI / 2.0)), 0.0);

@@ -22,7 +22,11 @@ pub struct PoseOptions {
 
 impl Default for PoseOptions {
     fn default() -> Self {
-        PoseOptions { hand_rotation: true, foot_rotation: true, two_bone: TwoBoneIk::default() }
+        PoseOptions {
+            hand_rotation: true,
+            foot_rotation: true,
+            two_bone: TwoBoneIk::default(),
+        }
     }
 }
 
@@ -67,7 +71,9 @@ impl Pose {
 
     /// World position of a joint.
     pub fn joint_position(&self, j: usize) -> Vec3 {
-        self.world_from_joint.get(j).map_or(Vec3::ZERO, |w| Vec3::from(w.translation))
+        self.world_from_joint
+            .get(j)
+            .map_or(Vec3::ZERO, |w| Vec3::from(w.translation))
     }
 }
 
@@ -75,14 +81,17 @@ impl Pose {
 /// Order: root motion, then the four limbs, then the head; finally world and skinning matrices.
 pub fn solve_pose(rig: &Rig, targets: &EffectorTargets, options: &PoseOptions, pose: &mut Pose) {
     let skeleton = rig.skeleton();
-    if pose.locals.len() != skeleton.len() || pose.world_from_mesh.len() != skeleton.skin_joints().len() {
+    if pose.locals.len() != skeleton.len()
+        || pose.world_from_mesh.len() != skeleton.skin_joints().len()
+    {
         *pose = Pose::new(rig);
     }
     for (local, joint) in pose.locals.iter_mut().zip(skeleton.joints()) {
         *local = joint.rest;
     }
     pose.reached = [true; 6];
-    let root_target = targets[Effector::Root.index()].filter(|(p, q)| p.is_finite() && q.is_finite());
+    let root_target =
+        targets[Effector::Root.index()].filter(|(p, q)| p.is_finite() && q.is_finite());
     pose.world_from_model = match root_target {
         Some((p, q)) => rig.root_motion().world_from_model(p, q),
         None => Affine3A::IDENTITY,
@@ -98,7 +107,9 @@ pub fn solve_pose(rig: &Rig, targets: &EffectorTargets, options: &PoseOptions, p
     };
     state.update_all();
     for e in LIMBS {
-        let (Some((target, rotation)), Some(chain)) = (targets[e.index()], rig.limb(e)) else { continue };
+        let (Some((target, rotation)), Some(chain)) = (targets[e.index()], rig.limb(e)) else {
+            continue;
+        };
         let use_rotation = match e {
             Effector::LeftHand | Effector::RightHand => options.hand_rotation,
             _ => options.foot_rotation,
@@ -119,7 +130,10 @@ pub fn solve_pose(rig: &Rig, targets: &EffectorTargets, options: &PoseOptions, p
     for e in Effector::ALL {
         pose.effectors[e.index()] = match targets[e.index()] {
             Some(t) if t.0.is_finite() && t.1.is_finite() => t,
-            _ => (m.transform_point3(rest[e.index()].0), m_rot * rest[e.index()].1),
+            _ => (
+                m.transform_point3(rest[e.index()].0),
+                m_rot * rest[e.index()].1,
+            ),
         };
     }
 }
@@ -131,7 +145,14 @@ pub fn pose_take(rig: &Rig, take: &Take, t: f64, options: &PoseOptions, pose: &m
 }
 
 /// Same as [`pose_take`], amortised O(1) per track for forward playback.
-pub fn pose_take_cursor(rig: &Rig, take: &Take, cursor: &mut TakeCursor, t: f64, options: &PoseOptions, pose: &mut Pose) {
+pub fn pose_take_cursor(
+    rig: &Rig,
+    take: &Take,
+    cursor: &mut TakeCursor,
+    t: f64,
+    options: &PoseOptions,
+    pose: &mut Pose,
+) {
     let targets = cursor.sample(take, t);
     solve_pose(rig, &targets, options, pose);
 }

@@ -22,7 +22,12 @@ pub enum RigError {
 }
 
 /// The four limbs, in effector order.
-pub const LIMBS: [Effector; 4] = [Effector::LeftHand, Effector::RightHand, Effector::LeftFoot, Effector::RightFoot];
+pub const LIMBS: [Effector; 4] = [
+    Effector::LeftHand,
+    Effector::RightHand,
+    Effector::LeftFoot,
+    Effector::RightFoot,
+];
 
 /// The humanoid bones (upper, lower, end) of a limb effector.
 pub fn limb_bones(e: Effector) -> Option<[Bone; 3]> {
@@ -55,15 +60,28 @@ pub struct Rig {
 
 impl Rig {
     /// Finds the humanoid map (with `overrides` winning) and derives the IK set-up.
-    pub fn new(name: impl Into<String>, skeleton: Skeleton, meshes: Vec<SkinnedMesh>, overrides: &[(Bone, String)]) -> Result<Rig, RigError> {
+    pub fn new(
+        name: impl Into<String>,
+        skeleton: Skeleton,
+        meshes: Vec<SkinnedMesh>,
+        overrides: &[(Bone, String)],
+    ) -> Result<Rig, RigError> {
         let rest_world = skeleton.rest_world();
-        let pos: Vec<Vec3> = rest_world.iter().map(|w| Vec3::from(w.translation)).collect();
+        let pos: Vec<Vec3> = rest_world
+            .iter()
+            .map(|w| Vec3::from(w.translation))
+            .collect();
         let map = HumanoidMap::detect(&skeleton, &pos, overrides)?;
         Rig::with_map(name, skeleton, map, meshes)
     }
 
     /// Uses a map that is already checked.
-    pub fn with_map(name: impl Into<String>, skeleton: Skeleton, map: HumanoidMap, mut meshes: Vec<SkinnedMesh>) -> Result<Rig, RigError> {
+    pub fn with_map(
+        name: impl Into<String>,
+        skeleton: Skeleton,
+        map: HumanoidMap,
+        mut meshes: Vec<SkinnedMesh>,
+    ) -> Result<Rig, RigError> {
         for m in &mut meshes {
             m.validate(skeleton.skin_joints().len())?;
         }
@@ -73,14 +91,23 @@ impl Rig {
         let parent_rot = |j: usize| skeleton.parent(j).map_or(Quat::IDENTITY, rot);
         let b = |bone: Bone| map.required(bone);
 
-        let mut lateral = (p(b(Bone::LeftUpperArm)) - p(b(Bone::RightUpperArm))) + (p(b(Bone::LeftUpperLeg)) - p(b(Bone::RightUpperLeg)));
+        let mut lateral = (p(b(Bone::LeftUpperArm)) - p(b(Bone::RightUpperArm)))
+            + (p(b(Bone::LeftUpperLeg)) - p(b(Bone::RightUpperLeg)));
         lateral.y = 0.0;
         let forward = lateral.cross(Vec3::Y).try_normalize().unwrap_or(Vec3::Z);
 
-        let mut limbs = [TwoBoneChain { root: 0, mid: 0, end: 0, mid_axis: Vec3::X, pole_in_parent: Vec3::Z }; 4];
+        let mut limbs = [TwoBoneChain {
+            root: 0,
+            mid: 0,
+            end: 0,
+            mid_axis: Vec3::X,
+            pole_in_parent: Vec3::Z,
+        }; 4];
         let mut rest_end_rotation = [Quat::IDENTITY; 4];
         for (i, e) in LIMBS.into_iter().enumerate() {
-            let Some([upper, lower, end]) = limb_bones(e) else { continue };
+            let Some([upper, lower, end]) = limb_bones(e) else {
+                continue;
+            };
             let (ri, mi, ei) = (b(upper), b(lower), b(end));
             let (a, m, c) = (p(ri), p(mi), p(ei));
             let (u, v) = (m - a, c - m);
@@ -92,7 +119,11 @@ impl Rig {
             let bent = perp.length() > 0.02 * u.length().max(1e-9);
             let rest_pole = perp.try_normalize().filter(|_| bent);
             let pole = match rest_pole {
-                Some(rp) if (is_arm && rp.dot(forward) < 0.5) || (!is_arm && rp.dot(forward) > -0.5) => rp,
+                Some(rp)
+                    if (is_arm && rp.dot(forward) < 0.5) || (!is_arm && rp.dot(forward) > -0.5) =>
+                {
+                    rp
+                }
                 _ => default_pole,
             };
             let axis = if bent {
@@ -142,7 +173,8 @@ impl Rig {
         for (i, e) in LIMBS.into_iter().enumerate() {
             rest_targets[e.index()] = (p(limbs[i].end), Quat::IDENTITY);
         }
-        rest_targets[Effector::Head.index()] = (p(head) + forward * (0.25 * height), Quat::IDENTITY);
+        rest_targets[Effector::Head.index()] =
+            (p(head) + forward * (0.25 * height), Quat::IDENTITY);
         rest_targets[Effector::Root.index()] = (hips, Quat::IDENTITY);
         Ok(Rig {
             name: name.into(),
@@ -153,7 +185,9 @@ impl Rig {
             limbs,
             rest_end_rotation,
             look,
-            root: RootMotion { rest_position: hips },
+            root: RootMotion {
+                rest_position: hips,
+            },
             forward,
             rest_targets,
             height,
@@ -184,7 +218,10 @@ impl Rig {
 
     /// World rotation of a limb's end joint at rest.
     pub fn rest_end_rotation(&self, e: Effector) -> Quat {
-        LIMBS.iter().position(|&l| l == e).map_or(Quat::IDENTITY, |i| self.rest_end_rotation[i])
+        LIMBS
+            .iter()
+            .position(|&l| l == e)
+            .map_or(Quat::IDENTITY, |i| self.rest_end_rotation[i])
     }
 
     pub fn look_at(&self) -> &LookAt {
@@ -221,5 +258,8 @@ impl Rig {
 }
 
 fn pos_max_y(world: &[Affine3A]) -> f32 {
-    world.iter().map(|w| w.translation.y).fold(f32::MIN, f32::max)
+    world
+        .iter()
+        .map(|w| w.translation.y)
+        .fold(f32::MIN, f32::max)
 }

@@ -24,10 +24,18 @@ impl Default for Trs {
 }
 
 impl Trs {
-    pub const IDENTITY: Trs = Trs { translation: Vec3::ZERO, rotation: Quat::IDENTITY, scale: Vec3::ONE };
+    pub const IDENTITY: Trs = Trs {
+        translation: Vec3::ZERO,
+        rotation: Quat::IDENTITY,
+        scale: Vec3::ONE,
+    };
 
     pub fn new(translation: Vec3, rotation: Quat, scale: Vec3) -> Trs {
-        Trs { translation, rotation, scale }
+        Trs {
+            translation,
+            rotation,
+            scale,
+        }
     }
 
     /// `parent_from_joint` as an affine matrix.
@@ -55,15 +63,27 @@ pub enum SkeletonError {
     #[error("{count} joints is more than the limit of {MAX_JOINTS}")]
     TooManyJoints { count: usize },
     #[error("joint {index} ({name}): parent {parent} does not come before it")]
-    BadParent { index: usize, name: String, parent: usize },
+    BadParent {
+        index: usize,
+        name: String,
+        parent: usize,
+    },
     #[error("joint {index} ({name}): {field} is not finite")]
-    NonFinite { index: usize, name: String, field: &'static str },
+    NonFinite {
+        index: usize,
+        name: String,
+        field: &'static str,
+    },
     #[error("joint {index} ({name}): rotation is not a unit quaternion")]
     NotUnit { index: usize, name: String },
     #[error("joint {index} ({name}): scale has a zero component")]
     ZeroScale { index: usize, name: String },
     #[error("skin joint {slot} refers to joint {joint}, but there are only {count} joints")]
-    BadSkinJoint { slot: usize, joint: usize, count: usize },
+    BadSkinJoint {
+        slot: usize,
+        joint: usize,
+        count: usize,
+    },
     #[error("skin has {joints} joints but {matrices} inverse bind matrices")]
     BindCount { joints: usize, matrices: usize },
     #[error("inverse bind matrix {slot} is not finite")]
@@ -84,44 +104,79 @@ pub struct Skeleton {
 
 impl Skeleton {
     /// Validates joints and the skin binding. Rotations within 1e-3 of unit length are renormalised.
-    pub fn new(mut joints: Vec<Joint>, skin_joints: Vec<usize>, joint_from_mesh: Vec<Mat4>) -> Result<Skeleton, SkeletonError> {
+    pub fn new(
+        mut joints: Vec<Joint>,
+        skin_joints: Vec<usize>,
+        joint_from_mesh: Vec<Mat4>,
+    ) -> Result<Skeleton, SkeletonError> {
         if joints.is_empty() {
             return Err(SkeletonError::Empty);
         }
         if joints.len() > MAX_JOINTS || skin_joints.len() > MAX_JOINTS {
-            return Err(SkeletonError::TooManyJoints { count: joints.len().max(skin_joints.len()) });
+            return Err(SkeletonError::TooManyJoints {
+                count: joints.len().max(skin_joints.len()),
+            });
         }
         for (index, j) in joints.iter_mut().enumerate() {
             let err_name = || j.name.clone();
             if let Some(parent) = j.parent {
                 if parent >= index {
-                    return Err(SkeletonError::BadParent { index, name: err_name(), parent });
+                    return Err(SkeletonError::BadParent {
+                        index,
+                        name: err_name(),
+                        parent,
+                    });
                 }
             }
             if !j.rest.translation.is_finite() {
-                return Err(SkeletonError::NonFinite { index, name: err_name(), field: "translation" });
+                return Err(SkeletonError::NonFinite {
+                    index,
+                    name: err_name(),
+                    field: "translation",
+                });
             }
             if !j.rest.rotation.is_finite() {
-                return Err(SkeletonError::NonFinite { index, name: err_name(), field: "rotation" });
+                return Err(SkeletonError::NonFinite {
+                    index,
+                    name: err_name(),
+                    field: "rotation",
+                });
             }
             if !j.rest.scale.is_finite() {
-                return Err(SkeletonError::NonFinite { index, name: err_name(), field: "scale" });
+                return Err(SkeletonError::NonFinite {
+                    index,
+                    name: err_name(),
+                    field: "scale",
+                });
             }
             let len = j.rest.rotation.length();
             if (len - 1.0).abs() > 1e-3 {
-                return Err(SkeletonError::NotUnit { index, name: err_name() });
+                return Err(SkeletonError::NotUnit {
+                    index,
+                    name: err_name(),
+                });
             }
             if j.rest.scale.abs().min_element() < 1e-12 {
-                return Err(SkeletonError::ZeroScale { index, name: err_name() });
+                return Err(SkeletonError::ZeroScale {
+                    index,
+                    name: err_name(),
+                });
             }
-            j.rest.rotation = j.rest.rotation / len;
+            j.rest.rotation /= len;
         }
         if skin_joints.len() != joint_from_mesh.len() {
-            return Err(SkeletonError::BindCount { joints: skin_joints.len(), matrices: joint_from_mesh.len() });
+            return Err(SkeletonError::BindCount {
+                joints: skin_joints.len(),
+                matrices: joint_from_mesh.len(),
+            });
         }
         for (slot, &joint) in skin_joints.iter().enumerate() {
             if joint >= joints.len() {
-                return Err(SkeletonError::BadSkinJoint { slot, joint, count: joints.len() });
+                return Err(SkeletonError::BadSkinJoint {
+                    slot,
+                    joint,
+                    count: joints.len(),
+                });
             }
         }
         for (slot, m) in joint_from_mesh.iter().enumerate() {
@@ -135,7 +190,12 @@ impl Skeleton {
                 children[p].push(i);
             }
         }
-        Ok(Skeleton { joints, skin_joints, joint_from_mesh, children })
+        Ok(Skeleton {
+            joints,
+            skin_joints,
+            joint_from_mesh,
+            children,
+        })
     }
 
     pub fn joints(&self) -> &[Joint] {
@@ -234,7 +294,12 @@ impl Skeleton {
 
     /// Forward kinematics: `world_from_joint[i] = world_from_model * … * parent_from_joint[i]`.
     /// `locals` and `out` must have one entry per joint (extra entries are ignored).
-    pub fn world_from_locals(&self, world_from_model: Affine3A, locals: &[Trs], out: &mut [Affine3A]) {
+    pub fn world_from_locals(
+        &self,
+        world_from_model: Affine3A,
+        locals: &[Trs],
+        out: &mut [Affine3A],
+    ) {
         let n = self.len().min(locals.len()).min(out.len());
         for i in 0..n {
             let local = locals[i].to_affine();
@@ -247,7 +312,12 @@ impl Skeleton {
 
     /// Skinning matrices, one per skin slot: `world_from_mesh = world_from_joint * joint_from_mesh`.
     pub fn skinning(&self, world_from_joint: &[Affine3A], out: &mut [Mat4]) {
-        for (slot, (&joint, joint_from_mesh)) in self.skin_joints.iter().zip(&self.joint_from_mesh).enumerate() {
+        for (slot, (&joint, joint_from_mesh)) in self
+            .skin_joints
+            .iter()
+            .zip(&self.joint_from_mesh)
+            .enumerate()
+        {
             if let (Some(w), Some(o)) = (world_from_joint.get(joint), out.get_mut(slot)) {
                 *o = Mat4::from(*w) * *joint_from_mesh;
             }
@@ -277,15 +347,33 @@ pub struct SkinnedMesh {
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum MeshError {
     #[error("mesh {mesh}: {what} has {got} entries for {vertices} vertices")]
-    Length { mesh: String, what: &'static str, got: usize, vertices: usize },
+    Length {
+        mesh: String,
+        what: &'static str,
+        got: usize,
+        vertices: usize,
+    },
     #[error("mesh {mesh}: index {index} is out of range ({vertices} vertices)")]
-    Index { mesh: String, index: u32, vertices: usize },
+    Index {
+        mesh: String,
+        index: u32,
+        vertices: usize,
+    },
     #[error("mesh {mesh}: index count {count} is not a multiple of 3")]
     NotTriangles { mesh: String, count: usize },
     #[error("mesh {mesh}: vertex {vertex} uses skin joint {slot}, but the skin has {slots}")]
-    Joint { mesh: String, vertex: usize, slot: u16, slots: usize },
+    Joint {
+        mesh: String,
+        vertex: usize,
+        slot: u16,
+        slots: usize,
+    },
     #[error("mesh {mesh}: vertex {vertex} has a non-finite {what}")]
-    NonFinite { mesh: String, vertex: usize, what: &'static str },
+    NonFinite {
+        mesh: String,
+        vertex: usize,
+        what: &'static str,
+    },
 }
 
 impl SkinnedMesh {
@@ -294,27 +382,55 @@ impl SkinnedMesh {
     pub fn validate(&mut self, skin_slots: usize) -> Result<(), MeshError> {
         let n = self.positions.len();
         let mesh = || self.name.clone();
-        for (what, got) in [("normals", self.normals.len()), ("joints", self.joints.len()), ("weights", self.weights.len())] {
+        for (what, got) in [
+            ("normals", self.normals.len()),
+            ("joints", self.joints.len()),
+            ("weights", self.weights.len()),
+        ] {
             if got != n {
-                return Err(MeshError::Length { mesh: mesh(), what, got, vertices: n });
+                return Err(MeshError::Length {
+                    mesh: mesh(),
+                    what,
+                    got,
+                    vertices: n,
+                });
             }
         }
         if self.indices.len() % 3 != 0 {
-            return Err(MeshError::NotTriangles { mesh: mesh(), count: self.indices.len() });
+            return Err(MeshError::NotTriangles {
+                mesh: mesh(),
+                count: self.indices.len(),
+            });
         }
         if let Some(&index) = self.indices.iter().find(|&&i| i as usize >= n) {
-            return Err(MeshError::Index { mesh: mesh(), index, vertices: n });
+            return Err(MeshError::Index {
+                mesh: mesh(),
+                index,
+                vertices: n,
+            });
         }
         for v in 0..n {
             if !self.positions[v].is_finite() {
-                return Err(MeshError::NonFinite { mesh: mesh(), vertex: v, what: "position" });
+                return Err(MeshError::NonFinite {
+                    mesh: mesh(),
+                    vertex: v,
+                    what: "position",
+                });
             }
             if !self.normals[v].is_finite() {
-                return Err(MeshError::NonFinite { mesh: mesh(), vertex: v, what: "normal" });
+                return Err(MeshError::NonFinite {
+                    mesh: mesh(),
+                    vertex: v,
+                    what: "normal",
+                });
             }
             let w = &mut self.weights[v];
             if w.iter().any(|x| !x.is_finite()) {
-                return Err(MeshError::NonFinite { mesh: self.name.clone(), vertex: v, what: "weight" });
+                return Err(MeshError::NonFinite {
+                    mesh: self.name.clone(),
+                    vertex: v,
+                    what: "weight",
+                });
             }
             for x in w.iter_mut() {
                 *x = x.max(0.0);
@@ -329,7 +445,12 @@ impl SkinnedMesh {
             }
             for (k, &slot) in self.joints[v].iter().enumerate() {
                 if (slot as usize) >= skin_slots && self.weights[v][k] > 0.0 {
-                    return Err(MeshError::Joint { mesh: self.name.clone(), vertex: v, slot, slots: skin_slots });
+                    return Err(MeshError::Joint {
+                        mesh: self.name.clone(),
+                        vertex: v,
+                        slot,
+                        slots: skin_slots,
+                    });
                 }
             }
             // A zero-weight influence may name any slot; point it at slot 0 so that consumers can index blindly.
@@ -392,30 +513,64 @@ mod tests {
 
     fn chain() -> Skeleton {
         let joints = vec![
-            Joint { name: "a".into(), parent: None, rest: Trs::new(Vec3::new(0.0, 1.0, 0.0), Quat::IDENTITY, Vec3::ONE) },
+            Joint {
+                name: "a".into(),
+                parent: None,
+                rest: Trs::new(Vec3::new(0.0, 1.0, 0.0), Quat::IDENTITY, Vec3::ONE),
+            },
             Joint {
                 name: "b".into(),
                 parent: Some(0),
-                rest: Trs::new(Vec3::new(0.0, 0.5, 0.0), Quat::from_rotation_z(std::f32::consts::FRAC_PI_2), Vec3::ONE),
+                rest: Trs::new(
+                    Vec3::new(0.0, 0.5, 0.0),
+                    Quat::from_rotation_z(std::f32::consts::FRAC_PI_2),
+                    Vec3::ONE,
+                ),
             },
-            Joint { name: "c".into(), parent: Some(1), rest: Trs::new(Vec3::new(0.0, 0.5, 0.0), Quat::IDENTITY, Vec3::ONE) },
+            Joint {
+                name: "c".into(),
+                parent: Some(1),
+                rest: Trs::new(Vec3::new(0.0, 0.5, 0.0), Quat::IDENTITY, Vec3::ONE),
+            },
         ];
         Skeleton::new(joints, vec![0, 1, 2], vec![Mat4::IDENTITY; 3]).unwrap()
     }
 
     #[test]
     fn rejects_bad_input() {
-        assert_eq!(Skeleton::new(vec![], vec![], vec![]), Err(SkeletonError::Empty));
-        let j = |parent| Joint { name: "x".into(), parent, rest: Trs::IDENTITY };
-        assert!(matches!(Skeleton::new(vec![j(Some(0))], vec![], vec![]), Err(SkeletonError::BadParent { .. })));
-        assert!(matches!(Skeleton::new(vec![j(None)], vec![3], vec![Mat4::IDENTITY]), Err(SkeletonError::BadSkinJoint { .. })));
-        assert!(matches!(Skeleton::new(vec![j(None)], vec![0], vec![]), Err(SkeletonError::BindCount { .. })));
+        assert_eq!(
+            Skeleton::new(vec![], vec![], vec![]),
+            Err(SkeletonError::Empty)
+        );
+        let j = |parent| Joint {
+            name: "x".into(),
+            parent,
+            rest: Trs::IDENTITY,
+        };
+        assert!(matches!(
+            Skeleton::new(vec![j(Some(0))], vec![], vec![]),
+            Err(SkeletonError::BadParent { .. })
+        ));
+        assert!(matches!(
+            Skeleton::new(vec![j(None)], vec![3], vec![Mat4::IDENTITY]),
+            Err(SkeletonError::BadSkinJoint { .. })
+        ));
+        assert!(matches!(
+            Skeleton::new(vec![j(None)], vec![0], vec![]),
+            Err(SkeletonError::BindCount { .. })
+        ));
         let mut bad = j(None);
         bad.rest.translation.x = f32::NAN;
-        assert!(matches!(Skeleton::new(vec![bad], vec![], vec![]), Err(SkeletonError::NonFinite { .. })));
+        assert!(matches!(
+            Skeleton::new(vec![bad], vec![], vec![]),
+            Err(SkeletonError::NonFinite { .. })
+        ));
         let mut bad = j(None);
         bad.rest.rotation = Quat::from_xyzw(0.0, 0.0, 0.0, 2.0);
-        assert!(matches!(Skeleton::new(vec![bad], vec![], vec![]), Err(SkeletonError::NotUnit { .. })));
+        assert!(matches!(
+            Skeleton::new(vec![bad], vec![], vec![]),
+            Err(SkeletonError::NotUnit { .. })
+        ));
     }
 
     #[test]

@@ -46,7 +46,11 @@ pub enum ImportErrorKind {
     #[error("{what} is {size} bytes, over the limit of {limit} bytes")]
     TooLarge { what: String, size: u64, limit: u64 },
     #[error("{what} URI {uri:?} refused: {why}")]
-    Uri { what: String, uri: String, why: String },
+    Uri {
+        what: String,
+        uri: String,
+        why: String,
+    },
     #[error("{0}")]
     Rig(#[from] RigError),
     #[error("bone map: {0}")]
@@ -63,7 +67,10 @@ impl std::error::Error for RigImportError {}
 
 impl RigImportError {
     fn new(file: &str, kind: ImportErrorKind) -> RigImportError {
-        RigImportError { file: file.to_string(), kind }
+        RigImportError {
+            file: file.to_string(),
+            kind,
+        }
     }
 
     /// True for everything caused by the input (exit code 2); false for I/O failures other than a
@@ -93,16 +100,34 @@ pub type BoneOverrides = Vec<(Bone, String)>;
 pub fn load_rig(path: &Path, map: Option<&Path>) -> Result<RigFile, RigImportError> {
     let file = path.display().to_string();
     let err = |k| RigImportError::new(&file, k);
-    let meta = std::fs::metadata(path).map_err(|e| err(ImportErrorKind::Io(format!("cannot open: {e}"))))?;
+    let meta = std::fs::metadata(path)
+        .map_err(|e| err(ImportErrorKind::Io(format!("cannot open: {e}"))))?;
     if meta.len() > MAX_FILE_BYTES {
-        return Err(err(ImportErrorKind::TooLarge { what: "the file".into(), size: meta.len(), limit: MAX_FILE_BYTES }));
+        return Err(err(ImportErrorKind::TooLarge {
+            what: "the file".into(),
+            size: meta.len(),
+            limit: MAX_FILE_BYTES,
+        }));
     }
-    let bytes = std::fs::read(path).map_err(|e| err(ImportErrorKind::Io(format!("cannot read: {e}"))))?;
-    let dir = path.parent().map(|p| if p.as_os_str().is_empty() { Path::new(".") } else { p }).unwrap_or(Path::new("."));
+    let bytes =
+        std::fs::read(path).map_err(|e| err(ImportErrorKind::Io(format!("cannot read: {e}"))))?;
+    let dir = path
+        .parent()
+        .map(|p| {
+            if p.as_os_str().is_empty() {
+                Path::new(".")
+            } else {
+                p
+            }
+        })
+        .unwrap_or(Path::new("."));
     let (overrides, map_file) = match map {
         Some(m) => (read_bone_map(m)?, Some(m.to_path_buf())),
         None => {
-            let stem = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().to_string())
+                .unwrap_or_default();
             let side = dir.join(format!("{stem}.bonemap.json"));
             if side.is_file() {
                 (read_bone_map(&side)?, Some(side))
@@ -111,7 +136,10 @@ pub fn load_rig(path: &Path, map: Option<&Path>) -> Result<RigFile, RigImportErr
             }
         }
     };
-    let name = path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| file.clone());
+    let name = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| file.clone());
     let mut out = load_rig_from_slice(&bytes, &file, &name, Some(dir), &overrides)?;
     out.map_file = map_file;
     Ok(out)
@@ -119,7 +147,13 @@ pub fn load_rig(path: &Path, map: Option<&Path>) -> Result<RigFile, RigImportErr
 
 /// The built-in humanoid (`assets/humanoid.glb`, embedded in the binary).
 pub fn builtin_rig() -> Result<RigFile, RigImportError> {
-    load_rig_from_slice(BUILTIN_RIG_GLB, "built-in humanoid.glb", "humanoid", None, &[])
+    load_rig_from_slice(
+        BUILTIN_RIG_GLB,
+        "built-in humanoid.glb",
+        "humanoid",
+        None,
+        &[],
+    )
 }
 
 /// Reads a bone-map override file (format in `docs/rig.md`):
@@ -127,11 +161,15 @@ pub fn builtin_rig() -> Result<RigFile, RigImportError> {
 pub fn read_bone_map(path: &Path) -> Result<BoneOverrides, RigImportError> {
     let file = path.display().to_string();
     let err = |m: String| RigImportError::new(&file, ImportErrorKind::BoneMap(m));
-    let meta = std::fs::metadata(path).map_err(|e| RigImportError::new(&file, ImportErrorKind::Io(format!("cannot open: {e}"))))?;
+    let meta = std::fs::metadata(path).map_err(|e| {
+        RigImportError::new(&file, ImportErrorKind::Io(format!("cannot open: {e}")))
+    })?;
     if meta.len() > 1 << 20 {
         return Err(err("file is over 1 MiB".into()));
     }
-    let text = std::fs::read_to_string(path).map_err(|e| RigImportError::new(&file, ImportErrorKind::Io(format!("cannot read: {e}"))))?;
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        RigImportError::new(&file, ImportErrorKind::Io(format!("cannot read: {e}")))
+    })?;
     parse_bone_map(&text).map_err(err)
 }
 
@@ -141,21 +179,37 @@ pub fn parse_bone_map(text: &str) -> Result<BoneOverrides, String> {
     let obj = v.as_object().ok_or("expected a JSON object")?;
     if let Some(f) = obj.get("format") {
         if f.as_str() != Some("airpuppet-bonemap") {
-            return Err(format!("field \"format\": expected \"airpuppet-bonemap\", found {f}"));
+            return Err(format!(
+                "field \"format\": expected \"airpuppet-bonemap\", found {f}"
+            ));
         }
     }
     if let Some(ver) = obj.get("version") {
         if ver.as_u64() != Some(1) {
-            return Err(format!("field \"version\": only version 1 is known, found {ver}"));
+            return Err(format!(
+                "field \"version\": only version 1 is known, found {ver}"
+            ));
         }
     }
-    let bones = obj.get("bones").and_then(|b| b.as_object()).ok_or("missing object field \"bones\"")?;
+    let bones = obj
+        .get("bones")
+        .and_then(|b| b.as_object())
+        .ok_or("missing object field \"bones\"")?;
     let mut out = Vec::new();
     for (k, v) in bones {
         let bone = Bone::from_name(k).ok_or_else(|| {
-            format!("unknown bone {k:?} (known: {})", Bone::ALL.iter().map(|b| b.name()).collect::<Vec<_>>().join(", "))
+            format!(
+                "unknown bone {k:?} (known: {})",
+                Bone::ALL
+                    .iter()
+                    .map(|b| b.name())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
         })?;
-        let joint = v.as_str().ok_or_else(|| format!("bone {k:?}: expected a joint name string"))?;
+        let joint = v
+            .as_str()
+            .ok_or_else(|| format!("bone {k:?}: expected a joint name string"))?;
         out.push((bone, joint.to_string()));
     }
     Ok(out)
@@ -163,8 +217,16 @@ pub fn parse_bone_map(text: &str) -> Result<BoneOverrides, String> {
 
 /// Loads a rig from bytes. `dir` is the folder external URIs resolve in (`None`: external URIs are
 /// refused).
-pub fn load_rig_from_slice(bytes: &[u8], file: &str, name: &str, dir: Option<&Path>, overrides: &[(Bone, String)]) -> Result<RigFile, RigImportError> {
-    Importer { file, dir }.load(bytes, name, overrides).map_err(|kind| RigImportError::new(file, kind))
+pub fn load_rig_from_slice(
+    bytes: &[u8],
+    file: &str,
+    name: &str,
+    dir: Option<&Path>,
+    overrides: &[(Bone, String)],
+) -> Result<RigFile, RigImportError> {
+    Importer { file, dir }
+        .load(bytes, name, overrides)
+        .map_err(|kind| RigImportError::new(file, kind))
 }
 
 type R<T> = Result<T, ImportErrorKind>;
@@ -182,16 +244,26 @@ struct Importer<'a> {
 impl Importer<'_> {
     fn load(&self, bytes: &[u8], name: &str, overrides: &[(Bone, String)]) -> R<RigFile> {
         if bytes.len() as u64 > MAX_FILE_BYTES {
-            return Err(ImportErrorKind::TooLarge { what: "the file".into(), size: bytes.len() as u64, limit: MAX_FILE_BYTES });
+            return Err(ImportErrorKind::TooLarge {
+                what: "the file".into(),
+                size: bytes.len() as u64,
+                limit: MAX_FILE_BYTES,
+            });
         }
         let looks_json = bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'{');
         if !bytes.starts_with(b"glTF") && !looks_json {
-            return Err(ImportErrorKind::NotGltf("neither a GLB container nor JSON".into()));
+            return Err(ImportErrorKind::NotGltf(
+                "neither a GLB container nor JSON".into(),
+            ));
         }
-        let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| ImportErrorKind::NotGltf(one_line(&e.to_string())))?;
+        let gltf = gltf::Gltf::from_slice(bytes)
+            .map_err(|e| ImportErrorKind::NotGltf(one_line(&e.to_string())))?;
         let root = gltf.document.as_json();
         if !root.asset.version.starts_with('2') {
-            return Err(ImportErrorKind::NotGltf(format!("asset version {:?}, expected 2.x", root.asset.version)));
+            return Err(ImportErrorKind::NotGltf(format!(
+                "asset version {:?}, expected 2.x",
+                root.asset.version
+            )));
         }
         self.check_images(root)?;
         if root.skins.is_empty() {
@@ -201,19 +273,29 @@ impl Importer<'_> {
         let buffers = self.load_buffers(root, gltf.blob.as_deref())?;
 
         // The skin with the most joints.
-        let (skin_index, skin) = root.skins.iter().enumerate().max_by_key(|(i, s)| (s.joints.len(), usize::MAX - i)).ok_or(ImportErrorKind::NoSkin)?;
+        let (skin_index, skin) = root
+            .skins
+            .iter()
+            .enumerate()
+            .max_by_key(|(i, s)| (s.joints.len(), usize::MAX - i))
+            .ok_or(ImportErrorKind::NoSkin)?;
         if skin.joints.is_empty() {
             return Err(ImportErrorKind::NoSkin);
         }
         if skin.joints.len() > MAX_JOINTS {
-            return invalid(format!("skin {skin_index} has {} joints, over the limit of {MAX_JOINTS}", skin.joints.len()));
+            return invalid(format!(
+                "skin {skin_index} has {} joints, over the limit of {MAX_JOINTS}",
+                skin.joints.len()
+            ));
         }
         let n_nodes = root.nodes.len();
         let mut is_joint = vec![false; n_nodes];
         for j in &skin.joints {
             let i = j.value();
             if i >= n_nodes {
-                return invalid(format!("skin {skin_index} names node {i}, but there are {n_nodes} nodes"));
+                return invalid(format!(
+                    "skin {skin_index} names node {i}, but there are {n_nodes} nodes"
+                ));
             }
             if is_joint[i] {
                 return invalid(format!("skin {skin_index} lists node {i} twice"));
@@ -236,7 +318,12 @@ impl Importer<'_> {
                 p = parents[i];
             }
         }
-        let locals: Vec<Mat4> = root.nodes.iter().enumerate().map(|(i, n)| node_matrix(i, n)).collect::<R<_>>()?;
+        let locals: Vec<Mat4> = root
+            .nodes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| node_matrix(i, n))
+            .collect::<R<_>>()?;
         let world = world_matrices(&parents, &locals);
         // Parent-before-child order: by depth, then node index (stable and deterministic).
         let depth = |mut i: usize| {
@@ -262,25 +349,45 @@ impl Importer<'_> {
                 (None, Some(p)) => world[p] * locals[i],
                 _ => locals[i],
             };
-            let rest = decompose(&m).ok_or_else(|| ImportErrorKind::Invalid(format!("node {i} has a degenerate transform")))?;
+            let rest = decompose(&m).ok_or_else(|| {
+                ImportErrorKind::Invalid(format!("node {i} has a degenerate transform"))
+            })?;
             let name = node.name.clone().unwrap_or_else(|| format!("node{i}"));
             joints.push(Joint { name, parent, rest });
         }
-        let skin_slots: Vec<usize> = skin.joints.iter().map(|j| node_joint[j.value()].unwrap_or(0)).collect();
+        let skin_slots: Vec<usize> = skin
+            .joints
+            .iter()
+            .map(|j| node_joint[j.value()].unwrap_or(0))
+            .collect();
         let ibm = match skin.inverse_bind_matrices {
             Some(a) => {
-                let m = self.read_floats(root, &buffers, a.value(), &[json::accessor::Type::Mat4])?;
+                let m =
+                    self.read_floats(root, &buffers, a.value(), &[json::accessor::Type::Mat4])?;
                 if m.len() / 16 < skin_slots.len() {
-                    return invalid(format!("skin {skin_index}: {} inverse bind matrices for {} joints", m.len() / 16, skin_slots.len()));
+                    return invalid(format!(
+                        "skin {skin_index}: {} inverse bind matrices for {} joints",
+                        m.len() / 16,
+                        skin_slots.len()
+                    ));
                 }
-                m.chunks_exact(16).take(skin_slots.len()).map(Mat4::from_cols_slice).collect()
+                m.chunks_exact(16)
+                    .take(skin_slots.len())
+                    .map(Mat4::from_cols_slice)
+                    .collect()
             }
             None => vec![Mat4::IDENTITY; skin_slots.len()],
         };
-        let skeleton = Skeleton::new(joints, skin_slots, ibm).map_err(|e| ImportErrorKind::Invalid(format!("skin {skin_index}: {e}")))?;
+        let skeleton = Skeleton::new(joints, skin_slots, ibm)
+            .map_err(|e| ImportErrorKind::Invalid(format!("skin {skin_index}: {e}")))?;
         let meshes = self.meshes(root, &buffers, skin_index, skeleton.skin_joints().len())?;
         let rig = Rig::new(name, skeleton, meshes, overrides)?;
-        Ok(RigFile { rig, node_joint, skin_count: root.skins.len(), map_file: None })
+        Ok(RigFile {
+            rig,
+            node_joint,
+            skin_count: root.skins.len(),
+            map_file: None,
+        })
     }
 
     fn check_images(&self, root: &json::Root) -> R<()> {
@@ -296,7 +403,11 @@ impl Importer<'_> {
 
     /// Checks that an external URI stays inside the model's folder and returns its path.
     fn resolve(&self, what: &str, uri: &str) -> R<PathBuf> {
-        let refuse = |why: &str| ImportErrorKind::Uri { what: what.into(), uri: uri.into(), why: why.into() };
+        let refuse = |why: &str| ImportErrorKind::Uri {
+            what: what.into(),
+            uri: uri.into(),
+            why: why.into(),
+        };
         let decoded = percent_decode(uri).ok_or_else(|| refuse("bad percent-encoding"))?;
         if decoded.contains(':') {
             return Err(refuse("only relative paths inside the model's folder are allowed (no schemes or drive letters)"));
@@ -307,9 +418,14 @@ impl Importer<'_> {
         if decoded.split(['/', '\\']).any(|c| c == "..") {
             return Err(refuse("\"..\" would leave the model's folder"));
         }
-        let dir = self.dir.ok_or_else(|| refuse("external files are not allowed for this model"))?;
+        let dir = self
+            .dir
+            .ok_or_else(|| refuse("external files are not allowed for this model"))?;
         let rel = Path::new(&decoded);
-        if rel.components().any(|c| !matches!(c, Component::Normal(_) | Component::CurDir)) {
+        if rel
+            .components()
+            .any(|c| !matches!(c, Component::Normal(_) | Component::CurDir))
+        {
             return Err(refuse("only plain relative paths are allowed"));
         }
         let path = dir.join(rel);
@@ -318,7 +434,9 @@ impl Importer<'_> {
             _ => return Err(refuse("file not found beside the model")),
         };
         if !canon.starts_with(&canon_dir) {
-            return Err(refuse("it resolves (through a link) outside the model's folder"));
+            return Err(refuse(
+                "it resolves (through a link) outside the model's folder",
+            ));
         }
         Ok(canon)
     }
@@ -329,38 +447,61 @@ impl Importer<'_> {
             let len = b.byte_length.0;
             let what = format!("buffer {i}");
             if len > MAX_BUFFER_BYTES {
-                return Err(ImportErrorKind::TooLarge { what, size: len, limit: MAX_BUFFER_BYTES });
+                return Err(ImportErrorKind::TooLarge {
+                    what,
+                    size: len,
+                    limit: MAX_BUFFER_BYTES,
+                });
             }
             let data = match &b.uri {
                 None => {
                     let Some(blob) = blob.filter(|_| i == 0) else {
-                        return invalid(format!("{what} has no URI and there is no GLB binary chunk for it"));
+                        return invalid(format!(
+                            "{what} has no URI and there is no GLB binary chunk for it"
+                        ));
                     };
                     blob.to_vec()
                 }
                 Some(uri) if uri.starts_with("data:") => {
-                    let comma = uri.find(',').ok_or_else(|| ImportErrorKind::Invalid(format!("{what}: data URI without a comma")))?;
+                    let comma = uri.find(',').ok_or_else(|| {
+                        ImportErrorKind::Invalid(format!("{what}: data URI without a comma"))
+                    })?;
                     let (head, payload) = (&uri[..comma], &uri[comma + 1..]);
                     if !head.ends_with(";base64") {
                         return invalid(format!("{what}: only base64 data URIs are supported"));
                     }
                     let decoded_len = payload.len() as u64 / 4 * 3;
                     if decoded_len > MAX_BUFFER_BYTES + 3 {
-                        return Err(ImportErrorKind::TooLarge { what: format!("{what} (data URI)"), size: decoded_len, limit: MAX_BUFFER_BYTES });
+                        return Err(ImportErrorKind::TooLarge {
+                            what: format!("{what} (data URI)"),
+                            size: decoded_len,
+                            limit: MAX_BUFFER_BYTES,
+                        });
                     }
-                    base64_decode(payload).ok_or_else(|| ImportErrorKind::Invalid(format!("{what}: data URI is not valid base64")))?
+                    base64_decode(payload).ok_or_else(|| {
+                        ImportErrorKind::Invalid(format!("{what}: data URI is not valid base64"))
+                    })?
                 }
                 Some(uri) => {
                     let path = self.resolve(&what, uri)?;
                     let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
                     if size > MAX_BUFFER_BYTES {
-                        return Err(ImportErrorKind::TooLarge { what: format!("{what} ({uri})"), size, limit: MAX_BUFFER_BYTES });
+                        return Err(ImportErrorKind::TooLarge {
+                            what: format!("{what} ({uri})"),
+                            size,
+                            limit: MAX_BUFFER_BYTES,
+                        });
                     }
-                    std::fs::read(&path).map_err(|e| ImportErrorKind::Io(format!("{what} ({uri}): cannot read: {e}")))?
+                    std::fs::read(&path).map_err(|e| {
+                        ImportErrorKind::Io(format!("{what} ({uri}): cannot read: {e}"))
+                    })?
                 }
             };
             if (data.len() as u64) < len {
-                return invalid(format!("{what} declares {len} bytes but holds {}", data.len()));
+                return invalid(format!(
+                    "{what} declares {len} bytes but holds {}",
+                    data.len()
+                ));
             }
             out.push(data);
         }
@@ -369,11 +510,21 @@ impl Importer<'_> {
 
     /// Raw element bytes of an accessor: (bytes of the whole view, offset of element 0, stride,
     /// count, component type, components per element, normalized).
-    fn accessor<'b>(&self, root: &json::Root, buffers: &'b [Vec<u8>], index: usize) -> R<AccessorData<'b>> {
+    fn accessor<'b>(
+        &self,
+        root: &json::Root,
+        buffers: &'b [Vec<u8>],
+        index: usize,
+    ) -> R<AccessorData<'b>> {
         let what = format!("accessor {index}");
-        let acc = root.accessors.get(index).ok_or_else(|| ImportErrorKind::Invalid(format!("{what} does not exist")))?;
+        let acc = root
+            .accessors
+            .get(index)
+            .ok_or_else(|| ImportErrorKind::Invalid(format!("{what} does not exist")))?;
         if acc.sparse.is_some() {
-            return invalid(format!("{what} is sparse, which is not supported for rig data"));
+            return invalid(format!(
+                "{what} is sparse, which is not supported for rig data"
+            ));
         }
         let (Checked::Valid(ct), Checked::Valid(ty)) = (&acc.component_type, &acc.type_) else {
             return invalid(format!("{what} has an invalid type"));
@@ -386,37 +537,78 @@ impl Importer<'_> {
         };
         let dims = ty.multiplicity();
         let elem = comp_size * dims;
-        let count = usize::try_from(acc.count.0).map_err(|_| ImportErrorKind::Invalid(format!("{what}: count too large")))?;
-        let view_index = acc.buffer_view.ok_or_else(|| ImportErrorKind::Invalid(format!("{what} has no buffer view")))?.value();
-        let view = root.buffer_views.get(view_index).ok_or_else(|| ImportErrorKind::Invalid(format!("{what}: buffer view {view_index} does not exist")))?;
-        let buffer = buffers.get(view.buffer.value()).ok_or_else(|| ImportErrorKind::Invalid(format!("buffer view {view_index}: no such buffer")))?;
+        let count = usize::try_from(acc.count.0)
+            .map_err(|_| ImportErrorKind::Invalid(format!("{what}: count too large")))?;
+        let view_index = acc
+            .buffer_view
+            .ok_or_else(|| ImportErrorKind::Invalid(format!("{what} has no buffer view")))?
+            .value();
+        let view = root.buffer_views.get(view_index).ok_or_else(|| {
+            ImportErrorKind::Invalid(format!("{what}: buffer view {view_index} does not exist"))
+        })?;
+        let buffer = buffers.get(view.buffer.value()).ok_or_else(|| {
+            ImportErrorKind::Invalid(format!("buffer view {view_index}: no such buffer"))
+        })?;
         let v_off = view.byte_offset.map_or(0, |o| o.0);
         let v_len = view.byte_length.0;
-        let v_end = v_off.checked_add(v_len).filter(|&e| e <= buffer.len() as u64).ok_or_else(|| ImportErrorKind::Invalid(format!("buffer view {view_index} runs past the end of its buffer")))?;
+        let v_end = v_off
+            .checked_add(v_len)
+            .filter(|&e| e <= buffer.len() as u64)
+            .ok_or_else(|| {
+                ImportErrorKind::Invalid(format!(
+                    "buffer view {view_index} runs past the end of its buffer"
+                ))
+            })?;
         let stride = view.byte_stride.map_or(elem, |s| s.0);
         if stride < elem {
             return invalid(format!("buffer view {view_index}: stride {stride} is smaller than an element of {what} ({elem} bytes)"));
         }
         let a_off = acc.byte_offset.map_or(0, |o| o.0);
         if count > 0 {
-            let last = (count as u64 - 1).checked_mul(stride as u64).and_then(|x| x.checked_add(a_off)).and_then(|x| x.checked_add(elem as u64));
+            let last = (count as u64 - 1)
+                .checked_mul(stride as u64)
+                .and_then(|x| x.checked_add(a_off))
+                .and_then(|x| x.checked_add(elem as u64));
             if last.is_none_or(|l| l > v_len) {
-                return invalid(format!("{what} runs past the end of buffer view {view_index}"));
+                return invalid(format!(
+                    "{what} runs past the end of buffer view {view_index}"
+                ));
             }
         }
         let bytes = &buffer[v_off as usize..v_end as usize];
-        Ok(AccessorData { bytes, offset: a_off as usize, stride, count, component, dims, comp_size, normalized: acc.normalized, ty: *ty })
+        Ok(AccessorData {
+            bytes,
+            offset: a_off as usize,
+            stride,
+            count,
+            component,
+            dims,
+            comp_size,
+            normalized: acc.normalized,
+            ty: *ty,
+        })
     }
 
     /// Reads an accessor as f32 components (normalized integers mapped to [0, 1] / [-1, 1]).
-    fn read_floats(&self, root: &json::Root, buffers: &[Vec<u8>], index: usize, types: &[json::accessor::Type]) -> R<Vec<f32>> {
+    fn read_floats(
+        &self,
+        root: &json::Root,
+        buffers: &[Vec<u8>],
+        index: usize,
+        types: &[json::accessor::Type],
+    ) -> R<Vec<f32>> {
         let a = self.accessor(root, buffers, index)?;
         if !types.contains(&a.ty) {
-            return invalid(format!("accessor {index} has type {:?}, expected {:?}", a.ty, types));
+            return invalid(format!(
+                "accessor {index} has type {:?}, expected {:?}",
+                a.ty, types
+            ));
         }
         use json::accessor::ComponentType as C;
         if a.component != C::F32 && !a.normalized {
-            return invalid(format!("accessor {index}: integer data must be normalized here"));
+            return invalid(format!(
+                "accessor {index}: integer data must be normalized here"
+            ));
         }
         let mut out = Vec::with_capacity(a.count * a.dims);
         for e in 0..a.count {
@@ -429,7 +621,11 @@ impl Importer<'_> {
                     C::I8 => (b[0] as i8 as f32 / 127.0).max(-1.0),
                     C::U16 => u16::from_le_bytes([b[0], b[1]]) as f32 / 65535.0,
                     C::I16 => (i16::from_le_bytes([b[0], b[1]]) as f32 / 32767.0).max(-1.0),
-                    C::U32 => return invalid(format!("accessor {index}: unsigned int is not allowed here")),
+                    C::U32 => {
+                        return invalid(format!(
+                            "accessor {index}: unsigned int is not allowed here"
+                        ))
+                    }
                 });
             }
         }
@@ -437,10 +633,19 @@ impl Importer<'_> {
     }
 
     /// Reads an accessor of unsigned integers.
-    fn read_uints(&self, root: &json::Root, buffers: &[Vec<u8>], index: usize, types: &[json::accessor::Type]) -> R<Vec<u32>> {
+    fn read_uints(
+        &self,
+        root: &json::Root,
+        buffers: &[Vec<u8>],
+        index: usize,
+        types: &[json::accessor::Type],
+    ) -> R<Vec<u32>> {
         let a = self.accessor(root, buffers, index)?;
         if !types.contains(&a.ty) {
-            return invalid(format!("accessor {index} has type {:?}, expected {:?}", a.ty, types));
+            return invalid(format!(
+                "accessor {index} has type {:?}, expected {:?}",
+                a.ty, types
+            ));
         }
         use json::accessor::ComponentType as C;
         let mut out = Vec::with_capacity(a.count * a.dims);
@@ -459,39 +664,61 @@ impl Importer<'_> {
         Ok(out)
     }
 
-    fn meshes(&self, root: &json::Root, buffers: &[Vec<u8>], skin_index: usize, slots: usize) -> R<Vec<SkinnedMesh>> {
+    fn meshes(
+        &self,
+        root: &json::Root,
+        buffers: &[Vec<u8>],
+        skin_index: usize,
+        slots: usize,
+    ) -> R<Vec<SkinnedMesh>> {
         use json::accessor::Type as T;
         use json::mesh::Semantic as S;
         let mut out = Vec::new();
         let mut total = 0usize;
         for node in &root.nodes {
-            let (Some(mesh_index), Some(skin)) = (node.mesh, node.skin) else { continue };
+            let (Some(mesh_index), Some(skin)) = (node.mesh, node.skin) else {
+                continue;
+            };
             if skin.value() != skin_index {
                 continue;
             }
-            let mesh = root.meshes.get(mesh_index.value()).ok_or_else(|| ImportErrorKind::Invalid(format!("mesh {} does not exist", mesh_index.value())))?;
+            let mesh = root.meshes.get(mesh_index.value()).ok_or_else(|| {
+                ImportErrorKind::Invalid(format!("mesh {} does not exist", mesh_index.value()))
+            })?;
             for (pi, prim) in mesh.primitives.iter().enumerate() {
                 if prim.mode != Checked::Valid(json::mesh::Mode::Triangles) {
                     continue;
                 }
                 let attr = |s: S| prim.attributes.get(&Checked::Valid(s)).map(|a| a.value());
-                let (Some(p), Some(j), Some(w)) = (attr(S::Positions), attr(S::Joints(0)), attr(S::Weights(0))) else { continue };
+                let (Some(p), Some(j), Some(w)) =
+                    (attr(S::Positions), attr(S::Joints(0)), attr(S::Weights(0)))
+                else {
+                    continue;
+                };
                 let positions = self.read_floats(root, buffers, p, &[T::Vec3])?;
                 let n = positions.len() / 3;
                 total += n;
                 if total > MAX_VERTICES {
                     return invalid(format!("more than {MAX_VERTICES} skinned vertices"));
                 }
-                let positions: Vec<Vec3> = positions.chunks_exact(3).map(Vec3::from_slice).collect();
+                let positions: Vec<Vec3> =
+                    positions.chunks_exact(3).map(Vec3::from_slice).collect();
                 let joints = self.read_uints(root, buffers, j, &[T::Vec4])?;
                 let weights = self.read_floats(root, buffers, w, &[T::Vec4])?;
                 let indices = match prim.indices {
                     Some(ix) => self.read_uints(root, buffers, ix.value(), &[T::Scalar])?,
                     None => (0..n as u32).collect(),
                 };
-                let name = format!("{}#{pi}", mesh.name.clone().unwrap_or_else(|| format!("mesh{}", mesh_index.value())));
+                let name = format!(
+                    "{}#{pi}",
+                    mesh.name
+                        .clone()
+                        .unwrap_or_else(|| format!("mesh{}", mesh_index.value()))
+                );
                 if joints.len() / 4 != n || weights.len() / 4 != n {
-                    return invalid(format!("{name}: JOINTS_0 / WEIGHTS_0 count differs from POSITION"));
+                    return invalid(format!(
+                        "{name}: JOINTS_0 / WEIGHTS_0 count differs from POSITION"
+                    ));
                 }
                 let normals = match attr(S::Normals) {
                     Some(nrm) => {
@@ -499,7 +726,9 @@ impl Importer<'_> {
                         if v.len() / 3 != n {
                             return invalid(format!("{name}: NORMAL count differs from POSITION"));
                         }
-                        v.chunks_exact(3).map(|c| Vec3::from_slice(c).normalize_or_zero()).collect()
+                        v.chunks_exact(3)
+                            .map(|c| Vec3::from_slice(c).normalize_or_zero())
+                            .collect()
                     }
                     None => face_normals(&positions, &indices),
                 };
@@ -507,15 +736,27 @@ impl Importer<'_> {
                     .chunks_exact(4)
                     .map(|c| [c[0], c[1], c[2], c[3]].map(|x| u16::try_from(x).unwrap_or(u16::MAX)))
                     .collect();
-                let weights: Vec<[f32; 4]> = weights.chunks_exact(4).map(|c| [c[0], c[1], c[2], c[3]]).collect();
+                let weights: Vec<[f32; 4]> = weights
+                    .chunks_exact(4)
+                    .map(|c| [c[0], c[1], c[2], c[3]])
+                    .collect();
                 let base_colour = prim
                     .material
                     .and_then(|m| root.materials.get(m.value()))
                     .map(|m| m.pbr_metallic_roughness.base_color_factor.0);
                 let mut indices = indices;
                 indices.truncate(indices.len() / 3 * 3);
-                let mut m = SkinnedMesh { name, positions, normals, joints, weights, indices, base_colour };
-                m.validate(slots).map_err(|e| ImportErrorKind::Invalid(e.to_string()))?;
+                let mut m = SkinnedMesh {
+                    name,
+                    positions,
+                    normals,
+                    joints,
+                    weights,
+                    indices,
+                    base_colour,
+                };
+                m.validate(slots)
+                    .map_err(|e| ImportErrorKind::Invalid(e.to_string()))?;
                 out.push(m);
             }
         }
@@ -561,7 +802,9 @@ fn node_parents(root: &json::Root) -> R<Vec<Option<usize>>> {
         while let Some(i) = p {
             steps += 1;
             if steps > n {
-                return invalid(format!("the node hierarchy has a cycle through node {start}"));
+                return invalid(format!(
+                    "the node hierarchy has a cycle through node {start}"
+                ));
             }
             p = parents[i];
         }
@@ -575,7 +818,9 @@ fn node_matrix(i: usize, node: &json::Node) -> R<Mat4> {
         Some(m) => Mat4::from_cols_array(&m),
         None => {
             let t = node.translation.map_or(Vec3::ZERO, Vec3::from);
-            let r = node.rotation.map_or(Quat::IDENTITY, |q| Quat::from_array(q.0));
+            let r = node
+                .rotation
+                .map_or(Quat::IDENTITY, |q| Quat::from_array(q.0));
             let s = node.scale.map_or(Vec3::ONE, Vec3::from);
             let len = r.length();
             if !(len.is_finite() && len > 1e-6) {
@@ -611,14 +856,22 @@ fn world_matrices(parents: &[Option<usize>], locals: &[Mat4]) -> Vec<Mat4> {
             }
         }
     }
-    world.into_iter().map(|m| m.unwrap_or(Mat4::IDENTITY)).collect()
+    world
+        .into_iter()
+        .map(|m| m.unwrap_or(Mat4::IDENTITY))
+        .collect()
 }
 
 /// TRS of a matrix; `None` when it is degenerate (zero scale, not finite).
 fn decompose(m: &Mat4) -> Option<Trs> {
     let (s, r, t) = m.to_scale_rotation_translation();
     let len = r.length();
-    if !(s.is_finite() && r.is_finite() && t.is_finite() && s.abs().min_element() > 1e-12 && len > 1e-6) {
+    if !(s.is_finite()
+        && r.is_finite()
+        && t.is_finite()
+        && s.abs().min_element() > 1e-12
+        && len > 1e-6)
+    {
         return None;
     }
     Some(Trs::new(t, r / len, s))
@@ -711,22 +964,46 @@ mod tests {
     fn uris_outside_the_folder_are_refused() {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("ok.bin"), b"1234").unwrap();
-        let imp = Importer { file: "m.gltf", dir: Some(dir.path()) };
+        let imp = Importer {
+            file: "m.gltf",
+            dir: Some(dir.path()),
+        };
         assert!(imp.resolve("buffer 0", "ok.bin").is_ok());
         assert!(imp.resolve("buffer 0", "./ok.bin").is_ok());
-        for bad in ["../ok.bin", "/etc/passwd", "%2e%2e/ok.bin", "sub/../../x", "file:///etc/passwd", "C:\\x", "\\\\server\\x", "http://x/y.bin", "missing.bin"] {
+        for bad in [
+            "../ok.bin",
+            "/etc/passwd",
+            "%2e%2e/ok.bin",
+            "sub/../../x",
+            "file:///etc/passwd",
+            "C:\\x",
+            "\\\\server\\x",
+            "http://x/y.bin",
+            "missing.bin",
+        ] {
             let e = imp.resolve("buffer 0", bad).unwrap_err();
             assert!(matches!(e, ImportErrorKind::Uri { .. }), "{bad}: {e}");
         }
-        let none = Importer { file: "m.glb", dir: None };
+        let none = Importer {
+            file: "m.glb",
+            dir: None,
+        };
         assert!(none.resolve("buffer 0", "ok.bin").is_err());
     }
 
     #[test]
     fn bone_map_format() {
         let m = parse_bone_map(r#"{"format":"airpuppet-bonemap","version":1,"bones":{"left_hand":"wrist.l","head":"Head"}}"#).unwrap();
-        assert_eq!(m, vec![(Bone::Head, "Head".to_string()), (Bone::LeftHand, "wrist.l".to_string())]);
-        assert!(parse_bone_map(r#"{"bones":{"left_paw":"x"}}"#).unwrap_err().contains("left_paw"));
+        assert_eq!(
+            m,
+            vec![
+                (Bone::Head, "Head".to_string()),
+                (Bone::LeftHand, "wrist.l".to_string())
+            ]
+        );
+        assert!(parse_bone_map(r#"{"bones":{"left_paw":"x"}}"#)
+            .unwrap_err()
+            .contains("left_paw"));
         assert!(parse_bone_map(r#"{"version":2,"bones":{}}"#).is_err());
         assert!(parse_bone_map(r#"{"bones":{"head":3}}"#).is_err());
         assert!(parse_bone_map("[").is_err());

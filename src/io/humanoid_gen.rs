@@ -68,7 +68,14 @@ impl Part {
     /// above the top), flat normals, bound rigidly to `joint`.
     fn hexahedron(&mut self, c: [Vec3; 8], joint: &str) {
         let centre = c.iter().fold(Vec3::ZERO, |a, &b| a + b) / 8.0;
-        let faces = [[0, 3, 2, 1], [4, 5, 6, 7], [0, 1, 5, 4], [1, 2, 6, 5], [2, 3, 7, 6], [3, 0, 4, 7]];
+        let faces = [
+            [0, 3, 2, 1],
+            [4, 5, 6, 7],
+            [0, 1, 5, 4],
+            [1, 2, 6, 5],
+            [2, 3, 7, 6],
+            [3, 0, 4, 7],
+        ];
         let j = joint_index(joint) as u8;
         for f in faces {
             let q = [c[f[0]], c[f[1]], c[f[2]], c[f[3]]];
@@ -87,7 +94,8 @@ impl Part {
                 self.normals.push(n.to_array());
                 self.joints.push([j, 0, 0, 0]);
             }
-            self.indices.extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
+            self.indices
+                .extend_from_slice(&[base, base + 1, base + 2, base, base + 2, base + 3]);
         }
     }
 
@@ -97,10 +105,20 @@ impl Part {
         let reference = if axis.z.abs() > 0.9 { Vec3::Y } else { Vec3::Z };
         let ew = reference.cross(axis).try_normalize().unwrap_or(Vec3::X);
         let ed = axis.cross(ew);
-        let ring = |p: Vec3, w: f32, d: f32| [p - ew * w - ed * d, p + ew * w - ed * d, p + ew * w + ed * d, p - ew * w + ed * d];
+        let ring = |p: Vec3, w: f32, d: f32| {
+            [
+                p - ew * w - ed * d,
+                p + ew * w - ed * d,
+                p + ew * w + ed * d,
+                p - ew * w + ed * d,
+            ]
+        };
         let r0 = ring(a, w0, d0);
         let r1 = ring(b, w1, d1);
-        self.hexahedron([r0[0], r0[1], r0[2], r0[3], r1[0], r1[1], r1[2], r1[3]], joint);
+        self.hexahedron(
+            [r0[0], r0[1], r0[2], r0[3], r1[0], r1[1], r1[2], r1[3]],
+            joint,
+        );
     }
 
     /// An axis-aligned box.
@@ -132,25 +150,89 @@ fn build_parts() -> [Part; 4] {
     // Torso.
     trousers.block(v(-0.16, 0.86, -0.10), v(0.16, 1.06, 0.10), "hips");
     shirt.block(v(-0.15, 1.04, -0.09), v(0.15, 1.26, 0.09), "spine");
-    shirt.limb(v(0.0, 1.24, 0.0), v(0.0, 1.45, 0.0), (0.16, 0.10), (0.20, 0.11), "chest");
-    skin.limb(v(0.0, 1.43, 0.0), v(0.0, 1.55, 0.0), (0.045, 0.045), (0.045, 0.045), "neck");
+    shirt.limb(
+        v(0.0, 1.24, 0.0),
+        v(0.0, 1.45, 0.0),
+        (0.16, 0.10),
+        (0.20, 0.11),
+        "chest",
+    );
+    skin.limb(
+        v(0.0, 1.43, 0.0),
+        v(0.0, 1.55, 0.0),
+        (0.045, 0.045),
+        (0.045, 0.045),
+        "neck",
+    );
     // Head with a nose, so the facing (+Z) reads at a glance.
-    skin.limb(v(0.0, 1.53, 0.0), v(0.0, 1.72, 0.0), (0.085, 0.10), (0.095, 0.11), "head");
+    skin.limb(
+        v(0.0, 1.53, 0.0),
+        v(0.0, 1.72, 0.0),
+        (0.085, 0.10),
+        (0.095, 0.11),
+        "head",
+    );
     skin.block(v(-0.015, 1.59, 0.095), v(0.015, 1.63, 0.135), "head");
     for s in ["L", "R"] {
         let j = |n: &str| format!("{n}.{s}");
         let sx = if s == "L" { 1.0 } else { -1.0 };
-        shirt.limb(pos(&j("shoulder")) + v(0.0, -0.02, 0.0), pos(&j("upper_arm")), (0.05, 0.06), (0.06, 0.06), &j("shoulder"));
-        shirt.limb(pos(&j("upper_arm")), pos(&j("lower_arm")), (0.055, 0.055), (0.045, 0.045), &j("upper_arm"));
-        shirt.limb(pos(&j("lower_arm")), pos(&j("hand")), (0.045, 0.045), (0.035, 0.035), &j("lower_arm"));
+        shirt.limb(
+            pos(&j("shoulder")) + v(0.0, -0.02, 0.0),
+            pos(&j("upper_arm")),
+            (0.05, 0.06),
+            (0.06, 0.06),
+            &j("shoulder"),
+        );
+        shirt.limb(
+            pos(&j("upper_arm")),
+            pos(&j("lower_arm")),
+            (0.055, 0.055),
+            (0.045, 0.045),
+            &j("upper_arm"),
+        );
+        shirt.limb(
+            pos(&j("lower_arm")),
+            pos(&j("hand")),
+            (0.045, 0.045),
+            (0.035, 0.035),
+            &j("lower_arm"),
+        );
         // Hand: continues the forearm, flat.
         let wrist = pos(&j("hand"));
-        let dir = (wrist - pos(&j("lower_arm"))).try_normalize().unwrap_or(Vec3::NEG_Y);
-        skin.limb(wrist, wrist + dir * 0.17, (0.045, 0.018), (0.04, 0.014), &j("hand"));
-        trousers.limb(pos(&j("upper_leg")), pos(&j("lower_leg")), (0.075, 0.075), (0.055, 0.055), &j("upper_leg"));
-        trousers.limb(pos(&j("lower_leg")), pos(&j("foot")), (0.055, 0.055), (0.04, 0.04), &j("lower_leg"));
-        shoes.block(v(0.10 * sx - 0.05, 0.0, -0.05), v(0.10 * sx + 0.05, 0.10, 0.10), &j("foot"));
-        shoes.block(v(0.10 * sx - 0.045, 0.0, 0.10), v(0.10 * sx + 0.045, 0.05, 0.18), &j("toes"));
+        let dir = (wrist - pos(&j("lower_arm")))
+            .try_normalize()
+            .unwrap_or(Vec3::NEG_Y);
+        skin.limb(
+            wrist,
+            wrist + dir * 0.17,
+            (0.045, 0.018),
+            (0.04, 0.014),
+            &j("hand"),
+        );
+        trousers.limb(
+            pos(&j("upper_leg")),
+            pos(&j("lower_leg")),
+            (0.075, 0.075),
+            (0.055, 0.055),
+            &j("upper_leg"),
+        );
+        trousers.limb(
+            pos(&j("lower_leg")),
+            pos(&j("foot")),
+            (0.055, 0.055),
+            (0.04, 0.04),
+            &j("lower_leg"),
+        );
+        shoes.block(
+            v(0.10 * sx - 0.05, 0.0, -0.05),
+            v(0.10 * sx + 0.05, 0.10, 0.10),
+            &j("foot"),
+        );
+        shoes.block(
+            v(0.10 * sx - 0.045, 0.0, 0.10),
+            v(0.10 * sx + 0.045, 0.05, 0.18),
+            &j("toes"),
+        );
     }
     [skin, shirt, trousers, shoes]
 }
@@ -161,7 +243,11 @@ struct Bin {
 }
 
 impl Bin {
-    fn push(&mut self, bytes: &[u8], target: Option<json::buffer::Target>) -> json::Index<json::buffer::View> {
+    fn push(
+        &mut self,
+        bytes: &[u8],
+        target: Option<json::buffer::Target>,
+    ) -> json::Index<json::buffer::View> {
         while self.data.len() % 4 != 0 {
             self.data.push(0);
         }
@@ -212,23 +298,44 @@ fn f32_bytes(v: impl IntoIterator<Item = f32>) -> Vec<u8> {
 pub fn generate_humanoid_glb() -> Vec<u8> {
     use json::accessor::{ComponentType as C, Type as T};
     let mut root = json::Root {
-        asset: json::Asset { generator: Some("airpuppet rig generate".into()), version: "2.0".into(), ..Default::default() },
+        asset: json::Asset {
+            generator: Some("airpuppet rig generate".into()),
+            version: "2.0".into(),
+            ..Default::default()
+        },
         ..Default::default()
     };
-    let mut bin = Bin { data: Vec::new(), views: Vec::new() };
+    let mut bin = Bin {
+        data: Vec::new(),
+        views: Vec::new(),
+    };
 
     // Nodes: 0 = the character (scene root), 1 = the mesh, 2.. = joints in JOINTS order.
     let joint_node = |i: usize| json::Index::<json::Node>::new(2 + i as u32);
     let mut nodes = vec![
-        json::Node { name: Some("humanoid".into()), children: Some(vec![joint_node(0), json::Index::new(1)]), ..Default::default() },
-        json::Node { name: Some("body".into()), mesh: Some(json::Index::new(0)), skin: Some(json::Index::new(0)), ..Default::default() },
+        json::Node {
+            name: Some("humanoid".into()),
+            children: Some(vec![joint_node(0), json::Index::new(1)]),
+            ..Default::default()
+        },
+        json::Node {
+            name: Some("body".into()),
+            mesh: Some(json::Index::new(0)),
+            skin: Some(json::Index::new(0)),
+            ..Default::default()
+        },
     ];
     for (name, parent, p) in JOINTS.iter() {
         let local = match parent {
             Some(pn) => Vec3::from(*p) - pos(pn),
             None => Vec3::from(*p),
         };
-        let children: Vec<_> = JOINTS.iter().enumerate().filter(|(_, j)| j.1 == Some(*name)).map(|(k, _)| joint_node(k)).collect();
+        let children: Vec<_> = JOINTS
+            .iter()
+            .enumerate()
+            .filter(|(_, j)| j.1 == Some(*name))
+            .map(|(k, _)| joint_node(k))
+            .collect();
         nodes.push(json::Node {
             name: Some((*name).into()),
             translation: Some(local.to_array()),
@@ -238,9 +345,13 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
     }
     root.nodes = nodes;
 
-    let ibm: Vec<f32> = JOINTS.iter().flat_map(|j| Mat4::from_translation(-Vec3::from(j.2)).to_cols_array()).collect();
+    let ibm: Vec<f32> = JOINTS
+        .iter()
+        .flat_map(|j| Mat4::from_translation(-Vec3::from(j.2)).to_cols_array())
+        .collect();
     let ibm_view = bin.push(&f32_bytes(ibm), None);
-    root.accessors.push(accessor(ibm_view, JOINTS.len(), C::F32, T::Mat4, None));
+    root.accessors
+        .push(accessor(ibm_view, JOINTS.len(), C::F32, T::Mat4, None));
     root.skins.push(json::Skin {
         extensions: None,
         extras: Default::default(),
@@ -253,8 +364,12 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
     let mut primitives = Vec::new();
     for (m, part) in build_parts().iter().enumerate() {
         let (name, colour) = MATERIALS[m];
-        let mut material = json::Material { name: Some(name.into()), ..Default::default() };
-        material.pbr_metallic_roughness.base_color_factor = json::material::PbrBaseColorFactor(colour);
+        let mut material = json::Material {
+            name: Some(name.into()),
+            ..Default::default()
+        };
+        material.pbr_metallic_roughness.base_color_factor =
+            json::material::PbrBaseColorFactor(colour);
         material.pbr_metallic_roughness.metallic_factor = json::material::StrengthFactor(0.0);
         material.pbr_metallic_roughness.roughness_factor = json::material::StrengthFactor(0.8);
         root.materials.push(material);
@@ -273,16 +388,52 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
         let mut add = |semantic, bytes: Vec<u8>, c, t, mm, root: &mut json::Root, bin: &mut Bin| {
             let view = bin.push(&bytes, target);
             root.accessors.push(accessor(view, n, c, t, mm));
-            attributes.insert(Checked::Valid(semantic), json::Index::new(root.accessors.len() as u32 - 1));
+            attributes.insert(
+                Checked::Valid(semantic),
+                json::Index::new(root.accessors.len() as u32 - 1),
+            );
         };
         use json::mesh::Semantic as S;
-        add(S::Positions, f32_bytes(part.positions.iter().flatten().copied()), C::F32, T::Vec3, Some((lo, hi)), &mut root, &mut bin);
-        add(S::Normals, f32_bytes(part.normals.iter().flatten().copied()), C::F32, T::Vec3, None, &mut root, &mut bin);
-        add(S::Joints(0), part.joints.iter().flatten().copied().collect(), C::U8, T::Vec4, None, &mut root, &mut bin);
-        add(S::Weights(0), f32_bytes(part.joints.iter().flat_map(|_| [1.0, 0.0, 0.0, 0.0])), C::F32, T::Vec4, None, &mut root, &mut bin);
+        add(
+            S::Positions,
+            f32_bytes(part.positions.iter().flatten().copied()),
+            C::F32,
+            T::Vec3,
+            Some((lo, hi)),
+            &mut root,
+            &mut bin,
+        );
+        add(
+            S::Normals,
+            f32_bytes(part.normals.iter().flatten().copied()),
+            C::F32,
+            T::Vec3,
+            None,
+            &mut root,
+            &mut bin,
+        );
+        add(
+            S::Joints(0),
+            part.joints.iter().flatten().copied().collect(),
+            C::U8,
+            T::Vec4,
+            None,
+            &mut root,
+            &mut bin,
+        );
+        add(
+            S::Weights(0),
+            f32_bytes(part.joints.iter().flat_map(|_| [1.0, 0.0, 0.0, 0.0])),
+            C::F32,
+            T::Vec4,
+            None,
+            &mut root,
+            &mut bin,
+        );
         let idx: Vec<u8> = part.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
         let view = bin.push(&idx, Some(json::buffer::Target::ElementArrayBuffer));
-        root.accessors.push(accessor(view, part.indices.len(), C::U16, T::Scalar, None));
+        root.accessors
+            .push(accessor(view, part.indices.len(), C::U16, T::Scalar, None));
         primitives.push(json::mesh::Primitive {
             attributes,
             extensions: None,
@@ -293,7 +444,13 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
             targets: None,
         });
     }
-    root.meshes.push(json::Mesh { extensions: None, extras: Default::default(), name: Some("body".into()), primitives, weights: None });
+    root.meshes.push(json::Mesh {
+        extensions: None,
+        extras: Default::default(),
+        name: Some("body".into()),
+        primitives,
+        weights: None,
+    });
     while bin.data.len() % 4 != 0 {
         bin.data.push(0);
     }
@@ -305,7 +462,12 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
         extras: Default::default(),
     });
     root.buffer_views = bin.views;
-    root.scenes.push(json::Scene { extensions: None, extras: Default::default(), name: Some("humanoid".into()), nodes: vec![json::Index::new(0)] });
+    root.scenes.push(json::Scene {
+        extensions: None,
+        extras: Default::default(),
+        name: Some("humanoid".into()),
+        nodes: vec![json::Index::new(0)],
+    });
     root.scene = Some(json::Index::new(0));
 
     // serde_json of plain structs cannot fail; an empty document would only mean a bug here.
