@@ -184,6 +184,21 @@ impl Skeleton {
                 return Err(SkeletonError::BindNonFinite { slot });
             }
         }
+        // Rest world transforms must stay finite too (huge offsets can overflow when composed).
+        let mut world = vec![Affine3A::IDENTITY; joints.len()];
+        for (i, j) in joints.iter().enumerate() {
+            world[i] = match j.parent {
+                Some(p) => world[p] * j.rest.to_affine(),
+                None => j.rest.to_affine(),
+            };
+            if !world[i].is_finite() {
+                return Err(SkeletonError::NonFinite {
+                    index: i,
+                    name: j.name.clone(),
+                    field: "rest world transform",
+                });
+            }
+        }
         let mut children = vec![Vec::new(); joints.len()];
         for (i, j) in joints.iter().enumerate() {
             if let Some(p) = j.parent {
