@@ -217,7 +217,8 @@ proptest! {
         }
         if let Ok(rf) = load_rig_from_slice(&bytes, "mutated", "mutated", None, &[]) {
             let mut pose = Pose::new(&rf.rig);
-            solve_pose(&rf.rig, rf.rig.rest_targets().map(Some).as_ref().try_into().unwrap_or(&[None; 6]), &PoseOptions::default(), &mut pose);
+            let targets = rf.rig.rest_targets().map(Some);
+            solve_pose(&rf.rig, &targets, &PoseOptions::default(), &mut pose);
             prop_assert!(pose.world_from_mesh.iter().all(|m| m.is_finite()));
         }
     }

@@ -1173,7 +1173,7 @@ mod tests {
             .collect();
         let (s, pos) = skeleton(&refs);
         let m = HumanoidMap::detect(&s, &pos, &[(Bone::Neck, "chest".into())]).unwrap_err();
-        // chest is then both chest? no: chest detection skips used joints, so the override stands.
+        // The neck overridden to the chest joint: the chest is then missing its place in the chain.
         assert!(
             matches!(m, MapError::NotBelow { .. } | MapError::Shared { .. }),
             "{m}"

@@ -224,7 +224,7 @@ pub fn load_rig_from_slice(
     dir: Option<&Path>,
     overrides: &[(Bone, String)],
 ) -> Result<RigFile, RigImportError> {
-    Importer { file, dir }
+    Importer { dir }
         .load(bytes, name, overrides)
         .map_err(|kind| RigImportError::new(file, kind))
 }
@@ -236,8 +236,6 @@ fn invalid<T>(msg: impl Into<String>) -> R<T> {
 }
 
 struct Importer<'a> {
-    #[allow(dead_code)]
-    file: &'a str,
     dir: Option<&'a Path>,
 }
 
@@ -269,7 +267,7 @@ impl Importer<'_> {
         if root.skins.is_empty() {
             return Err(ImportErrorKind::NoSkin);
         }
-        let parents = node_parents(root)?;
+        let (parents, depth) = node_parents(root)?;
         let buffers = self.load_buffers(root, gltf.blob.as_deref())?;
 
         // The skin with the most joints.
@@ -303,19 +301,27 @@ impl Importer<'_> {
             is_joint[i] = true;
         }
         // Skeleton nodes: the joints plus any plain nodes between two joints.
+        // Walks stop at nodes already marked, so this is O(nodes) however deep the hierarchy.
         let mut in_skeleton = is_joint.clone();
-        for j in skin.joints.iter().map(|j| j.value()) {
-            let mut between = Vec::new();
-            let mut p = parents[j];
-            while let Some(i) = p {
-                if is_joint[i] {
-                    for b in between.drain(..) {
-                        in_skeleton[b] = true;
-                    }
+        let mut above_joint = vec![false; n_nodes]; // some ancestor is a joint
+        let mut by_depth: Vec<usize> = (0..n_nodes).collect();
+        by_depth.sort_by_key(|&i| (depth[i], i));
+        for &i in &by_depth {
+            if let Some(p) = parents[i] {
+                above_joint[i] = is_joint[p] || above_joint[p];
+            }
+        }
+        for &i in &by_depth {
+            if !is_joint[i] || !above_joint[i] {
+                continue;
+            }
+            let mut p = parents[i];
+            while let Some(k) = p {
+                if in_skeleton[k] {
                     break;
                 }
-                between.push(i);
-                p = parents[i];
+                in_skeleton[k] = true;
+                p = parents[k];
             }
         }
         let locals: Vec<Mat4> = root
@@ -326,16 +332,11 @@ impl Importer<'_> {
             .collect::<R<_>>()?;
         let world = world_matrices(&parents, &locals);
         // Parent-before-child order: by depth, then node index (stable and deterministic).
-        let depth = |mut i: usize| {
-            let mut d = 0;
-            while let Some(p) = parents[i] {
-                d += 1;
-                i = p;
-            }
-            d
-        };
-        let mut order: Vec<usize> = (0..n_nodes).filter(|&i| in_skeleton[i]).collect();
-        order.sort_by_key(|&i| (depth(i), i));
+        let order: Vec<usize> = by_depth
+            .iter()
+            .copied()
+            .filter(|&i| in_skeleton[i])
+            .collect();
         let mut node_joint = vec![None; n_nodes];
         for (k, &i) in order.iter().enumerate() {
             node_joint[i] = Some(k);
@@ -780,8 +781,8 @@ fn one_line(s: &str) -> String {
     s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-/// Parent of every node; refuses nodes with two parents and cycles.
-fn node_parents(root: &json::Root) -> R<Vec<Option<usize>>> {
+/// Parent and depth of every node, in O(nodes); refuses nodes with two parents and cycles.
+fn node_parents(root: &json::Root) -> R<(Vec<Option<usize>>, Vec<usize>)> {
     let n = root.nodes.len();
     let mut parents = vec![None; n];
     for (i, node) in root.nodes.iter().enumerate() {
@@ -796,20 +797,28 @@ fn node_parents(root: &json::Root) -> R<Vec<Option<usize>>> {
             parents[c] = Some(i);
         }
     }
-    for start in 0..n {
-        let mut steps = 0;
-        let mut p = parents[start];
-        while let Some(i) = p {
-            steps += 1;
-            if steps > n {
-                return invalid(format!(
-                    "the node hierarchy has a cycle through node {start}"
-                ));
+    // Breadth-first from the roots: a node never reached sits on a cycle.
+    let mut depth = vec![usize::MAX; n];
+    let mut queue: std::collections::VecDeque<usize> =
+        (0..n).filter(|&i| parents[i].is_none()).collect();
+    for &r in &queue {
+        depth[r] = 0;
+    }
+    while let Some(i) = queue.pop_front() {
+        for c in root.nodes[i].children.iter().flatten() {
+            let c = c.value();
+            if depth[c] == usize::MAX {
+                depth[c] = depth[i] + 1;
+                queue.push_back(c);
             }
-            p = parents[i];
         }
     }
-    Ok(parents)
+    if let Some(start) = depth.iter().position(|&d| d == usize::MAX) {
+        return invalid(format!(
+            "the node hierarchy has a cycle through node {start}"
+        ));
+    }
+    Ok((parents, depth))
 }
 
 /// `parent_from_node` of a node (TRS or matrix).
@@ -965,7 +974,6 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("ok.bin"), b"1234").unwrap();
         let imp = Importer {
-            file: "m.gltf",
             dir: Some(dir.path()),
         };
         assert!(imp.resolve("buffer 0", "ok.bin").is_ok());
@@ -984,11 +992,41 @@ mod tests {
             let e = imp.resolve("buffer 0", bad).unwrap_err();
             assert!(matches!(e, ImportErrorKind::Uri { .. }), "{bad}: {e}");
         }
-        let none = Importer {
-            file: "m.glb",
-            dir: None,
-        };
+        let none = Importer { dir: None };
         assert!(none.resolve("buffer 0", "ok.bin").is_err());
+    }
+
+    #[test]
+    fn hierarchy_cycles_and_missing_skins_are_refused() {
+        let load = |json: &str| {
+            load_rig_from_slice(json.as_bytes(), "t.gltf", "t", None, &[]).unwrap_err()
+        };
+        let e = load(
+            r#"{"asset":{"version":"2.0"},"nodes":[{"children":[1]},{"children":[0]}],"skins":[{"joints":[0,1]}]}"#,
+        );
+        assert!(e.to_string().starts_with("t.gltf: "), "{e}");
+        let e = load(r#"{"asset":{"version":"2.0"},"nodes":[{"name":"a"}]}"#);
+        assert_eq!(e.kind, ImportErrorKind::NoSkin);
+        let e = load("not json at all");
+        assert!(matches!(e.kind, ImportErrorKind::NotGltf(_)), "{e}");
+        // A deep chain of plain nodes above a joint is handled in linear time.
+        let n = 20_000;
+        let nodes: Vec<String> = (0..n)
+            .map(|i| {
+                if i + 1 < n {
+                    format!(r#"{{"children":[{}]}}"#, i + 1)
+                } else {
+                    "{}".into()
+                }
+            })
+            .collect();
+        let json = format!(
+            r#"{{"asset":{{"version":"2.0"}},"nodes":[{}],"skins":[{{"joints":[{}]}}]}}"#,
+            nodes.join(","),
+            n - 1
+        );
+        let e = load(&json);
+        assert!(matches!(e.kind, ImportErrorKind::Rig(_)), "{e}");
     }
 
     #[test]
