@@ -255,8 +255,24 @@ impl HumanoidMap {
         Ok(map)
     }
 
+    /// Checks the map against a skeleton: joints exist, limbs are chains below their parent
+    /// bones, no joint plays two bones.
+    pub fn validate_for(&self, s: &Skeleton) -> Result<(), MapError> {
+        self.check(s)
+    }
+
     /// Topology checks: each limb is a chain below its parent bone, no joint plays two bones.
     fn check(&self, s: &Skeleton) -> Result<(), MapError> {
+        if let Some(b) = Bone::ALL
+            .into_iter()
+            .find(|b| self.get(*b).is_some_and(|j| j >= s.len()))
+        {
+            return Err(MapError::NotHumanoid(format!(
+                "{b} names joint {} of a {}-joint skeleton",
+                self.required(b),
+                s.len()
+            )));
+        }
         let missing: Vec<Bone> = Bone::REQUIRED
             .into_iter()
             .filter(|b| self.get(*b).is_none())
@@ -1147,6 +1163,54 @@ mod tests {
         };
         let (m, s) = detect_with(unreal, false);
         assert_full(&m, &s, unreal);
+    }
+
+    #[test]
+    fn detects_vrm_and_biped_names() {
+        let vrm = |g: &str, side: Option<Side>| {
+            let base = match g {
+                "hips" => "Hips",
+                "spine" => "Spine",
+                "chest" => "UpperChest",
+                "neck" => "Neck",
+                "head" => "Head",
+                "shoulder" => "Shoulder",
+                "upperarm" => "UpperArm",
+                "lowerarm" => "LowerArm",
+                "hand" => "Hand",
+                "upperleg" => "UpperLeg",
+                "lowerleg" => "LowerLeg",
+                _ => "Foot",
+            };
+            format!(
+                "J_Bip_{}_{base}",
+                side_word(side, "L", "R").chars().next().unwrap_or('C')
+            )
+        };
+        let (m, s) = detect_with(vrm, false);
+        assert_full(&m, &s, vrm);
+        let biped = |g: &str, side: Option<Side>| {
+            let base = match g {
+                "hips" => "Pelvis",
+                "spine" => "Spine",
+                "chest" => "Spine2",
+                "neck" => "Neck",
+                "head" => "Head",
+                "shoulder" => "Clavicle",
+                "upperarm" => "UpperArm",
+                "lowerarm" => "Forearm",
+                "hand" => "Hand",
+                "upperleg" => "Thigh",
+                "lowerleg" => "Calf",
+                _ => "Foot",
+            };
+            match side {
+                None => format!("Bip01 {base}"),
+                Some(_) => format!("Bip01 {} {base}", side_word(side, "L", "R")),
+            }
+        };
+        let (m, s) = detect_with(biped, false);
+        assert_full(&m, &s, biped);
     }
 
     #[test]

@@ -82,6 +82,7 @@ impl Rig {
         map: HumanoidMap,
         mut meshes: Vec<SkinnedMesh>,
     ) -> Result<Rig, RigError> {
+        map.validate_for(&skeleton)?;
         for m in &mut meshes {
             m.validate(skeleton.skin_joints().len())?;
         }
