@@ -564,6 +564,9 @@ fn cli_rig_info() {
         err.contains("Cargo.toml") && err.contains("not a glTF") && err.lines().count() == 1,
         "{err}"
     );
+    let (code, _, err) = airpuppet(&["rig", "info", "src"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("folder"), "{err}");
     let (code, _, err) = airpuppet(&["rig", "info", "no/such/file.glb"]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("no/such/file.glb"));

@@ -102,6 +102,11 @@ pub fn load_rig(path: &Path, map: Option<&Path>) -> Result<RigFile, RigImportErr
     let err = |k| RigImportError::new(&file, k);
     let meta = std::fs::metadata(path)
         .map_err(|e| err(ImportErrorKind::Io(format!("cannot open: {e}"))))?;
+    if meta.is_dir() {
+        return Err(err(ImportErrorKind::Invalid(
+            "is a folder, not a glTF file".into(),
+        )));
+    }
     if meta.len() > MAX_FILE_BYTES {
         return Err(err(ImportErrorKind::TooLarge {
             what: "the file".into(),
