@@ -16,9 +16,18 @@ fn targets(rig: &airpuppet::core::rig::Rig, phase: f32) -> EffectorTargets {
     let rest = rig.rest_targets();
     let mut t: EffectorTargets = [None; 6];
     let wobble = Vec3::new(phase.sin(), phase.cos(), (2.0 * phase).sin()) * 0.1;
-    for e in [Effector::LeftHand, Effector::RightHand, Effector::LeftFoot, Effector::RightFoot, Effector::Head] {
+    for e in [
+        Effector::LeftHand,
+        Effector::RightHand,
+        Effector::LeftFoot,
+        Effector::RightFoot,
+        Effector::Head,
+    ] {
         let (p, _) = rest[e.index()];
-        t[e.index()] = Some((p + wobble + Vec3::new(0.0, 0.1, 0.15), Quat::from_rotation_y(0.2 * phase.sin())));
+        t[e.index()] = Some((
+            p + wobble + Vec3::new(0.0, 0.1, 0.15),
+            Quat::from_rotation_y(0.2 * phase.sin()),
+        ));
     }
     t
 }
@@ -29,7 +38,7 @@ fn bench(c: &mut Criterion) {
     let mut pose = Pose::new(&rig);
     let options = PoseOptions::default();
 
-    c.bench_function("ik: 5 effectors of the built-in humanoid (two-bone x4 + look-at)", |b| {
+    c.bench_function("ik_5_effectors_builtin_humanoid", |b| {
         let mut i = 0;
         let ik = TwoBoneIk::default();
         b.iter(|| {
@@ -56,11 +65,12 @@ fn bench(c: &mut Criterion) {
         })
     });
 
-    c.bench_function("pose: one frame, 6 effectors + world + skinning matrices", |b| {
+    c.bench_function("pose_frame_with_skinning", |b| {
         let mut i = 0;
         b.iter(|| {
             let mut t = frames[i % frames.len()];
-            t[Effector::Root.index()] = Some((Vec3::new(0.1, 0.95, 0.2), Quat::from_rotation_y(0.3)));
+            t[Effector::Root.index()] =
+                Some((Vec3::new(0.1, 0.95, 0.2), Quat::from_rotation_y(0.3)));
             i += 1;
             solve_pose(&rig, black_box(&t), &options, &mut pose);
             black_box(&pose.world_from_mesh);
