@@ -51,7 +51,7 @@ fn bench(c: &mut Criterion) {
                 skeleton: rig.skeleton(),
                 world_from_model: glam::Affine3A::IDENTITY,
                 locals: &mut pose.locals,
-                world: &mut pose.world_from_joint,
+                world_from_joint: &mut pose.world_from_joint,
             };
             state.update_all();
             for e in LIMBS {

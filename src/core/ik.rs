@@ -22,31 +22,31 @@ pub struct PoseState<'a> {
     /// Parent from joint, per joint.
     pub locals: &'a mut [Trs],
     /// World from joint, per joint.
-    pub world: &'a mut [Affine3A],
+    pub world_from_joint: &'a mut [Affine3A],
 }
 
 impl PoseState<'_> {
     /// World position of a joint (scene space).
     pub fn position(&self, j: usize) -> Vec3 {
-        Vec3::from(self.world[j].translation)
+        Vec3::from(self.world_from_joint[j].translation)
     }
 
     /// World transform of a joint's parent (the model transform for a root).
     pub fn parent_world(&self, j: usize) -> Affine3A {
         match self.skeleton.parent(j) {
-            Some(p) => self.world[p],
+            Some(p) => self.world_from_joint[p],
             None => self.world_from_model,
         }
     }
 
     /// World rotation of a joint (scale removed).
     pub fn world_rotation(&self, j: usize) -> Quat {
-        rotation_of(&self.world[j])
+        rotation_of(&self.world_from_joint[j])
     }
 
     /// Recomputes the world transform of one joint from its parent's.
     pub fn update_joint(&mut self, j: usize) {
-        self.world[j] = self.parent_world(j) * self.locals[j].to_affine();
+        self.world_from_joint[j] = self.parent_world(j) * self.locals[j].to_affine();
     }
 
     /// Recomputes world transforms of every joint on the path `from ..= to` (top first).
@@ -76,7 +76,7 @@ impl PoseState<'_> {
     /// Recomputes every world transform (one forward pass).
     pub fn update_all(&mut self) {
         self.skeleton
-            .world_from_locals(self.world_from_model, self.locals, self.world);
+            .world_from_locals(self.world_from_model, self.locals, self.world_from_joint);
     }
 
     /// Sets a joint's world rotation by changing its local rotation (parent unchanged).
@@ -567,7 +567,7 @@ mod tests {
             skeleton: &s,
             world_from_model: Affine3A::IDENTITY,
             locals: &mut locals,
-            world: &mut world,
+            world_from_joint: &mut world,
         };
         let r = TwoBoneIk::default().solve(&mut st, &chain, target, None);
         assert!(r.reached, "{r:?}");
@@ -589,7 +589,7 @@ mod tests {
                 skeleton: &s,
                 world_from_model: Affine3A::IDENTITY,
                 locals: &mut locals,
-                world: &mut world,
+                world_from_joint: &mut world,
             };
             let r = TwoBoneIk::default().solve(&mut st, &chain, target, None);
             assert!(!r.reached);
@@ -616,7 +616,7 @@ mod tests {
                 skeleton: &s,
                 world_from_model: Affine3A::IDENTITY,
                 locals: &mut locals,
-                world: &mut world,
+                world_from_joint: &mut world,
             };
             let r = TwoBoneIk::default().solve(
                 &mut st,
@@ -660,7 +660,7 @@ mod tests {
             skeleton: &s,
             world_from_model: Affine3A::IDENTITY,
             locals: &mut locals,
-            world: &mut world,
+            world_from_joint: &mut world,
         };
         let r = TwoBoneIk::default().solve(&mut st, &chain, Vec3::ONE, None);
         assert!(!r.reached && r.error.is_finite());
@@ -679,7 +679,7 @@ mod tests {
             skeleton: &s,
             world_from_model: Affine3A::IDENTITY,
             locals: &mut locals,
-            world: &mut world,
+            world_from_joint: &mut world,
         };
         let r = TwoBoneIk::default().solve(&mut st, &chain, Vec3::new(0.4, 1.1, 0.3), Some(goal));
         assert!(r.reached, "{r:?}");
@@ -696,7 +696,7 @@ mod tests {
             skeleton: &s,
             world_from_model: Affine3A::IDENTITY,
             locals: &mut locals,
-            world: &mut world,
+            world_from_joint: &mut world,
         };
         assert!(
             TwoBoneIk::default()
@@ -735,7 +735,7 @@ mod tests {
             skeleton: &s,
             world_from_model: Affine3A::IDENTITY,
             locals: &mut locals,
-            world: &mut world,
+            world_from_joint: &mut world,
         };
         let target = Vec3::new(0.5, 1.8, 1.0);
         let r = look.solve(&mut st, target);
@@ -748,7 +748,7 @@ mod tests {
             skeleton: &s,
             world_from_model: Affine3A::IDENTITY,
             locals: &mut locals,
-            world: &mut world,
+            world_from_joint: &mut world,
         };
         let r = look.solve(&mut st, Vec3::new(0.3, 1.6, -1.0));
         assert!(!r.reached);
@@ -761,7 +761,7 @@ mod tests {
             skeleton: &s,
             world_from_model: Affine3A::IDENTITY,
             locals: &mut locals,
-            world: &mut world,
+            world_from_joint: &mut world,
         };
         assert!(!look.solve(&mut st, Vec3::new(0.0, 1.6, 0.0)).reached);
         assert!(world.iter().all(|w| w.is_finite()));
@@ -798,7 +798,7 @@ mod tests {
             prop_assume!(dir.length() > 1e-3);
             let (lo, hi) = ((l1 - l2).abs(), l1 + l2);
             let target = a + dir.normalize() * (lo + (hi - lo) * frac);
-            let mut st = PoseState { skeleton: &s, world_from_model: Affine3A::IDENTITY, locals: &mut locals, world: &mut world };
+            let mut st = PoseState { skeleton: &s, world_from_model: Affine3A::IDENTITY, locals: &mut locals, world_from_joint: &mut world };
             let r = TwoBoneIk::default().solve(&mut st, &chain, target, None);
             prop_assert!(r.reached, "{:?}", r);
             prop_assert!(Vec3::from(world[3].translation).distance(target) < 1e-3);

@@ -103,7 +103,7 @@ pub fn solve_pose(rig: &Rig, targets: &EffectorTargets, options: &PoseOptions, p
         skeleton,
         world_from_model: pose.world_from_model,
         locals: &mut pose.locals,
-        world: &mut pose.world_from_joint,
+        world_from_joint: &mut pose.world_from_joint,
     };
     state.update_all();
     for e in LIMBS {
