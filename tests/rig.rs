@@ -713,3 +713,54 @@ fn cli_rig_generate_writes_the_committed_asset() {
     assert!(stdout.contains("h.glb"));
     assert_eq!(std::fs::read(&out).unwrap(), BUILTIN_RIG_GLB);
 }
+
+#[test]
+fn fabrik_poses_a_generic_chain_of_a_real_rig() {
+    use airpuppet::core::ik::{Fabrik, PoseState};
+    let rig = builtin();
+    let s = rig.skeleton();
+    let chain = s
+        .path(
+            rig.map().required(Bone::Spine),
+            rig.map().required(Bone::Head),
+        )
+        .expect("spine to head");
+    assert!(chain.len() >= 3);
+    let mut locals = s.rest_locals();
+    let mut world = rig.rest_world().to_vec();
+    let head = Vec3::from(world[chain[chain.len() - 1]].translation);
+    let solver = Fabrik {
+        tolerance: 1e-4,
+        max_iterations: 64,
+    };
+    let mut scratch = Vec::new();
+    for (target, reach) in [
+        (head + Vec3::new(0.15, -0.1, 0.15), true),
+        (head + Vec3::new(0.0, 3.0, 0.0), false),
+    ] {
+        let mut state = PoseState {
+            skeleton: s,
+            world_from_model: glam::Affine3A::IDENTITY,
+            locals: &mut locals,
+            world_from_joint: &mut world,
+        };
+        let r = solver.solve_chain(&mut state, &chain, target, &mut scratch);
+        assert_eq!(r.reached, reach, "{r:?}");
+        state.update_all();
+        let end = state.position(chain[chain.len() - 1]);
+        if reach {
+            assert!(end.distance(target) < 1e-3, "{end:?}");
+        }
+        let pose_lengths: Vec<f32> = (0..s.len())
+            .map(|j| {
+                s.parent(j)
+                    .map_or(0.0, |p| state.position(j).distance(state.position(p)))
+            })
+            .collect();
+        for (got, want) in pose_lengths.iter().zip(rest_lengths(&rig)) {
+            assert!((got - want).abs() <= 1e-5 * want + 2e-7);
+        }
+        locals = s.rest_locals();
+        world = rig.rest_world().to_vec();
+    }
+}
