@@ -4,3 +4,5 @@
 pub mod atomic;
 pub mod log;
 pub mod take_file;
+pub mod gltf_rig;
+pub mod humanoid_gen;
