@@ -7,6 +7,7 @@
 // Motion code indexes parallel arrays (keys, slopes, gaps) by design.
 #![allow(clippy::needless_range_loop)]
 
+pub mod app;
 pub mod cli;
 pub mod core;
 pub mod editor;

@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod devices;
+mod edit;
 mod record;
 mod render;
 mod rig;
@@ -49,6 +50,12 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Open the editor window (the default with no command).
+    Edit(edit::EditArgs),
+    /// Open the editor in trajectory inspection mode.
+    Inspect(edit::InspectArgs),
+    /// Turn recording journals left by a crash into `NAME.recovered.take.json` files.
+    Recover(edit::RecoverArgs),
     /// Read and edit take files.
     #[command(subcommand)]
     Take(take::TakeCmd),
@@ -83,7 +90,10 @@ pub fn main() -> i32 {
         Some(Command::Record(args)) => record::run(args),
         Some(Command::Render(args)) => render::run(args),
         Some(Command::Rig(cmd)) => rig::run(cmd),
-        None => Err(Failure::bad("no command given; try `airpuppet --help`")),
+        Some(Command::Edit(args)) => edit::run_edit(args),
+        Some(Command::Inspect(args)) => edit::run_inspect(args),
+        Some(Command::Recover(args)) => edit::run_recover(args),
+        None => edit::run_edit(edit::EditArgs::default()),
     };
     match result {
         Ok(()) => 0,

@@ -2,3 +2,4 @@
 //! Must not touch: GPU, windows, files (callers pass loaded takes in and save them out).
 
 pub mod document;
+pub mod recording;

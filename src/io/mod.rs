@@ -2,7 +2,8 @@
 //! Must not touch: GPU, windows, input devices.
 
 pub mod atomic;
-pub mod log;
-pub mod take_file;
 pub mod gltf_rig;
 pub mod humanoid_gen;
+pub mod journal;
+pub mod log;
+pub mod take_file;

@@ -1,0 +1,202 @@
+//! The desktop application: wires input -> editor -> gpu for `airpuppet edit` and
+//! `airpuppet inspect` (winit window, egui overlay, scripted driving, frame log). Owns the drop
+//! order (renderer before window). Must not hold motion maths, file formats or Vulkan code.
+
+pub mod editor;
+pub mod events;
+pub mod posing;
+pub mod script;
+pub mod ui;
+pub mod window;
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use winit::event_loop::EventLoop;
+
+use crate::core::demo::{demo_take, RestTargets};
+use crate::core::filter::FilterParams;
+use crate::core::hand::SceneMapping;
+use crate::core::Take;
+use crate::editor::document::Document;
+use crate::gpu::take_scene::{take_centre, Posing};
+use crate::input::pipeline::HandPipeline;
+use crate::input::source::{LiveSource, SourceSpec};
+
+/// What `edit` was asked to do.
+#[derive(Clone, Debug, Default)]
+pub struct EditOptions {
+    pub take: Option<PathBuf>,
+    pub rig: Option<PathBuf>,
+    pub source: Option<SourceSpec>,
+    pub inspect: bool,
+    pub script: Option<script::Script>,
+    pub screenshot: Option<PathBuf>,
+    pub exit_after: Option<f64>,
+    pub save_on_exit: Option<PathBuf>,
+    /// Write a CSV of frame times here at exit.
+    pub frame_log: Option<PathBuf>,
+}
+
+/// Why the editor could not run; the CLI maps these to exit codes.
+#[derive(Debug, thiserror::Error)]
+pub enum AppError {
+    #[error("{0}")]
+    NoDisplay(String),
+    #[error("{0}")]
+    BadInput(String),
+    #[error("{0}")]
+    Other(String),
+}
+
+/// The message of a machine without a display.
+pub fn no_display_message(why: &str) -> String {
+    format!(
+        "no display ({why}): the editor needs a window; use `airpuppet render TAKE --out FILE.png` \
+         to draw a take without one"
+    )
+}
+
+/// The demo take: `recordings/demo.take.json` here, else beside the crate, else generated.
+pub fn find_demo_take(rest: &RestTargets) -> (Take, Option<PathBuf>) {
+    let rel = Path::new("recordings").join("demo.take.json");
+    let candidates = [
+        rel.clone(),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(&rel),
+    ];
+    for c in candidates {
+        if c.is_file() {
+            match crate::io::take_file::load(&c) {
+                Ok(t) => return (t, Some(c)),
+                Err(e) => tracing::warn!("{e}"),
+            }
+        }
+    }
+    (demo_take(rest), None)
+}
+
+fn load_posing(rig: Option<&Path>) -> Result<(Box<dyn Posing>, RestTargets), AppError> {
+    let file = match rig {
+        Some(p) => crate::io::gltf_rig::load_rig(p, None).map_err(|e| {
+            if e.is_bad_input() {
+                AppError::BadInput(e.to_string())
+            } else {
+                AppError::Other(e.to_string())
+            }
+        })?,
+        None => crate::io::gltf_rig::builtin_rig().map_err(|e| AppError::Other(e.to_string()))?,
+    };
+    let rest = RestTargets(file.rig.rest_targets().map(|(p, _)| p.as_dvec3()));
+    Ok((Box::new(posing::RigPosing::new(file.rig)), rest))
+}
+
+/// Runs the editor window until it is closed.
+pub fn run(opts: EditOptions) -> Result<(), AppError> {
+    let no_env = std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty())
+        && std::env::var_os("WAYLAND_DISPLAY").is_none_or(|d| d.is_empty());
+    if no_env {
+        return Err(AppError::NoDisplay(no_display_message(
+            "neither DISPLAY nor WAYLAND_DISPLAY is set",
+        )));
+    }
+    let (posing, rest) = load_posing(opts.rig.as_deref())?;
+    let (take, take_path) = match &opts.take {
+        Some(p) if p.exists() => (
+            crate::io::take_file::load(p).map_err(|e| {
+                if e.is_bad_input() {
+                    AppError::BadInput(e.to_string())
+                } else {
+                    AppError::Other(e.to_string())
+                }
+            })?,
+            Some(p.clone()),
+        ),
+        // A new take: saved to this path on Shift+S.
+        Some(p) => (
+            Take::new(crate::io::take_file::take_name(p)),
+            Some(p.clone()),
+        ),
+        None => {
+            let (t, _) = find_demo_take(&rest);
+            (t, None)
+        }
+    };
+    let mapping = SceneMapping::default();
+    let spec = opts.source.clone().unwrap_or(SourceSpec::Auto);
+    let source = LiveSource::open(&spec, mapping).map_err(|e| match spec {
+        SourceSpec::Replay(_) | SourceSpec::OpenXr => AppError::BadInput(format!("--source: {e}")),
+        _ => AppError::Other(format!("--source: {e}")),
+    })?;
+    let pipeline = HandPipeline::new(None, Some(FilterParams::default()), mapping);
+    let event_loop =
+        EventLoop::new().map_err(|e| AppError::NoDisplay(no_display_message(&e.to_string())))?;
+    let mut doc = Document::new(take);
+    doc.mark_saved();
+    let mut ed = editor::Editor::new(doc, take_path.clone(), source, pipeline, opts.inspect);
+    if let Some(c) = take_centre(ed.take()) {
+        ed.camera.target = glam::Vec3::new(c.x, c.y.max(0.5), c.z);
+    }
+    if let Some(dir) = &ed.journal_dir {
+        let n = crate::io::journal::list(dir).len();
+        if n > 0 {
+            ed.error(format!(
+                "{n} interrupted recording(s) in {}: run `airpuppet recover` to restore them",
+                dir.display()
+            ));
+        }
+    }
+    let title = format!(
+        "airpuppet — {}{}",
+        take_path
+            .as_ref()
+            .map_or("demo".to_string(), |p| p.display().to_string()),
+        if opts.inspect { " (inspect)" } else { "" }
+    );
+    let mut app = window::WindowApp::new(ed, posing, opts.script.unwrap_or_default(), title);
+    app.exit_after = opts.exit_after;
+    app.screenshot_at_exit = opts.screenshot.clone();
+    app.log_frames = opts.frame_log.is_some();
+    let run = event_loop.run_app(&mut app);
+    if let Some(p) = &opts.save_on_exit {
+        app.editor
+            .save_to(p)
+            .map_err(|e| AppError::Other(format!("--save-on-exit: {e}")))?;
+    }
+    if let Some(p) = &opts.frame_log {
+        write_frame_log(p, &app.editor.timings)
+            .map_err(|e| AppError::Other(format!("{}: {e}", p.display())))?;
+    }
+    if let Some(e) = app.error.take() {
+        return Err(match e {
+            window::LoopError::NoDisplay(m) => AppError::NoDisplay(no_display_message(&m)),
+            window::LoopError::Other(m) => AppError::Other(m),
+        });
+    }
+    run.map_err(|e| AppError::Other(format!("event loop: {e}")))?;
+    let messages = app.validation_messages();
+    if !messages.is_empty() && std::env::var("AIRPUPPET_VALIDATION").as_deref() == Ok("1") {
+        return Err(AppError::Other(format!(
+            "{} Vulkan validation message(s), first: {}",
+            messages.len(),
+            messages[0]
+        )));
+    }
+    Ok(())
+}
+
+fn write_frame_log(path: &Path, t: &[editor::FrameTiming]) -> std::io::Result<()> {
+    let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(out, "t,interval_ms,cpu_ms,recording,latency_ms")?;
+    for f in t {
+        writeln!(
+            out,
+            "{:.4},{:.3},{:.3},{},{}",
+            f.at,
+            f.interval_ms,
+            f.cpu_ms,
+            u8::from(f.recording),
+            f.latency_ms.map_or(String::new(), |l| format!("{l:.3}"))
+        )?;
+    }
+    out.flush()
+}

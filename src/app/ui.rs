@@ -1,0 +1,287 @@
+//! The editor's egui overlay: toolbar with a button for every action (shortcut shown), the
+//! timeline (scrubbing, segment markers, playhead, key index), status and messages, the
+//! transform and smoothing panels, F1 help and the unsaved-changes modal. Builds widgets and
+//! returns [`Action`]s; must not edit the document itself.
+
+use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
+
+use super::editor::{Action, Editor, SmoothingPanel, SHORTCUTS};
+use crate::core::camera::ViewPreset;
+use crate::core::Effector;
+
+/// Fill of the bottom timeline panel (tests look for it in screenshots).
+pub const TIMELINE_FILL: Color32 = Color32::from_rgb(34, 40, 58);
+
+/// Builds the whole UI for this frame; returns the actions its widgets asked for.
+pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Vec<Action> {
+    let mut actions = Vec::new();
+    egui::Panel::top("toolbar").show(ui, |ui| toolbar(ui, ed, &mut actions));
+    egui::Panel::bottom("timeline")
+        .frame(egui::Frame::new().fill(TIMELINE_FILL).inner_margin(6.0))
+        .show(ui, |ui| timeline(ui, ed, &mut actions));
+    egui::Panel::right("panels")
+        .default_size(230.0)
+        .show(ui, |ui| side(ui, ed, &mut actions));
+    let ctx = ui.ctx().clone();
+    if ed.show_help {
+        let mut open = true;
+        egui::Window::new("Shortcuts (F1)")
+            .open(&mut open)
+            .collapsible(false)
+            .show(&ctx, |ui| {
+                egui::Grid::new("help").striped(true).show(ui, |ui| {
+                    for (k, what) in SHORTCUTS {
+                        ui.strong(*k);
+                        ui.label(*what);
+                        ui.end_row();
+                    }
+                });
+            });
+        if !open {
+            actions.push(Action::ToggleHelp);
+        }
+    }
+    if ed.confirm_close {
+        egui::Modal::new(egui::Id::new("unsaved")).show(&ctx, |ui| {
+            ui.heading("Unsaved changes");
+            ui.label(format!(
+                "{} has changes that are not saved.",
+                ed.take_name()
+            ));
+            ui.horizontal(|ui| {
+                if ui.button("Save and quit").clicked() {
+                    actions.push(Action::SaveAndClose);
+                }
+                if ui.button("Quit without saving").clicked() {
+                    actions.push(Action::Close { force: true });
+                }
+                if ui.button("Cancel (Esc)").clicked() {
+                    actions.push(Action::CancelClose);
+                }
+            });
+        });
+    }
+    actions
+}
+
+fn toolbar(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
+    ui.horizontal_wrapped(|ui| {
+        let mut b = |ui: &mut egui::Ui, label: &str, a: Action, enabled: bool| {
+            if ui.add_enabled(enabled, egui::Button::new(label)).clicked() {
+                out.push(a);
+            }
+        };
+        let rec = ed.recording.is_some();
+        b(ui, "⏺ Record (R)", Action::Record, !rec);
+        b(ui, "⏹ Finish (F)", Action::Finish, rec);
+        let play = if ed.playing {
+            "⏸ Pause (Space)"
+        } else {
+            "▶ Play (Space)"
+        };
+        b(ui, play, Action::TogglePlay, !rec);
+        b(ui, "⏮ Start (Home)", Action::Rewind, !rec);
+        ui.separator();
+        b(ui, "Seg start (1)", Action::SegmentStart, !rec);
+        b(ui, "Seg end (2)", Action::SegmentEnd, !rec);
+        b(ui, "Clear seg", Action::ClearSegment, !rec);
+        b(
+            ui,
+            "Smooth (O)",
+            Action::Smooth,
+            ed.doc.last_splice().is_some(),
+        );
+        ui.separator();
+        b(ui, "Copy (C)", Action::Copy, ed.doc.selected.is_some());
+        b(
+            ui,
+            "Paste mirrored (V)",
+            Action::PasteMirrored,
+            ed.doc.selected.is_some(),
+        );
+        b(ui, "Undo (Ctrl+Z)", Action::Undo, ed.doc.can_undo());
+        b(ui, "Redo (Ctrl+Shift+Z)", Action::Redo, ed.doc.can_redo());
+        ui.separator();
+        b(ui, "Next (Tab)", Action::NextEffector, !rec);
+        b(ui, "Save (Shift+S)", Action::Save, true);
+        b(ui, "Inspect (I)", Action::ToggleInspect, true);
+        b(ui, "Front (1)", Action::View(ViewPreset::Front), true);
+        b(ui, "Side (3)", Action::View(ViewPreset::Right), true);
+        b(ui, "Top (7)", Action::View(ViewPreset::Top), true);
+        b(ui, "Help (F1)", Action::ToggleHelp, true);
+    });
+}
+
+fn timeline(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
+    let duration = ed.take().duration().max(0.0);
+    ui.horizontal(|ui| {
+        let sel = ed
+            .doc
+            .selected
+            .map_or("none".to_string(), |e| e.to_string());
+        let keys = ed.key_index();
+        ui.label(format!("t = {:.3} s / {:.3} s", ed.time, duration));
+        match keys {
+            Some((i, n)) => ui.label(format!("key {} / {n}", i + 1)),
+            None => ui.label("key -"),
+        };
+        ui.separator();
+        ui.label(format!(
+            "selected: {sel} ({} keys)",
+            keys.map_or(0, |k| k.1)
+        ));
+        ui.separator();
+        ui.label(format!("source: {}", ed.source_status()));
+        if let Some(r) = &ed.recording {
+            ui.separator();
+            ui.colored_label(
+                Color32::from_rgb(255, 80, 80),
+                format!(
+                    "● REC {} {:.2} s ({} samples)",
+                    r.effector,
+                    r.recorder.duration(),
+                    r.recorder.samples().len()
+                ),
+            );
+        }
+        if ed.doc.is_dirty() {
+            ui.separator();
+            ui.label("modified");
+        }
+    });
+    // The timeline bar: drag or click to scrub.
+    let width = ui.available_width().max(50.0);
+    let (rect, resp) = ui.allocate_exact_size(Vec2::new(width, 28.0), Sense::click_and_drag());
+    let painter = ui.painter_at(rect);
+    painter.rect_filled(rect, 3.0, Color32::from_rgb(20, 22, 30));
+    let x_of = |t: f64| -> f32 {
+        if duration <= 0.0 {
+            rect.left()
+        } else {
+            rect.left() + (t / duration).clamp(0.0, 1.0) as f32 * rect.width()
+        }
+    };
+    if let Some(s) = ed.doc.segment_start {
+        let e = ed.doc.segment_end.map_or(rect.right(), x_of);
+        let seg = Rect::from_min_max(Pos2::new(x_of(s), rect.top()), Pos2::new(e, rect.bottom()));
+        painter.rect_filled(seg, 0.0, Color32::from_rgba_unmultiplied(255, 184, 26, 70));
+        painter.line_segment(
+            [
+                Pos2::new(x_of(s), rect.top()),
+                Pos2::new(x_of(s), rect.bottom()),
+            ],
+            Stroke::new(2.0, Color32::from_rgb(255, 184, 26)),
+        );
+        if let Some(e) = ed.doc.segment_end {
+            painter.line_segment(
+                [
+                    Pos2::new(x_of(e), rect.top()),
+                    Pos2::new(x_of(e), rect.bottom()),
+                ],
+                Stroke::new(2.0, Color32::from_rgb(255, 184, 26)),
+            );
+        }
+    }
+    if let Some(track) = ed.doc.selected.and_then(|e| ed.take().track(e)) {
+        let step = (track.len() / 400).max(1);
+        for k in track.keys().iter().step_by(step) {
+            let x = x_of(k.t);
+            painter.line_segment(
+                [
+                    Pos2::new(x, rect.bottom() - 6.0),
+                    Pos2::new(x, rect.bottom()),
+                ],
+                Stroke::new(1.0, Color32::from_gray(150)),
+            );
+        }
+    }
+    let px = x_of(ed.time);
+    painter.line_segment(
+        [Pos2::new(px, rect.top()), Pos2::new(px, rect.bottom())],
+        Stroke::new(2.0, Color32::WHITE),
+    );
+    if (resp.dragged() || resp.clicked()) && duration > 0.0 {
+        if let Some(p) = resp.interact_pointer_pos() {
+            let s = ((p.x - rect.left()) / rect.width()).clamp(0.0, 1.0) as f64;
+            out.push(Action::SetTime(s * duration));
+        }
+    }
+    for m in &ed.messages {
+        let colour = if m.error {
+            Color32::from_rgb(255, 110, 110)
+        } else {
+            Color32::from_gray(210)
+        };
+        ui.colored_label(colour, &m.text);
+    }
+}
+
+fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
+    egui::ScrollArea::vertical().show(ui, |ui| {
+        ui.heading("Effector");
+        for e in Effector::ALL {
+            let n = ed.take().track(e).map_or(0, |t| t.len());
+            let label = format!("{e} ({n} keys)");
+            if ui
+                .selectable_label(ed.doc.selected == Some(e), label)
+                .clicked()
+                && ed.recording.is_none()
+            {
+                out.push(Action::Select(e));
+            }
+        }
+        ui.separator();
+        ui.heading("Smoothing");
+        let s = &mut ed.smoothing;
+        egui::ComboBox::from_label("method")
+            .selected_text(SmoothingPanel::METHODS[s.method.min(2)])
+            .show_ui(ui, |ui| {
+                for (i, m) in SmoothingPanel::METHODS.iter().enumerate() {
+                    ui.selectable_value(&mut s.method, i, *m);
+                }
+            });
+        ui.add(egui::Slider::new(&mut s.window, 0.05..=3.0).text("window s"));
+        ui.add(egui::Slider::new(&mut s.factor, 1.0..=50.0).text("factor"));
+        if ui.button("Smooth last overwrite (O)").clicked() {
+            out.push(Action::Smooth);
+        }
+        ui.separator();
+        ui.heading("Transform");
+        let t = &mut ed.transform;
+        ui.checkbox(&mut t.all, "all tracks (else the selected)");
+        ui.checkbox(&mut t.in_segment, "only the segment range");
+        ui.add(
+            egui::Slider::new(&mut t.speed, 0.1..=10.0)
+                .logarithmic(true)
+                .text("speed"),
+        );
+        ui.horizontal(|ui| {
+            ui.label("translate");
+            for v in t.translate.iter_mut() {
+                ui.add(egui::DragValue::new(v).speed(0.01));
+            }
+        });
+        ui.add(egui::Slider::new(&mut t.rotate_xoy, -180.0..=180.0).text("rotate-xoy °"));
+        ui.add(
+            egui::Slider::new(&mut t.scale, 0.1..=10.0)
+                .logarithmic(true)
+                .text("scale"),
+        );
+        ui.checkbox(&mut t.use_pivot, "pivot (else the mean position)");
+        if t.use_pivot {
+            ui.horizontal(|ui| {
+                for v in t.pivot.iter_mut() {
+                    ui.add(egui::DragValue::new(v).speed(0.01));
+                }
+            });
+        }
+        ui.horizontal(|ui| {
+            if ui.button("Apply transform").clicked() {
+                out.push(Action::ApplyTransform);
+            }
+            if ui.button("Reset").clicked() {
+                *t = Default::default();
+            }
+        });
+    });
+}

@@ -1,0 +1,537 @@
+//! The winit application of `edit` / `inspect`: opens the window and the renderer, turns window
+//! events and script lines into [`AppEvent`]s for the one dispatch function, feeds egui, draws
+//! the scene of the take at the playhead with the UI on top, and redraws on demand (continuously
+//! while playing, recording or scripted). Owns the drop order: renderer before window.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use glam::Mat4;
+use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::WindowEvent;
+use winit::event_loop::{ActiveEventLoop, ControlFlow};
+use winit::keyboard::ModifiersState;
+use winit::window::{Window, WindowId};
+
+use super::editor::{Editor, FrameTiming};
+use super::events::{self, AppEvent, Button};
+use super::script::Script;
+use super::ui;
+use crate::core::Effector;
+use crate::gpu::instance::Validation;
+use crate::gpu::renderer::MeshId;
+use crate::gpu::scene::{CharacterPose, Ghost, HandCursor, TrajectoryView};
+use crate::gpu::take_scene::Posing;
+use crate::gpu::ui::UiFrame;
+use crate::gpu::window::{FrameStatus, WindowRenderer};
+use crate::gpu::{EffectorCube, EffectorState, FrameInput, Trajectories};
+
+/// Why the window loop ended badly.
+#[derive(Debug)]
+pub enum LoopError {
+    /// No display could be opened.
+    NoDisplay(String),
+    Other(String),
+}
+
+pub struct WindowApp {
+    // Dropped in this order: renderer (and its meshes) before the window it draws into.
+    renderer: Option<WindowRenderer>,
+    meshes: Vec<MeshId>,
+    window: Option<Window>,
+    pub editor: Editor,
+    posing: Box<dyn Posing>,
+    egui: egui::Context,
+    egui_events: Vec<egui::Event>,
+    trajectories: Option<Trajectories>,
+    script: Script,
+    next_event: usize,
+    opened: Option<Instant>,
+    last_frame: Option<Instant>,
+    last_update: Option<Instant>,
+    modifiers: ModifiersState,
+    pub exit_after: Option<f64>,
+    pub screenshot_at_exit: Option<PathBuf>,
+    pending_shots: Vec<PathBuf>,
+    pub error: Option<LoopError>,
+    frames_presented: u64,
+    /// When the newest input arrived (for the input-to-screen latency).
+    input_at: Option<Instant>,
+    pub log_frames: bool,
+    title: String,
+}
+
+impl WindowApp {
+    /// Validation messages reported by the Vulkan layers so far.
+    pub fn validation_messages(&self) -> Vec<String> {
+        self.renderer
+            .as_ref()
+            .map(|r| r.instance.validation_log().messages())
+            .unwrap_or_default()
+    }
+}
+
+impl WindowApp {
+    pub fn new(editor: Editor, posing: Box<dyn Posing>, script: Script, title: String) -> Self {
+        WindowApp {
+            renderer: None,
+            meshes: Vec::new(),
+            window: None,
+            editor,
+            posing,
+            egui: egui::Context::default(),
+            egui_events: Vec::new(),
+            trajectories: None,
+            script,
+            next_event: 0,
+            opened: None,
+            last_frame: None,
+            last_update: None,
+            modifiers: ModifiersState::empty(),
+            exit_after: None,
+            screenshot_at_exit: None,
+            pending_shots: Vec::new(),
+            error: None,
+            frames_presented: 0,
+            input_at: None,
+            log_frames: false,
+            title,
+        }
+    }
+
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: LoopError) {
+        self.error = Some(e);
+        event_loop.exit();
+    }
+
+    fn ppp(&self) -> f32 {
+        self.window
+            .as_ref()
+            .map_or(1.0, |w| w.scale_factor() as f32)
+            .max(0.1)
+    }
+
+    /// The one path of every input event: egui's copy, then the editor's dispatch.
+    fn dispatch(&mut self, ev: AppEvent) {
+        self.input_at = Some(Instant::now());
+        let ppp = self.ppp();
+        let pos = egui::pos2(self.editor.pointer.x / ppp, self.editor.pointer.y / ppp);
+        let mods = |m: events::Mods| egui::Modifiers {
+            alt: m.alt,
+            ctrl: m.ctrl,
+            shift: m.shift,
+            mac_cmd: false,
+            command: m.ctrl,
+        };
+        match &ev {
+            AppEvent::Key {
+                key,
+                pressed,
+                mods: m,
+                text,
+            } => {
+                let name = match key.0.as_str() {
+                    k if k.len() == 1 => k.to_ascii_uppercase(),
+                    "tab" => "Tab".into(),
+                    "space" => "Space".into(),
+                    "escape" => "Escape".into(),
+                    "enter" => "Enter".into(),
+                    "backspace" => "Backspace".into(),
+                    "delete" => "Delete".into(),
+                    "left" => "ArrowLeft".into(),
+                    "right" => "ArrowRight".into(),
+                    "up" => "ArrowUp".into(),
+                    "down" => "ArrowDown".into(),
+                    "home" => "Home".into(),
+                    "end" => "End".into(),
+                    other => other.to_ascii_uppercase(),
+                };
+                if let Some(k) = egui::Key::from_name(&name) {
+                    self.egui_events.push(egui::Event::Key {
+                        key: k,
+                        physical_key: Some(k),
+                        pressed: *pressed,
+                        repeat: false,
+                        modifiers: mods(*m),
+                    });
+                }
+                if let (true, Some(t)) = (*pressed, text) {
+                    self.egui_events.push(egui::Event::Text(t.clone()));
+                }
+            }
+            AppEvent::MouseMove { x, y } => self
+                .egui_events
+                .push(egui::Event::PointerMoved(egui::pos2(x / ppp, y / ppp))),
+            AppEvent::MouseButton { button, pressed } => {
+                self.egui_events.push(egui::Event::PointerButton {
+                    pos,
+                    button: match button {
+                        Button::Left => egui::PointerButton::Primary,
+                        Button::Right => egui::PointerButton::Secondary,
+                        Button::Middle => egui::PointerButton::Middle,
+                    },
+                    pressed: *pressed,
+                    modifiers: egui::Modifiers::default(),
+                })
+            }
+            AppEvent::Scroll { dy } => self.egui_events.push(egui::Event::MouseWheel {
+                unit: egui::MouseWheelUnit::Line,
+                delta: egui::vec2(0.0, *dy),
+                phase: egui::TouchPhase::Move,
+                modifiers: egui::Modifiers::default(),
+            }),
+            _ => {}
+        }
+        self.editor.dispatch(&ev);
+        if let Some(w) = &self.window {
+            w.request_redraw();
+        }
+    }
+
+    fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<(), LoopError> {
+        let attrs = Window::default_attributes()
+            .with_title(self.title.clone())
+            .with_inner_size(PhysicalSize::new(1280, 720));
+        let window = event_loop
+            .create_window(attrs)
+            .map_err(|e| LoopError::NoDisplay(format!("cannot open a window: {e}")))?;
+        let (display, handle) = match (window.display_handle(), window.window_handle()) {
+            (Ok(d), Ok(w)) => (d.as_raw(), w.as_raw()),
+            _ => return Err(LoopError::NoDisplay("the window has no raw handle".into())),
+        };
+        let size = window.inner_size();
+        // SAFETY: the window outlives the renderer: `renderer` is declared (and dropped) before
+        // `window` in `WindowApp`, and `Drop` below drops it explicitly first.
+        let mut renderer = unsafe {
+            WindowRenderer::new(
+                Validation::from_env(),
+                display,
+                handle,
+                size.width,
+                size.height,
+            )
+        }
+        .map_err(|e| LoopError::Other(format!("renderer: {e}")))?;
+        let meshes = self
+            .posing
+            .meshes()
+            .iter()
+            .map(|m| renderer.renderer.upload_mesh(m))
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| LoopError::Other(format!("uploading the character: {e}")))?;
+        self.meshes = meshes;
+        self.renderer = Some(renderer);
+        self.editor.size = (size.width.max(1), size.height.max(1));
+        self.window = Some(window);
+        self.opened = Some(Instant::now());
+        Ok(())
+    }
+
+    fn elapsed(&self) -> f64 {
+        self.opened.map_or(0.0, |o| o.elapsed().as_secs_f64())
+    }
+
+    fn redraw(&mut self, event_loop: &ActiveEventLoop) {
+        let start = Instant::now();
+        let Some(window) = self.window.as_ref() else {
+            return;
+        };
+        let size = window.inner_size();
+        let ppp = window.scale_factor() as f32;
+        // egui
+        let raw = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(size.width as f32 / ppp, size.height as f32 / ppp),
+            )),
+            time: Some(self.elapsed()),
+            events: std::mem::take(&mut self.egui_events),
+            ..egui::RawInput::default()
+        };
+        self.egui.set_pixels_per_point(ppp);
+        let mut actions = Vec::new();
+        let ed = &mut self.editor;
+        let mut out = self.egui.run_ui(raw, |ui| actions = ui::build(ui, ed));
+        self.editor.ui_wants_pointer =
+            self.egui.is_pointer_over_egui() || self.egui.egui_is_using_pointer();
+        self.editor.ui_wants_keyboard = self.egui.egui_wants_keyboard_input();
+        for a in actions {
+            self.editor.apply(a);
+        }
+        let primitives = self
+            .egui
+            .tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
+        // Scene
+        let ed = &mut self.editor;
+        let generation = ed.doc.generation();
+        if self
+            .trajectories
+            .as_ref()
+            .is_none_or(|t| t.generation != generation)
+        {
+            self.trajectories = Some(Trajectories::from_take(ed.take(), generation));
+        }
+        let targets = ed.targets();
+        let (skinning, places) = self.posing.pose(&targets);
+        ed.places = places;
+        let grabbed = ed
+            .grab
+            .map(|g| g.effector)
+            .or(ed.mouse_drag.map(|d| d.0))
+            .or(ed.recording.as_ref().map(|r| r.effector));
+        let cubes: Vec<EffectorCube> = Effector::ALL
+            .iter()
+            .map(|&e| EffectorCube {
+                effector: e,
+                position: places[e.index()].0,
+                rotation: places[e.index()].1,
+                state: if grabbed == Some(e) {
+                    EffectorState::Grabbed
+                } else if ed.doc.selected == Some(e) {
+                    EffectorState::Selected
+                } else {
+                    EffectorState::Normal
+                },
+            })
+            .collect();
+        let cursors: Vec<HandCursor> = ed
+            .hand
+            .filter(|(_, at)| at.elapsed() < Duration::from_millis(500))
+            .map(|(h, _)| HandCursor {
+                position: h.palm_scene,
+                grabbing: ed.grab.is_some() || ed.recording.is_some(),
+            })
+            .into_iter()
+            .collect();
+        let duration = ed.take().duration();
+        let ghost_poses: Vec<Vec<Mat4>> = if ed.inspect && duration > 0.0 {
+            (0..8)
+                .map(|i| duration * (i as f64 + 0.5) / 8.0)
+                .map(|t| self.posing.pose(&ed.take().sample(t)).0)
+                .collect()
+        } else {
+            Vec::new()
+        };
+        let ghosts: Vec<Ghost> = ghost_poses
+            .iter()
+            .map(|s| Ghost {
+                skinning: s,
+                alpha: 0.18,
+            })
+            .collect();
+        let segment = ed
+            .doc
+            .segment_start
+            .map(|s| (s, ed.doc.segment_end.unwrap_or(-1.0)));
+        let input = FrameInput {
+            grid: true,
+            character: (!self.meshes.is_empty()).then_some(CharacterPose {
+                meshes: &self.meshes,
+                skinning: &skinning,
+                world_from_model: Mat4::IDENTITY,
+            }),
+            ghosts: &ghosts,
+            cubes: &cubes,
+            cursors: &cursors,
+            trajectories: self.trajectories.as_ref(),
+            view: TrajectoryView {
+                time: ed.time,
+                selected: ed.doc.selected,
+                segment,
+                inspect: ed.inspect,
+                key_dots: ed.inspect,
+            },
+            ..FrameInput::empty(ed.camera)
+        };
+        let Some(renderer) = self.renderer.as_mut() else {
+            return;
+        };
+        renderer.resize(size.width, size.height);
+        if !self.pending_shots.is_empty() {
+            renderer.request_screenshot();
+        }
+        let pixels_per_point = out.pixels_per_point;
+        let mut uiframe = UiFrame {
+            primitives: &primitives,
+            textures: &mut out.textures_delta,
+            pixels_per_point,
+        };
+        match renderer.render_with_ui(&input, Some(&mut uiframe)) {
+            Ok(FrameStatus::Presented) => self.frames_presented += 1,
+            Ok(_) => {}
+            Err(e) => return self.fail(event_loop, LoopError::Other(format!("render: {e}"))),
+        }
+        if !self.pending_shots.is_empty() {
+            if let Some(shot) = renderer.take_screenshot() {
+                for p in std::mem::take(&mut self.pending_shots) {
+                    match shot.write_png(&p) {
+                        Ok(()) => self.editor.info(format!("screenshot {}", p.display())),
+                        Err(e) => self
+                            .editor
+                            .error(format!("screenshot {}: {e}", p.display())),
+                    }
+                }
+            }
+        }
+        let now = Instant::now();
+        let interval = self
+            .last_frame
+            .map_or(0.0, |l| (now - l).as_secs_f64() * 1e3);
+        self.last_frame = Some(now);
+        if self.log_frames {
+            let latency = self
+                .editor
+                .hand
+                .map(|(_, at)| (now - at).as_secs_f64() * 1e3)
+                .filter(|l| *l < 100.0);
+            let input_latency = self.input_at.take().map(|a| (now - a).as_secs_f64() * 1e3);
+            self.editor.timings.push(FrameTiming {
+                at: self.elapsed(),
+                cpu_ms: (now - start).as_secs_f64() * 1e3,
+                interval_ms: interval,
+                recording: self.editor.recording.is_some(),
+                latency_ms: latency.or(input_latency),
+                samples: 0,
+            });
+        }
+        self.editor.dirty_view = false;
+    }
+
+    fn finish(&mut self, event_loop: &ActiveEventLoop) {
+        event_loop.exit();
+    }
+}
+
+impl ApplicationHandler for WindowApp {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.window.is_some() {
+            return;
+        }
+        if let Err(e) = self.open(event_loop) {
+            self.fail(event_loop, e);
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        match &event {
+            WindowEvent::RedrawRequested => {
+                self.redraw(event_loop);
+                return;
+            }
+            WindowEvent::Resized(size) => {
+                self.editor.size = (size.width.max(1), size.height.max(1));
+                if let Some(r) = self.renderer.as_mut() {
+                    r.resize(size.width, size.height);
+                }
+                self.editor.dirty_view = true;
+            }
+            WindowEvent::ModifiersChanged(m) => self.modifiers = m.state(),
+            WindowEvent::Focused(false) => {
+                // Keys released while unfocused never arrive: let go of the grab.
+                self.dispatch(AppEvent::Key {
+                    key: events::KeyName("d".into()),
+                    pressed: false,
+                    mods: events::Mods::default(),
+                    text: None,
+                });
+            }
+            _ => {}
+        }
+        if let Some(ev) = events::from_window_event(&event, self.modifiers) {
+            self.dispatch(ev);
+        }
+        if self.editor.quit {
+            self.finish(event_loop);
+        }
+    }
+
+    fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        if self.window.is_none() {
+            return;
+        }
+        let now = Instant::now();
+        let t = self.elapsed();
+        // Script events due now, in order, through the same dispatch as window events.
+        while let Some((at, ev)) = self.script.events.get(self.next_event).cloned() {
+            if at > t {
+                break;
+            }
+            self.next_event += 1;
+            if let AppEvent::Screenshot(p) = &ev {
+                self.pending_shots.push(p.clone());
+            }
+            self.dispatch(ev);
+        }
+        for p in std::mem::take(&mut self.editor.screenshot_requests) {
+            if !self.pending_shots.contains(&p) {
+                self.pending_shots.push(p);
+            }
+        }
+        let dt = self
+            .last_update
+            .map_or(0.0, |l| (now - l).as_secs_f64())
+            .min(0.25);
+        self.last_update = Some(now);
+        self.editor.update(dt, now);
+        if self.exit_after.is_some_and(|s| t >= s) {
+            self.editor.quit = true;
+        }
+        if self.editor.quit {
+            if let Some(p) = self.screenshot_at_exit.take() {
+                self.pending_shots.push(p);
+            }
+            if self.pending_shots.is_empty() {
+                return self.finish(event_loop);
+            }
+        }
+        let scripted = self.next_event < self.script.events.len();
+        let streaming = !matches!(self.editor.source, crate::input::source::LiveSource::Mouse);
+        let busy = self.editor.animating() || !self.pending_shots.is_empty() || self.editor.quit;
+        if busy || self.editor.dirty_view {
+            if let Some(w) = &self.window {
+                w.request_redraw();
+            }
+        }
+        // Wake for the next script event, the source's samples, or only on events when idle.
+        let mut wake: Option<Instant> = None;
+        if busy {
+            wake = Some(now + Duration::from_millis(4));
+        } else if streaming {
+            wake = Some(now + Duration::from_millis(16));
+        }
+        if scripted {
+            if let Some((at, _)) = self.script.events.get(self.next_event) {
+                let due = self.opened.map(|o| o + Duration::from_secs_f64(*at));
+                wake = match (wake, due) {
+                    (Some(a), Some(b)) => Some(a.min(b)),
+                    (a, b) => a.or(b),
+                };
+            }
+        }
+        if let Some(s) = self.exit_after {
+            let due = self.opened.map(|o| o + Duration::from_secs_f64(s));
+            wake = match (wake, due) {
+                (Some(a), Some(b)) => Some(a.min(b)),
+                (a, b) => a.or(b),
+            };
+        }
+        if !self.editor.messages.is_empty() {
+            let soon = now + Duration::from_millis(500);
+            wake = Some(wake.map_or(soon, |w| w.min(soon)));
+        }
+        event_loop.set_control_flow(match wake {
+            Some(w) => ControlFlow::WaitUntil(w.max(now)),
+            None => ControlFlow::Wait,
+        });
+    }
+}
+
+impl Drop for WindowApp {
+    fn drop(&mut self) {
+        // The renderer waits for the device and is destroyed before the window.
+        self.renderer = None;
+        self.window = None;
+    }
+}
