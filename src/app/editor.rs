@@ -47,6 +47,10 @@ pub enum Action {
     TogglePlay,
     /// Jump the playhead to the start.
     Rewind,
+    /// Move the playhead by this many seconds (arrow keys).
+    Step(f64),
+    /// M: the next smoothing method.
+    NextSmoothing,
     SegmentStart,
     SegmentEnd,
     ClearSegment,
@@ -162,6 +166,14 @@ pub struct Recording {
     last_flush: Instant,
     /// Where the effector is now.
     pub current: Option<(Vec3, Quat)>,
+}
+
+impl Recording {
+    /// A closed segment is full: the recording has lasted `end - start` on its own clock.
+    pub fn reached_end(&self) -> bool {
+        self.end
+            .is_some_and(|e| self.recorder.duration() >= e - self.start)
+    }
 }
 
 /// A grab: the effector follows the hand with the offset fixed at the grab.
@@ -291,10 +303,11 @@ impl Editor {
     }
 
     fn push_message(&mut self, text: String, error: bool) {
+        // The status line also goes to stderr, for scripted sessions and logs.
         if error {
-            tracing::warn!("{text}");
+            eprintln!("airpuppet: error: {text}");
         } else {
-            tracing::info!("{text}");
+            eprintln!("airpuppet: {text}");
         }
         self.messages.push_back(Message {
             text,
@@ -553,6 +566,12 @@ impl Editor {
                 }
             }
             Action::Rewind => self.set_time(0.0),
+            Action::Step(dt) => self.set_time(self.time + dt),
+            Action::NextSmoothing => {
+                self.smoothing.method = (self.smoothing.method + 1) % SmoothingPanel::METHODS.len();
+                let name = SmoothingPanel::METHODS[self.smoothing.method];
+                self.info(format!("smoothing method {name}"));
+            }
             Action::SegmentStart => {
                 self.doc.segment_start = Some(self.time);
                 if self.doc.segment_end.is_some_and(|e| e < self.time) {
@@ -823,6 +842,12 @@ impl Editor {
                 n += 1;
                 self.hand = Some((s, now));
                 self.on_hand_sample(&s);
+                // The segment end is reached on the source's clock, sample by sample, so a
+                // slow frame never records past it.
+                if self.recording.as_ref().is_some_and(Recording::reached_end) {
+                    self.info("segment end reached");
+                    self.finish_recording();
+                }
             }
         }
         self.frames = frames;
@@ -855,7 +880,7 @@ impl Editor {
                     }
                 }
             }
-            if rec.end.is_some_and(|e| self.time >= e) {
+            if rec.reached_end() {
                 self.info("segment end reached");
                 self.finish_recording();
             }
@@ -948,6 +973,11 @@ pub fn shortcut(key: &str, m: Mods) -> Option<Action> {
         ("tab", false, _) => Action::NextEffector,
         ("space", false, _) => Action::TogglePlay,
         ("home", false, _) => Action::Rewind,
+        ("left", false, false) => Action::Step(-0.1),
+        ("right", false, false) => Action::Step(0.1),
+        ("left", false, true) => Action::Step(-1.0),
+        ("right", false, true) => Action::Step(1.0),
+        ("m", false, _) => Action::NextSmoothing,
         ("i", false, _) => Action::ToggleInspect,
         ("f1", _, _) => Action::ToggleHelp,
         ("numpad1", _, _) => Action::View(ViewPreset::Front),
@@ -986,6 +1016,11 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ),
     ("Space", "play / pause"),
     ("Home", "playhead to the start"),
+    (
+        "Left / Right (Shift)",
+        "playhead back / forward 0.1 s (1 s)",
+    ),
+    ("M", "next smoothing method (blend, retime, retime-local)"),
     ("I", "inspection mode (every path, ghosts, key dots)"),
     ("F1", "this help"),
     ("middle-drag / right-drag", "orbit the camera"),

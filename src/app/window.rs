@@ -148,7 +148,10 @@ impl WindowApp {
                     "end" => "End".into(),
                     other => other.to_ascii_uppercase(),
                 };
-                if let Some(k) = egui::Key::from_name(&name) {
+                // Keys reach egui only while it edits text (a focused field): the editor's
+                // shortcuts (Tab, arrows, letters) must not move egui's focus.
+                let to_egui = self.editor.ui_wants_keyboard && key.0 != "tab";
+                if let (true, Some(k)) = (to_egui, egui::Key::from_name(&name)) {
                     self.egui_events.push(egui::Event::Key {
                         key: k,
                         physical_key: Some(k),
@@ -157,7 +160,7 @@ impl WindowApp {
                         modifiers: mods(*m),
                     });
                 }
-                if let (true, Some(t)) = (*pressed, text) {
+                if let (true, true, Some(t)) = (to_egui, *pressed, text) {
                     self.egui_events.push(egui::Event::Text(t.clone()));
                 }
             }

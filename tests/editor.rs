@@ -1,0 +1,531 @@
+//! End-to-end tests of the desktop editor: the real binary in a real X11 window (under `Xvfb`,
+//! started here when `DISPLAY` is unset; skipped with a notice when neither exists), driven by
+//! `--script` with a replay capture as the hand source, checked on the saved takes, the
+//! screenshots, the crash journal and the exit codes.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::{Mutex, OnceLock};
+use std::time::{Duration, Instant};
+
+use airpuppet::core::edit::{self, Segment, Smoothing};
+use airpuppet::core::{Effector, Take, Track};
+use airpuppet::io::take_file;
+
+const BIN: &str = env!("CARGO_BIN_EXE_airpuppet");
+
+struct Xvfb(Child);
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// The display to use: `DISPLAY`, or an `Xvfb` started once for this test binary.
+fn display() -> Option<String> {
+    static XVFB: OnceLock<Option<(Mutex<Xvfb>, String)>> = OnceLock::new();
+    if let Ok(d) = std::env::var("DISPLAY") {
+        if !d.is_empty() {
+            return Some(d);
+        }
+    }
+    XVFB.get_or_init(|| {
+        let n = 150 + std::process::id() % 100;
+        let child = Command::new("Xvfb")
+            .arg(format!(":{n}"))
+            .args(["-screen", "0", "1280x720x24", "-nolisten", "tcp"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .ok()?;
+        let guard = Xvfb(child);
+        let socket = format!("/tmp/.X11-unix/X{n}");
+        let start = Instant::now();
+        while !Path::new(&socket).exists() {
+            if start.elapsed() > Duration::from_secs(10) {
+                return None;
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Some((Mutex::new(guard), format!(":{n}")))
+    })
+    .as_ref()
+    .map(|(_, d)| d.clone())
+}
+
+macro_rules! need_display {
+    () => {
+        match display() {
+            Some(d) => d,
+            None => {
+                println!(
+                    "notice: no DISPLAY and no Xvfb (apt-get install xvfb): editor test skipped"
+                );
+                return;
+            }
+        }
+    };
+}
+
+/// A v6 frame with a right hand at `x` mm (y 250, z -10), as the tracking service sends it.
+fn frame(us: u64, x: f64) -> String {
+    format!(
+        concat!(
+            r#"{{"currentFrameRate":120.0,"id":{},"timestamp":{},"devices":[],"gestures":[],"#,
+            r#""hands":[{{"id":3,"type":"right","palmPosition":[{:.3},250.0,-10.0],"palmNormal":[0.0,-1.0,0.0],"#,
+            r#""direction":[0.0,0.0,-1.0],"grabStrength":0.0,"pinchStrength":0.1,"confidence":1.0,"timeVisible":1.5}}],"#,
+            r#""pointables":[],"interactionBox":{{"center":[0,200,0],"size":[235,235,147]}}}}"#
+        ),
+        us / 8333,
+        us,
+        x
+    )
+}
+
+/// Hand speed of the capture along x, mm/s.
+const SPEED_MM: f64 = 100.0;
+/// Scene metres per second of that motion with the default mapping (gain 6).
+const SPEED_SCENE: f64 = SPEED_MM * 6.0 / 1000.0;
+
+/// A 120 Hz capture of `secs` seconds: the hand moves along +x at [`SPEED_MM`].
+fn write_capture(dir: &Path, secs: f64) -> PathBuf {
+    let n = (secs * 120.0) as u64;
+    let lines: Vec<String> = (0..n)
+        .map(|i| {
+            let t = i as f64 / 120.0;
+            frame(1_000_000 + (t * 1e6) as u64, -150.0 + SPEED_MM * t)
+        })
+        .collect();
+    let p = dir.join("capture.jsonl");
+    std::fs::write(&p, lines.join("\n") + "\n").expect("capture");
+    p
+}
+
+struct Session {
+    dir: tempfile::TempDir,
+}
+
+impl Session {
+    fn new() -> Session {
+        Session {
+            dir: tempfile::tempdir().expect("tempdir"),
+        }
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    fn command(&self, display: &str) -> Command {
+        let mut c = Command::new(BIN);
+        c.current_dir(self.dir.path())
+            .env("DISPLAY", display)
+            .env_remove("WAYLAND_DISPLAY")
+            .env("XDG_STATE_HOME", self.path("state"))
+            .env("AIRPUPPET_VALIDATION", "1");
+        c
+    }
+
+    fn run(&self, display: &str, args: &[&str], script: &str) -> Output {
+        let s = self.path("script.txt");
+        std::fs::write(&s, script).expect("script");
+        let out = self
+            .command(display)
+            .arg("edit")
+            .args(args)
+            .arg("--script")
+            .arg(&s)
+            .arg("--exit-after")
+            .arg("40")
+            .output()
+            .expect("run the editor");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            out.status.success(),
+            "editor failed ({:?}):\n{stderr}",
+            out.status.code()
+        );
+        out
+    }
+}
+
+fn demo() -> Take {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json");
+    take_file::load(&p).expect("demo take")
+}
+
+fn track(take: &Take, e: Effector) -> &Track {
+    take.track(e).unwrap_or_else(|| panic!("no {e} track"))
+}
+
+/// Least-squares slope of x over t, and the largest spread of y and z.
+fn line_fit(keys: &[airpuppet::core::Key]) -> (f64, f64) {
+    let n = keys.len() as f64;
+    let mt = keys.iter().map(|k| k.t).sum::<f64>() / n;
+    let mx = keys.iter().map(|k| k.pos.x).sum::<f64>() / n;
+    let cov: f64 = keys.iter().map(|k| (k.t - mt) * (k.pos.x - mx)).sum();
+    let var: f64 = keys.iter().map(|k| (k.t - mt).powi(2)).sum();
+    let spread = |f: fn(&airpuppet::core::Key) -> f64| {
+        let lo = keys.iter().map(f).fold(f64::INFINITY, f64::min);
+        let hi = keys.iter().map(f).fold(f64::NEG_INFINITY, f64::max);
+        hi - lo
+    };
+    (
+        cov / var.max(1e-12),
+        spread(|k| k.pos.y).max(spread(|k| k.pos.z)),
+    )
+}
+
+/// A 20 s take with keys every 50 ms on both hands and the head (dense enough for `retime`).
+fn dense_take() -> Take {
+    let mut take = Take::new("work");
+    for (i, e) in [Effector::LeftHand, Effector::RightHand, Effector::Head]
+        .into_iter()
+        .enumerate()
+    {
+        let keys = (0..=400)
+            .map(|k| {
+                let t = k as f64 * 0.05;
+                let p = glam::DVec3::new(
+                    0.3 * (t * 1.3 + i as f64).sin() + if i == 0 { 0.3 } else { -0.3 },
+                    1.0 + 0.2 * (t * 0.7).cos() + 0.3 * i as f64,
+                    0.2 * (t * 0.9).sin(),
+                );
+                airpuppet::core::Key::new(t, p, glam::DQuat::IDENTITY)
+            })
+            .collect();
+        take.set_track(e, Track::new(keys).expect("keys"));
+    }
+    take
+}
+
+fn same_keys(a: &Track, b: &Track) -> bool {
+    a.keys() == b.keys()
+}
+
+#[test]
+fn records_right_hand_from_a_replay_while_the_others_play() {
+    let d = need_display!();
+    let s = Session::new();
+    let cap = write_capture(s.dir.path(), 12.0);
+    let src = format!("replay:{}", cap.display());
+    let out_take = s.path("out.take.json");
+    let out = s.run(
+        &d,
+        &[
+            "--source",
+            &src,
+            "--save-on-exit",
+            out_take.to_str().expect("utf-8"),
+        ],
+        "0.3 key tab\n0.5 key tab\n1.0 key r\n3.0 key f\n3.3 quit\n",
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("selected right_hand"), "{stderr}");
+    assert!(stderr.contains("recorded right_hand"), "{stderr}");
+    let saved = take_file::load(&out_take).expect("saved take");
+    let base = demo();
+    let rh = track(&saved, Effector::RightHand);
+    let keys = rh.keys();
+    assert!(keys.len() >= 2, "{} keys", keys.len());
+    let dur = rh.end_time() - rh.start_time();
+    assert!((1.5..=2.5).contains(&dur), "recorded {dur} s in 2 s");
+    let (slope, spread) = line_fit(keys);
+    assert!(
+        (slope - SPEED_SCENE).abs() < 0.12 * SPEED_SCENE,
+        "x follows the hand: {slope} m/s, expected {SPEED_SCENE}"
+    );
+    assert!(spread < 0.01, "y and z stay put: {spread}");
+    // It starts where the effector was (the offset is kept), not at the hand.
+    let at0 = track(&base, Effector::RightHand).sample(0.0).0;
+    assert!(
+        (keys[0].pos - at0).length() < 0.03,
+        "first key {:?} vs rest {at0:?}",
+        keys[0].pos
+    );
+    for e in Effector::ALL {
+        if e != Effector::RightHand {
+            assert!(
+                same_keys(track(&saved, e), track(&base, e)),
+                "{e} unchanged"
+            );
+        }
+    }
+}
+
+#[test]
+fn segment_rerecord_smoothing_methods_undo_redo() {
+    let d = need_display!();
+    let s = Session::new();
+    let cap = write_capture(s.dir.path(), 14.0);
+    let src = format!("replay:{}", cap.display());
+    let take = s.path("work.take.json");
+    let base = dense_take();
+    take_file::save(&take, &base).expect("base take");
+    let fin = s.path("final.take.json");
+    let script = "\
+0.3 key tab
+0.4 key tab
+0.5 key shift+right
+0.6 key shift+right
+0.7 key 1
+0.8 key shift+right
+0.9 key shift+right
+1.0 key 2
+1.2 key r
+# the recording stops by itself at the segment end (2 s later)
+5.0 key shift+S
+5.2 key o
+5.4 key ctrl+z
+5.5 key m
+5.6 key o
+5.8 key ctrl+z
+5.9 key m
+6.0 key o
+6.2 key ctrl+z
+6.4 key ctrl+shift+z
+6.7 quit
+";
+    let out = s.run(
+        &d,
+        &[
+            take.to_str().expect("utf-8"),
+            "--source",
+            &src,
+            "--save-on-exit",
+            fin.to_str().expect("utf-8"),
+        ],
+        script,
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    for m in [
+        "segment start 2.000 s",
+        "segment end 4.000 s",
+        "segment end reached",
+        "recorded right_hand",
+        "smoothed the last overwrite (blend)",
+        "smoothed the last overwrite (retime)",
+        "smoothed the last overwrite (retime-local)",
+        "undid smooth right_hand",
+        "redid smooth right_hand",
+    ] {
+        assert!(stderr.contains(m), "missing {m:?} in:\n{stderr}");
+    }
+    assert!(!stderr.contains("error:"), "{stderr}");
+    let old = track(&base, Effector::RightHand);
+    let over_take = take_file::load(&take).expect("saved after the overwrite");
+    let over = track(&over_take, Effector::RightHand);
+    let seg = Segment::new(2.0, 4.0).expect("segment");
+    // Outside the segment the old keys are kept; inside, the new keys follow the hand.
+    let outside = |t: &Track| -> Vec<airpuppet::core::Key> {
+        t.keys()
+            .iter()
+            .filter(|k| !seg.contains(k.t))
+            .copied()
+            .collect()
+    };
+    assert_eq!(outside(over), outside(old));
+    let inside: Vec<_> = over
+        .keys()
+        .iter()
+        .filter(|k| seg.contains(k.t))
+        .copied()
+        .collect();
+    assert!(inside.len() >= 2);
+    assert!(
+        (inside[0].t - 2.0).abs() < 1e-9,
+        "new keys start at the segment start"
+    );
+    let (slope, _) = line_fit(&inside);
+    assert!((slope - SPEED_SCENE).abs() < 0.12 * SPEED_SCENE, "{slope}");
+    // Final state: retime-local applied (undone, then redone) to the overwrite.
+    let final_take = take_file::load(&fin).expect("final take");
+    let splice = edit::splice_from_segment(over, seg).expect("splice");
+    let expected = edit::smooth(
+        over,
+        splice,
+        Smoothing::RetimeLocal {
+            factor: 10.0,
+            window: 0.5,
+        },
+        old,
+    )
+    .expect("retime-local");
+    let got = track(&final_take, Effector::RightHand);
+    assert_eq!(got.len(), expected.len());
+    for (a, b) in got.keys().iter().zip(expected.keys()) {
+        assert!((a.t - b.t).abs() < 1e-9 && (a.pos - b.pos).length() < 1e-9);
+    }
+    assert!(!same_keys(got, over), "the smoothing changed the track");
+    for e in [Effector::LeftHand, Effector::Head] {
+        assert!(same_keys(track(&final_take, e), track(&base, e)), "{e}");
+    }
+}
+
+#[test]
+fn copy_left_hand_paste_mirrored_on_right() {
+    let d = need_display!();
+    let s = Session::new();
+    let fin = s.path("mirror.take.json");
+    s.run(
+        &d,
+        &[
+            "--source",
+            "mouse",
+            "--save-on-exit",
+            fin.to_str().expect("utf-8"),
+        ],
+        "0.3 key tab\n0.4 key c\n0.5 key tab\n0.6 key v\n0.9 quit\n",
+    );
+    let saved = take_file::load(&fin).expect("saved");
+    let l = track(&saved, Effector::LeftHand);
+    let r = track(&saved, Effector::RightHand);
+    assert_eq!(l.len(), r.len());
+    for (a, b) in l.keys().iter().zip(r.keys()) {
+        assert_eq!(a.t, b.t);
+        assert!((b.pos - glam::DVec3::new(-a.pos.x, a.pos.y, a.pos.z)).length() < 1e-12);
+        let q = glam::DQuat::from_xyzw(a.rot.x, -a.rot.y, -a.rot.z, a.rot.w);
+        assert!(b.rot.dot(q).abs() > 1.0 - 1e-12);
+    }
+    assert!(same_keys(l, track(&demo(), Effector::LeftHand)));
+}
+
+#[test]
+fn screenshot_shows_the_timeline_and_the_trajectory() {
+    let d = need_display!();
+    let s = Session::new();
+    let shot = s.path("shot.png");
+    s.run(
+        &d,
+        &["--source", "mouse"],
+        &format!("0.3 key tab\n1.0 screenshot {}\n1.5 quit\n", shot.display()),
+    );
+    let file = std::fs::File::open(&shot).expect("screenshot written");
+    let dec = png::Decoder::new(std::io::BufReader::new(file));
+    let mut reader = dec.read_info().expect("png");
+    let mut buf = vec![0; reader.output_buffer_size().expect("size")];
+    let info = reader.next_frame(&mut buf).expect("frame");
+    let (w, h) = (info.width as usize, info.height as usize);
+    let ch = info.color_type.samples();
+    let px = |x: usize, y: usize| {
+        let i = (y * w + x) * ch;
+        [buf[i], buf[i + 1], buf[i + 2]]
+    };
+    let fill = airpuppet::app::ui::TIMELINE_FILL;
+    let near = |p: [u8; 3], q: [u8; 3]| p.iter().zip(q).all(|(a, b)| a.abs_diff(b) <= 3);
+    let panel = (h - 40..h)
+        .flat_map(|y| (0..w).map(move |x| (x, y)))
+        .filter(|&(x, y)| near(px(x, y), [fill.r(), fill.g(), fill.b()]))
+        .count();
+    assert!(
+        panel > w * 10,
+        "timeline panel colour in the bottom band: {panel} px"
+    );
+    // The selected path: blue-dominant cyan..magenta, unlike the grid, the figure and the UI.
+    let path = (60..h - 80)
+        .flat_map(|y| (0..w * 3 / 4).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let [r, g, b] = px(x, y);
+            b > 200 && b as i32 > r.min(g) as i32 + 60
+        })
+        .count();
+    assert!(path > 150, "trajectory colour in the 3D area: {path} px");
+}
+
+#[test]
+fn sigkill_while_recording_loses_at_most_half_a_second() {
+    let d = need_display!();
+    let s = Session::new();
+    let cap = write_capture(s.dir.path(), 20.0);
+    let src = format!("replay:{}", cap.display());
+    let script = s.path("script.txt");
+    std::fs::write(&script, "0.3 key tab\n0.5 key r\n").expect("script");
+    let mut child = s
+        .command(&d)
+        .args(["edit", "--source", &src, "--script"])
+        .arg(&script)
+        .arg("--exit-after")
+        .arg("30")
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let jdir = s.path("state").join("airpuppet").join("journal");
+    let start = Instant::now();
+    let began = loop {
+        let found = std::fs::read_dir(&jdir)
+            .ok()
+            .is_some_and(|mut r| r.next().is_some());
+        if found {
+            break Instant::now();
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "no journal appeared"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    std::thread::sleep(Duration::from_millis(2300));
+    let _ = child.kill();
+    let killed = Instant::now();
+    let _ = child.wait();
+    let recording = (killed - began).as_secs_f64();
+    let out = s.command(&d).arg("recover").output().expect("recover");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let path = stdout.lines().next().expect("a recovered path");
+    assert!(path.ends_with("demo.recovered.take.json"), "{path}");
+    let rec = take_file::load(&s.dir.path().join(path)).expect("recovered take");
+    let lh = track(&rec, Effector::LeftHand);
+    let dur = lh.end_time() - lh.start_time();
+    assert!(
+        dur >= recording - 0.5,
+        "recovered {dur:.3} s of a {recording:.3} s recording"
+    );
+    assert!(
+        std::fs::read_dir(&jdir).expect("dir").next().is_none(),
+        "journal removed"
+    );
+    let (slope, _) = line_fit(lh.keys());
+    assert!((slope - SPEED_SCENE).abs() < 0.12 * SPEED_SCENE, "{slope}");
+}
+
+#[test]
+fn without_a_display_says_so_in_one_line() {
+    let s = Session::new();
+    let out = Command::new(BIN)
+        .current_dir(s.dir.path())
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("no display") && err.contains("airpuppet render"),
+        "{err}"
+    );
+}
+
+#[test]
+fn malformed_script_is_bad_input_naming_the_line() {
+    let s = Session::new();
+    let p = s.path("bad.txt");
+    std::fs::write(&p, "0.1 key tab\n\n0.2 key hyper+q\n").expect("script");
+    let out = Command::new(BIN)
+        .current_dir(s.dir.path())
+        .env("DISPLAY", ":9999")
+        .args(["edit", "--script"])
+        .arg(&p)
+        .output()
+        .expect("run");
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.txt:3:"), "{err}");
+}
