@@ -76,7 +76,7 @@ fn bench(c: &mut Criterion) {
     // The editor scene: pose from the take each frame, cubes, grid, selected path in full and
     // the five others faded, playhead marker.
     let mut time = 0.0f64;
-    let editor_frame = |h: &mut Headless, time: f64| {
+    let editor_frame = |h: &mut Headless, time: f64, paths: bool| {
         let start = std::time::Instant::now();
         let targets = take.sample(time);
         let skinning = stand_in::skinning(&targets);
@@ -102,7 +102,7 @@ fn bench(c: &mut Criterion) {
                 world_from_model: Mat4::IDENTITY,
             }),
             cubes: &cubes,
-            trajectories: Some(&trajectories),
+            trajectories: paths.then_some(&trajectories),
             view: TrajectoryView {
                 time,
                 selected: Some(Effector::LeftHand),
@@ -117,10 +117,16 @@ fn bench(c: &mut Criterion) {
             .expect("frame");
         scene_build + h.offscreen.last_cpu_time()
     };
+    group.bench_function("editor_scene_without_paths", |b| {
+        b.iter(|| {
+            time = (time + 1.0 / 60.0) % 80.0;
+            editor_frame(&mut h, time, false)
+        })
+    });
     group.bench_function("editor_scene", |b| {
         b.iter(|| {
             time = (time + 1.0 / 60.0) % 80.0;
-            editor_frame(&mut h, time)
+            editor_frame(&mut h, time, true)
         })
     });
     group.bench_function("editor_scene_cpu_in_our_code", |b| {
@@ -128,7 +134,7 @@ fn bench(c: &mut Criterion) {
             let mut total = Duration::ZERO;
             for _ in 0..iters {
                 time = (time + 1.0 / 60.0) % 80.0;
-                total += editor_frame(&mut h, time);
+                total += editor_frame(&mut h, time, true);
             }
             total
         })

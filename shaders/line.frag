@@ -1,5 +1,6 @@
 #version 450
-// Coverage of a capsule (path segment) or disc / ring (marker) in pixel space, coloured by time.
+// Coverage of a path segment (across the line) or a disc / ring (marker) in pixel space;
+// paths are coloured by time.
 
 layout(push_constant) uniform Push {
     vec4 colour0;
@@ -14,6 +15,8 @@ layout(push_constant) uniform Push {
 layout(location = 0) flat in vec2 v_a;
 layout(location = 1) flat in vec2 v_b;
 layout(location = 2) flat in vec2 v_t;
+layout(location = 3) in float v_across;
+layout(location = 4) in float v_time;
 
 layout(location = 0) out vec4 out_colour;
 
@@ -31,8 +34,9 @@ void main() {
         cover = clamp(outline * 0.5 + 0.5 - abs(dist - radius), 0.0, 1.0);
         c = pc.colour0.rgb;
     } else if (mode == 0u) {
-        cover = clamp(radius + 0.5 - dist, 0.0, 1.0);
-        float t = mix(v_t.x, v_t.y, h);
+        // Distance across the line, interpolated from the quad's edges.
+        cover = clamp(radius + 0.5 - abs(v_across), 0.0, 1.0);
+        float t = v_time;
         float s = pc.times.x > 0.0 ? clamp(t / pc.times.x, 0.0, 1.0) : 0.0;
         c = mix(pc.colour0.rgb, pc.colour1.rgb, s);
         bool open_end = pc.times.z < 0.0;
