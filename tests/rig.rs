@@ -436,8 +436,8 @@ fn pose_from_a_take_reaches_the_track_values_and_holds_the_rest() {
     take.set_track(
         Effector::LeftHand,
         Track::new(vec![
-            Key::new(0.0, a, Quat::IDENTITY),
-            Key::new(1.0, b, Quat::from_rotation_x(0.5)),
+            Key::new(0.0, a.as_dvec3(), Quat::IDENTITY.as_dquat()),
+            Key::new(1.0, b.as_dvec3(), Quat::from_rotation_x(0.5).as_dquat()),
         ])
         .unwrap(),
     );
