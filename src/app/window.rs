@@ -506,7 +506,7 @@ impl ApplicationHandler for WindowApp {
         }
         if scripted {
             if let Some((at, _)) = self.script.events.get(self.next_event) {
-                let due = self.opened.map(|o| o + Duration::from_secs_f64(*at));
+                let due = self.opened.and_then(|o| at_offset(o, *at));
                 wake = match (wake, due) {
                     (Some(a), Some(b)) => Some(a.min(b)),
                     (a, b) => a.or(b),
@@ -514,7 +514,7 @@ impl ApplicationHandler for WindowApp {
             }
         }
         if let Some(s) = self.exit_after {
-            let due = self.opened.map(|o| o + Duration::from_secs_f64(s));
+            let due = self.opened.and_then(|o| at_offset(o, s));
             wake = match (wake, due) {
                 (Some(a), Some(b)) => Some(a.min(b)),
                 (a, b) => a.or(b),
@@ -537,4 +537,11 @@ impl Drop for WindowApp {
         self.renderer = None;
         self.window = None;
     }
+}
+
+/// `start + secs`, or `None` when that is not representable (far future: no wake-up needed).
+fn at_offset(start: Instant, secs: f64) -> Option<Instant> {
+    Duration::try_from_secs_f64(secs)
+        .ok()
+        .and_then(|d| start.checked_add(d))
 }
