@@ -27,6 +27,9 @@ use crate::io::journal::{JournalHeader, JournalWriter};
 
 /// How close (metres) the hand cursor must be to a cube for D to grab it.
 pub const GRAB_RADIUS: f32 = 0.15;
+/// Grab strength (0..1) at which a closing hand grabs, and under which it lets go.
+pub const GESTURE_GRAB: f32 = 0.8;
+pub const GESTURE_RELEASE: f32 = 0.5;
 /// The journal is flushed at least this often while recording.
 pub const JOURNAL_FLUSH: Duration = Duration::from_millis(250);
 /// Autosave period of a changed take.
@@ -196,12 +199,16 @@ pub struct Message {
 #[derive(Clone, Copy, Debug)]
 pub struct FrameTiming {
     pub at: f64,
+    /// Whole redraw: UI, scene, recording and submitting the frame, waiting for a free frame.
     pub cpu_ms: f64,
+    /// Building and tessellating the egui UI.
+    pub ui_ms: f64,
+    /// Posing the rig and filling the scene.
+    pub scene_ms: f64,
     pub interval_ms: f64,
     pub recording: bool,
     /// Source sample drained -> frame presented, for the newest sample of this frame.
     pub latency_ms: Option<f64>,
-    pub samples: usize,
 }
 
 pub struct Editor {
@@ -226,6 +233,7 @@ pub struct Editor {
     /// The newest hand sample and when it was drained.
     pub hand: Option<(HandSample, Instant)>,
     pub d_held: bool,
+    gesture_grab: bool,
     mods: Mods,
     pub pointer: Vec2,
     pressed: [bool; 3],
@@ -276,6 +284,7 @@ impl Editor {
             frames: Vec::new(),
             hand: None,
             d_held: false,
+            gesture_grab: false,
             mods: Mods::default(),
             pointer: Vec2::ZERO,
             pressed: [false; 3],
@@ -841,6 +850,7 @@ impl Editor {
             if let Some(s) = self.pipeline.process(f) {
                 n += 1;
                 self.hand = Some((s, now));
+                self.on_gesture(&s);
                 self.on_hand_sample(&s);
                 // The segment end is reached on the source's clock, sample by sample, so a
                 // slow frame never records past it.
@@ -910,6 +920,22 @@ impl Editor {
             .and_then(|_| crate::io::take_file::save(&path, self.take()).map_err(|e| e.to_string()))
         {
             self.error(format!("autosave {}: {e}", path.display()));
+        }
+    }
+
+    /// A closing hand (grab strength over [`GESTURE_GRAB`]) grabs like D; opening it
+    /// (under [`GESTURE_RELEASE`]) lets go unless D is held.
+    fn on_gesture(&mut self, s: &HandSample) {
+        if !self.gesture_grab && s.grab >= GESTURE_GRAB {
+            self.gesture_grab = true;
+            if self.grab.is_none() {
+                self.try_grab();
+            }
+        } else if self.gesture_grab && s.grab < GESTURE_RELEASE {
+            self.gesture_grab = false;
+            if !self.d_held {
+                self.release_grab();
+            }
         }
     }
 
@@ -1035,3 +1061,99 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
         "select and drag an effector (mouse); on a path: jump to its time",
     ),
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::app::events::KeyName;
+    use crate::core::demo::{demo_take, RestTargets};
+    use crate::core::hand::SceneMapping;
+
+    fn editor() -> Editor {
+        let take = demo_take(&RestTargets::default());
+        let mut ed = Editor::new(
+            Document::new(take),
+            None,
+            LiveSource::Mouse,
+            HandPipeline::new(None, None, SceneMapping::default()),
+            false,
+        );
+        ed.journal_dir = None;
+        ed.autosave_dir = None;
+        ed
+    }
+
+    fn key(ed: &mut Editor, chord: &str) {
+        let (mods, k) = crate::app::events::parse_chord(chord).expect("chord");
+        for pressed in [true, false] {
+            ed.dispatch(&AppEvent::Key {
+                key: KeyName(k.0.clone()),
+                pressed,
+                mods,
+                text: None,
+            });
+        }
+    }
+
+    #[test]
+    fn keys_select_copy_paste_undo_redo() {
+        let mut ed = editor();
+        key(&mut ed, "tab");
+        assert_eq!(ed.doc.selected, Some(Effector::LeftHand));
+        key(&mut ed, "c");
+        key(&mut ed, "tab");
+        assert_eq!(ed.doc.selected, Some(Effector::RightHand));
+        let before = ed.take().track(Effector::RightHand).cloned();
+        key(&mut ed, "v");
+        assert!(ed.doc.is_dirty());
+        assert_ne!(ed.take().track(Effector::RightHand).cloned(), before);
+        key(&mut ed, "ctrl+z");
+        assert_eq!(ed.take().track(Effector::RightHand).cloned(), before);
+        key(&mut ed, "ctrl+shift+z");
+        assert_ne!(ed.take().track(Effector::RightHand).cloned(), before);
+        key(&mut ed, "o");
+        assert!(
+            ed.messages.back().is_some_and(|m| m.error),
+            "nothing to smooth is an error"
+        );
+    }
+
+    #[test]
+    fn mouse_recording_and_segment_markers() {
+        let mut ed = editor();
+        key(&mut ed, "shift+right");
+        key(&mut ed, "1");
+        assert_eq!(ed.doc.segment_start, Some(1.0));
+        key(&mut ed, "left");
+        key(&mut ed, "2");
+        assert!(
+            ed.messages.back().is_some_and(|m| m.error),
+            "end before start"
+        );
+        key(&mut ed, "r");
+        assert!(
+            ed.recording.is_none() && ed.playing,
+            "R without a selection replays"
+        );
+        key(&mut ed, "space");
+        key(&mut ed, "tab");
+        key(&mut ed, "r");
+        assert!(ed.recording.is_some());
+        assert_eq!(ed.time, 1.0, "recording starts at the segment start");
+        let t0 = Instant::now();
+        while t0.elapsed() < Duration::from_millis(120) {
+            ed.update(0.016, Instant::now());
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        key(&mut ed, "f");
+        assert!(ed.recording.is_none());
+        let lh = ed.take().track(Effector::LeftHand).expect("track");
+        // The open segment from 1 s: the track now ends shortly after 1 s.
+        assert!(
+            lh.end_time() > 1.0 && lh.end_time() < 1.5,
+            "{}",
+            lh.end_time()
+        );
+        assert_eq!(ed.doc.undo_label(), Some("overwrite left_hand"));
+    }
+}

@@ -186,14 +186,19 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
 
 fn write_frame_log(path: &Path, t: &[editor::FrameTiming]) -> std::io::Result<()> {
     let mut out = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(out, "t,interval_ms,cpu_ms,recording,latency_ms")?;
+    writeln!(
+        out,
+        "t,interval_ms,cpu_ms,ui_ms,scene_ms,recording,latency_ms"
+    )?;
     for f in t {
         writeln!(
             out,
-            "{:.4},{:.3},{:.3},{},{}",
+            "{:.4},{:.3},{:.3},{:.3},{:.3},{},{}",
             f.at,
             f.interval_ms,
             f.cpu_ms,
+            f.ui_ms,
+            f.scene_ms,
             u8::from(f.recording),
             f.latency_ms.map_or(String::new(), |l| format!("{l:.3}"))
         )?;

@@ -51,6 +51,7 @@ pub struct WindowApp {
     opened: Option<Instant>,
     last_frame: Option<Instant>,
     last_update: Option<Instant>,
+    last_frame_end: Option<Instant>,
     modifiers: ModifiersState,
     pub exit_after: Option<f64>,
     pub screenshot_at_exit: Option<PathBuf>,
@@ -89,6 +90,7 @@ impl WindowApp {
             opened: None,
             last_frame: None,
             last_update: None,
+            last_frame_end: None,
             modifiers: ModifiersState::empty(),
             exit_after: None,
             screenshot_at_exit: None,
@@ -266,6 +268,7 @@ impl WindowApp {
         let primitives = self
             .egui
             .tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
+        let ui_done = Instant::now();
         // Scene
         let ed = &mut self.editor;
         let generation = ed.doc.generation();
@@ -348,6 +351,7 @@ impl WindowApp {
             },
             ..FrameInput::empty(ed.camera)
         };
+        let scene_done = Instant::now();
         let Some(renderer) = self.renderer.as_mut() else {
             return;
         };
@@ -384,21 +388,25 @@ impl WindowApp {
             .map_or(0.0, |l| (now - l).as_secs_f64() * 1e3);
         self.last_frame = Some(now);
         if self.log_frames {
+            // A hand sample drained since the previous frame: drained -> presented.
+            let previous = self.last_frame_end;
             let latency = self
                 .editor
                 .hand
-                .map(|(_, at)| (now - at).as_secs_f64() * 1e3)
-                .filter(|l| *l < 100.0);
+                .filter(|(_, at)| previous.is_none_or(|p| *at > p))
+                .map(|(_, at)| (now - at).as_secs_f64() * 1e3);
             let input_latency = self.input_at.take().map(|a| (now - a).as_secs_f64() * 1e3);
             self.editor.timings.push(FrameTiming {
                 at: self.elapsed(),
                 cpu_ms: (now - start).as_secs_f64() * 1e3,
+                ui_ms: (ui_done - start).as_secs_f64() * 1e3,
+                scene_ms: (scene_done - ui_done).as_secs_f64() * 1e3,
                 interval_ms: interval,
                 recording: self.editor.recording.is_some(),
                 latency_ms: latency.or(input_latency),
-                samples: 0,
             });
         }
+        self.last_frame_end = Some(Instant::now());
         self.editor.dirty_view = false;
     }
 
