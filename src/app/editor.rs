@@ -81,6 +81,12 @@ pub enum Action {
     /// Save, then leave.
     SaveAndClose,
     CancelClose,
+    /// Open a take file (refused while there are unsaved changes).
+    Open(PathBuf),
+    /// Save to a new path, which becomes the take's file.
+    SaveAs(PathBuf),
+    /// Start an empty take (refused while there are unsaved changes).
+    NewTake,
 }
 
 /// The smoothing panel.
@@ -252,6 +258,9 @@ pub struct Editor {
     pub dirty_view: bool,
     pub timings: Vec<FrameTiming>,
     journal_seq: u32,
+    doc_epoch: u64,
+    /// The file field of the UI.
+    pub file_field: String,
 }
 
 impl Editor {
@@ -300,6 +309,8 @@ impl Editor {
             dirty_view: true,
             timings: Vec::new(),
             journal_seq: 0,
+            doc_epoch: 0,
+            file_field: String::new(),
         }
     }
 
@@ -665,7 +676,67 @@ impl Editor {
                 self.confirm_close = false;
             }
             Action::CancelClose => self.confirm_close = false,
+            Action::Open(p) => {
+                if self.refuse_replace("open") {
+                    return;
+                }
+                match crate::io::take_file::load(&p) {
+                    Ok(take) => {
+                        self.replace_document(take, Some(p.clone()));
+                        self.info(format!("opened {}", p.display()));
+                    }
+                    Err(e) => self.error(format!("open: {e}")),
+                }
+            }
+            Action::SaveAs(p) => {
+                if p.as_os_str().is_empty() {
+                    return self.error("save as: type a file name first");
+                }
+                let old = self.take_path.replace(p);
+                self.save();
+                if self.doc.is_dirty() {
+                    self.take_path = old;
+                }
+            }
+            Action::NewTake => {
+                if self.refuse_replace("new take") {
+                    return;
+                }
+                self.replace_document(Take::new("untitled"), None);
+                self.info("new take");
+            }
         }
+    }
+
+    fn refuse_replace(&mut self, what: &str) -> bool {
+        if self.recording.is_some() {
+            self.error(format!("{what}: finish the recording first (F)"));
+            return true;
+        }
+        if self.doc.is_dirty() {
+            self.error(format!(
+                "{what}: the take has unsaved changes; save first (Shift+S)"
+            ));
+            return true;
+        }
+        false
+    }
+
+    fn replace_document(&mut self, take: Take, path: Option<PathBuf>) {
+        let mut doc = Document::new(take);
+        doc.mark_saved();
+        self.doc = doc;
+        self.doc_epoch += 1;
+        self.take_path = path;
+        self.time = 0.0;
+        self.playing = false;
+        self.grab = None;
+        self.mouse_drag = None;
+    }
+
+    /// Changes whenever the take changes, across documents (for GPU caches).
+    pub fn take_version(&self) -> u64 {
+        (self.doc_epoch << 40) ^ self.doc.generation()
     }
 
     fn apply_transform(&mut self) {
@@ -1155,5 +1226,34 @@ mod tests {
             lh.end_time()
         );
         assert_eq!(ed.doc.undo_label(), Some("overwrite left_hand"));
+    }
+
+    #[test]
+    fn save_as_new_and_open() {
+        let mut ed = editor();
+        let dir = std::env::temp_dir().join(format!("airpuppet-ed-{}", std::process::id()));
+        let _ = std::fs::create_dir_all(&dir);
+        let p = dir.join("a.take.json");
+        key(&mut ed, "tab");
+        key(&mut ed, "c");
+        key(&mut ed, "tab");
+        key(&mut ed, "v");
+        ed.apply(Action::NewTake);
+        assert!(
+            ed.messages.back().is_some_and(|m| m.error),
+            "unsaved changes refuse"
+        );
+        ed.apply(Action::SaveAs(p.clone()));
+        assert!(!ed.doc.is_dirty());
+        let v = ed.take_version();
+        ed.apply(Action::NewTake);
+        assert!(ed.take().is_empty() && ed.take_path.is_none());
+        assert_ne!(ed.take_version(), v);
+        ed.apply(Action::Open(p.clone()));
+        assert_eq!(ed.take_path.as_deref(), Some(p.as_path()));
+        assert_eq!(ed.take().effectors().len(), 6);
+        ed.apply(Action::Open(dir.join("missing.take.json")));
+        assert!(ed.messages.back().is_some_and(|m| m.error));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

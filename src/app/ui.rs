@@ -218,6 +218,26 @@ fn timeline(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
 
 fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
     egui::ScrollArea::vertical().show(ui, |ui| {
+        ui.heading("File");
+        ui.label(
+            ed.take_path
+                .as_ref()
+                .map_or("(not saved yet)".to_string(), |p| p.display().to_string()),
+        );
+        ui.text_edit_singleline(&mut ed.file_field);
+        ui.horizontal(|ui| {
+            let path = std::path::PathBuf::from(ed.file_field.trim());
+            if ui.button("Open").clicked() {
+                out.push(Action::Open(path.clone()));
+            }
+            if ui.button("Save as").clicked() {
+                out.push(Action::SaveAs(path));
+            }
+            if ui.button("New take").clicked() {
+                out.push(Action::NewTake);
+            }
+        });
+        ui.separator();
         ui.heading("Effector");
         for e in Effector::ALL {
             let n = ed.take().track(e).map_or(0, |t| t.len());

@@ -271,7 +271,7 @@ impl WindowApp {
         let ui_done = Instant::now();
         // Scene
         let ed = &mut self.editor;
-        let generation = ed.doc.generation();
+        let generation = ed.take_version();
         if self
             .trajectories
             .as_ref()
