@@ -175,13 +175,17 @@ pub struct Recording {
     last_flush: Instant,
     /// Where the effector is now.
     pub current: Option<(Vec3, Quat)>,
+    /// A sample arrived past the segment's end.
+    full: bool,
 }
 
 impl Recording {
     /// A closed segment is full: the recording has lasted `end - start` on its own clock.
     pub fn reached_end(&self) -> bool {
-        self.end
-            .is_some_and(|e| self.recorder.duration() >= e - self.start)
+        self.full
+            || self
+                .end
+                .is_some_and(|e| self.recorder.duration() >= e - self.start - 1e-9)
     }
 }
 
@@ -860,6 +864,7 @@ impl Editor {
             journal,
             last_flush: Instant::now(),
             current: None,
+            full: false,
         });
         let until = match end {
             Some(t) => format!(" until {t:.3} s"),
@@ -1044,6 +1049,13 @@ impl Editor {
 }
 
 fn push_sample(rec: &mut Recording, t_source: f64, pos: Vec3, rot: Quat) {
+    // A sample past a closed segment's end is not recorded: the segment is full.
+    if let (Some(e), Some(origin)) = (rec.end, rec.recorder.origin()) {
+        if t_source - origin > e - rec.start + 1e-9 {
+            rec.full = true;
+            return;
+        }
+    }
     if rec.recorder.push(t_source, pos, rot) {
         rec.current = Some((pos, rot));
         if let (Some(j), Some(k)) = (rec.journal.as_mut(), rec.recorder.samples().last()) {
