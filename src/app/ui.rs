@@ -206,7 +206,8 @@ fn timeline(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
             out.push(Action::SetTime(s * duration));
         }
     }
-    for m in &ed.messages {
+    // The newest few messages (all of them also go to stderr).
+    for m in ed.messages.iter().rev().take(3).rev() {
         let colour = if m.error {
             Color32::from_rgb(255, 110, 110)
         } else {
