@@ -1268,4 +1268,88 @@ mod tests {
         assert!(ed.messages.back().is_some_and(|m| m.error));
         let _ = std::fs::remove_dir_all(&dir);
     }
+
+    #[test]
+    fn mouse_picks_drags_and_pushes_in_depth_and_drives_the_camera() {
+        let mut ed = editor();
+        ed.size = (800, 600);
+        for e in Effector::ALL {
+            ed.places[e.index()] = (
+                Vec3::new(e.index() as f32 * 0.3 - 0.75, 1.0, 0.0),
+                Quat::IDENTITY,
+            );
+        }
+        let target = ed.places[Effector::Head.index()].0;
+        let px = ed
+            .camera
+            .world_to_pixel(target, 800, 600)
+            .expect("on screen");
+        ed.dispatch(&AppEvent::MouseMove { x: px.x, y: px.y });
+        ed.dispatch(&AppEvent::MouseButton {
+            button: Button::Left,
+            pressed: true,
+        });
+        assert_eq!(ed.doc.selected, Some(Effector::Head));
+        ed.dispatch(&AppEvent::MouseMove {
+            x: px.x + 40.0,
+            y: px.y,
+        });
+        let (e, _, p) = ed.mouse_drag.expect("dragging");
+        assert_eq!(e, Effector::Head);
+        assert!(
+            (p - target).dot(ed.camera.right()) > 0.01,
+            "moved right on screen"
+        );
+        let before = p;
+        ed.dispatch(&AppEvent::Scroll { dy: 2.0 });
+        let (_, _, p) = ed.mouse_drag.expect("dragging");
+        assert!(
+            (p - before).dot(-ed.camera.back()) > 0.05,
+            "pushed away from the camera"
+        );
+        assert_eq!(ed.targets()[Effector::Head.index()].map(|t| t.0), Some(p));
+        ed.dispatch(&AppEvent::MouseButton {
+            button: Button::Left,
+            pressed: false,
+        });
+        assert!(ed.mouse_drag.is_none());
+        // Camera: middle-drag orbits, Shift+middle pans, the wheel zooms, numpad 7 looks down.
+        let cam = ed.camera;
+        ed.dispatch(&AppEvent::MouseButton {
+            button: Button::Middle,
+            pressed: true,
+        });
+        ed.dispatch(&AppEvent::MouseMove {
+            x: px.x + 140.0,
+            y: px.y + 10.0,
+        });
+        assert_ne!(ed.camera.yaw, cam.yaw);
+        ed.dispatch(&AppEvent::Key {
+            key: KeyName("shift".into()),
+            pressed: true,
+            mods: Mods::default(),
+            text: None,
+        });
+        let t = ed.camera.target;
+        ed.dispatch(&AppEvent::MouseMove {
+            x: px.x + 100.0,
+            y: px.y + 10.0,
+        });
+        assert_ne!(ed.camera.target, t, "shift+middle pans");
+        ed.dispatch(&AppEvent::Key {
+            key: KeyName("shift".into()),
+            pressed: false,
+            mods: Mods::default(),
+            text: None,
+        });
+        ed.dispatch(&AppEvent::MouseButton {
+            button: Button::Middle,
+            pressed: false,
+        });
+        let d = ed.camera.distance;
+        ed.dispatch(&AppEvent::Scroll { dy: 1.0 });
+        assert!(ed.camera.distance < d);
+        key(&mut ed, "numpad7");
+        assert!(ed.camera.back().y > 0.99);
+    }
 }
