@@ -1352,4 +1352,57 @@ mod tests {
         key(&mut ed, "numpad7");
         assert!(ed.camera.back().y > 0.99);
     }
+
+    #[test]
+    fn d_grabs_the_touched_effector_with_its_offset_and_releases() {
+        let mut ed = editor();
+        key(&mut ed, "d");
+        assert!(
+            ed.messages.back().is_some_and(|m| m.error),
+            "no hand: an error"
+        );
+        for e in Effector::ALL {
+            ed.places[e.index()] = (Vec3::new(e.index() as f32, 1.0, 0.0), Quat::IDENTITY);
+        }
+        let hand = HandSample {
+            t: 0.0,
+            id: 1,
+            handedness: crate::core::hand::Handedness::Right,
+            palm_source: Vec3::ZERO,
+            palm_scene: Vec3::new(2.05, 1.0, 0.0),
+            rot: Quat::IDENTITY,
+            grab: 0.0,
+            pinch: 0.0,
+        };
+        ed.hand = Some((hand, Instant::now()));
+        let down = AppEvent::Key {
+            key: KeyName("d".into()),
+            pressed: true,
+            mods: Mods::default(),
+            text: None,
+        };
+        ed.dispatch(&down);
+        let g = ed.grab.expect("grabbed");
+        assert_eq!(g.effector, Effector::LeftFoot);
+        assert_eq!(ed.doc.selected, Some(Effector::LeftFoot));
+        assert!((g.offset - Vec3::new(-0.05, 0.0, 0.0)).length() < 1e-6);
+        ed.update(0.0, Instant::now());
+        assert!((ed.grab.expect("held").current - Vec3::new(2.0, 1.0, 0.0)).length() < 1e-6);
+        ed.dispatch(&AppEvent::Key {
+            key: KeyName("d".into()),
+            pressed: false,
+            mods: Mods::default(),
+            text: None,
+        });
+        assert!(ed.grab.is_none());
+        ed.hand = Some((
+            HandSample {
+                palm_scene: Vec3::new(9.0, 9.0, 9.0),
+                ..hand
+            },
+            Instant::now(),
+        ));
+        ed.dispatch(&down);
+        assert!(ed.grab.is_none(), "nothing within reach");
+    }
 }

@@ -116,6 +116,8 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
             Take::new(crate::io::take_file::take_name(p)),
             Some(p.clone()),
         ),
+        // Another rig: the demo motion generated for its proportions.
+        None if opts.rig.is_some() => (demo_take(&rest), None),
         None => {
             let (t, _) = find_demo_take(&rest);
             (t, None)
