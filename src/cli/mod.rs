@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod devices;
 mod record;
+mod rig;
 mod stream;
 mod take;
 
@@ -57,6 +58,9 @@ enum Command {
     Devices(devices::DevicesArgs),
     /// Record one effector from a source without a window (bound to the hand from the first frame).
     Record(record::RecordArgs),
+    /// Inspect rigs, solve IK poses, generate the built-in rig.
+    #[command(subcommand)]
+    Rig(rig::RigCmd),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -74,6 +78,7 @@ pub fn main() -> i32 {
         Some(Command::Stream(cmd)) => stream::run(cmd),
         Some(Command::Devices(args)) => devices::run(args),
         Some(Command::Record(args)) => record::run(args),
+        Some(Command::Rig(cmd)) => rig::run(cmd),
         None => Err(Failure::bad("no command given; try `airpuppet --help`")),
     };
     match result {
