@@ -245,11 +245,15 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             t.set_track(to_e, mirrored);
             save(&out, &t)
         }
-        TakeCmd::Demo { out } => {
-            let take = crate::core::demo::demo_take(&crate::core::demo::RestTargets::default());
-            save(&out, &take)
-        }
+        TakeCmd::Demo { out } => save(&out, &demo_on_builtin_rig()?),
     }
+}
+
+/// The demo dance fitted to the built-in rig's rest pose.
+pub fn demo_on_builtin_rig() -> Result<Take, Failure> {
+    let rig = crate::io::gltf_rig::builtin_rig().map_err(|e| Failure::Other(e.into()))?;
+    let rest = rig.rig.rest_targets().map(|(p, _)| p.as_dvec3());
+    Ok(crate::core::demo::demo_take(&crate::core::demo::RestTargets(rest)))
 }
 
 fn load(path: &Path) -> Result<Take, Failure> {
