@@ -259,9 +259,27 @@ impl Importer<'_> {
                 "neither a GLB container nor JSON".into(),
             ));
         }
-        let gltf = gltf::Gltf::from_slice(bytes)
-            .map_err(|e| ImportErrorKind::NotGltf(one_line(&e.to_string())))?;
-        let root = gltf.document.as_json();
+        let not_gltf = |e: gltf::Error| ImportErrorKind::NotGltf(one_line(&e.to_string()));
+        let parsed = gltf::Gltf::from_slice_without_validation(bytes).map_err(not_gltf)?;
+        let blob = parsed.blob;
+        let json_root = parsed.document.into_json();
+        // gltf-json's validation indexes the POSITION accessor without a bounds check (a panic on
+        // a bad index, found by fuzzing): check those indices first, then validate.
+        for (m, mesh) in json_root.meshes.iter().enumerate() {
+            for (p, prim) in mesh.primitives.iter().enumerate() {
+                for (semantic, a) in &prim.attributes {
+                    if a.value() >= json_root.accessors.len() {
+                        return Err(ImportErrorKind::NotGltf(format!(
+                            "mesh {m} primitive {p}: attribute {semantic:?} names accessor {}, but there are {}",
+                            a.value(),
+                            json_root.accessors.len()
+                        )));
+                    }
+                }
+            }
+        }
+        let document = gltf::Document::from_json(json_root).map_err(not_gltf)?;
+        let root = document.as_json();
         if !root.asset.version.starts_with('2') {
             return Err(ImportErrorKind::NotGltf(format!(
                 "asset version {:?}, expected 2.x",
@@ -273,7 +291,7 @@ impl Importer<'_> {
             return Err(ImportErrorKind::NoSkin);
         }
         let (parents, depth) = node_parents(root)?;
-        let buffers = self.load_buffers(root, gltf.blob.as_deref())?;
+        let buffers = self.load_buffers(root, blob.as_deref())?;
 
         // The skin with the most joints.
         let (skin_index, skin) = root
@@ -1013,6 +1031,11 @@ mod tests {
         let e = load(r#"{"asset":{"version":"2.0"},"nodes":[{"name":"a"}]}"#);
         assert_eq!(e.kind, ImportErrorKind::NoSkin);
         let e = load("not json at all");
+        assert!(matches!(e.kind, ImportErrorKind::NotGltf(_)), "{e}");
+        // Found by fuzzing: a POSITION accessor index out of range made gltf-json's validation panic.
+        let e = load(
+            r#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":3}}]}],"nodes":[{"mesh":0,"skin":0}],"skins":[{"joints":[0]}]}"#,
+        );
         assert!(matches!(e.kind, ImportErrorKind::NotGltf(_)), "{e}");
         // A deep chain of plain nodes above a joint is handled in linear time.
         let n = 20_000;
