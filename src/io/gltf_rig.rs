@@ -259,6 +259,16 @@ impl Importer<'_> {
                 "neither a GLB container nor JSON".into(),
             ));
         }
+        // The gltf crate subtracts the header size from the GLB length field unchecked (an
+        // overflow panic found by fuzzing): refuse a length shorter than the header here.
+        if bytes.starts_with(b"glTF") && bytes.len() >= 12 {
+            let length = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]);
+            if length < 12 {
+                return Err(ImportErrorKind::NotGltf(format!(
+                    "GLB header length {length} is shorter than the header"
+                )));
+            }
+        }
         let not_gltf = |e: gltf::Error| ImportErrorKind::NotGltf(one_line(&e.to_string()));
         let parsed = gltf::Gltf::from_slice_without_validation(bytes).map_err(not_gltf)?;
         let blob = parsed.blob;
@@ -1036,6 +1046,11 @@ mod tests {
         let e = load(
             r#"{"asset":{"version":"2.0"},"meshes":[{"primitives":[{"attributes":{"POSITION":3}}]}],"nodes":[{"mesh":0,"skin":0}],"skins":[{"joints":[0]}]}"#,
         );
+        assert!(matches!(e.kind, ImportErrorKind::NotGltf(_)), "{e}");
+        // Found by fuzzing: a GLB length field under 12 overflowed in the gltf crate.
+        let mut glb = BUILTIN_RIG_GLB.to_vec();
+        glb[8..12].copy_from_slice(&3u32.to_le_bytes());
+        let e = load_rig_from_slice(&glb, "t.glb", "t", None, &[]).unwrap_err();
         assert!(matches!(e.kind, ImportErrorKind::NotGltf(_)), "{e}");
         // A deep chain of plain nodes above a joint is handled in linear time.
         let n = 20_000;
