@@ -23,7 +23,11 @@ const POINTS: usize = 10_000;
 fn big_take() -> Take {
     let mut take = Take::new("bench");
     for (i, e) in Effector::ALL.into_iter().enumerate() {
-        let keys = (0..POINTS)
+        let points = std::env::var("AIRPUPPET_BENCH_POINTS")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(POINTS);
+        let keys = (0..points)
             .map(|k| {
                 let t = k as f64 / 120.0;
                 let a = t * (0.7 + i as f64 * 0.13);
@@ -55,7 +59,7 @@ fn bench(c: &mut Criterion) {
     println!("device: {}", h.device.name());
     let take = big_take();
     let trajectories = Trajectories::from_take(&take, 1);
-    assert_eq!(trajectories.point_count(), 6 * POINTS);
+    println!("trajectory points: {}", trajectories.point_count());
     let mesh = h.renderer.upload_mesh(&stand_in::mesh()).expect("mesh");
     let camera = OrbitCamera::default();
     let mut group = c.benchmark_group("frame_1280x720");

@@ -15,7 +15,7 @@ pub struct PhysicalDevice {
     pub name: String,
     pub kind: vk::PhysicalDeviceType,
     pub queue_family: u32,
-    /// The largest of 4 / 2 / 1 samples that colour and depth attachments both support.
+    /// Samples per pixel of colour and depth attachments (see `msaa_samples`).
     pub samples: vk::SampleCountFlags,
     pub limits: vk::PhysicalDeviceLimits,
 }
@@ -28,6 +28,32 @@ fn rank(kind: vk::PhysicalDeviceType) -> u32 {
         vk::PhysicalDeviceType::CPU => 1,
         _ => 0,
     }
+}
+
+/// Samples per pixel: `AIRPUPPET_MSAA=1|2|4` when supported, else 4 (or 2) on GPUs and 1 on CPU
+/// devices, where multisampling costs the most and paths are anti-aliased analytically anyway.
+fn msaa_samples(
+    supported: vk::SampleCountFlags,
+    kind: vk::PhysicalDeviceType,
+) -> vk::SampleCountFlags {
+    let wanted = match std::env::var("AIRPUPPET_MSAA")
+        .ok()
+        .as_deref()
+        .map(str::trim)
+    {
+        Some("1") => 1,
+        Some("2") => 2,
+        Some("4") => 4,
+        _ if kind == vk::PhysicalDeviceType::CPU => 1,
+        _ => 4,
+    };
+    [
+        (4, vk::SampleCountFlags::TYPE_4),
+        (2, vk::SampleCountFlags::TYPE_2),
+    ]
+    .into_iter()
+    .find(|&(n, s)| n <= wanted && supported.contains(s))
+    .map_or(vk::SampleCountFlags::TYPE_1, |(_, s)| s)
 }
 
 /// Picks the best device; `filter` (e.g. from `AIRPUPPET_GPU`) keeps only names containing it
@@ -120,10 +146,7 @@ pub fn choose(
         };
         let both = props.limits.framebuffer_color_sample_counts
             & props.limits.framebuffer_depth_sample_counts;
-        let samples = [vk::SampleCountFlags::TYPE_4, vk::SampleCountFlags::TYPE_2]
-            .into_iter()
-            .find(|s| both.contains(*s))
-            .unwrap_or(vk::SampleCountFlags::TYPE_1);
+        let samples = msaa_samples(both, props.device_type);
         let score = rank(props.device_type);
         let candidate = PhysicalDevice {
             raw: pd,

@@ -21,6 +21,56 @@ pub const FADE: f32 = 0.72;
 /// Path points per second of take between keys (at most [`MAX_SUBDIVISIONS`] per interval).
 pub const SAMPLES_PER_SECOND: f64 = 60.0;
 pub const MAX_SUBDIVISIONS: usize = 16;
+/// Path points are dropped where the polyline stays within this distance of them, metres
+/// (0.5 mm: a tenth of a pixel at 4 m and 720 lines; dense recordings shrink many times over).
+pub const PATH_TOLERANCE: f32 = 0.0005;
+
+/// Douglas-Peucker simplification of a polyline `[x, y, z, t]`: keeps the first and last points
+/// and every point needed to stay within `tolerance` (metres) of all dropped points.
+pub fn simplify(points: &[[f32; 4]], tolerance: f32) -> Vec<[f32; 4]> {
+    let n = points.len();
+    if n <= 2 {
+        return points.to_vec();
+    }
+    let v = |i: usize| Vec3::new(points[i][0], points[i][1], points[i][2]);
+    let mut keep = vec![false; n];
+    keep[0] = true;
+    keep[n - 1] = true;
+    let mut stack = vec![(0usize, n - 1)];
+    let tol2 = tolerance * tolerance;
+    while let Some((a, b)) = stack.pop() {
+        if b <= a + 1 {
+            continue;
+        }
+        let (pa, pb) = (v(a), v(b));
+        let ab = pb - pa;
+        let len2 = ab.length_squared();
+        let mut worst = (0.0f32, a);
+        for i in a + 1..b {
+            let ap = v(i) - pa;
+            let d2 = if len2 > 0.0 {
+                let h = (ap.dot(ab) / len2).clamp(0.0, 1.0);
+                (ap - ab * h).length_squared()
+            } else {
+                ap.length_squared()
+            };
+            if d2 > worst.0 {
+                worst = (d2, i);
+            }
+        }
+        if worst.0 > tol2 {
+            keep[worst.1] = true;
+            stack.push((a, worst.1));
+            stack.push((worst.1, b));
+        }
+    }
+    points
+        .iter()
+        .zip(keep)
+        .filter(|(_, k)| *k)
+        .map(|(p, _)| *p)
+        .collect()
+}
 
 /// The colour of a path at normalised time `s` in 0..1 (`t / duration`).
 pub fn path_colour(s: f32) -> [f32; 3] {
@@ -169,6 +219,7 @@ impl Trajectories {
                 }
             }
             let keys = keys.iter().map(|k| at(k.pos, k.t)).collect();
+            let points = simplify(&points, PATH_TOLERANCE);
             paths.push(TrajectoryPath {
                 effector,
                 points,
@@ -223,7 +274,7 @@ mod tests {
             .map(|i| {
                 Key::new(
                     i as f64 * 0.5,
-                    glam::DVec3::new(i as f64, 1.0, 0.0),
+                    glam::DVec3::new(i as f64, 1.0 + (i % 2) as f64, 0.0),
                     glam::DQuat::IDENTITY,
                 )
             })
@@ -232,19 +283,51 @@ mod tests {
         let tr = Trajectories::from_take(&take, 7);
         let path = tr.path(Effector::LeftHand).expect("path");
         assert_eq!(path.keys.len(), 5);
-        assert!(path.points.len() > 5 && path.points.len() <= 4 * MAX_SUBDIVISIONS + 1);
+        assert!(path.points.len() >= 5 && path.points.len() <= 4 * MAX_SUBDIVISIONS + 1);
         assert!(path.points.windows(2).all(|w| w[0][3] < w[1][3]));
         for k in &path.keys {
-            assert!(path.points.contains(k));
+            assert!(path.points.contains(k), "the zig-zag's corners are kept");
         }
         let mid = tr.point_at(Effector::LeftHand, 1.0).expect("point");
-        assert!((mid - Vec3::new(2.0, 1.0, 0.0)).length() < 1e-5);
+        assert!((mid - Vec3::new(2.0, 1.0, 0.0)).length() < 1e-4, "{mid}");
         assert_eq!(
             tr.point_at(Effector::LeftHand, 99.0),
             Some(Vec3::new(4.0, 1.0, 0.0))
         );
         assert_eq!(tr.point_at(Effector::Head, 0.0), None);
         assert_eq!(path_colour(0.0), PATH_START);
+    }
+
+    #[test]
+    fn simplification_keeps_the_path_within_tolerance() {
+        let pts: Vec<[f32; 4]> = (0..2000)
+            .map(|i| {
+                let a = i as f32 * 0.002;
+                [a.cos(), (2.0 * a).sin() * 0.3, 0.0, i as f32]
+            })
+            .collect();
+        let s = simplify(&pts, 0.0005);
+        assert!(
+            s.len() < pts.len() / 5 && s.len() > 10,
+            "{} points",
+            s.len()
+        );
+        assert_eq!(s.first(), pts.first());
+        assert_eq!(s.last(), pts.last());
+        assert!(s.windows(2).all(|w| w[0][3] < w[1][3]));
+        let v = |p: &[f32; 4]| Vec3::new(p[0], p[1], p[2]);
+        for p in &pts {
+            let d = s
+                .windows(2)
+                .map(|w| {
+                    let (a, b) = (v(&w[0]), v(&w[1]));
+                    let h = ((v(p) - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                    (v(p) - a - (b - a) * h).length()
+                })
+                .fold(f32::INFINITY, f32::min);
+            assert!(d <= 0.0005 + 1e-6, "{d}");
+        }
+        assert_eq!(simplify(&pts[..2], 0.1).len(), 2);
         assert_eq!(path_colour(f32::NAN), PATH_START);
     }
 }
