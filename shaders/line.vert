@@ -116,7 +116,7 @@ void path_segment(uint seg, uint corner) {
     v_t = vec2(ta, tb);
     v_across = side * r;
     v_time = at_end ? tb : ta;
-    gl_Position = vec4(p / frame.viewport.xy * 2.0 - 1.0, 0.0, 1.0);
+    gl_Position = vec4(p / frame.viewport.xy * 2.0 - 1.0, 0.5, 1.0);
 }
 
 void main() {
@@ -157,5 +157,5 @@ void main() {
     v_t = vec2(a.w);
     v_across = 0.0;
     v_time = a.w;
-    gl_Position = vec4(p / frame.viewport.xy * 2.0 - 1.0, 0.0, 1.0);
+    gl_Position = vec4(p / frame.viewport.xy * 2.0 - 1.0, 0.5, 1.0);
 }
