@@ -99,7 +99,7 @@ fn bench(c: &mut Criterion) {
             })
             .collect();
         let input = FrameInput {
-            grid: true,
+            grid: std::env::var_os("AIRPUPPET_BENCH_NO_GRID").is_none(),
             character: Some(CharacterPose {
                 meshes: &[mesh],
                 skinning: &skinning,

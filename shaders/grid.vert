@@ -11,7 +11,7 @@ layout(set = 0, binding = 0) uniform Frame {
 layout(location = 0) out vec3 v_world;
 
 void main() {
-    const float half_size = 25.0;
+    const float half_size = 14.0; // where grid.frag has faded the lines out
     int i = int(gl_VertexIndex);
     // Two triangles: (0,1,2) (0,2,3) of the square's corners.
     int c = i < 3 ? i : (i == 3 ? 0 : i - 2);
