@@ -52,70 +52,63 @@ void cull() {
     gl_Position = vec4(0.0, 0.0, -1.0, 1.0);
 }
 
-// A path segment as a quad with mitred joins to its neighbours: consecutive quads share their
-// edges, so a dense path is covered once (no overdraw) and blends evenly.
-void path_segment(uint seg, uint corner) {
+// A path as one triangle strip: two vertices per point, offset along the mitred normal of the
+// joint, so consecutive segments share their edges (no overdraw) and each point is shaded once
+// per side.
+vec4 clip_of(uint i) {
+    return frame.clip_from_world * vec4(path.points[i].xyz, 1.0);
+}
+
+void path_strip(uint vertex) {
     uint first = pc.params.x;
     uint last = first + pc.params.z - 1u;
-    uint ia = first + seg;
-    uint ib = ia + 1u;
-    vec4 a = path.points[ia];
-    vec4 b = path.points[ib];
-    vec4 ca = frame.clip_from_world * vec4(a.xyz, 1.0);
-    vec4 cb = frame.clip_from_world * vec4(b.xyz, 1.0);
-    float ta = a.w;
-    float tb = b.w;
-    if (ca.z < 0.0 && cb.z < 0.0) {
-        cull();
-        return;
-    }
-    bool clipped_a = false;
-    bool clipped_b = false;
-    if (ca.z < 0.0) {
-        float s = ca.z / (ca.z - cb.z);
-        ca = mix(ca, cb, s);
-        ta = mix(ta, tb, s);
-        clipped_a = true;
-    } else if (cb.z < 0.0) {
-        float s = cb.z / (cb.z - ca.z);
-        cb = mix(cb, ca, s);
-        tb = mix(tb, ta, s);
-        clipped_b = true;
-    }
-    vec2 sa = to_pixels(ca);
-    vec2 sb = to_pixels(cb);
-    vec2 d = dir_or(sb - sa, vec2(1.0, 0.0));
-    bool at_end = corner == 2u || corner == 4u || corner == 5u;
-    float side = (corner == 1u || corner == 2u || corner == 4u) ? 1.0 : -1.0;
-    float r = pc.shape.x + 1.0;
-    vec2 p = at_end ? sb : sa;
-    // The neighbour beyond this end (none at the path's ends or across the near plane).
-    bool has_neighbour = at_end ? (ib < last && !clipped_b) : (ia > first && !clipped_a);
-    vec2 offset;
-    if (has_neighbour) {
-        vec4 n = path.points[at_end ? ib + 1u : ia - 1u];
-        vec4 cn = frame.clip_from_world * vec4(n.xyz, 1.0);
-        if (cn.z < 0.0) {
-            has_neighbour = false;
+    uint i = first + vertex / 2u;
+    float side = (vertex % 2u) == 0u ? -1.0 : 1.0;
+    vec4 c = clip_of(i);
+    float t = path.points[i].w;
+    bool has_prev = i > first;
+    bool has_next = i < last;
+    vec4 cp = has_prev ? clip_of(i - 1u) : c;
+    vec4 cn = has_next ? clip_of(i + 1u) : c;
+    if (c.z < 0.0) {
+        // Behind the near plane: slide to where the line to a visible neighbour crosses it.
+        if (has_next && cn.z >= 0.0) {
+            float s = c.z / (c.z - cn.z);
+            c = mix(c, cn, s);
+            t = mix(t, path.points[i + 1u].w, s);
+            has_prev = false;
+        } else if (has_prev && cp.z >= 0.0) {
+            float s = c.z / (c.z - cp.z);
+            c = mix(c, cp, s);
+            t = mix(t, path.points[i - 1u].w, s);
+            has_next = false;
         } else {
-            vec2 sn = to_pixels(cn);
-            vec2 other = at_end ? dir_or(sn - sb, d) : dir_or(sa - sn, d);
-            vec2 tangent = dir_or(d + other, d);
-            vec2 miter = perp(tangent);
-            float cos_half = max(dot(miter, perp(d)), 0.35);
-            offset = miter * side * r / cos_half;
+            cull();
+            return;
         }
     }
-    if (!has_neighbour) {
-        // Flat cap, extended by the anti-aliasing margin.
-        offset = perp(d) * side * r + d * (at_end ? 1.0 : -1.0);
+    has_prev = has_prev && cp.z >= 0.0;
+    has_next = has_next && cn.z >= 0.0;
+    vec2 sc = to_pixels(c);
+    vec2 d_in = has_prev ? dir_or(sc - to_pixels(cp), vec2(0.0)) : vec2(0.0);
+    vec2 d_out = has_next ? dir_or(to_pixels(cn) - sc, vec2(0.0)) : vec2(0.0);
+    vec2 d = dir_or(d_in + d_out, length(d_out) > 0.0 ? d_out : (length(d_in) > 0.0 ? d_in : vec2(1.0, 0.0)));
+    vec2 seg = length(d_out) > 0.0 ? d_out : (length(d_in) > 0.0 ? d_in : d);
+    float r = pc.shape.x + 1.0;
+    float cos_half = max(dot(d, seg), 0.35);
+    vec2 p = sc + perp(d) * side * r / cos_half;
+    // Flat caps at the ends, extended by the anti-aliasing margin.
+    if (!has_prev) {
+        p -= seg;
     }
-    p += offset;
-    v_a = sa;
-    v_b = sb;
-    v_t = vec2(ta, tb);
+    if (!has_next) {
+        p += seg;
+    }
+    v_a = sc;
+    v_b = sc;
+    v_t = vec2(t);
     v_across = side * r;
-    v_time = at_end ? tb : ta;
+    v_time = t;
     gl_Position = vec4(p / frame.viewport.xy * 2.0 - 1.0, 0.5, 1.0);
 }
 
@@ -124,7 +117,7 @@ void main() {
     uint corner = uint(gl_VertexIndex) % 6u;
     uint mode = pc.params.y;
     if (mode == 0u) {
-        path_segment(seg, corner);
+        path_strip(uint(gl_VertexIndex));
         return;
     }
     vec4 a;

@@ -31,6 +31,7 @@ struct Fixed {
     depth_write: bool,
     cull: vk::CullModeFlags,
     mesh_input: bool,
+    strip: bool,
 }
 
 pub struct Pipelines {
@@ -41,6 +42,8 @@ pub struct Pipelines {
     pub(crate) ghost: vk::Pipeline,
     pub(crate) grid: vk::Pipeline,
     pub(crate) line: vk::Pipeline,
+    /// Paths: the line shaders drawing triangle strips.
+    pub(crate) path: vk::Pipeline,
 }
 
 impl Pipelines {
@@ -80,6 +83,7 @@ impl Pipelines {
             ghost: vk::Pipeline::null(),
             grid: vk::Pipeline::null(),
             line: vk::Pipeline::null(),
+            path: vk::Pipeline::null(),
         };
         let push = [vk::PushConstantRange {
             stage_flags: stages,
@@ -107,6 +111,7 @@ impl Pipelines {
             depth_write: true,
             cull: vk::CullModeFlags::NONE,
             mesh_input: true,
+            strip: false,
         };
         p.mesh = p.build(&mesh_vs, &mesh_fs, opaque, formats, "mesh")?;
         p.ghost = p.build(
@@ -126,6 +131,7 @@ impl Pipelines {
             depth_write: false,
             cull: vk::CullModeFlags::NONE,
             mesh_input: false,
+            strip: false,
         };
         p.grid = p.build(&grid_vs, &grid_fs, overlay, formats, "grid")?;
         p.line = p.build(
@@ -137,6 +143,17 @@ impl Pipelines {
             },
             formats,
             "line",
+        )?;
+        p.path = p.build(
+            &line_vs,
+            &line_fs,
+            Fixed {
+                depth_test: false,
+                strip: true,
+                ..overlay
+            },
+            formats,
+            "path",
         )?;
         Ok(p)
     }
@@ -197,8 +214,11 @@ impl Pipelines {
         } else {
             vk::PipelineVertexInputStateCreateInfo::default()
         };
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-            .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(if fixed.strip {
+            vk::PrimitiveTopology::TRIANGLE_STRIP
+        } else {
+            vk::PrimitiveTopology::TRIANGLE_LIST
+        });
         let viewport = vk::PipelineViewportStateCreateInfo::default()
             .viewport_count(1)
             .scissor_count(1);
@@ -257,7 +277,7 @@ impl Drop for Pipelines {
     fn drop(&mut self) {
         // SAFETY: the renderer waits for the device to be idle before dropping its pipelines.
         unsafe {
-            for p in [self.mesh, self.ghost, self.grid, self.line] {
+            for p in [self.mesh, self.ghost, self.grid, self.line, self.path] {
                 if p != vk::Pipeline::null() {
                     self.device.raw.destroy_pipeline(p, None);
                 }

@@ -733,15 +733,19 @@ impl Renderer {
             // SAFETY: recording; the range lies inside the points buffer.
             unsafe {
                 d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
-                d.cmd_draw(cmd, 6 * (r.count - 1), 1, 0, 0);
+                d.cmd_draw(cmd, 2 * r.count, 1, 0, 0);
             }
         };
+        // SAFETY: recording; the path pipeline shares the layout and descriptor set.
+        unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.path) };
         for r in self.paths.iter().filter(|r| !full(r.effector)) {
             push_path(r, true);
         }
         for r in self.paths.iter().filter(|r| full(r.effector)) {
             push_path(r, false);
         }
+        // SAFETY: as above; markers are triangle lists.
+        unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.line) };
         for r in self.paths.iter().filter(|r| full(r.effector)) {
             if view.key_dots && view.inspect && r.keys_count <= 5000 {
                 let push = LinePush {
