@@ -214,11 +214,12 @@ impl Pipelines {
         } else {
             vk::PipelineVertexInputStateCreateInfo::default()
         };
-        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(if fixed.strip {
-            vk::PrimitiveTopology::TRIANGLE_STRIP
-        } else {
-            vk::PrimitiveTopology::TRIANGLE_LIST
-        });
+        let assembly =
+            vk::PipelineInputAssemblyStateCreateInfo::default().topology(if fixed.strip {
+                vk::PrimitiveTopology::TRIANGLE_STRIP
+            } else {
+                vk::PrimitiveTopology::TRIANGLE_LIST
+            });
         let viewport = vk::PipelineViewportStateCreateInfo::default()
             .viewport_count(1)
             .scissor_count(1);
