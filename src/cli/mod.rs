@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod devices;
 mod record;
 mod render;
+mod rig;
 mod stream;
 mod take;
 
@@ -60,6 +61,9 @@ enum Command {
     Record(record::RecordArgs),
     /// Draw a take offscreen to a PNG (no display needed).
     Render(render::RenderArgs),
+    /// Inspect rigs, solve IK poses, generate the built-in rig.
+    #[command(subcommand)]
+    Rig(rig::RigCmd),
 }
 
 /// Runs the command line and returns the process exit code.
@@ -78,6 +82,7 @@ pub fn main() -> i32 {
         Some(Command::Devices(args)) => devices::run(args),
         Some(Command::Record(args)) => record::run(args),
         Some(Command::Render(args)) => render::run(args),
+        Some(Command::Rig(cmd)) => rig::run(cmd),
         None => Err(Failure::bad("no command given; try `airpuppet --help`")),
     };
     match result {

@@ -2,5 +2,7 @@
 //! Must not touch: GPU, windows, input devices.
 
 pub mod atomic;
+pub mod gltf_rig;
+pub mod humanoid_gen;
 pub mod log;
 pub mod take_file;
