@@ -1,4 +1,4 @@
-//! Frame time of the editor scene (character, six trajectories of 10 000 points) at 1280x720
+//! Frame time of the editor scene (built-in rig posed by IK, six trajectories of 10 000 points) at 1280x720
 //! offscreen, next to an empty frame (clear only) of the same renderer; plus the CPU time per
 //! frame spent in this crate's code. Run: `cargo bench --bench render`.
 
@@ -11,7 +11,7 @@ use airpuppet::gpu::offscreen::Headless;
 use airpuppet::gpu::scene::{
     CharacterPose, EffectorCube, EffectorState, FrameInput, Trajectories, TrajectoryView,
 };
-use airpuppet::gpu::stand_in;
+use airpuppet::gpu::take_scene::{Posing, RigPosing};
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{DQuat, DVec3, Mat4};
 
@@ -60,7 +60,17 @@ fn bench(c: &mut Criterion) {
     let take = big_take();
     let trajectories = Trajectories::from_take(&take, 1);
     println!("trajectory points: {}", trajectories.point_count());
-    let mesh = h.renderer.upload_mesh(&stand_in::mesh()).expect("mesh");
+    let rig = match airpuppet::io::gltf_rig::builtin_rig() {
+        Ok(r) => r.rig,
+        Err(e) => panic!("built-in rig: {e}"),
+    };
+    let mut posing = RigPosing::new(rig);
+    let meshes: Vec<_> = posing
+        .meshes()
+        .iter()
+        .map(|m| h.renderer.upload_mesh(m).expect("mesh"))
+        .collect();
+    let posing = std::cell::RefCell::new(&mut posing);
     let camera = OrbitCamera::default();
     let mut group = c.benchmark_group("frame_1280x720");
     group
@@ -83,8 +93,7 @@ fn bench(c: &mut Criterion) {
     let editor_frame = |h: &mut Headless, time: f64, paths: bool| {
         let start = std::time::Instant::now();
         let targets = take.sample(time);
-        let skinning = stand_in::skinning(&targets);
-        let complete = stand_in::complete(&targets);
+        let (skinning, complete) = posing.borrow_mut().pose(&targets);
         let cubes: Vec<EffectorCube> = Effector::ALL
             .iter()
             .map(|&e| EffectorCube {
@@ -101,7 +110,7 @@ fn bench(c: &mut Criterion) {
         let input = FrameInput {
             grid: std::env::var_os("AIRPUPPET_BENCH_NO_GRID").is_none(),
             character: Some(CharacterPose {
-                meshes: &[mesh],
+                meshes: &meshes,
                 skinning: &skinning,
                 world_from_model: Mat4::IDENTITY,
             }),

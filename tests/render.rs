@@ -514,3 +514,73 @@ fn render_command_draws_a_take_file_at_two_times_and_in_inspection_mode() {
         String::from_utf8_lossy(&r.stderr)
     );
 }
+
+#[test]
+fn shared_third_party_models_render() {
+    let dir = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../shared/testdata/models"
+    ));
+    if !dir.is_dir() {
+        println!(
+            "notice: {} is absent: third-party model rendering skipped",
+            dir.display()
+        );
+        return;
+    }
+    let out_dir = tempfile::tempdir().expect("temp dir");
+    let bg = BACKGROUND.map(|c| (c * 255.0).round() as i32);
+    for model in ["RiggedFigure.gltf", "KayKit_Knight.glb"] {
+        let path = dir.join(model);
+        if !path.is_file() {
+            println!("notice: {} is absent: skipped", path.display());
+            continue;
+        }
+        let mut images = Vec::new();
+        for time in ["0", "2"] {
+            let out = out_dir.path().join(format!("{model}-{time}.png"));
+            let r = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
+                .arg("render")
+                .arg("--rig")
+                .arg(&path)
+                .args(["--size", "240x180", "--time", time, "--out"])
+                .arg(&out)
+                .env("AIRPUPPET_VALIDATION", "1")
+                .output()
+                .expect("run airpuppet");
+            let stderr = String::from_utf8_lossy(&r.stderr);
+            assert_eq!(r.status.code(), Some(0), "{model}: {stderr}");
+            assert!(
+                !stderr.contains("vulkan"),
+                "{model}: validation output: {stderr}"
+            );
+            images.push(read_png(&out));
+        }
+        let drawn = images[0]
+            .pixels
+            .chunks_exact(4)
+            .filter(|p| (0..3).any(|k| (p[k] as i32 - bg[k]).abs() > 6))
+            .count();
+        assert!(drawn > 2500, "{model}: only {drawn} pixels drawn");
+        assert!(
+            differing_pixels(&images[0], &images[1]) > 200,
+            "{model}: the pose changes with time"
+        );
+    }
+    let fox = dir.join("Fox.glb");
+    if fox.is_file() {
+        let r = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
+            .arg("render")
+            .arg("--rig")
+            .arg(&fox)
+            .arg("--out")
+            .arg(out_dir.path().join("fox.png"))
+            .output()
+            .expect("run airpuppet");
+        assert_eq!(
+            r.status.code(),
+            Some(2),
+            "a four-legged model is no humanoid rig"
+        );
+    }
+}

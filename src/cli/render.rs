@@ -12,7 +12,7 @@ use crate::core::demo::{demo_take, RestTargets};
 use crate::core::Effector;
 use crate::gpu::instance::InstanceOptions;
 use crate::gpu::offscreen::{Headless, MAX_EDGE};
-use crate::gpu::take_scene::{take_centre, ShowOptions, StandIn, TakeScene};
+use crate::gpu::take_scene::{take_centre, RigPosing, ShowOptions, TakeScene};
 use crate::gpu::GpuError;
 
 #[derive(Args, Debug)]
@@ -34,7 +34,7 @@ pub struct RenderArgs {
     /// Trajectory inspection mode: every path, ghost poses, key dots.
     #[arg(long)]
     pub inspect: bool,
-    /// Rigged glTF character (default: the built-in figure).
+    /// Rigged glTF character (default: the built-in humanoid).
     #[arg(long)]
     pub rig: Option<PathBuf>,
 }
@@ -84,12 +84,19 @@ pub fn run(args: RenderArgs) -> CmdResult {
         )));
     }
     let cam = args.camera.as_deref().map(parse_camera).transpose()?;
-    if let Some(rig) = &args.rig {
-        return Err(Failure::bad(format!(
-            "--rig {}: loading glTF rigs is not available in this build",
-            rig.display()
-        )));
+    let rig_file = match &args.rig {
+        Some(path) => crate::io::gltf_rig::load_rig(path, None),
+        None => crate::io::gltf_rig::builtin_rig(),
     }
+    .map_err(|e| {
+        if e.is_bad_input() {
+            Failure::bad(e.to_string())
+        } else {
+            Failure::Other(anyhow::anyhow!("{e}"))
+        }
+    })?;
+    let rig = rig_file.rig;
+    let rest = rig.rest_targets().map(|(p, _)| p.as_dvec3());
     let take = match &args.take {
         Some(path) => crate::io::take_file::load(path).map_err(|e| {
             if e.is_bad_input() {
@@ -98,15 +105,26 @@ pub fn run(args: RenderArgs) -> CmdResult {
                 Failure::Other(anyhow::anyhow!("{e}"))
             }
         })?,
-        None => demo_take(&RestTargets::default()),
+        None => demo_take(&RestTargets(rest)),
     };
     let mut camera = match cam {
         Some((y, p, d)) => OrbitCamera::from_degrees(y, p, d),
         None => OrbitCamera::default(),
     };
+    // Aim at the motion's centre, at least half way up the character; distance scales with
+    // the character's height (the numbers given are for a 1.7 m humanoid).
+    let size = if rig.height().is_finite() && rig.height() > 0.0 {
+        rig.height()
+    } else {
+        1.7
+    };
+    camera.target = Vec3::new(0.0, size * 0.53, 0.0);
     if let Some(c) = take_centre(&take) {
-        camera.target = Vec3::new(c.x, c.y.max(0.5), c.z);
+        camera.target = Vec3::new(c.x, c.y.max(size * 0.3), c.z);
     }
+    camera.distance *= size / 1.7;
+    camera.near = (0.05 * size / 1.7).max(1e-4);
+    camera.far = 200.0 * size.max(1.0);
     let mut headless =
         Headless::new(&InstanceOptions::default(), width, height).map_err(gpu_failure)?;
     let selected = take
@@ -114,7 +132,8 @@ pub fn run(args: RenderArgs) -> CmdResult {
         .first()
         .copied()
         .or(Some(Effector::LeftHand));
-    let mut scene = TakeScene::new(&mut headless, take, StandIn, 1).map_err(gpu_failure)?;
+    let mut scene =
+        TakeScene::new(&mut headless, take, RigPosing::new(rig), 1).map_err(gpu_failure)?;
     let opts = ShowOptions {
         time: args.time,
         camera,

@@ -37,6 +37,46 @@ impl Posing for StandIn {
     }
 }
 
+/// A rigged character (from `io::gltf_rig`) posed by the rig's IK (`core::pose`).
+pub struct RigPosing {
+    pub rig: crate::core::rig::Rig,
+    pub options: crate::core::pose::PoseOptions,
+    pose: crate::core::pose::Pose,
+}
+
+impl RigPosing {
+    pub fn new(rig: crate::core::rig::Rig) -> RigPosing {
+        let pose = crate::core::pose::Pose::new(&rig);
+        RigPosing {
+            rig,
+            options: Default::default(),
+            pose,
+        }
+    }
+}
+
+/// A rig's skinned mesh as renderer mesh data (grey when it has no base colour).
+pub fn mesh_data(m: &crate::core::skeleton::SkinnedMesh) -> MeshData {
+    MeshData {
+        positions: m.positions.iter().map(|p| p.to_array()).collect(),
+        normals: m.normals.iter().map(|n| n.to_array()).collect(),
+        joints: m.joints.clone(),
+        weights: m.weights.clone(),
+        indices: m.indices.clone(),
+        base_colour: m.base_colour.unwrap_or([0.78, 0.74, 0.68, 1.0]),
+    }
+}
+
+impl Posing for RigPosing {
+    fn meshes(&self) -> Vec<MeshData> {
+        self.rig.meshes().iter().map(mesh_data).collect()
+    }
+    fn pose(&mut self, targets: &EffectorTargets) -> (Vec<Mat4>, [(Vec3, Quat); 6]) {
+        crate::core::pose::solve_pose(&self.rig, targets, &self.options, &mut self.pose);
+        (self.pose.world_from_mesh.clone(), self.pose.effectors)
+    }
+}
+
 /// How a take is shown.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShowOptions {
