@@ -4,7 +4,6 @@
 
 pub mod editor;
 pub mod events;
-pub mod posing;
 pub mod script;
 pub mod ui;
 pub mod window;
@@ -19,7 +18,7 @@ use crate::core::filter::FilterParams;
 use crate::core::hand::SceneMapping;
 use crate::core::Take;
 use crate::editor::document::Document;
-use crate::gpu::take_scene::{take_centre, Posing};
+use crate::gpu::take_scene::{take_centre, Posing, RigPosing};
 use crate::input::pipeline::HandPipeline;
 use crate::input::source::{LiveSource, SourceSpec};
 
@@ -87,7 +86,7 @@ fn load_posing(rig: Option<&Path>) -> Result<(Box<dyn Posing>, RestTargets), App
         None => crate::io::gltf_rig::builtin_rig().map_err(|e| AppError::Other(e.to_string()))?,
     };
     let rest = RestTargets(file.rig.rest_targets().map(|(p, _)| p.as_dvec3()));
-    Ok((Box::new(posing::RigPosing::new(file.rig)), rest))
+    Ok((Box::new(RigPosing::new(file.rig)), rest))
 }
 
 /// Runs the editor window until it is closed.
