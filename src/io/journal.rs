@@ -87,10 +87,16 @@ pub fn list(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
+/// How often the journal's data is forced to the disk by its background thread (the
+/// caller's [`JournalWriter::flush`] only hands it to the system, which already survives a
+/// killed process and never blocks on the disk).
+pub const SYNC_EVERY: std::time::Duration = std::time::Duration::from_secs(1);
+
 /// Appends samples to one journal file.
 pub struct JournalWriter {
     out: BufWriter<File>,
     path: PathBuf,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
 }
 
 impl JournalWriter {
@@ -107,7 +113,20 @@ impl JournalWriter {
         let line = serde_json::to_string(header).map_err(std::io::Error::other)?;
         writeln!(out, "{line}")?;
         out.flush()?;
-        Ok(JournalWriter { out, path })
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        if let Ok(file) = out.get_ref().try_clone() {
+            let stop = stop.clone();
+            // The disk sync runs here, so a slow disk never stalls the editor's frames.
+            let _ = std::thread::Builder::new()
+                .name("journal-sync".into())
+                .spawn(move || {
+                    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                        std::thread::sleep(SYNC_EVERY);
+                        let _ = file.sync_data();
+                    }
+                });
+        }
+        Ok(JournalWriter { out, path, stop })
     }
 
     pub fn path(&self) -> &Path {
@@ -124,17 +143,24 @@ impl JournalWriter {
         )
     }
 
-    /// Writes buffered samples to the file and asks the system to keep them.
+    /// Hands buffered samples to the system (they survive the process being killed); the
+    /// background thread forces them to the disk every [`SYNC_EVERY`].
     pub fn flush(&mut self) -> std::io::Result<()> {
-        self.out.flush()?;
-        self.out.get_ref().sync_data()
+        self.out.flush()
     }
 
     /// The recording ended normally: the journal is no longer needed.
     pub fn remove(self) -> std::io::Result<()> {
         let path = self.path.clone();
-        drop(self.out);
+        drop(self);
         std::fs::remove_file(path)
+    }
+}
+
+impl Drop for JournalWriter {
+    fn drop(&mut self) {
+        let _ = self.out.flush();
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
     }
 }
 
