@@ -28,6 +28,30 @@ use crate::gpu::ui::UiFrame;
 use crate::gpu::window::{FrameStatus, WindowRenderer};
 use crate::gpu::{EffectorCube, EffectorState, FrameInput, Trajectories};
 
+/// How often the path of a recording in progress is redrawn.
+const LIVE_PATH_EVERY: Duration = Duration::from_millis(200);
+/// Trajectory generations of live paths (never equal to a document's).
+const LIVE_GENERATION: u64 = 1 << 63;
+
+/// The take with the recording so far placed where finishing it now would put it.
+fn live_take(
+    take: &crate::core::Take,
+    rec: &super::editor::Recording,
+) -> Option<crate::core::Take> {
+    let samples = rec.recorder.samples();
+    if samples.len() < 2 {
+        return None;
+    }
+    let track = crate::core::Track::new(samples.to_vec()).ok()?;
+    let e = rec.effector;
+    let placed =
+        crate::editor::recording::place(take.track(e), track, rec.start, rec.end, rec.segment)
+            .ok()?;
+    let mut live = take.clone();
+    crate::editor::recording::apply_to_take(&mut live, e, placed).ok()?;
+    Some(live)
+}
+
 /// Why the window loop ended badly.
 #[derive(Debug)]
 pub enum LoopError {
@@ -52,6 +76,8 @@ pub struct WindowApp {
     last_frame: Option<Instant>,
     last_update: Option<Instant>,
     last_frame_end: Option<Instant>,
+    live_path_at: Option<Instant>,
+    live_paths: u64,
     modifiers: ModifiersState,
     pub exit_after: Option<f64>,
     pub screenshot_at_exit: Option<PathBuf>,
@@ -91,6 +117,8 @@ impl WindowApp {
             last_frame: None,
             last_update: None,
             last_frame_end: None,
+            live_path_at: None,
+            live_paths: 0,
             modifiers: ModifiersState::empty(),
             exit_after: None,
             screenshot_at_exit: None,
@@ -272,11 +300,27 @@ impl WindowApp {
         // Scene
         let ed = &mut self.editor;
         let generation = ed.take_version();
-        if self
+        if let Some(rec) = ed.recording.as_ref() {
+            // The path being recorded, placed as it will be, a few times a second.
+            if self
+                .live_path_at
+                .is_none_or(|t| t.elapsed() >= LIVE_PATH_EVERY)
+            {
+                self.live_path_at = Some(Instant::now());
+                self.live_paths += 1;
+                if let Some(take) = live_take(ed.take(), rec) {
+                    self.trajectories = Some(Trajectories::from_take(
+                        &take,
+                        LIVE_GENERATION | self.live_paths,
+                    ));
+                }
+            }
+        } else if self
             .trajectories
             .as_ref()
             .is_none_or(|t| t.generation != generation)
         {
+            self.live_path_at = None;
             self.trajectories = Some(Trajectories::from_take(ed.take(), generation));
         }
         let targets = ed.targets();
