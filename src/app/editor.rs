@@ -778,10 +778,10 @@ impl Editor {
 
     /// Shift+S: atomic save to the take's file (a new take goes to `NAME.take.json` here).
     pub fn save(&mut self) {
-        let path = self
-            .take_path
-            .clone()
-            .unwrap_or_else(|| PathBuf::from(format!("{}.take.json", self.take().name)));
+        let path = self.take_path.clone().unwrap_or_else(|| {
+            let name = crate::io::journal::file_safe(&self.take().name);
+            PathBuf::from(format!("{name}.take.json"))
+        });
         match crate::io::take_file::save(&path, self.take()) {
             Ok(()) => {
                 self.doc.mark_saved();
@@ -990,7 +990,10 @@ impl Editor {
         let Some(dir) = self.autosave_dir.clone() else {
             return;
         };
-        let path = dir.join(format!("{}.autosave.take.json", self.take_name()));
+        let path = dir.join(format!(
+            "{}.autosave.take.json",
+            crate::io::journal::file_safe(&self.take_name())
+        ));
         if let Err(e) = std::fs::create_dir_all(&dir)
             .map_err(|e| e.to_string())
             .and_then(|_| crate::io::take_file::save(&path, self.take()).map_err(|e| e.to_string()))

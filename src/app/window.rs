@@ -28,6 +28,8 @@ use crate::gpu::ui::UiFrame;
 use crate::gpu::window::{FrameStatus, WindowRenderer};
 use crate::gpu::{EffectorCube, EffectorState, FrameInput, Trajectories};
 
+/// How long leaving waits for pending screenshots.
+const SCREENSHOT_TIMEOUT: Duration = Duration::from_secs(5);
 /// How often the path of a recording in progress is redrawn.
 const LIVE_PATH_EVERY: Duration = Duration::from_millis(200);
 /// Trajectory generations of live paths (never equal to a document's).
@@ -78,6 +80,7 @@ pub struct WindowApp {
     last_frame_end: Option<Instant>,
     live_path_at: Option<Instant>,
     live_paths: u64,
+    quit_at: Option<Instant>,
     modifiers: ModifiersState,
     pub exit_after: Option<f64>,
     pub screenshot_at_exit: Option<PathBuf>,
@@ -119,6 +122,7 @@ impl WindowApp {
             last_frame_end: None,
             live_path_at: None,
             live_paths: 0,
+            quit_at: None,
             modifiers: ModifiersState::empty(),
             exit_after: None,
             screenshot_at_exit: None,
@@ -537,8 +541,23 @@ impl ApplicationHandler for WindowApp {
             if let Some(p) = self.screenshot_at_exit.take() {
                 self.pending_shots.push(p);
             }
+            let since = *self.quit_at.get_or_insert(now);
             if self.pending_shots.is_empty() {
                 return self.finish(event_loop);
+            }
+            if since.elapsed() > SCREENSHOT_TIMEOUT {
+                let shots: Vec<String> = self
+                    .pending_shots
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect();
+                return self.fail(
+                    event_loop,
+                    LoopError::Other(format!(
+                        "screenshot {}: no frame could be captured from this surface",
+                        shots.join(", ")
+                    )),
+                );
             }
         }
         let scripted = self.next_event < self.script.events.len();

@@ -140,7 +140,10 @@ pub fn recover_one(path: &Path) -> Result<PathBuf, String> {
     .map_err(|x| format!("{}: {x}", path.display()))?;
     recording::apply_to_take(&mut take, e, placed)
         .map_err(|x| format!("{}: {x}", path.display()))?;
-    let out = dir.join(format!("{}.recovered.take.json", j.header.name));
+    let out = dir.join(format!(
+        "{}.recovered.take.json",
+        journal::file_safe(&j.header.name)
+    ));
     take_file::save(&out, &take).map_err(|x| x.to_string())?;
     Ok(out)
 }

@@ -74,6 +74,27 @@ pub fn journal_dir() -> Option<PathBuf> {
     Some(state.join("airpuppet").join("journal"))
 }
 
+/// `name` made safe as a file name: characters other than letters, digits, `-`, `_` and `.`
+/// become `_`, leading dots are dropped, and an empty result is `take`.
+pub fn file_safe(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || matches!(c, '-' | '_' | '.') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let s = s.trim_start_matches('.');
+    if s.is_empty() {
+        "take".into()
+    } else {
+        s.chars().take(100).collect()
+    }
+}
+
 /// Every journal file in `dir`, sorted by name (empty when the folder does not exist).
 pub fn list(dir: &Path) -> Vec<PathBuf> {
     let Ok(rd) = std::fs::read_dir(dir) else {
@@ -103,7 +124,7 @@ impl JournalWriter {
     /// Creates `dir/FILE_NAME.journal` (and `dir`) and writes the header, flushed.
     pub fn create(dir: &Path, file_name: &str, header: &JournalHeader) -> std::io::Result<Self> {
         std::fs::create_dir_all(dir)?;
-        let path = dir.join(format!("{file_name}.{EXTENSION}"));
+        let path = dir.join(format!("{}.{EXTENSION}", file_safe(file_name)));
         let file = OpenOptions::new()
             .write(true)
             .create(true)
@@ -235,6 +256,8 @@ mod tests {
         assert_eq!(j.header, h);
         assert_eq!(j.samples.len(), 2);
         assert_eq!(list(&dir), vec![path.clone()]);
+        assert_eq!(file_safe("../a b/c"), "_a_b_c");
+        assert_eq!(file_safe(".."), "take");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
