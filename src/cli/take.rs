@@ -253,7 +253,9 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
 pub fn demo_on_builtin_rig() -> Result<Take, Failure> {
     let rig = crate::io::gltf_rig::builtin_rig().map_err(|e| Failure::Other(e.into()))?;
     let rest = rig.rig.rest_targets().map(|(p, _)| p.as_dvec3());
-    Ok(crate::core::demo::demo_take(&crate::core::demo::RestTargets(rest)))
+    Ok(crate::core::demo::demo_take(
+        &crate::core::demo::RestTargets(rest),
+    ))
 }
 
 fn load(path: &Path) -> Result<Take, Failure> {
