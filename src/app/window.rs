@@ -22,8 +22,8 @@ use super::ui;
 use crate::core::Effector;
 use crate::gpu::instance::Validation;
 use crate::gpu::renderer::MeshId;
-use crate::gpu::scene::{CharacterPose, Ghost, HandCursor, TrajectoryView};
-use crate::gpu::take_scene::Posing;
+use crate::gpu::scene::{CharacterPose, HandCursor, TrajectoryView};
+use crate::gpu::take_scene::{self, Posing};
 use crate::gpu::ui::UiFrame;
 use crate::gpu::window::{FrameStatus, WindowRenderer};
 use crate::gpu::{EffectorCube, EffectorState, FrameInput, Trajectories};
@@ -359,22 +359,12 @@ impl WindowApp {
             })
             .into_iter()
             .collect();
-        let duration = ed.take().duration();
-        let ghost_poses: Vec<Vec<Mat4>> = if ed.inspect && duration > 0.0 {
-            (0..8)
-                .map(|i| duration * (i as f64 + 0.5) / 8.0)
-                .map(|t| self.posing.pose(&ed.take().sample(t)).0)
-                .collect()
+        let ghost_poses = if ed.inspect {
+            take_scene::ghost_skinning(self.posing.as_mut(), ed.take(), 8)
         } else {
             Vec::new()
         };
-        let ghosts: Vec<Ghost> = ghost_poses
-            .iter()
-            .map(|s| Ghost {
-                skinning: s,
-                alpha: 0.18,
-            })
-            .collect();
+        let ghosts = take_scene::ghosts_of(&ghost_poses);
         let segment = ed
             .doc
             .segment_start

@@ -134,23 +134,21 @@ impl Document {
     }
 
     pub fn undo(&mut self) -> Result<String, DocError> {
-        let current = std::mem::take(&mut self.state);
-        match self.history.undo(current) {
-            Ok((label, s)) => {
-                self.state = s;
-                self.generation += 1;
-                Ok(label)
-            }
-            Err(current) => {
-                self.state = current;
-                Err(DocError::NothingToUndo)
-            }
-        }
+        self.step(History::undo, DocError::NothingToUndo)
     }
 
     pub fn redo(&mut self) -> Result<String, DocError> {
+        self.step(History::redo, DocError::NothingToRedo)
+    }
+
+    /// One step through the history (undo or redo); `none` when there is nowhere to go.
+    fn step(
+        &mut self,
+        go: fn(&mut History<State>, State) -> Result<(String, State), State>,
+        none: DocError,
+    ) -> Result<String, DocError> {
         let current = std::mem::take(&mut self.state);
-        match self.history.redo(current) {
+        match go(&mut self.history, current) {
             Ok((label, s)) => {
                 self.state = s;
                 self.generation += 1;
@@ -158,7 +156,7 @@ impl Document {
             }
             Err(current) => {
                 self.state = current;
-                Err(DocError::NothingToRedo)
+                Err(none)
             }
         }
     }

@@ -24,6 +24,37 @@ pub trait Posing {
     fn pose(&mut self, targets: &EffectorTargets) -> (Vec<Mat4>, [(Vec3, Quat); 6]);
 }
 
+/// Opacity of the onion-skin poses of inspection mode.
+pub const GHOST_ALPHA: f32 = 0.18;
+
+/// Skinning matrices of `count` onion-skin poses spread evenly over the take (the middle of
+/// each of `count` equal slices).
+pub fn ghost_skinning(
+    posing: &mut (impl Posing + ?Sized),
+    take: &Take,
+    count: usize,
+) -> Vec<Vec<Mat4>> {
+    let duration = take.duration();
+    if count == 0 || duration <= 0.0 {
+        return Vec::new();
+    }
+    (0..count)
+        .map(|i| duration * (i as f64 + 0.5) / count as f64)
+        .map(|t| posing.pose(&take.sample(t)).0)
+        .collect()
+}
+
+/// The ghosts to draw for skinning matrices made by [`ghost_skinning`].
+pub fn ghosts_of(poses: &[Vec<Mat4>]) -> Vec<Ghost<'_>> {
+    poses
+        .iter()
+        .map(|s| Ghost {
+            skinning: s,
+            alpha: GHOST_ALPHA,
+        })
+        .collect()
+}
+
 /// The box figure of [`stand_in`].
 #[derive(Clone, Copy, Debug, Default)]
 pub struct StandIn;
@@ -148,22 +179,12 @@ impl<P: Posing> TakeScene<P> {
                 },
             })
             .collect();
-        let duration = self.take.duration();
-        let ghost_poses: Vec<Vec<Mat4>> = if opts.inspect && opts.ghosts > 0 && duration > 0.0 {
-            (0..opts.ghosts)
-                .map(|i| duration * (i as f64 + 0.5) / opts.ghosts as f64)
-                .map(|t| self.posing.pose(&self.take.sample(t)).0)
-                .collect()
+        let ghost_poses = if opts.inspect {
+            ghost_skinning(&mut self.posing, &self.take, opts.ghosts)
         } else {
             Vec::new()
         };
-        let ghosts: Vec<Ghost> = ghost_poses
-            .iter()
-            .map(|s| Ghost {
-                skinning: s,
-                alpha: 0.18,
-            })
-            .collect();
+        let ghosts = ghosts_of(&ghost_poses);
         let input = FrameInput {
             camera: opts.camera,
             grid: true,
