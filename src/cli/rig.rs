@@ -69,7 +69,8 @@ fn import_failure(e: RigImportError) -> Failure {
     }
 }
 
-fn load(rig: Option<&Path>, map: Option<&Path>) -> Result<RigFile, Failure> {
+/// The rig of `--rig FILE` (with an optional `--map`), else the built-in rig.
+pub(super) fn load(rig: Option<&Path>, map: Option<&Path>) -> Result<RigFile, Failure> {
     match rig {
         Some(p) => load_rig(p, map).map_err(import_failure),
         None if map.is_some() => Err(Failure::bad(

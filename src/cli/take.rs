@@ -11,7 +11,7 @@ use super::{CmdResult, Failure};
 use crate::core::edit::{self, Segment, Smoothing};
 use crate::core::transform::{self, Range};
 use crate::core::{Effector, Take, Track};
-use crate::io::{log, take_file};
+use crate::io::{bvh, log, take_file};
 
 #[derive(Subcommand, Debug)]
 pub enum TakeCmd {
@@ -99,6 +99,20 @@ pub enum TakeCmd {
         from: String,
         #[arg(long)]
         to: String,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Exports the take posed on a rig (BVH: skeleton and per-frame joint rotations).
+    Export {
+        take: PathBuf,
+        #[arg(long, value_enum)]
+        format: ExportFormat,
+        /// Rigged glTF / GLB file; default the built-in rig.
+        #[arg(long)]
+        rig: Option<PathBuf>,
+        /// Frames per second of the exported animation.
+        #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+        fps: f64,
         #[arg(long)]
         out: PathBuf,
     },
@@ -246,7 +260,51 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             save(&out, &t)
         }
         TakeCmd::Demo { out } => save(&out, &demo_on_builtin_rig()?),
+        TakeCmd::Export {
+            take,
+            format,
+            rig,
+            fps,
+            out,
+        } => export(&take, format, rig.as_deref(), fps, &out),
     }
+}
+
+/// Interchange formats of `take export`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ExportFormat {
+    Bvh,
+}
+
+fn export(
+    take_path: &Path,
+    format: ExportFormat,
+    rig: Option<&Path>,
+    fps: f64,
+    out: &Path,
+) -> CmdResult {
+    let take = load(take_path)?;
+    let rig_file = super::rig::load(rig, None)?;
+    let options = crate::core::pose::PoseOptions::default();
+    match format {
+        ExportFormat::Bvh => {
+            let s = bvh::export_bvh(out, &rig_file.rig, &take, fps, &options).map_err(|e| {
+                if e.is_bad_input() {
+                    Failure::bad(e.to_string())
+                } else {
+                    Failure::Other(anyhow::Error::new(e))
+                }
+            })?;
+            eprintln!(
+                "wrote {} ({} joints, {} frames at {} fps)",
+                out.display(),
+                s.joints,
+                s.frames,
+                fps
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The demo dance fitted to the built-in rig's rest pose.

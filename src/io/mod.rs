@@ -2,6 +2,7 @@
 //! Must not touch: GPU, windows, input devices.
 
 pub mod atomic;
+pub mod bvh;
 pub mod gltf_rig;
 pub mod humanoid_gen;
 pub mod journal;

@@ -1,0 +1,355 @@
+//! `take export`: BVH files re-parsed here (and by the Python `bvh` package where it is
+//! installed), checked against the pose `core::pose` solves for the same take and rig.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::Command;
+
+use glam::{DMat4, DQuat, DVec3};
+
+use airpuppet::core::demo::{demo_take, RestTargets};
+use airpuppet::core::humanoid::Bone;
+use airpuppet::core::pose::{pose_take, Pose, PoseOptions};
+use airpuppet::core::Take;
+use airpuppet::io::gltf_rig::builtin_rig;
+use airpuppet::io::{bvh, take_file};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_airpuppet"))
+}
+
+fn demo() -> (airpuppet::io::gltf_rig::RigFile, Take) {
+    let rf = builtin_rig().expect("built-in rig");
+    let rest = rf.rig.rest_targets().map(|(p, _)| p.as_dvec3());
+    let take = demo_take(&RestTargets(rest));
+    (rf, take)
+}
+
+/// One joint of a parsed BVH hierarchy.
+#[derive(Debug)]
+struct BvhJoint {
+    name: String,
+    parent: Option<usize>,
+    offset: DVec3,
+    channels: Vec<String>,
+    /// Index of this joint's first value in a frame line.
+    first: usize,
+}
+
+#[derive(Debug)]
+struct Bvh {
+    joints: Vec<BvhJoint>,
+    frame_time: f64,
+    frames: Vec<Vec<f64>>,
+}
+
+/// A strict parser of the BVH subset the exporter writes (End Sites are skipped).
+fn parse_bvh(text: &str) -> Result<Bvh, String> {
+    let mut tokens = text.split_whitespace().peekable();
+    let mut next = || tokens.next().ok_or("unexpected end of file".to_string());
+    let num = |s: &str| s.parse::<f64>().map_err(|e| format!("{s:?}: {e}"));
+    if next()? != "HIERARCHY" {
+        return Err("no HIERARCHY".into());
+    }
+    let mut joints: Vec<BvhJoint> = Vec::new();
+    // Stack of open blocks: Some(joint) or None for an End Site.
+    let mut stack: Vec<Option<usize>> = Vec::new();
+    let mut channel_total = 0;
+    loop {
+        let tok = next()?;
+        match tok {
+            "ROOT" | "JOINT" => {
+                if (tok == "ROOT") != stack.is_empty() {
+                    return Err(format!("{tok} at depth {}", stack.len()));
+                }
+                let name = next()?.to_string();
+                if next()? != "{" {
+                    return Err("expected {".into());
+                }
+                if next()? != "OFFSET" {
+                    return Err("expected OFFSET".into());
+                }
+                let offset = DVec3::new(num(next()?)?, num(next()?)?, num(next()?)?);
+                if next()? != "CHANNELS" {
+                    return Err("expected CHANNELS".into());
+                }
+                let n: usize = next()?.parse().map_err(|e| format!("channel count: {e}"))?;
+                let channels: Vec<String> = (0..n)
+                    .map(|_| next().map(str::to_string))
+                    .collect::<Result<_, _>>()?;
+                let parent = stack.last().copied().flatten();
+                joints.push(BvhJoint {
+                    name,
+                    parent,
+                    offset,
+                    channels,
+                    first: channel_total,
+                });
+                channel_total += n;
+                stack.push(Some(joints.len() - 1));
+            }
+            "End" => {
+                if next()? != "Site" || next()? != "{" || next()? != "OFFSET" {
+                    return Err("bad End Site".into());
+                }
+                for _ in 0..3 {
+                    num(next()?)?;
+                }
+                stack.push(None);
+            }
+            "}" => {
+                stack.pop().ok_or("unbalanced }")?;
+            }
+            "MOTION" => {
+                if !stack.is_empty() {
+                    return Err("MOTION inside a block".into());
+                }
+                break;
+            }
+            other => return Err(format!("unexpected {other:?}")),
+        }
+    }
+    if next()? != "Frames:" {
+        return Err("expected Frames:".into());
+    }
+    let count: usize = next()?.parse().map_err(|e| format!("frames: {e}"))?;
+    if next()? != "Frame" || next()? != "Time:" {
+        return Err("expected Frame Time:".into());
+    }
+    let frame_time = num(next()?)?;
+    let mut frames = Vec::with_capacity(count);
+    for _ in 0..count {
+        frames.push(
+            (0..channel_total)
+                .map(|_| next().and_then(&num))
+                .collect::<Result<Vec<f64>, _>>()?,
+        );
+    }
+    if tokens.peek().is_some() {
+        return Err("values after the last frame".into());
+    }
+    Ok(Bvh {
+        joints,
+        frame_time,
+        frames,
+    })
+}
+
+/// Forward kinematics of one frame: world position of every joint, in metres. Position channels
+/// are absolute (the root's OFFSET is its rest place); rotations apply in channel order.
+fn bvh_positions(bvh: &Bvh, frame: usize) -> Vec<DVec3> {
+    let values = &bvh.frames[frame];
+    let mut world: Vec<DMat4> = Vec::with_capacity(bvh.joints.len());
+    for j in &bvh.joints {
+        let mut translation = j.offset;
+        let mut rotation = DQuat::IDENTITY;
+        for (k, c) in j.channels.iter().enumerate() {
+            let v = values[j.first + k];
+            match c.as_str() {
+                "Xposition" => translation.x = v,
+                "Yposition" => translation.y = v,
+                "Zposition" => translation.z = v,
+                "Xrotation" => rotation *= DQuat::from_rotation_x(v.to_radians()),
+                "Yrotation" => rotation *= DQuat::from_rotation_y(v.to_radians()),
+                "Zrotation" => rotation *= DQuat::from_rotation_z(v.to_radians()),
+                other => panic!("unknown channel {other}"),
+            }
+        }
+        let local = DMat4::from_rotation_translation(rotation, translation);
+        world.push(match j.parent {
+            Some(p) => world[p] * local,
+            None => local,
+        });
+    }
+    world.iter().map(|m| m.w_axis.truncate() / 100.0).collect()
+}
+
+fn export_demo_bvh(dir: &Path, fps: &str) -> (String, std::path::PathBuf) {
+    let (_, take) = demo();
+    let take_path = dir.join("demo.take.json");
+    take_file::save(&take_path, &take).expect("save take");
+    let out = dir.join("demo.bvh");
+    let o = bin()
+        .args(["take", "export"])
+        .arg(&take_path)
+        .args(["--format", "bvh", "--fps", fps, "--out"])
+        .arg(&out)
+        .output()
+        .expect("run airpuppet");
+    assert!(
+        o.status.success(),
+        "export failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = std::fs::read_to_string(&out).expect("read bvh");
+    (text, out)
+}
+
+#[test]
+fn bvh_reparses_with_the_rig_frames_and_hands_of_the_solved_pose() {
+    let dir = tempfile::tempdir().unwrap();
+    let (text, _) = export_demo_bvh(dir.path(), "24");
+    let parsed = parse_bvh(&text).expect("parse bvh");
+    let (rf, take) = demo();
+    let rig = &rf.rig;
+    let s = rig.skeleton();
+
+    assert_eq!(parsed.joints.len(), s.len(), "one BVH joint per rig joint");
+    assert_eq!(parsed.joints[0].channels.len(), 6);
+    assert!(parsed.joints[1..].iter().all(|j| j.channels.len() == 3));
+    let expected_frames = (take.duration() * 24.0).floor() as usize + 1;
+    assert!(expected_frames > 24, "the demo take lasts over a second");
+    assert_eq!(parsed.frames.len(), expected_frames);
+    assert!((parsed.frame_time - 1.0 / 24.0).abs() < 1e-8);
+
+    let by_name: HashMap<&str, usize> = parsed
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(i, j)| (j.name.as_str(), i))
+        .collect();
+    let mut pose = Pose::new(rig);
+    let options = PoseOptions::default();
+    let mut moved = 0.0f64;
+    let last = expected_frames - 1;
+    for frame in [0, 1, last / 3, last / 2, 2 * last / 3, last] {
+        pose_take(rig, &take, frame as f64 / 24.0, &options, &mut pose);
+        let fk = bvh_positions(&parsed, frame);
+        for bone in [Bone::LeftHand, Bone::RightHand, Bone::LeftFoot, Bone::Head] {
+            let j = rig.map().get(bone).expect("mapped bone");
+            let b = by_name[s.joint(j).name.as_str()];
+            let want = pose.joint_position(j).as_dvec3();
+            let err = (fk[b] - want).length();
+            assert!(
+                err < 1e-3,
+                "frame {frame} {bone:?}: BVH {:?} vs pose {want:?} ({err} m)",
+                fk[b]
+            );
+            moved = moved.max((want - rig.rest_world()[j].translation.as_dvec3()).length());
+        }
+    }
+    assert!(moved > 0.05, "the take moves the hands ({moved} m)");
+}
+
+#[test]
+fn bvh_rest_frame_offsets_are_rest_positions_in_centimetres() {
+    let (rf, _) = demo();
+    let rig = &rf.rig;
+    // A take with no tracks holds every effector at rest: one frame, the rest pose.
+    let take = Take::default();
+    let mut buf = Vec::new();
+    let summary = bvh::write_bvh(&mut buf, rig, &take, 30.0, &PoseOptions::default()).unwrap();
+    assert_eq!(summary.frames, 1);
+    let parsed = parse_bvh(std::str::from_utf8(&buf).unwrap()).expect("parse");
+    let fk = bvh_positions(&parsed, 0);
+    let mut pose = Pose::new(rig);
+    pose_take(rig, &take, 0.0, &PoseOptions::default(), &mut pose);
+    for (i, j) in parsed.joints.iter().enumerate() {
+        let k = rig.skeleton().find(&j.name).expect("joint name");
+        let err = (fk[i] - pose.joint_position(k).as_dvec3()).length();
+        assert!(err < 1e-4, "{}: {err} m off at rest", j.name);
+    }
+    let hips = rig.map().get(Bone::Hips).unwrap();
+    let hips_rest = rig.rest_world()[hips].translation.as_dvec3() * 100.0;
+    let root = &parsed.joints[0];
+    assert_eq!(
+        root.name,
+        rig.skeleton().joint(hips).name,
+        "the hips are the root"
+    );
+    assert!(
+        (root.offset - hips_rest).length() < 1e-4 && hips_rest.length() > 10.0,
+        "root offset {:?} is the rest hips in centimetres {hips_rest:?}",
+        root.offset
+    );
+}
+
+#[test]
+fn bad_fps_is_bad_input_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, take) = demo();
+    let take_path = dir.path().join("demo.take.json");
+    take_file::save(&take_path, &take).unwrap();
+    for fps in ["0", "-5", "NaN", "inf"] {
+        let out = dir.path().join("x.bvh");
+        let o = bin()
+            .args(["take", "export"])
+            .arg(&take_path)
+            .args(["--format", "bvh", "--fps", fps, "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "fps {fps}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+        assert!(!out.exists(), "fps {fps} left a file");
+    }
+    let o = bin()
+        .args(["take", "export"])
+        .arg(dir.path().join("missing.take.json"))
+        .args(["--format", "bvh", "--out"])
+        .arg(dir.path().join("y.bvh"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn frame_count_is_floor_of_duration_times_fps_plus_one() {
+    assert_eq!(bvh::frame_count(0.0, 30.0).unwrap(), 1);
+    assert_eq!(bvh::frame_count(1.0, 30.0).unwrap(), 31);
+    assert_eq!(bvh::frame_count(1.01, 30.0).unwrap(), 31);
+    assert_eq!(bvh::frame_count(2.5, 24.0).unwrap(), 61);
+    assert!(bvh::frame_count(1.0, 0.0).is_err());
+    assert!(bvh::frame_count(1e12, 120.0).is_err());
+}
+
+/// The Python `bvh` package (PyPI) reads the file with the same joints, frames and frame time.
+#[test]
+fn bvh_parses_with_the_python_bvh_package() {
+    let probe = Command::new("python3").args(["-c", "import bvh"]).output();
+    match probe {
+        Ok(o) if o.status.success() => {}
+        _ => {
+            eprintln!("note: skipping: python3 with the `bvh` package (pip install bvh) not found");
+            return;
+        }
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (text, out) = export_demo_bvh(dir.path(), "30");
+    let parsed = parse_bvh(&text).expect("parse");
+    let script = r#"
+import sys
+from bvh import Bvh
+with open(sys.argv[1]) as f:
+    m = Bvh(f.read())
+names = m.get_joints_names()
+print(len(names), m.nframes, repr(m.frame_time))
+print(" ".join(m.joint_channels(names[0])))
+print(m.frame_joint_channel(m.nframes - 1, names[-1], "Yrotation"))
+"#;
+    let o = Command::new("python3")
+        .args(["-c", script])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "python bvh failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let stdout = String::from_utf8(o.stdout).unwrap();
+    let mut lines = stdout.lines();
+    let first: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
+    assert_eq!(first[0].parse::<usize>().unwrap(), parsed.joints.len());
+    assert_eq!(first[1].parse::<usize>().unwrap(), parsed.frames.len());
+    assert!((first[2].parse::<f64>().unwrap() - 1.0 / 30.0).abs() < 1e-8);
+    assert_eq!(
+        lines.next().unwrap(),
+        "Xposition Yposition Zposition Zrotation Xrotation Yrotation"
+    );
+    let last_joint = parsed.joints.last().unwrap();
+    let y = parsed.frames.last().unwrap()[last_joint.first + 2];
+    let py: f64 = lines.next().unwrap().trim().parse().unwrap();
+    assert!((py - y).abs() < 1e-9, "python {py} vs {y}");
+}
