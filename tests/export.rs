@@ -353,3 +353,167 @@ print(m.frame_joint_channel(m.nframes - 1, names[-1], "Yrotation"))
     let py: f64 = lines.next().unwrap().trim().parse().unwrap();
     assert!((py - y).abs() < 1e-9, "python {py} vs {y}");
 }
+
+fn export_demo_gltf(dir: &Path, name: &str, fps: &str) -> std::path::PathBuf {
+    let (_, take) = demo();
+    let take_path = dir.join("demo.take.json");
+    take_file::save(&take_path, &take).expect("save take");
+    let out = dir.join(name);
+    let o = bin()
+        .args(["take", "export"])
+        .arg(&take_path)
+        .args(["--format", "gltf", "--fps", fps, "--out"])
+        .arg(&out)
+        .output()
+        .expect("run airpuppet");
+    assert!(
+        o.status.success(),
+        "export failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}
+
+/// Reloads an exported glTF, evaluates its animation at sampled frames by forward kinematics of
+/// the joint nodes, and compares the hands (and effector empties) with `core::pose`.
+fn check_gltf(path: &Path, fps: f64) {
+    let (rf, take) = demo();
+    let rig = &rf.rig;
+    let (doc, buffers, _) = gltf::import(path).expect("gltf crate loads the export");
+    let anims: Vec<_> = doc.animations().collect();
+    assert_eq!(anims.len(), 1);
+    let anim = &anims[0];
+    let frames = (take.duration() * fps).floor() as usize + 1;
+    let extras = anim.extras().as_ref().expect("animation extras").get();
+    let extras: serde_json::Value = serde_json::from_str(extras).unwrap();
+    assert!((extras["airpuppet"]["duration"].as_f64().unwrap() - take.duration()).abs() < 1e-9);
+
+    // Per node: translation / rotation outputs, one per frame.
+    let mut trans: HashMap<usize, Vec<[f32; 3]>> = HashMap::new();
+    let mut rot: HashMap<usize, Vec<[f32; 4]>> = HashMap::new();
+    for ch in anim.channels() {
+        let reader = ch.reader(|b| Some(&buffers[b.index()]));
+        let input: Vec<f32> = reader.read_inputs().expect("inputs").collect();
+        assert_eq!(input.len(), frames, "sampler input count = frame count");
+        assert_eq!(
+            ch.sampler().interpolation(),
+            gltf::animation::Interpolation::Linear
+        );
+        let node = ch.target().node().index();
+        match reader.read_outputs().expect("outputs") {
+            gltf::animation::util::ReadOutputs::Translations(t) => {
+                trans.insert(node, t.collect());
+            }
+            gltf::animation::util::ReadOutputs::Rotations(r) => {
+                rot.insert(node, r.into_f32().collect());
+            }
+            _ => panic!("unexpected channel"),
+        }
+    }
+    let effector_nodes: HashMap<String, usize> = doc
+        .nodes()
+        .filter_map(|n| {
+            n.name()
+                .and_then(airpuppet::core::Effector::from_name)
+                .map(|e| (e.name().to_string(), n.index()))
+        })
+        .collect();
+    assert_eq!(effector_nodes.len(), 6, "an empty node per effector");
+
+    let mut parent: HashMap<usize, usize> = HashMap::new();
+    for n in doc.nodes() {
+        for c in n.children() {
+            parent.insert(c.index(), n.index());
+        }
+    }
+    let node_count = doc.nodes().count();
+    let mut pose = Pose::new(rig);
+    let last = frames - 1;
+    for frame in [0, 1, last / 4, last / 2, 3 * last / 4, last] {
+        pose_take(
+            rig,
+            &take,
+            frame as f64 / fps,
+            &PoseOptions::default(),
+            &mut pose,
+        );
+        // Node world matrices by FK (node order: parents may come after children, so recurse).
+        let mut world: Vec<Option<glam::Mat4>> = vec![None; node_count];
+        fn world_of(
+            i: usize,
+            doc: &gltf::Document,
+            parent: &HashMap<usize, usize>,
+            trans: &HashMap<usize, Vec<[f32; 3]>>,
+            rot: &HashMap<usize, Vec<[f32; 4]>>,
+            frame: usize,
+            world: &mut Vec<Option<glam::Mat4>>,
+        ) -> glam::Mat4 {
+            if let Some(m) = world[i] {
+                return m;
+            }
+            let node = doc.nodes().nth(i).unwrap();
+            let (t, r, s) = node.transform().decomposed();
+            let t = trans.get(&i).map_or(t, |v| v[frame]);
+            let r = rot.get(&i).map_or(r, |v| v[frame]);
+            let local = glam::Mat4::from_scale_rotation_translation(
+                glam::Vec3::from(s),
+                glam::Quat::from_array(r),
+                glam::Vec3::from(t),
+            );
+            let m = match parent.get(&i) {
+                Some(&p) => world_of(p, doc, parent, trans, rot, frame, world) * local,
+                None => local,
+            };
+            world[i] = Some(m);
+            m
+        }
+        for bone in [Bone::LeftHand, Bone::RightHand, Bone::RightFoot, Bone::Head] {
+            let j = rig.map().get(bone).unwrap();
+            let name = &rig.skeleton().joint(j).name;
+            let node = doc
+                .nodes()
+                .find(|n| n.name() == Some(name.as_str()))
+                .expect("joint node")
+                .index();
+            let m = world_of(node, &doc, &parent, &trans, &rot, frame, &mut world);
+            let got = m.w_axis.truncate();
+            let want = pose.joint_position(j);
+            let err = (got - want).length();
+            assert!(
+                err < 1e-3,
+                "frame {frame} {bone:?}: {got:?} vs {want:?} ({err} m)"
+            );
+        }
+        for e in airpuppet::core::Effector::ALL {
+            let node = effector_nodes[e.name()];
+            let got = glam::Vec3::from(trans[&node][frame]);
+            let want = pose.effectors[e.index()].0;
+            assert!((got - want).length() < 1e-4, "frame {frame} {e:?}");
+        }
+    }
+
+    let loaded = airpuppet::io::gltf_rig::load_rig(path, None).expect("loads as a rig");
+    assert_eq!(loaded.rig.skeleton().len(), rig.skeleton().len());
+    assert_eq!(loaded.rig.meshes().len(), rig.meshes().len());
+    for bone in [Bone::Hips, Bone::LeftHand, Bone::RightFoot] {
+        assert!(loaded.rig.map().get(bone).is_some(), "{bone:?} found");
+    }
+}
+
+#[test]
+fn glb_export_reloads_as_a_rig_and_replays_the_solved_pose() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = export_demo_gltf(dir.path(), "demo.glb", "30");
+    let bytes = std::fs::read(&out).unwrap();
+    assert_eq!(&bytes[..4], b"glTF");
+    check_gltf(&out, 30.0);
+}
+
+#[test]
+fn gltf_text_export_embeds_its_buffer_and_replays_the_solved_pose() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = export_demo_gltf(dir.path(), "demo.gltf", "12");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("data:application/octet-stream;base64,"));
+    check_gltf(&out, 12.0);
+}

@@ -102,7 +102,7 @@ pub enum TakeCmd {
         #[arg(long)]
         out: PathBuf,
     },
-    /// Exports the take posed on a rig (BVH: skeleton and per-frame joint rotations).
+    /// Exports the take posed on a rig: glTF (.glb/.gltf, rig plus baked animation) or BVH.
     Export {
         take: PathBuf,
         #[arg(long, value_enum)]
@@ -273,6 +273,7 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
 /// Interchange formats of `take export`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ExportFormat {
+    Gltf,
     Bvh,
 }
 
@@ -286,15 +287,27 @@ fn export(
     let take = load(take_path)?;
     let rig_file = super::rig::load(rig, None)?;
     let options = crate::core::pose::PoseOptions::default();
+    let fail = |e: bvh::ExportError| {
+        if e.is_bad_input() {
+            Failure::bad(e.to_string())
+        } else {
+            Failure::Other(anyhow::Error::new(e))
+        }
+    };
     match format {
+        ExportFormat::Gltf => {
+            let s = crate::io::gltf_export::export_gltf(out, &rig_file.rig, &take, fps, &options)
+                .map_err(fail)?;
+            eprintln!(
+                "wrote {} ({} joints, {} frames at {} fps)",
+                out.display(),
+                s.joints,
+                s.frames,
+                fps
+            );
+        }
         ExportFormat::Bvh => {
-            let s = bvh::export_bvh(out, &rig_file.rig, &take, fps, &options).map_err(|e| {
-                if e.is_bad_input() {
-                    Failure::bad(e.to_string())
-                } else {
-                    Failure::Other(anyhow::Error::new(e))
-                }
-            })?;
+            let s = bvh::export_bvh(out, &rig_file.rig, &take, fps, &options).map_err(fail)?;
             eprintln!(
                 "wrote {} ({} joints, {} frames at {} fps)",
                 out.display(),

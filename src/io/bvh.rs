@@ -23,9 +23,9 @@ use crate::core::take::{Take, TakeCursor};
 /// Metres to BVH units.
 pub const CM_PER_M: f64 = 100.0;
 
-/// Why a BVH could not be written.
+/// Why an export (BVH or glTF) could not be written.
 #[derive(Debug, thiserror::Error)]
-pub enum BvhError {
+pub enum ExportError {
     #[error("--fps must be a positive finite number of frames per second, not {0}")]
     BadFps(f64),
     #[error("the take lasts {0} s; at {1} fps that is more than {MAX_FRAMES} frames")]
@@ -38,10 +38,10 @@ pub enum BvhError {
     },
 }
 
-impl BvhError {
+impl ExportError {
     /// The caller's input was at fault (exit code 2), not the machine.
     pub fn is_bad_input(&self) -> bool {
-        !matches!(self, BvhError::Write { .. })
+        !matches!(self, ExportError::Write { .. })
     }
 }
 
@@ -58,9 +58,9 @@ pub struct BvhSummary {
 
 /// The number of frames exported for `duration` seconds at `fps`: `floor(duration · fps) + 1`
 /// (frame `i` is the pose at `i / fps`).
-pub fn frame_count(duration: f64, fps: f64) -> Result<usize, BvhError> {
+pub fn frame_count(duration: f64, fps: f64) -> Result<usize, ExportError> {
     if !(fps.is_finite() && fps > 0.0) {
-        return Err(BvhError::BadFps(fps));
+        return Err(ExportError::BadFps(fps));
     }
     let d = if duration.is_finite() && duration > 0.0 {
         duration
@@ -69,7 +69,7 @@ pub fn frame_count(duration: f64, fps: f64) -> Result<usize, BvhError> {
     };
     let n = (d * fps).floor();
     if n >= MAX_FRAMES as f64 {
-        return Err(BvhError::TooLong(d, fps));
+        return Err(ExportError::TooLong(d, fps));
     }
     Ok(n as usize + 1)
 }
@@ -148,9 +148,9 @@ pub fn write_bvh(
     take: &Take,
     fps: f64,
     options: &PoseOptions,
-) -> Result<BvhSummary, BvhError> {
+) -> Result<BvhSummary, ExportError> {
     let frames = frame_count(take.duration(), fps)?;
-    let io_err = |source| BvhError::Write {
+    let io_err = |source| ExportError::Write {
         path: String::new(),
         source,
     };
@@ -295,7 +295,7 @@ pub fn export_bvh(
     take: &Take,
     fps: f64,
     options: &PoseOptions,
-) -> Result<BvhSummary, BvhError> {
+) -> Result<BvhSummary, ExportError> {
     frame_count(take.duration(), fps)?;
     let mut summary = None;
     let mut inner_err = None;
@@ -305,7 +305,7 @@ pub fn export_bvh(
                 summary = Some(s);
                 Ok(())
             }
-            Err(BvhError::Write { source, .. }) => Err(source),
+            Err(ExportError::Write { source, .. }) => Err(source),
             Err(e) => {
                 inner_err = Some(e);
                 Err(io::Error::other("export failed"))
@@ -314,11 +314,11 @@ pub fn export_bvh(
     if let Some(e) = inner_err {
         return Err(e);
     }
-    result.map_err(|source| BvhError::Write {
+    result.map_err(|source| ExportError::Write {
         path: path.display().to_string(),
         source,
     })?;
-    summary.ok_or_else(|| BvhError::Write {
+    summary.ok_or_else(|| ExportError::Write {
         path: path.display().to_string(),
         source: io::Error::other("nothing written"),
     })

@@ -1,0 +1,496 @@
+//! glTF 2.0 export: a rig's meshes, skin and skeleton plus one animation baked from a take's
+//! solved pose, and animated empty nodes for the effector targets. Owns the glTF layout only;
+//! posing is `core::pose`. Must not touch: the take or rig it is given, GPU types, the clock.
+
+use std::collections::BTreeMap;
+use std::io::{self, Write};
+use std::path::Path;
+
+use base64::Engine as _;
+use glam::{Mat4, Quat, Vec3};
+use gltf_json as json;
+use json::validation::{Checked, USize64};
+
+use super::bvh::{frame_count, ExportError};
+use crate::core::effector::Effector;
+use crate::core::pose::{pose_take_cursor, Pose, PoseOptions};
+use crate::core::rig::Rig;
+use crate::core::take::{Take, TakeCursor};
+
+/// What was written.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GltfSummary {
+    pub joints: usize,
+    pub frames: usize,
+}
+
+struct Bin {
+    data: Vec<u8>,
+    views: Vec<json::buffer::View>,
+}
+
+impl Bin {
+    fn push(
+        &mut self,
+        bytes: &[u8],
+        target: Option<json::buffer::Target>,
+    ) -> json::Index<json::buffer::View> {
+        while self.data.len() % 4 != 0 {
+            self.data.push(0);
+        }
+        let offset = self.data.len();
+        self.data.extend_from_slice(bytes);
+        self.views.push(json::buffer::View {
+            buffer: json::Index::new(0),
+            byte_length: USize64(bytes.len() as u64),
+            byte_offset: Some(USize64(offset as u64)),
+            byte_stride: None,
+            name: None,
+            target: target.map(Checked::Valid),
+            extensions: None,
+            extras: Default::default(),
+        });
+        json::Index::new(self.views.len() as u32 - 1)
+    }
+}
+
+fn f32_bytes(v: impl IntoIterator<Item = f32>) -> Vec<u8> {
+    v.into_iter().flat_map(f32::to_le_bytes).collect()
+}
+
+/// Adds an accessor over fresh bytes and returns its index.
+#[allow(clippy::too_many_arguments)]
+fn add_accessor(
+    root: &mut json::Root,
+    bin: &mut Bin,
+    bytes: &[u8],
+    target: Option<json::buffer::Target>,
+    count: usize,
+    component: json::accessor::ComponentType,
+    type_: json::accessor::Type,
+    minmax: Option<(Vec<f32>, Vec<f32>)>,
+) -> json::Index<json::Accessor> {
+    let view = bin.push(bytes, target);
+    root.accessors.push(json::Accessor {
+        buffer_view: Some(view),
+        byte_offset: None,
+        count: USize64(count as u64),
+        component_type: Checked::Valid(json::accessor::GenericComponentType(component)),
+        extensions: None,
+        extras: Default::default(),
+        type_: Checked::Valid(type_),
+        min: minmax.as_ref().map(|(lo, _)| json::Value::from(lo.clone())),
+        max: minmax.map(|(_, hi)| json::Value::from(hi)),
+        name: None,
+        normalized: false,
+        sparse: None,
+    });
+    json::Index::new(root.accessors.len() as u32 - 1)
+}
+
+fn bounds(points: &[Vec3]) -> (Vec<f32>, Vec<f32>) {
+    let mut lo = Vec3::splat(f32::MAX);
+    let mut hi = Vec3::splat(f32::MIN);
+    for p in points {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    (lo.to_array().to_vec(), hi.to_array().to_vec())
+}
+
+/// Local TRS of joint `j` in `pose` (parent from joint, the root motion folded into roots).
+fn local_of(rig: &Rig, pose: &Pose, j: usize) -> (Vec3, Quat, Vec3) {
+    let w = pose.world_from_joint[j];
+    let local = match rig.skeleton().parent(j) {
+        Some(p) => pose.world_from_joint[p].inverse() * w,
+        None => w,
+    };
+    let (s, r, t) = local.to_scale_rotation_translation();
+    (t, r.normalize(), s)
+}
+
+/// The glTF document and binary buffer of `take` posed on `rig` at `fps`.
+pub fn build_gltf(
+    rig: &Rig,
+    take: &Take,
+    fps: f64,
+    options: &PoseOptions,
+) -> Result<(json::Root, Vec<u8>, GltfSummary), ExportError> {
+    use json::accessor::{ComponentType as C, Type as T};
+    let frames = frame_count(take.duration(), fps)?;
+    let s = rig.skeleton();
+    let n = s.len();
+    let mut root = json::Root {
+        asset: json::Asset {
+            generator: Some("airpuppet take export".into()),
+            version: "2.0".into(),
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    let mut bin = Bin {
+        data: Vec::new(),
+        views: Vec::new(),
+    };
+
+    // Nodes: 0..n = joints (skeleton order), then one node per mesh, then one per effector.
+    let mut nodes = Vec::with_capacity(n + rig.meshes().len() + 6);
+    for (i, joint) in s.joints().iter().enumerate() {
+        let children: Vec<json::Index<json::Node>> = s
+            .children(i)
+            .iter()
+            .map(|&c| json::Index::new(c as u32))
+            .collect();
+        let r = joint.rest;
+        nodes.push(json::Node {
+            name: Some(joint.name.clone()),
+            translation: Some(r.translation.to_array()),
+            rotation: Some(json::scene::UnitQuaternion(
+                r.rotation.normalize().to_array(),
+            )),
+            scale: (r.scale != Vec3::ONE).then(|| r.scale.to_array()),
+            children: (!children.is_empty()).then_some(children),
+            ..Default::default()
+        });
+    }
+    let mut scene_nodes: Vec<json::Index<json::Node>> = (0..n)
+        .filter(|&i| s.parent(i).is_none())
+        .map(|i| json::Index::new(i as u32))
+        .collect();
+
+    let slots = s.skin_joints().len();
+    let ibm = f32_bytes(s.joint_from_mesh().iter().flat_map(Mat4::to_cols_array));
+    let ibm_acc = add_accessor(
+        &mut root,
+        &mut bin,
+        &ibm,
+        None,
+        slots,
+        C::F32,
+        T::Mat4,
+        None,
+    );
+    root.skins.push(json::Skin {
+        extensions: None,
+        extras: Default::default(),
+        inverse_bind_matrices: Some(ibm_acc),
+        joints: s
+            .skin_joints()
+            .iter()
+            .map(|&j| json::Index::new(j as u32))
+            .collect(),
+        name: Some(rig.name.clone()),
+        skeleton: None,
+    });
+
+    for (m, mesh) in rig.meshes().iter().enumerate() {
+        let count = mesh.positions.len();
+        let target = Some(json::buffer::Target::ArrayBuffer);
+        let mut attributes = BTreeMap::new();
+        use json::mesh::Semantic as S;
+        let pos = f32_bytes(mesh.positions.iter().flat_map(|p| p.to_array()));
+        let acc = add_accessor(
+            &mut root,
+            &mut bin,
+            &pos,
+            target,
+            count,
+            C::F32,
+            T::Vec3,
+            Some(bounds(&mesh.positions)),
+        );
+        attributes.insert(Checked::Valid(S::Positions), acc);
+        if mesh.normals.len() == count {
+            let nb = f32_bytes(
+                mesh.normals
+                    .iter()
+                    .flat_map(|v| v.try_normalize().unwrap_or(Vec3::Y).to_array()),
+            );
+            let acc = add_accessor(
+                &mut root,
+                &mut bin,
+                &nb,
+                target,
+                count,
+                C::F32,
+                T::Vec3,
+                None,
+            );
+            attributes.insert(Checked::Valid(S::Normals), acc);
+        }
+        let jb: Vec<u8> = mesh
+            .joints
+            .iter()
+            .flatten()
+            .flat_map(|j| j.to_le_bytes())
+            .collect();
+        let acc = add_accessor(
+            &mut root,
+            &mut bin,
+            &jb,
+            target,
+            count,
+            C::U16,
+            T::Vec4,
+            None,
+        );
+        attributes.insert(Checked::Valid(S::Joints(0)), acc);
+        let wb = f32_bytes(mesh.weights.iter().flatten().copied());
+        let acc = add_accessor(
+            &mut root,
+            &mut bin,
+            &wb,
+            target,
+            count,
+            C::F32,
+            T::Vec4,
+            None,
+        );
+        attributes.insert(Checked::Valid(S::Weights(0)), acc);
+        let ib: Vec<u8> = mesh.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let indices = add_accessor(
+            &mut root,
+            &mut bin,
+            &ib,
+            Some(json::buffer::Target::ElementArrayBuffer),
+            mesh.indices.len(),
+            C::U32,
+            T::Scalar,
+            None,
+        );
+        let mut material = json::Material {
+            name: Some(format!("{}_material", mesh.name)),
+            ..Default::default()
+        };
+        material.pbr_metallic_roughness.base_color_factor =
+            json::material::PbrBaseColorFactor(mesh.base_colour.unwrap_or([0.8, 0.8, 0.8, 1.0]));
+        material.pbr_metallic_roughness.metallic_factor = json::material::StrengthFactor(0.0);
+        root.materials.push(material);
+        root.meshes.push(json::Mesh {
+            extensions: None,
+            extras: Default::default(),
+            name: Some(mesh.name.clone()),
+            primitives: vec![json::mesh::Primitive {
+                attributes,
+                extensions: None,
+                extras: Default::default(),
+                indices: Some(indices),
+                material: Some(json::Index::new(m as u32)),
+                mode: Checked::Valid(json::mesh::Mode::Triangles),
+                targets: None,
+            }],
+            weights: None,
+        });
+        scene_nodes.push(json::Index::new(nodes.len() as u32));
+        nodes.push(json::Node {
+            name: Some(mesh.name.clone()),
+            mesh: Some(json::Index::new(m as u32)),
+            skin: Some(json::Index::new(0)),
+            ..Default::default()
+        });
+    }
+    let effector_node0 = nodes.len();
+    for e in Effector::ALL {
+        scene_nodes.push(json::Index::new(nodes.len() as u32));
+        nodes.push(json::Node {
+            name: Some(e.name().to_string()),
+            ..Default::default()
+        });
+    }
+    root.nodes = nodes;
+
+    // Sample the pose.
+    let mut pose = Pose::new(rig);
+    let mut cursor = TakeCursor::default();
+    let mut rot: Vec<Vec<f32>> = (0..n).map(|_| Vec::with_capacity(frames * 4)).collect();
+    let mut trans: Vec<Vec<f32>> = vec![Vec::new(); n];
+    let mut eff_t: Vec<Vec<f32>> = (0..6).map(|_| Vec::with_capacity(frames * 3)).collect();
+    let mut eff_r: Vec<Vec<f32>> = (0..6).map(|_| Vec::with_capacity(frames * 4)).collect();
+    for i in 0..frames {
+        pose_take_cursor(rig, take, &mut cursor, i as f64 / fps, options, &mut pose);
+        for j in 0..n {
+            let (t, r, _) = local_of(rig, &pose, j);
+            rot[j].extend_from_slice(&r.to_array());
+            if s.parent(j).is_none() {
+                trans[j].extend_from_slice(&t.to_array());
+            }
+        }
+        for (k, (p, q)) in pose.effectors.iter().enumerate() {
+            eff_t[k].extend_from_slice(&p.to_array());
+            eff_r[k].extend_from_slice(&q.normalize().to_array());
+        }
+    }
+    let times: Vec<f32> = (0..frames).map(|i| (i as f64 / fps) as f32).collect();
+    let last = times.last().copied().unwrap_or(0.0);
+    let input = add_accessor(
+        &mut root,
+        &mut bin,
+        &f32_bytes(times),
+        None,
+        frames,
+        C::F32,
+        T::Scalar,
+        Some((vec![0.0], vec![last])),
+    );
+    let mut samplers = Vec::new();
+    let mut channels = Vec::new();
+    let mut channel = |root: &mut json::Root,
+                       bin: &mut Bin,
+                       node: usize,
+                       values: &[f32],
+                       path: json::animation::Property| {
+        let (type_, width) = match path {
+            json::animation::Property::Rotation => (T::Vec4, 4),
+            _ => (T::Vec3, 3),
+        };
+        let output = add_accessor(
+            root,
+            bin,
+            &f32_bytes(values.iter().copied()),
+            None,
+            values.len() / width,
+            C::F32,
+            type_,
+            None,
+        );
+        samplers.push(json::animation::Sampler {
+            extensions: None,
+            extras: Default::default(),
+            input,
+            interpolation: Checked::Valid(json::animation::Interpolation::Linear),
+            output,
+        });
+        channels.push(json::animation::Channel {
+            sampler: json::Index::new(samplers.len() as u32 - 1),
+            target: json::animation::Target {
+                extensions: None,
+                extras: Default::default(),
+                node: json::Index::new(node as u32),
+                path: Checked::Valid(path),
+            },
+            extensions: None,
+            extras: Default::default(),
+        });
+    };
+    use json::animation::Property as P;
+    for j in 0..n {
+        if s.parent(j).is_none() {
+            channel(&mut root, &mut bin, j, &trans[j], P::Translation);
+        }
+        channel(&mut root, &mut bin, j, &rot[j], P::Rotation);
+    }
+    for k in 0..6 {
+        channel(
+            &mut root,
+            &mut bin,
+            effector_node0 + k,
+            &eff_t[k],
+            P::Translation,
+        );
+        channel(
+            &mut root,
+            &mut bin,
+            effector_node0 + k,
+            &eff_r[k],
+            P::Rotation,
+        );
+    }
+    let take_name = if take.name.is_empty() {
+        "take".to_string()
+    } else {
+        take.name.clone()
+    };
+    let extras = serde_json::json!({
+        "airpuppet": {
+            "take": take.name,
+            "duration": take.duration(),
+            "fps": fps,
+            "frames": frames,
+        }
+    });
+    root.animations.push(json::Animation {
+        extensions: None,
+        extras: serde_json::value::to_raw_value(&extras).ok(),
+        channels,
+        name: Some(take_name.clone()),
+        samplers,
+    });
+    root.extras = serde_json::value::to_raw_value(&extras).ok();
+    while bin.data.len() % 4 != 0 {
+        bin.data.push(0);
+    }
+    root.buffers.push(json::Buffer {
+        byte_length: USize64(bin.data.len() as u64),
+        name: None,
+        uri: None,
+        extensions: None,
+        extras: Default::default(),
+    });
+    root.buffer_views = bin.views;
+    root.scenes.push(json::Scene {
+        extensions: None,
+        extras: Default::default(),
+        name: Some(take_name),
+        nodes: scene_nodes,
+    });
+    root.scene = Some(json::Index::new(0));
+    Ok((root, bin.data, GltfSummary { joints: n, frames }))
+}
+
+/// Writes `take` posed on `rig` to `path`: `.gltf` embeds the buffer as a base64 data URI,
+/// anything else is written as binary `.glb`. Atomic: nothing is left on error.
+pub fn export_gltf(
+    path: &Path,
+    rig: &Rig,
+    take: &Take,
+    fps: f64,
+    options: &PoseOptions,
+) -> Result<GltfSummary, ExportError> {
+    let (mut root, data, summary) = build_gltf(rig, take, fps, options)?;
+    let text_form = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
+    let write_err = |source| ExportError::Write {
+        path: path.display().to_string(),
+        source,
+    };
+    let bytes = if text_form {
+        if let Some(b) = root.buffers.first_mut() {
+            b.uri = Some(format!(
+                "data:application/octet-stream;base64,{}",
+                base64::engine::general_purpose::STANDARD.encode(&data)
+            ));
+        }
+        root.to_vec_pretty()
+            .map_err(|e| write_err(io::Error::other(e)))?
+    } else {
+        let mut json_bytes = root.to_vec().map_err(|e| write_err(io::Error::other(e)))?;
+        while json_bytes.len() % 4 != 0 {
+            json_bytes.push(b' ');
+        }
+        glb(&json_bytes, &data).map_err(write_err)?
+    };
+    super::atomic::write_atomic(path, |w: &mut dyn Write| w.write_all(&bytes))
+        .map_err(write_err)?;
+    Ok(summary)
+}
+
+/// GLB container: 12-byte header, JSON chunk, BIN chunk (both already 4-byte aligned).
+fn glb(json_chunk: &[u8], bin_chunk: &[u8]) -> io::Result<Vec<u8>> {
+    let total = 12 + 8 + json_chunk.len() + 8 + bin_chunk.len();
+    let len = |x: usize| {
+        u32::try_from(x)
+            .map_err(|_| io::Error::other("the export is over 4 GiB, too large for GLB"))
+    };
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&len(total)?.to_le_bytes());
+    out.extend_from_slice(&len(json_chunk.len())?.to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(json_chunk);
+    out.extend_from_slice(&len(bin_chunk.len())?.to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(bin_chunk);
+    Ok(out)
+}
