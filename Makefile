@@ -30,6 +30,12 @@ deps-run:
 
 deps-test:
 	$(call apt_install,$(TEST_PKGS))
+	@if command -v npm >/dev/null 2>&1; then \
+	  npm install --no-save --silent --prefix target/npm gltf-validator || echo "note: npm could not install gltf-validator; its test will skip"; \
+	else echo "note: no npm here; the glTF validator test will skip"; fi
+	@if command -v python3 >/dev/null 2>&1 && ! python3 -c "import bvh" 2>/dev/null; then \
+	  python3 -m pip install --quiet --user bvh 2>/dev/null || python3 -m pip install --quiet --user --break-system-packages bvh 2>/dev/null || echo "note: pip could not install bvh; its test will skip"; \
+	fi
 
 build:
 	$(CARGO) build --release --locked

@@ -517,3 +517,41 @@ fn gltf_text_export_embeds_its_buffer_and_replays_the_solved_pose() {
     assert!(text.contains("data:application/octet-stream;base64,"));
     check_gltf(&out, 12.0);
 }
+
+/// The Khronos glTF validator (npm `gltf-validator`, installed under `target/npm` by
+/// `make deps-test`) reports zero errors and zero warnings on both export forms.
+#[test]
+fn exports_pass_the_khronos_gltf_validator() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let validator = root.join("target/npm/node_modules/gltf-validator");
+    let node_ok = Command::new("node")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !node_ok || !validator.join("package.json").exists() {
+        eprintln!(
+            "note: skipping: node or {} missing (make deps-test installs it)",
+            validator.display()
+        );
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["demo.glb", "demo.gltf"] {
+        let out = export_demo_gltf(dir.path(), name, "30");
+        let o = Command::new("node")
+            .arg(root.join("tests/support/validate_gltf.js"))
+            .arg(&validator)
+            .arg(&out)
+            .output()
+            .unwrap();
+        let report = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success(),
+            "{name}: {report} {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let issues: serde_json::Value = serde_json::from_str(report.trim()).unwrap();
+        assert_eq!(issues["numErrors"], 0, "{name}: {report}");
+        assert_eq!(issues["numWarnings"], 0, "{name}: {report}");
+    }
+}
