@@ -238,7 +238,15 @@ fn bvh_rest_frame_offsets_are_rest_positions_in_centimetres() {
     // A take with no tracks holds every effector at rest: one frame, the rest pose.
     let take = Take::default();
     let mut buf = Vec::new();
-    let summary = bvh::write_bvh(&mut buf, rig, &take, 30.0, &PoseOptions::default()).unwrap();
+    let summary = bvh::write_bvh(
+        &mut buf,
+        rig,
+        &take,
+        30.0,
+        &PoseOptions::default(),
+        &mut |_, _| true,
+    )
+    .unwrap();
     assert_eq!(summary.frames, 1);
     let parsed = parse_bvh(std::str::from_utf8(&buf).unwrap()).expect("parse");
     let fk = bvh_positions(&parsed, 0);
@@ -554,4 +562,43 @@ fn exports_pass_the_khronos_gltf_validator() {
         assert_eq!(issues["numErrors"], 0, "{name}: {report}");
         assert_eq!(issues["numWarnings"], 0, "{name}: {report}");
     }
+}
+
+/// A progress callback that cancels part-way stops both exports with nothing left behind, and
+/// an existing file at the target is kept as it was.
+#[test]
+fn cancelled_exports_leave_no_file_and_keep_the_old_one() {
+    let (rf, take) = demo();
+    let dir = tempfile::tempdir().unwrap();
+    let options = PoseOptions::default();
+    let bvh_path = dir.path().join("a.bvh");
+    let mut seen = Vec::new();
+    let mut cancel = |done: usize, total: usize| {
+        seen.push((done, total));
+        done < 5
+    };
+    let r = bvh::export_bvh(&bvh_path, &rf.rig, &take, 30.0, &options, &mut cancel);
+    assert!(matches!(r, Err(bvh::ExportError::Cancelled)), "{r:?}");
+    assert_eq!(seen.len(), 5);
+    assert!(seen[0].1 > 100, "total frames reported: {:?}", seen[0]);
+    std::fs::write(dir.path().join("b.glb"), b"old").unwrap();
+    let r = airpuppet::io::gltf_export::export_gltf(
+        &dir.path().join("b.glb"),
+        &rf.rig,
+        &take,
+        30.0,
+        &options,
+        &mut |done, _| done < 3,
+    );
+    assert!(matches!(r, Err(bvh::ExportError::Cancelled)), "{r:?}");
+    assert_eq!(std::fs::read(dir.path().join("b.glb")).unwrap(), b"old");
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        names,
+        vec![std::ffi::OsString::from("b.glb")],
+        "no temporary left"
+    );
 }

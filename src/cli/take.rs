@@ -287,6 +287,21 @@ fn export(
     let take = load(take_path)?;
     let rig_file = super::rig::load(rig, None)?;
     let options = crate::core::pose::PoseOptions::default();
+    // Ctrl+C stops the export between frames; the atomic write then leaves no partial file.
+    static CANCEL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    let _ = ctrlc::set_handler(|| CANCEL.store(true, std::sync::atomic::Ordering::SeqCst));
+    // Drawn on stderr only when it is a terminal.
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template("exporting {bar:30} {pos}/{len} frames {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut progress = |done: usize, total: usize| {
+        if done == 1 || done % 64 == 0 || done == total {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        }
+        !CANCEL.load(std::sync::atomic::Ordering::SeqCst)
+    };
     let fail = |e: bvh::ExportError| {
         if e.is_bad_input() {
             Failure::bad(e.to_string())
@@ -296,8 +311,17 @@ fn export(
     };
     match format {
         ExportFormat::Gltf => {
-            let s = crate::io::gltf_export::export_gltf(out, &rig_file.rig, &take, fps, &options)
-                .map_err(fail)?;
+            let s = crate::io::gltf_export::export_gltf(
+                out,
+                &rig_file.rig,
+                &take,
+                fps,
+                &options,
+                &mut progress,
+            )
+            .map_err(fail);
+            bar.finish_and_clear();
+            let s = s?;
             eprintln!(
                 "wrote {} ({} joints, {} frames at {} fps)",
                 out.display(),
@@ -307,7 +331,10 @@ fn export(
             );
         }
         ExportFormat::Bvh => {
-            let s = bvh::export_bvh(out, &rig_file.rig, &take, fps, &options).map_err(fail)?;
+            let s = bvh::export_bvh(out, &rig_file.rig, &take, fps, &options, &mut progress)
+                .map_err(fail);
+            bar.finish_and_clear();
+            let s = s?;
             eprintln!(
                 "wrote {} ({} joints, {} frames at {} fps)",
                 out.display(),

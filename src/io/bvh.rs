@@ -30,6 +30,8 @@ pub enum ExportError {
     BadFps(f64),
     #[error("the take lasts {0} s; at {1} fps that is more than {MAX_FRAMES} frames")]
     TooLong(f64, f64),
+    #[error("export cancelled; nothing was written")]
+    Cancelled,
     #[error("{path}: {source}")]
     Write {
         path: String,
@@ -41,7 +43,7 @@ pub enum ExportError {
 impl ExportError {
     /// The caller's input was at fault (exit code 2), not the machine.
     pub fn is_bad_input(&self) -> bool {
-        !matches!(self, ExportError::Write { .. })
+        !matches!(self, ExportError::Write { .. } | ExportError::Cancelled)
     }
 }
 
@@ -141,6 +143,9 @@ fn num(x: f64) -> String {
     }
 }
 
+/// Called after each exported frame with (frames done, frames in all); returning `false` cancels.
+pub type Progress<'a> = &'a mut dyn FnMut(usize, usize) -> bool;
+
 /// Writes the BVH text of `take` posed on `rig` at `fps` frames per second.
 pub fn write_bvh(
     w: &mut dyn Write,
@@ -148,6 +153,7 @@ pub fn write_bvh(
     take: &Take,
     fps: f64,
     options: &PoseOptions,
+    progress: Progress,
 ) -> Result<BvhSummary, ExportError> {
     let frames = frame_count(take.duration(), fps)?;
     let io_err = |source| ExportError::Write {
@@ -246,6 +252,9 @@ pub fn write_bvh(
         let trimmed = line.trim_end();
         w.write_all(trimmed.as_bytes()).map_err(io_err)?;
         w.write_all(b"\n").map_err(io_err)?;
+        if !progress(i + 1, frames) {
+            return Err(ExportError::Cancelled);
+        }
     }
     Ok(BvhSummary {
         joints: lay.order.len(),
@@ -288,19 +297,21 @@ fn close_block(
     let _ = writeln!(text, "{indent}}}");
 }
 
-/// Writes `take` posed on `rig` as a BVH file at `path`, atomically (nothing is left on error).
+/// Writes `take` posed on `rig` as a BVH file at `path`, atomically (nothing is left on error
+/// or when `progress` cancels).
 pub fn export_bvh(
     path: &Path,
     rig: &Rig,
     take: &Take,
     fps: f64,
     options: &PoseOptions,
+    progress: Progress,
 ) -> Result<BvhSummary, ExportError> {
     frame_count(take.duration(), fps)?;
     let mut summary = None;
     let mut inner_err = None;
-    let result =
-        super::atomic::write_atomic(path, |w| match write_bvh(w, rig, take, fps, options) {
+    let result = super::atomic::write_atomic(path, |w| {
+        match write_bvh(w, rig, take, fps, options, progress) {
             Ok(s) => {
                 summary = Some(s);
                 Ok(())
@@ -310,7 +321,8 @@ pub fn export_bvh(
                 inner_err = Some(e);
                 Err(io::Error::other("export failed"))
             }
-        });
+        }
+    });
     if let Some(e) = inner_err {
         return Err(e);
     }

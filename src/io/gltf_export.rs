@@ -11,7 +11,7 @@ use glam::{Mat4, Quat, Vec3};
 use gltf_json as json;
 use json::validation::{Checked, USize64};
 
-use super::bvh::{frame_count, ExportError};
+use super::bvh::{frame_count, ExportError, Progress};
 use crate::core::effector::Effector;
 use crate::core::pose::{pose_take_cursor, Pose, PoseOptions};
 use crate::core::rig::Rig;
@@ -115,6 +115,7 @@ pub fn build_gltf(
     take: &Take,
     fps: f64,
     options: &PoseOptions,
+    progress: Progress,
 ) -> Result<(json::Root, Vec<u8>, GltfSummary), ExportError> {
     use json::accessor::{ComponentType as C, Type as T};
     let frames = frame_count(take.duration(), fps)?;
@@ -319,6 +320,9 @@ pub fn build_gltf(
             eff_t[k].extend_from_slice(&p.to_array());
             eff_r[k].extend_from_slice(&q.normalize().to_array());
         }
+        if !progress(i + 1, frames) {
+            return Err(ExportError::Cancelled);
+        }
     }
     let times: Vec<f32> = (0..frames).map(|i| (i as f64 / fps) as f32).collect();
     let last = times.last().copied().unwrap_or(0.0);
@@ -438,15 +442,17 @@ pub fn build_gltf(
 }
 
 /// Writes `take` posed on `rig` to `path`: `.gltf` embeds the buffer as a base64 data URI,
-/// anything else is written as binary `.glb`. Atomic: nothing is left on error.
+/// anything else is written as binary `.glb`. Atomic: nothing is left on error or when
+/// `progress` cancels.
 pub fn export_gltf(
     path: &Path,
     rig: &Rig,
     take: &Take,
     fps: f64,
     options: &PoseOptions,
+    progress: Progress,
 ) -> Result<GltfSummary, ExportError> {
-    let (mut root, data, summary) = build_gltf(rig, take, fps, options)?;
+    let (mut root, data, summary) = build_gltf(rig, take, fps, options, progress)?;
     let text_form = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
