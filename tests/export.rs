@@ -602,3 +602,92 @@ fn cancelled_exports_leave_no_file_and_keep_the_old_one() {
         "no temporary left"
     );
 }
+
+/// Export to glTF, import the file back as a take: the hands, feet and root agree with the
+/// original solved pose within 1 mm at every exported frame, and the head target points the
+/// same way from the head.
+#[test]
+fn gltf_round_trip_through_import_gltf_keeps_the_effectors() {
+    let dir = tempfile::tempdir().unwrap();
+    let fps = 30.0;
+    let glb = export_demo_gltf(dir.path(), "rt.glb", "30");
+    let back = dir.path().join("back.take.json");
+    let o = bin()
+        .args(["take", "import-gltf"])
+        .arg(&glb)
+        .arg("--out")
+        .arg(&back)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "import failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let imported = take_file::load(&back).expect("imported take loads");
+    let (rf, take) = demo();
+    let rig = &rf.rig;
+    let frames = (take.duration() * fps).floor() as usize + 1;
+    assert_eq!(imported.effectors().len(), 6);
+    let mut pose = Pose::new(rig);
+    let mut worst = 0.0f64;
+    for i in 0..frames {
+        let t = i as f64 / fps;
+        pose_take(rig, &take, t, &PoseOptions::default(), &mut pose);
+        let got = imported.sample(t);
+        for e in [
+            airpuppet::core::Effector::LeftHand,
+            airpuppet::core::Effector::RightHand,
+            airpuppet::core::Effector::LeftFoot,
+            airpuppet::core::Effector::RightFoot,
+            airpuppet::core::Effector::Root,
+        ] {
+            let (p, _) = got[e.index()].expect("imported track");
+            let err = (p.as_dvec3() - pose.effectors[e.index()].0.as_dvec3()).length();
+            worst = worst.max(err);
+            assert!(err < 1e-3, "frame {i} {e:?}: {err} m");
+        }
+        let head = rig.map().get(Bone::Head).unwrap();
+        let hp = pose.joint_position(head).as_dvec3();
+        let (p, _) = got[airpuppet::core::Effector::Head.index()].unwrap();
+        let want = (pose.effectors[airpuppet::core::Effector::Head.index()]
+            .0
+            .as_dvec3()
+            - hp)
+            .normalize();
+        let dir_err = (p.as_dvec3() - hp).normalize().angle_between(want);
+        assert!(dir_err < 0.02, "frame {i}: head aims {dir_err} rad off");
+    }
+    assert!(worst < 1e-3);
+
+    let o = bin()
+        .args(["take", "import-gltf"])
+        .arg(&glb)
+        .args(["--animation", "nope", "--out"])
+        .arg(dir.path().join("x.take.json"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no animation named"));
+    assert!(!dir.path().join("x.take.json").exists());
+
+    // The built-in rig has no animation; a file that is not glTF is bad input too.
+    let garbage = dir.path().join("garbage.glb");
+    std::fs::write(&garbage, b"not a gltf file").unwrap();
+    for input in [
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/humanoid.glb"),
+        garbage,
+    ] {
+        let o = bin()
+            .args(["take", "import-gltf"])
+            .arg(&input)
+            .arg("--out")
+            .arg(dir.path().join("y.take.json"))
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{}", input.display());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
+        assert!(!dir.path().join("y.take.json").exists());
+    }
+}

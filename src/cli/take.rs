@@ -116,6 +116,15 @@ pub enum TakeCmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Makes a take from a glTF animation on a humanoid: effector tracks solved per frame.
+    ImportGltf {
+        file: PathBuf,
+        /// The animation to read (by name); default the first.
+        #[arg(long)]
+        animation: Option<String>,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Writes the built-in demo take (a few seconds of a simple dance).
     Demo {
         #[arg(long, default_value = "recordings/demo.take.json")]
@@ -260,6 +269,21 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             save(&out, &t)
         }
         TakeCmd::Demo { out } => save(&out, &demo_on_builtin_rig()?),
+        TakeCmd::ImportGltf {
+            file,
+            animation,
+            out,
+        } => {
+            let take = crate::io::gltf_import::import_animation(&file, animation.as_deref())
+                .map_err(|e| {
+                    if e.is_bad_input() {
+                        Failure::bad(e.to_string())
+                    } else {
+                        Failure::Other(anyhow::Error::new(e))
+                    }
+                })?;
+            save(&out, &take)
+        }
         TakeCmd::Export {
             take,
             format,

@@ -4,6 +4,7 @@
 pub mod atomic;
 pub mod bvh;
 pub mod gltf_export;
+pub mod gltf_import;
 pub mod gltf_rig;
 pub mod humanoid_gen;
 pub mod journal;
