@@ -691,3 +691,97 @@ fn gltf_round_trip_through_import_gltf_keeps_the_effectors() {
         assert!(!dir.path().join("y.take.json").exists());
     }
 }
+
+/// The shared third-party humanoids (`../shared/testdata/models`): the demo fitted to each rig
+/// exports as BVH whose forward kinematics puts the hands where `core::pose` does, and as GLB
+/// that loads back as a rig and passes the Khronos validator (when installed).
+#[test]
+fn third_party_rigs_export_to_bvh_and_valid_glb() {
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/testdata/models");
+    if !models.is_dir() {
+        eprintln!("note: skipping: ../shared/testdata/models not present");
+        return;
+    }
+    let validator =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("target/npm/node_modules/gltf-validator");
+    let have_validator = validator.join("package.json").exists()
+        && Command::new("node")
+            .arg("--version")
+            .output()
+            .is_ok_and(|o| o.status.success());
+    if !have_validator {
+        eprintln!("note: glTF validator not installed; checking reload only");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    for model in [
+        "RiggedFigure.gltf",
+        "KayKit_Knight.glb",
+        "KayKit_Rig_Medium_MovementBasic.glb",
+    ] {
+        let rig_path = models.join(model);
+        let rf = airpuppet::io::gltf_rig::load_rig(&rig_path, None).expect("model loads");
+        let rig = &rf.rig;
+        let rest = rig.rest_targets().map(|(p, _)| p.as_dvec3());
+        let take = demo_take(&RestTargets(rest));
+        let take_path = dir.path().join(format!("{model}.take.json"));
+        take_file::save(&take_path, &take).unwrap();
+        let export = |format: &str, out: &Path| {
+            let o = bin()
+                .args(["take", "export"])
+                .arg(&take_path)
+                .args(["--format", format, "--fps", "20", "--rig"])
+                .arg(&rig_path)
+                .arg("--out")
+                .arg(out)
+                .output()
+                .unwrap();
+            assert!(
+                o.status.success(),
+                "{model} {format}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        };
+        let bvh_path = dir.path().join(format!("{model}.bvh"));
+        export("bvh", &bvh_path);
+        let parsed = parse_bvh(&std::fs::read_to_string(&bvh_path).unwrap()).expect("parse");
+        let mut pose = Pose::new(rig);
+        let last = parsed.frames.len() - 1;
+        for frame in [0, last / 2, last] {
+            pose_take(
+                rig,
+                &take,
+                frame as f64 / 20.0,
+                &PoseOptions::default(),
+                &mut pose,
+            );
+            let fk = bvh_positions(&parsed, frame);
+            for bone in [Bone::LeftHand, Bone::RightHand] {
+                let j = rig.map().get(bone).unwrap();
+                let name = &rig.skeleton().joint(j).name;
+                let b = parsed
+                    .joints
+                    .iter()
+                    .position(|x| x.name == name.replace(char::is_whitespace, "_"))
+                    .expect("hand in BVH");
+                let err = (fk[b] - pose.joint_position(j).as_dvec3()).length();
+                assert!(err < 1e-3, "{model} frame {frame} {bone:?}: {err} m");
+            }
+        }
+        let glb = dir.path().join(format!("{model}.out.glb"));
+        export("gltf", &glb);
+        let back = airpuppet::io::gltf_rig::load_rig(&glb, None).expect("export loads as a rig");
+        assert_eq!(back.rig.skeleton().len(), rig.skeleton().len(), "{model}");
+        if have_validator {
+            let o = Command::new("node")
+                .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/support/validate_gltf.js"))
+                .arg(&validator)
+                .arg(&glb)
+                .output()
+                .unwrap();
+            let report = String::from_utf8_lossy(&o.stdout);
+            assert!(o.status.success(), "{model}: {report}");
+            let issues: serde_json::Value = serde_json::from_str(report.trim()).unwrap();
+            assert_eq!(issues["numWarnings"], 0, "{model}: {report}");
+        }
+    }
+}
