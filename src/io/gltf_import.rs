@@ -111,6 +111,9 @@ pub fn import_animation(path: &Path, name: Option<&str>) -> Result<Take, ImportE
             continue;
         };
         let times: Vec<f32> = inputs.collect();
+        if times.is_empty() {
+            continue;
+        }
         let cubic = ch.sampler().interpolation() == gltf::animation::Interpolation::CubicSpline;
         // Cubic-spline outputs are (in-tangent, value, out-tangent) triples: keep the values.
         let pick = |i: usize| !cubic || i % 3 == 1;
