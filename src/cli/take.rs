@@ -11,7 +11,7 @@ use super::{CmdResult, Failure};
 use crate::core::edit::{self, Segment, Smoothing};
 use crate::core::transform::{self, Range};
 use crate::core::{Effector, Take, Track};
-use crate::io::{log, take_file};
+use crate::io::{bvh, log, take_file};
 
 #[derive(Subcommand, Debug)]
 pub enum TakeCmd {
@@ -99,6 +99,29 @@ pub enum TakeCmd {
         from: String,
         #[arg(long)]
         to: String,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Exports the take posed on a rig: glTF (.glb/.gltf, rig plus baked animation) or BVH.
+    Export {
+        take: PathBuf,
+        #[arg(long, value_enum)]
+        format: ExportFormat,
+        /// Rigged glTF / GLB file; default the built-in rig.
+        #[arg(long)]
+        rig: Option<PathBuf>,
+        /// Frames per second of the exported animation.
+        #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+        fps: f64,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Makes a take from a glTF animation on a humanoid: effector tracks solved per frame.
+    ImportGltf {
+        file: PathBuf,
+        /// The animation to read (by name); default the first.
+        #[arg(long)]
+        animation: Option<String>,
         #[arg(long)]
         out: PathBuf,
     },
@@ -246,7 +269,106 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             save(&out, &t)
         }
         TakeCmd::Demo { out } => save(&out, &demo_on_builtin_rig()?),
+        TakeCmd::ImportGltf {
+            file,
+            animation,
+            out,
+        } => {
+            let take = crate::io::gltf_import::import_animation(&file, animation.as_deref())
+                .map_err(|e| {
+                    if e.is_bad_input() {
+                        Failure::bad(e.to_string())
+                    } else {
+                        Failure::Other(anyhow::Error::new(e))
+                    }
+                })?;
+            save(&out, &take)
+        }
+        TakeCmd::Export {
+            take,
+            format,
+            rig,
+            fps,
+            out,
+        } => export(&take, format, rig.as_deref(), fps, &out),
     }
+}
+
+/// Interchange formats of `take export`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ExportFormat {
+    Gltf,
+    Bvh,
+}
+
+fn export(
+    take_path: &Path,
+    format: ExportFormat,
+    rig: Option<&Path>,
+    fps: f64,
+    out: &Path,
+) -> CmdResult {
+    let take = load(take_path)?;
+    let rig_file = super::rig::load(rig, None)?;
+    let options = crate::core::pose::PoseOptions::default();
+    // Ctrl+C stops the export between frames; the atomic write then leaves no partial file.
+    static CANCEL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    let _ = ctrlc::set_handler(|| CANCEL.store(true, std::sync::atomic::Ordering::SeqCst));
+    // Drawn on stderr only when it is a terminal.
+    let bar = indicatif::ProgressBar::new(0).with_style(
+        indicatif::ProgressStyle::with_template("exporting {bar:30} {pos}/{len} frames {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut progress = |done: usize, total: usize| {
+        if done == 1 || done % 64 == 0 || done == total {
+            bar.set_length(total as u64);
+            bar.set_position(done as u64);
+        }
+        !CANCEL.load(std::sync::atomic::Ordering::SeqCst)
+    };
+    let fail = |e: bvh::ExportError| {
+        if e.is_bad_input() {
+            Failure::bad(e.to_string())
+        } else {
+            Failure::Other(anyhow::Error::new(e))
+        }
+    };
+    match format {
+        ExportFormat::Gltf => {
+            let s = crate::io::gltf_export::export_gltf(
+                out,
+                &rig_file.rig,
+                &take,
+                fps,
+                &options,
+                &mut progress,
+            )
+            .map_err(fail);
+            bar.finish_and_clear();
+            let s = s?;
+            eprintln!(
+                "wrote {} ({} joints, {} frames at {} fps)",
+                out.display(),
+                s.joints,
+                s.frames,
+                fps
+            );
+        }
+        ExportFormat::Bvh => {
+            let s = bvh::export_bvh(out, &rig_file.rig, &take, fps, &options, &mut progress)
+                .map_err(fail);
+            bar.finish_and_clear();
+            let s = s?;
+            eprintln!(
+                "wrote {} ({} joints, {} frames at {} fps)",
+                out.display(),
+                s.joints,
+                s.frames,
+                fps
+            );
+        }
+    }
+    Ok(())
 }
 
 /// The demo dance fitted to the built-in rig's rest pose.

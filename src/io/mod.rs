@@ -2,6 +2,9 @@
 //! Must not touch: GPU, windows, input devices.
 
 pub mod atomic;
+pub mod bvh;
+pub mod gltf_export;
+pub mod gltf_import;
 pub mod gltf_rig;
 pub mod humanoid_gen;
 pub mod journal;
