@@ -94,7 +94,7 @@ fn overwrite_and_smooth(c: &mut Criterion) {
         g.bench_function(name, |b| {
             b.iter(|| {
                 let (t, splice) = edit::overwrite(&old, seg, &new).unwrap();
-                black_box(edit::smooth(&t, splice, how, &old).unwrap())
+                black_box(edit::smooth(t, splice, how, &old).unwrap())
             })
         });
     }

@@ -244,7 +244,7 @@ proptest! {
         let total: f64 = gaps.iter().sum();
         let other = total - splice_sum;
         let c = (total - factor * splice_sum) / other;
-        match edit::retime(&track, splice, factor) {
+        match edit::retime(track.clone(), splice, factor) {
             Ok(out) => {
                 prop_assert!(c > 0.0);
                 let mut t = keys[0].t;
@@ -266,7 +266,7 @@ proptest! {
         let b = (a + len).min(n - 1);
         let splice = Splice { first: a, last: b };
         let keys = track.keys();
-        if let Ok(out) = edit::retime_local(&track, splice, factor, window) {
+        if let Ok(out) = edit::retime_local(track.clone(), splice, factor, window) {
             prop_assert_eq!(&out, &Track::new(out.keys().to_vec()).unwrap());
             let mut windows = vec![(keys[a - 1].t - window, keys[a].t + window)];
             if b + 1 < n { windows.push((keys[b].t - window, keys[b + 1].t + window)); }
@@ -291,7 +291,7 @@ proptest! {
         let s = old.start_time() + s_frac * (old.end_time() - old.start_time());
         let e = s + new.end_time() + 1e-3;
         let Ok((track, splice)) = edit::overwrite(&old, Segment { start: s, end: Some(e) }, &new) else { return Ok(()); };
-        let Ok(out) = edit::blend(&track, splice, &old, window) else { return Ok(()); };
+        let Ok(out) = edit::blend(track.clone(), splice, &old, window) else { return Ok(()); };
         prop_assert_eq!(&out, &Track::new(out.keys().to_vec()).unwrap());
         let (a, b) = (splice.first, splice.last);
         for (i, (k, o)) in track.keys().iter().zip(out.keys()).enumerate() {
@@ -382,9 +382,9 @@ fn retime_refuses_with_a_clear_error_when_the_stretch_cannot_fit() {
         .map(|i| Key::new(i as f64, DVec3::splat(i as f64), DQuat::IDENTITY))
         .collect();
     let track = Track::new(keys).unwrap();
-    let err = edit::retime(&track, Splice { first: 3, last: 5 }, 10.0).unwrap_err();
+    let err = edit::retime(track.clone(), Splice { first: 3, last: 5 }, 10.0).unwrap_err();
     assert!(err.to_string().contains("cannot retime"), "{err}");
-    let ok = edit::retime(&track, Splice { first: 3, last: 5 }, 2.0).unwrap();
+    let ok = edit::retime(track.clone(), Splice { first: 3, last: 5 }, 2.0).unwrap();
     assert!((ok.keys()[3].t - ok.keys()[2].t - 2.0).abs() < 1e-12);
     assert!((ok.keys()[1].t - ok.keys()[0].t - 5.0 / 7.0).abs() < 1e-12);
     assert_eq!(ok.end_time(), 9.0);
@@ -416,9 +416,15 @@ fn smoothing_dispatch_uses_each_method() {
         &new,
     )
     .unwrap();
-    let r = edit::smooth(&track, splice, Smoothing::Retime { factor: 3.0 }, &old).unwrap();
+    let r = edit::smooth(
+        track.clone(),
+        splice,
+        Smoothing::Retime { factor: 3.0 },
+        &old,
+    )
+    .unwrap();
     let l = edit::smooth(
-        &track,
+        track.clone(),
         splice,
         Smoothing::RetimeLocal {
             factor: 3.0,
@@ -427,7 +433,13 @@ fn smoothing_dispatch_uses_each_method() {
         &old,
     )
     .unwrap();
-    let b = edit::smooth(&track, splice, Smoothing::Blend { window: 0.5 }, &old).unwrap();
+    let b = edit::smooth(
+        track.clone(),
+        splice,
+        Smoothing::Blend { window: 0.5 },
+        &old,
+    )
+    .unwrap();
     assert_ne!(r, l);
     assert_eq!(b.keys()[splice.first].pos.x, old.position(1.0).x);
     assert_eq!(l.keys()[0].t, 0.0);

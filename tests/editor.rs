@@ -344,7 +344,7 @@ fn segment_rerecord_smoothing_methods_undo_redo() {
     let final_take = take_file::load(&fin).expect("final take");
     let splice = edit::splice_from_segment(over, seg).expect("splice");
     let expected = edit::smooth(
-        over,
+        over.clone(),
         splice,
         Smoothing::RetimeLocal {
             factor: 10.0,

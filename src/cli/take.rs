@@ -248,7 +248,7 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
                     window: params.window,
                 },
             };
-            let result = edit::smooth(track, splice, how, track)
+            let result = edit::smooth(track.clone(), splice, how, track)
                 .map_err(|err| Failure::bad(format!("{effector}: {err}")))?;
             t.set_track(e, result);
             save(&out, &t)
@@ -582,7 +582,7 @@ fn overwrite(
         }),
     };
     let track = match how {
-        Some(how) => edit::smooth(&track, splice, how, old)
+        Some(how) => edit::smooth(track, splice, how, old)
             .map_err(|err| Failure::bad(format!("{effector}: {err}")))?,
         None => track,
     };

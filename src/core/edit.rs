@@ -174,7 +174,7 @@ fn check_factor(factor: f64) -> Result<(), EditError> {
 /// Smooths the splices of `track` (the result of an overwrite). `old` is the track before the
 /// overwrite; only `blend` uses it (the motion the new keys must meet).
 pub fn smooth(
-    track: &Track,
+    track: Track,
     splice: Splice,
     how: Smoothing,
     old: &Track,
@@ -188,9 +188,9 @@ pub fn smooth(
 
 /// `retime`: multiply the splice gaps by `factor` and scale every other gap by one common
 /// factor so that the track's duration is unchanged.
-pub fn retime(track: &Track, splice: Splice, factor: f64) -> Result<Track, EditError> {
+pub fn retime(track: Track, splice: Splice, factor: f64) -> Result<Track, EditError> {
     check_factor(factor)?;
-    let gaps = splice_gaps(track, splice)?;
+    let gaps = splice_gaps(&track, splice)?;
     let keys = track.keys();
     let total = track.end_time() - track.start_time();
     let splice_sum: f64 = gaps.iter().map(|&i| keys[i].t - keys[i - 1].t).sum();
@@ -202,29 +202,29 @@ pub fn retime(track: &Track, splice: Splice, factor: f64) -> Result<Track, EditE
              for the rest of the track ({total:.4} s); use a smaller factor or retime-local"
         )));
     }
-    let mut out = Vec::with_capacity(keys.len());
-    out.push(keys[0]);
-    let mut t = keys[0].t;
-    for i in 1..keys.len() {
-        let g = keys[i].t - keys[i - 1].t;
-        t += if gaps.contains(&i) {
-            g * factor
-        } else {
-            g * scale
-        };
-        out.push(Key { t, ..keys[i] });
-    }
-    // The end stays exactly where it was.
-    let n = out.len();
-    out[n - 1].t = keys[n - 1].t;
-    Ok(Track::new(out)?)
+    let (n, end) = (track.len(), track.end_time());
+    Ok(track.edit_keys(std::slice::from_ref(&(0..n)), |keys| {
+        let (mut prev, mut t) = (keys[0].t, keys[0].t);
+        for i in 1..n {
+            let g = keys[i].t - prev;
+            prev = keys[i].t;
+            t += if gaps.contains(&i) {
+                g * factor
+            } else {
+                g * scale
+            };
+            keys[i].t = t;
+        }
+        // The end stays exactly where it was.
+        keys[n - 1].t = end;
+    })?)
 }
 
 /// `retime-local`: the same stretch, but each splice takes its time only from the other gaps
 /// within `window` seconds on either side of it; keys outside those windows keep their times.
 /// Windows are found on the original times; two that overlap share one region.
 pub fn retime_local(
-    track: &Track,
+    track: Track,
     splice: Splice,
     factor: f64,
     window: f64,
@@ -235,7 +235,7 @@ pub fn retime_local(
             "window must be a positive number of seconds, not {window}"
         )));
     }
-    let gaps = splice_gaps(track, splice)?;
+    let gaps = splice_gaps(&track, splice)?;
     let orig = track.keys();
     // Regions (first key, last key, splice gaps inside), on the original times.
     let mut regions: Vec<(usize, usize, Vec<usize>)> = Vec::new();
@@ -250,7 +250,7 @@ pub fn retime_local(
             _ => regions.push((lo, hi, vec![g])),
         }
     }
-    let mut keys = orig.to_vec();
+    let mut updates: Vec<(usize, f64)> = Vec::new();
     let mut changed = Vec::new();
     for (lo, hi, splices) in regions {
         let gap = |i: usize| orig[i].t - orig[i - 1].t;
@@ -268,25 +268,29 @@ pub fn retime_local(
         let mut t = orig[lo].t;
         for i in lo + 1..hi {
             t += gap(i) * if splices.contains(&i) { factor } else { scale };
-            keys[i].t = t;
+            updates.push((i, t));
         }
         // keys[hi] keeps its time: the region's total is unchanged.
         changed.push(lo + 1..hi);
     }
-    Ok(track.with_changed_keys(keys, &changed)?)
+    Ok(track.edit_keys(&changed, |keys| {
+        for (i, t) in updates {
+            keys[i].t = t;
+        }
+    })?)
 }
 
 /// `blend`: no retiming. The new keys get an offset that makes the curve meet the old motion
 /// in value and slope at both seams and fades smoothly to zero inside the new segment over
 /// `window` seconds (a cubic Hermite fade). Rotations get the matching rotation offset, faded
 /// the same way. Keys outside the new segment are untouched.
-pub fn blend(track: &Track, splice: Splice, old: &Track, window: f64) -> Result<Track, EditError> {
+pub fn blend(track: Track, splice: Splice, old: &Track, window: f64) -> Result<Track, EditError> {
     if !(window.is_finite() && window > 0.0) {
         return Err(EditError::Invalid(format!(
             "window must be a positive number of seconds, not {window}"
         )));
     }
-    splice_gaps(track, splice)?;
+    splice_gaps(&track, splice)?;
     let keys = track.keys();
     let (a, b) = (splice.first, splice.last);
     let (ta, tb) = (keys[a].t, keys[b].t);
@@ -306,36 +310,37 @@ pub fn blend(track: &Track, splice: Splice, old: &Track, window: f64) -> Result<
     };
     let start = start_seam.then(|| seam(ta, a));
     let end = end_seam.then(|| seam(tb, b));
-    let mut out = keys.to_vec();
-    for k in &mut out[a..=b] {
-        let mut dp = glam::DVec3::ZERO;
-        let mut dq = DQuat::IDENTITY;
-        let mut touched = false;
-        if let Some((value, slope, rot)) = start {
-            let u = (k.t - ta) / w;
-            if u < 1.0 {
-                let [h00, h10, _, _] = pchip::hermite_weights(u);
-                dp += value * h00 + slope * (w * h10);
-                dq = DQuat::IDENTITY.slerp(rot, h00) * dq;
-                touched = true;
+    let fade = |keys: &mut [Key]| {
+        for k in &mut keys[a..=b] {
+            let mut dp = glam::DVec3::ZERO;
+            let mut dq = DQuat::IDENTITY;
+            let mut touched = false;
+            if let Some((value, slope, rot)) = start {
+                let u = (k.t - ta) / w;
+                if u < 1.0 {
+                    let [h00, h10, _, _] = pchip::hermite_weights(u);
+                    dp += value * h00 + slope * (w * h10);
+                    dq = DQuat::IDENTITY.slerp(rot, h00) * dq;
+                    touched = true;
+                }
+            }
+            if let Some((value, slope, rot)) = end {
+                let u = (tb - k.t) / w;
+                if u < 1.0 {
+                    let [h00, h10, _, _] = pchip::hermite_weights(u);
+                    dp += value * h00 - slope * (w * h10);
+                    dq = DQuat::IDENTITY.slerp(rot, h00) * dq;
+                    touched = true;
+                }
+            }
+            // Keys beyond both fades stay exactly as recorded.
+            if touched {
+                k.pos += dp;
+                k.rot = (dq * k.rot).normalize();
             }
         }
-        if let Some((value, slope, rot)) = end {
-            let u = (tb - k.t) / w;
-            if u < 1.0 {
-                let [h00, h10, _, _] = pchip::hermite_weights(u);
-                dp += value * h00 - slope * (w * h10);
-                dq = DQuat::IDENTITY.slerp(rot, h00) * dq;
-                touched = true;
-            }
-        }
-        // Keys beyond both fades stay exactly as recorded.
-        if touched {
-            k.pos += dp;
-            k.rot = (dq * k.rot).normalize();
-        }
-    }
-    Ok(track.with_changed_keys(out, std::slice::from_ref(&(a..b + 1)))?)
+    };
+    Ok(track.edit_keys(std::slice::from_ref(&(a..b + 1)), fade)?)
 }
 
 /// The slope of the old track's position curve at `t` (zero outside its keys, where it holds).

@@ -90,28 +90,29 @@ impl Track {
         slopes.extend_from_slice(&self.slopes[..start]);
         slopes.resize(start + insert.len(), DVec3::ZERO);
         slopes.extend_from_slice(&self.slopes[end..]);
-        self.patched(
+        Track::patched(
             keys,
             slopes,
             std::slice::from_ref(&(start..start + insert.len())),
         )
     }
 
-    /// This track with `keys` (same length) that differ from its own only inside `changed`.
-    pub fn with_changed_keys(
-        &self,
-        keys: Vec<Key>,
+    /// Edits the keys in place: `edit` may change keys inside the `changed` ranges only; those
+    /// are validated again and the slopes next to them recomputed. No copy of the track is made,
+    /// so smoothing an hour-long track right after an overwrite costs only the edited keys.
+    pub fn edit_keys(
+        self,
         changed: &[std::ops::Range<usize>],
+        edit: impl FnOnce(&mut [Key]),
     ) -> Result<Track, TrackError> {
-        debug_assert_eq!(keys.len(), self.keys.len());
-        let slopes = self.slopes.clone();
-        self.patched(keys, slopes, changed)
+        let Track { mut keys, slopes } = self;
+        edit(&mut keys);
+        Track::patched(keys, slopes, changed)
     }
 
     /// Validates the keys of `changed` (and the order at their borders), then recomputes the
     /// slopes that depend on them.
     fn patched(
-        &self,
         mut keys: Vec<Key>,
         mut slopes: Vec<DVec3>,
         changed: &[std::ops::Range<usize>],

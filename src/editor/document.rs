@@ -202,7 +202,7 @@ impl Document {
             .take
             .track(last.effector)
             .ok_or(DocError::NoTrack(last.effector))?;
-        let smoothed = edit::smooth(current, last.splice, how, &last.before)?;
+        let smoothed = edit::smooth(current.clone(), last.splice, how, &last.before)?;
         self.edit::<DocError>(&format!("smooth {}", last.effector), |take| {
             take.set_track(last.effector, smoothed);
             // Smoothing twice would stretch twice: the splice is used up.
