@@ -35,6 +35,9 @@ pub enum DocError {
     Transform(#[from] TransformError),
 }
 
+/// `History::undo` or `History::redo` on the document's states.
+type HistoryStep = fn(&mut History<State>, State) -> Result<(String, State), State>;
+
 #[derive(Clone, Debug, Default)]
 struct State {
     take: Take,
@@ -142,11 +145,7 @@ impl Document {
     }
 
     /// One step through the history (undo or redo); `none` when there is nowhere to go.
-    fn step(
-        &mut self,
-        go: fn(&mut History<State>, State) -> Result<(String, State), State>,
-        none: DocError,
-    ) -> Result<String, DocError> {
+    fn step(&mut self, go: HistoryStep, none: DocError) -> Result<String, DocError> {
         let current = std::mem::take(&mut self.state);
         match go(&mut self.history, current) {
             Ok((label, s)) => {
