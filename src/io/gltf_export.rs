@@ -12,6 +12,7 @@ use gltf_json as json;
 use json::validation::{Checked, USize64};
 
 use super::bvh::{frame_count, ExportError, Progress};
+use super::gltf_bin::{f32_bytes, glb, Bin};
 use crate::core::effector::Effector;
 use crate::core::pose::{pose_take_cursor, Pose, PoseOptions};
 use crate::core::rig::Rig;
@@ -22,40 +23,6 @@ use crate::core::take::{Take, TakeCursor};
 pub struct GltfSummary {
     pub joints: usize,
     pub frames: usize,
-}
-
-struct Bin {
-    data: Vec<u8>,
-    views: Vec<json::buffer::View>,
-}
-
-impl Bin {
-    fn push(
-        &mut self,
-        bytes: &[u8],
-        target: Option<json::buffer::Target>,
-    ) -> json::Index<json::buffer::View> {
-        while self.data.len() % 4 != 0 {
-            self.data.push(0);
-        }
-        let offset = self.data.len();
-        self.data.extend_from_slice(bytes);
-        self.views.push(json::buffer::View {
-            buffer: json::Index::new(0),
-            byte_length: USize64(bytes.len() as u64),
-            byte_offset: Some(USize64(offset as u64)),
-            byte_stride: None,
-            name: None,
-            target: target.map(Checked::Valid),
-            extensions: None,
-            extras: Default::default(),
-        });
-        json::Index::new(self.views.len() as u32 - 1)
-    }
-}
-
-fn f32_bytes(v: impl IntoIterator<Item = f32>) -> Vec<u8> {
-    v.into_iter().flat_map(f32::to_le_bytes).collect()
 }
 
 /// Adds an accessor over fresh bytes and returns its index.
@@ -129,10 +96,7 @@ pub fn build_gltf(
         },
         ..Default::default()
     };
-    let mut bin = Bin {
-        data: Vec::new(),
-        views: Vec::new(),
-    };
+    let mut bin = Bin::default();
 
     // Nodes: 0..n = joints (skeleton order), then one node per mesh, then one per effector.
     let mut nodes = Vec::with_capacity(n + rig.meshes().len() + 6);
@@ -479,24 +443,4 @@ pub fn export_gltf(
     super::atomic::write_atomic(path, |w: &mut dyn Write| w.write_all(&bytes))
         .map_err(write_err)?;
     Ok(summary)
-}
-
-/// GLB container: 12-byte header, JSON chunk, BIN chunk (both already 4-byte aligned).
-fn glb(json_chunk: &[u8], bin_chunk: &[u8]) -> io::Result<Vec<u8>> {
-    let total = 12 + 8 + json_chunk.len() + 8 + bin_chunk.len();
-    let len = |x: usize| {
-        u32::try_from(x)
-            .map_err(|_| io::Error::other("the export is over 4 GiB, too large for GLB"))
-    };
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&len(total)?.to_le_bytes());
-    out.extend_from_slice(&len(json_chunk.len())?.to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(json_chunk);
-    out.extend_from_slice(&len(bin_chunk.len())?.to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(bin_chunk);
-    Ok(out)
 }

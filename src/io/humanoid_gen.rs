@@ -7,6 +7,8 @@ use std::collections::BTreeMap;
 
 use glam::{Mat4, Vec3};
 use gltf_json as json;
+
+use super::gltf_bin::{f32_bytes, glb, Bin};
 use json::validation::{Checked, USize64};
 
 /// The file the command writes and the binary embeds.
@@ -237,36 +239,6 @@ fn build_parts() -> [Part; 4] {
     [skin, shirt, trousers, shoes]
 }
 
-struct Bin {
-    data: Vec<u8>,
-    views: Vec<json::buffer::View>,
-}
-
-impl Bin {
-    fn push(
-        &mut self,
-        bytes: &[u8],
-        target: Option<json::buffer::Target>,
-    ) -> json::Index<json::buffer::View> {
-        while self.data.len() % 4 != 0 {
-            self.data.push(0);
-        }
-        let offset = self.data.len();
-        self.data.extend_from_slice(bytes);
-        self.views.push(json::buffer::View {
-            buffer: json::Index::new(0),
-            byte_length: USize64(bytes.len() as u64),
-            byte_offset: Some(USize64(offset as u64)),
-            byte_stride: None,
-            name: None,
-            target: target.map(Checked::Valid),
-            extensions: None,
-            extras: Default::default(),
-        });
-        json::Index::new(self.views.len() as u32 - 1)
-    }
-}
-
 fn accessor(
     view: json::Index<json::buffer::View>,
     count: usize,
@@ -290,10 +262,6 @@ fn accessor(
     }
 }
 
-fn f32_bytes(v: impl IntoIterator<Item = f32>) -> Vec<u8> {
-    v.into_iter().flat_map(f32::to_le_bytes).collect()
-}
-
 /// The built-in rig as `.glb` bytes.
 pub fn generate_humanoid_glb() -> Vec<u8> {
     use json::accessor::{ComponentType as C, Type as T};
@@ -305,10 +273,7 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
         },
         ..Default::default()
     };
-    let mut bin = Bin {
-        data: Vec::new(),
-        views: Vec::new(),
-    };
+    let mut bin = Bin::default();
 
     // Nodes: 0 = the character (scene root), 1 = the mesh, 2.. = joints in JOINTS order.
     let joint_node = |i: usize| json::Index::<json::Node>::new(2 + i as u32);
@@ -475,21 +440,6 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
     while json_bytes.len() % 4 != 0 {
         json_bytes.push(b' ');
     }
-    write_glb(&json_bytes, &bin.data)
-}
-
-/// GLB container: 12-byte header, JSON chunk, BIN chunk (both already 4-byte aligned).
-fn write_glb(json_chunk: &[u8], bin_chunk: &[u8]) -> Vec<u8> {
-    let total = 12 + 8 + json_chunk.len() + 8 + bin_chunk.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json_chunk.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(json_chunk);
-    out.extend_from_slice(&(bin_chunk.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(bin_chunk);
-    out
+    // The built-in rig is a few kilobytes, far below GLB's 4 GiB limit.
+    glb(&json_bytes, &bin.data).unwrap_or_default()
 }
