@@ -35,6 +35,17 @@ impl Failure {
     }
 }
 
+impl From<crate::io::take_file::TakeFileError> for Failure {
+    /// A take file's content at fault is bad input (2); the file system failing is not (1).
+    fn from(e: crate::io::take_file::TakeFileError) -> Failure {
+        if e.is_bad_input() {
+            Failure::bad(e.to_string())
+        } else {
+            Failure::Other(anyhow::Error::new(e))
+        }
+    }
+}
+
 pub type CmdResult = Result<(), Failure>;
 
 #[derive(Parser, Debug)]

@@ -2,7 +2,7 @@
 //! pipeline as the editor (source -> filter -> mapping -> recorder -> reduction -> overwrite
 //! into a base take -> atomic save). Argument checks and exit codes only.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
@@ -117,7 +117,7 @@ pub fn run(a: RecordArgs) -> CmdResult {
         (Some(path), Some(start)) => {
             let seg = Segment::new(start, a.end)
                 .map_err(|e| Failure::bad(format!("--start/--end: {e}")))?;
-            Some((load(path)?, seg))
+            Some((take_file::load(path)?, seg))
         }
         (Some(_), None) => {
             return Err(Failure::bad("--base needs --start (and --end, default -1)"))
@@ -235,14 +235,4 @@ pub fn run(a: RecordArgs) -> CmdResult {
         a.out.display()
     );
     Ok(())
-}
-
-fn load(path: &Path) -> Result<Take, Failure> {
-    take_file::load(path).map_err(|e| {
-        if e.is_bad_input() {
-            Failure::bad(e.to_string())
-        } else {
-            Failure::Other(anyhow::Error::new(e))
-        }
-    })
 }

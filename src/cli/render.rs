@@ -98,13 +98,7 @@ pub fn run(args: RenderArgs) -> CmdResult {
     let rig = rig_file.rig;
     let rest = rig.rest_targets().map(|(p, _)| p.as_dvec3());
     let take = match &args.take {
-        Some(path) => crate::io::take_file::load(path).map_err(|e| {
-            if e.is_bad_input() {
-                Failure::bad(e.to_string())
-            } else {
-                Failure::Other(anyhow::anyhow!("{e}"))
-            }
-        })?,
+        Some(path) => crate::io::take_file::load(path)?,
         None => demo_take(&RestTargets(rest)),
     };
     let mut camera = match cam {

@@ -381,13 +381,7 @@ pub fn demo_on_builtin_rig() -> Result<Take, Failure> {
 }
 
 fn load(path: &Path) -> Result<Take, Failure> {
-    take_file::load(path).map_err(|e| {
-        if e.is_bad_input() {
-            Failure::bad(e.to_string())
-        } else {
-            Failure::Other(anyhow::Error::new(e))
-        }
-    })
+    Ok(take_file::load(path)?)
 }
 
 fn save(path: &Path, take: &Take) -> CmdResult {

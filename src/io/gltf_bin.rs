@@ -38,6 +38,23 @@ impl Bin {
         });
         json::Index::new(self.views.len() as u32 - 1)
     }
+
+    /// Declares the buffer and its views in `root` (padded to 4 bytes, no URI: the GLB chunk)
+    /// and gives back the bytes.
+    pub fn into_root(mut self, root: &mut json::Root) -> Vec<u8> {
+        while self.data.len() % 4 != 0 {
+            self.data.push(0);
+        }
+        root.buffers.push(json::Buffer {
+            byte_length: USize64(self.data.len() as u64),
+            name: None,
+            uri: None,
+            extensions: None,
+            extras: Default::default(),
+        });
+        root.buffer_views = self.views;
+        self.data
+    }
 }
 
 /// Little-endian bytes of `v`.

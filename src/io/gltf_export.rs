@@ -384,17 +384,7 @@ pub fn build_gltf(
         samplers,
     });
     root.extras = serde_json::value::to_raw_value(&extras).ok();
-    while bin.data.len() % 4 != 0 {
-        bin.data.push(0);
-    }
-    root.buffers.push(json::Buffer {
-        byte_length: USize64(bin.data.len() as u64),
-        name: None,
-        uri: None,
-        extensions: None,
-        extras: Default::default(),
-    });
-    root.buffer_views = bin.views;
+    let data = bin.into_root(&mut root);
     root.scenes.push(json::Scene {
         extensions: None,
         extras: Default::default(),
@@ -402,7 +392,7 @@ pub fn build_gltf(
         nodes: scene_nodes,
     });
     root.scene = Some(json::Index::new(0));
-    Ok((root, bin.data, GltfSummary { joints: n, frames }))
+    Ok((root, data, GltfSummary { joints: n, frames }))
 }
 
 /// Writes `take` posed on `rig` to `path`: `.gltf` embeds the buffer as a base64 data URI,

@@ -416,17 +416,7 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
         primitives,
         weights: None,
     });
-    while bin.data.len() % 4 != 0 {
-        bin.data.push(0);
-    }
-    root.buffers.push(json::Buffer {
-        byte_length: USize64(bin.data.len() as u64),
-        name: None,
-        uri: None,
-        extensions: None,
-        extras: Default::default(),
-    });
-    root.buffer_views = bin.views;
+    let data = bin.into_root(&mut root);
     root.scenes.push(json::Scene {
         extensions: None,
         extras: Default::default(),
@@ -441,5 +431,5 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
         json_bytes.push(b' ');
     }
     // The built-in rig is a few kilobytes, far below GLB's 4 GiB limit.
-    glb(&json_bytes, &bin.data).unwrap_or_default()
+    glb(&json_bytes, &data).unwrap_or_default()
 }
