@@ -14,3 +14,4 @@ pub mod editor;
 pub mod gpu;
 pub mod input;
 pub mod io;
+pub mod xr;
