@@ -925,15 +925,7 @@ impl Editor {
         for f in &frames {
             if let Some(s) = self.pipeline.process(f) {
                 n += 1;
-                self.hand = Some((s, now));
-                self.on_gesture(&s);
-                self.on_hand_sample(&s);
-                // The segment end is reached on the source's clock, sample by sample, so a
-                // slow frame never records past it.
-                if self.recording.as_ref().is_some_and(Recording::reached_end) {
-                    self.info("segment end reached");
-                    self.finish_recording();
-                }
+                self.feed_hand(s, now);
             }
         }
         self.frames = frames;
@@ -983,6 +975,26 @@ impl Editor {
             self.autosave();
         }
         n
+    }
+
+    /// One hand sample in scene space (from the source pipeline, or from a VR hand): moves the
+    /// cursor, grabs or lets go by its grab strength, and feeds a recording in progress.
+    pub fn feed_hand(&mut self, s: HandSample, now: Instant) {
+        self.hand = Some((s, now));
+        self.on_gesture(&s);
+        self.on_hand_sample(&s);
+        // The segment end is reached on the source's clock, sample by sample, so a slow frame
+        // never records past it.
+        if self.recording.as_ref().is_some_and(Recording::reached_end) {
+            self.info("segment end reached");
+            self.finish_recording();
+        }
+        self.dirty_view = true;
+    }
+
+    /// Writes the autosave file now (the VR session was lost, say).
+    pub fn autosave_now(&mut self) {
+        self.autosave();
     }
 
     fn autosave(&mut self) {

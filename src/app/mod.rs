@@ -4,8 +4,11 @@
 
 pub mod editor;
 pub mod events;
+pub mod mirror;
+pub mod scene;
 pub mod script;
 pub mod ui;
+pub mod vr;
 pub mod window;
 
 use std::io::Write;
@@ -89,6 +92,34 @@ fn load_posing(rig: Option<&Path>) -> Result<(Box<dyn Posing>, RestTargets), App
     Ok((Box::new(RigPosing::new(file.rig)), rest))
 }
 
+/// The take to open: the file (a new take named after it when it does not exist yet), else
+/// the demo motion (generated for another rig's proportions).
+fn open_take(
+    take: Option<&Path>,
+    other_rig: bool,
+    rest: &RestTargets,
+) -> Result<(Take, Option<PathBuf>), AppError> {
+    Ok(match take {
+        Some(p) if p.exists() => (
+            crate::io::take_file::load(p).map_err(|e| {
+                if e.is_bad_input() {
+                    AppError::BadInput(e.to_string())
+                } else {
+                    AppError::Other(e.to_string())
+                }
+            })?,
+            Some(p.to_path_buf()),
+        ),
+        // A new take: saved to this path on Shift+S.
+        Some(p) => (
+            Take::new(crate::io::take_file::take_name(p)),
+            Some(p.to_path_buf()),
+        ),
+        None if other_rig => (demo_take(rest), None),
+        None => (find_demo_take(rest).0, None),
+    })
+}
+
 /// Runs the editor window until it is closed.
 pub fn run(opts: EditOptions) -> Result<(), AppError> {
     let no_env = std::env::var_os("DISPLAY").is_none_or(|d| d.is_empty())
@@ -99,29 +130,7 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
         )));
     }
     let (posing, rest) = load_posing(opts.rig.as_deref())?;
-    let (take, take_path) = match &opts.take {
-        Some(p) if p.exists() => (
-            crate::io::take_file::load(p).map_err(|e| {
-                if e.is_bad_input() {
-                    AppError::BadInput(e.to_string())
-                } else {
-                    AppError::Other(e.to_string())
-                }
-            })?,
-            Some(p.clone()),
-        ),
-        // A new take: saved to this path on Shift+S.
-        Some(p) => (
-            Take::new(crate::io::take_file::take_name(p)),
-            Some(p.clone()),
-        ),
-        // Another rig: the demo motion generated for its proportions.
-        None if opts.rig.is_some() => (demo_take(&rest), None),
-        None => {
-            let (t, _) = find_demo_take(&rest);
-            (t, None)
-        }
-    };
+    let (take, take_path) = open_take(opts.take.as_deref(), opts.rig.is_some(), &rest)?;
     let mapping = SceneMapping::default();
     let spec = opts.source.clone().unwrap_or(SourceSpec::Auto);
     let source = LiveSource::open(&spec, mapping).map_err(|e| match spec {

@@ -6,6 +6,7 @@
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
 
 use super::editor::{Action, Editor, SmoothingPanel, SHORTCUTS};
+use super::events::{self, AppEvent, Button};
 use crate::core::camera::ViewPreset;
 use crate::core::Effector;
 
@@ -305,4 +306,83 @@ fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
             }
         });
     });
+}
+
+/// egui's copy of an editor input event (pointer in physical pixels, `ppp` pixels per point);
+/// keys reach egui only while it edits text.
+pub fn egui_events(
+    ev: &AppEvent,
+    ppp: f32,
+    pointer: glam::Vec2,
+    wants_keyboard: bool,
+    out: &mut Vec<egui::Event>,
+) {
+    let pos = egui::pos2(pointer.x / ppp, pointer.y / ppp);
+    let mods = |m: events::Mods| egui::Modifiers {
+        alt: m.alt,
+        ctrl: m.ctrl,
+        shift: m.shift,
+        mac_cmd: false,
+        command: m.ctrl,
+    };
+    match &ev {
+        AppEvent::Key {
+            key,
+            pressed,
+            mods: m,
+            text,
+        } => {
+            let name = match key.0.as_str() {
+                k if k.len() == 1 => k.to_ascii_uppercase(),
+                "tab" => "Tab".into(),
+                "space" => "Space".into(),
+                "escape" => "Escape".into(),
+                "enter" => "Enter".into(),
+                "backspace" => "Backspace".into(),
+                "delete" => "Delete".into(),
+                "left" => "ArrowLeft".into(),
+                "right" => "ArrowRight".into(),
+                "up" => "ArrowUp".into(),
+                "down" => "ArrowDown".into(),
+                "home" => "Home".into(),
+                "end" => "End".into(),
+                other => other.to_ascii_uppercase(),
+            };
+            // Keys reach egui only while it edits text (a focused field): the editor's
+            // shortcuts (Tab, arrows, letters) must not move egui's focus.
+            let to_egui = wants_keyboard && key.0 != "tab";
+            if let (true, Some(k)) = (to_egui, egui::Key::from_name(&name)) {
+                out.push(egui::Event::Key {
+                    key: k,
+                    physical_key: Some(k),
+                    pressed: *pressed,
+                    repeat: false,
+                    modifiers: mods(*m),
+                });
+            }
+            if let (true, true, Some(t)) = (to_egui, *pressed, text) {
+                out.push(egui::Event::Text(t.clone()));
+            }
+        }
+        AppEvent::MouseMove { x, y } => {
+            out.push(egui::Event::PointerMoved(egui::pos2(x / ppp, y / ppp)))
+        }
+        AppEvent::MouseButton { button, pressed } => out.push(egui::Event::PointerButton {
+            pos,
+            button: match button {
+                Button::Left => egui::PointerButton::Primary,
+                Button::Right => egui::PointerButton::Secondary,
+                Button::Middle => egui::PointerButton::Middle,
+            },
+            pressed: *pressed,
+            modifiers: egui::Modifiers::default(),
+        }),
+        AppEvent::Scroll { dy } => out.push(egui::Event::MouseWheel {
+            unit: egui::MouseWheelUnit::Line,
+            delta: egui::vec2(0.0, *dy),
+            phase: egui::TouchPhase::Move,
+            modifiers: egui::Modifiers::default(),
+        }),
+        _ => {}
+    }
 }

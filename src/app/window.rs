@@ -6,7 +6,6 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use glam::Mat4;
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
@@ -16,44 +15,18 @@ use winit::keyboard::ModifiersState;
 use winit::window::{Window, WindowId};
 
 use super::editor::{Editor, FrameTiming};
-use super::events::{self, AppEvent, Button};
+use super::events::{self, AppEvent};
+use super::scene::SceneBuilder;
 use super::script::Script;
 use super::ui;
-use crate::core::Effector;
 use crate::gpu::instance::Validation;
 use crate::gpu::renderer::MeshId;
-use crate::gpu::scene::{CharacterPose, HandCursor, TrajectoryView};
-use crate::gpu::take_scene::{self, Posing};
+use crate::gpu::take_scene::Posing;
 use crate::gpu::ui::UiFrame;
 use crate::gpu::window::{FrameStatus, WindowRenderer};
-use crate::gpu::{EffectorCube, EffectorState, FrameInput, Trajectories};
 
 /// How long leaving waits for pending screenshots.
 const SCREENSHOT_TIMEOUT: Duration = Duration::from_secs(5);
-/// How often the path of a recording in progress is redrawn.
-const LIVE_PATH_EVERY: Duration = Duration::from_millis(200);
-/// Trajectory generations of live paths (never equal to a document's).
-const LIVE_GENERATION: u64 = 1 << 63;
-
-/// The take with the recording so far placed where finishing it now would put it.
-fn live_take(
-    take: &crate::core::Take,
-    rec: &super::editor::Recording,
-) -> Option<crate::core::Take> {
-    let samples = rec.recorder.samples();
-    if samples.len() < 2 {
-        return None;
-    }
-    let track = crate::core::Track::new(samples.to_vec()).ok()?;
-    let e = rec.effector;
-    let placed =
-        crate::editor::recording::place(take.track(e), track, rec.start, rec.end, rec.segment)
-            .ok()?;
-    let mut live = take.clone();
-    crate::editor::recording::apply_to_take(&mut live, e, placed).ok()?;
-    Some(live)
-}
-
 /// Why the window loop ended badly.
 #[derive(Debug)]
 pub enum LoopError {
@@ -71,15 +44,13 @@ pub struct WindowApp {
     posing: Box<dyn Posing>,
     egui: egui::Context,
     egui_events: Vec<egui::Event>,
-    trajectories: Option<Trajectories>,
+    scene: SceneBuilder,
     script: Script,
     next_event: usize,
     opened: Option<Instant>,
     last_frame: Option<Instant>,
     last_update: Option<Instant>,
     last_frame_end: Option<Instant>,
-    live_path_at: Option<Instant>,
-    live_paths: u64,
     quit_at: Option<Instant>,
     modifiers: ModifiersState,
     pub exit_after: Option<f64>,
@@ -113,15 +84,13 @@ impl WindowApp {
             posing,
             egui: egui::Context::default(),
             egui_events: Vec::new(),
-            trajectories: None,
+            scene: SceneBuilder::default(),
             script,
             next_event: 0,
             opened: None,
             last_frame: None,
             last_update: None,
             last_frame_end: None,
-            live_path_at: None,
-            live_paths: 0,
             quit_at: None,
             modifiers: ModifiersState::empty(),
             exit_after: None,
@@ -151,76 +120,9 @@ impl WindowApp {
     fn dispatch(&mut self, ev: AppEvent) {
         self.input_at = Some(Instant::now());
         let ppp = self.ppp();
-        let pos = egui::pos2(self.editor.pointer.x / ppp, self.editor.pointer.y / ppp);
-        let mods = |m: events::Mods| egui::Modifiers {
-            alt: m.alt,
-            ctrl: m.ctrl,
-            shift: m.shift,
-            mac_cmd: false,
-            command: m.ctrl,
-        };
-        match &ev {
-            AppEvent::Key {
-                key,
-                pressed,
-                mods: m,
-                text,
-            } => {
-                let name = match key.0.as_str() {
-                    k if k.len() == 1 => k.to_ascii_uppercase(),
-                    "tab" => "Tab".into(),
-                    "space" => "Space".into(),
-                    "escape" => "Escape".into(),
-                    "enter" => "Enter".into(),
-                    "backspace" => "Backspace".into(),
-                    "delete" => "Delete".into(),
-                    "left" => "ArrowLeft".into(),
-                    "right" => "ArrowRight".into(),
-                    "up" => "ArrowUp".into(),
-                    "down" => "ArrowDown".into(),
-                    "home" => "Home".into(),
-                    "end" => "End".into(),
-                    other => other.to_ascii_uppercase(),
-                };
-                // Keys reach egui only while it edits text (a focused field): the editor's
-                // shortcuts (Tab, arrows, letters) must not move egui's focus.
-                let to_egui = self.editor.ui_wants_keyboard && key.0 != "tab";
-                if let (true, Some(k)) = (to_egui, egui::Key::from_name(&name)) {
-                    self.egui_events.push(egui::Event::Key {
-                        key: k,
-                        physical_key: Some(k),
-                        pressed: *pressed,
-                        repeat: false,
-                        modifiers: mods(*m),
-                    });
-                }
-                if let (true, true, Some(t)) = (to_egui, *pressed, text) {
-                    self.egui_events.push(egui::Event::Text(t.clone()));
-                }
-            }
-            AppEvent::MouseMove { x, y } => self
-                .egui_events
-                .push(egui::Event::PointerMoved(egui::pos2(x / ppp, y / ppp))),
-            AppEvent::MouseButton { button, pressed } => {
-                self.egui_events.push(egui::Event::PointerButton {
-                    pos,
-                    button: match button {
-                        Button::Left => egui::PointerButton::Primary,
-                        Button::Right => egui::PointerButton::Secondary,
-                        Button::Middle => egui::PointerButton::Middle,
-                    },
-                    pressed: *pressed,
-                    modifiers: egui::Modifiers::default(),
-                })
-            }
-            AppEvent::Scroll { dy } => self.egui_events.push(egui::Event::MouseWheel {
-                unit: egui::MouseWheelUnit::Line,
-                delta: egui::vec2(0.0, *dy),
-                phase: egui::TouchPhase::Move,
-                modifiers: egui::Modifiers::default(),
-            }),
-            _ => {}
-        }
+        let pointer = self.editor.pointer;
+        let wants_keyboard = self.editor.ui_wants_keyboard;
+        ui::egui_events(&ev, ppp, pointer, wants_keyboard, &mut self.egui_events);
         self.editor.dispatch(&ev);
         if let Some(w) = &self.window {
             w.request_redraw();
@@ -302,93 +204,9 @@ impl WindowApp {
             .tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
         let ui_done = Instant::now();
         // Scene
-        let ed = &mut self.editor;
-        let generation = ed.take_version();
-        if let Some(rec) = ed.recording.as_ref() {
-            // The path being recorded, placed as it will be, a few times a second.
-            if self
-                .live_path_at
-                .is_none_or(|t| t.elapsed() >= LIVE_PATH_EVERY)
-            {
-                self.live_path_at = Some(Instant::now());
-                self.live_paths += 1;
-                if let Some(take) = live_take(ed.take(), rec) {
-                    self.trajectories = Some(Trajectories::from_take(
-                        &take,
-                        LIVE_GENERATION | self.live_paths,
-                    ));
-                }
-            }
-        } else if self
-            .trajectories
-            .as_ref()
-            .is_none_or(|t| t.generation != generation)
-        {
-            self.live_path_at = None;
-            self.trajectories = Some(Trajectories::from_take(ed.take(), generation));
-        }
-        let targets = ed.targets();
-        let (skinning, places) = self.posing.pose(&targets);
-        ed.places = places;
-        let grabbed = ed
-            .grab
-            .map(|g| g.effector)
-            .or(ed.mouse_drag.map(|d| d.0))
-            .or(ed.recording.as_ref().map(|r| r.effector));
-        let cubes: Vec<EffectorCube> = Effector::ALL
-            .iter()
-            .map(|&e| EffectorCube {
-                effector: e,
-                position: places[e.index()].0,
-                rotation: places[e.index()].1,
-                state: if grabbed == Some(e) {
-                    EffectorState::Grabbed
-                } else if ed.doc.selected == Some(e) {
-                    EffectorState::Selected
-                } else {
-                    EffectorState::Normal
-                },
-            })
-            .collect();
-        let cursors: Vec<HandCursor> = ed
-            .hand
-            .filter(|(_, at)| at.elapsed() < Duration::from_millis(500))
-            .map(|(h, _)| HandCursor {
-                position: h.palm_scene,
-                grabbing: ed.grab.is_some() || ed.recording.is_some(),
-            })
-            .into_iter()
-            .collect();
-        let ghost_poses = if ed.inspect {
-            take_scene::ghost_skinning(self.posing.as_mut(), ed.take(), 8)
-        } else {
-            Vec::new()
-        };
-        let ghosts = take_scene::ghosts_of(&ghost_poses);
-        let segment = ed
-            .doc
-            .segment_start
-            .map(|s| (s, ed.doc.segment_end.unwrap_or(-1.0)));
-        let input = FrameInput {
-            grid: true,
-            character: (!self.meshes.is_empty()).then_some(CharacterPose {
-                meshes: &self.meshes,
-                skinning: &skinning,
-                world_from_model: Mat4::IDENTITY,
-            }),
-            ghosts: &ghosts,
-            cubes: &cubes,
-            cursors: &cursors,
-            trajectories: self.trajectories.as_ref(),
-            view: TrajectoryView {
-                time: ed.time,
-                selected: ed.doc.selected,
-                segment,
-                inspect: ed.inspect,
-                key_dots: ed.inspect,
-            },
-            ..FrameInput::empty(ed.camera)
-        };
+        let frame = self
+            .scene
+            .prepare(&mut self.editor, self.posing.as_mut(), &[]);
         let scene_done = Instant::now();
         let Some(renderer) = self.renderer.as_mut() else {
             return;
@@ -403,7 +221,11 @@ impl WindowApp {
             textures: &mut out.textures_delta,
             pixels_per_point,
         };
-        match renderer.render_with_ui(&input, Some(&mut uiframe)) {
+        let camera = self.editor.camera;
+        let rendered = frame.with_input(&self.scene, &self.meshes, camera, |input| {
+            renderer.render_with_ui(input, Some(&mut uiframe))
+        });
+        match rendered {
             Ok(FrameStatus::Presented) => self.frames_presented += 1,
             Ok(_) => {}
             Err(e) => return self.fail(event_loop, LoopError::Other(format!("render: {e}"))),

@@ -59,12 +59,18 @@ pub fn run(a: DevicesArgs) -> CmdResult {
         Err(e) => println!("spacemouse: {e}"),
     }
     match xr_runtime::find_runtime() {
-        Ok(m) => println!(
-            "openxr: runtime {} ({}; library {})",
-            m.name.as_deref().unwrap_or("(unnamed)"),
-            m.manifest.display(),
-            m.library_path.as_deref().unwrap_or("not named")
-        ),
+        Ok(m) => {
+            println!(
+                "openxr: runtime {} ({}; library {})",
+                m.name.as_deref().unwrap_or("(unnamed)"),
+                m.manifest.display(),
+                m.library_path.as_deref().unwrap_or("not named")
+            );
+            match crate::xr::system::probe() {
+                Ok(line) => println!("openxr: the runtime answers: {line}"),
+                Err(why) => println!("openxr: the runtime does not answer: {why}"),
+            }
+        }
         Err(checked) => {
             let list: Vec<String> = checked.iter().map(|p| p.display().to_string()).collect();
             println!(

@@ -10,6 +10,7 @@ mod render;
 mod rig;
 mod stream;
 mod take;
+mod vr;
 
 /// A command's failure, mapped to an exit code exactly once, here.
 #[derive(Debug, thiserror::Error)]
@@ -79,6 +80,8 @@ enum Command {
     Record(record::RecordArgs),
     /// Draw a take offscreen to a PNG (no display needed).
     Render(render::RenderArgs),
+    /// Run the editor in an OpenXR headset (hand tracking or controllers).
+    Vr(vr::VrArgs),
     /// Inspect rigs, solve IK poses, generate the built-in rig.
     #[command(subcommand)]
     Rig(rig::RigCmd),
@@ -101,6 +104,7 @@ pub fn main() -> i32 {
         Some(Command::Record(args)) => record::run(args),
         Some(Command::Render(args)) => render::run(args),
         Some(Command::Rig(cmd)) => rig::run(cmd),
+        Some(Command::Vr(args)) => vr::run(args),
         Some(Command::Edit(args)) => edit::run_edit(args),
         Some(Command::Inspect(args)) => edit::run_inspect(args),
         Some(Command::Recover(args)) => edit::run_recover(args),

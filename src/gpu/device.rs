@@ -13,6 +13,12 @@ use super::instance::Instance;
 use super::physical::{self, PhysicalDevice};
 use super::surface::Surface;
 
+/// Creates the `VkDevice` for [`Device::new_via`] on a physical device from the create info.
+pub type CreateDevice<'a> = &'a mut dyn FnMut(
+    vk::PhysicalDevice,
+    &vk::DeviceCreateInfo<'_>,
+) -> Result<vk::Device, vk::Result>;
+
 pub struct Device {
     pub(crate) instance: Arc<Instance>,
     pub(crate) physical: PhysicalDevice,
@@ -32,6 +38,17 @@ impl Device {
     pub fn new(instance: Arc<Instance>, surface: Option<&Surface>) -> GpuResult<Arc<Device>> {
         let filter = std::env::var("AIRPUPPET_GPU").ok();
         let physical = physical::choose(&instance, surface, filter.as_deref())?;
+        Self::new_via(instance, surface, physical, None)
+    }
+
+    /// Creates the device on `physical` (see [`physical::describe`]); `create` makes the
+    /// `VkDevice` from the finished create info (an OpenXR runtime: `xrCreateVulkanDeviceKHR`).
+    pub fn new_via(
+        instance: Arc<Instance>,
+        surface: Option<&Surface>,
+        physical: PhysicalDevice,
+        create: Option<CreateDevice<'_>>,
+    ) -> GpuResult<Arc<Device>> {
         let priorities = [1.0f32];
         let queues = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(physical.queue_family)
@@ -46,9 +63,15 @@ impl Device {
             .queue_create_infos(&queues)
             .enabled_extension_names(&ext_names)
             .push_next(&mut f2);
-        // SAFETY: the physical device supports everything requested (checked by `choose`).
-        let raw = unsafe { instance.raw.create_device(physical.raw, &info, None) }
-            .map_err(vk_err(format!("vkCreateDevice on {}", physical.name)))?;
+        let raw = match create {
+            // SAFETY: the physical device supports everything requested (checked by `choose`).
+            None => unsafe { instance.raw.create_device(physical.raw, &info, None) },
+            Some(f) => f(physical.raw, &info).map(|raw| {
+                // SAFETY: `raw` is a live device of this instance created from `info`.
+                unsafe { ash::Device::load(instance.raw.fp_v1_0(), raw) }
+            }),
+        }
+        .map_err(vk_err(format!("vkCreateDevice on {}", physical.name)))?;
         // SAFETY: family and index 0 were requested above.
         let queue = unsafe { raw.get_device_queue(physical.queue_family, 0) };
         let allocator = Allocator::new(&AllocatorCreateDesc {

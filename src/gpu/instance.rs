@@ -91,6 +91,10 @@ struct Messenger {
     raw: vk::DebugUtilsMessengerEXT,
 }
 
+/// Creates the `VkInstance` for [`Instance::new_via`] from the loader and the create info.
+pub type CreateInstance<'a> =
+    &'a mut dyn FnMut(&ash::Entry, &vk::InstanceCreateInfo<'_>) -> Result<vk::Instance, vk::Result>;
+
 /// The loader entry points and the instance; the root of every other Vulkan object.
 pub struct Instance {
     pub(crate) entry: ash::Entry,
@@ -128,6 +132,16 @@ unsafe extern "system" fn on_message(
 impl Instance {
     /// Loads the Vulkan loader (never linked) and creates an instance for Vulkan 1.3.
     pub fn new(options: &InstanceOptions) -> GpuResult<Arc<Instance>> {
+        Self::new_via(options, None)
+    }
+
+    /// Like [`Instance::new`], but `create` makes the `VkInstance` from the finished create info
+    /// (an OpenXR runtime adds what it needs: `xrCreateVulkanInstanceKHR`). It returns the raw
+    /// handle or the `VkResult` of the failure.
+    pub fn new_via(
+        options: &InstanceOptions,
+        create: Option<CreateInstance<'_>>,
+    ) -> GpuResult<Arc<Instance>> {
         // SAFETY: loading the system loader library; its initialisation has no preconditions.
         let entry = unsafe { ash::Entry::load() }.map_err(|e| GpuError::NoLoader(e.to_string()))?;
         // SAFETY: plain queries on a loaded entry.
@@ -209,8 +223,15 @@ impl Instance {
             info = info.push_next(&mut messenger_info);
         }
         log.quiet.store(true, Ordering::SeqCst);
-        // SAFETY: every pointer in `info` outlives the call.
-        let created = unsafe { entry.create_instance(&info, None) }.map_err(|r| match r {
+        let created = match create {
+            // SAFETY: every pointer in `info` outlives the call.
+            None => unsafe { entry.create_instance(&info, None) },
+            Some(f) => f(&entry, &info).map(|raw| {
+                // SAFETY: `raw` is a live instance created from `info` with this loader.
+                unsafe { ash::Instance::load(entry.static_fn(), raw) }
+            }),
+        }
+        .map_err(|r| match r {
             vk::Result::ERROR_INCOMPATIBLE_DRIVER => {
                 GpuError::NoDevice("the Vulkan loader found no driver (ICD)".into())
             }

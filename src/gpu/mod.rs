@@ -10,6 +10,7 @@ pub mod buffer;
 pub mod command;
 pub mod device;
 pub mod error;
+pub mod external;
 pub mod frames;
 pub mod image;
 pub mod instance;
@@ -30,5 +31,5 @@ pub use error::GpuError;
 pub use offscreen::{Offscreen, RgbaImage};
 pub use renderer::{MeshData, MeshId, Renderer};
 pub use scene::{
-    EffectorCube, EffectorState, FrameInput, HandCursor, Trajectories, TrajectoryView,
+    EffectorCube, EffectorState, EyeView, FrameInput, HandCursor, Trajectories, TrajectoryView,
 };

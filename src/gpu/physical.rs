@@ -80,84 +80,24 @@ pub fn choose(
     let mut best: Option<(u32, PhysicalDevice)> = None;
     let mut queue_missing = false;
     for pd in devices {
-        // SAFETY: `pd` comes from this instance.
-        let props = unsafe { instance.raw.get_physical_device_properties(pd) };
-        let name = props
-            .device_name_as_c_str()
-            .map(|c| c.to_string_lossy().into_owned())
-            .unwrap_or_default();
         if let Some(f) = &filter {
+            let name = device_name(instance, pd);
             if !name.to_lowercase().contains(f.as_str()) {
                 rejected.push(format!("{name} (does not match AIRPUPPET_GPU)"));
                 continue;
             }
         }
-        if props.api_version < vk::API_VERSION_1_3 {
-            rejected.push(format!("{name} (Vulkan 1.3 needed)"));
-            continue;
-        }
-        let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
-        let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
-        // SAFETY: valid device and chained structure.
-        unsafe { instance.raw.get_physical_device_features2(pd, &mut f2) };
-        if f13.dynamic_rendering == vk::FALSE {
-            rejected.push(format!("{name} (no dynamic rendering)"));
-            continue;
-        }
-        if surface.is_some() {
-            // SAFETY: valid device.
-            let exts = unsafe { instance.raw.enumerate_device_extension_properties(pd) }
-                .map_err(vk_err("vkEnumerateDeviceExtensionProperties"))?;
-            if !exts
-                .iter()
-                .any(|e| e.extension_name_as_c_str().ok() == Some(ash::khr::swapchain::NAME))
-            {
-                rejected.push(format!("{name} (no VK_KHR_swapchain)"));
-                continue;
-            }
-        }
-        // SAFETY: valid device.
-        let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
-        let mut family = None;
-        for (i, fam) in families.iter().enumerate() {
-            let i = i as u32;
-            if !fam.queue_flags.contains(vk::QueueFlags::GRAPHICS) {
-                continue;
-            }
-            if let Some(s) = surface {
-                if !s.supports(pd, i)? {
-                    continue;
+        match describe(instance, pd, surface)? {
+            Ok(candidate) => {
+                let score = rank(candidate.kind);
+                if best.as_ref().is_none_or(|(s, _)| score > *s) {
+                    best = Some((score, candidate));
                 }
             }
-            family = Some(i);
-            break;
-        }
-        let Some(queue_family) = family else {
-            queue_missing = true;
-            rejected.push(format!(
-                "{name} (no graphics queue{})",
-                if surface.is_some() {
-                    " that can present"
-                } else {
-                    ""
-                }
-            ));
-            continue;
-        };
-        let both = props.limits.framebuffer_color_sample_counts
-            & props.limits.framebuffer_depth_sample_counts;
-        let samples = msaa_samples(both, props.device_type);
-        let score = rank(props.device_type);
-        let candidate = PhysicalDevice {
-            raw: pd,
-            name,
-            kind: props.device_type,
-            queue_family,
-            samples,
-            limits: props.limits,
-        };
-        if best.as_ref().is_none_or(|(s, _)| score > *s) {
-            best = Some((score, candidate));
+            Err(Unsuitable { why, no_queue }) => {
+                queue_missing |= no_queue;
+                rejected.push(why);
+            }
         }
     }
     match best {
@@ -168,4 +108,100 @@ pub fn choose(
             rejected.join(", ")
         ))),
     }
+}
+
+/// Why a physical device cannot be used: `NAME (reason)`.
+#[derive(Clone, Debug)]
+pub struct Unsuitable {
+    pub why: String,
+    /// The reason is a missing graphics (or presenting) queue.
+    pub no_queue: bool,
+}
+
+fn device_name(instance: &Instance, pd: vk::PhysicalDevice) -> String {
+    // SAFETY: `pd` comes from this instance.
+    let props = unsafe { instance.raw.get_physical_device_properties(pd) };
+    props
+        .device_name_as_c_str()
+        .map(|c| c.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// What the renderer needs to know about `pd`, or why it cannot be used (Vulkan 1.3, dynamic
+/// rendering, a graphics queue that can present to `surface` when given). Also used for the
+/// device an OpenXR runtime names.
+pub fn describe(
+    instance: &Instance,
+    pd: vk::PhysicalDevice,
+    surface: Option<&Surface>,
+) -> GpuResult<Result<PhysicalDevice, Unsuitable>> {
+    let unsuitable = |why: String| {
+        Ok(Err(Unsuitable {
+            why,
+            no_queue: false,
+        }))
+    };
+    // SAFETY: `pd` comes from this instance.
+    let props = unsafe { instance.raw.get_physical_device_properties(pd) };
+    let name = device_name(instance, pd);
+    if props.api_version < vk::API_VERSION_1_3 {
+        return unsuitable(format!("{name} (Vulkan 1.3 needed)"));
+    }
+    let mut f13 = vk::PhysicalDeviceVulkan13Features::default();
+    let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f13);
+    // SAFETY: valid device and chained structure.
+    unsafe { instance.raw.get_physical_device_features2(pd, &mut f2) };
+    if f13.dynamic_rendering == vk::FALSE {
+        return unsuitable(format!("{name} (no dynamic rendering)"));
+    }
+    if surface.is_some() {
+        // SAFETY: valid device.
+        let exts = unsafe { instance.raw.enumerate_device_extension_properties(pd) }
+            .map_err(vk_err("vkEnumerateDeviceExtensionProperties"))?;
+        if !exts
+            .iter()
+            .any(|e| e.extension_name_as_c_str().ok() == Some(ash::khr::swapchain::NAME))
+        {
+            return unsuitable(format!("{name} (no VK_KHR_swapchain)"));
+        }
+    }
+    // SAFETY: valid device.
+    let families = unsafe { instance.raw.get_physical_device_queue_family_properties(pd) };
+    let mut family = None;
+    for (i, fam) in families.iter().enumerate() {
+        let i = i as u32;
+        if !fam.queue_flags.contains(vk::QueueFlags::GRAPHICS) {
+            continue;
+        }
+        if let Some(s) = surface {
+            if !s.supports(pd, i)? {
+                continue;
+            }
+        }
+        family = Some(i);
+        break;
+    }
+    let Some(queue_family) = family else {
+        return Ok(Err(Unsuitable {
+            why: format!(
+                "{name} (no graphics queue{})",
+                if surface.is_some() {
+                    " that can present"
+                } else {
+                    ""
+                }
+            ),
+            no_queue: true,
+        }));
+    };
+    let both =
+        props.limits.framebuffer_color_sample_counts & props.limits.framebuffer_depth_sample_counts;
+    Ok(Ok(PhysicalDevice {
+        raw: pd,
+        name,
+        kind: props.device_type,
+        queue_family,
+        samples: msaa_samples(both, props.device_type),
+        limits: props.limits,
+    }))
 }

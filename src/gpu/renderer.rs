@@ -408,9 +408,15 @@ impl Renderer {
             return Err(GpuError::Invalid("cannot render to a 0x0 target".into()));
         }
         let camera = input.camera;
-        let clip_from_world = camera.clip_from_world(extent.width, extent.height);
-        let eye = camera.eye();
-        let light = (Vec3::new(0.4, 1.0, 0.6) + camera.right() * 0.3).normalize_or_zero();
+        let (clip_from_world, eye, right) = match input.eye {
+            Some(v) => (v.clip_from_world, v.eye, v.right),
+            None => (
+                camera.clip_from_world(extent.width, extent.height),
+                camera.eye(),
+                camera.right(),
+            ),
+        };
+        let light = (Vec3::new(0.4, 1.0, 0.6) + right * 0.3).normalize_or_zero();
         let uniforms = FrameUniforms {
             clip_from_world: clip_from_world.to_cols_array(),
             eye: eye.extend(1.0).to_array(),

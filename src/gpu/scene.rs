@@ -145,10 +145,24 @@ pub struct TrajectoryView {
     pub key_dots: bool,
 }
 
-/// Everything a frame draws. The camera defines the view; the viewport size is the target's.
+/// A view given by its matrices instead of the orbit camera (a headset eye).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EyeView {
+    /// Scene -> Vulkan clip space (Y down, depth 0..1, standard depth), for this target.
+    pub clip_from_world: Mat4,
+    /// The eye's position in scene space.
+    pub eye: Vec3,
+    /// The eye's right direction in scene space (for the light).
+    pub right: Vec3,
+}
+
+/// Everything a frame draws. The camera defines the view (unless `eye` is given); the viewport
+/// size is the target's.
 #[derive(Clone, Copy, Debug)]
 pub struct FrameInput<'a> {
     pub camera: OrbitCamera,
+    /// Overrides the camera (VR eyes, the mirror window).
+    pub eye: Option<EyeView>,
     pub background: [f32; 3],
     pub grid: bool,
     pub character: Option<CharacterPose<'a>>,
@@ -165,6 +179,7 @@ impl<'a> FrameInput<'a> {
     pub fn empty(camera: OrbitCamera) -> FrameInput<'a> {
         FrameInput {
             camera,
+            eye: None,
             background: BACKGROUND,
             grid: false,
             character: None,

@@ -67,6 +67,18 @@ impl WindowRenderer {
         // SAFETY: forwarded from the caller.
         let surface = unsafe { Surface::new(instance.clone(), display, window)? };
         let device = Device::new(instance.clone(), Some(&surface))?;
+        Self::with_device(device, surface, width, height)
+    }
+
+    /// A window renderer on an existing device that can present to `surface` (the VR mirror
+    /// window, on the device the OpenXR runtime chose).
+    pub fn with_device(
+        device: Arc<Device>,
+        surface: Surface,
+        width: u32,
+        height: u32,
+    ) -> GpuResult<WindowRenderer> {
+        let instance = device.instance().clone();
         let format = choose_format(&device, &surface)?;
         let samples = device.physical().samples;
         let renderer = Renderer::new(&device, format.format, samples, FRAMES_IN_FLIGHT)?;

@@ -92,6 +92,8 @@ pub enum LiveSource {
     SpaceMouse(SpaceMouse),
     Replay(ReplayPlayer),
     Mouse,
+    /// Samples are handed to the editor by its owner (the VR session's hands): nothing to poll.
+    OpenXr,
 }
 
 impl LiveSource {
@@ -126,7 +128,7 @@ impl LiveSource {
             LiveSource::Leap(c) => c.drain_frames_into(out),
             LiveSource::SpaceMouse(s) => s.drain_into(out),
             LiveSource::Replay(r) => r.drain_into(out),
-            LiveSource::Mouse => {}
+            LiveSource::Mouse | LiveSource::OpenXr => {}
         }
     }
 
@@ -143,7 +145,7 @@ impl LiveSource {
                 ReplayState::Playing => SourceState::Streaming,
                 ReplayState::Ended => SourceState::Ended,
             },
-            LiveSource::Mouse => SourceState::Streaming,
+            LiveSource::Mouse | LiveSource::OpenXr => SourceState::Streaming,
         }
     }
 
@@ -154,6 +156,7 @@ impl LiveSource {
             LiveSource::SpaceMouse(s) => format!("spacemouse {}", s.info.product),
             LiveSource::Replay(_) => "replay".into(),
             LiveSource::Mouse => "mouse".into(),
+            LiveSource::OpenXr => "openxr".into(),
         }
     }
 }

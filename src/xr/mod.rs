@@ -6,3 +6,10 @@
 pub mod grab;
 pub mod state;
 pub mod view;
+
+pub mod error;
+pub mod input;
+pub mod session;
+pub mod system;
+
+pub use error::{XrError, XrResult};

@@ -1,0 +1,182 @@
+//! The editor's scene for one frame, shared by the desktop window and the VR session: the
+//! trajectories (rebuilt when the take changes, and a few times a second from a recording in
+//! progress), the posed rig, the effector cubes, the hand cursors and the ghosts. Must not
+//! touch windows, swapchains or OpenXR.
+
+use std::time::{Duration, Instant};
+
+use glam::{Mat4, Vec3};
+
+use super::editor::{Editor, Recording};
+use crate::core::Effector;
+use crate::gpu::renderer::MeshId;
+use crate::gpu::scene::{CharacterPose, HandCursor, TrajectoryView};
+use crate::gpu::take_scene::{self, Posing};
+use crate::gpu::{EffectorCube, EffectorState, FrameInput, Trajectories};
+
+/// How often the path of a recording in progress is redrawn.
+const LIVE_PATH_EVERY: Duration = Duration::from_millis(200);
+/// Trajectory generations of live paths (never equal to a document's).
+const LIVE_GENERATION: u64 = 1 << 63;
+/// A hand cursor is drawn while its newest sample is younger than this.
+const CURSOR_TTL: Duration = Duration::from_millis(500);
+
+/// The take with the recording so far placed where finishing it now would put it.
+fn live_take(take: &crate::core::Take, rec: &Recording) -> Option<crate::core::Take> {
+    let samples = rec.recorder.samples();
+    if samples.len() < 2 {
+        return None;
+    }
+    let track = crate::core::Track::new(samples.to_vec()).ok()?;
+    let e = rec.effector;
+    let placed =
+        crate::editor::recording::place(take.track(e), track, rec.start, rec.end, rec.segment)
+            .ok()?;
+    let mut live = take.clone();
+    crate::editor::recording::apply_to_take(&mut live, e, placed).ok()?;
+    Some(live)
+}
+
+/// What persists between frames: the trajectories drawn and when the live path was rebuilt.
+#[derive(Default)]
+pub struct SceneBuilder {
+    trajectories: Option<Trajectories>,
+    live_path_at: Option<Instant>,
+    live_paths: u64,
+}
+
+/// One frame's scene data, owned; [`SceneFrame::with_input`] lends it as a `FrameInput`.
+pub struct SceneFrame {
+    skinning: Vec<Mat4>,
+    cubes: Vec<EffectorCube>,
+    cursors: Vec<HandCursor>,
+    ghost_poses: Vec<Vec<Mat4>>,
+    view: TrajectoryView,
+}
+
+impl SceneBuilder {
+    /// Poses the rig at the editor's playhead (with the live effectors) and gathers the
+    /// frame; `extra_cursors` are drawn besides the editor's own hand (VR's second hand).
+    pub fn prepare(
+        &mut self,
+        ed: &mut Editor,
+        posing: &mut dyn Posing,
+        extra_cursors: &[HandCursor],
+    ) -> SceneFrame {
+        let generation = ed.take_version();
+        if let Some(rec) = ed.recording.as_ref() {
+            if self
+                .live_path_at
+                .is_none_or(|t| t.elapsed() >= LIVE_PATH_EVERY)
+            {
+                self.live_path_at = Some(Instant::now());
+                self.live_paths += 1;
+                if let Some(take) = live_take(ed.take(), rec) {
+                    self.trajectories = Some(Trajectories::from_take(
+                        &take,
+                        LIVE_GENERATION | self.live_paths,
+                    ));
+                }
+            }
+        } else if self
+            .trajectories
+            .as_ref()
+            .is_none_or(|t| t.generation != generation)
+        {
+            self.live_path_at = None;
+            self.trajectories = Some(Trajectories::from_take(ed.take(), generation));
+        }
+        let targets = ed.targets();
+        let (skinning, places) = posing.pose(&targets);
+        ed.places = places;
+        let grabbed = ed
+            .grab
+            .map(|g| g.effector)
+            .or(ed.mouse_drag.map(|d| d.0))
+            .or(ed.recording.as_ref().map(|r| r.effector));
+        let cubes = Effector::ALL
+            .iter()
+            .map(|&e| EffectorCube {
+                effector: e,
+                position: places[e.index()].0,
+                rotation: places[e.index()].1,
+                state: if grabbed == Some(e) {
+                    EffectorState::Grabbed
+                } else if ed.doc.selected == Some(e) {
+                    EffectorState::Selected
+                } else {
+                    EffectorState::Normal
+                },
+            })
+            .collect();
+        let mut cursors: Vec<HandCursor> = ed
+            .hand
+            .filter(|(_, at)| at.elapsed() < CURSOR_TTL)
+            .map(|(h, _)| HandCursor {
+                position: h.palm_scene,
+                grabbing: ed.grab.is_some() || ed.recording.is_some(),
+            })
+            .into_iter()
+            .collect();
+        cursors.extend_from_slice(extra_cursors);
+        let ghost_poses = if ed.inspect {
+            take_scene::ghost_skinning(posing, ed.take(), 8)
+        } else {
+            Vec::new()
+        };
+        let view = TrajectoryView {
+            time: ed.time,
+            selected: ed.doc.selected,
+            segment: ed
+                .doc
+                .segment_start
+                .map(|s| (s, ed.doc.segment_end.unwrap_or(-1.0))),
+            inspect: ed.inspect,
+            key_dots: ed.inspect,
+        };
+        SceneFrame {
+            skinning,
+            cubes,
+            cursors,
+            ghost_poses,
+            view,
+        }
+    }
+
+    pub fn trajectories(&self) -> Option<&Trajectories> {
+        self.trajectories.as_ref()
+    }
+}
+
+impl SceneFrame {
+    /// Lends the frame as a `FrameInput` seen by `ed`'s camera (VR replaces the view per eye).
+    pub fn with_input<R>(
+        &self,
+        builder: &SceneBuilder,
+        meshes: &[MeshId],
+        camera: crate::core::camera::OrbitCamera,
+        f: impl FnOnce(&FrameInput<'_>) -> R,
+    ) -> R {
+        let ghosts = take_scene::ghosts_of(&self.ghost_poses);
+        let input = FrameInput {
+            grid: true,
+            character: (!meshes.is_empty()).then_some(CharacterPose {
+                meshes,
+                skinning: &self.skinning,
+                world_from_model: Mat4::IDENTITY,
+            }),
+            ghosts: &ghosts,
+            cubes: &self.cubes,
+            cursors: &self.cursors,
+            trajectories: builder.trajectories(),
+            view: self.view,
+            ..FrameInput::empty(camera)
+        };
+        f(&input)
+    }
+}
+
+/// A cursor for a hand at `position` (scene space).
+pub fn cursor(position: Vec3, grabbing: bool) -> HandCursor {
+    HandCursor { position, grabbing }
+}

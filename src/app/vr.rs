@@ -1,0 +1,289 @@
+//! `airpuppet vr`: wires the OpenXR session (`xr`) to the editor: the headset's hands become
+//! hand samples and commands of the same editor (grab, record, overwrite, play), and the
+//! editor's scene is drawn in both eyes. Owns the drop order: session (every OpenXR handle),
+//! then the Vulkan device and instance, then the OpenXR instance. Must not hold OpenXR or
+//! Vulkan calls itself.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use super::editor::{Action, Editor};
+use super::mirror::MirrorWindow;
+use super::scene::{cursor, SceneBuilder};
+use super::AppError;
+use crate::core::filter::FilterParams;
+use crate::core::hand::{HandSample, Handedness, SceneMapping};
+use crate::editor::document::Document;
+use crate::gpu::instance::Validation;
+use crate::gpu::EyeView;
+use crate::input::pipeline::HandPipeline;
+use crate::input::source::LiveSource;
+use crate::xr::grab::{hand_index, VrEvent};
+use crate::xr::session::{Eye, XrSession};
+use crate::xr::system::XrSystem;
+use crate::xr::view::{Depth, Fov, Placement};
+use crate::xr::XrError;
+
+/// How long the session may take to reach EXITING once an exit was requested.
+const EXIT_TIMEOUT: Duration = Duration::from_secs(5);
+
+/// The mirror window is redrawn at most this often.
+const MIRROR_EVERY: Duration = Duration::from_millis(33);
+
+/// The left eye's view for a `width` x `height` window: the eye's pose, its vertical field of
+/// view, and the window's aspect.
+fn mirror_view(placement: &Placement, eye: &Eye, width: u32, height: u32) -> EyeView {
+    let half_v = ((eye.fov.angle_up - eye.fov.angle_down) * 0.5).clamp(0.2, 1.4);
+    let aspect = width as f32 / height.max(1) as f32;
+    let half_h = (half_v.tan() * aspect).atan();
+    let fov = Fov {
+        angle_left: -half_h,
+        angle_right: half_h,
+        angle_up: half_v,
+        angle_down: -half_v,
+    };
+    EyeView {
+        clip_from_world: placement.clip_from_scene(&eye.pose, &fov, 0.05, None, Depth::Standard),
+        eye: placement.eye_in_scene(&eye.pose),
+        right: placement.pose_to_scene(&eye.pose).orientation * glam::Vec3::X,
+    }
+}
+
+/// What `vr` was asked to do.
+#[derive(Clone, Debug, Default)]
+pub struct VrOptions {
+    pub take: Option<PathBuf>,
+    pub rig: Option<PathBuf>,
+    /// End the session cleanly after this many seconds.
+    pub exit_after: Option<f64>,
+    /// Save the take here (atomically) when leaving.
+    pub save_on_exit: Option<PathBuf>,
+}
+
+/// How the session went: the summary line printed at the end.
+#[derive(Clone, Debug)]
+pub struct VrReport {
+    pub summary: String,
+    pub frames: u64,
+}
+
+fn xr_failure(e: XrError) -> AppError {
+    AppError::Other(e.to_string())
+}
+
+/// Runs a VR session until the runtime ends it, the user quits or `exit_after` passes.
+pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
+    let sys = XrSystem::open().map_err(xr_failure)?;
+    let (mut posing, rest) = super::load_posing(opts.rig.as_deref())?;
+    let (take, take_path) = super::open_take(opts.take.as_deref(), opts.rig.is_some(), &rest)?;
+    // The mirror window opens first: the Vulkan instance needs its display's extensions and
+    // the device must be able to present to it.
+    let window = if std::env::var_os("AIRPUPPET_VR_MIRROR").is_some_and(|v| v == "0") {
+        None
+    } else {
+        MirrorWindow::open()
+            .map_err(|why| tracing::info!("no mirror window: {why}"))
+            .ok()
+    };
+    let instance = sys
+        .create_vulkan_instance(
+            Validation::from_env(),
+            window.as_ref().and_then(|w| w.display()),
+        )
+        .map_err(xr_failure)?;
+    let mut surface = window.as_ref().and_then(|w| {
+        w.surface(&instance)
+            .map_err(|why| tracing::warn!("no mirror window: {why}"))
+            .ok()
+    });
+    let device = match sys.create_vulkan_device(&instance, surface.as_ref()) {
+        Ok(d) => d,
+        Err(e) if surface.is_some() => {
+            tracing::warn!("no mirror window: the headset's device cannot show it ({e})");
+            surface = None;
+            sys.create_vulkan_device(&instance, None)
+                .map_err(xr_failure)?
+        }
+        Err(e) => return Err(xr_failure(e)),
+    };
+    let mut session = XrSession::new(&sys, &device).map_err(xr_failure)?;
+    let mut mirror = match (window, surface) {
+        (Some(w), Some(s)) => w
+            .into_mirror(device.clone(), s, posing.as_ref())
+            .map_err(|why| tracing::warn!("no mirror window: {why}"))
+            .ok(),
+        _ => None,
+    };
+    let mut mirror_at: Option<Instant> = None;
+    tracing::info!(
+        "VR on {} with {} (hand tracking: {}; bindings: {})",
+        device.name(),
+        sys.runtime,
+        session.hand_tracking,
+        session.profiles.join(", ")
+    );
+    let mut meshes = Vec::new();
+    for m in posing.meshes() {
+        meshes.push(
+            session
+                .renderer
+                .upload_mesh(&m)
+                .map_err(|e| AppError::Other(format!("uploading the character: {e}")))?,
+        );
+    }
+    let mut doc = Document::new(take);
+    doc.mark_saved();
+    let mapping = SceneMapping::default();
+    let pipeline = HandPipeline::new(None, Some(FilterParams::default()), mapping);
+    let mut ed = Editor::new(doc, take_path, LiveSource::OpenXr, pipeline, false);
+    let mut builder = SceneBuilder::default();
+    let started = Instant::now();
+    let mut last = Instant::now();
+    let mut exit_at: Option<Instant> = None;
+    let mut active = Handedness::Right;
+    let mut outcome: Result<(), XrError> = Ok(());
+    loop {
+        if let Some(m) = mirror.as_mut() {
+            m.pump(&mut ed);
+        }
+        match session.poll(&sys.instance) {
+            Ok(true) => {}
+            Ok(false) => break,
+            Err(e) => {
+                outcome = Err(e);
+                break;
+            }
+        }
+        let due = opts
+            .exit_after
+            .is_some_and(|s| started.elapsed().as_secs_f64() >= s);
+        if (due || ed.quit) && exit_at.is_none() {
+            exit_at = Some(Instant::now());
+            if let Err(e) = session.request_exit() {
+                outcome = Err(e);
+                break;
+            }
+            if session.lifecycle().should_exit() {
+                break;
+            }
+        }
+        if exit_at.is_some_and(|t| t.elapsed() > EXIT_TIMEOUT) {
+            tracing::warn!("the OpenXR runtime did not end the session within 5 s");
+            break;
+        }
+        if !session.running() {
+            std::thread::sleep(Duration::from_millis(5));
+            continue;
+        }
+        let frame = match session.begin_frame() {
+            Ok(f) => f,
+            Err(e) => {
+                outcome = Err(e);
+                break;
+            }
+        };
+        let now = Instant::now();
+        ed.update((now - last).as_secs_f64(), now);
+        last = now;
+        let placement = session.placement();
+        for ev in &frame.events {
+            match *ev {
+                VrEvent::Grab(h) if ed.grab.is_none() && ed.recording.is_none() => active = h,
+                VrEvent::Record if ed.recording.is_some() => ed.apply(Action::Finish),
+                VrEvent::Record => ed.apply(Action::Record),
+                VrEvent::TogglePlay => ed.apply(Action::TogglePlay),
+                _ => {}
+            }
+        }
+        let mut others = Vec::new();
+        for h in frame.hands {
+            let Some(pose) = h.pose else { continue };
+            let scene = placement.pose_to_scene(&pose);
+            if h.hand == active {
+                ed.feed_hand(
+                    HandSample {
+                        t: frame.time,
+                        id: hand_index(h.hand) as i64,
+                        handedness: h.hand,
+                        palm_source: pose.position * 1000.0,
+                        palm_scene: scene.position,
+                        rot: scene.orientation,
+                        grab: if h.grabbing { 1.0 } else { 0.0 },
+                        pinch: h.pinch,
+                    },
+                    now,
+                );
+            } else {
+                others.push(cursor(scene.position, h.grabbing));
+            }
+        }
+        let scene = builder.prepare(&mut ed, posing.as_mut(), &others);
+        let left_eye = frame.eyes.map(|e| e[0]);
+        let ended = scene.with_input(&builder, &meshes, ed.camera, |input| {
+            session.end_frame(frame, Some(input))
+        });
+        if let Err(e) = ended {
+            outcome = Err(e);
+            break;
+        }
+        // The mirror follows at a desktop rate, after the headset's frame is submitted.
+        if let (Some(m), Some(eye)) = (mirror.as_mut(), left_eye) {
+            if mirror_at.is_none_or(|t| t.elapsed() >= MIRROR_EVERY) {
+                mirror_at = Some(Instant::now());
+                let drawn = m.draw(&mut ed, &builder, &scene, |w, h| {
+                    mirror_view(&placement, &eye, w, h)
+                });
+                if let Err(why) = drawn {
+                    tracing::warn!("{why}; the mirror window is closed");
+                    mirror = None;
+                }
+            }
+        }
+    }
+    if ed.recording.is_some() {
+        ed.apply(Action::Finish);
+    }
+    let mut summary = session.lifecycle().summary(session.frames_submitted);
+    if let Some((mean, p99, max)) = session.times.stats() {
+        summary.push_str(&format!(
+            "; frame CPU time {mean:.2} ms mean, {p99:.2} ms p99, {max:.2} ms max"
+        ));
+    }
+    let frames = session.frames_submitted;
+    let lost = session.lifecycle().lost();
+    if lost && opts.save_on_exit.is_none() {
+        ed.autosave_now();
+    }
+    let validation = instance.validation_log().messages();
+    // OpenXR handles go before the Vulkan device and instance, which go before the runtime.
+    drop(mirror);
+    drop(session);
+    drop(device);
+    drop(instance);
+    drop(sys);
+    if let Some(p) = &opts.save_on_exit {
+        ed.save_to(p)
+            .map_err(|e| AppError::Other(format!("--save-on-exit: {e}")))?;
+    }
+    if let Err(e) = outcome {
+        return Err(AppError::Other(format!("{e}; {summary}")));
+    }
+    if lost {
+        return Err(AppError::Other(format!(
+            "the OpenXR session was lost (headset or runtime gone); {summary}{}",
+            if opts.save_on_exit.is_some() {
+                ""
+            } else {
+                "; unsaved changes are in the autosave, reopen with `airpuppet edit`"
+            }
+        )));
+    }
+    if !validation.is_empty() && std::env::var("AIRPUPPET_VALIDATION").as_deref() == Ok("1") {
+        return Err(AppError::Other(format!(
+            "{} Vulkan validation message(s), first: {}",
+            validation.len(),
+            validation[0]
+        )));
+    }
+    Ok(VrReport { summary, frames })
+}

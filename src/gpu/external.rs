@@ -1,0 +1,329 @@
+//! Render targets around colour images owned by someone else (an OpenXR runtime's swapchain
+//! images): their views, this side's depth and multisampled colour images of the same size,
+//! and [`FrameRecorder`], frames in flight recorded into one command buffer each. The external
+//! images are in `COLOR_ATTACHMENT_OPTIMAL` when handed over and are left so. Must not know
+//! where the images come from (no XR types) nor what is drawn.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::device::Device;
+use super::error::{vk_err, GpuResult};
+use super::frames::FramesInFlight;
+use super::image::{range, transition, Image};
+use super::renderer::{Attachments, Renderer, DEPTH_FORMAT};
+use super::scene::FrameInput;
+use super::ui::{UiFrame, UiPass};
+
+const ATTACH: vk::ImageLayout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+
+/// Views of a set of external colour images (one per swapchain image) with shared depth and,
+/// at more than one sample per pixel, a shared multisampled colour image resolved into them.
+pub struct ExternalTarget {
+    // Dropped before the device (held by `Arc`); the views are destroyed in `Drop`.
+    depth: Option<Image>,
+    msaa: Option<Image>,
+    views: Vec<vk::ImageView>,
+    images: Vec<vk::Image>,
+    device: Arc<Device>,
+    extent: vk::Extent2D,
+}
+
+impl ExternalTarget {
+    /// Wraps `images` (2D, single mip and layer, `format`, `extent`). With `depth`, adds a
+    /// depth image (and a multisampled colour image when `samples` > 1) for the scene; without,
+    /// the target takes only egui passes.
+    pub fn new(
+        device: &Arc<Device>,
+        images: &[vk::Image],
+        format: vk::Format,
+        extent: vk::Extent2D,
+        samples: vk::SampleCountFlags,
+        depth: bool,
+        name: &str,
+    ) -> GpuResult<ExternalTarget> {
+        let mut target = ExternalTarget {
+            depth: None,
+            msaa: None,
+            views: Vec::with_capacity(images.len()),
+            images: images.to_vec(),
+            device: device.clone(),
+            extent,
+        };
+        for (i, &image) in images.iter().enumerate() {
+            let info = vk::ImageViewCreateInfo::default()
+                .image(image)
+                .view_type(vk::ImageViewType::TYPE_2D)
+                .format(format)
+                .subresource_range(range(vk::ImageAspectFlags::COLOR));
+            // SAFETY: `image` is a live colour image of this device (caller).
+            let view = unsafe { device.raw.create_image_view(&info, None) }
+                .map_err(vk_err(format!("vkCreateImageView ({name} image {i})")))?;
+            target.views.push(view);
+        }
+        if depth {
+            target.depth = Some(Image::new(
+                device,
+                extent,
+                DEPTH_FORMAT,
+                samples,
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                    | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                vk::ImageAspectFlags::DEPTH,
+                &format!("{name} depth"),
+            )?);
+            if samples != vk::SampleCountFlags::TYPE_1 {
+                target.msaa = Some(Image::new(
+                    device,
+                    extent,
+                    format,
+                    samples,
+                    vk::ImageUsageFlags::COLOR_ATTACHMENT
+                        | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+                    vk::ImageAspectFlags::COLOR,
+                    &format!("{name} multisampled colour"),
+                )?);
+            }
+        }
+        Ok(target)
+    }
+
+    pub fn len(&self) -> usize {
+        self.views.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.views.is_empty()
+    }
+
+    pub fn extent(&self) -> vk::Extent2D {
+        self.extent
+    }
+
+    /// Records the scene into image `index` with the renderer's frame slot `frame`.
+    pub fn record_scene(
+        &self,
+        cmd: vk::CommandBuffer,
+        renderer: &mut Renderer,
+        frame: usize,
+        index: usize,
+        input: &FrameInput<'_>,
+    ) -> GpuResult<()> {
+        let (Some(view), Some(depth)) = (self.views.get(index), self.depth.as_ref()) else {
+            return Err(super::GpuError::Invalid(format!(
+                "no scene target for image {index}"
+            )));
+        };
+        let d = &self.device.raw;
+        let colour_out = (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        );
+        let depth_io = (
+            vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+                | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS,
+            vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
+                | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
+        );
+        // The old contents are cleared anyway: from UNDEFINED, ordered after earlier writes.
+        transition(
+            d,
+            cmd,
+            self.images[index],
+            vk::ImageAspectFlags::COLOR,
+            vk::ImageLayout::UNDEFINED,
+            ATTACH,
+            colour_out,
+            colour_out,
+        );
+        if let Some(m) = &self.msaa {
+            transition(
+                d,
+                cmd,
+                m.raw,
+                vk::ImageAspectFlags::COLOR,
+                vk::ImageLayout::UNDEFINED,
+                ATTACH,
+                colour_out,
+                colour_out,
+            );
+        }
+        transition(
+            d,
+            cmd,
+            depth.raw,
+            vk::ImageAspectFlags::DEPTH,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
+            depth_io,
+            depth_io,
+        );
+        let targets = match &self.msaa {
+            Some(m) => Attachments {
+                colour: m.view,
+                resolve: Some(*view),
+                depth: depth.view,
+                extent: self.extent,
+            },
+            None => Attachments {
+                colour: *view,
+                resolve: None,
+                depth: depth.view,
+                extent: self.extent,
+            },
+        };
+        renderer.record(cmd, frame, input, &targets)
+    }
+
+    /// Clears image `index` to `clear` and records egui's frame over it.
+    pub fn record_ui(
+        &self,
+        cmd: vk::CommandBuffer,
+        pass: &mut UiPass,
+        index: usize,
+        clear: [f32; 4],
+        ui: &UiFrame<'_>,
+    ) -> GpuResult<()> {
+        let Some(&view) = self.views.get(index) else {
+            return Err(super::GpuError::Invalid(format!(
+                "no UI target for image {index}"
+            )));
+        };
+        let d = &self.device.raw;
+        let colour_out = (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::COLOR_ATTACHMENT_READ,
+        );
+        transition(
+            d,
+            cmd,
+            self.images[index],
+            vk::ImageAspectFlags::COLOR,
+            vk::ImageLayout::UNDEFINED,
+            ATTACH,
+            colour_out,
+            colour_out,
+        );
+        let attachment = [vk::RenderingAttachmentInfo::default()
+            .image_view(view)
+            .image_layout(ATTACH)
+            .load_op(vk::AttachmentLoadOp::CLEAR)
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue {
+                color: vk::ClearColorValue { float32: clear },
+            })];
+        let info = vk::RenderingInfo::default()
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D { x: 0, y: 0 },
+                extent: self.extent,
+            })
+            .layer_count(1)
+            .color_attachments(&attachment);
+        // SAFETY: `cmd` is recording; the view is in the attachment layout (barrier above).
+        unsafe {
+            d.cmd_begin_rendering(cmd, &info);
+            d.cmd_end_rendering(cmd);
+        }
+        transition(
+            d,
+            cmd,
+            self.images[index],
+            vk::ImageAspectFlags::COLOR,
+            ATTACH,
+            ATTACH,
+            colour_out,
+            colour_out,
+        );
+        pass.record(cmd, view, self.extent, ui)
+    }
+}
+
+impl Drop for ExternalTarget {
+    fn drop(&mut self) {
+        // SAFETY: the owner waited for the device before dropping the target; the images
+        // themselves belong to someone else and stay.
+        unsafe {
+            let _ = self.device.raw.device_wait_idle();
+            for v in self.views.drain(..) {
+                self.device.raw.destroy_image_view(v, None);
+            }
+        }
+    }
+}
+
+/// Frames in flight for targets that are not a window swapchain: each frame is one command
+/// buffer, submitted with a fence that the next use of the slot waits for.
+pub struct FrameRecorder {
+    frames: FramesInFlight,
+    device: Arc<Device>,
+    recording: Option<vk::CommandBuffer>,
+}
+
+impl FrameRecorder {
+    pub fn new(device: &Arc<Device>, count: usize) -> GpuResult<FrameRecorder> {
+        Ok(FrameRecorder {
+            frames: FramesInFlight::new(device, count)?,
+            device: device.clone(),
+            recording: None,
+        })
+    }
+
+    pub fn len(&self) -> usize {
+        self.frames.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.frames.is_empty()
+    }
+
+    /// Waits until the next slot's previous submission is done and begins its command buffer.
+    pub fn begin(&mut self) -> GpuResult<(usize, vk::CommandBuffer)> {
+        let (slot, frame) = self.frames.current();
+        let (cmd, done) = (frame.cmd, frame.done.raw);
+        // After an aborted frame (begun, never submitted) the slot's fence stays unsignalled
+        // and its command buffer is not pending: nothing to wait for.
+        if self.recording.take().is_none() {
+            self.device
+                .wait_fence(done, "the previous use of this frame")?;
+        }
+        let d = &self.device.raw;
+        // SAFETY: the fence was waited for, so the command buffer is not in use.
+        unsafe {
+            d.reset_fences(&[done])
+                .map_err(vk_err("vkResetFences (frame)"))?;
+            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
+                .map_err(vk_err("vkResetCommandBuffer (frame)"))?;
+            let begin = vk::CommandBufferBeginInfo::default()
+                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            d.begin_command_buffer(cmd, &begin)
+                .map_err(vk_err("vkBeginCommandBuffer (frame)"))?;
+        }
+        self.recording = Some(cmd);
+        Ok((slot, cmd))
+    }
+
+    /// Ends and submits the command buffer begun by [`FrameRecorder::begin`].
+    pub fn submit(&mut self) -> GpuResult<()> {
+        let Some(cmd) = self.recording.take() else {
+            return Ok(());
+        };
+        let (_, frame) = self.frames.current();
+        let done = frame.done.raw;
+        // SAFETY: `cmd` is in the recording state (begun above).
+        unsafe { self.device.raw.end_command_buffer(cmd) }
+            .map_err(vk_err("vkEndCommandBuffer (frame)"))?;
+        let cmds = [cmd];
+        let submit = vk::SubmitInfo::default().command_buffers(&cmds);
+        let submitted = self.device.submit(&[submit], done, "frame");
+        if submitted.is_err() {
+            // Leave the fence signalled so the slot's next wait does not hang.
+            let empty = vk::SubmitInfo::default();
+            let _ = self
+                .device
+                .submit(&[empty], done, "frame (after a failed submit)");
+        }
+        self.frames.advance();
+        submitted
+    }
+}

@@ -1,0 +1,481 @@
+//! The OpenXR session on the renderer's device: reference space (stage, else local), one
+//! swapchain per eye wrapped as render targets, the explicit state machine driven by the
+//! runtime's events, and the frame loop's steps (wait -> begin -> locate -> render both eyes
+//! -> end at the predicted display time; no layers when the runtime says not to render).
+//! Must not touch the editor: the caller gives the scene as a `FrameInput`.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use ash::vk;
+use ash::vk::Handle as _;
+use glam::Vec3;
+use openxr as xr;
+
+use super::error::{XrError, XrResult};
+use super::grab::VrEvent;
+use super::input::{HandState, XrInput};
+use super::state::{Lifecycle, SessionState, Step};
+use super::system::{vk_handle, XrSystem};
+use super::view::{Depth, Fov, Placement, Pose};
+use crate::gpu::device::Device;
+use crate::gpu::external::{ExternalTarget, FrameRecorder};
+use crate::gpu::renderer::Renderer;
+use crate::gpu::{EyeView, FrameInput};
+
+/// Swapchain formats in order of preference (the runtime's list decides).
+const FORMATS: [vk::Format; 4] = [
+    vk::Format::R8G8B8A8_SRGB,
+    vk::Format::B8G8R8A8_SRGB,
+    vk::Format::R8G8B8A8_UNORM,
+    vk::Format::B8G8R8A8_UNORM,
+];
+/// Near clip plane, metres (far is infinite).
+const NEAR: f32 = 0.05;
+const FRAMES_IN_FLIGHT: usize = 2;
+
+/// One eye this frame, in stage space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Eye {
+    pub pose: Pose,
+    pub fov: Fov,
+}
+
+/// What one frame of the loop knows before drawing.
+pub struct XrFrame {
+    pub state: xr::FrameState,
+    /// The predicted display time in seconds (the hands' clock).
+    pub time: f64,
+    /// `None` when the runtime could not locate the views (nothing is drawn).
+    pub eyes: Option<[Eye; 2]>,
+    pub hands: [HandState; 2],
+    pub events: Vec<VrEvent>,
+    started: Instant,
+    waited: Duration,
+}
+
+impl XrFrame {
+    /// The head (mid-point of the eyes) in stage space.
+    pub fn head(&self) -> Option<Vec3> {
+        self.eyes
+            .map(|e| (e[0].pose.position + e[1].pose.position) * 0.5)
+    }
+}
+
+/// CPU time per frame spent in this program (from the end of xrWaitFrame to the end of
+/// xrEndFrame, without the time blocked waiting for the GPU or a swapchain image).
+#[derive(Clone, Debug, Default)]
+pub struct FrameTimes {
+    pub cpu_ms: Vec<f64>,
+}
+
+impl FrameTimes {
+    /// (mean, p99, max) in milliseconds.
+    pub fn stats(&self) -> Option<(f64, f64, f64)> {
+        if self.cpu_ms.is_empty() {
+            return None;
+        }
+        let mut v = self.cpu_ms.clone();
+        v.sort_by(f64::total_cmp);
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        let p99 = v[((v.len() as f64 * 0.99).ceil() as usize).clamp(1, v.len()) - 1];
+        Some((mean, p99, v[v.len() - 1]))
+    }
+}
+
+pub struct XrSession {
+    // Dropped top to bottom: our views before the runtime's swapchains, every OpenXR handle
+    // before the Vulkan device (held by `Arc` and by the caller).
+    targets: Vec<ExternalTarget>,
+    swapchains: Vec<xr::Swapchain<xr::Vulkan>>,
+    recorder: FrameRecorder,
+    pub renderer: Renderer,
+    input: XrInput,
+    space: xr::Space,
+    /// `true` for a stage space; a local space has its origin at the head.
+    stage: bool,
+    stream: xr::FrameStream<xr::Vulkan>,
+    waiter: xr::FrameWaiter,
+    session: xr::Session<xr::Vulkan>,
+    device: Arc<Device>,
+    lifecycle: Lifecycle,
+    events: xr::EventDataBuffer,
+    blend_mode: xr::EnvironmentBlendMode,
+    extents: Vec<vk::Extent2D>,
+    pub frames_submitted: u64,
+    pub times: FrameTimes,
+    exit_requested: bool,
+    pub profiles: Vec<&'static str>,
+    pub hand_tracking: bool,
+}
+
+impl XrSession {
+    pub fn new(sys: &XrSystem, device: &Arc<Device>) -> XrResult<XrSession> {
+        let instance = device.instance();
+        let info = xr::vulkan::SessionCreateInfo {
+            instance: vk_handle(instance.raw().handle()),
+            physical_device: vk_handle(device.physical().raw),
+            device: vk_handle(device.raw().handle()),
+            queue_family_index: device.physical().queue_family,
+            queue_index: 0,
+        };
+        // SAFETY: the handles are live and were created through this runtime for this system.
+        let (session, waiter, stream) =
+            unsafe { sys.instance.create_session::<xr::Vulkan>(sys.system, &info) }
+                .map_err(XrError::call("xrCreateSession"))?;
+        let spaces = session
+            .enumerate_reference_spaces()
+            .map_err(XrError::call("xrEnumerateReferenceSpaces"))?;
+        let stage = spaces.contains(&xr::ReferenceSpaceType::STAGE);
+        let space = session
+            .create_reference_space(
+                if stage {
+                    xr::ReferenceSpaceType::STAGE
+                } else {
+                    xr::ReferenceSpaceType::LOCAL
+                },
+                xr::Posef::IDENTITY,
+            )
+            .map_err(XrError::call("xrCreateReferenceSpace"))?;
+        let offered = session
+            .enumerate_swapchain_formats()
+            .map_err(XrError::call("xrEnumerateSwapchainFormats"))?;
+        let format = FORMATS
+            .into_iter()
+            .find(|f| offered.contains(&(f.as_raw() as u32)))
+            .ok_or_else(|| XrError::Unsupported {
+                runtime: sys.runtime.clone(),
+                what: "none of its swapchain formats is an 8-bit RGBA/BGRA colour format".into(),
+            })?;
+        let samples = device.physical().samples;
+        let mut swapchains = Vec::new();
+        let mut targets = Vec::new();
+        let mut extents = Vec::new();
+        for (i, v) in sys.views.iter().enumerate() {
+            let extent = vk::Extent2D {
+                width: v
+                    .recommended_image_rect_width
+                    .clamp(1, v.max_image_rect_width.max(1)),
+                height: v
+                    .recommended_image_rect_height
+                    .clamp(1, v.max_image_rect_height.max(1)),
+            };
+            let sc = session
+                .create_swapchain(&xr::SwapchainCreateInfo {
+                    create_flags: xr::SwapchainCreateFlags::EMPTY,
+                    usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT,
+                    format: format.as_raw() as u32,
+                    sample_count: 1,
+                    width: extent.width,
+                    height: extent.height,
+                    face_count: 1,
+                    array_size: 1,
+                    mip_count: 1,
+                })
+                .map_err(XrError::call(format!("xrCreateSwapchain (eye {i})")))?;
+            let images: Vec<vk::Image> = sc
+                .enumerate_images()
+                .map_err(XrError::call("xrEnumerateSwapchainImages"))?
+                .into_iter()
+                .map(vk::Image::from_raw)
+                .collect();
+            targets.push(ExternalTarget::new(
+                device,
+                &images,
+                format,
+                extent,
+                samples,
+                true,
+                &format!("eye {i}"),
+            )?);
+            swapchains.push(sc);
+            extents.push(extent);
+        }
+        let renderer = Renderer::new(device, format, samples, FRAMES_IN_FLIGHT * 2)?;
+        let recorder = FrameRecorder::new(device, FRAMES_IN_FLIGHT)?;
+        let input = XrInput::new(&sys.instance, &session, sys.hand_tracking)?;
+        let profiles = input.profiles.clone();
+        Ok(XrSession {
+            targets,
+            swapchains,
+            recorder,
+            renderer,
+            input,
+            space,
+            stage,
+            stream,
+            waiter,
+            session,
+            device: device.clone(),
+            lifecycle: Lifecycle::new(),
+            events: xr::EventDataBuffer::new(),
+            blend_mode: sys.blend_mode,
+            extents,
+            frames_submitted: 0,
+            times: FrameTimes::default(),
+            exit_requested: false,
+            profiles,
+            hand_tracking: sys.hand_tracking,
+        })
+    }
+
+    /// Where the stage lies in the scene: the user in front of the character, facing it
+    /// (a local space's origin is at head height, so the floor is lowered by a standing
+    /// eye height).
+    pub fn placement(&self) -> Placement {
+        let mut p = Placement::default();
+        if !self.stage {
+            p.offset.y += 1.6;
+        }
+        p
+    }
+
+    pub fn lifecycle(&self) -> &Lifecycle {
+        &self.lifecycle
+    }
+
+    /// Drains the runtime's events and follows the state machine (begin at READY, end at
+    /// STOPPING). Returns `false` once the session is over (EXITING, loss).
+    pub fn poll(&mut self, instance: &xr::Instance) -> XrResult<bool> {
+        loop {
+            let event = instance
+                .poll_event(&mut self.events)
+                .map_err(XrError::call("xrPollEvent"))?;
+            let Some(event) = event else { break };
+            let step = match event {
+                xr::Event::SessionStateChanged(e) => {
+                    let s = SessionState::from_raw(e.state().into_raw());
+                    tracing::info!("OpenXR session state {}", s.name());
+                    self.lifecycle.on_state(s)
+                }
+                xr::Event::InstanceLossPending(_) => self.lifecycle.on_instance_loss(),
+                xr::Event::InteractionProfileChanged(_) => {
+                    tracing::info!("OpenXR interaction profile changed");
+                    Step::None
+                }
+                _ => Step::None,
+            };
+            match step {
+                Step::Begin => {
+                    self.session
+                        .begin(xr::ViewConfigurationType::PRIMARY_STEREO)
+                        .map_err(XrError::call("xrBeginSession"))?;
+                }
+                Step::End => {
+                    self.session.end().map_err(XrError::call("xrEndSession"))?;
+                }
+                Step::Exit { .. } | Step::None => {}
+            }
+        }
+        Ok(!self.lifecycle.should_exit())
+    }
+
+    /// Asks the runtime to end the session (once); the loop goes on until EXITING.
+    pub fn request_exit(&mut self) -> XrResult<()> {
+        if self.exit_requested {
+            return Ok(());
+        }
+        self.exit_requested = true;
+        if self.lifecycle.request_exit() {
+            self.session
+                .request_exit()
+                .map_err(XrError::call("xrRequestExitSession"))?;
+        }
+        Ok(())
+    }
+
+    /// Whether frames must be run now (between begin and end of the session).
+    pub fn running(&self) -> bool {
+        self.lifecycle.running()
+    }
+
+    /// Waits for the next frame, begins it and locates the views and hands at its predicted
+    /// display time.
+    pub fn begin_frame(&mut self) -> XrResult<XrFrame> {
+        let state = self.waiter.wait().map_err(XrError::call("xrWaitFrame"))?;
+        let started = Instant::now();
+        self.stream.begin().map_err(XrError::call("xrBeginFrame"))?;
+        let time = state.predicted_display_time;
+        let mut eyes = None;
+        let mut hands = [HandState {
+            hand: crate::core::hand::Handedness::Left,
+            pose: None,
+            grabbing: false,
+            pinch: 0.0,
+            tracked_hand: false,
+        }; 2];
+        hands[1].hand = crate::core::hand::Handedness::Right;
+        let mut events = Vec::new();
+        if state.should_render {
+            let (flags, views) = self
+                .session
+                .locate_views(xr::ViewConfigurationType::PRIMARY_STEREO, time, &self.space)
+                .map_err(XrError::call("xrLocateViews"))?;
+            let valid = xr::ViewStateFlags::POSITION_VALID | xr::ViewStateFlags::ORIENTATION_VALID;
+            if flags.contains(valid) && views.len() == 2 {
+                let eye = |v: &xr::View| {
+                    let o = v.pose.orientation;
+                    let p = v.pose.position;
+                    Pose::from_xr([o.x, o.y, o.z, o.w], [p.x, p.y, p.z]).map(|pose| Eye {
+                        pose,
+                        fov: Fov {
+                            angle_left: v.fov.angle_left,
+                            angle_right: v.fov.angle_right,
+                            angle_up: v.fov.angle_up,
+                            angle_down: v.fov.angle_down,
+                        },
+                    })
+                };
+                if let (Some(l), Some(r)) = (eye(&views[0]), eye(&views[1])) {
+                    eyes = Some([l, r]);
+                }
+            }
+        }
+        if self.lifecycle.states().last() == Some(&SessionState::Focused) {
+            let (h, e) = self.input.sample(&self.session, &self.space, time)?;
+            hands = h;
+            events = e;
+        }
+        Ok(XrFrame {
+            state,
+            time: time.as_nanos() as f64 * 1e-9,
+            eyes,
+            hands,
+            events,
+            started,
+            waited: Duration::ZERO,
+        })
+    }
+
+    /// Renders `scene` into both eyes (when the frame should be drawn) and ends the frame with
+    /// the projection layer at the predicted display time; without eyes or a scene, ends it
+    /// with no layers.
+    pub fn end_frame(
+        &mut self,
+        mut frame: XrFrame,
+        scene: Option<&FrameInput<'_>>,
+    ) -> XrResult<()> {
+        let time = frame.state.predicted_display_time;
+        let (Some(eyes), Some(scene), true) = (frame.eyes, scene, frame.state.should_render) else {
+            self.stream
+                .end(time, self.blend_mode, &[])
+                .map_err(XrError::call("xrEndFrame"))?;
+            self.record_time(&frame);
+            return Ok(());
+        };
+        let placement = self.placement();
+        let mut indices = [0u32; 2];
+        for (i, sc) in self.swapchains.iter_mut().enumerate() {
+            indices[i] = sc
+                .acquire_image()
+                .map_err(XrError::call("xrAcquireSwapchainImage"))?;
+            let w = Instant::now();
+            sc.wait_image(xr::Duration::INFINITE)
+                .map_err(XrError::call("xrWaitSwapchainImage"))?;
+            frame.waited += w.elapsed();
+        }
+        let w = Instant::now();
+        let (slot, cmd) = self.recorder.begin()?;
+        frame.waited += w.elapsed();
+        let mut recorded = Ok(());
+        for (i, eye) in eyes.iter().enumerate() {
+            let input = FrameInput {
+                eye: Some(EyeView {
+                    clip_from_world: placement.clip_from_scene(
+                        &eye.pose,
+                        &eye.fov,
+                        NEAR,
+                        None,
+                        Depth::Standard,
+                    ),
+                    eye: placement.eye_in_scene(&eye.pose),
+                    right: placement.pose_to_scene(&eye.pose).orientation * Vec3::X,
+                }),
+                ..*scene
+            };
+            recorded = self.targets[i].record_scene(
+                cmd,
+                &mut self.renderer,
+                slot * 2 + i,
+                indices[i] as usize,
+                &input,
+            );
+            if recorded.is_err() {
+                break;
+            }
+        }
+        // Submit even after a failed recording so the images can be released in order.
+        let submitted = self.recorder.submit();
+        for sc in &mut self.swapchains {
+            sc.release_image()
+                .map_err(XrError::call("xrReleaseSwapchainImage"))?;
+        }
+        recorded?;
+        submitted?;
+        let views: Vec<xr::CompositionLayerProjectionView<'_, xr::Vulkan>> = eyes
+            .iter()
+            .enumerate()
+            .map(|(i, eye)| {
+                let e = self.extents[i];
+                xr::CompositionLayerProjectionView::new()
+                    .pose(xr::Posef {
+                        orientation: xr::Quaternionf {
+                            x: eye.pose.orientation.x,
+                            y: eye.pose.orientation.y,
+                            z: eye.pose.orientation.z,
+                            w: eye.pose.orientation.w,
+                        },
+                        position: xr::Vector3f {
+                            x: eye.pose.position.x,
+                            y: eye.pose.position.y,
+                            z: eye.pose.position.z,
+                        },
+                    })
+                    .fov(xr::Fovf {
+                        angle_left: eye.fov.angle_left,
+                        angle_right: eye.fov.angle_right,
+                        angle_up: eye.fov.angle_up,
+                        angle_down: eye.fov.angle_down,
+                    })
+                    .sub_image(
+                        xr::SwapchainSubImage::new()
+                            .swapchain(&self.swapchains[i])
+                            .image_array_index(0)
+                            .image_rect(xr::Rect2Di {
+                                offset: xr::Offset2Di { x: 0, y: 0 },
+                                extent: xr::Extent2Di {
+                                    width: e.width as i32,
+                                    height: e.height as i32,
+                                },
+                            }),
+                    )
+            })
+            .collect();
+        let layer = xr::CompositionLayerProjection::new()
+            .space(&self.space)
+            .views(&views);
+        self.stream
+            .end(time, self.blend_mode, &[&layer])
+            .map_err(XrError::call("xrEndFrame"))?;
+        self.frames_submitted += 1;
+        self.record_time(&frame);
+        Ok(())
+    }
+
+    fn record_time(&mut self, frame: &XrFrame) {
+        let cpu = frame.started.elapsed().saturating_sub(frame.waited);
+        self.times.cpu_ms.push(cpu.as_secs_f64() * 1e3);
+    }
+
+    /// The Vulkan device the session renders with.
+    pub fn device(&self) -> &Arc<Device> {
+        &self.device
+    }
+}
+
+impl Drop for XrSession {
+    fn drop(&mut self) {
+        // The runtime's images must be idle before the swapchains go.
+        let _ = self.device.wait_idle();
+    }
+}
