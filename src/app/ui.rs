@@ -308,6 +308,64 @@ fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
     });
 }
 
+/// The in-headset panel: the timeline (scrub by pointing), play, record, segment markers,
+/// smoothing, undo and save, in large buttons for pointing at arm's length.
+pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor) -> Vec<Action> {
+    let mut actions = Vec::new();
+    egui::CentralPanel::default()
+        .frame(
+            egui::Frame::new()
+                .fill(TIMELINE_FILL)
+                .inner_margin(8.0)
+                .corner_radius(8.0),
+        )
+        .show(ui, |ui| {
+            ui.style_mut().spacing.button_padding = egui::vec2(10.0, 8.0);
+            ui.style_mut()
+                .text_styles
+                .insert(egui::TextStyle::Button, egui::FontId::proportional(18.0));
+            timeline(ui, ed, &mut actions);
+            ui.add_space(6.0);
+            ui.horizontal(|ui| {
+                let play = if ed.playing { "Pause" } else { "Play" };
+                if ui.button(play).clicked() {
+                    actions.push(Action::TogglePlay);
+                }
+                let rec = if ed.recording.is_some() {
+                    "Finish"
+                } else {
+                    "Record"
+                };
+                if ui.button(rec).clicked() {
+                    actions.push(if ed.recording.is_some() {
+                        Action::Finish
+                    } else {
+                        Action::Record
+                    });
+                }
+                if ui.button("|<").clicked() {
+                    actions.push(Action::Rewind);
+                }
+                if ui.button("[ Start").clicked() {
+                    actions.push(Action::SegmentStart);
+                }
+                if ui.button("End ]").clicked() {
+                    actions.push(Action::SegmentEnd);
+                }
+                if ui.button("Smooth").clicked() {
+                    actions.push(Action::Smooth);
+                }
+                if ui.button("Undo").clicked() {
+                    actions.push(Action::Undo);
+                }
+                if ui.button("Save").clicked() {
+                    actions.push(Action::Save);
+                }
+            });
+        });
+    actions
+}
+
 /// egui's copy of an editor input event (pointer in physical pixels, `ppp` pixels per point);
 /// keys reach egui only while it edits text.
 pub fn egui_events(

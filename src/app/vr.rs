@@ -10,15 +10,19 @@ use std::time::{Duration, Instant};
 use super::editor::{Action, Editor};
 use super::mirror::MirrorWindow;
 use super::scene::{cursor, SceneBuilder};
+use super::ui;
 use super::AppError;
 use crate::core::filter::FilterParams;
 use crate::core::hand::{HandSample, Handedness, SceneMapping};
 use crate::editor::document::Document;
 use crate::gpu::instance::Validation;
+use crate::gpu::ui::UiFrame;
 use crate::gpu::EyeView;
 use crate::input::pipeline::HandPipeline;
 use crate::input::source::LiveSource;
 use crate::xr::grab::{hand_index, VrEvent};
+use crate::xr::input::HandState;
+use crate::xr::panel::{pointing_ray, Panel};
 use crate::xr::session::{Eye, XrSession};
 use crate::xr::system::XrSystem;
 use crate::xr::view::{Depth, Fov, Placement};
@@ -46,6 +50,134 @@ fn mirror_view(placement: &Placement, eye: &Eye, width: u32, height: u32) -> Eye
         clip_from_world: placement.clip_from_scene(&eye.pose, &fov, 0.05, None, Depth::Standard),
         eye: placement.eye_in_scene(&eye.pose),
         right: placement.pose_to_scene(&eye.pose).orientation * glam::Vec3::X,
+    }
+}
+
+/// The in-headset panel's egui context and the hand pointing at it.
+struct PanelUi {
+    ctx: egui::Context,
+    events: Vec<egui::Event>,
+    visible: bool,
+    /// The hand whose grab is a press on the panel (until it lets go).
+    pressing: Option<Handedness>,
+    hovering: bool,
+    started: Instant,
+    output: Option<egui::FullOutput>,
+}
+
+/// One tessellated panel frame, lent to the session as a `UiFrame`.
+struct PanelFrame {
+    primitives: Vec<egui::ClippedPrimitive>,
+    textures: egui::TexturesDelta,
+}
+
+impl PanelFrame {
+    fn ui(&mut self) -> UiFrame<'_> {
+        UiFrame {
+            primitives: &self.primitives,
+            textures: &mut self.textures,
+            pixels_per_point: 1.0,
+        }
+    }
+}
+
+impl PanelUi {
+    fn new() -> PanelUi {
+        PanelUi {
+            ctx: egui::Context::default(),
+            events: Vec::new(),
+            visible: true,
+            pressing: None,
+            hovering: false,
+            started: Instant::now(),
+            output: None,
+        }
+    }
+
+    /// Where a hand points on the panel (the pressing hand first, then the right, the left).
+    fn point(&mut self, panel: &Panel, hands: &[HandState; 2]) -> Option<(Handedness, glam::Vec2)> {
+        if !self.visible {
+            return None;
+        }
+        let mut order: Vec<&HandState> = hands.iter().rev().collect();
+        order.sort_by_key(|h| Some(h.hand) != self.pressing);
+        let hit = order.into_iter().find_map(|h| {
+            let (o, d) = pointing_ray(h.pose.as_ref()?);
+            panel.hit(o, d).map(|p| (h.hand, p))
+        });
+        match hit {
+            Some((_, p)) => {
+                self.events
+                    .push(egui::Event::PointerMoved(egui::pos2(p.x, p.y)));
+                self.hovering = true;
+            }
+            None if self.hovering => {
+                self.events.push(egui::Event::PointerGone);
+                self.hovering = false;
+            }
+            None => {}
+        }
+        hit
+    }
+
+    /// Turns a grab of the hand pointing at the panel into a press there (and its release);
+    /// `true` when the event was the panel's.
+    fn take_event(&mut self, ev: &VrEvent, pointer: Option<(Handedness, glam::Vec2)>) -> bool {
+        let button = |pressed: bool, p: glam::Vec2| egui::Event::PointerButton {
+            pos: egui::pos2(p.x, p.y),
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::default(),
+        };
+        match (*ev, pointer) {
+            (VrEvent::TogglePanel, _) => {
+                self.visible = !self.visible;
+                true
+            }
+            (VrEvent::Grab(h), Some((ph, p))) if h == ph && self.pressing.is_none() => {
+                self.pressing = Some(h);
+                self.events.push(button(true, p));
+                true
+            }
+            (VrEvent::Release(h), pointer) if self.pressing == Some(h) => {
+                self.pressing = None;
+                let p = pointer.map_or(glam::Vec2::splat(-1.0), |x| x.1);
+                self.events.push(button(false, p));
+                true
+            }
+            _ => false,
+        }
+    }
+
+    /// Runs the panel's UI for this frame; returns the actions of its buttons.
+    fn run(&mut self, panel: &Panel, ed: &Editor) -> Vec<Action> {
+        if !self.visible {
+            self.output = None;
+            return Vec::new();
+        }
+        let raw = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                egui::Pos2::ZERO,
+                egui::vec2(panel.pixels.0 as f32, panel.pixels.1 as f32),
+            )),
+            time: Some(self.started.elapsed().as_secs_f64()),
+            events: std::mem::take(&mut self.events),
+            ..egui::RawInput::default()
+        };
+        self.ctx.set_pixels_per_point(1.0);
+        let mut actions = Vec::new();
+        self.output = Some(self.ctx.run_ui(raw, |u| actions = ui::vr_panel(u, ed)));
+        actions
+    }
+
+    fn frame(&mut self) -> Option<PanelFrame> {
+        let mut out = self.output.take()?;
+        Some(PanelFrame {
+            primitives: self
+                .ctx
+                .tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point),
+            textures: out.textures_delta,
+        })
     }
 }
 
@@ -141,6 +273,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     let mut last = Instant::now();
     let mut exit_at: Option<Instant> = None;
     let mut active = Handedness::Right;
+    let mut panel_ui = PanelUi::new();
     let mut outcome: Result<(), XrError> = Ok(());
     loop {
         if let Some(m) = mirror.as_mut() {
@@ -186,7 +319,11 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
         ed.update((now - last).as_secs_f64(), now);
         last = now;
         let placement = session.placement();
+        let pointer = panel_ui.point(&session.panel, &frame.hands);
         for ev in &frame.events {
+            if panel_ui.take_event(ev, pointer) {
+                continue;
+            }
             match *ev {
                 VrEvent::Grab(h) if ed.grab.is_none() && ed.recording.is_none() => active = h,
                 VrEvent::Record if ed.recording.is_some() => ed.apply(Action::Finish),
@@ -199,6 +336,8 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
         for h in frame.hands {
             let Some(pose) = h.pose else { continue };
             let scene = placement.pose_to_scene(&pose);
+            // A hand pressing on the panel grabs nothing.
+            let grabbing = h.grabbing && panel_ui.pressing != Some(h.hand);
             if h.hand == active {
                 ed.feed_hand(
                     HandSample {
@@ -208,19 +347,24 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
                         palm_source: pose.position * 1000.0,
                         palm_scene: scene.position,
                         rot: scene.orientation,
-                        grab: if h.grabbing { 1.0 } else { 0.0 },
+                        grab: if grabbing { 1.0 } else { 0.0 },
                         pinch: h.pinch,
                     },
                     now,
                 );
             } else {
-                others.push(cursor(scene.position, h.grabbing));
+                others.push(cursor(scene.position, grabbing));
             }
         }
+        for a in panel_ui.run(&session.panel, &ed) {
+            ed.apply(a);
+        }
         let scene = builder.prepare(&mut ed, posing.as_mut(), &others);
+        let mut panel_frame = panel_ui.frame();
+        let mut panel_ui_frame = panel_frame.as_mut().map(|f| f.ui());
         let left_eye = frame.eyes.map(|e| e[0]);
         let ended = scene.with_input(&builder, &meshes, ed.camera, |input| {
-            session.end_frame(frame, Some(input))
+            session.end_frame(frame, Some(input), panel_ui_frame.as_mut())
         });
         if let Err(e) = ended {
             outcome = Err(e);

@@ -9,6 +9,7 @@ pub mod view;
 
 pub mod error;
 pub mod input;
+pub mod panel;
 pub mod session;
 pub mod system;
 

@@ -15,12 +15,14 @@ use openxr as xr;
 use super::error::{XrError, XrResult};
 use super::grab::VrEvent;
 use super::input::{HandState, XrInput};
+use super::panel::Panel;
 use super::state::{Lifecycle, SessionState, Step};
 use super::system::{vk_handle, XrSystem};
 use super::view::{Depth, Fov, Placement, Pose};
 use crate::gpu::device::Device;
 use crate::gpu::external::{ExternalTarget, FrameRecorder};
 use crate::gpu::renderer::Renderer;
+use crate::gpu::ui::{UiFrame, UiPass};
 use crate::gpu::{EyeView, FrameInput};
 
 /// Swapchain formats in order of preference (the runtime's list decides).
@@ -86,6 +88,9 @@ impl FrameTimes {
 pub struct XrSession {
     // Dropped top to bottom: our views before the runtime's swapchains, every OpenXR handle
     // before the Vulkan device (held by `Arc` and by the caller).
+    ui: Option<UiPass>,
+    panel_target: ExternalTarget,
+    panel_swapchain: xr::Swapchain<xr::Vulkan>,
     targets: Vec<ExternalTarget>,
     swapchains: Vec<xr::Swapchain<xr::Vulkan>>,
     recorder: FrameRecorder,
@@ -102,7 +107,12 @@ pub struct XrSession {
     events: xr::EventDataBuffer,
     blend_mode: xr::EnvironmentBlendMode,
     extents: Vec<vk::Extent2D>,
+    format: vk::Format,
+    /// The in-headset timeline panel's place and size.
+    pub panel: Panel,
     pub frames_submitted: u64,
+    /// Frames whose layers included the panel.
+    pub panel_frames: u64,
     pub times: FrameTimes,
     exit_requested: bool,
     pub profiles: Vec<&'static str>,
@@ -191,11 +201,47 @@ impl XrSession {
             swapchains.push(sc);
             extents.push(extent);
         }
+        let panel = Panel::beside_user();
+        let panel_extent = vk::Extent2D {
+            width: panel.pixels.0,
+            height: panel.pixels.1,
+        };
+        let panel_swapchain = session
+            .create_swapchain(&xr::SwapchainCreateInfo {
+                create_flags: xr::SwapchainCreateFlags::EMPTY,
+                usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT,
+                format: format.as_raw() as u32,
+                sample_count: 1,
+                width: panel_extent.width,
+                height: panel_extent.height,
+                face_count: 1,
+                array_size: 1,
+                mip_count: 1,
+            })
+            .map_err(XrError::call("xrCreateSwapchain (panel)"))?;
+        let panel_images: Vec<vk::Image> = panel_swapchain
+            .enumerate_images()
+            .map_err(XrError::call("xrEnumerateSwapchainImages (panel)"))?
+            .into_iter()
+            .map(vk::Image::from_raw)
+            .collect();
+        let panel_target = ExternalTarget::new(
+            device,
+            &panel_images,
+            format,
+            panel_extent,
+            vk::SampleCountFlags::TYPE_1,
+            false,
+            "panel",
+        )?;
         let renderer = Renderer::new(device, format, samples, FRAMES_IN_FLIGHT * 2)?;
         let recorder = FrameRecorder::new(device, FRAMES_IN_FLIGHT)?;
         let input = XrInput::new(&sys.instance, &session, sys.hand_tracking)?;
         let profiles = input.profiles.clone();
         Ok(XrSession {
+            ui: None,
+            panel_target,
+            panel_swapchain,
             targets,
             swapchains,
             recorder,
@@ -211,7 +257,10 @@ impl XrSession {
             events: xr::EventDataBuffer::new(),
             blend_mode: sys.blend_mode,
             extents,
+            format,
+            panel,
             frames_submitted: 0,
+            panel_frames: 0,
             times: FrameTimes::default(),
             exit_requested: false,
             profiles,
@@ -347,15 +396,25 @@ impl XrSession {
         })
     }
 
-    /// Renders `scene` into both eyes (when the frame should be drawn) and ends the frame with
-    /// the projection layer at the predicted display time; without eyes or a scene, ends it
-    /// with no layers.
+    /// Renders `scene` into both eyes (when the frame should be drawn) and `panel` (egui's
+    /// frame) into the panel quad, and ends the frame with the projection layer and the quad
+    /// at the predicted display time; without eyes or a scene, ends it with no layers.
     pub fn end_frame(
         &mut self,
         mut frame: XrFrame,
         scene: Option<&FrameInput<'_>>,
+        mut panel: Option<&mut UiFrame<'_>>,
     ) -> XrResult<()> {
         let time = frame.state.predicted_display_time;
+        // egui's texture changes apply even to a frame that is not drawn.
+        if let Some(ui) = panel.as_deref_mut() {
+            if self.ui.is_none() {
+                self.ui = Some(UiPass::new(&self.device, self.format, FRAMES_IN_FLIGHT)?);
+            }
+            if let Some(pass) = self.ui.as_mut() {
+                pass.update_textures(ui.textures)?;
+            }
+        }
         let (Some(eyes), Some(scene), true) = (frame.eyes, scene, frame.state.should_render) else {
             self.stream
                 .end(time, self.blend_mode, &[])
@@ -373,6 +432,19 @@ impl XrSession {
             sc.wait_image(xr::Duration::INFINITE)
                 .map_err(XrError::call("xrWaitSwapchainImage"))?;
             frame.waited += w.elapsed();
+        }
+        let mut panel_index = None;
+        if let Some(ui) = panel {
+            let i = self
+                .panel_swapchain
+                .acquire_image()
+                .map_err(XrError::call("xrAcquireSwapchainImage (panel)"))?;
+            let w = Instant::now();
+            self.panel_swapchain
+                .wait_image(xr::Duration::INFINITE)
+                .map_err(XrError::call("xrWaitSwapchainImage (panel)"))?;
+            frame.waited += w.elapsed();
+            panel_index = Some((i, ui));
         }
         let w = Instant::now();
         let (slot, cmd) = self.recorder.begin()?;
@@ -404,11 +476,22 @@ impl XrSession {
                 break;
             }
         }
+        let with_panel = panel_index.is_some();
+        if let (Some((i, ui)), Some(pass), Ok(())) = (panel_index, self.ui.as_mut(), &recorded) {
+            recorded = self
+                .panel_target
+                .record_ui(cmd, pass, i as usize, [0.0; 4], ui);
+        }
         // Submit even after a failed recording so the images can be released in order.
         let submitted = self.recorder.submit();
         for sc in &mut self.swapchains {
             sc.release_image()
                 .map_err(XrError::call("xrReleaseSwapchainImage"))?;
+        }
+        if with_panel {
+            self.panel_swapchain
+                .release_image()
+                .map_err(XrError::call("xrReleaseSwapchainImage (panel)"))?;
         }
         recorded?;
         submitted?;
@@ -418,19 +501,7 @@ impl XrSession {
             .map(|(i, eye)| {
                 let e = self.extents[i];
                 xr::CompositionLayerProjectionView::new()
-                    .pose(xr::Posef {
-                        orientation: xr::Quaternionf {
-                            x: eye.pose.orientation.x,
-                            y: eye.pose.orientation.y,
-                            z: eye.pose.orientation.z,
-                            w: eye.pose.orientation.w,
-                        },
-                        position: xr::Vector3f {
-                            x: eye.pose.position.x,
-                            y: eye.pose.position.y,
-                            z: eye.pose.position.z,
-                        },
-                    })
+                    .pose(posef(&eye.pose))
                     .fov(xr::Fovf {
                         angle_left: eye.fov.angle_left,
                         angle_right: eye.fov.angle_right,
@@ -454,8 +525,35 @@ impl XrSession {
         let layer = xr::CompositionLayerProjection::new()
             .space(&self.space)
             .views(&views);
+        let p = self.panel;
+        let quad = xr::CompositionLayerQuad::new()
+            .space(&self.space)
+            .layer_flags(xr::CompositionLayerFlags::BLEND_TEXTURE_SOURCE_ALPHA)
+            .eye_visibility(xr::EyeVisibility::BOTH)
+            .pose(posef(&p.pose))
+            .size(xr::Extent2Df {
+                width: p.size.x,
+                height: p.size.y,
+            })
+            .sub_image(
+                xr::SwapchainSubImage::new()
+                    .swapchain(&self.panel_swapchain)
+                    .image_array_index(0)
+                    .image_rect(xr::Rect2Di {
+                        offset: xr::Offset2Di { x: 0, y: 0 },
+                        extent: xr::Extent2Di {
+                            width: p.pixels.0 as i32,
+                            height: p.pixels.1 as i32,
+                        },
+                    }),
+            );
+        let mut layers: Vec<&xr::CompositionLayerBase<'_, xr::Vulkan>> = vec![&layer];
+        if with_panel {
+            layers.push(&quad);
+            self.panel_frames += 1;
+        }
         self.stream
-            .end(time, self.blend_mode, &[&layer])
+            .end(time, self.blend_mode, &layers)
             .map_err(XrError::call("xrEndFrame"))?;
         self.frames_submitted += 1;
         self.record_time(&frame);
@@ -470,6 +568,22 @@ impl XrSession {
     /// The Vulkan device the session renders with.
     pub fn device(&self) -> &Arc<Device> {
         &self.device
+    }
+}
+
+fn posef(p: &Pose) -> xr::Posef {
+    xr::Posef {
+        orientation: xr::Quaternionf {
+            x: p.orientation.x,
+            y: p.orientation.y,
+            z: p.orientation.z,
+            w: p.orientation.w,
+        },
+        position: xr::Vector3f {
+            x: p.position.x,
+            y: p.position.y,
+            z: p.position.z,
+        },
     }
 }
 
