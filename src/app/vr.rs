@@ -431,3 +431,60 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     }
     Ok(VrReport { summary, frames })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::xr::view::Pose;
+    use glam::{Quat, Vec3, Vec4Swizzles};
+
+    fn eye() -> Eye {
+        Eye {
+            pose: Pose {
+                orientation: Quat::IDENTITY,
+                position: Vec3::new(-0.032, 1.6, 0.0),
+            },
+            fov: Fov {
+                angle_left: -0.96,
+                angle_right: 0.76,
+                angle_up: 0.84,
+                angle_down: -0.92,
+            },
+        }
+    }
+
+    fn ndc(v: &EyeView, p: Vec3) -> Vec3 {
+        let c = v.clip_from_world * p.extend(1.0);
+        c.xyz() / c.w
+    }
+
+    #[test]
+    fn the_mirror_looks_where_the_left_eye_looks_at_the_window_aspect() {
+        let placement = Placement::default();
+        let e = eye();
+        let v = mirror_view(&placement, &e, 1600, 900);
+        // Straight ahead of the eye (scene: the stage's -Z) is the middle of the window.
+        let ahead = placement.eye_in_scene(&e.pose) + Vec3::new(0.0, 0.0, -3.0);
+        let c = ndc(&v, ahead);
+        assert!(c.x.abs() < 1e-4 && c.y.abs() < 1e-4, "{c}");
+        assert!((0.0..1.0).contains(&c.z));
+        // The same angle up and sideways lands 16/9 times nearer the edge vertically.
+        let off = 0.3;
+        let side = ndc(&v, ahead + Vec3::new(off, 0.0, 0.0)).x;
+        let up = -ndc(&v, ahead + Vec3::new(0.0, off, 0.0)).y;
+        assert!((up / side - 16.0 / 9.0).abs() < 1e-3, "{up} {side}");
+        assert_eq!(v.eye, placement.eye_in_scene(&e.pose));
+        // The character (scene origin, 1 m up) is in view, in front of the eye.
+        let c = ndc(&v, Vec3::new(0.0, 1.0, 0.0));
+        assert!(
+            c.x.abs() < 1.0 && c.y.abs() < 1.0 && (0.0..1.0).contains(&c.z),
+            "{c}"
+        );
+    }
+
+    #[test]
+    fn a_degenerate_window_gives_a_finite_view() {
+        let v = mirror_view(&Placement::default(), &eye(), 0, 0);
+        assert!(v.clip_from_world.is_finite());
+    }
+}

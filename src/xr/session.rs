@@ -593,3 +593,23 @@ impl Drop for XrSession {
         let _ = self.device.wait_idle();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_time_statistics() {
+        assert_eq!(FrameTimes::default().stats(), None);
+        let t = FrameTimes {
+            cpu_ms: (1..=200).rev().map(|i| i as f64 * 0.01).collect(),
+        };
+        let (mean, p99, max) = t.stats().unwrap();
+        assert!((mean - 1.005).abs() < 1e-9, "{mean}");
+        // 99 % of 200 samples are at or under the 198th smallest.
+        assert!((p99 - 1.98).abs() < 1e-9, "{p99}");
+        assert!((max - 2.0).abs() < 1e-9);
+        let one = FrameTimes { cpu_ms: vec![3.0] };
+        assert_eq!(one.stats(), Some((3.0, 3.0, 3.0)));
+    }
+}

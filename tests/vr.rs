@@ -1,0 +1,460 @@
+//! End-to-end tests of `airpuppet vr`: the real binary against the project's headless OpenXR
+//! runtime (`tools/xr-headless`, found by the Khronos loader through `XR_RUNTIME_JSON`), with
+//! the Vulkan validation layer on. Checked on the summary line, the runtime's record of the
+//! session (`session.json`), the eye images it read back, the saved takes and exit codes.
+//! Without the OpenXR loader (`libopenxr-loader1`), the runtime tests skip with a notice.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+use airpuppet::core::{Effector, Take};
+use airpuppet::io::take_file;
+
+const BIN: &str = env!("CARGO_BIN_EXE_airpuppet");
+
+fn loader_present() -> bool {
+    [
+        "/usr/lib/x86_64-linux-gnu",
+        "/usr/lib/aarch64-linux-gnu",
+        "/usr/lib",
+        "/usr/local/lib",
+    ]
+    .iter()
+    .any(|d| Path::new(d).join("libopenxr_loader.so.1").exists())
+}
+
+/// The headless runtime's library, built once (same profile and target dir as this test).
+fn runtime_library() -> Option<PathBuf> {
+    static LIB: OnceLock<Option<PathBuf>> = OnceLock::new();
+    LIB.get_or_init(|| {
+        let exe = std::env::current_exe().ok()?;
+        // target/<profile>/deps/vr-HASH -> target/<profile>
+        let profile_dir = exe.parent()?.parent()?.to_path_buf();
+        let release = profile_dir.file_name().is_some_and(|n| n == "release");
+        let target_dir = profile_dir.parent()?.to_path_buf();
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let mut cmd = Command::new(cargo);
+        cmd.args(["build", "--locked", "-p", "airpuppet-xr-headless"])
+            .env("CARGO_TARGET_DIR", &target_dir)
+            .current_dir(env!("CARGO_MANIFEST_DIR"));
+        if release {
+            cmd.arg("--release");
+        }
+        let status = cmd.status().ok()?;
+        assert!(
+            status.success(),
+            "building the headless OpenXR runtime failed"
+        );
+        let lib = profile_dir.join("libairpuppet_xr_headless.so");
+        assert!(lib.is_file(), "{} was not built", lib.display());
+        Some(lib)
+    })
+    .clone()
+}
+
+macro_rules! need_runtime {
+    () => {
+        if !loader_present() {
+            eprintln!("skipped: no OpenXR loader (apt-get install libopenxr-loader1)");
+            return;
+        }
+    };
+}
+
+/// A session against the headless runtime: a temp dir holding the manifest, the dump and
+/// whatever the test writes.
+struct Headless {
+    dir: tempfile::TempDir,
+    env: Vec<(String, String)>,
+}
+
+impl Headless {
+    fn new() -> Headless {
+        let lib = runtime_library().expect("the headless runtime library");
+        let dir = tempfile::tempdir().expect("temp dir");
+        let manifest = dir.path().join("runtime.json");
+        std::fs::write(
+            &manifest,
+            serde_json::json!({
+                "file_format_version": "1.0.0",
+                "runtime": {"name": "airpuppet headless", "library_path": lib}
+            })
+            .to_string(),
+        )
+        .expect("manifest");
+        let dump = dir.path().join("dump");
+        std::fs::create_dir_all(&dump).expect("dump dir");
+        let state = dir.path().join("state");
+        Headless {
+            env: vec![
+                ("XR_RUNTIME_JSON".into(), manifest.display().to_string()),
+                (
+                    "AIRPUPPET_XR_HEADLESS_DUMP".into(),
+                    dump.display().to_string(),
+                ),
+                ("AIRPUPPET_VALIDATION".into(), "1".into()),
+                ("AIRPUPPET_VR_MIRROR".into(), "0".into()),
+                ("XDG_STATE_HOME".into(), state.display().to_string()),
+            ],
+            dir,
+        }
+    }
+
+    fn set(mut self, k: &str, v: impl Into<String>) -> Headless {
+        self.env.retain(|(key, _)| key != k);
+        self.env.push((k.into(), v.into()));
+        self
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.dir.path().join(name)
+    }
+
+    fn run(&self, args: &[&str]) -> Output {
+        let mut cmd = Command::new(BIN);
+        cmd.arg("vr")
+            .args(args)
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .stdin(Stdio::null())
+            .env_remove("XR_ENABLE_API_LAYERS");
+        for (k, v) in &self.env {
+            cmd.env(k, v);
+        }
+        cmd.output().expect("running airpuppet vr")
+    }
+
+    fn session(&self) -> serde_json::Value {
+        let text = std::fs::read_to_string(self.path("dump/session.json"))
+            .expect("the runtime wrote session.json");
+        serde_json::from_str(&text).expect("session.json parses")
+    }
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// `vr: N frames submitted; states A B C …`
+fn parse_summary(stdout: &str) -> (u64, Vec<String>) {
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("vr: "))
+        .unwrap_or_else(|| panic!("no summary line in {stdout:?}"));
+    let frames = line
+        .trim_start_matches("vr: ")
+        .split_whitespace()
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no frame count in {line:?}"));
+    let states = line
+        .split("states ")
+        .nth(1)
+        .map(|s| {
+            s.split(';')
+                .next()
+                .unwrap_or("")
+                .split_whitespace()
+                .map(str::to_owned)
+                .collect()
+        })
+        .unwrap_or_default();
+    (frames, states)
+}
+
+struct Png {
+    w: u32,
+    h: u32,
+    rgba: Vec<u8>,
+}
+
+fn read_png(p: &Path) -> Png {
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())),
+    ));
+    let mut reader = decoder.read_info().expect("png header");
+    let mut buf = vec![0; reader.output_buffer_size().expect("png size")];
+    let info = reader.next_frame(&mut buf).expect("png frame");
+    assert_eq!(info.color_type, png::ColorType::Rgba, "{}", p.display());
+    buf.truncate(info.buffer_size());
+    Png {
+        w: info.width,
+        h: info.height,
+        rgba: buf,
+    }
+}
+
+impl Png {
+    fn px(&self, x: u32, y: u32) -> [u8; 4] {
+        let i = ((y * self.w + x) * 4) as usize;
+        [
+            self.rgba[i],
+            self.rgba[i + 1],
+            self.rgba[i + 2],
+            self.rgba[i + 3],
+        ]
+    }
+
+    /// How many pixels differ from the top-left corner's colour (the sky/background).
+    fn not_background(&self) -> usize {
+        let bg = self.px(0, 0);
+        self.rgba
+            .chunks_exact(4)
+            .filter(|p| {
+                p[..3]
+                    .iter()
+                    .zip(&bg[..3])
+                    .any(|(a, b)| a.abs_diff(*b) > 12)
+            })
+            .count()
+    }
+}
+
+#[test]
+fn without_a_runtime_vr_says_so_in_one_line_and_exits_1() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let start = Instant::now();
+    let mut child = Command::new(BIN)
+        .arg("vr")
+        .env("XR_RUNTIME_JSON", dir.path().join("no-such-runtime.json"))
+        .env("HOME", dir.path())
+        .env("XDG_CONFIG_HOME", dir.path())
+        .env("XDG_CONFIG_DIRS", dir.path())
+        .env_remove("XR_LOADER_DEBUG")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    // The specification's bound for giving up without a runtime: it must not wait for one.
+    while child.try_wait().expect("wait").is_none() {
+        assert!(
+            start.elapsed() < Duration::from_secs(5),
+            "`airpuppet vr` without a runtime was still running after 5 s"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let out = child.wait_with_output().expect("output");
+    assert_eq!(out.status.code(), Some(1), "{}", text(&out.stderr));
+    let err = text(&out.stderr);
+    assert_eq!(err.lines().count(), 1, "one line expected: {err:?}");
+    if loader_present() {
+        assert!(err.contains("no OpenXR runtime"), "{err}");
+    } else {
+        assert!(err.contains("no OpenXR loader"), "{err}");
+    }
+    assert!(out.stdout.is_empty());
+}
+
+#[test]
+fn a_session_submits_stereo_frames_and_ends_cleanly_on_exit_after() {
+    need_runtime!();
+    let h = Headless::new();
+    let out = h.run(&["--exit-after", "2"]);
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout {stdout}\nstderr {stderr}"
+    );
+    let (frames, states) = parse_summary(&stdout);
+    assert!(frames >= 5, "only {frames} frames: {stdout}");
+    // The whole lifecycle, in order, from the app's side.
+    let expected = [
+        "IDLE",
+        "READY",
+        "SYNCHRONIZED",
+        "VISIBLE",
+        "FOCUSED",
+        "STOPPING",
+        "IDLE",
+        "EXITING",
+    ];
+    assert_eq!(states, expected, "{stdout}");
+    assert!(stdout.contains("frame CPU time"), "{stdout}");
+    // The runtime's side agrees, and saw nothing against the specification.
+    let s = h.session();
+    assert_eq!(s["frames_submitted"].as_u64(), Some(frames), "{s}");
+    assert_eq!(s["violations"].as_array().map(Vec::len), Some(0), "{s}");
+    assert_eq!(s["layers"]["projection"].as_u64(), Some(frames), "{s}");
+    assert!(s["layers"]["quad"].as_u64().unwrap_or(0) > 0, "{s}");
+    let seen: Vec<&str> = s["states"]
+        .as_array()
+        .expect("states")
+        .iter()
+        .filter_map(|v| v.as_str())
+        .collect();
+    assert_eq!(seen, expected, "{s}");
+
+    // Both eyes show the scene, from two different places.
+    let left = read_png(&h.path("dump/view0.png"));
+    let right = read_png(&h.path("dump/view1.png"));
+    assert_eq!((left.w, left.h), (right.w, right.h));
+    for (name, eye) in [("left", &left), ("right", &right)] {
+        let n = eye.not_background();
+        assert!(
+            n > (eye.w * eye.h / 50) as usize,
+            "the {name} eye is almost only background ({n} other pixels)"
+        );
+    }
+    let differing = left
+        .rgba
+        .chunks_exact(4)
+        .zip(right.rgba.chunks_exact(4))
+        .filter(|(a, b)| a[..3].iter().zip(&b[..3]).any(|(x, y)| x.abs_diff(*y) > 24))
+        .count();
+    assert!(
+        differing > (left.w * left.h / 200) as usize,
+        "the eyes are the same image: no parallax ({differing} pixels differ)"
+    );
+    // The panel was drawn: egui's timeline, not a transparent quad.
+    let quad = read_png(&h.path("dump/quad0.png"));
+    let opaque = quad.rgba.chunks_exact(4).filter(|p| p[3] > 200).count();
+    assert!(
+        opaque > (quad.w * quad.h / 2) as usize,
+        "{opaque} opaque panel pixels"
+    );
+}
+
+#[test]
+fn the_runtime_ending_the_session_ends_vr_cleanly() {
+    need_runtime!();
+    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_EXIT_AFTER_FRAMES", "8");
+    let out = h.run(&[]);
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout {stdout}\nstderr {stderr}"
+    );
+    let (frames, states) = parse_summary(&stdout);
+    assert!(frames >= 8, "{stdout}");
+    assert!(
+        states.ends_with(&["STOPPING".into(), "IDLE".into(), "EXITING".into()]),
+        "{stdout}"
+    );
+    assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+}
+
+#[test]
+fn a_lost_session_is_one_line_and_exit_1() {
+    need_runtime!();
+    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_LOSE_AFTER_FRAMES", "5");
+    let out = h.run(&["--exit-after", "20"]);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    let last = err.lines().last().unwrap_or("");
+    assert!(last.contains("lost"), "{err}");
+    assert!(last.contains("LOSS_PENDING"), "{err}");
+}
+
+#[test]
+fn no_headset_is_one_line_and_exit_1() {
+    need_runtime!();
+    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_NO_HMD", "1");
+    let out = h.run(&[]);
+    let err = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("no headset"), "{err}");
+}
+
+/// Where the demo take's right hand is at t = 0, in the headless runtime's stage space (the
+/// default placement: the user 1.6 m in front of the character).
+fn right_hand_in_stage() -> [f32; 3] {
+    let take: Take =
+        take_file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json"))
+            .expect("demo take");
+    let (p, _) = take.sample(0.0)[Effector::RightHand.index()].expect("a right-hand track");
+    let stage = airpuppet::xr::view::Placement::default().stage_from_scene() * p.extend(1.0);
+    [stage.x, stage.y, stage.z]
+}
+
+/// Grab the right-hand cube, press A (record), pull the hand 0.3 m along +X, press A again
+/// (finish), let go.
+fn grab_and_record_motion(dir: &Path) -> PathBuf {
+    let [x, y, z] = right_hand_in_stage();
+    let key = |t: f64, dx: f32, trigger: f32, a: bool| serde_json::json!({"t": t, "pos": [x + dx, y, z], "trigger": trigger, "a": a});
+    let right = vec![
+        key(0.0, 0.0, 0.0, false),
+        key(0.3, 0.0, 0.0, false),
+        key(0.5, 0.0, 1.0, false),
+        key(0.7, 0.0, 1.0, true),
+        key(0.8, 0.0, 1.0, false),
+        key(1.8, 0.3, 1.0, false),
+        key(2.0, 0.3, 1.0, true),
+        key(2.1, 0.3, 1.0, false),
+        key(2.3, 0.3, 0.0, false),
+    ];
+    let file = dir.join("motion.json");
+    std::fs::write(
+        &file,
+        serde_json::json!({"left": [], "right": right}).to_string(),
+    )
+    .expect("motion file");
+    file
+}
+
+fn assert_recorded_pull(h: &Headless, out: &Output, saved: &Path) {
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout {stdout}\nstderr {stderr}"
+    );
+    assert!(stderr.contains("grabbed right_hand"), "{stderr}");
+    assert!(stderr.contains("recorded right_hand"), "{stderr}");
+    let take = take_file::load(saved).expect("saved take");
+    let track = take.track(Effector::RightHand).expect("right-hand track");
+    let xs: Vec<f64> = track.keys().iter().map(|k| k.pos.x).collect();
+    let first = xs[0];
+    let reach = xs.iter().fold(f64::MIN, |m, &x| m.max(x)) - first;
+    assert!(
+        (0.2..0.4).contains(&reach),
+        "the recorded hand moved {reach} m along x, expected about 0.3"
+    );
+    assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+}
+
+#[test]
+fn controllers_grab_and_record_through_the_editor_pipeline() {
+    need_runtime!();
+    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
+        "AIRPUPPET_XR_HEADLESS_PROFILE",
+        "/interaction_profiles/oculus/touch_controller",
+    );
+    let motion = grab_and_record_motion(h.dir.path());
+    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
+    let saved = h.path("out.take.json");
+    let out = h.run(&[
+        "--exit-after",
+        "3",
+        "--save-on-exit",
+        saved.to_str().expect("utf-8 path"),
+    ]);
+    assert_recorded_pull(&h, &out, &saved);
+    assert_eq!(
+        h.session()["profile"].as_str(),
+        Some("/interaction_profiles/oculus/touch_controller")
+    );
+}
+
+#[test]
+fn tracked_hands_pinch_grab_and_record() {
+    need_runtime!();
+    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_HANDS", "1").set(
+        "AIRPUPPET_XR_HEADLESS_PROFILE",
+        "/interaction_profiles/oculus/touch_controller",
+    );
+    let motion = grab_and_record_motion(h.dir.path());
+    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
+    let saved = h.path("out.take.json");
+    let out = h.run(&[
+        "--exit-after",
+        "3",
+        "--save-on-exit",
+        saved.to_str().expect("utf-8 path"),
+    ]);
+    assert_recorded_pull(&h, &out, &saved);
+    assert_eq!(h.session()["hand_tracking"].as_bool(), Some(true));
+}
