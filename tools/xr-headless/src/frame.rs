@@ -1,0 +1,445 @@
+//! The frame loop: xrWaitFrame (pacing to the configured refresh rate and predicting
+//! display times), xrBeginFrame, xrEndFrame (validating the frame's composition layers and
+//! recording what was submitted), and the state progression and exit/loss triggers that
+//! submitted frames drive. It must not read pixels or write files (the dump module does)
+//! and must not change swapchain image ownership.
+
+use std::collections::VecDeque;
+
+use openxr_sys as xr;
+
+use crate::dump::ViewRef;
+use crate::session::{exit_chain, lose, queue_state};
+use crate::state::{lock, Runtime};
+use crate::system::MAX_LAYERS;
+use crate::util::{
+    bail, check_type, guard, input, now_ns, output, pose_valid, structure_type_name, Res,
+};
+
+/// Frame timing and call-order state of a running session.
+#[derive(Default)]
+pub struct FrameClock {
+    /// xrWaitFrame calls not yet followed by xrBeginFrame.
+    pub waits: u32,
+    /// A frame was begun and not yet ended.
+    pub begun: bool,
+    /// When the last xrWaitFrame woke up (0: never).
+    pub last_wake: i64,
+    pub last_predicted: i64,
+    /// Recently predicted display times (xrEndFrame checks against them).
+    pub predicted: VecDeque<i64>,
+}
+
+pub unsafe extern "system" fn wait_frame(
+    session: xr::Session,
+    info: *const xr::FrameWaitInfo,
+    state: *mut xr::FrameState,
+) -> xr::Result {
+    guard("xrWaitFrame", || {
+        let (wake, predicted, period) = {
+            let mut rt = lock();
+            let s = rt.live_session(session)?;
+            // SAFETY: optional application-provided input structure.
+            if let Some(info) = unsafe { info.as_ref() } {
+                check_type(info.ty, xr::StructureType::FRAME_WAIT_INFO, "frameWaitInfo")?;
+            }
+            let state = output(state, "frameState")?;
+            // SAFETY: checked non-null.
+            check_type(
+                unsafe { (*state).ty },
+                xr::StructureType::FRAME_STATE,
+                "frameState",
+            )?;
+            if !s.running {
+                bail!(
+                    xr::Result::ERROR_SESSION_NOT_RUNNING,
+                    "the session is not running"
+                );
+            }
+            let inst_raw = s.instance;
+            let doubled = s.frame.waits > 0;
+            let period = rt.instances[&inst_raw].cfg.period_ns();
+            let s = rt.live_session(session)?;
+            let now = now_ns();
+            let wake = if s.frame.last_wake == 0 {
+                now
+            } else {
+                (s.frame.last_wake + period).max(now)
+            };
+            let predicted = (wake + period).max(s.frame.last_predicted + 1);
+            if doubled {
+                rt.violation(
+                    inst_raw,
+                    "xrWaitFrame: called again before xrBeginFrame for the previous xrWaitFrame"
+                        .into(),
+                );
+            }
+            (wake, predicted, period)
+        };
+        let now = now_ns();
+        if wake > now {
+            std::thread::sleep(std::time::Duration::from_nanos((wake - now) as u64));
+        }
+        let mut rt = lock();
+        let s = rt.live_session(session)?;
+        if !s.running {
+            return Err(crate::util::quiet(xr::Result::ERROR_SESSION_NOT_RUNNING));
+        }
+        s.frame.last_wake = wake;
+        s.frame.last_predicted = predicted;
+        s.frame.predicted.push_back(predicted);
+        if s.frame.predicted.len() > 32 {
+            s.frame.predicted.pop_front();
+        }
+        s.frame.waits += 1;
+        let render = matches!(
+            s.state,
+            xr::SessionState::VISIBLE | xr::SessionState::FOCUSED
+        );
+        // SAFETY: checked non-null above; the application owns the structure.
+        unsafe {
+            (*state).predicted_display_time = xr::Time::from_nanos(predicted);
+            (*state).predicted_display_period = xr::Duration::from_nanos(period);
+            (*state).should_render = render.into();
+        }
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn begin_frame(
+    session: xr::Session,
+    info: *const xr::FrameBeginInfo,
+) -> xr::Result {
+    guard("xrBeginFrame", || {
+        let mut rt = lock();
+        let s = rt.live_session(session)?;
+        // SAFETY: optional application-provided input structure.
+        if let Some(info) = unsafe { info.as_ref() } {
+            check_type(
+                info.ty,
+                xr::StructureType::FRAME_BEGIN_INFO,
+                "frameBeginInfo",
+            )?;
+        }
+        if !s.running {
+            bail!(
+                xr::Result::ERROR_SESSION_NOT_RUNNING,
+                "the session is not running"
+            );
+        }
+        if s.frame.waits == 0 {
+            bail!(
+                xr::Result::ERROR_CALL_ORDER_INVALID,
+                "xrBeginFrame without a preceding xrWaitFrame"
+            );
+        }
+        s.frame.waits -= 1;
+        if s.frame.begun {
+            // The previous frame is discarded; the new one is begun.
+            return Ok(xr::Result::FRAME_DISCARDED);
+        }
+        s.frame.begun = true;
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+fn check_flags(flags: xr::CompositionLayerFlags, what: &str) -> Res<()> {
+    let known = xr::CompositionLayerFlags::CORRECT_CHROMATIC_ABERRATION
+        | xr::CompositionLayerFlags::BLEND_TEXTURE_SOURCE_ALPHA
+        | xr::CompositionLayerFlags::UNPREMULTIPLIED_ALPHA;
+    if !(flags & !known).is_empty() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{what}.layerFlags has unknown bits"
+        );
+    }
+    Ok(())
+}
+
+fn check_space(rt: &mut Runtime, space: xr::Space, session: u64, what: &str) -> Res<()> {
+    let sp = rt.space(space)?;
+    if sp.session != session {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{what}.space belongs to another session"
+        );
+    }
+    Ok(())
+}
+
+/// Validates a sub-image and returns what it references. `stale` collects swapchains that
+/// still hold an acquired, unreleased image.
+fn check_sub_image(
+    rt: &mut Runtime,
+    sub: &xr::SwapchainSubImage,
+    session: u64,
+    what: &str,
+    stale: &mut Vec<String>,
+) -> Res<ViewRef> {
+    let sc = rt.swapchain(sub.swapchain)?;
+    if sc.session != session {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{what}.swapchain belongs to another session"
+        );
+    }
+    if sc.depth {
+        bail!(
+            xr::Result::ERROR_LAYER_INVALID,
+            "{what}.swapchain has a depth format and cannot be a colour layer"
+        );
+    }
+    let Some(image) = sc.last_released else {
+        bail!(
+            xr::Result::ERROR_LAYER_INVALID,
+            "{what}.swapchain has no released image (acquire, wait and release one first)"
+        );
+    };
+    if sub.image_array_index >= sc.array_size {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{what}.imageArrayIndex {} is not below the swapchain's arraySize {}",
+            sub.image_array_index,
+            sc.array_size
+        );
+    }
+    let r = sub.image_rect;
+    let inside = r.offset.x >= 0
+        && r.offset.y >= 0
+        && r.extent.width > 0
+        && r.extent.height > 0
+        && r.offset.x as i64 + r.extent.width as i64 <= sc.width as i64
+        && r.offset.y as i64 + r.extent.height as i64 <= sc.height as i64;
+    if !inside {
+        bail!(
+            xr::Result::ERROR_SWAPCHAIN_RECT_INVALID,
+            "{what}.imageRect {{({}, {}), {}x{}}} is not inside the {}x{} image",
+            r.offset.x,
+            r.offset.y,
+            r.extent.width,
+            r.extent.height,
+            sc.width,
+            sc.height
+        );
+    }
+    if !sc.acquired.is_empty() {
+        stale.push(format!(
+            "xrEndFrame: {what}.swapchain has an acquired image that was not released before xrEndFrame"
+        ));
+    }
+    Ok(ViewRef {
+        swapchain: xr::Handle::into_raw(sub.swapchain),
+        image,
+        layer: sub.image_array_index,
+        rect: r,
+        pixels: None,
+    })
+}
+
+pub unsafe extern "system" fn end_frame(
+    session: xr::Session,
+    info: *const xr::FrameEndInfo,
+) -> xr::Result {
+    guard("xrEndFrame", || {
+        let mut rt = lock();
+        let h = xr::Handle::into_raw(session);
+        let s = rt.live_session(session)?;
+        // SAFETY: application-provided input structure.
+        let info = unsafe { input(info, "frameEndInfo")? };
+        check_type(info.ty, xr::StructureType::FRAME_END_INFO, "frameEndInfo")?;
+        if !s.running {
+            bail!(
+                xr::Result::ERROR_SESSION_NOT_RUNNING,
+                "the session is not running"
+            );
+        }
+        if !s.frame.begun {
+            bail!(
+                xr::Result::ERROR_CALL_ORDER_INVALID,
+                "xrEndFrame without a preceding xrBeginFrame"
+            );
+        }
+        let display = info.display_time.as_nanos();
+        if display <= 0 {
+            bail!(
+                xr::Result::ERROR_TIME_INVALID,
+                "displayTime {display} is not a valid XrTime"
+            );
+        }
+        let predicted_ok = s.frame.predicted.contains(&display);
+        let inst_raw = s.instance;
+        match info.environment_blend_mode {
+            xr::EnvironmentBlendMode::OPAQUE => {}
+            xr::EnvironmentBlendMode::ADDITIVE | xr::EnvironmentBlendMode::ALPHA_BLEND => bail!(
+                xr::Result::ERROR_ENVIRONMENT_BLEND_MODE_UNSUPPORTED,
+                "environmentBlendMode {:?} is not supported (only OPAQUE)",
+                info.environment_blend_mode
+            ),
+            m => bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "{} is not a valid XrEnvironmentBlendMode",
+                m.into_raw()
+            ),
+        }
+        if info.layer_count > MAX_LAYERS {
+            bail!(
+                xr::Result::ERROR_LAYER_LIMIT_EXCEEDED,
+                "{} layers exceed maxLayerCount {MAX_LAYERS}",
+                info.layer_count
+            );
+        }
+        if info.layer_count > 0 && info.layers.is_null() {
+            bail!(
+                xr::Result::ERROR_LAYER_INVALID,
+                "frameEndInfo.layers is NULL"
+            );
+        }
+        let mut projection: Option<Vec<ViewRef>> = None;
+        let mut quad: Option<ViewRef> = None;
+        let (mut n_proj, mut n_quad) = (0u64, 0u64);
+        let mut stale = Vec::new();
+        for i in 0..info.layer_count as usize {
+            // SAFETY: `layers` has layerCount entries.
+            let lp = unsafe { *info.layers.add(i) };
+            // SAFETY: each entry is NULL or a valid layer structure.
+            let Some(base) = (unsafe { lp.as_ref() }) else {
+                bail!(xr::Result::ERROR_LAYER_INVALID, "layers[{i}] is NULL");
+            };
+            let what = format!("layers[{i}]");
+            match base.ty {
+                xr::StructureType::COMPOSITION_LAYER_PROJECTION => {
+                    // SAFETY: the type says this is an XrCompositionLayerProjection.
+                    let l = unsafe { &*(lp as *const xr::CompositionLayerProjection) };
+                    check_flags(l.layer_flags, &what)?;
+                    check_space(&mut rt, l.space, h, &what)?;
+                    if l.view_count != 2 {
+                        bail!(
+                            xr::Result::ERROR_VALIDATION_FAILURE,
+                            "{what}.viewCount is {}, must be 2 for PRIMARY_STEREO",
+                            l.view_count
+                        );
+                    }
+                    if l.views.is_null() {
+                        bail!(xr::Result::ERROR_VALIDATION_FAILURE, "{what}.views is NULL");
+                    }
+                    let mut refs = Vec::with_capacity(2);
+                    for v in 0..2 {
+                        // SAFETY: `views` has viewCount (2) entries.
+                        let view = unsafe { &*l.views.add(v) };
+                        let vw = format!("{what}.views[{v}]");
+                        check_type(
+                            view.ty,
+                            xr::StructureType::COMPOSITION_LAYER_PROJECTION_VIEW,
+                            &vw,
+                        )?;
+                        if !pose_valid(&view.pose) {
+                            bail!(
+                                xr::Result::ERROR_POSE_INVALID,
+                                "{vw}.pose is not a valid pose"
+                            );
+                        }
+                        refs.push(check_sub_image(
+                            &mut rt,
+                            &view.sub_image,
+                            h,
+                            &format!("{vw}.subImage"),
+                            &mut stale,
+                        )?);
+                    }
+                    n_proj += 1;
+                    if projection.is_none() {
+                        projection = Some(refs);
+                    }
+                }
+                xr::StructureType::COMPOSITION_LAYER_QUAD => {
+                    // SAFETY: the type says this is an XrCompositionLayerQuad.
+                    let l = unsafe { &*(lp as *const xr::CompositionLayerQuad) };
+                    check_flags(l.layer_flags, &what)?;
+                    check_space(&mut rt, l.space, h, &what)?;
+                    if !matches!(
+                        l.eye_visibility,
+                        xr::EyeVisibility::BOTH
+                            | xr::EyeVisibility::LEFT
+                            | xr::EyeVisibility::RIGHT
+                    ) {
+                        bail!(
+                            xr::Result::ERROR_VALIDATION_FAILURE,
+                            "{what}.eyeVisibility {} is not valid",
+                            l.eye_visibility.into_raw()
+                        );
+                    }
+                    if !pose_valid(&l.pose) {
+                        bail!(
+                            xr::Result::ERROR_POSE_INVALID,
+                            "{what}.pose is not a valid pose"
+                        );
+                    }
+                    let r = check_sub_image(
+                        &mut rt,
+                        &l.sub_image,
+                        h,
+                        &format!("{what}.subImage"),
+                        &mut stale,
+                    )?;
+                    n_quad += 1;
+                    if quad.is_none() {
+                        quad = Some(r);
+                    }
+                }
+                t => bail!(
+                    xr::Result::ERROR_LAYER_INVALID,
+                    "{what} has type {}, which this runtime does not composite",
+                    structure_type_name(t)
+                ),
+            }
+        }
+        // Accepted: record the frame.
+        if !predicted_ok {
+            rt.violation(
+                inst_raw,
+                format!("xrEndFrame: displayTime {display} is not a predictedDisplayTime returned by xrWaitFrame"),
+            );
+        }
+        for m in stale {
+            rt.violation(inst_raw, m);
+        }
+        let Runtime {
+            instances,
+            sessions,
+            ..
+        } = &mut *rt;
+        let inst = instances.get_mut(&inst_raw).expect("live");
+        let s = sessions.get_mut(&h).expect("live");
+        s.frame.begun = false;
+        s.frames_submitted += 1;
+        s.frames_since_begin += 1;
+        inst.frames_total += 1;
+        s.projection_layers += n_proj;
+        s.quad_layers += n_quad;
+        if let Some(p) = projection {
+            s.capture.views = p;
+        }
+        if let Some(q) = quad {
+            s.capture.quad = Some(q);
+        }
+        if !s.exit_requested {
+            let next = match s.queued {
+                xr::SessionState::READY => Some(xr::SessionState::SYNCHRONIZED),
+                xr::SessionState::SYNCHRONIZED => Some(xr::SessionState::VISIBLE),
+                xr::SessionState::VISIBLE => Some(xr::SessionState::FOCUSED),
+                _ => None,
+            };
+            if let Some(next) = next {
+                queue_state(inst, s, h, next);
+            }
+        }
+        if inst.cfg.exit_after_frames == Some(s.frames_submitted) && !s.exit_requested {
+            exit_chain(inst, s, h);
+        }
+        if inst.cfg.lose_after_frames == Some(s.frames_submitted) {
+            lose(inst, s, h);
+            return Ok(xr::Result::SESSION_LOSS_PENDING);
+        }
+        Ok(xr::Result::SUCCESS)
+    })
+}

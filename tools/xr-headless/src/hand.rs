@@ -1,0 +1,293 @@
+//! XR_EXT_hand_tracking: hand trackers and the 26-joint default hand, posed from the
+//! motion script (palm at the hand's position; thumb and index tips lerp(0.08 m, 0.005 m,
+//! pinch) apart, pinch being the script's trigger). It must not touch actions or frames.
+
+use openxr_sys as xr;
+
+use crate::motion::Hand;
+use crate::space::{all_location_flags, pose_in_stage};
+use crate::state::lock;
+use crate::util::{
+    bail, check_type, compose, find_in_out_chain, guard, input, invert, lerp, output, v3, IDENTITY,
+};
+
+pub struct HandTracker {
+    pub session: u64,
+    pub hand: Hand,
+}
+
+pub const JOINTS: usize = xr::HAND_JOINT_COUNT_EXT;
+pub const PINCH_OPEN: f32 = 0.08;
+pub const PINCH_CLOSED: f32 = 0.005;
+
+/// Joint positions of a right hand in the palm's frame (+Y back of the hand, -Z towards
+/// the fingers, thumb on -X); the left hand mirrors X.
+fn joint_offsets(pinch: f32) -> [xr::Vector3f; JOINTS] {
+    let mut j = [v3(0.0, 0.0, 0.0); JOINTS];
+    j[xr::HandJointEXT::WRIST.into_raw() as usize] = v3(0.0, 0.0, 0.06);
+    // Thumb: metacarpal, proximal, distal; the tip is placed for the pinch.
+    j[xr::HandJointEXT::THUMB_METACARPAL.into_raw() as usize] = v3(-0.025, -0.01, 0.035);
+    j[xr::HandJointEXT::THUMB_PROXIMAL.into_raw() as usize] = v3(-0.045, -0.015, 0.0);
+    // Fingers: (first joint index, x, length scale).
+    let fingers = [
+        (
+            xr::HandJointEXT::INDEX_METACARPAL.into_raw() as usize,
+            -0.022,
+            1.0,
+        ),
+        (
+            xr::HandJointEXT::MIDDLE_METACARPAL.into_raw() as usize,
+            -0.004,
+            1.08,
+        ),
+        (
+            xr::HandJointEXT::RING_METACARPAL.into_raw() as usize,
+            0.014,
+            1.0,
+        ),
+        (
+            xr::HandJointEXT::LITTLE_METACARPAL.into_raw() as usize,
+            0.03,
+            0.82,
+        ),
+    ];
+    for (first, x, s) in fingers {
+        let zs = [0.045, -0.035, -0.075, -0.1, -0.12];
+        for (k, z) in zs.iter().enumerate() {
+            let z = if k == 0 { *z } else { -0.035 + (z + 0.035) * s };
+            j[first + k] = v3(x, 0.0, z);
+        }
+    }
+    let index_tip = j[xr::HandJointEXT::INDEX_TIP.into_raw() as usize];
+    // The thumb tip sits on a fixed direction from the index tip (down and towards the
+    // thumb side), `d` away.
+    let d = lerp(PINCH_OPEN, PINCH_CLOSED, pinch.clamp(0.0, 1.0));
+    let dir = {
+        let v = v3(-0.6, -0.3, 0.74);
+        let n = (v.x * v.x + v.y * v.y + v.z * v.z).sqrt();
+        v3(v.x / n, v.y / n, v.z / n)
+    };
+    let thumb_tip = v3(
+        index_tip.x + dir.x * d,
+        index_tip.y + dir.y * d,
+        index_tip.z + dir.z * d,
+    );
+    j[xr::HandJointEXT::THUMB_TIP.into_raw() as usize] = thumb_tip;
+    let prox = j[xr::HandJointEXT::THUMB_PROXIMAL.into_raw() as usize];
+    j[xr::HandJointEXT::THUMB_DISTAL.into_raw() as usize] = v3(
+        (prox.x + thumb_tip.x) / 2.0,
+        (prox.y + thumb_tip.y) / 2.0,
+        (prox.z + thumb_tip.z) / 2.0,
+    );
+    j
+}
+
+fn radius(joint: usize) -> f32 {
+    let tips = [
+        xr::HandJointEXT::THUMB_TIP,
+        xr::HandJointEXT::INDEX_TIP,
+        xr::HandJointEXT::MIDDLE_TIP,
+        xr::HandJointEXT::RING_TIP,
+        xr::HandJointEXT::LITTLE_TIP,
+    ];
+    if joint == xr::HandJointEXT::PALM.into_raw() as usize
+        || joint == xr::HandJointEXT::WRIST.into_raw() as usize
+    {
+        0.02
+    } else if tips.iter().any(|t| t.into_raw() as usize == joint) {
+        0.007
+    } else {
+        0.009
+    }
+}
+
+pub unsafe extern "system" fn create_hand_tracker(
+    session: xr::Session,
+    info: *const xr::HandTrackerCreateInfoEXT,
+    out: *mut xr::HandTrackerEXT,
+) -> xr::Result {
+    guard("xrCreateHandTrackerEXT", || {
+        let mut rt = lock();
+        let sh = xr::Handle::into_raw(session);
+        rt.live_session(session)?;
+        // SAFETY: application-provided input structure.
+        let info = unsafe { input(info, "createInfo")? };
+        check_type(
+            info.ty,
+            xr::StructureType::HAND_TRACKER_CREATE_INFO_EXT,
+            "createInfo",
+        )?;
+        let out = output(out, "handTracker")?;
+        let hand = match info.hand {
+            xr::HandEXT::LEFT => Hand::Left,
+            xr::HandEXT::RIGHT => Hand::Right,
+            h => bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "{} is not a valid XrHandEXT",
+                h.into_raw()
+            ),
+        };
+        if info.hand_joint_set != xr::HandJointSetEXT::DEFAULT {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "handJointSet {} is not XR_HAND_JOINT_SET_DEFAULT_EXT",
+                info.hand_joint_set.into_raw()
+            );
+        }
+        let h = rt.new_handle();
+        rt.hand_trackers
+            .insert(h, HandTracker { session: sh, hand });
+        rt.sessions
+            .get_mut(&sh)
+            .expect("live")
+            .hand_trackers_created += 1;
+        // SAFETY: checked non-null.
+        unsafe { *out = xr::Handle::from_raw(h) };
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn destroy_hand_tracker(tracker: xr::HandTrackerEXT) -> xr::Result {
+    guard("xrDestroyHandTrackerEXT", || {
+        let mut rt = lock();
+        rt.hand_tracker(tracker)?;
+        rt.hand_trackers.remove(&xr::Handle::into_raw(tracker));
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn locate_hand_joints(
+    tracker: xr::HandTrackerEXT,
+    info: *const xr::HandJointsLocateInfoEXT,
+    locations: *mut xr::HandJointLocationsEXT,
+) -> xr::Result {
+    guard("xrLocateHandJointsEXT", || {
+        let mut rt = lock();
+        let (session, hand) = {
+            let t = rt.hand_tracker(tracker)?;
+            (t.session, t.hand)
+        };
+        if rt.sessions.get(&session).is_some_and(|s| s.lost) {
+            return Err(crate::util::quiet(xr::Result::ERROR_SESSION_LOST));
+        }
+        // SAFETY: application-provided input structure.
+        let info = unsafe { input(info, "locateInfo")? };
+        check_type(
+            info.ty,
+            xr::StructureType::HAND_JOINTS_LOCATE_INFO_EXT,
+            "locateInfo",
+        )?;
+        let base_session = rt.space(info.base_space)?.session;
+        if base_session != session {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "locateInfo.baseSpace belongs to another session"
+            );
+        }
+        let t = info.time.as_nanos();
+        if t <= 0 {
+            bail!(
+                xr::Result::ERROR_TIME_INVALID,
+                "time {t} is not a valid XrTime"
+            );
+        }
+        let locations = output(locations, "locations")?;
+        // SAFETY: checked non-null; the application owns the structure.
+        let loc = unsafe { &mut *locations };
+        check_type(
+            loc.ty,
+            xr::StructureType::HAND_JOINT_LOCATIONS_EXT,
+            "locations",
+        )?;
+        if loc.joint_count as usize != JOINTS || loc.joint_locations.is_null() {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "locations.jointCount is {}, must be {JOINTS} with a jointLocations array",
+                loc.joint_count
+            );
+        }
+        // SAFETY: walking the application's output chain.
+        let vel =
+            unsafe { find_in_out_chain(loc.next, xr::StructureType::HAND_JOINT_VELOCITIES_EXT) }
+                as *mut xr::HandJointVelocitiesEXT;
+        // SAFETY: the chained structure has this type, as its `type` says.
+        if let Some(v) = unsafe { vel.as_ref() } {
+            if v.joint_count as usize != JOINTS || v.joint_velocities.is_null() {
+                bail!(
+                    xr::Result::ERROR_VALIDATION_FAILURE,
+                    "XrHandJointVelocitiesEXT.jointCount is {}, must be {JOINTS} with an array",
+                    v.joint_count
+                );
+            }
+        }
+        let focused = rt.sessions.get(&session).is_some_and(|s| s.focused());
+        let sample = crate::space::motion_pose(&rt, session, hand, t);
+        let base = pose_in_stage(&rt, &rt.spaces[&xr::Handle::into_raw(info.base_space)], t);
+        let located = match (focused, sample, base) {
+            (true, Some(sample), Some(base)) => Some((sample, base)),
+            _ => None,
+        };
+        loc.is_active = located.is_some().into();
+        // SAFETY: jointLocations has jointCount (26) entries.
+        let joints = unsafe { std::slice::from_raw_parts_mut(loc.joint_locations, JOINTS) };
+        match located {
+            Some((sample, base)) => {
+                let to_base = invert(base);
+                let mirror = if hand == Hand::Left { -1.0 } else { 1.0 };
+                for (i, (j, off)) in joints
+                    .iter_mut()
+                    .zip(joint_offsets(sample.trigger))
+                    .enumerate()
+                {
+                    let local = xr::Posef {
+                        orientation: IDENTITY.orientation,
+                        position: v3(off.x * mirror, off.y, off.z),
+                    };
+                    j.location_flags = all_location_flags();
+                    j.pose = compose(to_base, compose(sample.pose, local));
+                    j.radius = radius(i);
+                }
+            }
+            None => {
+                for j in joints.iter_mut() {
+                    j.location_flags = xr::SpaceLocationFlags::EMPTY;
+                    j.pose = IDENTITY;
+                    j.radius = 0.0;
+                }
+            }
+        }
+        // SAFETY: checked above that the velocity array has 26 entries.
+        if let Some(v) = unsafe { vel.as_mut() } {
+            let vels = unsafe { std::slice::from_raw_parts_mut(v.joint_velocities, JOINTS) };
+            for jv in vels {
+                jv.velocity_flags = xr::SpaceVelocityFlags::EMPTY;
+                jv.linear_velocity = v3(0.0, 0.0, 0.0);
+                jv.angular_velocity = v3(0.0, 0.0, 0.0);
+            }
+        }
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn dist(a: xr::Vector3f, b: xr::Vector3f) -> f32 {
+        ((a.x - b.x).powi(2) + (a.y - b.y).powi(2) + (a.z - b.z).powi(2)).sqrt()
+    }
+
+    #[test]
+    fn pinch_distance() {
+        let thumb = xr::HandJointEXT::THUMB_TIP.into_raw() as usize;
+        let index = xr::HandJointEXT::INDEX_TIP.into_raw() as usize;
+        for (p, d) in [(0.0, 0.08), (1.0, 0.005), (0.5, 0.0425)] {
+            let j = joint_offsets(p);
+            assert!((dist(j[thumb], j[index]) - d).abs() < 1e-5, "pinch {p}");
+        }
+        assert_eq!(
+            joint_offsets(0.0)[xr::HandJointEXT::PALM.into_raw() as usize].x,
+            0.0
+        );
+    }
+}

@@ -1,0 +1,535 @@
+//! XrInstance: extension enumeration, instance creation and destruction, instance
+//! properties, result/structure-type strings, the event queue (xrPollEvent), the path table
+//! and XR_KHR_convert_timespec_time. It must not create sessions or touch Vulkan objects
+//! (destroying an instance asks the session module to tear its sessions down).
+
+use std::collections::{HashMap, VecDeque};
+use std::ffi::c_char;
+
+use openxr_sys as xr;
+
+use crate::config::Config;
+use crate::motion::Motion;
+use crate::state::{lock, Runtime};
+use crate::util::{
+    bail, check_type, fixed_str, guard, input, output, quiet, result_name, structure_type_name,
+    two_call_count, two_call_str, write_fixed,
+};
+
+pub const RUNTIME_NAME: &str = "airpuppet headless";
+/// The OpenXR version the runtime implements.
+pub const API_VERSION: xr::Version = xr::Version::new(1, 0, 34);
+
+const EXT_VULKAN2: &str = "XR_KHR_vulkan_enable2";
+const EXT_TIMESPEC: &str = "XR_KHR_convert_timespec_time";
+const EXT_HANDS: &str = "XR_EXT_hand_tracking";
+
+/// Extensions the application enabled.
+#[derive(Clone, Copy, Default, Debug)]
+pub struct Exts {
+    pub vulkan2: bool,
+    pub timespec: bool,
+    pub hands: bool,
+}
+
+fn offered(hands: bool) -> Vec<(&'static str, u32)> {
+    let mut v = vec![
+        (EXT_VULKAN2, xr::KHR_vulkan_enable2_SPEC_VERSION),
+        (EXT_TIMESPEC, xr::KHR_convert_timespec_time_SPEC_VERSION),
+    ];
+    if hands {
+        v.push((EXT_HANDS, xr::EXT_hand_tracking_SPEC_VERSION));
+    }
+    v
+}
+
+/// Interned semantic paths of one instance (ids start at 1; 0 is XR_NULL_PATH).
+#[derive(Default)]
+pub struct Paths {
+    names: Vec<String>,
+    ids: HashMap<String, u64>,
+}
+
+impl Paths {
+    pub fn intern(&mut self, s: &str) -> u64 {
+        if let Some(&id) = self.ids.get(s) {
+            return id;
+        }
+        self.names.push(s.to_owned());
+        let id = self.names.len() as u64;
+        self.ids.insert(s.to_owned(), id);
+        id
+    }
+
+    pub fn name(&self, id: u64) -> Option<&str> {
+        if id == 0 {
+            return None;
+        }
+        self.names.get(id as usize - 1).map(String::as_str)
+    }
+}
+
+/// Checks the path string rules of the spec's "Path Names" section.
+pub fn path_well_formed(s: &str) -> bool {
+    if s.len() >= xr::MAX_PATH_LENGTH || !s.starts_with('/') || s.ends_with('/') {
+        return false;
+    }
+    s[1..].split('/').all(|c| {
+        !c.is_empty()
+            && c != "."
+            && c != ".."
+            && c.bytes()
+                .all(|b| b.is_ascii_lowercase() || b.is_ascii_digit() || b"-_.".contains(&b))
+    })
+}
+
+pub enum EventKind {
+    State(xr::SessionState),
+    ProfileChanged,
+}
+
+pub struct Event {
+    pub session: u64,
+    pub kind: EventKind,
+    pub time: i64,
+}
+
+pub struct Instance {
+    pub cfg: Config,
+    pub ext: Exts,
+    pub paths: Paths,
+    pub events: VecDeque<Event>,
+    pub violations: Vec<String>,
+    pub system_fetched: bool,
+    pub vk: crate::vulkan::InstanceVk,
+    pub suggestions: crate::input::Suggestions,
+    pub motion: Motion,
+    pub frames_total: u64,
+    pub report: Option<crate::dump::Written>,
+}
+
+// ---------------------------------------------------------------------------------------
+
+pub unsafe extern "system" fn enumerate_api_layer_properties(
+    capacity: u32,
+    count_out: *mut u32,
+    _props: *mut xr::ApiLayerProperties,
+) -> xr::Result {
+    guard("xrEnumerateApiLayerProperties", || {
+        // SAFETY: count_out is checked for null; a runtime has no API layers.
+        unsafe { two_call_count(0, capacity, count_out, "properties") }.map(|_| xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn enumerate_instance_extension_properties(
+    layer_name: *const c_char,
+    capacity: u32,
+    count_out: *mut u32,
+    props: *mut xr::ExtensionProperties,
+) -> xr::Result {
+    guard("xrEnumerateInstanceExtensionProperties", || {
+        if !layer_name.is_null() {
+            return Err(quiet(xr::Result::ERROR_API_LAYER_NOT_PRESENT));
+        }
+        let exts = offered(Config::hands_from_env());
+        // SAFETY: pointers checked by the helper; elements written only up to capacity.
+        if unsafe { two_call_count(exts.len() as u32, capacity, count_out, "properties")? } {
+            let props = output(props, "properties")?;
+            for (i, (name, version)) in exts.iter().enumerate() {
+                // SAFETY: i < count <= capacity.
+                let p = unsafe { &mut *props.add(i) };
+                check_type(
+                    p.ty,
+                    xr::StructureType::EXTENSION_PROPERTIES,
+                    &format!("properties[{i}]"),
+                )?;
+                write_fixed(&mut p.extension_name, name);
+                p.extension_version = *version;
+            }
+        }
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn create_instance(
+    info: *const xr::InstanceCreateInfo,
+    out: *mut xr::Instance,
+) -> xr::Result {
+    guard("xrCreateInstance", || {
+        // SAFETY: the loader passes the application's create info.
+        let info = unsafe { input(info, "createInfo")? };
+        check_type(
+            info.ty,
+            xr::StructureType::INSTANCE_CREATE_INFO,
+            "createInfo",
+        )?;
+        let out = output(out, "instance")?;
+        if info.create_flags != xr::InstanceCreateFlags::EMPTY {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "createFlags must be 0"
+            );
+        }
+        let app = &info.application_info;
+        match fixed_str(&app.application_name) {
+            Some(n) if !n.is_empty() => {}
+            _ => bail!(
+                xr::Result::ERROR_NAME_INVALID,
+                "applicationInfo.applicationName is empty or not NUL-terminated"
+            ),
+        }
+        if fixed_str(&app.engine_name).is_none() {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "applicationInfo.engineName is not NUL-terminated"
+            );
+        }
+        if app.api_version.major() != 1 || app.api_version.minor() != 0 {
+            return Err(quiet(xr::Result::ERROR_API_VERSION_UNSUPPORTED));
+        }
+        let cfg = Config::from_env();
+        let offer = offered(cfg.hands);
+        let mut ext = Exts::default();
+        if info.enabled_extension_count > 0 && info.enabled_extension_names.is_null() {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "enabledExtensionNames is NULL"
+            );
+        }
+        for i in 0..info.enabled_extension_count as usize {
+            // SAFETY: the array has enabledExtensionCount entries.
+            let name = unsafe {
+                crate::util::c_str(
+                    *info.enabled_extension_names.add(i),
+                    "enabledExtensionNames[i]",
+                )?
+            };
+            if !offer.iter().any(|(n, _)| *n == name) {
+                return Err(quiet(xr::Result::ERROR_EXTENSION_NOT_PRESENT));
+            }
+            match name.as_str() {
+                EXT_VULKAN2 => ext.vulkan2 = true,
+                EXT_TIMESPEC => ext.timespec = true,
+                EXT_HANDS => ext.hands = true,
+                _ => {}
+            }
+        }
+        let motion = Motion::load(cfg.motion.as_deref());
+        let mut rt = lock();
+        let h = rt.new_handle();
+        rt.instances.insert(
+            h,
+            Instance {
+                cfg,
+                ext,
+                paths: Paths::default(),
+                events: VecDeque::new(),
+                violations: Vec::new(),
+                system_fetched: false,
+                vk: Default::default(),
+                suggestions: Default::default(),
+                motion,
+                frames_total: 0,
+                report: None,
+            },
+        );
+        // SAFETY: checked non-null.
+        unsafe { *out = xr::Handle::from_raw(h) };
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn destroy_instance(instance: xr::Instance) -> xr::Result {
+    guard("xrDestroyInstance", || {
+        let mut rt = lock();
+        rt.instance(instance)?;
+        let raw = xr::Handle::into_raw(instance);
+        destroy(&mut rt, raw);
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+fn destroy(rt: &mut Runtime, raw: u64) {
+    let sessions: Vec<u64> = rt
+        .sessions
+        .iter()
+        .filter(|(_, s)| s.instance == raw)
+        .map(|(h, _)| *h)
+        .collect();
+    if !sessions.is_empty() {
+        rt.violation(
+            raw,
+            format!(
+                "xrDestroyInstance: {} XrSession handle(s) were not destroyed",
+                sessions.len()
+            ),
+        );
+    }
+    for s in sessions {
+        crate::session::destroy(rt, s);
+    }
+    let sets: Vec<u64> = rt
+        .action_sets
+        .iter()
+        .filter(|(_, s)| s.instance == raw)
+        .map(|(h, _)| *h)
+        .collect();
+    if !sets.is_empty() {
+        rt.violation(
+            raw,
+            format!(
+                "xrDestroyInstance: {} XrActionSet handle(s) were not destroyed",
+                sets.len()
+            ),
+        );
+    }
+    for s in sets {
+        crate::input::destroy_set(rt, s);
+    }
+    let Some(inst) = rt.instances.remove(&raw) else {
+        return;
+    };
+    eprintln!(
+        "xr-headless: {} frames, {} violations",
+        inst.frames_total,
+        inst.violations.len()
+    );
+    if let Some(w) = &inst.report {
+        w.rewrite_violations(&inst.violations);
+    }
+}
+
+pub unsafe extern "system" fn get_instance_properties(
+    instance: xr::Instance,
+    props: *mut xr::InstanceProperties,
+) -> xr::Result {
+    guard("xrGetInstanceProperties", || {
+        let mut rt = lock();
+        rt.instance(instance)?;
+        let props = output(props, "instanceProperties")?;
+        // SAFETY: checked non-null; the application owns the structure.
+        let p = unsafe { &mut *props };
+        check_type(
+            p.ty,
+            xr::StructureType::INSTANCE_PROPERTIES,
+            "instanceProperties",
+        )?;
+        p.runtime_version = xr::Version::new(0, 1, 0);
+        write_fixed(&mut p.runtime_name, RUNTIME_NAME);
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn result_to_string(
+    instance: xr::Instance,
+    value: xr::Result,
+    buffer: *mut c_char,
+) -> xr::Result {
+    guard("xrResultToString", || {
+        let mut rt = lock();
+        rt.instance(instance)?;
+        let buffer = output(buffer, "buffer")?;
+        // SAFETY: the buffer is XR_MAX_RESULT_STRING_SIZE characters by contract.
+        let dst = unsafe { std::slice::from_raw_parts_mut(buffer, xr::MAX_RESULT_STRING_SIZE) };
+        write_fixed(dst, &result_name(value));
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn structure_type_to_string(
+    instance: xr::Instance,
+    value: xr::StructureType,
+    buffer: *mut c_char,
+) -> xr::Result {
+    guard("xrStructureTypeToString", || {
+        let mut rt = lock();
+        rt.instance(instance)?;
+        let buffer = output(buffer, "buffer")?;
+        // SAFETY: the buffer is XR_MAX_STRUCTURE_NAME_SIZE characters by contract.
+        let dst = unsafe { std::slice::from_raw_parts_mut(buffer, xr::MAX_STRUCTURE_NAME_SIZE) };
+        write_fixed(dst, &structure_type_name(value));
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn poll_event(
+    instance: xr::Instance,
+    data: *mut xr::EventDataBuffer,
+) -> xr::Result {
+    guard("xrPollEvent", || {
+        let mut rt = lock();
+        rt.instance(instance)?;
+        let data = output(data, "eventData")?;
+        // SAFETY: checked non-null; XrEventDataBuffer is large enough for every event.
+        let ty = unsafe { (*data).ty };
+        check_type(ty, xr::StructureType::EVENT_DATA_BUFFER, "eventData")?;
+        let raw = xr::Handle::into_raw(instance);
+        let Some(ev) = rt
+            .instances
+            .get_mut(&raw)
+            .and_then(|i| i.events.pop_front())
+        else {
+            return Ok(xr::Result::EVENT_UNAVAILABLE);
+        };
+        match ev.kind {
+            EventKind::State(state) => {
+                if let Some(s) = rt.sessions.get_mut(&ev.session) {
+                    s.state = state;
+                }
+                let out = xr::EventDataSessionStateChanged {
+                    ty: xr::StructureType::EVENT_DATA_SESSION_STATE_CHANGED,
+                    next: std::ptr::null(),
+                    session: xr::Handle::from_raw(ev.session),
+                    state,
+                    time: xr::Time::from_nanos(ev.time),
+                };
+                // SAFETY: the 4016-byte buffer holds any event structure.
+                unsafe { (data as *mut xr::EventDataSessionStateChanged).write(out) };
+            }
+            EventKind::ProfileChanged => {
+                let out = xr::EventDataInteractionProfileChanged {
+                    ty: xr::StructureType::EVENT_DATA_INTERACTION_PROFILE_CHANGED,
+                    next: std::ptr::null(),
+                    session: xr::Handle::from_raw(ev.session),
+                };
+                // SAFETY: as above.
+                unsafe { (data as *mut xr::EventDataInteractionProfileChanged).write(out) };
+            }
+        }
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn string_to_path(
+    instance: xr::Instance,
+    s: *const c_char,
+    out: *mut xr::Path,
+) -> xr::Result {
+    guard("xrStringToPath", || {
+        let mut rt = lock();
+        let inst = rt.instance(instance)?;
+        // SAFETY: the application passes a NUL-terminated string.
+        let s = unsafe { crate::util::c_str(s, "pathString")? };
+        let out = output(out, "path")?;
+        if !path_well_formed(&s) {
+            bail!(
+                xr::Result::ERROR_PATH_FORMAT_INVALID,
+                "{s:?} is not a well-formed path"
+            );
+        }
+        let id = inst.paths.intern(&s);
+        // SAFETY: checked non-null.
+        unsafe { *out = xr::Path::from_raw(id) };
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn path_to_string(
+    instance: xr::Instance,
+    path: xr::Path,
+    capacity: u32,
+    count_out: *mut u32,
+    buffer: *mut c_char,
+) -> xr::Result {
+    guard("xrPathToString", || {
+        let mut rt = lock();
+        let inst = rt.instance(instance)?;
+        let Some(name) = inst.paths.name(path.into_raw()).map(str::to_owned) else {
+            bail!(
+                xr::Result::ERROR_PATH_INVALID,
+                "path {} is not a valid XrPath",
+                path.into_raw()
+            );
+        };
+        // SAFETY: the two-call helper checks the pointers.
+        unsafe { two_call_str(&name, capacity, count_out, buffer, "buffer") }
+    })
+}
+
+// time_t and c_long are i64 only on 64-bit targets; the conversions keep 32-bit building.
+#[allow(clippy::useless_conversion)]
+pub unsafe extern "system" fn convert_timespec_time_to_time(
+    instance: xr::Instance,
+    ts: *const libc::timespec,
+    out: *mut xr::Time,
+) -> xr::Result {
+    guard("xrConvertTimespecTimeToTimeKHR", || {
+        let mut rt = lock();
+        rt.instance(instance)?;
+        // SAFETY: the application passes a valid timespec.
+        let ts = unsafe { input(ts, "timespecTime")? };
+        let out = output(out, "time")?;
+        let ns = i64::from(ts.tv_sec)
+            .checked_mul(1_000_000_000)
+            .and_then(|v| v.checked_add(i64::from(ts.tv_nsec)));
+        match ns {
+            Some(ns) if ns > 0 && (0..1_000_000_000).contains(&i64::from(ts.tv_nsec)) => {
+                // SAFETY: checked non-null.
+                unsafe { *out = xr::Time::from_nanos(ns) };
+                Ok(xr::Result::SUCCESS)
+            }
+            _ => bail!(
+                xr::Result::ERROR_TIME_INVALID,
+                "timespec {{{}, {}}} is not a valid time",
+                ts.tv_sec,
+                ts.tv_nsec
+            ),
+        }
+    })
+}
+
+pub unsafe extern "system" fn convert_time_to_timespec_time(
+    instance: xr::Instance,
+    time: xr::Time,
+    out: *mut libc::timespec,
+) -> xr::Result {
+    guard("xrConvertTimeToTimespecTimeKHR", || {
+        let mut rt = lock();
+        rt.instance(instance)?;
+        let out = output(out, "timespecTime")?;
+        let ns = time.as_nanos();
+        if ns <= 0 {
+            bail!(
+                xr::Result::ERROR_TIME_INVALID,
+                "time {ns} is not a valid XrTime"
+            );
+        }
+        // SAFETY: checked non-null.
+        unsafe {
+            (*out).tv_sec = (ns / 1_000_000_000) as libc::time_t;
+            (*out).tv_nsec = (ns % 1_000_000_000) as libc::c_long;
+        }
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn path_rules() {
+        assert!(path_well_formed("/user/hand/left"));
+        assert!(path_well_formed(
+            "/interaction_profiles/khr/simple_controller"
+        ));
+        assert!(!path_well_formed("user/hand"));
+        assert!(!path_well_formed("/user/hand/"));
+        assert!(!path_well_formed("/user//hand"));
+        assert!(!path_well_formed("/User/hand"));
+        assert!(!path_well_formed("/user/../hand"));
+        assert!(!path_well_formed("/user/ha nd"));
+        assert!(!path_well_formed(&format!("/{}", "a".repeat(300))));
+    }
+
+    #[test]
+    fn paths_intern() {
+        let mut p = Paths::default();
+        let a = p.intern("/a");
+        assert_eq!(p.intern("/a"), a);
+        assert_ne!(p.intern("/b"), a);
+        assert_eq!(p.name(a), Some("/a"));
+        assert_eq!(p.name(0), None);
+        assert_eq!(p.name(99), None);
+    }
+}

@@ -1,0 +1,385 @@
+//! XrSwapchain: format enumeration, creation (VkImages on the application's device),
+//! image enumeration as XrSwapchainImageVulkan2KHR, the acquire → wait → release order,
+//! and destruction. It must not validate frames or write files; it only asks the dump
+//! module to capture an image that the last submitted frame shows before the image is
+//! reused or destroyed.
+
+use std::collections::VecDeque;
+
+use ash::vk;
+use ash::vk::Handle as _;
+use openxr_sys as xr;
+
+use crate::config::MAX_IMAGE_SIZE;
+use crate::state::{lock, Runtime};
+use crate::util::{bail, check_type, guard, input, output, quiet, two_call, two_call_count};
+use crate::vulkan::{format_name, is_depth, Image, ImageSpec};
+
+pub struct Swapchain {
+    pub session: u64,
+    pub format: vk::Format,
+    pub width: u32,
+    pub height: u32,
+    /// Array layers the application addresses (arraySize).
+    pub array_size: u32,
+    pub depth: bool,
+    pub is_static: bool,
+    pub images: Vec<Image>,
+    next: usize,
+    /// Acquired and not yet released, oldest first.
+    pub acquired: VecDeque<usize>,
+    /// The acquired image that has been waited on (always the oldest acquired).
+    waited: Option<usize>,
+    pub last_released: Option<usize>,
+    acquired_ever: bool,
+}
+
+pub unsafe extern "system" fn enumerate_swapchain_formats(
+    session: xr::Session,
+    capacity: u32,
+    count_out: *mut u32,
+    formats: *mut i64,
+) -> xr::Result {
+    guard("xrEnumerateSwapchainFormats", || {
+        let mut rt = lock();
+        let s = rt.live_session(session)?;
+        let list: Vec<i64> = s.vk.formats.iter().map(|f| f.as_raw() as i64).collect();
+        // SAFETY: the helper checks pointers and capacity.
+        unsafe { two_call(&list, capacity, count_out, formats, "formats") }
+    })
+}
+
+fn usage_to_vk(u: xr::SwapchainUsageFlags) -> vk::ImageUsageFlags {
+    let mut v = vk::ImageUsageFlags::empty();
+    let map = [
+        (
+            xr::SwapchainUsageFlags::COLOR_ATTACHMENT,
+            vk::ImageUsageFlags::COLOR_ATTACHMENT,
+        ),
+        (
+            xr::SwapchainUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+        ),
+        (
+            xr::SwapchainUsageFlags::UNORDERED_ACCESS,
+            vk::ImageUsageFlags::STORAGE,
+        ),
+        (
+            xr::SwapchainUsageFlags::TRANSFER_SRC,
+            vk::ImageUsageFlags::TRANSFER_SRC,
+        ),
+        (
+            xr::SwapchainUsageFlags::TRANSFER_DST,
+            vk::ImageUsageFlags::TRANSFER_DST,
+        ),
+        (
+            xr::SwapchainUsageFlags::SAMPLED,
+            vk::ImageUsageFlags::SAMPLED,
+        ),
+    ];
+    for (x, k) in map {
+        if u.contains(x) {
+            v |= k;
+        }
+    }
+    v
+}
+
+pub unsafe extern "system" fn create_swapchain(
+    session: xr::Session,
+    info: *const xr::SwapchainCreateInfo,
+    out: *mut xr::Swapchain,
+) -> xr::Result {
+    guard("xrCreateSwapchain", || {
+        let mut rt = lock();
+        let sh = xr::Handle::into_raw(session);
+        let s = rt.live_session(session)?;
+        // SAFETY: application-provided input structure.
+        let info = unsafe { input(info, "createInfo")? };
+        check_type(
+            info.ty,
+            xr::StructureType::SWAPCHAIN_CREATE_INFO,
+            "createInfo",
+        )?;
+        let out = output(out, "swapchain")?;
+        let known_create =
+            xr::SwapchainCreateFlags::PROTECTED_CONTENT | xr::SwapchainCreateFlags::STATIC_IMAGE;
+        if !(info.create_flags & !known_create).is_empty() {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "createInfo.createFlags has unknown bits"
+            );
+        }
+        if info
+            .create_flags
+            .contains(xr::SwapchainCreateFlags::PROTECTED_CONTENT)
+        {
+            return Err(quiet(xr::Result::ERROR_FEATURE_UNSUPPORTED));
+        }
+        let known_usage = xr::SwapchainUsageFlags::from_raw(0x7f);
+        if !(info.usage_flags & !known_usage).is_empty() {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "createInfo.usageFlags has unknown bits"
+            );
+        }
+        let format = vk::Format::from_raw(info.format as i32);
+        if info.format > i32::MAX as i64 || info.format < 0 || !s.vk.formats.contains(&format) {
+            bail!(
+                xr::Result::ERROR_SWAPCHAIN_FORMAT_UNSUPPORTED,
+                "format {} ({}) is not one xrEnumerateSwapchainFormats returned",
+                info.format,
+                format_name(info.format)
+            );
+        }
+        if info.sample_count == 0
+            || info.width == 0
+            || info.height == 0
+            || info.array_size == 0
+            || info.mip_count == 0
+        {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "sampleCount, width, height, arraySize and mipCount must all be at least 1"
+            );
+        }
+        if info.face_count != 1 && info.face_count != 6 {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "faceCount must be 1 or 6, not {}",
+                info.face_count
+            );
+        }
+        if info.width > MAX_IMAGE_SIZE || info.height > MAX_IMAGE_SIZE {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "{}x{} exceeds maxSwapchainImageWidth/Height {MAX_IMAGE_SIZE}",
+                info.width,
+                info.height
+            );
+        }
+        if info.sample_count > 1 {
+            return Err(quiet(xr::Result::ERROR_FEATURE_UNSUPPORTED));
+        }
+        let depth = is_depth(format);
+        let mut usage = usage_to_vk(info.usage_flags);
+        if !depth {
+            // The runtime reads colour images back for the dump.
+            usage |= vk::ImageUsageFlags::TRANSFER_SRC;
+        }
+        let mut flags = vk::ImageCreateFlags::empty();
+        if info
+            .usage_flags
+            .contains(xr::SwapchainUsageFlags::MUTABLE_FORMAT)
+        {
+            flags |= vk::ImageCreateFlags::MUTABLE_FORMAT;
+        }
+        if info.face_count == 6 {
+            flags |= vk::ImageCreateFlags::CUBE_COMPATIBLE;
+        }
+        let spec = ImageSpec {
+            format,
+            width: info.width,
+            height: info.height,
+            layers: info.array_size * info.face_count,
+            mips: info.mip_count,
+            usage,
+            flags,
+        };
+        if !s.vk.image_supported(&spec) {
+            return Err(quiet(xr::Result::ERROR_FEATURE_UNSUPPORTED));
+        }
+        let is_static = info
+            .create_flags
+            .contains(xr::SwapchainCreateFlags::STATIC_IMAGE);
+        let count = if is_static { 1 } else { 3 };
+        let images = match s.vk.create_images(count, &spec) {
+            Ok(i) => i,
+            Err(e) => {
+                eprintln!("xr-headless: cannot create swapchain images: {e}");
+                return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
+            }
+        };
+        let h = rt.new_handle();
+        rt.swapchains.insert(
+            h,
+            Swapchain {
+                session: sh,
+                format,
+                width: info.width,
+                height: info.height,
+                array_size: info.array_size,
+                depth,
+                is_static,
+                images,
+                next: 0,
+                acquired: VecDeque::new(),
+                waited: None,
+                last_released: None,
+                acquired_ever: false,
+            },
+        );
+        // SAFETY: checked non-null.
+        unsafe { *out = xr::Handle::from_raw(h) };
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+/// The session of a swapchain must not be lost.
+fn check_session(rt: &mut Runtime, session: u64) -> crate::util::Res<()> {
+    match rt.sessions.get(&session) {
+        Some(s) if s.lost => Err(quiet(xr::Result::ERROR_SESSION_LOST)),
+        _ => Ok(()),
+    }
+}
+
+pub unsafe extern "system" fn destroy_swapchain(swapchain: xr::Swapchain) -> xr::Result {
+    guard("xrDestroySwapchain", || {
+        let mut rt = lock();
+        let h = xr::Handle::into_raw(swapchain);
+        let session = rt.swapchain(swapchain)?.session;
+        if let Some(s) = rt.sessions.get(&session) {
+            s.vk.wait_idle();
+        }
+        crate::dump::capture_swapchain(&mut rt, session, h, None);
+        let sc = rt.swapchains.remove(&h).expect("checked");
+        if let Some(s) = rt.sessions.get(&session) {
+            s.vk.destroy_images(&sc.images);
+        }
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn enumerate_swapchain_images(
+    swapchain: xr::Swapchain,
+    capacity: u32,
+    count_out: *mut u32,
+    images: *mut xr::SwapchainImageBaseHeader,
+) -> xr::Result {
+    guard("xrEnumerateSwapchainImages", || {
+        let mut rt = lock();
+        let sc = rt.swapchain(swapchain)?;
+        let n = sc.images.len();
+        // SAFETY: the helper checks pointers and capacity.
+        if unsafe { two_call_count(n as u32, capacity, count_out, "images")? } {
+            let images = output(images, "images")? as *mut xr::SwapchainImageVulkanKHR;
+            for i in 0..n {
+                // SAFETY: i < n <= capacity elements of the Vulkan image structure.
+                let img = unsafe { &mut *images.add(i) };
+                check_type(
+                    img.ty,
+                    xr::StructureType::SWAPCHAIN_IMAGE_VULKAN_KHR,
+                    &format!("images[{i}]"),
+                )?;
+                img.image = sc.images[i].image.as_raw();
+            }
+        }
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn acquire_swapchain_image(
+    swapchain: xr::Swapchain,
+    info: *const xr::SwapchainImageAcquireInfo,
+    index: *mut u32,
+) -> xr::Result {
+    guard("xrAcquireSwapchainImage", || {
+        let mut rt = lock();
+        let h = xr::Handle::into_raw(swapchain);
+        let session = rt.swapchain(swapchain)?.session;
+        check_session(&mut rt, session)?;
+        // SAFETY: optional application-provided input structure.
+        if let Some(info) = unsafe { info.as_ref() } {
+            check_type(
+                info.ty,
+                xr::StructureType::SWAPCHAIN_IMAGE_ACQUIRE_INFO,
+                "acquireInfo",
+            )?;
+        }
+        let index = output(index, "index")?;
+        let sc = rt.swapchain(swapchain)?;
+        if sc.is_static && sc.acquired_ever {
+            bail!(
+                xr::Result::ERROR_CALL_ORDER_INVALID,
+                "a static swapchain's image can be acquired only once"
+            );
+        }
+        if sc.acquired.len() == sc.images.len() {
+            bail!(
+                xr::Result::ERROR_CALL_ORDER_INVALID,
+                "every image of the swapchain is acquired and not released"
+            );
+        }
+        let i = sc.next;
+        sc.next = (sc.next + 1) % sc.images.len();
+        sc.acquired.push_back(i);
+        sc.acquired_ever = true;
+        // The application may now overwrite image `i`; keep what the last frame showed.
+        crate::dump::capture_swapchain(&mut rt, session, h, Some(i));
+        // SAFETY: checked non-null.
+        unsafe { *index = i as u32 };
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn wait_swapchain_image(
+    swapchain: xr::Swapchain,
+    info: *const xr::SwapchainImageWaitInfo,
+) -> xr::Result {
+    guard("xrWaitSwapchainImage", || {
+        let mut rt = lock();
+        let session = rt.swapchain(swapchain)?.session;
+        check_session(&mut rt, session)?;
+        // SAFETY: application-provided input structure.
+        let info = unsafe { input(info, "waitInfo")? };
+        check_type(
+            info.ty,
+            xr::StructureType::SWAPCHAIN_IMAGE_WAIT_INFO,
+            "waitInfo",
+        )?;
+        let sc = rt.swapchain(swapchain)?;
+        if sc.waited.is_some() {
+            bail!(
+                xr::Result::ERROR_CALL_ORDER_INVALID,
+                "the waited image must be released before waiting on the next one"
+            );
+        }
+        let Some(&oldest) = sc.acquired.front() else {
+            bail!(
+                xr::Result::ERROR_CALL_ORDER_INVALID,
+                "no image has been acquired"
+            );
+        };
+        sc.waited = Some(oldest);
+        Ok(xr::Result::SUCCESS)
+    })
+}
+
+pub unsafe extern "system" fn release_swapchain_image(
+    swapchain: xr::Swapchain,
+    info: *const xr::SwapchainImageReleaseInfo,
+) -> xr::Result {
+    guard("xrReleaseSwapchainImage", || {
+        let mut rt = lock();
+        let session = rt.swapchain(swapchain)?.session;
+        check_session(&mut rt, session)?;
+        // SAFETY: optional application-provided input structure.
+        if let Some(info) = unsafe { info.as_ref() } {
+            check_type(
+                info.ty,
+                xr::StructureType::SWAPCHAIN_IMAGE_RELEASE_INFO,
+                "releaseInfo",
+            )?;
+        }
+        let sc = rt.swapchain(swapchain)?;
+        let Some(i) = sc.waited.take() else {
+            bail!(
+                xr::Result::ERROR_CALL_ORDER_INVALID,
+                "no image has been waited on"
+            );
+        };
+        sc.acquired.pop_front();
+        sc.last_released = Some(i);
+        Ok(xr::Result::SUCCESS)
+    })
+}
