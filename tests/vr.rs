@@ -136,6 +136,15 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
+/// What airpuppet itself wrote on stderr (the headless runtime adds its own `xr-headless:`
+/// lines).
+fn ours(stderr: &str) -> Vec<&str> {
+    stderr
+        .lines()
+        .filter(|l| !l.starts_with("xr-headless:"))
+        .collect()
+}
+
 /// `vr: N frames submitted; states A B C …`
 fn parse_summary(stdout: &str) -> (u64, Vec<String>) {
     let line = stdout
@@ -260,12 +269,15 @@ fn a_session_submits_stereo_frames_and_ends_cleanly_on_exit_after() {
     let (frames, states) = parse_summary(&stdout);
     assert!(frames >= 5, "only {frames} frames: {stdout}");
     // The whole lifecycle, in order, from the app's side.
+    // (An exit request steps down through VISIBLE and SYNCHRONIZED to STOPPING.)
     let expected = [
         "IDLE",
         "READY",
         "SYNCHRONIZED",
         "VISIBLE",
         "FOCUSED",
+        "VISIBLE",
+        "SYNCHRONIZED",
         "STOPPING",
         "IDLE",
         "EXITING",
@@ -276,7 +288,8 @@ fn a_session_submits_stereo_frames_and_ends_cleanly_on_exit_after() {
     let s = h.session();
     assert_eq!(s["frames_submitted"].as_u64(), Some(frames), "{s}");
     assert_eq!(s["violations"].as_array().map(Vec::len), Some(0), "{s}");
-    assert_eq!(s["layers"]["projection"].as_u64(), Some(frames), "{s}");
+    let projected = s["layers"]["projection"].as_u64().unwrap_or(0);
+    assert!(projected > 0 && projected <= frames, "{s}");
     assert!(s["layers"]["quad"].as_u64().unwrap_or(0) > 0, "{s}");
     let seen: Vec<&str> = s["states"]
         .as_array()
@@ -329,6 +342,7 @@ fn the_runtime_ending_the_session_ends_vr_cleanly() {
     );
     let (frames, states) = parse_summary(&stdout);
     assert!(frames >= 8, "{stdout}");
+    assert_eq!(h.session()["frames_submitted"].as_u64(), Some(frames));
     assert!(
         states.ends_with(&["STOPPING".into(), "IDLE".into(), "EXITING".into()]),
         "{stdout}"
@@ -343,7 +357,7 @@ fn a_lost_session_is_one_line_and_exit_1() {
     let out = h.run(&["--exit-after", "20"]);
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    let last = err.lines().last().unwrap_or("");
+    let last = ours(&err).last().copied().unwrap_or("");
     assert!(last.contains("lost"), "{err}");
     assert!(last.contains("LOSS_PENDING"), "{err}");
 }
@@ -355,7 +369,7 @@ fn no_headset_is_one_line_and_exit_1() {
     let out = h.run(&[]);
     let err = text(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert_eq!(err.lines().count(), 1, "{err}");
+    assert_eq!(ours(&err).len(), 1, "{err}");
     assert!(err.contains("no headset"), "{err}");
 }
 
@@ -457,4 +471,79 @@ fn tracked_hands_pinch_grab_and_record() {
     ]);
     assert_recorded_pull(&h, &out, &saved);
     assert_eq!(h.session()["hand_tracking"].as_bool(), Some(true));
+}
+
+/// An X display for the mirror window: `DISPLAY`, or none (the test then skips).
+fn display() -> Option<String> {
+    std::env::var("DISPLAY").ok().filter(|d| !d.is_empty())
+}
+
+#[test]
+fn the_mirror_window_shows_the_session_on_the_desktop() {
+    need_runtime!();
+    let Some(display) = display() else {
+        eprintln!("skipped: no DISPLAY for the mirror window (make test runs under xvfb-run)");
+        return;
+    };
+    let h = Headless::new()
+        .set("AIRPUPPET_VR_MIRROR", "1")
+        .set("DISPLAY", display);
+    let out = h.run(&["--exit-after", "2"]);
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    // Exit 0 with AIRPUPPET_VALIDATION=1: no validation message from either swapchain.
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout {stdout}\nstderr {stderr}"
+    );
+    let mirrored: u64 = stdout
+        .split("mirror window ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no mirror frames in {stdout:?} ({stderr})"));
+    assert!(mirrored > 0);
+    assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+}
+
+#[test]
+fn the_panel_is_pressed_by_pointing_and_pulling_the_trigger() {
+    need_runtime!();
+    use airpuppet::xr::panel::Panel;
+    use glam::Vec3;
+    // The panel's Record button (first button row, egui's default fonts), in panel pixels.
+    let (u, v) = (90.0 / 640.0, 81.0 / 150.0);
+    let panel = Panel::beside_user();
+    let local = Vec3::new((u - 0.5) * panel.size.x, (0.5 - v) * panel.size.y, 0.0);
+    let target = panel.pose.position + panel.pose.orientation * local;
+    // The controller 30 cm in front of the button, pointing at it (its -Z into the panel).
+    let hand = target + panel.pose.orientation * Vec3::new(0.0, 0.0, 0.3);
+    let q = panel.pose.orientation;
+    let key = |t: f64, trigger: f32| {
+        serde_json::json!({"t": t, "pos": [hand.x, hand.y, hand.z],
+            "rot": [q.x, q.y, q.z, q.w], "trigger": trigger})
+    };
+    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
+        "AIRPUPPET_XR_HEADLESS_PROFILE",
+        "/interaction_profiles/oculus/touch_controller",
+    );
+    let motion = h.path("motion.json");
+    std::fs::write(
+        &motion,
+        serde_json::json!({"left": [], "right": [key(0.0, 0.0), key(0.5, 0.0),
+            key(0.6, 1.0), key(0.8, 1.0), key(0.9, 0.0)]})
+        .to_string(),
+    )
+    .expect("motion file");
+    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
+    let out = h.run(&["--exit-after", "1.6"]);
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout {stdout}\nstderr {stderr}"
+    );
+    // Record with nothing selected replays the take from the start; the press grabbed nothing.
+    assert!(stderr.contains("airpuppet: replay"), "{stderr}");
+    assert!(!stderr.contains("grabbed"), "{stderr}");
 }

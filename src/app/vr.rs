@@ -247,6 +247,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
         _ => None,
     };
     let mut mirror_at: Option<Instant> = None;
+    let mut mirror_frames = 0u64;
     tracing::info!(
         "VR on {} with {} (hand tracking: {}; bindings: {})",
         device.name(),
@@ -377,9 +378,12 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
                 let drawn = m.draw(&mut ed, &builder, &scene, |w, h| {
                     mirror_view(&placement, &eye, w, h)
                 });
-                if let Err(why) = drawn {
-                    tracing::warn!("{why}; the mirror window is closed");
-                    mirror = None;
+                match drawn {
+                    Ok(()) => mirror_frames += 1,
+                    Err(why) => {
+                        tracing::warn!("{why}; the mirror window is closed");
+                        mirror = None;
+                    }
                 }
             }
         }
@@ -388,10 +392,12 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
         ed.apply(Action::Finish);
     }
     let mut summary = session.lifecycle().summary(session.frames_submitted);
-    if let Some((mean, p99, max)) = session.times.stats() {
-        summary.push_str(&format!(
-            "; frame CPU time {mean:.2} ms mean, {p99:.2} ms p99, {max:.2} ms max"
-        ));
+    if let Some(t) = session.times.describe() {
+        summary.push_str("; ");
+        summary.push_str(&t);
+    }
+    if mirror_frames > 0 {
+        summary.push_str(&format!("; mirror window {mirror_frames} frames"));
     }
     let frames = session.frames_submitted;
     let lost = session.lifecycle().lost();

@@ -258,8 +258,10 @@ impl XrInput {
                     .map(|s| s.is_active && s.current_state)
                     .map_err(XrError::call(format!("xrGetActionStateBoolean({what})")))
             };
+            // Buttons count on both kinds of side; the trigger only where no hand is tracked.
+            snapshot.active[i] = true;
             if states[i].tracked_hand {
-                // The tracked hand drives this side; its controller (if any) is ignored.
+                // The tracked hand grabs on this side; a controller trigger is ignored.
                 if let Some(e) = self
                     .hands
                     .update(hand, tips[i].map(|t| t.0), tips[i].map(|t| t.1))
@@ -285,8 +287,11 @@ impl XrInput {
                 } else {
                     None
                 };
-                snapshot.active[i] = grab.is_active;
-                snapshot.trigger[i] = grab.current_state;
+                snapshot.trigger[i] = if grab.is_active {
+                    grab.current_state
+                } else {
+                    f32::NAN
+                };
                 states[i].pinch = grab.current_state.clamp(0.0, 1.0);
             }
             snapshot.primary[i] = button(&self.record, "record")?;

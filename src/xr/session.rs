@@ -71,13 +71,40 @@ pub struct FrameTimes {
     pub cpu_ms: Vec<f64>,
 }
 
+/// Frames left out of the steady-state figures: the first ones create pipelines, upload
+/// the panel's font atlas and fill caches.
+pub const WARM_UP_FRAMES: usize = 10;
+
 impl FrameTimes {
-    /// (mean, p99, max) in milliseconds.
+    /// (mean, p99, max) in milliseconds over every frame.
     pub fn stats(&self) -> Option<(f64, f64, f64)> {
-        if self.cpu_ms.is_empty() {
+        Self::stats_of(&self.cpu_ms)
+    }
+
+    /// The summary's words: steady-state figures after [`WARM_UP_FRAMES`] (when there are
+    /// enough frames), and the slowest warm-up frame.
+    pub fn describe(&self) -> Option<String> {
+        if self.cpu_ms.len() > 2 * WARM_UP_FRAMES {
+            let (warm, steady) = self.cpu_ms.split_at(WARM_UP_FRAMES);
+            let (mean, p99, max) = Self::stats_of(steady)?;
+            let first = warm.iter().copied().fold(0.0, f64::max);
+            Some(format!(
+                "frame CPU time {mean:.2} ms mean, {p99:.2} ms p99, {max:.2} ms max \
+                 (after {WARM_UP_FRAMES} warm-up frames, the slowest of which took {first:.1} ms)"
+            ))
+        } else {
+            let (mean, p99, max) = self.stats()?;
+            Some(format!(
+                "frame CPU time {mean:.2} ms mean, {p99:.2} ms p99, {max:.2} ms max"
+            ))
+        }
+    }
+
+    fn stats_of(ms: &[f64]) -> Option<(f64, f64, f64)> {
+        if ms.is_empty() {
             return None;
         }
-        let mut v = self.cpu_ms.clone();
+        let mut v = ms.to_vec();
         v.sort_by(f64::total_cmp);
         let mean = v.iter().sum::<f64>() / v.len() as f64;
         let p99 = v[((v.len() as f64 * 0.99).ceil() as usize).clamp(1, v.len()) - 1];
@@ -110,6 +137,7 @@ pub struct XrSession {
     format: vk::Format,
     /// The in-headset timeline panel's place and size.
     pub panel: Panel,
+    /// Frames ended with `xrEndFrame` (with or without layers).
     pub frames_submitted: u64,
     /// Frames whose layers included the panel.
     pub panel_frames: u64,
@@ -419,6 +447,7 @@ impl XrSession {
             self.stream
                 .end(time, self.blend_mode, &[])
                 .map_err(XrError::call("xrEndFrame"))?;
+            self.frames_submitted += 1;
             self.record_time(&frame);
             return Ok(());
         };
