@@ -4,10 +4,12 @@
 # Everything else here is a step of those two.
 
 CARGO ?= cargo
-# Runtime: the Vulkan loader and Mesa's software driver (lavapipe) for machines without a GPU.
-RUN_PKGS  := libvulkan1 mesa-vulkan-drivers libxkbcommon-x11-0 libx11-xcb1
-# Tests: validation layers, a virtual X server, vkcube for the renderer benchmark.
-TEST_PKGS := $(RUN_PKGS) vulkan-validationlayers vulkan-tools xvfb xauth
+# Runtime: the Vulkan loader and Mesa's software driver (lavapipe) for machines without a GPU,
+# and the OpenXR loader for `airpuppet vr` (the headset's runtime comes with the headset).
+RUN_PKGS  := libvulkan1 mesa-vulkan-drivers libxkbcommon-x11-0 libx11-xcb1 libopenxr-loader1
+# Tests: validation layers (Vulkan and OpenXR), a virtual X server, vkcube for the renderer
+# benchmark.
+TEST_PKGS := $(RUN_PKGS) vulkan-validationlayers openxr-layer-corevalidation vulkan-tools xvfb xauth
 
 .PHONY: run test deps-run deps-test build check fmt clippy unit demo bench fuzz
 
@@ -47,11 +49,11 @@ fmt:
 	$(CARGO) fmt --check
 
 clippy:
-	$(CARGO) clippy --locked --all-targets -- -D warnings
+	$(CARGO) clippy --locked --workspace --all-targets -- -D warnings
 
 # Every test, with the Vulkan validation layer forced on; windows go to a virtual X server.
 unit:
-	AIRPUPPET_VALIDATION=1 xvfb-run -a -s "-screen 0 1920x1080x24" $(CARGO) test --locked
+	AIRPUPPET_VALIDATION=1 xvfb-run -a -s "-screen 0 1920x1080x24" $(CARGO) test --locked --workspace
 
 test: deps-test fmt clippy unit
 
