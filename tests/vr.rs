@@ -14,6 +14,15 @@ use airpuppet::io::take_file;
 
 const BIN: &str = env!("CARGO_BIN_EXE_airpuppet");
 
+fn xr_validation_layer() -> bool {
+    std::fs::read_dir("/usr/share/openxr/1/api_layers/explicit.d")
+        .map(|d| {
+            d.flatten()
+                .any(|e| e.file_name().to_string_lossy().contains("core_validation"))
+        })
+        .unwrap_or(false)
+}
+
 fn loader_present() -> bool {
     [
         "/usr/lib/x86_64-linux-gnu",
@@ -87,19 +96,31 @@ impl Headless {
         let dump = dir.path().join("dump");
         std::fs::create_dir_all(&dump).expect("dump dir");
         let state = dir.path().join("state");
-        Headless {
-            env: vec![
-                ("XR_RUNTIME_JSON".into(), manifest.display().to_string()),
-                (
-                    "AIRPUPPET_XR_HEADLESS_DUMP".into(),
-                    dump.display().to_string(),
-                ),
-                ("AIRPUPPET_VALIDATION".into(), "1".into()),
-                ("AIRPUPPET_VR_MIRROR".into(), "0".into()),
-                ("XDG_STATE_HOME".into(), state.display().to_string()),
-            ],
-            dir,
+        let mut env: Vec<(String, String)> = Vec::new();
+        // The Khronos API validation layer checks every call airpuppet makes, when installed
+        // (Debian `openxr-layer-corevalidation`, installed by `make test`).
+        if xr_validation_layer() {
+            env.push((
+                "XR_ENABLE_API_LAYERS".into(),
+                "XR_APILAYER_LUNARG_core_validation".into(),
+            ));
+            env.push(("XR_CORE_VALIDATION_EXPORT_TYPE".into(), "text".into()));
+            env.push((
+                "XR_CORE_VALIDATION_FILE_NAME".into(),
+                dir.path().join("xr-validation.txt").display().to_string(),
+            ));
         }
+        env.extend([
+            ("XR_RUNTIME_JSON".into(), manifest.display().to_string()),
+            (
+                "AIRPUPPET_XR_HEADLESS_DUMP".into(),
+                dump.display().to_string(),
+            ),
+            ("AIRPUPPET_VALIDATION".into(), "1".into()),
+            ("AIRPUPPET_VR_MIRROR".into(), "0".into()),
+            ("XDG_STATE_HOME".into(), state.display().to_string()),
+        ]);
+        Headless { env, dir }
     }
 
     fn set(mut self, k: &str, v: impl Into<String>) -> Headless {
@@ -118,11 +139,31 @@ impl Headless {
             .args(args)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .stdin(Stdio::null())
-            .env_remove("XR_ENABLE_API_LAYERS");
+            .env_remove("XR_ENABLE_API_LAYERS")
+            .env_remove("XR_LOADER_DEBUG");
         for (k, v) in &self.env {
             cmd.env(k, v);
         }
         cmd.output().expect("running airpuppet vr")
+    }
+
+    /// The API validation layer reported nothing (on stdout, stderr or in its file).
+    fn assert_xr_valid(&self, out: &Output) {
+        let file = std::fs::read_to_string(self.path("xr-validation.txt")).unwrap_or_default();
+        for (what, t) in [
+            ("stdout", text(&out.stdout)),
+            ("stderr", text(&out.stderr)),
+            ("the validation file", file),
+        ] {
+            for bad in [
+                "VALID_ERROR",
+                "VALID_WARNING",
+                "Error Message",
+                "Warning Message",
+            ] {
+                assert!(!t.contains(bad), "OpenXR validation in {what}: {t}");
+            }
+        }
     }
 
     fn session(&self) -> serde_json::Value {
@@ -137,11 +178,11 @@ fn text(b: &[u8]) -> String {
 }
 
 /// What airpuppet itself wrote on stderr (the headless runtime adds its own `xr-headless:`
-/// lines).
+/// lines, the API validation layer a banner).
 fn ours(stderr: &str) -> Vec<&str> {
     stderr
         .lines()
-        .filter(|l| !l.starts_with("xr-headless:"))
+        .filter(|l| !l.starts_with("xr-headless:") && !l.starts_with("Core Validation output"))
         .collect()
 }
 
@@ -284,6 +325,7 @@ fn a_session_submits_stereo_frames_and_ends_cleanly_on_exit_after() {
     ];
     assert_eq!(states, expected, "{stdout}");
     assert!(stdout.contains("frame CPU time"), "{stdout}");
+    h.assert_xr_valid(&out);
     // The runtime's side agrees, and saw nothing against the specification.
     let s = h.session();
     assert_eq!(s["frames_submitted"].as_u64(), Some(frames), "{s}");
@@ -348,6 +390,7 @@ fn the_runtime_ending_the_session_ends_vr_cleanly() {
         "{stdout}"
     );
     assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+    h.assert_xr_valid(&out);
 }
 
 #[test]
@@ -428,6 +471,7 @@ fn assert_recorded_pull(h: &Headless, out: &Output, saved: &Path) {
         "the recorded hand moved {reach} m along x, expected about 0.3"
     );
     assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+    h.assert_xr_valid(out);
 }
 
 #[test]
@@ -504,6 +548,7 @@ fn the_mirror_window_shows_the_session_on_the_desktop() {
         .unwrap_or_else(|| panic!("no mirror frames in {stdout:?} ({stderr})"));
     assert!(mirrored > 0);
     assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+    h.assert_xr_valid(&out);
 }
 
 #[test]
@@ -546,4 +591,5 @@ fn the_panel_is_pressed_by_pointing_and_pulling_the_trigger() {
     // Record with nothing selected replays the take from the start; the press grabbed nothing.
     assert!(stderr.contains("airpuppet: replay"), "{stderr}");
     assert!(!stderr.contains("grabbed"), "{stderr}");
+    h.assert_xr_valid(&out);
 }
