@@ -593,3 +593,41 @@ fn the_panel_is_pressed_by_pointing_and_pulling_the_trigger() {
     assert!(!stderr.contains("grabbed"), "{stderr}");
     h.assert_xr_valid(&out);
 }
+
+#[test]
+fn a_lost_session_continues_in_the_desktop_editor_when_there_is_a_display() {
+    need_runtime!();
+    let Some(display) = display() else {
+        eprintln!("skipped: no DISPLAY (make test runs under xvfb-run)");
+        return;
+    };
+    let h = Headless::new()
+        .set("AIRPUPPET_VR_MIRROR", "1")
+        .set("DISPLAY", display)
+        .set("AIRPUPPET_XR_HEADLESS_LOSE_AFTER_FRAMES", "5");
+    let saved = h.path("after-loss.take.json");
+    let out = h.run(&[
+        "--exit-after",
+        "3",
+        "--save-on-exit",
+        saved.to_str().expect("utf-8 path"),
+    ]);
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    // The desktop editor ran in the mirror's window until --exit-after, validation clean.
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout {stdout}\nstderr {stderr}"
+    );
+    assert!(
+        stderr.contains("session was lost") && stderr.contains("continuing in the desktop editor"),
+        "{stderr}"
+    );
+    assert!(stdout.contains("LOSS_PENDING"), "{stdout}");
+    // The document survived the loss: the take is saved whole.
+    let take = take_file::load(&saved).expect("saved take");
+    let demo =
+        take_file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json"))
+            .expect("demo take");
+    assert_eq!(take.tracks().count(), demo.tracks().count());
+}

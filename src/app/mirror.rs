@@ -252,9 +252,17 @@ impl Mirror {
     }
 }
 
-impl Drop for Mirror {
-    fn drop(&mut self) {
-        // The renderer's surface goes before the window it was made for.
-        self.renderer = None;
+impl Mirror {
+    /// The event loop and the window, for the desktop editor to continue in (the renderer,
+    /// which drew with the headset's device, is dropped first).
+    pub fn into_desktop(self) -> Option<(EventLoop<()>, Window)> {
+        let Mirror {
+            renderer,
+            handler,
+            event_loop,
+            ..
+        } = self;
+        drop(renderer);
+        Some((event_loop, handler.window?))
     }
 }

@@ -166,13 +166,29 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
     app.exit_after = opts.exit_after;
     app.screenshot_at_exit = opts.screenshot.clone();
     app.log_frames = opts.frame_log.is_some();
+    run_window(
+        app,
+        event_loop,
+        opts.save_on_exit.as_deref(),
+        opts.frame_log.as_deref(),
+    )
+}
+
+/// Runs the window app until it closes, then saves (`--save-on-exit`), writes the frame log
+/// and reports the loop's failure or any validation message (`AIRPUPPET_VALIDATION=1`).
+fn run_window(
+    mut app: window::WindowApp,
+    event_loop: EventLoop<()>,
+    save_on_exit: Option<&Path>,
+    frame_log: Option<&Path>,
+) -> Result<(), AppError> {
     let run = event_loop.run_app(&mut app);
-    if let Some(p) = &opts.save_on_exit {
+    if let Some(p) = save_on_exit {
         app.editor
             .save_to(p)
             .map_err(|e| AppError::Other(format!("--save-on-exit: {e}")))?;
     }
-    if let Some(p) = &opts.frame_log {
+    if let Some(p) = frame_log {
         write_frame_log(p, &app.editor.timings)
             .map_err(|e| AppError::Other(format!("{}: {e}", p.display())))?;
     }
@@ -192,6 +208,31 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
         )));
     }
     Ok(())
+}
+
+/// The desktop editor on a window and event loop that already exist (the VR mirror's, after
+/// the session was lost), with the editor as VR left it: same document, same undo history.
+fn continue_on_desktop(
+    mut ed: editor::Editor,
+    posing: Box<dyn Posing>,
+    event_loop: EventLoop<()>,
+    window: winit::window::Window,
+    exit_after: Option<f64>,
+    save_on_exit: Option<&Path>,
+) -> Result<(), AppError> {
+    ed.source = LiveSource::Mouse;
+    ed.grab = None;
+    ed.hand = None;
+    let title = format!(
+        "airpuppet — {}",
+        ed.take_path
+            .as_ref()
+            .map_or("demo".to_string(), |p| p.display().to_string())
+    );
+    let mut app = window::WindowApp::new(ed, posing, script::Script::default(), title);
+    app.adopt_window(window);
+    app.exit_after = exit_after;
+    run_window(app, event_loop, save_on_exit, None)
 }
 
 fn write_frame_log(path: &Path, t: &[editor::FrameTiming]) -> std::io::Result<()> {

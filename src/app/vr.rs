@@ -400,17 +400,45 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
         summary.push_str(&format!("; mirror window {mirror_frames} frames"));
     }
     let frames = session.frames_submitted;
-    let lost = session.lifecycle().lost();
+    let lost = session.lifecycle().lost() || matches!(outcome, Err(XrError::Lost(_)));
     if lost && opts.save_on_exit.is_none() {
         ed.autosave_now();
     }
     let validation = instance.validation_log().messages();
+    // With a display, a lost session continues in the desktop editor, in the mirror's window.
+    let desktop = if lost {
+        mirror.take().and_then(|m| m.into_desktop())
+    } else {
+        None
+    };
     // OpenXR handles go before the Vulkan device and instance, which go before the runtime.
     drop(mirror);
     drop(session);
     drop(device);
     drop(instance);
     drop(sys);
+    if let Some((event_loop, window)) = desktop {
+        let why = match &outcome {
+            Err(e) => e.to_string(),
+            Ok(()) => "LOSS_PENDING".into(),
+        };
+        eprintln!(
+            "airpuppet: the OpenXR session was lost ({why}); {summary}; continuing in the desktop editor"
+        );
+        let remaining = opts
+            .exit_after
+            .map(|s| (s - started.elapsed().as_secs_f64()).max(0.0));
+        super::continue_on_desktop(
+            ed,
+            posing,
+            event_loop,
+            window,
+            remaining,
+            opts.save_on_exit.as_deref(),
+        )?;
+        summary.push_str("; continued in the desktop editor after the session was lost");
+        return Ok(VrReport { summary, frames });
+    }
     if let Some(p) = &opts.save_on_exit {
         ed.save_to(p)
             .map_err(|e| AppError::Other(format!("--save-on-exit: {e}")))?;

@@ -40,6 +40,8 @@ pub struct WindowApp {
     renderer: Option<WindowRenderer>,
     meshes: Vec<MeshId>,
     window: Option<Window>,
+    /// A window opened elsewhere, waiting for its renderer.
+    adopted: Option<Window>,
     pub editor: Editor,
     posing: Box<dyn Posing>,
     egui: egui::Context,
@@ -80,6 +82,7 @@ impl WindowApp {
             renderer: None,
             meshes: Vec::new(),
             window: None,
+            adopted: None,
             editor,
             posing,
             egui: egui::Context::default(),
@@ -129,13 +132,25 @@ impl WindowApp {
         }
     }
 
+    /// Takes over a window already open (the VR mirror's, when the session was lost); the
+    /// renderer is created on the first event.
+    pub fn adopt_window(&mut self, window: Window) {
+        window.set_title(&self.title);
+        self.adopted = Some(window);
+    }
+
     fn open(&mut self, event_loop: &ActiveEventLoop) -> Result<(), LoopError> {
-        let attrs = Window::default_attributes()
-            .with_title(self.title.clone())
-            .with_inner_size(PhysicalSize::new(1280, 720));
-        let window = event_loop
-            .create_window(attrs)
-            .map_err(|e| LoopError::NoDisplay(format!("cannot open a window: {e}")))?;
+        let window = match self.adopted.take() {
+            Some(w) => w,
+            None => {
+                let attrs = Window::default_attributes()
+                    .with_title(self.title.clone())
+                    .with_inner_size(PhysicalSize::new(1280, 720));
+                event_loop
+                    .create_window(attrs)
+                    .map_err(|e| LoopError::NoDisplay(format!("cannot open a window: {e}")))?
+            }
+        };
         let (display, handle) = match (window.display_handle(), window.window_handle()) {
             (Ok(d), Ok(w)) => (d.as_raw(), w.as_raw()),
             _ => return Err(LoopError::NoDisplay("the window has no raw handle".into())),
@@ -319,6 +334,12 @@ impl ApplicationHandler for WindowApp {
     }
 
     fn about_to_wait(&mut self, event_loop: &ActiveEventLoop) {
+        if self.window.is_none() && self.adopted.is_some() {
+            // An event loop that already ran (the VR mirror's) sends no second `resumed`.
+            if let Err(e) = self.open(event_loop) {
+                return self.fail(event_loop, e);
+            }
+        }
         if self.window.is_none() {
             return;
         }
