@@ -18,6 +18,9 @@ use crate::gpu::physical;
 use crate::gpu::surface::Surface;
 use crate::gpu::GpuError;
 
+/// The Vulkan loader's `vkGetInstanceProcAddr` as the OpenXR binding types it.
+type XrGetInstanceProcAddr = openxr::sys::platform::VkGetInstanceProcAddr;
+
 /// The instance and the headset it found.
 pub struct XrSystem {
     pub instance: xr::Instance,
@@ -180,7 +183,9 @@ impl XrSystem {
             let made = unsafe {
                 self.instance.create_vulkan_instance(
                     self.system,
-                    std::mem::transmute::<vk::PFN_vkGetInstanceProcAddr, _>(gipa),
+                    std::mem::transmute::<vk::PFN_vkGetInstanceProcAddr, XrGetInstanceProcAddr>(
+                        gipa,
+                    ),
                     info as *const vk::InstanceCreateInfo<'_> as *const _,
                 )
             };
@@ -233,7 +238,9 @@ impl XrSystem {
             let made = unsafe {
                 self.instance.create_vulkan_device(
                     self.system,
-                    std::mem::transmute::<vk::PFN_vkGetInstanceProcAddr, _>(gipa),
+                    std::mem::transmute::<vk::PFN_vkGetInstanceProcAddr, XrGetInstanceProcAddr>(
+                        gipa,
+                    ),
                     pd.as_raw() as _,
                     info as *const vk::DeviceCreateInfo<'_> as *const _,
                 )
