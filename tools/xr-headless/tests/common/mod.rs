@@ -165,10 +165,19 @@ fn messenger_info() -> vk::DebugUtilsMessengerCreateInfoEXT<'static> {
 
 impl Gpu {
     pub fn new(instance: &xr::Instance, system: xr::SystemId) -> Gpu {
-        let reqs = instance
-            .graphics_requirements::<xr::Vulkan>(system)
-            .expect("requirements");
-        assert!(reqs.min_api_version_supported <= xr::Version::new(1, 0, 0));
+        Gpu::with(instance, system, true)
+    }
+
+    /// `requirements`: whether to call xrGetVulkanGraphicsRequirements2KHR first, as the
+    /// spec requires before xrCreateSession.
+    pub fn with(instance: &xr::Instance, system: xr::SystemId, requirements: bool) -> Gpu {
+        if requirements {
+            let reqs = instance
+                .graphics_requirements::<xr::Vulkan>(system)
+                .expect("requirements");
+            assert!(reqs.min_api_version_supported <= xr::Version::new(1, 0, 0));
+            assert!(reqs.max_api_version_supported >= xr::Version::new(1, 0, 0));
+        }
         // SAFETY: loads the system Vulkan loader.
         let entry = unsafe { ash::Entry::load() }.expect("libvulkan");
         // SAFETY: plain queries and object creation; objects are destroyed in `destroy`.
@@ -419,4 +428,134 @@ pub fn read_png(path: &Path) -> (u32, u32, Vec<u8>) {
     assert_eq!(info.color_type, png::ColorType::Rgba);
     buf.truncate(info.buffer_size());
     (info.width, info.height, buf)
+}
+
+/// A session brought up the way an application does, with helpers to run empty frames.
+pub struct Live {
+    pub states: Vec<xr::SessionState>,
+    pub stage: Option<xr::Space>,
+    pub waiter: Option<xr::FrameWaiter>,
+    pub stream: Option<xr::FrameStream<xr::Vulkan>>,
+    pub session: Option<xr::Session<xr::Vulkan>>,
+    pub gpu: Option<Gpu>,
+    pub system: xr::SystemId,
+    pub instance: xr::Instance,
+}
+
+impl Live {
+    /// Instance, system, Vulkan, session and a STAGE space; polled up to READY (not begun).
+    pub fn new(entry: &xr::Entry, hands: bool) -> Live {
+        let instance = instance(entry, hands).expect("xrCreateInstance");
+        let system = instance
+            .system(xr::FormFactor::HEAD_MOUNTED_DISPLAY)
+            .expect("xrGetSystem");
+        let gpu = Gpu::new(&instance, system);
+        // SAFETY: the Vulkan objects were made through this instance and outlive the session.
+        let (session, waiter, stream) =
+            unsafe { instance.create_session::<xr::Vulkan>(system, &gpu.session_info()) }
+                .expect("xrCreateSession");
+        let stage = session
+            .create_reference_space(xr::ReferenceSpaceType::STAGE, xr::Posef::IDENTITY)
+            .expect("stage");
+        let mut live = Live {
+            states: Vec::new(),
+            stage: Some(stage),
+            waiter: Some(waiter),
+            stream: Some(stream),
+            session: Some(session),
+            gpu: Some(gpu),
+            system,
+            instance,
+        };
+        wait_for_state(&live.instance, &mut live.states, xr::SessionState::READY);
+        live
+    }
+
+    pub fn session(&self) -> &xr::Session<xr::Vulkan> {
+        self.session.as_ref().unwrap()
+    }
+
+    pub fn stage(&self) -> &xr::Space {
+        self.stage.as_ref().unwrap()
+    }
+
+    pub fn raw(&self) -> xr::sys::Session {
+        self.session().as_raw()
+    }
+
+    pub fn fp(&self) -> &xr::raw::Instance {
+        self.instance.fp()
+    }
+
+    pub fn begin(&mut self) {
+        self.session()
+            .begin(xr::ViewConfigurationType::PRIMARY_STEREO)
+            .expect("xrBeginSession");
+    }
+
+    /// One frame with no layers; polls events first. Returns the frame state.
+    pub fn empty_frame(&mut self) -> xr::FrameState {
+        poll_states(&self.instance, &mut self.states);
+        let fs = self.waiter.as_mut().unwrap().wait().expect("xrWaitFrame");
+        let stream = self.stream.as_mut().unwrap();
+        stream.begin().expect("xrBeginFrame");
+        stream
+            .end(
+                fs.predicted_display_time,
+                xr::EnvironmentBlendMode::OPAQUE,
+                &[],
+            )
+            .expect("xrEndFrame");
+        fs
+    }
+
+    /// Runs empty frames until the application has seen FOCUSED.
+    pub fn until_focused(&mut self) {
+        for _ in 0..20 {
+            if self.states.last() == Some(&xr::SessionState::FOCUSED) {
+                return;
+            }
+            self.empty_frame();
+        }
+        panic!("not FOCUSED after 20 frames: {:?}", self.states);
+    }
+
+    /// Requests exit, ends the session at STOPPING and waits for EXITING.
+    pub fn exit(&mut self) {
+        self.session().request_exit().expect("xrRequestExitSession");
+        wait_for_state(&self.instance, &mut self.states, xr::SessionState::STOPPING);
+        self.session().end().expect("xrEndSession");
+        wait_for_state(&self.instance, &mut self.states, xr::SessionState::EXITING);
+    }
+
+    /// Destroys the session and its children, then Vulkan; returns the instance.
+    pub fn close(mut self) -> xr::Instance {
+        self.stage = None;
+        self.waiter = None;
+        self.stream = None;
+        self.session = None;
+        if let Some(gpu) = self.gpu.take() {
+            gpu.destroy();
+        }
+        self.instance
+    }
+}
+
+/// An XrTime for "now", through XR_KHR_convert_timespec_time.
+pub fn xr_now(instance: &xr::Instance) -> xr::Time {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid timespec; CLOCK_MONOTONIC is what the extension converts.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    let ext = instance
+        .exts()
+        .khr_convert_timespec_time
+        .expect("timespec extension");
+    let mut t = xr::Time::from_nanos(0);
+    // SAFETY: valid pointers to a timespec and an XrTime.
+    let r = unsafe { (ext.convert_timespec_time_to_time)(instance.as_raw(), &ts, &mut t) };
+    assert_eq!(r, xr::sys::Result::SUCCESS);
+    t
 }
