@@ -6,8 +6,9 @@
 CARGO ?= cargo
 # Runtime: the Vulkan loader and Mesa's software driver (lavapipe) for machines without a GPU.
 RUN_PKGS  := libvulkan1 mesa-vulkan-drivers libxkbcommon-x11-0 libx11-xcb1
-# Tests: validation layers, a virtual X server, vkcube for the renderer benchmark.
-TEST_PKGS := $(RUN_PKGS) vulkan-validationlayers vulkan-tools xvfb xauth
+# Tests: validation layers, a virtual X server, vkcube for the renderer benchmark, and the
+# OpenXR loader with its API validation layer for the headless runtime (tools/xr-headless).
+TEST_PKGS := $(RUN_PKGS) vulkan-validationlayers vulkan-tools xvfb xauth libopenxr-loader1 openxr-layer-corevalidation
 
 .PHONY: run test deps-run deps-test build check fmt clippy unit demo bench fuzz
 
@@ -48,10 +49,12 @@ fmt:
 
 clippy:
 	$(CARGO) clippy --locked --all-targets -- -D warnings
+	$(CARGO) clippy --locked -p airpuppet-xr-headless --all-targets -- -D warnings
 
 # Every test, with the Vulkan validation layer forced on; windows go to a virtual X server.
 unit:
 	AIRPUPPET_VALIDATION=1 xvfb-run -a -s "-screen 0 1920x1080x24" $(CARGO) test --locked
+	$(CARGO) test --locked -p airpuppet-xr-headless
 
 test: deps-test fmt clippy unit
 

@@ -4,8 +4,9 @@
 //! `xrGetInstanceProcAddr` (see `dispatch`).
 //!
 //! The library is built as a `cdylib` for the OpenXR loader (named by an
-//! `XR_RUNTIME_JSON` manifest) and as an `rlib` so tests can use [`manifest_json`] and the
-//! environment variable names in [`env`].
+//! `XR_RUNTIME_JSON` manifest) and as an `rlib` so tests can find the library
+//! ([`library_beside_current_exe`]), write the manifest ([`write_manifest`]) and name the
+//! environment variables ([`env`]).
 
 mod config;
 mod dispatch;
@@ -37,6 +38,34 @@ pub mod env {
 
 /// The name the runtime reports in XrInstanceProperties.
 pub const RUNTIME_NAME: &str = instance::RUNTIME_NAME;
+
+/// File name of the runtime library cargo builds (`target/<profile>/` for this package,
+/// `target/<profile>/deps/` when it is a dependency of the crate under test).
+pub const LIBRARY_FILE: &str = "libairpuppet_xr_headless.so";
+
+/// The runtime library built beside the running executable: a test binary in
+/// `target/<profile>/deps/` finds it there or one level up.
+pub fn library_beside_current_exe() -> Option<std::path::PathBuf> {
+    let exe = std::env::current_exe().ok()?;
+    let dir = exe.parent()?;
+    let found = [Some(dir), dir.parent()]
+        .into_iter()
+        .flatten()
+        .map(|d| d.join(LIBRARY_FILE))
+        .find(|p| p.is_file());
+    found
+}
+
+/// Writes the loader manifest for `library` to `dir/airpuppet_xr_headless.json` and returns
+/// its path, the value for `XR_RUNTIME_JSON`.
+pub fn write_manifest(
+    dir: &std::path::Path,
+    library: &std::path::Path,
+) -> std::io::Result<std::path::PathBuf> {
+    let path = dir.join("airpuppet_xr_headless.json");
+    std::fs::write(&path, manifest_json(library))?;
+    Ok(path)
+}
 
 /// The loader manifest that points `XR_RUNTIME_JSON` at the library at `library_path`.
 pub fn manifest_json(library_path: &std::path::Path) -> String {

@@ -26,12 +26,21 @@ fn color_swapchain(
     w: u32,
     h: u32,
 ) -> (xr::Swapchain<xr::Vulkan>, Vec<u64>) {
+    swapchain_of(session, SRGB, w, h)
+}
+
+fn swapchain_of(
+    session: &xr::Session<xr::Vulkan>,
+    format: u32,
+    w: u32,
+    h: u32,
+) -> (xr::Swapchain<xr::Vulkan>, Vec<u64>) {
     let sc = session
         .create_swapchain(&xr::SwapchainCreateInfo {
             create_flags: xr::SwapchainCreateFlags::EMPTY,
             usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT
                 | xr::SwapchainUsageFlags::TRANSFER_DST,
-            format: SRGB,
+            format,
             sample_count: 1,
             width: w,
             height: h,
@@ -267,5 +276,77 @@ fn api_validation_layer_reports_nothing_on_the_normal_path() {
     let text = std::fs::read_to_string(&report).unwrap_or_default();
     let findings: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
     assert!(findings.is_empty(), "core validation reported:\n{text}");
+    assert!(vk_messages().is_empty(), "{:#?}", vk_messages());
+}
+
+#[test]
+fn unorm_and_bgra_images_are_dumped_as_a_display_shows_them() {
+    let Some(h) = harness(&[("AIRPUPPET_XR_HEADLESS_SIZE", "64x48")]) else {
+        return;
+    };
+    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
+    let mut live = Live::new(&h.entry, false);
+    live.begin();
+    live.until_focused();
+    let stage = live.stage.take().unwrap();
+    const B8G8R8A8_UNORM: u32 = 44;
+    const R8G8B8A8_UNORM: u32 = 37;
+    let mut eyes = [
+        swapchain_of(live.session(), B8G8R8A8_UNORM, 64, 48),
+        swapchain_of(live.session(), R8G8B8A8_UNORM, 64, 48),
+    ];
+    let fs = live.waiter.as_mut().unwrap().wait().unwrap();
+    assert!(fs.should_render);
+    live.stream.as_mut().unwrap().begin().unwrap();
+    let (_, located) = live
+        .session()
+        .locate_views(
+            xr::ViewConfigurationType::PRIMARY_STEREO,
+            fs.predicted_display_time,
+            &stage,
+        )
+        .unwrap();
+    assert!((located[1].pose.position.x - located[0].pose.position.x - 0.064).abs() < 1e-5);
+    assert!((located[0].pose.position.y - 1.6).abs() < 1e-5);
+    assert_eq!(located[0].fov.angle_left, -0.96);
+    assert_eq!(located[1].fov.angle_right, 0.96);
+    let gpu = live.gpu.as_ref().unwrap();
+    for (sc, images) in eyes.iter_mut() {
+        let i = sc.acquire_image().unwrap();
+        sc.wait_image(xr::Duration::INFINITE).unwrap();
+        gpu.clear(images[i as usize], RIGHT_COLOR);
+        sc.release_image().unwrap();
+    }
+    let views = [0, 1].map(|eye| {
+        xr::CompositionLayerProjectionView::new()
+            .pose(located[eye].pose)
+            .fov(located[eye].fov)
+            .sub_image(
+                xr::SwapchainSubImage::new()
+                    .swapchain(&eyes[eye].0)
+                    .image_rect(rect(64, 48)),
+            )
+    });
+    let proj = xr::CompositionLayerProjection::new()
+        .space(&stage)
+        .views(&views);
+    live.stream
+        .as_mut()
+        .unwrap()
+        .end(
+            fs.predicted_display_time,
+            xr::EnvironmentBlendMode::OPAQUE,
+            &[&proj],
+        )
+        .unwrap();
+    live.exit();
+    drop((eyes, stage));
+    drop(live.close());
+    assert_uniform(&h.path("dump/view0.png"), 64, 48, [0, 188, 255, 255]);
+    assert_uniform(&h.path("dump/view1.png"), 64, 48, [0, 188, 255, 255]);
+    assert!(!h.path("dump/quad0.png").exists());
+    let json = read_json(&h.path("dump/session.json"));
+    assert_eq!(json["layers"]["projection"], 1);
+    assert_eq!(json["violations"].as_array().unwrap().len(), 0, "{json}");
     assert!(vk_messages().is_empty(), "{:#?}", vk_messages());
 }

@@ -43,20 +43,6 @@ impl Harness {
     }
 }
 
-/// The runtime library cargo built next to the test binary.
-pub fn runtime_library() -> PathBuf {
-    let exe = std::env::current_exe().expect("test binary path");
-    let deps = exe.parent().expect("deps dir");
-    let name = "libairpuppet_xr_headless.so";
-    for dir in [deps.parent().unwrap_or(deps), deps] {
-        let p = dir.join(name);
-        if p.exists() {
-            return p;
-        }
-    }
-    panic!("{name} not found next to {}", exe.display());
-}
-
 /// Sets up a test: `None` (with a printed notice) when the OpenXR loader is not installed.
 pub fn harness(env: &[(&str, &str)]) -> Option<Harness> {
     let lock = LOCK.lock().unwrap_or_else(|e| e.into_inner());
@@ -64,12 +50,9 @@ pub fn harness(env: &[(&str, &str)]) -> Option<Harness> {
         std::env::remove_var(v);
     }
     let dir = tempfile::tempdir().expect("temp dir");
-    let manifest = dir.path().join("runtime.json");
-    std::fs::write(
-        &manifest,
-        airpuppet_xr_headless::manifest_json(&runtime_library()),
-    )
-    .expect("manifest");
+    let library = airpuppet_xr_headless::library_beside_current_exe()
+        .expect("the runtime library next to the test binary");
+    let manifest = airpuppet_xr_headless::write_manifest(dir.path(), &library).expect("manifest");
     std::env::set_var("XR_RUNTIME_JSON", &manifest);
     for (k, v) in env {
         std::env::set_var(k, v);
