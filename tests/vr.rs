@@ -631,3 +631,25 @@ fn a_lost_session_continues_in_the_desktop_editor_when_there_is_a_display() {
             .expect("demo take");
     assert_eq!(take.tracks().count(), demo.tracks().count());
 }
+
+#[test]
+fn devices_names_the_runtime_and_its_headset() {
+    need_runtime!();
+    let h = Headless::new();
+    let mut cmd = Command::new(BIN);
+    cmd.args(["devices", "--leap-url", "ws://127.0.0.1:9/v6.json"])
+        .stdin(Stdio::null());
+    for (k, v) in &h.env {
+        cmd.env(k, v);
+    }
+    let out = cmd.output().expect("devices");
+    let stdout = text(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", text(&out.stderr));
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("openxr: the runtime answers"))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(line.contains("airpuppet headless"), "{line}");
+    assert!(line.contains("headset airpuppet headless HMD"), "{line}");
+    assert!(line.contains("hand tracking"), "{line}");
+}
