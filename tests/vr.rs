@@ -474,13 +474,18 @@ fn assert_recorded_pull(h: &Headless, out: &Output, saved: &Path) {
     h.assert_xr_valid(out);
 }
 
-#[test]
-fn controllers_grab_and_record_through_the_editor_pipeline() {
-    need_runtime!();
-    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
-        "AIRPUPPET_XR_HEADLESS_PROFILE",
-        "/interaction_profiles/oculus/touch_controller",
-    );
+/// Runs the grab-and-record motion with hand tracking on or off (Touch controllers' buttons
+/// either way) and checks the saved take.
+fn grab_and_record(hand_tracking: bool) -> Headless {
+    let h = Headless::new()
+        .set(
+            "AIRPUPPET_XR_HEADLESS_HANDS",
+            if hand_tracking { "1" } else { "0" },
+        )
+        .set(
+            "AIRPUPPET_XR_HEADLESS_PROFILE",
+            "/interaction_profiles/oculus/touch_controller",
+        );
     let motion = grab_and_record_motion(h.dir.path());
     let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
     let saved = h.path("out.take.json");
@@ -491,29 +496,24 @@ fn controllers_grab_and_record_through_the_editor_pipeline() {
         saved.to_str().expect("utf-8 path"),
     ]);
     assert_recorded_pull(&h, &out, &saved);
+    h
+}
+
+#[test]
+fn controllers_grab_and_record_through_the_editor_pipeline() {
+    need_runtime!();
+    let h = grab_and_record(false);
     assert_eq!(
         h.session()["profile"].as_str(),
         Some("/interaction_profiles/oculus/touch_controller")
     );
+    assert_eq!(h.session()["hand_tracking"].as_bool(), Some(false));
 }
 
 #[test]
 fn tracked_hands_pinch_grab_and_record() {
     need_runtime!();
-    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_HANDS", "1").set(
-        "AIRPUPPET_XR_HEADLESS_PROFILE",
-        "/interaction_profiles/oculus/touch_controller",
-    );
-    let motion = grab_and_record_motion(h.dir.path());
-    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
-    let saved = h.path("out.take.json");
-    let out = h.run(&[
-        "--exit-after",
-        "3",
-        "--save-on-exit",
-        saved.to_str().expect("utf-8 path"),
-    ]);
-    assert_recorded_pull(&h, &out, &saved);
+    let h = grab_and_record(true);
     assert_eq!(h.session()["hand_tracking"].as_bool(), Some(true));
 }
 

@@ -198,25 +198,7 @@ impl XrSession {
                     .recommended_image_rect_height
                     .clamp(1, v.max_image_rect_height.max(1)),
             };
-            let sc = session
-                .create_swapchain(&xr::SwapchainCreateInfo {
-                    create_flags: xr::SwapchainCreateFlags::EMPTY,
-                    usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT,
-                    format: format.as_raw() as u32,
-                    sample_count: 1,
-                    width: extent.width,
-                    height: extent.height,
-                    face_count: 1,
-                    array_size: 1,
-                    mip_count: 1,
-                })
-                .map_err(XrError::call(format!("xrCreateSwapchain (eye {i})")))?;
-            let images: Vec<vk::Image> = sc
-                .enumerate_images()
-                .map_err(XrError::call("xrEnumerateSwapchainImages"))?
-                .into_iter()
-                .map(vk::Image::from_raw)
-                .collect();
+            let (sc, images) = colour_swapchain(&session, format, extent, &format!("eye {i}"))?;
             targets.push(ExternalTarget::new(
                 device,
                 &images,
@@ -234,25 +216,8 @@ impl XrSession {
             width: panel.pixels.0,
             height: panel.pixels.1,
         };
-        let panel_swapchain = session
-            .create_swapchain(&xr::SwapchainCreateInfo {
-                create_flags: xr::SwapchainCreateFlags::EMPTY,
-                usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT,
-                format: format.as_raw() as u32,
-                sample_count: 1,
-                width: panel_extent.width,
-                height: panel_extent.height,
-                face_count: 1,
-                array_size: 1,
-                mip_count: 1,
-            })
-            .map_err(XrError::call("xrCreateSwapchain (panel)"))?;
-        let panel_images: Vec<vk::Image> = panel_swapchain
-            .enumerate_images()
-            .map_err(XrError::call("xrEnumerateSwapchainImages (panel)"))?
-            .into_iter()
-            .map(vk::Image::from_raw)
-            .collect();
+        let (panel_swapchain, panel_images) =
+            colour_swapchain(&session, format, panel_extent, "panel")?;
         let panel_target = ExternalTarget::new(
             device,
             &panel_images,
@@ -598,6 +563,37 @@ impl XrSession {
     pub fn device(&self) -> &Arc<Device> {
         &self.device
     }
+}
+
+/// A single-sample colour swapchain of `extent` and its images.
+fn colour_swapchain(
+    session: &xr::Session<xr::Vulkan>,
+    format: vk::Format,
+    extent: vk::Extent2D,
+    what: &str,
+) -> XrResult<(xr::Swapchain<xr::Vulkan>, Vec<vk::Image>)> {
+    let sc = session
+        .create_swapchain(&xr::SwapchainCreateInfo {
+            create_flags: xr::SwapchainCreateFlags::EMPTY,
+            usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT,
+            format: format.as_raw() as u32,
+            sample_count: 1,
+            width: extent.width,
+            height: extent.height,
+            face_count: 1,
+            array_size: 1,
+            mip_count: 1,
+        })
+        .map_err(XrError::call(format!("xrCreateSwapchain ({what})")))?;
+    let images = sc
+        .enumerate_images()
+        .map_err(XrError::call(format!(
+            "xrEnumerateSwapchainImages ({what})"
+        )))?
+        .into_iter()
+        .map(vk::Image::from_raw)
+        .collect();
+    Ok((sc, images))
 }
 
 fn posef(p: &Pose) -> xr::Posef {
