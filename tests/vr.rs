@@ -653,3 +653,36 @@ fn devices_names_the_runtime_and_its_headset() {
     assert!(line.contains("headset airpuppet headless HMD"), "{line}");
     assert!(line.contains("hand tracking"), "{line}");
 }
+
+#[test]
+fn unsaved_work_is_kept_when_the_session_ends() {
+    need_runtime!();
+    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
+        "AIRPUPPET_XR_HEADLESS_PROFILE",
+        "/interaction_profiles/oculus/touch_controller",
+    );
+    let motion = grab_and_record_motion(h.dir.path());
+    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
+    // No --save-on-exit: the recording is only in memory when the session ends.
+    let out = h.run(&["--exit-after", "3"]);
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let line = ours(&stderr)
+        .into_iter()
+        .find(|l| l.contains("unsaved changes written to"))
+        .unwrap_or_else(|| panic!("{stderr}"));
+    let path = line
+        .split("written to ")
+        .nth(1)
+        .and_then(|r| r.split(" (open it").next())
+        .expect("a path");
+    assert!(
+        Path::new(path).starts_with(h.path("state")),
+        "{path} is not in XDG_STATE_HOME"
+    );
+    let kept = take_file::load(Path::new(path)).expect("the autosave loads");
+    let track = kept.track(Effector::RightHand).expect("right-hand track");
+    let xs: Vec<f64> = track.keys().iter().map(|k| k.pos.x).collect();
+    let reach = xs.iter().fold(f64::MIN, |m, &x| m.max(x)) - xs[0];
+    assert!((0.2..0.4).contains(&reach), "{reach}");
+}

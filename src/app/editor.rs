@@ -972,7 +972,7 @@ impl Editor {
         }
         self.messages.retain(|m| m.at.elapsed() < MESSAGE_TTL);
         if self.doc.is_dirty() && self.last_autosave.elapsed() >= AUTOSAVE_EVERY {
-            self.autosave();
+            let _ = self.autosave();
         }
         n
     }
@@ -993,24 +993,27 @@ impl Editor {
     }
 
     /// Writes the autosave file now (the VR session was lost, say).
-    pub fn autosave_now(&mut self) {
-        self.autosave();
+    pub fn autosave_now(&mut self) -> Option<PathBuf> {
+        self.autosave()
     }
 
-    fn autosave(&mut self) {
+    /// Writes `NAME.autosave.take.json` in the state directory; the path when it was written.
+    fn autosave(&mut self) -> Option<PathBuf> {
         self.last_autosave = Instant::now();
-        let Some(dir) = self.autosave_dir.clone() else {
-            return;
-        };
+        let dir = self.autosave_dir.clone()?;
         let path = dir.join(format!(
             "{}.autosave.take.json",
             crate::io::journal::file_safe(&self.take_name())
         ));
-        if let Err(e) = std::fs::create_dir_all(&dir)
+        match std::fs::create_dir_all(&dir)
             .map_err(|e| e.to_string())
             .and_then(|_| crate::io::take_file::save(&path, self.take()).map_err(|e| e.to_string()))
         {
-            self.error(format!("autosave {}: {e}", path.display()));
+            Ok(()) => Some(path),
+            Err(e) => {
+                self.error(format!("autosave {}: {e}", path.display()));
+                None
+            }
         }
     }
 

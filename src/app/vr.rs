@@ -401,8 +401,14 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     }
     let frames = session.frames_submitted;
     let lost = session.lifecycle().lost() || matches!(outcome, Err(XrError::Lost(_)));
-    if lost && opts.save_on_exit.is_none() {
-        ed.autosave_now();
+    // However the session ended (the runtime's menu, a loss, a failure), unsaved work is kept.
+    if ed.doc.is_dirty() && opts.save_on_exit.is_none() {
+        if let Some(p) = ed.autosave_now() {
+            eprintln!(
+                "airpuppet: unsaved changes written to {} (open it with `airpuppet edit`)",
+                p.display()
+            );
+        }
     }
     let validation = instance.validation_log().messages();
     // With a display, a lost session continues in the desktop editor, in the mirror's window.
@@ -448,12 +454,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     }
     if lost {
         return Err(AppError::Other(format!(
-            "the OpenXR session was lost (headset or runtime gone); {summary}{}",
-            if opts.save_on_exit.is_some() {
-                ""
-            } else {
-                "; unsaved changes are in the autosave, reopen with `airpuppet edit`"
-            }
+            "the OpenXR session was lost (headset or runtime gone); {summary}"
         )));
     }
     if !validation.is_empty() && std::env::var("AIRPUPPET_VALIDATION").as_deref() == Ok("1") {
