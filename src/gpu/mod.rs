@@ -13,6 +13,7 @@ pub mod error;
 pub mod frames;
 pub mod image;
 pub mod instance;
+pub mod lod;
 pub mod offscreen;
 pub mod physical;
 pub mod pipeline;

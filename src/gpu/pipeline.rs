@@ -1,6 +1,6 @@
 //! The descriptor set layout, pipeline layout and graphics pipelines (dynamic rendering) of the
-//! scene: lit skinned meshes (opaque and ghost), ground grid, screen-space lines. Must not
-//! record draws.
+//! scene: lit skinned meshes (opaque and ghost), ground grid, screen-space paths and markers.
+//! Must not record draws.
 
 use std::sync::Arc;
 
@@ -41,8 +41,9 @@ pub struct Pipelines {
     pub(crate) mesh: vk::Pipeline,
     pub(crate) ghost: vk::Pipeline,
     pub(crate) grid: vk::Pipeline,
+    /// Markers (discs, rings, key dots).
     pub(crate) line: vk::Pipeline,
-    /// Paths: the line shaders drawing triangle strips.
+    /// Paths: one triangle strip each.
     pub(crate) path: vk::Pipeline,
 }
 
@@ -104,6 +105,8 @@ impl Pipelines {
         let grid_fs = ShaderModule::new(device, shader::GRID_FRAG, "grid.frag")?;
         let line_vs = ShaderModule::new(device, shader::LINE_VERT, "line.vert")?;
         let line_fs = ShaderModule::new(device, shader::LINE_FRAG, "line.frag")?;
+        let path_vs = ShaderModule::new(device, shader::PATH_VERT, "path.vert")?;
+        let path_fs = ShaderModule::new(device, shader::PATH_FRAG, "path.frag")?;
         let formats = (colour_format, depth_format, samples);
         let opaque = Fixed {
             blend: false,
@@ -145,8 +148,8 @@ impl Pipelines {
             "line",
         )?;
         p.path = p.build(
-            &line_vs,
-            &line_fs,
+            &path_vs,
+            &path_fs,
             Fixed {
                 depth_test: false,
                 strip: true,

@@ -12,6 +12,7 @@ use gpu_allocator::MemoryLocation;
 use super::buffer::Buffer;
 use super::device::Device;
 use super::error::{vk_err, GpuError, GpuResult};
+use super::lod;
 use super::pipeline::{MeshVertex, Pipelines};
 use super::scene::{self, EffectorState, FrameInput, Trajectories};
 
@@ -114,19 +115,28 @@ struct MeshPush {
     params: [u32; 4],
 }
 
+/// Push constants of `line.vert` / `line.frag` (markers).
 #[repr(C)]
 #[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
 struct LinePush {
+    colour: [f32; 4],
+    point: [f32; 4],
+    shape: [f32; 4],
+    params: [u32; 4],
+}
+
+/// Push constants of `path.vert` / `path.frag`.
+#[repr(C)]
+#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct PathPush {
     colour0: [f32; 4],
     colour1: [f32; 4],
     highlight: [f32; 4],
-    point: [f32; 4],
     times: [f32; 4],
     shape: [f32; 4],
     params: [u32; 4],
 }
 
-const MODE_PATH: u32 = 0;
 const MODE_DISC: u32 = 1;
 const MODE_RING: u32 = 2;
 const MODE_DOTS: u32 = 3;
@@ -140,12 +150,23 @@ struct FrameData {
     points_version: u64,
 }
 
-/// Where a path's points live in the points buffer.
+/// One level of detail of a path in the points buffer.
 #[derive(Clone, Copy, Debug)]
-struct PathRange {
-    effector: crate::core::Effector,
+struct LevelRange {
+    /// Distance to the full path, metres.
+    tolerance: f32,
     first: u32,
     count: u32,
+}
+
+/// Where a path's points (at every level of detail) and keys live in the points buffer.
+#[derive(Clone, Debug)]
+struct PathRange {
+    effector: crate::core::Effector,
+    /// Full detail first, then coarser.
+    levels: Vec<LevelRange>,
+    tolerances: Vec<f32>,
+    bounds: Option<lod::Bounds>,
     keys_first: u32,
     keys_count: u32,
 }
@@ -358,17 +379,25 @@ impl Renderer {
         if self.points_generation == Some(tr.generation) {
             return Ok(());
         }
-        let mut data: Vec<[f32; 4]> = Vec::with_capacity(tr.point_count() * 2);
+        let mut data: Vec<[f32; 4]> = Vec::with_capacity(tr.point_count() * 4);
         let mut paths = Vec::new();
         for p in &tr.paths {
-            let first = data.len() as u32;
-            data.extend_from_slice(&p.points);
+            let mut levels = Vec::new();
+            for level in lod::levels(&p.points) {
+                levels.push(LevelRange {
+                    tolerance: level.tolerance,
+                    first: data.len() as u32,
+                    count: level.points.len() as u32,
+                });
+                data.extend_from_slice(&level.points);
+            }
             let keys_first = data.len() as u32;
             data.extend_from_slice(&p.keys);
             paths.push(PathRange {
                 effector: p.effector,
-                first,
-                count: p.points.len() as u32,
+                tolerances: levels.iter().map(|l| l.tolerance).collect(),
+                levels,
+                bounds: lod::Bounds::of(&p.points),
                 keys_first,
                 keys_count: p.keys.len() as u32,
             });
@@ -650,7 +679,7 @@ impl Renderer {
 
             // Trajectories and markers, on top of everything.
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.line);
-            self.draw_trajectories(cmd, input);
+            self.draw_trajectories(cmd, input, &uniforms);
             for c in input.cursors {
                 if c.position.is_finite() {
                     let colour = if c.grabbing {
@@ -659,7 +688,7 @@ impl Renderer {
                         [0.95, 0.95, 0.95]
                     };
                     let push = LinePush {
-                        colour0: [colour[0], colour[1], colour[2], 1.0],
+                        colour: [colour[0], colour[1], colour[2], 1.0],
                         point: c.position.extend(1.0).to_array(),
                         shape: [if c.grabbing { 7.0 } else { 10.0 }, 2.5, 0.0, 0.0],
                         params: [0, MODE_RING, 1, 0],
@@ -675,8 +704,15 @@ impl Renderer {
     }
 
     /// Records the path draws (line pipeline bound). Full paths: every path in inspection mode,
-    /// else only the selected one; the others are drawn faded underneath.
-    fn draw_trajectories(&self, cmd: vk::CommandBuffer, input: &FrameInput<'_>) {
+    /// else only the selected one; the others are drawn faded underneath. Each path is drawn at
+    /// the coarsest level of detail that stays within [`lod::MAX_ERROR_PX`] of the full path
+    /// through this frame's `clip_from_world`.
+    fn draw_trajectories(
+        &self,
+        cmd: vk::CommandBuffer,
+        input: &FrameInput<'_>,
+        frame: &FrameUniforms,
+    ) {
         let Some(tr) = input.trajectories else { return };
         if self.points_generation != Some(tr.generation) {
             return;
@@ -692,32 +728,35 @@ impl Renderer {
         };
         let full = |e| view.inspect || view.selected == Some(e);
         let bg = input.background;
+        let clip_from_world = Mat4::from_cols_array(&frame.clip_from_world);
+        let (width, height) = (frame.viewport[0], frame.viewport[1]);
         let push_path = |r: &PathRange, faded: bool| {
-            if r.count < 2 {
+            let ppm = r
+                .bounds
+                .and_then(|b| lod::pixels_per_metre(clip_from_world, width, height, &b));
+            let Some(level) = r.levels.get(lod::choose(&r.tolerances, ppm)) else {
+                return;
+            };
+            if level.count < 2 {
                 return;
             }
             let highlighted = !faded && (view.inspect || view.selected == Some(r.effector));
-            let push = LinePush {
-                colour0: [
-                    scene::PATH_START[0],
-                    scene::PATH_START[1],
-                    scene::PATH_START[2],
-                    1.0,
-                ],
-                colour1: [
-                    scene::PATH_END[0],
-                    scene::PATH_END[1],
-                    scene::PATH_END[2],
-                    if faded { scene::FADE } else { 0.0 },
-                ],
-                highlight: [
-                    scene::SEGMENT_HIGHLIGHT[0],
-                    scene::SEGMENT_HIGHLIGHT[1],
-                    scene::SEGMENT_HIGHLIGHT[2],
+            // Faded paths are mixed towards the background rather than made transparent, so
+            // that overlapping segments do not darken; the mix is linear in the colour, so the
+            // gradient's ends and the highlight are mixed here.
+            let fade = if faded { scene::FADE } else { 0.0 };
+            let mixed = |c: [f32; 3], a: f32| {
+                let m = |i: usize| c[i] + (bg[i] - c[i]) * fade;
+                [m(0), m(1), m(2), a]
+            };
+            let push = PathPush {
+                colour0: mixed(scene::PATH_START, 1.0),
+                colour1: mixed(scene::PATH_END, 0.0),
+                highlight: mixed(
+                    scene::SEGMENT_HIGHLIGHT,
                     if highlighted { seg_on } else { 0.0 },
-                ],
-                point: [bg[0], bg[1], bg[2], 0.0],
-                times: [duration, seg_start, seg_end, 0.0],
+                ),
+                times: [1.0 / duration, seg_start, seg_end, 0.0],
                 shape: [
                     if faded {
                         FADED_HALF_WIDTH
@@ -728,12 +767,12 @@ impl Renderer {
                     0.0,
                     0.0,
                 ],
-                params: [r.first, MODE_PATH, r.count, 0],
+                params: [level.first, level.count, 0, 0],
             };
             // SAFETY: recording; the range lies inside the points buffer.
             unsafe {
                 d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
-                d.cmd_draw(cmd, 2 * r.count, 1, 0, 0);
+                d.cmd_draw(cmd, 2 * level.count, 1, 0, 0);
             }
         };
         // SAFETY: recording; the path pipeline shares the layout and descriptor set.
@@ -749,7 +788,7 @@ impl Renderer {
         for r in self.paths.iter().filter(|r| full(r.effector)) {
             if view.key_dots && view.inspect && r.keys_count <= 5000 {
                 let push = LinePush {
-                    colour0: [0.92, 0.92, 0.95, 1.0],
+                    colour: [0.92, 0.92, 0.95, 1.0],
                     shape: [1.2, 0.0, 0.0, 0.0],
                     params: [r.keys_first, MODE_DOTS, r.keys_count, 0],
                     ..LinePush::default()
@@ -762,7 +801,7 @@ impl Renderer {
             }
             if let Some(p) = tr.point_at(r.effector, view.time) {
                 let push = LinePush {
-                    colour0: [1.0, 1.0, 1.0, 1.0],
+                    colour: [1.0, 1.0, 1.0, 1.0],
                     point: p.extend(1.0).to_array(),
                     shape: [4.0, 1.5, 0.0, 0.0],
                     params: [0, MODE_DISC, 1, 0],

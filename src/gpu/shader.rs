@@ -21,6 +21,8 @@ pub const GRID_VERT: &[u8] = spirv!("grid.vert");
 pub const GRID_FRAG: &[u8] = spirv!("grid.frag");
 pub const LINE_VERT: &[u8] = spirv!("line.vert");
 pub const LINE_FRAG: &[u8] = spirv!("line.frag");
+pub const PATH_VERT: &[u8] = spirv!("path.vert");
+pub const PATH_FRAG: &[u8] = spirv!("path.frag");
 
 pub struct ShaderModule {
     device: Arc<Device>,

@@ -1,0 +1,27 @@
+#version 450
+// A path's anti-aliased coverage across the line and its colour by time (the selected segment
+// highlighted). Colours arrive already mixed towards the background for faded paths.
+
+layout(push_constant) uniform Push {
+    vec4 colour0;   // rgb at time 0 (faded paths: already mixed towards the background)
+    vec4 colour1;   // rgb at the end of the take (likewise)
+    vec4 highlight; // rgb of the selected segment (likewise), a: 1 when highlighted
+    vec4 times;     // x: 1 / take duration, y: segment start, z: segment end (< 0: open)
+    vec4 shape;     // x: half width in pixels
+    uvec4 params;   // x: first point, y: point count
+} pc;
+
+layout(location = 0) in float v_across;
+layout(location = 1) in float v_time;
+
+layout(location = 0) out vec4 out_colour;
+
+void main() {
+    float cover = clamp(pc.shape.x + 0.5 - abs(v_across), 0.0, 1.0);
+    float t = v_time;
+    vec3 c = mix(pc.colour0.rgb, pc.colour1.rgb, clamp(t * pc.times.x, 0.0, 1.0));
+    if (pc.highlight.a > 0.5 && t >= pc.times.y && (pc.times.z < 0.0 || t <= pc.times.z)) {
+        c = pc.highlight.rgb;
+    }
+    out_colour = vec4(c, cover * pc.colour0.a);
+}
