@@ -31,7 +31,8 @@ void main() {
     vec3 l = frame.light_dir.xyz;
     float diffuse = max(dot(n, l), 0.0);
     float hemi = 0.5 + 0.5 * n.y;
-    float rim = pow(1.0 - max(dot(n, v), 0.0), 3.0);
+    float k = 1.0 - max(dot(n, v), 0.0);
+    float rim = k * k * k;
     vec3 c = pc.colour.rgb * (0.22 + 0.18 * hemi + 0.65 * diffuse) + vec3(0.12 * rim);
     out_colour = vec4(c, pc.colour.a);
 }

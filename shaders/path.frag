@@ -11,8 +11,8 @@ layout(push_constant) uniform Push {
     uvec4 params;   // x: first point, y: point count
 } pc;
 
-layout(location = 0) in float v_across;
-layout(location = 1) in float v_time;
+layout(location = 0) noperspective in float v_across;
+layout(location = 1) noperspective in float v_time;
 
 layout(location = 0) out vec4 out_colour;
 

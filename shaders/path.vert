@@ -23,8 +23,8 @@ layout(push_constant) uniform Push {
     uvec4 params;   // x: first point, y: point count
 } pc;
 
-layout(location = 0) out float v_across;
-layout(location = 1) out float v_time;
+layout(location = 0) noperspective out float v_across;
+layout(location = 1) noperspective out float v_time;
 
 vec2 to_pixels(vec4 clip) {
     return (clip.xy / clip.w * 0.5 + 0.5) * frame.viewport.xy;

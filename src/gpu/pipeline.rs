@@ -136,7 +136,18 @@ impl Pipelines {
             mesh_input: false,
             strip: false,
         };
-        p.grid = p.build(&grid_vs, &grid_fs, overlay, formats, "grid")?;
+        // The grid is drawn first and mixes itself with the clear colour.
+        p.grid = p.build(
+            &grid_vs,
+            &grid_fs,
+            Fixed {
+                blend: false,
+                depth_test: false,
+                ..overlay
+            },
+            formats,
+            "grid",
+        )?;
         p.line = p.build(
             &line_vs,
             &line_fs,

@@ -125,6 +125,13 @@ struct LinePush {
     params: [u32; 4],
 }
 
+/// Push constants of `grid.frag`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct GridPush {
+    background: [f32; 4],
+}
+
 /// Push constants of `path.vert` / `path.frag`.
 #[repr(C)]
 #[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
@@ -613,6 +620,18 @@ impl Renderer {
                 d.cmd_draw_indexed(cmd, m.index_count, 1, 0, 0, 0);
             };
 
+            // The ground grid first, opaque over the clear colour (it blends with the background
+            // in the shader, so it needs neither blending nor a depth test): everything else is
+            // drawn over it.
+            if input.grid {
+                let push = GridPush {
+                    background: [bg[0], bg[1], bg[2], 1.0],
+                };
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.grid);
+                d.cmd_push_constants(cmd, p.layout, stages, 0, bytemuck::bytes_of(&push));
+                d.cmd_draw(cmd, 6, 1, 0, 0);
+            }
+
             // Opaque: character, then the effector cubes.
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.mesh);
             if let Some((meshes, offset, world)) = character {
@@ -656,11 +675,7 @@ impl Renderer {
                 }
             }
 
-            // Ground grid, then ghosts (blended, depth-tested, no depth writes).
-            if input.grid {
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.grid);
-                d.cmd_draw(cmd, 6, 1, 0, 0);
-            }
+            // Ghosts (blended, depth-tested, no depth writes).
             if let Some((meshes, _, world)) = character {
                 if !ghosts.is_empty() {
                     d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ghost);
