@@ -8,7 +8,7 @@ layout(push_constant) uniform Push {
     vec4 highlight; // rgb of the selected segment (likewise), a: 1 when highlighted
     vec4 times;     // x: 1 / take duration, y: segment start, z: segment end (< 0: open)
     vec4 shape;     // x: half width in pixels
-    uvec4 params;   // x: first point, y: point count
+    uvec4 params;   // y: point count
 } pc;
 
 layout(location = 0) noperspective in float v_across;

@@ -2,6 +2,9 @@
 // Paths as one triangle strip each: two vertices per point, offset in pixel space along the
 // mitred normal of the joint, so consecutive segments share their edges (no overdraw); clipped
 // against the near plane. Only the distance across the line and the time are interpolated.
+// The points `[x, y, z, t]` come from one vertex buffer bound six times, 8 bytes apart, with a
+// stride of 8 bytes (half a point): vertex v (point v / 2) finds the previous, its own and the
+// next point in attributes 1, 3, 5 when v is even and 0, 2, 4 when it is odd (pipeline.rs).
 
 layout(set = 0, binding = 0) uniform Frame {
     mat4 clip_from_world;
@@ -10,9 +13,12 @@ layout(set = 0, binding = 0) uniform Frame {
     vec4 viewport; // width, height in pixels
 } frame;
 
-layout(set = 0, binding = 2) readonly buffer Points {
-    vec4 points[]; // xyz: world position, w: time in seconds
-} path;
+layout(location = 0) in vec4 prev_odd;
+layout(location = 1) in vec4 prev_even;
+layout(location = 2) in vec4 here_odd;
+layout(location = 3) in vec4 here_even;
+layout(location = 4) in vec4 next_odd;
+layout(location = 5) in vec4 next_even;
 
 layout(push_constant) uniform Push {
     vec4 colour0;   // rgb at time 0 (faded paths: already mixed towards the background)
@@ -20,7 +26,7 @@ layout(push_constant) uniform Push {
     vec4 highlight; // rgb of the selected segment (likewise), a: 1 when highlighted
     vec4 times;     // x: 1 / take duration, y: segment start, z: segment end (< 0: open)
     vec4 shape;     // x: half width in pixels
-    uvec4 params;   // x: first point, y: point count
+    uvec4 params;   // y: point count
 } pc;
 
 layout(location = 0) noperspective out float v_across;
@@ -39,33 +45,35 @@ vec2 dir_or(vec2 d, vec2 fallback) {
     return len > 1e-4 ? d / len : fallback;
 }
 
-vec4 clip_of(uint i) {
-    return frame.clip_from_world * vec4(path.points[i].xyz, 1.0);
+vec4 clip_of(vec4 point) {
+    return frame.clip_from_world * vec4(point.xyz, 1.0);
 }
 
 void main() {
     uint vertex = uint(gl_VertexIndex);
-    uint first = pc.params.x;
-    uint last = first + pc.params.y - 1u;
-    uint i = first + vertex / 2u;
-    float side = (vertex % 2u) == 0u ? -1.0 : 1.0;
-    vec4 c = clip_of(i);
-    float t = path.points[i].w;
-    bool has_prev = i > first;
-    bool has_next = i < last;
-    vec4 cp = has_prev ? clip_of(i - 1u) : c;
-    vec4 cn = has_next ? clip_of(i + 1u) : c;
+    uint i = vertex / 2u;
+    bool odd = (vertex % 2u) == 1u;
+    float side = odd ? 1.0 : -1.0;
+    vec4 here = odd ? here_odd : here_even;
+    vec4 prev = odd ? prev_odd : prev_even;
+    vec4 next = odd ? next_odd : next_even;
+    vec4 c = clip_of(here);
+    float t = here.w;
+    bool has_prev = i > 0u;
+    bool has_next = i + 1u < pc.params.y;
+    vec4 cp = has_prev ? clip_of(prev) : c;
+    vec4 cn = has_next ? clip_of(next) : c;
     if (c.z < 0.0) {
         // Behind the near plane: slide to where the line to a visible neighbour crosses it.
         if (has_next && cn.z >= 0.0) {
             float s = c.z / (c.z - cn.z);
             c = mix(c, cn, s);
-            t = mix(t, path.points[i + 1u].w, s);
+            t = mix(t, next.w, s);
             has_prev = false;
         } else if (has_prev && cp.z >= 0.0) {
             float s = c.z / (c.z - cp.z);
             c = mix(c, cp, s);
-            t = mix(t, path.points[i - 1u].w, s);
+            t = mix(t, prev.w, s);
             has_next = false;
         } else {
             v_across = 1e6;

@@ -23,6 +23,25 @@ pub struct MeshVertex {
     pub weights: [f32; 4],
 }
 
+/// Vertex bindings of the path pipeline: one buffer of path points `[x, y, z, t]` bound at
+/// [`PATH_BINDINGS`] offsets 8 bytes apart, read with a stride of 8 bytes (half a point), so
+/// that strip vertex `v` (point `v / 2`, two vertices per point) finds the previous, its own
+/// and the next point in fixed attributes: binding `b` starts at `first point + 8 (b - 3)`
+/// bytes, and vertex `v` reads the 16 bytes from there + `8 v`. Even vertices use bindings
+/// 1, 3, 5; odd ones 0, 2, 4 (see `path.vert`). Vertex fetch is much cheaper than storage
+/// buffer reads on a CPU device.
+pub const PATH_BINDINGS: u32 = 6;
+/// Bytes of a path point.
+pub const PATH_POINT_BYTES: u64 = 16;
+
+/// What the vertex shader reads from vertex buffers.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Input {
+    None,
+    Mesh,
+    Path,
+}
+
 /// How a pipeline treats colour blending and depth.
 #[derive(Clone, Copy)]
 struct Fixed {
@@ -30,7 +49,7 @@ struct Fixed {
     depth_test: bool,
     depth_write: bool,
     cull: vk::CullModeFlags,
-    mesh_input: bool,
+    input: Input,
     strip: bool,
 }
 
@@ -113,7 +132,7 @@ impl Pipelines {
             depth_test: true,
             depth_write: true,
             cull: vk::CullModeFlags::NONE,
-            mesh_input: true,
+            input: Input::Mesh,
             strip: false,
         };
         p.mesh = p.build(&mesh_vs, &mesh_fs, opaque, formats, "mesh")?;
@@ -133,7 +152,7 @@ impl Pipelines {
             depth_test: true,
             depth_write: false,
             cull: vk::CullModeFlags::NONE,
-            mesh_input: false,
+            input: Input::None,
             strip: false,
         };
         // The grid is drawn first and mixes itself with the clear colour.
@@ -163,6 +182,7 @@ impl Pipelines {
             &path_fs,
             Fixed {
                 depth_test: false,
+                input: Input::Path,
                 strip: true,
                 ..overlay
             },
@@ -221,12 +241,29 @@ impl Pipelines {
                 offset: 32,
             },
         ];
-        let vertex_input = if fixed.mesh_input {
-            vk::PipelineVertexInputStateCreateInfo::default()
+        let path_bindings: Vec<_> = (0..PATH_BINDINGS)
+            .map(|b| vk::VertexInputBindingDescription {
+                binding: b,
+                stride: (PATH_POINT_BYTES / 2) as u32,
+                input_rate: vk::VertexInputRate::VERTEX,
+            })
+            .collect();
+        let path_attrs: Vec<_> = (0..PATH_BINDINGS)
+            .map(|b| vk::VertexInputAttributeDescription {
+                location: b,
+                binding: b,
+                format: vk::Format::R32G32B32A32_SFLOAT,
+                offset: 0,
+            })
+            .collect();
+        let vertex_input = match fixed.input {
+            Input::Mesh => vk::PipelineVertexInputStateCreateInfo::default()
                 .vertex_binding_descriptions(&vertex_bindings)
-                .vertex_attribute_descriptions(&attrs)
-        } else {
-            vk::PipelineVertexInputStateCreateInfo::default()
+                .vertex_attribute_descriptions(&attrs),
+            Input::Path => vk::PipelineVertexInputStateCreateInfo::default()
+                .vertex_binding_descriptions(&path_bindings)
+                .vertex_attribute_descriptions(&path_attrs),
+            Input::None => vk::PipelineVertexInputStateCreateInfo::default(),
         };
         let assembly =
             vk::PipelineInputAssemblyStateCreateInfo::default().topology(if fixed.strip {

@@ -13,7 +13,7 @@ use super::buffer::Buffer;
 use super::device::Device;
 use super::error::{vk_err, GpuError, GpuResult};
 use super::lod;
-use super::pipeline::{MeshVertex, Pipelines};
+use super::pipeline::{MeshVertex, Pipelines, PATH_BINDINGS, PATH_POINT_BYTES};
 use super::scene::{self, EffectorState, FrameInput, Trajectories};
 
 /// The depth attachment format of every target.
@@ -386,7 +386,11 @@ impl Renderer {
         if self.points_generation == Some(tr.generation) {
             return Ok(());
         }
+        // Two points of padding at both ends: the path pipeline's vertex bindings start up to
+        // 24 bytes before a level's first point and read 16 bytes past its last.
+        const PAD: [[f32; 4]; 2] = [[0.0; 4]; 2];
         let mut data: Vec<[f32; 4]> = Vec::with_capacity(tr.point_count() * 4);
+        data.extend_from_slice(&PAD);
         let mut paths = Vec::new();
         for p in &tr.paths {
             let mut levels = Vec::new();
@@ -409,12 +413,13 @@ impl Renderer {
                 keys_count: p.keys.len() as u32,
             });
         }
+        data.extend_from_slice(&PAD);
         if data.iter().any(|p| !p.iter().all(|v| v.is_finite())) {
             return Err(GpuError::Invalid("a trajectory point is not finite".into()));
         }
         let buffer = Buffer::with_data(
             &self.device,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::VERTEX_BUFFER,
             bytemuck::cast_slice(&data),
             "trajectory points",
         )?;
@@ -784,8 +789,14 @@ impl Renderer {
                 ],
                 params: [level.first, level.count, 0, 0],
             };
-            // SAFETY: recording; the range lies inside the points buffer.
+            let first = level.first as u64 * PATH_POINT_BYTES;
+            let offsets: [u64; PATH_BINDINGS as usize] =
+                std::array::from_fn(|b| first + b as u64 * PATH_POINT_BYTES / 2 - 3 * 8);
+            let buffers = [self.points.raw; PATH_BINDINGS as usize];
+            // SAFETY: recording; the level lies inside the points buffer with two points of
+            // padding on each side, so every binding's reads stay inside it.
             unsafe {
+                d.cmd_bind_vertex_buffers(cmd, 0, &buffers, &offsets);
                 d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
                 d.cmd_draw(cmd, 2 * level.count, 1, 0, 0);
             }
