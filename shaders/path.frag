@@ -11,14 +11,14 @@ layout(push_constant) uniform Push {
     uvec4 params;   // y: point count
 } pc;
 
-layout(location = 0) noperspective in float v_across;
-layout(location = 1) noperspective in float v_time;
+// x: distance across the line (pixels, signed), y: time (seconds).
+layout(location = 0) noperspective in vec2 v_across_time;
 
 layout(location = 0) out vec4 out_colour;
 
 void main() {
-    float cover = clamp(pc.shape.x + 0.5 - abs(v_across), 0.0, 1.0);
-    float t = v_time;
+    float cover = clamp(pc.shape.x + 0.5 - abs(v_across_time.x), 0.0, 1.0);
+    float t = v_across_time.y;
     vec3 c = mix(pc.colour0.rgb, pc.colour1.rgb, clamp(t * pc.times.x, 0.0, 1.0));
     if (pc.highlight.a > 0.5 && t >= pc.times.y && (pc.times.z < 0.0 || t <= pc.times.z)) {
         c = pc.highlight.rgb;

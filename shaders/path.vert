@@ -29,8 +29,8 @@ layout(push_constant) uniform Push {
     uvec4 params;   // y: point count
 } pc;
 
-layout(location = 0) noperspective out float v_across;
-layout(location = 1) noperspective out float v_time;
+// x: distance across the line (pixels, signed), y: time (seconds).
+layout(location = 0) noperspective out vec2 v_across_time;
 
 vec2 to_pixels(vec4 clip) {
     return (clip.xy / clip.w * 0.5 + 0.5) * frame.viewport.xy;
@@ -76,8 +76,7 @@ void main() {
             t = mix(t, prev.w, s);
             has_next = false;
         } else {
-            v_across = 1e6;
-            v_time = 0.0;
+            v_across_time = vec2(1e6, 0.0);
             gl_Position = vec4(0.0, 0.0, -1.0, 1.0);
             return;
         }
@@ -100,7 +99,6 @@ void main() {
     if (!has_next) {
         p += seg;
     }
-    v_across = side * r;
-    v_time = t;
+    v_across_time = vec2(side * r, t);
     gl_Position = vec4(p / frame.viewport.xy * 2.0 - 1.0, 0.5, 1.0);
 }
