@@ -24,7 +24,8 @@ pub struct Level {
 
 /// The full path (level 0) and its simplifications at [`FIRST_TOLERANCE`] * sqrt(2)^k, each
 /// made from the full path directly (so its tolerance is its distance to level 0), up to
-/// [`LAST_TOLERANCE`]. Levels that keep as many points as the previous one are left out.
+/// [`LAST_TOLERANCE`]. A level is kept only when it has at most 7/8 of the points of the last
+/// kept one, so that all levels together hold at most 8 times the full path's points.
 pub fn levels(points: &[[f32; 4]]) -> Vec<Level> {
     let mut out = vec![Level {
         tolerance: 0.0,
@@ -35,7 +36,7 @@ pub fn levels(points: &[[f32; 4]]) -> Vec<Level> {
         let simplified = simplify(points, tolerance);
         if out
             .last()
-            .is_some_and(|l| simplified.len() < l.points.len())
+            .is_some_and(|l| simplified.len() * 8 <= l.points.len() * 7)
         {
             out.push(Level {
                 tolerance,
@@ -225,7 +226,7 @@ mod tests {
         assert_eq!(lv[0].tolerance, 0.0);
         for w in lv.windows(2) {
             assert!(w[1].tolerance > w[0].tolerance);
-            assert!(w[1].points.len() < w[0].points.len());
+            assert!(w[1].points.len() * 8 <= w[0].points.len() * 7);
         }
         for l in &lv {
             assert_eq!(l.points.first(), pts.first());
@@ -233,6 +234,22 @@ mod tests {
             assert!(l.points.windows(2).all(|w| w[0][3] < w[1][3]));
         }
         assert_eq!(levels(&pts[..2]).len(), 1);
+        // Noise a few millimetres high: the finest levels barely shrink and are left out.
+        let noisy: Vec<[f32; 4]> = pts
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                [
+                    p[0] + 0.003 * ((i * 7919) % 13) as f32 / 13.0,
+                    p[1],
+                    p[2],
+                    p[3],
+                ]
+            })
+            .collect();
+        let lv = levels(&noisy);
+        let total: usize = lv.iter().map(|l| l.points.len()).sum();
+        assert!(total <= 8 * noisy.len(), "{total} points in all levels");
     }
 
     #[test]
