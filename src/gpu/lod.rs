@@ -5,7 +5,7 @@
 
 use glam::{Mat4, Vec3, Vec4Swizzles};
 
-use super::scene::{simplify, PATH_TOLERANCE};
+use super::scene::PATH_TOLERANCE;
 
 /// The largest on-screen distance, pixels, between a drawn path and its full-detail polyline.
 pub const MAX_ERROR_PX: f32 = 0.5;
@@ -22,18 +22,26 @@ pub struct Level {
     pub points: Vec<[f32; 4]>,
 }
 
-/// The full path (level 0) and its simplifications at [`FIRST_TOLERANCE`] * sqrt(2)^k, each
-/// made from the full path directly (so its tolerance is its distance to level 0), up to
-/// [`LAST_TOLERANCE`]. A level is kept only when it has at most 7/8 of the points of the last
-/// kept one, so that all levels together hold at most 8 times the full path's points.
+/// The full path (level 0) and its Douglas-Peucker simplifications (`scene::simplify`) at
+/// [`FIRST_TOLERANCE`] * sqrt(2)^k, each of the full path directly (so its tolerance is its
+/// distance to level 0), up to [`LAST_TOLERANCE`]. A level is kept only when it has at most 7/8
+/// of the points of the last kept one, so that all levels together hold at most 8 times the
+/// full path's points. One subdivision of the path serves every level ([`split_tolerances`]).
 pub fn levels(points: &[[f32; 4]]) -> Vec<Level> {
+    let keep = split_tolerances(points, FIRST_TOLERANCE);
     let mut out = vec![Level {
         tolerance: 0.0,
         points: points.to_vec(),
     }];
     let mut tolerance = FIRST_TOLERANCE;
     while tolerance <= LAST_TOLERANCE && out.last().is_some_and(|l| l.points.len() > 2) {
-        let simplified = simplify(points, tolerance);
+        let tol2 = tolerance * tolerance;
+        let simplified: Vec<[f32; 4]> = points
+            .iter()
+            .zip(&keep)
+            .filter(|(_, &k)| k > tol2)
+            .map(|(p, _)| *p)
+            .collect();
         if out
             .last()
             .is_some_and(|l| simplified.len() * 8 <= l.points.len() * 7)
@@ -46,6 +54,53 @@ pub fn levels(points: &[[f32; 4]]) -> Vec<Level> {
         tolerance *= std::f32::consts::SQRT_2;
     }
     out
+}
+
+/// For every point, the squared tolerance below which `scene::simplify` keeps it (infinite for the
+/// end points, 0 for points dropped at every tolerance from `finest` up): Douglas-Peucker
+/// splits a span at its farthest point and keeps it when that distance exceeds the tolerance
+/// and every split leading to the span did too, so a point's value is the smallest squared
+/// distance along its chain of splits. Spans are not split below `finest`.
+fn split_tolerances(points: &[[f32; 4]], finest: f32) -> Vec<f32> {
+    let n = points.len();
+    let mut keep = vec![0.0f32; n];
+    if n == 0 {
+        return keep;
+    }
+    keep[0] = f32::INFINITY;
+    keep[n - 1] = f32::INFINITY;
+    let v = |i: usize| Vec3::new(points[i][0], points[i][1], points[i][2]);
+    let finest2 = finest * finest;
+    let mut stack = vec![(0usize, n - 1, f32::INFINITY)];
+    while let Some((a, b, above)) = stack.pop() {
+        if b <= a + 1 {
+            continue;
+        }
+        // The farthest point from the chord, as `scene::simplify` finds it.
+        let (pa, pb) = (v(a), v(b));
+        let ab = pb - pa;
+        let len2 = ab.length_squared();
+        let mut worst = (0.0f32, a);
+        for i in a + 1..b {
+            let ap = v(i) - pa;
+            let d2 = if len2 > 0.0 {
+                let h = (ap.dot(ab) / len2).clamp(0.0, 1.0);
+                (ap - ab * h).length_squared()
+            } else {
+                ap.length_squared()
+            };
+            if d2 > worst.0 {
+                worst = (d2, i);
+            }
+        }
+        if worst.0 > finest2 {
+            let t = worst.0.min(above);
+            keep[worst.1] = t;
+            stack.push((a, worst.1, t));
+            stack.push((worst.1, b, t));
+        }
+    }
+    keep
 }
 
 /// Axis-aligned box around a path's points, world space.
@@ -135,6 +190,7 @@ pub fn choose(tolerances: &[f32], pixels_per_metre: Option<f32>) -> usize {
 
 #[cfg(test)]
 mod tests {
+    use super::super::scene::simplify;
     use super::*;
     use crate::core::camera::{project, OrbitCamera};
     use glam::Vec2;
@@ -215,6 +271,16 @@ mod tests {
             }
         }
         best
+    }
+
+    #[test]
+    fn levels_are_the_simplifications_at_their_tolerances() {
+        let pts = curve(3000);
+        let lv = levels(&pts);
+        assert!(lv.len() > 3);
+        for l in &lv[1..] {
+            assert_eq!(l.points, simplify(&pts, l.tolerance), "at {}", l.tolerance);
+        }
     }
 
     #[test]
