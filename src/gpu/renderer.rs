@@ -712,7 +712,6 @@ impl Renderer {
                         point: c.position.extend(1.0).to_array(),
                         shape: [if c.grabbing { 7.0 } else { 10.0 }, 2.5, 0.0, 0.0],
                         params: [0, MODE_RING, 1, 0],
-                        ..LinePush::default()
                     };
                     d.cmd_push_constants(cmd, p.layout, stages, 0, bytemuck::bytes_of(&push));
                     d.cmd_draw(cmd, 6, 1, 0, 0);
@@ -831,7 +830,6 @@ impl Renderer {
                     point: p.extend(1.0).to_array(),
                     shape: [4.0, 1.5, 0.0, 0.0],
                     params: [0, MODE_DISC, 1, 0],
-                    ..LinePush::default()
                 };
                 // SAFETY: as above.
                 unsafe {
