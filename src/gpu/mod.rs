@@ -14,6 +14,7 @@ pub mod external;
 pub mod frames;
 pub mod image;
 pub mod instance;
+pub mod lod;
 pub mod offscreen;
 pub mod physical;
 pub mod pipeline;

@@ -12,7 +12,8 @@ use gpu_allocator::MemoryLocation;
 use super::buffer::Buffer;
 use super::device::Device;
 use super::error::{vk_err, GpuError, GpuResult};
-use super::pipeline::{MeshVertex, Pipelines};
+use super::lod;
+use super::pipeline::{MeshVertex, Pipelines, PATH_BINDINGS, PATH_POINT_BYTES};
 use super::scene::{self, EffectorState, FrameInput, Trajectories};
 
 /// The depth attachment format of every target.
@@ -114,19 +115,35 @@ struct MeshPush {
     params: [u32; 4],
 }
 
+/// Push constants of `line.vert` / `line.frag` (markers).
 #[repr(C)]
 #[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
 struct LinePush {
+    colour: [f32; 4],
+    point: [f32; 4],
+    shape: [f32; 4],
+    params: [u32; 4],
+}
+
+/// Push constants of `grid.frag`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct GridPush {
+    background: [f32; 4],
+}
+
+/// Push constants of `path.vert` / `path.frag`.
+#[repr(C)]
+#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct PathPush {
     colour0: [f32; 4],
     colour1: [f32; 4],
     highlight: [f32; 4],
-    point: [f32; 4],
     times: [f32; 4],
     shape: [f32; 4],
     params: [u32; 4],
 }
 
-const MODE_PATH: u32 = 0;
 const MODE_DISC: u32 = 1;
 const MODE_RING: u32 = 2;
 const MODE_DOTS: u32 = 3;
@@ -140,12 +157,23 @@ struct FrameData {
     points_version: u64,
 }
 
-/// Where a path's points live in the points buffer.
+/// One level of detail of a path in the points buffer.
 #[derive(Clone, Copy, Debug)]
-struct PathRange {
-    effector: crate::core::Effector,
+struct LevelRange {
+    /// Distance to the full path, metres.
+    tolerance: f32,
     first: u32,
     count: u32,
+}
+
+/// Where a path's points (at every level of detail) and keys live in the points buffer.
+#[derive(Clone, Debug)]
+struct PathRange {
+    effector: crate::core::Effector,
+    /// Full detail first, then coarser.
+    levels: Vec<LevelRange>,
+    tolerances: Vec<f32>,
+    bounds: Option<lod::Bounds>,
     keys_first: u32,
     keys_count: u32,
 }
@@ -358,27 +386,40 @@ impl Renderer {
         if self.points_generation == Some(tr.generation) {
             return Ok(());
         }
-        let mut data: Vec<[f32; 4]> = Vec::with_capacity(tr.point_count() * 2);
+        // Two points of padding at both ends: the path pipeline's vertex bindings start up to
+        // 24 bytes before a level's first point and read 16 bytes past its last.
+        const PAD: [[f32; 4]; 2] = [[0.0; 4]; 2];
+        let mut data: Vec<[f32; 4]> = Vec::with_capacity(tr.point_count() * 4);
+        data.extend_from_slice(&PAD);
         let mut paths = Vec::new();
         for p in &tr.paths {
-            let first = data.len() as u32;
-            data.extend_from_slice(&p.points);
+            let mut levels = Vec::new();
+            for level in lod::levels(&p.points) {
+                levels.push(LevelRange {
+                    tolerance: level.tolerance,
+                    first: data.len() as u32,
+                    count: level.points.len() as u32,
+                });
+                data.extend_from_slice(&level.points);
+            }
             let keys_first = data.len() as u32;
             data.extend_from_slice(&p.keys);
             paths.push(PathRange {
                 effector: p.effector,
-                first,
-                count: p.points.len() as u32,
+                tolerances: levels.iter().map(|l| l.tolerance).collect(),
+                levels,
+                bounds: lod::Bounds::of(&p.points),
                 keys_first,
                 keys_count: p.keys.len() as u32,
             });
         }
+        data.extend_from_slice(&PAD);
         if data.iter().any(|p| !p.iter().all(|v| v.is_finite())) {
             return Err(GpuError::Invalid("a trajectory point is not finite".into()));
         }
         let buffer = Buffer::with_data(
             &self.device,
-            vk::BufferUsageFlags::STORAGE_BUFFER,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::VERTEX_BUFFER,
             bytemuck::cast_slice(&data),
             "trajectory points",
         )?;
@@ -590,6 +631,18 @@ impl Renderer {
                 d.cmd_draw_indexed(cmd, m.index_count, 1, 0, 0, 0);
             };
 
+            // The ground grid first, opaque over the clear colour (it blends with the background
+            // in the shader, so it needs neither blending nor a depth test): everything else is
+            // drawn over it.
+            if input.grid {
+                let push = GridPush {
+                    background: [bg[0], bg[1], bg[2], 1.0],
+                };
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.grid);
+                d.cmd_push_constants(cmd, p.layout, stages, 0, bytemuck::bytes_of(&push));
+                d.cmd_draw(cmd, 6, 1, 0, 0);
+            }
+
             // Opaque: character, then the effector cubes.
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.mesh);
             if let Some((meshes, offset, world)) = character {
@@ -633,11 +686,7 @@ impl Renderer {
                 }
             }
 
-            // Ground grid, then ghosts (blended, depth-tested, no depth writes).
-            if input.grid {
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.grid);
-                d.cmd_draw(cmd, 6, 1, 0, 0);
-            }
+            // Ghosts (blended, depth-tested, no depth writes).
             if let Some((meshes, _, world)) = character {
                 if !ghosts.is_empty() {
                     d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ghost);
@@ -656,7 +705,7 @@ impl Renderer {
 
             // Trajectories and markers, on top of everything.
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.line);
-            self.draw_trajectories(cmd, input);
+            self.draw_trajectories(cmd, input, &uniforms);
             for c in input.cursors {
                 if c.position.is_finite() {
                     let colour = if c.grabbing {
@@ -665,11 +714,10 @@ impl Renderer {
                         [0.95, 0.95, 0.95]
                     };
                     let push = LinePush {
-                        colour0: [colour[0], colour[1], colour[2], 1.0],
+                        colour: [colour[0], colour[1], colour[2], 1.0],
                         point: c.position.extend(1.0).to_array(),
                         shape: [if c.grabbing { 7.0 } else { 10.0 }, 2.5, 0.0, 0.0],
                         params: [0, MODE_RING, 1, 0],
-                        ..LinePush::default()
                     };
                     d.cmd_push_constants(cmd, p.layout, stages, 0, bytemuck::bytes_of(&push));
                     d.cmd_draw(cmd, 6, 1, 0, 0);
@@ -681,8 +729,15 @@ impl Renderer {
     }
 
     /// Records the path draws (line pipeline bound). Full paths: every path in inspection mode,
-    /// else only the selected one; the others are drawn faded underneath.
-    fn draw_trajectories(&self, cmd: vk::CommandBuffer, input: &FrameInput<'_>) {
+    /// else only the selected one; the others are drawn faded underneath. Each path is drawn at
+    /// the coarsest level of detail that stays within [`lod::MAX_ERROR_PX`] of the full path
+    /// through this frame's `clip_from_world`.
+    fn draw_trajectories(
+        &self,
+        cmd: vk::CommandBuffer,
+        input: &FrameInput<'_>,
+        frame: &FrameUniforms,
+    ) {
         let Some(tr) = input.trajectories else { return };
         if self.points_generation != Some(tr.generation) {
             return;
@@ -698,32 +753,35 @@ impl Renderer {
         };
         let full = |e| view.inspect || view.selected == Some(e);
         let bg = input.background;
+        let clip_from_world = Mat4::from_cols_array(&frame.clip_from_world);
+        let (width, height) = (frame.viewport[0], frame.viewport[1]);
         let push_path = |r: &PathRange, faded: bool| {
-            if r.count < 2 {
+            let ppm = r
+                .bounds
+                .and_then(|b| lod::pixels_per_metre(clip_from_world, width, height, &b));
+            let Some(level) = r.levels.get(lod::choose(&r.tolerances, ppm)) else {
+                return;
+            };
+            if level.count < 2 {
                 return;
             }
             let highlighted = !faded && (view.inspect || view.selected == Some(r.effector));
-            let push = LinePush {
-                colour0: [
-                    scene::PATH_START[0],
-                    scene::PATH_START[1],
-                    scene::PATH_START[2],
-                    1.0,
-                ],
-                colour1: [
-                    scene::PATH_END[0],
-                    scene::PATH_END[1],
-                    scene::PATH_END[2],
-                    if faded { scene::FADE } else { 0.0 },
-                ],
-                highlight: [
-                    scene::SEGMENT_HIGHLIGHT[0],
-                    scene::SEGMENT_HIGHLIGHT[1],
-                    scene::SEGMENT_HIGHLIGHT[2],
+            // Faded paths are mixed towards the background rather than made transparent, so
+            // that overlapping segments do not darken; the mix is linear in the colour, so the
+            // gradient's ends and the highlight are mixed here.
+            let fade = if faded { scene::FADE } else { 0.0 };
+            let mixed = |c: [f32; 3], a: f32| {
+                let m = |i: usize| c[i] + (bg[i] - c[i]) * fade;
+                [m(0), m(1), m(2), a]
+            };
+            let push = PathPush {
+                colour0: mixed(scene::PATH_START, 1.0),
+                colour1: mixed(scene::PATH_END, 0.0),
+                highlight: mixed(
+                    scene::SEGMENT_HIGHLIGHT,
                     if highlighted { seg_on } else { 0.0 },
-                ],
-                point: [bg[0], bg[1], bg[2], 0.0],
-                times: [duration, seg_start, seg_end, 0.0],
+                ),
+                times: [1.0 / duration, seg_start, seg_end, 0.0],
                 shape: [
                     if faded {
                         FADED_HALF_WIDTH
@@ -734,12 +792,18 @@ impl Renderer {
                     0.0,
                     0.0,
                 ],
-                params: [r.first, MODE_PATH, r.count, 0],
+                params: [level.first, level.count, 0, 0],
             };
-            // SAFETY: recording; the range lies inside the points buffer.
+            let first = level.first as u64 * PATH_POINT_BYTES;
+            let offsets: [u64; PATH_BINDINGS as usize] =
+                std::array::from_fn(|b| first + b as u64 * PATH_POINT_BYTES / 2 - 3 * 8);
+            let buffers = [self.points.raw; PATH_BINDINGS as usize];
+            // SAFETY: recording; the level lies inside the points buffer with two points of
+            // padding on each side, so every binding's reads stay inside it.
             unsafe {
+                d.cmd_bind_vertex_buffers(cmd, 0, &buffers, &offsets);
                 d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
-                d.cmd_draw(cmd, 2 * r.count, 1, 0, 0);
+                d.cmd_draw(cmd, 2 * level.count, 1, 0, 0);
             }
         };
         // SAFETY: recording; the path pipeline shares the layout and descriptor set.
@@ -755,7 +819,7 @@ impl Renderer {
         for r in self.paths.iter().filter(|r| full(r.effector)) {
             if view.key_dots && view.inspect && r.keys_count <= 5000 {
                 let push = LinePush {
-                    colour0: [0.92, 0.92, 0.95, 1.0],
+                    colour: [0.92, 0.92, 0.95, 1.0],
                     shape: [1.2, 0.0, 0.0, 0.0],
                     params: [r.keys_first, MODE_DOTS, r.keys_count, 0],
                     ..LinePush::default()
@@ -768,11 +832,10 @@ impl Renderer {
             }
             if let Some(p) = tr.point_at(r.effector, view.time) {
                 let push = LinePush {
-                    colour0: [1.0, 1.0, 1.0, 1.0],
+                    colour: [1.0, 1.0, 1.0, 1.0],
                     point: p.extend(1.0).to_array(),
                     shape: [4.0, 1.5, 0.0, 0.0],
                     params: [0, MODE_DISC, 1, 0],
-                    ..LinePush::default()
                 };
                 // SAFETY: as above.
                 unsafe {
