@@ -352,6 +352,18 @@ fn a_session_submits_stereo_frames_and_ends_cleanly_on_exit_after() {
             "the {name} eye is almost only background ({n} other pixels)"
         );
     }
+    // The sky is the editor's background colour, byte for byte as on the desktop (the sRGB
+    // eye images get the display-referred values the renderer writes, not a lighter encoding).
+    let bg = airpuppet::gpu::scene::BACKGROUND.map(|c| (c * 255.0).round() as i32);
+    for eye in [&left, &right] {
+        let p = eye.px(0, 0);
+        for ch in 0..3 {
+            assert!(
+                (p[ch] as i32 - bg[ch]).abs() <= 2,
+                "sky {p:?}, background {bg:?}"
+            );
+        }
+    }
     let differing = left
         .rgba
         .chunks_exact(4)

@@ -18,12 +18,30 @@ use super::ui::{UiFrame, UiPass};
 
 const ATTACH: vk::ImageLayout = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
 
+/// The 8-bit UNORM format holding the same bytes as an sRGB one.
+pub fn unorm_twin(format: vk::Format) -> Option<vk::Format> {
+    match format {
+        vk::Format::R8G8B8A8_SRGB => Some(vk::Format::R8G8B8A8_UNORM),
+        vk::Format::B8G8R8A8_SRGB => Some(vk::Format::B8G8R8A8_UNORM),
+        _ => None,
+    }
+}
+
+/// The format to draw with for external images of `format`: the renderer's shaders write
+/// display-referred values (as into the desktop's UNORM swapchain), so an sRGB image is drawn
+/// through its UNORM twin and copied byte for byte, and shows what the desktop shows.
+pub fn drawing_format(format: vk::Format) -> vk::Format {
+    unorm_twin(format).unwrap_or(format)
+}
+
 /// Views of a set of external colour images (one per swapchain image) with shared depth and,
 /// at more than one sample per pixel, a shared multisampled colour image resolved into them.
+/// sRGB images are drawn into a UNORM staging image and copied (they need `TRANSFER_DST`).
 pub struct ExternalTarget {
     // Dropped before the device (held by `Arc`); the views are destroyed in `Drop`.
     depth: Option<Image>,
     msaa: Option<Image>,
+    staging: Option<Image>,
     views: Vec<vk::ImageView>,
     images: Vec<vk::Image>,
     device: Arc<Device>,
@@ -33,7 +51,7 @@ pub struct ExternalTarget {
 impl ExternalTarget {
     /// Wraps `images` (2D, single mip and layer, `format`, `extent`). With `depth`, adds a
     /// depth image (and a multisampled colour image when `samples` > 1) for the scene; without,
-    /// the target takes only egui passes.
+    /// the target takes only egui passes. Draw with [`drawing_format`]`(format)`.
     pub fn new(
         device: &Arc<Device>,
         images: &[vk::Image],
@@ -43,24 +61,38 @@ impl ExternalTarget {
         depth: bool,
         name: &str,
     ) -> GpuResult<ExternalTarget> {
+        let drawn = drawing_format(format);
         let mut target = ExternalTarget {
             depth: None,
             msaa: None,
+            staging: None,
             views: Vec::with_capacity(images.len()),
             images: images.to_vec(),
             device: device.clone(),
             extent,
         };
-        for (i, &image) in images.iter().enumerate() {
-            let info = vk::ImageViewCreateInfo::default()
-                .image(image)
-                .view_type(vk::ImageViewType::TYPE_2D)
-                .format(format)
-                .subresource_range(range(vk::ImageAspectFlags::COLOR));
-            // SAFETY: `image` is a live colour image of this device (caller).
-            let view = unsafe { device.raw.create_image_view(&info, None) }
-                .map_err(vk_err(format!("vkCreateImageView ({name} image {i})")))?;
-            target.views.push(view);
+        if drawn == format {
+            for (i, &image) in images.iter().enumerate() {
+                let info = vk::ImageViewCreateInfo::default()
+                    .image(image)
+                    .view_type(vk::ImageViewType::TYPE_2D)
+                    .format(format)
+                    .subresource_range(range(vk::ImageAspectFlags::COLOR));
+                // SAFETY: `image` is a live colour image of this device (caller).
+                let view = unsafe { device.raw.create_image_view(&info, None) }
+                    .map_err(vk_err(format!("vkCreateImageView ({name} image {i})")))?;
+                target.views.push(view);
+            }
+        } else {
+            target.staging = Some(Image::new(
+                device,
+                extent,
+                drawn,
+                vk::SampleCountFlags::TYPE_1,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+                vk::ImageAspectFlags::COLOR,
+                &format!("{name} staging"),
+            )?);
         }
         if depth {
             target.depth = Some(Image::new(
@@ -77,7 +109,7 @@ impl ExternalTarget {
                 target.msaa = Some(Image::new(
                     device,
                     extent,
-                    format,
+                    drawn,
                     samples,
                     vk::ImageUsageFlags::COLOR_ATTACHMENT
                         | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
@@ -90,15 +122,119 @@ impl ExternalTarget {
     }
 
     pub fn len(&self) -> usize {
-        self.views.len()
+        self.images.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.views.is_empty()
+        self.images.is_empty()
     }
 
     pub fn extent(&self) -> vk::Extent2D {
         self.extent
+    }
+
+    /// The image drawn into for image `index` (the staging image, or the image itself) and
+    /// its view, after a barrier that puts it in the attachment layout.
+    fn draw_target(&self, cmd: vk::CommandBuffer, index: usize) -> GpuResult<vk::ImageView> {
+        let (image, view) = match &self.staging {
+            Some(s) => (s.raw, s.view),
+            None => match (self.images.get(index), self.views.get(index)) {
+                (Some(&i), Some(&v)) => (i, v),
+                _ => {
+                    return Err(super::GpuError::Invalid(format!(
+                        "no target for image {index}"
+                    )))
+                }
+            },
+        };
+        let before = (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::empty(),
+        );
+        let out = (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::COLOR_ATTACHMENT_READ,
+        );
+        // The old contents are cleared anyway: from UNDEFINED, after earlier uses.
+        transition(
+            &self.device.raw,
+            cmd,
+            image,
+            vk::ImageAspectFlags::COLOR,
+            vk::ImageLayout::UNDEFINED,
+            ATTACH,
+            before,
+            out,
+        );
+        Ok(view)
+    }
+
+    /// Copies the staging image into image `index` (byte for byte), which is left in the
+    /// attachment layout the runtime expects.
+    fn finish(&self, cmd: vk::CommandBuffer, index: usize) {
+        let (Some(s), Some(&image)) = (&self.staging, self.images.get(index)) else {
+            return;
+        };
+        let d = &self.device.raw;
+        let colour = vk::ImageAspectFlags::COLOR;
+        let written = (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        );
+        let copy_read = (
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_READ,
+        );
+        let copy_write = (
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_WRITE,
+        );
+        let src = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+        let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
+        transition(d, cmd, s.raw, colour, ATTACH, src, written, copy_read);
+        transition(
+            d,
+            cmd,
+            image,
+            colour,
+            vk::ImageLayout::UNDEFINED,
+            dst,
+            (
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags::empty(),
+            ),
+            copy_write,
+        );
+        let layers = vk::ImageSubresourceLayers {
+            aspect_mask: colour,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let region = vk::ImageCopy::default()
+            .src_subresource(layers)
+            .dst_subresource(layers)
+            .extent(vk::Extent3D {
+                width: self.extent.width,
+                height: self.extent.height,
+                depth: 1,
+            });
+        // SAFETY: recording; both images are in the transfer layouts (barriers above), of the
+        // same size, in formats of one compatibility class (an sRGB format and its UNORM twin).
+        unsafe { d.cmd_copy_image(cmd, s.raw, src, image, dst, &[region]) };
+        transition(
+            d,
+            cmd,
+            image,
+            colour,
+            dst,
+            ATTACH,
+            copy_write,
+            (
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+            ),
+        );
     }
 
     /// Records the scene into image `index` with the renderer's frame slot `frame`.
@@ -110,11 +246,12 @@ impl ExternalTarget {
         index: usize,
         input: &FrameInput<'_>,
     ) -> GpuResult<()> {
-        let (Some(view), Some(depth)) = (self.views.get(index), self.depth.as_ref()) else {
-            return Err(super::GpuError::Invalid(format!(
-                "no scene target for image {index}"
-            )));
+        let Some(depth) = self.depth.as_ref() else {
+            return Err(super::GpuError::Invalid(
+                "this target has no depth image for a scene".into(),
+            ));
         };
+        let view = self.draw_target(cmd, index)?;
         let d = &self.device.raw;
         let colour_out = (
             vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
@@ -125,17 +262,6 @@ impl ExternalTarget {
                 | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS,
             vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
                 | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
-        );
-        // The old contents are cleared anyway: from UNDEFINED, ordered after earlier writes.
-        transition(
-            d,
-            cmd,
-            self.images[index],
-            vk::ImageAspectFlags::COLOR,
-            vk::ImageLayout::UNDEFINED,
-            ATTACH,
-            colour_out,
-            colour_out,
         );
         if let Some(m) = &self.msaa {
             transition(
@@ -162,18 +288,20 @@ impl ExternalTarget {
         let targets = match &self.msaa {
             Some(m) => Attachments {
                 colour: m.view,
-                resolve: Some(*view),
+                resolve: Some(view),
                 depth: depth.view,
                 extent: self.extent,
             },
             None => Attachments {
-                colour: *view,
+                colour: view,
                 resolve: None,
                 depth: depth.view,
                 extent: self.extent,
             },
         };
-        renderer.record(cmd, frame, input, &targets)
+        renderer.record(cmd, frame, input, &targets)?;
+        self.finish(cmd, index);
+        Ok(())
     }
 
     /// Clears image `index` to `clear` and records egui's frame over it.
@@ -185,25 +313,11 @@ impl ExternalTarget {
         clear: [f32; 4],
         ui: &UiFrame<'_>,
     ) -> GpuResult<()> {
-        let Some(&view) = self.views.get(index) else {
-            return Err(super::GpuError::Invalid(format!(
-                "no UI target for image {index}"
-            )));
-        };
+        let view = self.draw_target(cmd, index)?;
         let d = &self.device.raw;
         let colour_out = (
             vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
             vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::COLOR_ATTACHMENT_READ,
-        );
-        transition(
-            d,
-            cmd,
-            self.images[index],
-            vk::ImageAspectFlags::COLOR,
-            vk::ImageLayout::UNDEFINED,
-            ATTACH,
-            colour_out,
-            colour_out,
         );
         let attachment = [vk::RenderingAttachmentInfo::default()
             .image_view(view)
@@ -225,17 +339,20 @@ impl ExternalTarget {
             d.cmd_begin_rendering(cmd, &info);
             d.cmd_end_rendering(cmd);
         }
+        let image = self.staging.as_ref().map_or(self.images[index], |s| s.raw);
         transition(
             d,
             cmd,
-            self.images[index],
+            image,
             vk::ImageAspectFlags::COLOR,
             ATTACH,
             ATTACH,
             colour_out,
             colour_out,
         );
-        pass.record(cmd, view, self.extent, ui)
+        pass.record(cmd, view, self.extent, ui)?;
+        self.finish(cmd, index);
+        Ok(())
     }
 }
 

@@ -20,7 +20,7 @@ use super::state::{Lifecycle, SessionState, Step};
 use super::system::{vk_handle, XrSystem};
 use super::view::{Depth, Fov, Placement, Pose};
 use crate::gpu::device::Device;
-use crate::gpu::external::{ExternalTarget, FrameRecorder};
+use crate::gpu::external::{drawing_format, ExternalTarget, FrameRecorder};
 use crate::gpu::renderer::Renderer;
 use crate::gpu::ui::{UiFrame, UiPass};
 use crate::gpu::{EyeView, FrameInput};
@@ -227,7 +227,8 @@ impl XrSession {
             false,
             "panel",
         )?;
-        let renderer = Renderer::new(device, format, samples, FRAMES_IN_FLIGHT * 2)?;
+        let drawn = drawing_format(format);
+        let renderer = Renderer::new(device, drawn, samples, FRAMES_IN_FLIGHT * 2)?;
         let recorder = FrameRecorder::new(device, FRAMES_IN_FLIGHT)?;
         let input = XrInput::new(&sys.instance, &session, sys.hand_tracking)?;
         let profiles = input.profiles.clone();
@@ -402,7 +403,11 @@ impl XrSession {
         // egui's texture changes apply even to a frame that is not drawn.
         if let Some(ui) = panel.as_deref_mut() {
             if self.ui.is_none() {
-                self.ui = Some(UiPass::new(&self.device, self.format, FRAMES_IN_FLIGHT)?);
+                self.ui = Some(UiPass::new(
+                    &self.device,
+                    drawing_format(self.format),
+                    FRAMES_IN_FLIGHT,
+                )?);
             }
             if let Some(pass) = self.ui.as_mut() {
                 pass.update_textures(ui.textures)?;
@@ -575,7 +580,9 @@ fn colour_swapchain(
     let sc = session
         .create_swapchain(&xr::SwapchainCreateInfo {
             create_flags: xr::SwapchainCreateFlags::EMPTY,
-            usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT,
+            // sRGB images are drawn through a UNORM staging image and copied in.
+            usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT
+                | xr::SwapchainUsageFlags::TRANSFER_DST,
             format: format.as_raw() as u32,
             sample_count: 1,
             width: extent.width,
