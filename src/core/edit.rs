@@ -203,7 +203,7 @@ pub fn retime(track: Track, splice: Splice, factor: f64) -> Result<Track, EditEr
         )));
     }
     let (n, end) = (track.len(), track.end_time());
-    Ok(track.edit_keys(std::slice::from_ref(&(0..n)), |keys| {
+    Ok(track.edit_times(|keys| {
         let (mut prev, mut t) = (keys[0].t, keys[0].t);
         for i in 1..n {
             let g = keys[i].t - prev;

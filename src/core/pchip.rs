@@ -20,7 +20,7 @@ pub fn slope_at(n: usize, k: usize, x: impl Fn(usize) -> f64, y: impl Fn(usize) 
         return 0.0;
     }
     let h = |i: usize| x(i + 1) - x(i);
-    let m = |i: usize| (y(i + 1) - y(i)) / h(i);
+    let m = |i: usize| secant(y(i + 1) - y(i), 1.0 / h(i));
     if n == 2 {
         return m(0);
     }
@@ -30,19 +30,39 @@ pub fn slope_at(n: usize, k: usize, x: impl Fn(usize) -> f64, y: impl Fn(usize) 
     if k == n - 1 {
         return edge(h(n - 2), h(n - 3), m(n - 2), m(n - 3));
     }
-    let (m0, m1) = (m(k - 1), m(k));
+    interior(h(k - 1), h(k), m(k - 1), m(k))
+}
+
+/// The secant `dy / h` from `dy` and the reciprocal of the gap (one division per gap, shared
+/// by every axis).
+#[inline]
+pub fn secant(dy: f64, inv_h: f64) -> f64 {
+    dy * inv_h
+}
+
+/// The slope at an interior knot from the gaps `h0`, `h1` and secants `m0`, `m1` on either
+/// side: the weighted harmonic mean of the secants `(w1 + w2) / (w1 / m0 + w2 / m1)`, 0 at a
+/// local extremum. Computed with one division as `(w1 + w2) m0 m1 / (w1 m1 + w2 m0)` (the
+/// secants have one sign, so nothing cancels), and the three-division form where the products
+/// would overflow.
+#[inline]
+pub fn interior(h0: f64, h1: f64, m0: f64, m1: f64) -> f64 {
     if m0 == 0.0 || m1 == 0.0 || m0.signum() != m1.signum() {
         0.0
     } else {
-        let (h0, h1) = (h(k - 1), h(k));
         let w1 = 2.0 * h1 + h0;
         let w2 = h1 + 2.0 * h0;
-        (w1 + w2) / (w1 / m0 + w2 / m1)
+        let d = (w1 + w2) * (m0 * m1) / (w1 * m1 + w2 * m0);
+        if d.is_finite() {
+            d
+        } else {
+            (w1 + w2) / (w1 / m0 + w2 / m1)
+        }
     }
 }
 
 /// scipy's one-sided three-point end slope, limited to keep the shape.
-fn edge(h0: f64, h1: f64, m0: f64, m1: f64) -> f64 {
+pub fn edge(h0: f64, h1: f64, m0: f64, m1: f64) -> f64 {
     let d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1);
     if sign(d) != sign(m0) {
         0.0

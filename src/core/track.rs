@@ -66,7 +66,23 @@ impl Track {
             return Err(TrackError::Empty);
         }
         validate(&mut keys, 0..usize::MAX)?;
-        let slopes = (0..keys.len()).map(|k| slope_at(&keys, k)).collect();
+        let slopes = all_slopes(&keys);
+        Ok(Track { keys, slopes })
+    }
+
+    /// Edits the key times only (positions and rotations must be left as they are): checks
+    /// the time order of the whole track and recomputes every slope in one pass. For edits
+    /// that move every key (`retime`), this skips checking positions and rotations again.
+    pub fn edit_times(self, edit: impl FnOnce(&mut [Key])) -> Result<Track, TrackError> {
+        let Track {
+            mut keys,
+            mut slopes,
+        } = self;
+        edit(&mut keys);
+        // The order is checked by the pass that refills the slopes (one pass over the keys).
+        if let Some(bad) = fill_slopes(&keys, &mut slopes) {
+            return Err(time_error(&keys, bad));
+        }
         Ok(Track { keys, slopes })
     }
 
@@ -267,6 +283,75 @@ fn validate(keys: &mut [Key], range: std::ops::Range<usize>) -> Result<(), Track
 }
 
 /// The PCHIP slope of the position at key `k`, all three axes.
+/// Every key's slope, each gap and secant computed once (the same arithmetic as
+/// [`slope_at`], so a full rebuild and an incremental one agree bit for bit).
+fn all_slopes(keys: &[Key]) -> Vec<DVec3> {
+    let mut out = Vec::with_capacity(keys.len());
+    // `Track::new` has validated the keys.
+    let _ = fill_slopes(keys, &mut out);
+    out
+}
+
+/// The error of the first key at or after gap `bad` (see [`fill_slopes`]) whose time is not
+/// finite or not after the one before.
+fn time_error(keys: &[Key], bad: usize) -> TrackError {
+    for index in bad.saturating_sub(1)..keys.len() {
+        let t = keys[index].t;
+        if !t.is_finite() {
+            return TrackError::NonFinite { index, field: "t" };
+        }
+        if index > 0 && t <= keys[index - 1].t {
+            let prev = keys[index - 1].t;
+            return TrackError::NotIncreasing { index, t, prev };
+        }
+    }
+    TrackError::NonFinite {
+        index: bad,
+        field: "t",
+    }
+}
+
+/// [`all_slopes`] into `out`, reusing its memory. Returns the index of the first gap that is
+/// not a positive finite number (times out of order or not finite), if any; `out` is then
+/// incomplete.
+fn fill_slopes(keys: &[Key], out: &mut Vec<DVec3>) -> Option<usize> {
+    out.clear();
+    let n = keys.len();
+    if let Some(i) =
+        (0..n.min(3)).find(|&i| !keys[i].t.is_finite() || (i > 0 && keys[i].t <= keys[i - 1].t))
+    {
+        return Some(i);
+    }
+    if n < 3 {
+        out.extend((0..n).map(|k| slope_at(keys, k)));
+        return None;
+    }
+    let secant = |i: usize| {
+        let h = keys[i + 1].t - keys[i].t;
+        let inv = 1.0 / h;
+        let (a, b) = (keys[i].pos, keys[i + 1].pos);
+        let m = |d: f64| pchip::secant(d, inv);
+        (h, DVec3::new(m(b.x - a.x), m(b.y - a.y), m(b.z - a.z)))
+    };
+    out.reserve(n);
+    out.push(slope_at(keys, 0));
+    let (mut h0, mut m0) = secant(0);
+    for k in 1..n - 1 {
+        let (h1, m1) = secant(k);
+        if !(h1 > 0.0 && h1.is_finite()) {
+            return Some(k + 1);
+        }
+        out.push(DVec3::new(
+            pchip::interior(h0, h1, m0.x, m1.x),
+            pchip::interior(h0, h1, m0.y, m1.y),
+            pchip::interior(h0, h1, m0.z, m1.z),
+        ));
+        (h0, m0) = (h1, m1);
+    }
+    out.push(slope_at(keys, n - 1));
+    None
+}
+
 fn slope_at(keys: &[Key], k: usize) -> DVec3 {
     let n = keys.len();
     let x = |i: usize| keys[i].t;
@@ -319,6 +404,60 @@ impl TrackCursor {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn wiggly(n: usize) -> Vec<Key> {
+        (0..n)
+            .map(|i| {
+                let t = i as f64 * 0.1 + (i as f64 * 1.7).sin().abs() * 0.05;
+                let p = DVec3::new((t * 3.0).sin(), (t * 1.3).cos() * t, (i % 3) as f64);
+                Key::new(t, p, DQuat::IDENTITY)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_one_pass_slopes_equal_the_per_key_slopes_bit_for_bit() {
+        for n in [1, 2, 3, 4, 7, 50] {
+            let keys = wiggly(n);
+            let each: Vec<DVec3> = (0..n).map(|k| slope_at(&keys, k)).collect();
+            assert_eq!(all_slopes(&keys), each, "n = {n}");
+        }
+    }
+
+    #[test]
+    fn editing_times_checks_the_order_and_matches_a_rebuild() {
+        let track = Track::new(wiggly(20)).unwrap();
+        let scaled = track
+            .clone()
+            .edit_times(|keys| keys.iter_mut().for_each(|k| k.t *= 2.0))
+            .unwrap();
+        assert_eq!(scaled, Track::new(scaled.keys().to_vec()).unwrap());
+        let err = track
+            .clone()
+            .edit_times(|keys| keys[5].t = keys[4].t)
+            .unwrap_err();
+        assert_eq!(err.index(), Some(5));
+        let err = track
+            .clone()
+            .edit_times(|keys| keys[0].t = f64::NAN)
+            .unwrap_err();
+        assert!(matches!(err, TrackError::NonFinite { index: 0, .. }));
+        let err = track
+            .clone()
+            .edit_times(|keys| keys[10].t = f64::INFINITY)
+            .unwrap_err();
+        assert!(
+            matches!(err, TrackError::NonFinite { index: 10, .. }),
+            "{err:?}"
+        );
+        let err = track
+            .edit_times(|keys| keys[19].t = keys[18].t - 1.0)
+            .unwrap_err();
+        assert!(
+            matches!(err, TrackError::NotIncreasing { index: 19, .. }),
+            "{err:?}"
+        );
+    }
 
     fn k(t: f64, x: f64) -> Key {
         Key::new(t, DVec3::new(x, 0.0, 0.0), DQuat::IDENTITY)
