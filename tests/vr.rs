@@ -698,3 +698,41 @@ fn unsaved_work_is_kept_when_the_session_ends() {
     let reach = xs.iter().fold(f64::MIN, |m, &x| m.max(x)) - xs[0];
     assert!((0.2..0.4).contains(&reach), "{reach}");
 }
+
+#[test]
+fn ctrl_c_ends_the_session_cleanly() {
+    need_runtime!();
+    let h = Headless::new();
+    let mut cmd = Command::new(BIN);
+    cmd.arg("vr")
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .env_remove("XR_ENABLE_API_LAYERS");
+    for (k, v) in &h.env {
+        cmd.env(k, v);
+    }
+    let child = cmd.spawn().expect("spawn airpuppet vr");
+    // Let the session run, then interrupt as a terminal's Ctrl+C does.
+    std::thread::sleep(Duration::from_millis(1500));
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(status.success());
+    let out = child.wait_with_output().expect("output");
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout {stdout}\nstderr {stderr}"
+    );
+    let (frames, states) = parse_summary(&stdout);
+    assert!(frames > 0, "{stdout}");
+    assert!(
+        states.ends_with(&["STOPPING".into(), "IDLE".into(), "EXITING".into()]),
+        "{stdout}"
+    );
+    assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+}

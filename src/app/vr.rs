@@ -190,6 +190,8 @@ pub struct VrOptions {
     pub exit_after: Option<f64>,
     /// Save the take here (atomically) when leaving.
     pub save_on_exit: Option<PathBuf>,
+    /// Set (by Ctrl+C) to end the session cleanly, as `exit_after` does.
+    pub interrupted: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// How the session went: the summary line printed at the end.
@@ -291,7 +293,11 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
         let due = opts
             .exit_after
             .is_some_and(|s| started.elapsed().as_secs_f64() >= s);
-        if (due || ed.quit) && exit_at.is_none() {
+        let interrupted = opts
+            .interrupted
+            .as_ref()
+            .is_some_and(|i| i.load(std::sync::atomic::Ordering::SeqCst));
+        if (due || interrupted || ed.quit) && exit_at.is_none() {
             exit_at = Some(Instant::now());
             if let Err(e) = session.request_exit() {
                 outcome = Err(e);

@@ -3,6 +3,8 @@
 //! session logic.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 use anyhow::anyhow;
 use clap::Args;
@@ -35,11 +37,18 @@ pub fn run(a: VrArgs) -> CmdResult {
             )));
         }
     }
+    // Ctrl+C ends the session the clean way (the runtime sees it end, unsaved work is kept).
+    let interrupted = Arc::new(AtomicBool::new(false));
+    let flag = interrupted.clone();
+    if let Err(e) = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)) {
+        tracing::warn!("Ctrl+C will not end the session cleanly: {e}");
+    }
     let report = vr::run(VrOptions {
         take: a.take,
         rig: a.rig,
         exit_after: a.exit_after,
         save_on_exit: a.save_on_exit,
+        interrupted: Some(interrupted),
     })
     .map_err(|e| match e {
         AppError::BadInput(m) => Failure::bad(m),
