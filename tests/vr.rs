@@ -133,10 +133,10 @@ impl Headless {
         self.dir.path().join(name)
     }
 
-    fn run(&self, args: &[&str]) -> Output {
+    /// `airpuppet ARGS` in the crate's directory with this runtime's environment.
+    fn command(&self, args: &[&str]) -> Command {
         let mut cmd = Command::new(BIN);
-        cmd.arg("vr")
-            .args(args)
+        cmd.args(args)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .stdin(Stdio::null())
             .env_remove("XR_ENABLE_API_LAYERS")
@@ -144,6 +144,12 @@ impl Headless {
         for (k, v) in &self.env {
             cmd.env(k, v);
         }
+        cmd
+    }
+
+    fn run(&self, args: &[&str]) -> Output {
+        let mut cmd = self.command(&["vr"]);
+        cmd.args(args);
         cmd.output().expect("running airpuppet vr")
     }
 
@@ -648,13 +654,10 @@ fn a_lost_session_continues_in_the_desktop_editor_when_there_is_a_display() {
 fn devices_names_the_runtime_and_its_headset() {
     need_runtime!();
     let h = Headless::new();
-    let mut cmd = Command::new(BIN);
-    cmd.args(["devices", "--leap-url", "ws://127.0.0.1:9/v6.json"])
-        .stdin(Stdio::null());
-    for (k, v) in &h.env {
-        cmd.env(k, v);
-    }
-    let out = cmd.output().expect("devices");
+    let out = h
+        .command(&["devices", "--leap-url", "ws://127.0.0.1:9/v6.json"])
+        .output()
+        .expect("devices");
     let stdout = text(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{stdout}{}", text(&out.stderr));
     let line = stdout
@@ -703,17 +706,12 @@ fn unsaved_work_is_kept_when_the_session_ends() {
 fn ctrl_c_ends_the_session_cleanly() {
     need_runtime!();
     let h = Headless::new();
-    let mut cmd = Command::new(BIN);
-    cmd.arg("vr")
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .stdin(Stdio::null())
+    let child = h
+        .command(&["vr"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
-        .env_remove("XR_ENABLE_API_LAYERS");
-    for (k, v) in &h.env {
-        cmd.env(k, v);
-    }
-    let child = cmd.spawn().expect("spawn airpuppet vr");
+        .spawn()
+        .expect("spawn airpuppet vr");
     // Let the session run, then interrupt as a terminal's Ctrl+C does.
     std::thread::sleep(Duration::from_millis(1500));
     let status = Command::new("kill")

@@ -23,9 +23,9 @@ use crate::input::source::LiveSource;
 use crate::xr::grab::{hand_index, VrEvent};
 use crate::xr::input::HandState;
 use crate::xr::panel::{pointing_ray, Panel};
-use crate::xr::session::{Eye, XrSession};
+use crate::xr::session::{eye_view, Eye, XrSession};
 use crate::xr::system::XrSystem;
-use crate::xr::view::{Depth, Fov, Placement};
+use crate::xr::view::{Fov, Placement};
 use crate::xr::XrError;
 
 /// How long the session may take to reach EXITING once an exit was requested.
@@ -46,11 +46,7 @@ fn mirror_view(placement: &Placement, eye: &Eye, width: u32, height: u32) -> Eye
         angle_up: half_v,
         angle_down: -half_v,
     };
-    EyeView {
-        clip_from_world: placement.clip_from_scene(&eye.pose, &fov, 0.05, None, Depth::Standard),
-        eye: placement.eye_in_scene(&eye.pose),
-        right: placement.pose_to_scene(&eye.pose).orientation * glam::Vec3::X,
-    }
+    eye_view(placement, &eye.pose, &fov)
 }
 
 /// The in-headset panel's egui context and the hand pointing at it.
@@ -99,8 +95,12 @@ impl PanelUi {
         if !self.visible {
             return None;
         }
-        let mut order: Vec<&HandState> = hands.iter().rev().collect();
-        order.sort_by_key(|h| Some(h.hand) != self.pressing);
+        // Right hand first, unless the left one is pressing.
+        let order = if self.pressing == Some(Handedness::Left) {
+            [&hands[0], &hands[1]]
+        } else {
+            [&hands[1], &hands[0]]
+        };
         let hit = order.into_iter().find_map(|h| {
             let (o, d) = pointing_ray(h.pose.as_ref()?);
             panel.hit(o, d).map(|p| (h.hand, p))

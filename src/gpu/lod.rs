@@ -5,7 +5,7 @@
 
 use glam::{Mat4, Vec3, Vec4Swizzles};
 
-use super::scene::PATH_TOLERANCE;
+use super::scene::{farthest_from_chord, PATH_TOLERANCE};
 
 /// The largest on-screen distance, pixels, between a drawn path and its full-detail polyline.
 pub const MAX_ERROR_PX: f32 = 0.5;
@@ -69,7 +69,6 @@ fn split_tolerances(points: &[[f32; 4]], finest: f32) -> Vec<f32> {
     }
     keep[0] = f32::INFINITY;
     keep[n - 1] = f32::INFINITY;
-    let v = |i: usize| Vec3::new(points[i][0], points[i][1], points[i][2]);
     let finest2 = finest * finest;
     let mut stack = vec![(0usize, n - 1, f32::INFINITY)];
     while let Some((a, b, above)) = stack.pop() {
@@ -77,22 +76,7 @@ fn split_tolerances(points: &[[f32; 4]], finest: f32) -> Vec<f32> {
             continue;
         }
         // The farthest point from the chord, as `scene::simplify` finds it.
-        let (pa, pb) = (v(a), v(b));
-        let ab = pb - pa;
-        let len2 = ab.length_squared();
-        let mut worst = (0.0f32, a);
-        for i in a + 1..b {
-            let ap = v(i) - pa;
-            let d2 = if len2 > 0.0 {
-                let h = (ap.dot(ab) / len2).clamp(0.0, 1.0);
-                (ap - ab * h).length_squared()
-            } else {
-                ap.length_squared()
-            };
-            if d2 > worst.0 {
-                worst = (d2, i);
-            }
-        }
+        let worst = farthest_from_chord(points, a, b);
         if worst.0 > finest2 {
             let t = worst.0.min(above);
             keep[worst.1] = t;

@@ -25,6 +25,29 @@ pub const MAX_SUBDIVISIONS: usize = 16;
 /// (0.5 mm: a tenth of a pixel at 4 m and 720 lines; dense recordings shrink many times over).
 pub const PATH_TOLERANCE: f32 = 0.0005;
 
+/// The point strictly between `a` and `b` farthest from the segment `a`-`b` (its squared
+/// distance and index; `(0, a)` when there is none): Douglas-Peucker's split point.
+pub(crate) fn farthest_from_chord(points: &[[f32; 4]], a: usize, b: usize) -> (f32, usize) {
+    let v = |i: usize| Vec3::new(points[i][0], points[i][1], points[i][2]);
+    let (pa, pb) = (v(a), v(b));
+    let ab = pb - pa;
+    let len2 = ab.length_squared();
+    let mut worst = (0.0f32, a);
+    for i in a + 1..b {
+        let ap = v(i) - pa;
+        let d2 = if len2 > 0.0 {
+            let h = (ap.dot(ab) / len2).clamp(0.0, 1.0);
+            (ap - ab * h).length_squared()
+        } else {
+            ap.length_squared()
+        };
+        if d2 > worst.0 {
+            worst = (d2, i);
+        }
+    }
+    worst
+}
+
 /// Douglas-Peucker simplification of a polyline `[x, y, z, t]`: keeps the first and last points
 /// and every point needed to stay within `tolerance` (metres) of all dropped points.
 pub fn simplify(points: &[[f32; 4]], tolerance: f32) -> Vec<[f32; 4]> {
@@ -32,7 +55,6 @@ pub fn simplify(points: &[[f32; 4]], tolerance: f32) -> Vec<[f32; 4]> {
     if n <= 2 {
         return points.to_vec();
     }
-    let v = |i: usize| Vec3::new(points[i][0], points[i][1], points[i][2]);
     let mut keep = vec![false; n];
     keep[0] = true;
     keep[n - 1] = true;
@@ -42,22 +64,7 @@ pub fn simplify(points: &[[f32; 4]], tolerance: f32) -> Vec<[f32; 4]> {
         if b <= a + 1 {
             continue;
         }
-        let (pa, pb) = (v(a), v(b));
-        let ab = pb - pa;
-        let len2 = ab.length_squared();
-        let mut worst = (0.0f32, a);
-        for i in a + 1..b {
-            let ap = v(i) - pa;
-            let d2 = if len2 > 0.0 {
-                let h = (ap.dot(ab) / len2).clamp(0.0, 1.0);
-                (ap - ab * h).length_squared()
-            } else {
-                ap.length_squared()
-            };
-            if d2 > worst.0 {
-                worst = (d2, i);
-            }
-        }
+        let worst = farthest_from_chord(points, a, b);
         if worst.0 > tol2 {
             keep[worst.1] = true;
             stack.push((a, worst.1));

@@ -28,6 +28,19 @@ pub struct HandState {
     pub tracked_hand: bool,
 }
 
+impl HandState {
+    /// A hand that is not tracked this frame.
+    pub fn untracked(hand: Handedness) -> HandState {
+        HandState {
+            hand,
+            pose: None,
+            grabbing: false,
+            pinch: 0.0,
+            tracked_hand: false,
+        }
+    }
+}
+
 /// (profile, [(action, input path)]): the suggested bindings.
 const BINDINGS: &[(&str, &[(&str, &str)])] = &[
     (
@@ -215,13 +228,7 @@ impl XrInput {
             .sync_actions(&[xr::ActiveActionSet::new(&self.set)])
             .map_err(XrError::call("xrSyncActions"))?;
         let mut snapshot = ControllerSnapshot::default();
-        let mut states = HANDS.map(|hand| HandState {
-            hand,
-            pose: None,
-            grabbing: false,
-            pinch: 0.0,
-            tracked_hand: false,
-        });
+        let mut states = HANDS.map(HandState::untracked);
         let mut events = Vec::new();
         let mut tips: [Option<(Vec3, Vec3)>; 2] = [None, None];
         if let Some(trackers) = &self.trackers {

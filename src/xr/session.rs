@@ -340,14 +340,7 @@ impl XrSession {
         self.stream.begin().map_err(XrError::call("xrBeginFrame"))?;
         let time = state.predicted_display_time;
         let mut eyes = None;
-        let mut hands = [HandState {
-            hand: crate::core::hand::Handedness::Left,
-            pose: None,
-            grabbing: false,
-            pinch: 0.0,
-            tracked_hand: false,
-        }; 2];
-        hands[1].hand = crate::core::hand::Handedness::Right;
+        let mut hands = super::grab::HANDS.map(HandState::untracked);
         let mut events = Vec::new();
         if state.should_render {
             let (flags, views) = self
@@ -451,17 +444,7 @@ impl XrSession {
         let mut recorded = Ok(());
         for (i, eye) in eyes.iter().enumerate() {
             let input = FrameInput {
-                eye: Some(EyeView {
-                    clip_from_world: placement.clip_from_scene(
-                        &eye.pose,
-                        &eye.fov,
-                        NEAR,
-                        None,
-                        Depth::Standard,
-                    ),
-                    eye: placement.eye_in_scene(&eye.pose),
-                    right: placement.pose_to_scene(&eye.pose).orientation * Vec3::X,
-                }),
+                eye: Some(eye_view(&placement, &eye.pose, &eye.fov)),
                 ..*scene
             };
             recorded = self.targets[i].record_scene(
@@ -601,6 +584,16 @@ fn colour_swapchain(
         .map(vk::Image::from_raw)
         .collect();
     Ok((sc, images))
+}
+
+/// The renderer's view for an eye at `pose` (stage space) seeing `fov`, with the scene placed
+/// by `placement` (near plane [`NEAR`], far plane at infinity, standard depth).
+pub fn eye_view(placement: &Placement, pose: &Pose, fov: &Fov) -> EyeView {
+    EyeView {
+        clip_from_world: placement.clip_from_scene(pose, fov, NEAR, None, Depth::Standard),
+        eye: placement.eye_in_scene(pose),
+        right: placement.pose_to_scene(pose).orientation * Vec3::X,
+    }
 }
 
 fn posef(p: &Pose) -> xr::Posef {
