@@ -90,7 +90,7 @@ fn bench(c: &mut Criterion) {
     // The editor scene: pose from the take each frame, cubes, grid, selected path in full and
     // the five others faded, playhead marker.
     let mut time = 0.0f64;
-    let editor_frame = |h: &mut Headless, time: f64, paths: bool| {
+    let editor_frame = |h: &mut Headless, time: f64, paths: bool, camera: OrbitCamera| {
         let start = std::time::Instant::now();
         let targets = take.sample(time);
         let (skinning, complete) = posing.borrow_mut().pose(&targets);
@@ -133,13 +133,25 @@ fn bench(c: &mut Criterion) {
     group.bench_function("editor_scene_without_paths", |b| {
         b.iter(|| {
             time = (time + 1.0 / 60.0) % 80.0;
-            editor_frame(&mut h, time, false)
+            editor_frame(&mut h, time, false, camera)
         })
     });
+    // Playback with the camera still: the grid and paths come from the renderer's cached
+    // layer, built once.
     group.bench_function("editor_scene", |b| {
         b.iter(|| {
             time = (time + 1.0 / 60.0) % 80.0;
-            editor_frame(&mut h, time, true)
+            editor_frame(&mut h, time, true, camera)
+        })
+    });
+    let still = h.renderer.layer_stats();
+    // Playback while orbiting (the view changes every frame): everything drawn every frame.
+    let mut orbit = camera;
+    group.bench_function("editor_scene_orbiting", |b| {
+        b.iter(|| {
+            time = (time + 1.0 / 60.0) % 80.0;
+            orbit.orbit(0.002, 0.0);
+            editor_frame(&mut h, time, true, orbit)
         })
     });
     group.bench_function("editor_scene_cpu_in_our_code", |b| {
@@ -147,12 +159,19 @@ fn bench(c: &mut Criterion) {
             let mut total = Duration::ZERO;
             for _ in 0..iters {
                 time = (time + 1.0 / 60.0) % 80.0;
-                total += editor_frame(&mut h, time, true);
+                total += editor_frame(&mut h, time, true, camera);
             }
             total
         })
     });
     group.finish();
+    let all = h.renderer.layer_stats();
+    println!(
+        "cached layer: still camera {} frames from it, {} builds; orbiting {} drawn directly",
+        still.hits,
+        still.builds,
+        all.direct - still.direct
+    );
     assert_eq!(
         h.renderer.trajectory_uploads(),
         1,

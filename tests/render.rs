@@ -584,3 +584,104 @@ fn shared_third_party_models_render() {
         );
     }
 }
+
+/// Frames that start from the cached layer of grid and paths look like frames drawn in full:
+/// two renderers see the same sequence of frames (playback with a still camera, then a new
+/// selection, segment, camera and take), one with the cache and one without. Pixels away from
+/// the character are equal; where the paths are composited over it, within rounding.
+#[test]
+fn frames_from_the_cached_layer_match_frames_drawn_in_full() {
+    let rig = match airpuppet::io::gltf_rig::builtin_rig() {
+        Ok(r) => r.rig,
+        Err(e) => panic!("built-in rig: {e}"),
+    };
+    let posing = || airpuppet::gpu::take_scene::RigPosing::new(rig.clone());
+    let mut cached = headless(W, H);
+    let mut direct = headless(W, H);
+    direct.renderer.set_layer_cache(false);
+    let mut scene_c = TakeScene::new(&mut cached, full_take(), posing(), 1).expect("scene");
+    let mut scene_d = TakeScene::new(&mut direct, full_take(), posing(), 1).expect("scene");
+    let base = ShowOptions {
+        camera: OrbitCamera::from_degrees(0.0, 5.0, 2.6),
+        selected: Some(Effector::LeftHand),
+        ..ShowOptions::default()
+    };
+    let mut frames = Vec::new();
+    for i in 0..4 {
+        frames.push(ShowOptions {
+            time: 0.3 + 0.4 * i as f64,
+            ..base
+        });
+    }
+    let other = ShowOptions {
+        selected: Some(Effector::RightHand),
+        segment: Some((0.4, 1.2)),
+        ..base
+    };
+    for i in 0..3 {
+        frames.push(ShowOptions {
+            time: 0.5 + 0.5 * i as f64,
+            ..other
+        });
+    }
+    let turned = ShowOptions {
+        camera: OrbitCamera::from_degrees(35.0, 15.0, 3.0),
+        ..other
+    };
+    for i in 0..4 {
+        frames.push(ShowOptions {
+            time: 1.9 - 0.3 * i as f64,
+            ..turned
+        });
+    }
+    let mut images = Vec::new();
+    for (n, opts) in frames.iter().enumerate() {
+        if n == 8 {
+            // A new take (generation) while the view stays.
+            let mut take = full_take();
+            take.set_track(Effector::LeftHand, left_hand_arc_lower());
+            for s in [&mut scene_c.take, &mut scene_d.take] {
+                *s = take.clone();
+            }
+            scene_c.trajectories = Trajectories::from_take(&take, 2);
+            scene_d.trajectories = Trajectories::from_take(&take, 2);
+        }
+        let a = scene_c.render(&mut cached, opts).expect("cached frame");
+        let b = scene_d.render(&mut direct, opts).expect("direct frame");
+        let mut worst = 0;
+        let mut unequal = 0;
+        for (pa, pb) in a.pixels.chunks_exact(4).zip(b.pixels.chunks_exact(4)) {
+            let d = (0..4).map(|k| pa[k].abs_diff(pb[k])).max().unwrap_or(0);
+            worst = worst.max(d);
+            unequal += usize::from(d > 0);
+        }
+        assert!(worst <= 3, "frame {n}: a channel differs by {worst}");
+        assert!(
+            unequal < (W * H / 100) as usize,
+            "frame {n}: {unequal} pixels differ"
+        );
+        if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
+            let _ = a.write_png(&std::path::Path::new(&dir).join(format!("cached_{n}.png")));
+        }
+        images.push(a);
+    }
+    // The sequence means something: the character moved between frames, and most frames came
+    // from the cache (after each change of view or take: one frame in full, one building it).
+    assert!(differing_pixels(&images[0], &images[1]) > 100);
+    let stats = cached.renderer.layer_stats();
+    assert_eq!(stats.builds, 3, "{stats:?}");
+    assert_eq!(stats.hits, 2 + 1 + 1, "{stats:?}");
+    assert_eq!(direct.renderer.layer_stats().hits, 0);
+    assert_no_validation(&cached);
+    assert_no_validation(&direct);
+}
+
+/// The left hand's arc, 20 cm lower.
+fn left_hand_arc_lower() -> Track {
+    track(
+        left_hand_arc()
+            .keys()
+            .iter()
+            .map(|k| (k.t, k.pos.as_vec3() - Vec3::new(0.0, 0.2, 0.0))),
+    )
+}

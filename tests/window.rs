@@ -253,5 +253,9 @@ fn swapchain_presents_resizes_and_skips_when_minimised() {
         (0..shot.width as i64).any(|x| shot.pixel(x, y).is_some_and(|p| p[0].abs_diff(p[2]) > 20))
     });
     assert!(grid, "the grid's axis lines are drawn");
+    // The view stays, so most frames start from the renderer's cached grid layer, copied into
+    // the swapchain image (the screenshot above is one of them).
+    let stats = r.renderer.layer_stats();
+    assert!(stats.hits >= 6 && stats.builds >= 2, "{stats:?}");
     drop(app);
 }

@@ -291,12 +291,16 @@ impl ExternalTarget {
                 resolve: Some(view),
                 depth: depth.view,
                 extent: self.extent,
+                // Headset eyes change their view every frame: no cached layer.
+                colour_image: None,
             },
             None => Attachments {
                 colour: view,
                 resolve: None,
                 depth: depth.view,
                 extent: self.extent,
+                // Headset eyes change their view every frame: no cached layer.
+                colour_image: None,
             },
         };
         renderer.record(cmd, frame, input, &targets)?;

@@ -111,14 +111,8 @@ impl Bounds {
         ))
     }
 
-    fn corners(&self) -> [Vec3; 8] {
-        std::array::from_fn(|i| {
-            Vec3::new(
-                if i & 1 == 0 { self.min.x } else { self.max.x },
-                if i & 2 == 0 { self.min.y } else { self.max.y },
-                if i & 4 == 0 { self.min.z } else { self.max.z },
-            )
-        })
+    pub fn corners(&self) -> [Vec3; 8] {
+        super::cover::box_corners(self.min, self.max)
     }
 }
 

@@ -8,6 +8,7 @@
 
 pub mod buffer;
 pub mod command;
+pub mod cover;
 pub mod device;
 pub mod error;
 pub mod external;

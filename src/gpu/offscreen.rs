@@ -82,10 +82,13 @@ impl Offscreen {
         }
         let extent = vk::Extent2D { width, height };
         let msaa = samples != vk::SampleCountFlags::TYPE_1;
+        // Single-sample: also a copy destination for the renderer's cached layer.
         let colour_usage = if msaa {
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT
         } else {
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC
+            vk::ImageUsageFlags::COLOR_ATTACHMENT
+                | vk::ImageUsageFlags::TRANSFER_SRC
+                | vk::ImageUsageFlags::TRANSFER_DST
         };
         let colour = Image::new(
             device,
@@ -222,6 +225,7 @@ impl Offscreen {
             resolve: self.resolve.as_ref().map(|r| r.view),
             depth: self.depth.view,
             extent: self.extent,
+            colour_image: self.resolve.is_none().then_some(self.colour.raw),
         };
         let recorded = renderer.record(cmd, 0, input, &targets);
         if recorded.is_ok() && read_back {

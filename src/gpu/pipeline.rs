@@ -48,6 +48,9 @@ struct Fixed {
     blend: bool,
     depth_test: bool,
     depth_write: bool,
+    compare: vk::CompareOp,
+    /// Blending of premultiplied colour (source factor one).
+    premultiplied: bool,
     cull: vk::CullModeFlags,
     input: Input,
     strip: bool,
@@ -64,6 +67,11 @@ pub struct Pipelines {
     pub(crate) line: vk::Pipeline,
     /// Paths: one triangle strip each.
     pub(crate) path: vk::Pipeline,
+    /// Set 1: the cached paths layer, read by `composite`.
+    pub(crate) layer_set_layout: vk::DescriptorSetLayout,
+    /// The cached paths layer (premultiplied) blended over what was drawn since the depth
+    /// clear only: a full-screen triangle at depth 1, the clear value, tested GREATER.
+    pub(crate) composite: vk::Pipeline,
 }
 
 impl Pipelines {
@@ -95,22 +103,47 @@ impl Pipelines {
         // SAFETY: valid device.
         let set_layout = unsafe { device.raw.create_descriptor_set_layout(&set_info, None) }
             .map_err(vk_err("vkCreateDescriptorSetLayout"))?;
+        let layer_bindings = [
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(0)
+                .descriptor_type(vk::DescriptorType::SAMPLED_IMAGE)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(1)
+                .descriptor_type(vk::DescriptorType::SAMPLER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+        ];
+        let layer_info = vk::DescriptorSetLayoutCreateInfo::default().bindings(&layer_bindings);
+        // SAFETY: valid device.
+        let layer_set_layout =
+            match unsafe { device.raw.create_descriptor_set_layout(&layer_info, None) } {
+                Ok(l) => l,
+                Err(e) => {
+                    // SAFETY: created above, unused.
+                    unsafe { device.raw.destroy_descriptor_set_layout(set_layout, None) };
+                    return Err(vk_err("vkCreateDescriptorSetLayout (layer)")(e));
+                }
+            };
         let mut p = Pipelines {
             device: device.clone(),
             set_layout,
+            layer_set_layout,
             layout: vk::PipelineLayout::null(),
             mesh: vk::Pipeline::null(),
             ghost: vk::Pipeline::null(),
             grid: vk::Pipeline::null(),
             line: vk::Pipeline::null(),
             path: vk::Pipeline::null(),
+            composite: vk::Pipeline::null(),
         };
         let push = [vk::PushConstantRange {
             stage_flags: stages,
             offset: 0,
             size: PUSH_BYTES,
         }];
-        let set_layouts = [set_layout];
+        let set_layouts = [set_layout, layer_set_layout];
         let layout_info = vk::PipelineLayoutCreateInfo::default()
             .set_layouts(&set_layouts)
             .push_constant_ranges(&push);
@@ -126,11 +159,15 @@ impl Pipelines {
         let line_fs = ShaderModule::new(device, shader::LINE_FRAG, "line.frag")?;
         let path_vs = ShaderModule::new(device, shader::PATH_VERT, "path.vert")?;
         let path_fs = ShaderModule::new(device, shader::PATH_FRAG, "path.frag")?;
+        let composite_vs = ShaderModule::new(device, shader::COMPOSITE_VERT, "composite.vert")?;
+        let composite_fs = ShaderModule::new(device, shader::COMPOSITE_FRAG, "composite.frag")?;
         let formats = (colour_format, depth_format, samples);
         let opaque = Fixed {
             blend: false,
             depth_test: true,
             depth_write: true,
+            compare: vk::CompareOp::LESS_OR_EQUAL,
+            premultiplied: false,
             cull: vk::CullModeFlags::NONE,
             input: Input::Mesh,
             strip: false,
@@ -151,6 +188,8 @@ impl Pipelines {
             blend: true,
             depth_test: true,
             depth_write: false,
+            compare: vk::CompareOp::LESS_OR_EQUAL,
+            premultiplied: false,
             cull: vk::CullModeFlags::NONE,
             input: Input::None,
             strip: false,
@@ -177,17 +216,23 @@ impl Pipelines {
             formats,
             "line",
         )?;
-        p.path = p.build(
-            &path_vs,
-            &path_fs,
+        let path = Fixed {
+            depth_test: false,
+            input: Input::Path,
+            strip: true,
+            ..overlay
+        };
+        p.path = p.build(&path_vs, &path_fs, path, formats, "path")?;
+        p.composite = p.build(
+            &composite_vs,
+            &composite_fs,
             Fixed {
-                depth_test: false,
-                input: Input::Path,
-                strip: true,
+                compare: vk::CompareOp::GREATER,
+                premultiplied: true,
                 ..overlay
             },
             formats,
-            "path",
+            "composite",
         )?;
         Ok(p)
     }
@@ -284,10 +329,14 @@ impl Pipelines {
         let depth = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(fixed.depth_test)
             .depth_write_enable(fixed.depth_write)
-            .depth_compare_op(vk::CompareOp::LESS_OR_EQUAL);
+            .depth_compare_op(fixed.compare);
         let attachment = vk::PipelineColorBlendAttachmentState::default()
             .blend_enable(fixed.blend)
-            .src_color_blend_factor(vk::BlendFactor::SRC_ALPHA)
+            .src_color_blend_factor(if fixed.premultiplied {
+                vk::BlendFactor::ONE
+            } else {
+                vk::BlendFactor::SRC_ALPHA
+            })
             .dst_color_blend_factor(vk::BlendFactor::ONE_MINUS_SRC_ALPHA)
             .color_blend_op(vk::BlendOp::ADD)
             .src_alpha_blend_factor(vk::BlendFactor::ONE)
@@ -329,7 +378,14 @@ impl Drop for Pipelines {
     fn drop(&mut self) {
         // SAFETY: the renderer waits for the device to be idle before dropping its pipelines.
         unsafe {
-            for p in [self.mesh, self.ghost, self.grid, self.line, self.path] {
+            for p in [
+                self.mesh,
+                self.ghost,
+                self.grid,
+                self.line,
+                self.path,
+                self.composite,
+            ] {
                 if p != vk::Pipeline::null() {
                     self.device.raw.destroy_pipeline(p, None);
                 }
@@ -340,6 +396,9 @@ impl Drop for Pipelines {
             self.device
                 .raw
                 .destroy_descriptor_set_layout(self.set_layout, None);
+            self.device
+                .raw
+                .destroy_descriptor_set_layout(self.layer_set_layout, None);
         }
     }
 }

@@ -10,11 +10,13 @@ use glam::{Mat4, Quat, Vec3};
 use gpu_allocator::MemoryLocation;
 
 use super::buffer::Buffer;
+use super::cover::{self, JointBox, PixelRect};
 use super::device::Device;
 use super::error::{vk_err, GpuError, GpuResult};
+use super::image::{transition, Image};
 use super::lod;
 use super::pipeline::{MeshVertex, Pipelines, PATH_BINDINGS, PATH_POINT_BYTES};
-use super::scene::{self, EffectorState, FrameInput, Trajectories};
+use super::scene::{self, EffectorCube, EffectorState, FrameInput, Trajectories};
 
 /// The depth attachment format of every target.
 pub const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -96,6 +98,8 @@ struct GpuMesh {
     index_count: u32,
     joint_count: usize,
     colour: [f32; 4],
+    /// Bounds of the skinned mesh (`None`: it cannot be bounded, see `cover::joint_boxes`).
+    joint_boxes: Option<Vec<JointBox>>,
 }
 
 #[repr(C)]
@@ -186,15 +190,69 @@ pub struct Attachments {
     pub resolve: Option<vk::ImageView>,
     pub depth: vk::ImageView,
     pub extent: vk::Extent2D,
+    /// The image behind `colour` when it can be a copy destination (`TRANSFER_DST` usage):
+    /// only then can the frame start from the cached layer.
+    pub colour_image: Option<vk::Image>,
+}
+
+/// How a frame uses the cached layer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum LayerUse {
+    /// Everything drawn into the cleared target.
+    Direct,
+    /// The layer is drawn into the cache image, then used as for `Hit`.
+    Build,
+    /// The target starts as a copy of the cached layer; the character and cubes are drawn,
+    /// the paths again over them only, then the markers.
+    Hit,
+}
+
+/// What the cached layer (grid and paths) depends on: equal keys draw equal pixels.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct LayerKey {
+    extent: (u32, u32),
+    clip_from_world: [f32; 16],
+    eye: [f32; 4],
+    background: [f32; 3],
+    grid: bool,
+    /// The generation of the trajectory points drawn (none: no paths).
+    points: Option<u64>,
+    selected: Option<crate::core::Effector>,
+    segment: Option<(f64, f64)>,
+    inspect: bool,
+}
+
+/// The cached layers (single-sample, in the targets' colour format) and what they hold.
+struct LayerCache {
+    /// The grid with the paths over it.
+    scene: Image,
+    /// The paths alone, premultiplied (read by the composite pipeline through `layer_set`).
+    paths: Image,
+    holds: Option<LayerKey>,
+}
+
+/// How frames used the cached layer of the grid and paths ([`Renderer::layer_stats`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LayerStats {
+    /// Frames drawn without it.
+    pub direct: u64,
+    /// Frames that drew it into the cache image first.
+    pub builds: u64,
+    /// Frames that started from it.
+    pub hits: u64,
 }
 
 pub struct Renderer {
     // Declared in reverse order of creation: Rust drops fields top to bottom.
+    layer: Option<LayerCache>,
     frames: Vec<FrameData>,
     points: Buffer,
     meshes: Vec<GpuMesh>,
     cube: MeshId,
     descriptor_pool: vk::DescriptorPool,
+    /// Set 1 of the composite pipeline: the cached paths layer and `sampler`.
+    layer_set: vk::DescriptorSet,
+    sampler: vk::Sampler,
     pipelines: Pipelines,
     device: Arc<Device>,
     paths: Vec<PathRange>,
@@ -204,6 +262,11 @@ pub struct Renderer {
     uploads: u64,
     colour_format: vk::Format,
     samples: vk::SampleCountFlags,
+    layer_cache_enabled: bool,
+    last_layer_key: Option<LayerKey>,
+    /// The key of the layer being built this frame.
+    pending_layer: Option<LayerKey>,
+    layer_stats: LayerStats,
 }
 
 const INITIAL_JOINTS: usize = 256;
@@ -262,14 +325,23 @@ impl Renderer {
                 ty: vk::DescriptorType::STORAGE_BUFFER,
                 descriptor_count: 2 * n,
             },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::SAMPLED_IMAGE,
+                descriptor_count: 1,
+            },
+            vk::DescriptorPoolSize {
+                ty: vk::DescriptorType::SAMPLER,
+                descriptor_count: 1,
+            },
         ];
         let pool_info = vk::DescriptorPoolCreateInfo::default()
-            .max_sets(n)
+            .max_sets(n + 1)
             .pool_sizes(&sizes);
         // SAFETY: valid device.
         let descriptor_pool = unsafe { device.raw.create_descriptor_pool(&pool_info, None) }
             .map_err(vk_err("vkCreateDescriptorPool"))?;
         let mut renderer = Renderer {
+            layer: None,
             frames: Vec::new(),
             points: Buffer::new(
                 device,
@@ -281,6 +353,8 @@ impl Renderer {
             meshes: Vec::new(),
             cube: MeshId(0),
             descriptor_pool,
+            layer_set: vk::DescriptorSet::null(),
+            sampler: vk::Sampler::null(),
             pipelines,
             device: device.clone(),
             paths: Vec::new(),
@@ -289,8 +363,28 @@ impl Renderer {
             uploads: 0,
             colour_format,
             samples,
+            layer_cache_enabled: std::env::var_os("AIRPUPPET_LAYER_CACHE").is_none_or(|v| v != "0"),
+            last_layer_key: None,
+            pending_layer: None,
+            layer_stats: LayerStats::default(),
         };
         renderer.cube = renderer.upload_mesh(&cube_mesh())?;
+        let sampler_info = vk::SamplerCreateInfo::default()
+            .mag_filter(vk::Filter::NEAREST)
+            .min_filter(vk::Filter::NEAREST)
+            .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+            .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE);
+        // SAFETY: valid device; destroyed in `Drop`.
+        renderer.sampler = unsafe { device.raw.create_sampler(&sampler_info, None) }
+            .map_err(vk_err("vkCreateSampler (cached layer)"))?;
+        let layer_layouts = [renderer.pipelines.layer_set_layout];
+        let layer_alloc = vk::DescriptorSetAllocateInfo::default()
+            .descriptor_pool(descriptor_pool)
+            .set_layouts(&layer_layouts);
+        // SAFETY: the pool has room for this set.
+        renderer.layer_set = unsafe { device.raw.allocate_descriptor_sets(&layer_alloc) }
+            .map_err(vk_err("vkAllocateDescriptorSets (cached layer)"))?[0];
         let layouts = vec![renderer.pipelines.set_layout; frames_in_flight];
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(descriptor_pool)
@@ -340,6 +434,23 @@ impl Renderer {
     }
 
     /// How many times trajectory points were uploaded (once per take generation).
+    /// Whether frames may start from a cached layer of the grid and paths (on unless
+    /// `AIRPUPPET_LAYER_CACHE=0`); the pixels are the same either way.
+    pub fn set_layer_cache(&mut self, enabled: bool) {
+        self.layer_cache_enabled = enabled;
+        if !enabled {
+            self.last_layer_key = None;
+            if let Some(l) = self.layer.as_mut() {
+                l.holds = None;
+            }
+        }
+    }
+
+    /// How frames have used the cached layer so far.
+    pub fn layer_stats(&self) -> LayerStats {
+        self.layer_stats
+    }
+
     pub fn trajectory_uploads(&self) -> u64 {
         self.uploads
     }
@@ -373,6 +484,7 @@ impl Renderer {
             index_count: data.indices.len() as u32,
             joint_count: data.joint_count(),
             colour: data.base_colour,
+            joint_boxes: cover::joint_boxes(&data.positions, &data.joints, &data.weights),
         });
         Ok(MeshId(self.meshes.len() - 1))
     }
@@ -432,9 +544,14 @@ impl Renderer {
         Ok(())
     }
 
-    /// Writes frame `frame`'s uniforms and joints and records its draws into `cmd` (between
-    /// begin/end rendering on `targets`). The caller has waited for this frame's previous
-    /// submission and put the attachments in the attachment layouts.
+    /// Writes frame `frame`'s uniforms and joints and records its passes into `cmd` (outside
+    /// a pass). The caller has waited for this frame's previous submission and put the
+    /// attachments in the attachment layouts, where they are left.
+    ///
+    /// When the grid and paths would come out as in the frame before (same view, take,
+    /// selection, segment and size; no ghosts), they are drawn once into a cache image and
+    /// later frames start from a copy of it: the character and cubes are drawn over it and
+    /// the paths again only over them, so the pixels are those of drawing everything.
     pub fn record(
         &mut self,
         cmd: vk::CommandBuffer,
@@ -553,22 +670,496 @@ impl Renderer {
             }
         }
         let set = self.frames[frame].set;
+        let ghosts_drawn = character.is_some() && !ghosts.is_empty();
+        let layer = self.layer_use(input, targets, &uniforms, ghosts_drawn)?;
+        if layer == LayerUse::Build {
+            self.record_layer(cmd, set, input, targets, &uniforms)?;
+        }
+        if layer != LayerUse::Direct {
+            if let Some(image) = targets.colour_image {
+                self.copy_layer_into(cmd, image, extent);
+            }
+        }
         let d = &device.raw;
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let load = if layer == LayerUse::Direct {
+            vk::AttachmentLoadOp::CLEAR
+        } else {
+            vk::AttachmentLoadOp::LOAD
+        };
         let bg = input.background;
+        let clear = [bg[0], bg[1], bg[2], 1.0];
+        self.begin_pass(cmd, set, targets, targets.colour, load, clear);
+        let p = &self.pipelines;
+        // SAFETY: `cmd` is recording (caller); every bound object lives until the frame's fence.
+        unsafe {
+            if layer == LayerUse::Direct {
+                self.draw_grid(cmd, input);
+            }
+
+            // Opaque: character, then the effector cubes.
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.mesh);
+            if let Some((meshes, offset, world)) = character {
+                for &id in meshes {
+                    let colour = self.meshes[id.0].colour;
+                    let push = MeshPush {
+                        world_from_model: world.to_cols_array(),
+                        colour,
+                        params: [offset, 1, 0, 0],
+                    };
+                    self.draw_mesh(cmd, id, &push);
+                }
+            }
+            for cube in input.cubes {
+                let colour = match cube.state {
+                    EffectorState::Normal => [0.82, 0.83, 0.88, 1.0],
+                    EffectorState::Selected => [1.0, 0.84, 0.15, 1.0],
+                    EffectorState::Grabbed => [0.95, 0.22, 0.18, 1.0],
+                };
+                if let Some(world) = cube_world(cube) {
+                    self.draw_mesh(
+                        cmd,
+                        self.cube,
+                        &MeshPush {
+                            world_from_model: world.to_cols_array(),
+                            colour,
+                            params: [0, 0, 0, 0],
+                        },
+                    );
+                }
+            }
+
+            // Ghosts (blended, depth-tested, no depth writes).
+            if let Some((meshes, _, world)) = character {
+                if ghosts_drawn {
+                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ghost);
+                    for &(offset, alpha) in &ghosts {
+                        let push = MeshPush {
+                            world_from_model: world.to_cols_array(),
+                            colour: [0.55, 0.68, 0.95, alpha],
+                            params: [offset, 1, 0, 0],
+                        };
+                        for &id in meshes {
+                            self.draw_mesh(cmd, id, &push);
+                        }
+                    }
+                }
+            }
+
+            // Trajectories, on top of everything. With the cached layer, which holds them
+            // already, they are drawn again only over what was drawn since the depth clear.
+            if layer == LayerUse::Direct {
+                self.draw_paths(cmd, input, &uniforms);
+            } else if character.is_some() || !input.cubes.is_empty() {
+                // The cached paths over the pixels the character and cubes cover (those inside
+                // a rectangle around them, when they can be bounded).
+                let full = vk::Rect2D {
+                    offset: vk::Offset2D { x: 0, y: 0 },
+                    extent,
+                };
+                let scissor = match self.drawn_rect(input, &uniforms) {
+                    None => Some(full),
+                    Some(rect) => rect
+                        .clamped(extent.width, extent.height)
+                        .map(|(x, y, w, h)| vk::Rect2D {
+                            offset: vk::Offset2D {
+                                x: x as i32,
+                                y: y as i32,
+                            },
+                            extent: vk::Extent2D {
+                                width: w,
+                                height: h,
+                            },
+                        }),
+                };
+                if let Some(scissor) = scissor {
+                    d.cmd_set_scissor(cmd, 0, &[scissor]);
+                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.composite);
+                    d.cmd_bind_descriptor_sets(
+                        cmd,
+                        vk::PipelineBindPoint::GRAPHICS,
+                        p.layout,
+                        1,
+                        &[self.layer_set],
+                        &[],
+                    );
+                    d.cmd_draw(cmd, 3, 1, 0, 0);
+                    d.cmd_set_scissor(cmd, 0, &[full]);
+                }
+            }
+
+            // Markers, on top.
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.line);
+            self.draw_path_markers(cmd, input);
+            for c in input.cursors {
+                if c.position.is_finite() {
+                    let colour = if c.grabbing {
+                        [0.3, 1.0, 0.4]
+                    } else {
+                        [0.95, 0.95, 0.95]
+                    };
+                    let push = LinePush {
+                        colour: [colour[0], colour[1], colour[2], 1.0],
+                        point: c.position.extend(1.0).to_array(),
+                        shape: [if c.grabbing { 7.0 } else { 10.0 }, 2.5, 0.0, 0.0],
+                        params: [0, MODE_RING, 1, 0],
+                    };
+                    d.cmd_push_constants(cmd, p.layout, stages, 0, bytemuck::bytes_of(&push));
+                    d.cmd_draw(cmd, 6, 1, 0, 0);
+                }
+            }
+            d.cmd_end_rendering(cmd);
+        }
+        Ok(())
+    }
+
+    /// A rectangle holding every pixel the character and cubes can cover this frame (`None`:
+    /// they cannot be bounded or reach behind the eye).
+    fn drawn_rect(&self, input: &FrameInput<'_>, frame: &FrameUniforms) -> Option<PixelRect> {
+        let mut points: Vec<Vec3> = Vec::new();
+        if let Some(c) = &input.character {
+            for id in c.meshes {
+                for b in self.meshes.get(id.0)?.joint_boxes.as_ref()? {
+                    let m = c.world_from_model * *c.skinning.get(b.joint as usize)?;
+                    points.extend(b.corners().map(|p| m.transform_point3(p)));
+                }
+            }
+        }
+        for cube in input.cubes {
+            if let Some(m) = cube_world(cube) {
+                points.extend(
+                    cover::box_corners(Vec3::splat(-0.5), Vec3::splat(0.5))
+                        .map(|p| m.transform_point3(p)),
+                );
+            }
+        }
+        let clip_from_world = Mat4::from_cols_array(&frame.clip_from_world);
+        cover::pixel_rect(
+            clip_from_world,
+            frame.viewport[0],
+            frame.viewport[1],
+            points,
+        )
+        .map(|r| r.expand(1.0))
+    }
+
+    /// Decides how this frame uses the cached layer (the grid and the paths, which depend on
+    /// the view but not on the playhead), making the cache image when it is to be built.
+    /// A layer is built only once its key has held for two frames in a row, so that frames
+    /// whose view changes every time (an orbit drag, a headset) draw directly, as without it.
+    fn layer_use(
+        &mut self,
+        input: &FrameInput<'_>,
+        targets: &Attachments,
+        uniforms: &FrameUniforms,
+        ghosts_drawn: bool,
+    ) -> GpuResult<LayerUse> {
+        let view = &input.view;
+        let points = input
+            .trajectories
+            .map(|t| t.generation)
+            .filter(|&g| self.points_generation == Some(g));
+        // Ghosts are blended over the character but under the paths, which a layer drawn
+        // before the character cannot give.
+        // Single-sample targets only: the composite reads the paths pixel for pixel.
+        let cacheable = self.layer_cache_enabled
+            && self.samples == vk::SampleCountFlags::TYPE_1
+            && targets.colour_image.is_some()
+            && !ghosts_drawn
+            && (input.grid || points.is_some());
+        let key = cacheable.then_some(LayerKey {
+            extent: (targets.extent.width, targets.extent.height),
+            clip_from_world: uniforms.clip_from_world,
+            eye: uniforms.eye,
+            background: input.background,
+            grid: input.grid,
+            points,
+            selected: view.selected,
+            segment: view.segment,
+            inspect: view.inspect,
+        });
+        let previous = std::mem::replace(&mut self.last_layer_key, key);
+        let Some(key) = key else {
+            self.layer_stats.direct += 1;
+            return Ok(LayerUse::Direct);
+        };
+        if self.layer.as_ref().is_some_and(|l| l.holds == Some(key)) {
+            self.layer_stats.hits += 1;
+            return Ok(LayerUse::Hit);
+        }
+        if previous != Some(key) {
+            self.layer_stats.direct += 1;
+            return Ok(LayerUse::Direct);
+        }
+        match &mut self.layer {
+            Some(l) if l.scene.extent == targets.extent => l.holds = None,
+            _ => {
+                // A frame in flight may still read the old images.
+                self.device.wait_idle()?;
+                self.layer = None;
+                let image = |usage, name| {
+                    Image::new(
+                        &self.device,
+                        targets.extent,
+                        self.colour_format,
+                        vk::SampleCountFlags::TYPE_1,
+                        vk::ImageUsageFlags::COLOR_ATTACHMENT | usage,
+                        vk::ImageAspectFlags::COLOR,
+                        name,
+                    )
+                };
+                let layer = LayerCache {
+                    scene: image(
+                        vk::ImageUsageFlags::TRANSFER_SRC,
+                        "cached layer (grid, paths)",
+                    )?,
+                    paths: image(vk::ImageUsageFlags::SAMPLED, "cached layer (paths)")?,
+                    holds: None,
+                };
+                let image_info = [vk::DescriptorImageInfo {
+                    sampler: vk::Sampler::null(),
+                    image_view: layer.paths.view,
+                    image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                }];
+                let sampler_info = [vk::DescriptorImageInfo {
+                    sampler: self.sampler,
+                    image_view: vk::ImageView::null(),
+                    image_layout: vk::ImageLayout::UNDEFINED,
+                }];
+                let writes = [
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(self.layer_set)
+                        .dst_binding(0)
+                        .descriptor_type(vk::DescriptorType::SAMPLED_IMAGE)
+                        .image_info(&image_info),
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(self.layer_set)
+                        .dst_binding(1)
+                        .descriptor_type(vk::DescriptorType::SAMPLER)
+                        .image_info(&sampler_info),
+                ];
+                // SAFETY: the device is idle, so the set is not in use.
+                unsafe { self.device.raw.update_descriptor_sets(&writes, &[]) };
+                self.layer = Some(layer);
+            }
+        }
+        self.layer_stats.builds += 1;
+        self.pending_layer = Some(key);
+        Ok(LayerUse::Build)
+    }
+
+    /// Records the cached layers: the grid with the paths over it (copied into targets), and
+    /// the paths alone over transparent black, which blending leaves premultiplied
+    /// (composited over the character).
+    fn record_layer(
+        &mut self,
+        cmd: vk::CommandBuffer,
+        set: vk::DescriptorSet,
+        input: &FrameInput<'_>,
+        targets: &Attachments,
+        uniforms: &FrameUniforms,
+    ) -> GpuResult<()> {
+        let (Some(layer), Some(key)) = (self.layer.as_ref(), self.pending_layer.take()) else {
+            return Err(GpuError::Invalid("no cache image to build".into()));
+        };
+        let d = &self.device.raw;
+        let colour = vk::ImageAspectFlags::COLOR;
+        let attach = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+        let colour_out = (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        );
+        let bg = input.background;
+        let passes = [
+            (&layer.scene, [bg[0], bg[1], bg[2], 1.0], true),
+            (&layer.paths, [0.0; 4], false),
+        ];
+        for (i, (image, clear, grid)) in passes.into_iter().enumerate() {
+            // After any earlier frame's reads of it (write after read), from the stage that
+            // reads it.
+            let (read_stage, read_layout, read_access) = if grid {
+                (
+                    vk::PipelineStageFlags::TRANSFER,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    vk::AccessFlags::TRANSFER_READ,
+                )
+            } else {
+                (
+                    vk::PipelineStageFlags::FRAGMENT_SHADER,
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    vk::AccessFlags::SHADER_READ,
+                )
+            };
+            transition(
+                d,
+                cmd,
+                image.raw,
+                colour,
+                vk::ImageLayout::UNDEFINED,
+                attach,
+                (read_stage, vk::AccessFlags::empty()),
+                colour_out,
+            );
+            if i > 0 {
+                // The passes share the frame's depth image (cleared by each).
+                self.depth_barrier(cmd);
+            }
+            let layer_targets = Attachments {
+                colour: image.view,
+                resolve: None,
+                ..*targets
+            };
+            self.begin_pass(
+                cmd,
+                set,
+                &layer_targets,
+                image.view,
+                vk::AttachmentLoadOp::CLEAR,
+                clear,
+            );
+            // SAFETY: recording, inside the pass begun above.
+            unsafe {
+                if grid {
+                    self.draw_grid(cmd, input);
+                }
+                self.draw_paths(cmd, input, uniforms);
+                d.cmd_end_rendering(cmd);
+            }
+            transition(
+                d,
+                cmd,
+                image.raw,
+                colour,
+                attach,
+                read_layout,
+                colour_out,
+                (read_stage, read_access),
+            );
+        }
+        self.depth_barrier(cmd);
+        if let Some(l) = self.layer.as_mut() {
+            l.holds = Some(key);
+        }
+        Ok(())
+    }
+
+    /// Orders a pass's use of the depth image after the previous pass's.
+    fn depth_barrier(&self, cmd: vk::CommandBuffer) {
+        let depth = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
+            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
+        let barrier = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE)
+            .dst_access_mask(
+                vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
+                    | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE,
+            );
+        // SAFETY: recording, outside a pass.
+        unsafe {
+            self.device.raw.cmd_pipeline_barrier(
+                cmd,
+                depth,
+                depth,
+                vk::DependencyFlags::empty(),
+                &[barrier],
+                &[],
+                &[],
+            )
+        };
+    }
+
+    /// Copies the cached layer into the frame's colour image (in the attachment layout, left
+    /// in it).
+    fn copy_layer_into(&self, cmd: vk::CommandBuffer, image: vk::Image, extent: vk::Extent2D) {
+        let Some(layer) = self.layer.as_ref() else {
+            return;
+        };
+        let d = &self.device.raw;
+        let colour = vk::ImageAspectFlags::COLOR;
+        let write = (
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_WRITE,
+        );
+        let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
+        transition(
+            d,
+            cmd,
+            image,
+            colour,
+            vk::ImageLayout::UNDEFINED,
+            dst,
+            (
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags::empty(),
+            ),
+            write,
+        );
+        let layers = vk::ImageSubresourceLayers {
+            aspect_mask: colour,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let region = vk::ImageCopy::default()
+            .src_subresource(layers)
+            .dst_subresource(layers)
+            .extent(vk::Extent3D {
+                width: extent.width,
+                height: extent.height,
+                depth: 1,
+            });
+        // SAFETY: recording; both images have this extent, format and sample count, the
+        // layer in the transfer source layout (record_layer), the target in the destination
+        // layout (barrier above).
+        unsafe {
+            d.cmd_copy_image(
+                cmd,
+                layer.scene.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                image,
+                dst,
+                &[region],
+            )
+        };
+        transition(
+            d,
+            cmd,
+            image,
+            colour,
+            dst,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+            write,
+            (
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                vk::AccessFlags::COLOR_ATTACHMENT_READ | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+            ),
+        );
+    }
+
+    /// Begins a pass drawing into `colour` (resolved as `targets` says; cleared to `clear` when
+    /// `load` says so) with a cleared depth,
+    /// and sets the viewport, scissor and descriptor set.
+    fn begin_pass(
+        &self,
+        cmd: vk::CommandBuffer,
+        set: vk::DescriptorSet,
+        targets: &Attachments,
+        colour: vk::ImageView,
+        load: vk::AttachmentLoadOp,
+        clear: [f32; 4],
+    ) {
+        let extent = targets.extent;
         let colour_attachment = {
             let a = vk::RenderingAttachmentInfo::default()
-                .image_view(targets.colour)
+                .image_view(colour)
                 .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                .load_op(vk::AttachmentLoadOp::CLEAR)
+                .load_op(load)
                 .store_op(if targets.resolve.is_some() {
                     vk::AttachmentStoreOp::DONT_CARE
                 } else {
                     vk::AttachmentStoreOp::STORE
                 })
                 .clear_value(vk::ClearValue {
-                    color: vk::ClearColorValue {
-                        float32: [bg[0], bg[1], bg[2], 1.0],
-                    },
+                    color: vk::ClearColorValue { float32: clear },
                 });
             match targets.resolve {
                 Some(view) => a
@@ -599,7 +1190,6 @@ impl Renderer {
             .layer_count(1)
             .color_attachments(&colour_attachments)
             .depth_attachment(&depth_attachment);
-        let p = &self.pipelines;
         let viewport = vk::Viewport {
             x: 0.0,
             y: 0.0,
@@ -608,8 +1198,9 @@ impl Renderer {
             min_depth: 0.0,
             max_depth: 1.0,
         };
-        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        // SAFETY: `cmd` is recording (caller); every bound object lives until the frame's fence.
+        let d = &self.device.raw;
+        // SAFETY: `cmd` is recording outside a pass (caller); the attachments are in the
+        // layouts named above.
         unsafe {
             d.cmd_begin_rendering(cmd, &rendering);
             d.cmd_set_viewport(cmd, 0, &[viewport]);
@@ -617,122 +1208,66 @@ impl Renderer {
             d.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::GRAPHICS,
-                p.layout,
+                self.pipelines.layout,
                 0,
                 &[set],
                 &[],
             );
-
-            let draw_mesh = |id: MeshId, push: &MeshPush| {
-                let m = &self.meshes[id.0];
-                d.cmd_bind_vertex_buffers(cmd, 0, &[m.vertices.raw], &[0]);
-                d.cmd_bind_index_buffer(cmd, m.indices.raw, 0, vk::IndexType::UINT32);
-                d.cmd_push_constants(cmd, p.layout, stages, 0, bytemuck::bytes_of(push));
-                d.cmd_draw_indexed(cmd, m.index_count, 1, 0, 0, 0);
-            };
-
-            // The ground grid first, opaque over the clear colour (it blends with the background
-            // in the shader, so it needs neither blending nor a depth test): everything else is
-            // drawn over it.
-            if input.grid {
-                let push = GridPush {
-                    background: [bg[0], bg[1], bg[2], 1.0],
-                };
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.grid);
-                d.cmd_push_constants(cmd, p.layout, stages, 0, bytemuck::bytes_of(&push));
-                d.cmd_draw(cmd, 6, 1, 0, 0);
-            }
-
-            // Opaque: character, then the effector cubes.
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.mesh);
-            if let Some((meshes, offset, world)) = character {
-                for &id in meshes {
-                    let colour = self.meshes[id.0].colour;
-                    let push = MeshPush {
-                        world_from_model: world.to_cols_array(),
-                        colour,
-                        params: [offset, 1, 0, 0],
-                    };
-                    draw_mesh(id, &push);
-                }
-            }
-            for cube in input.cubes {
-                let colour = match cube.state {
-                    EffectorState::Normal => [0.82, 0.83, 0.88, 1.0],
-                    EffectorState::Selected => [1.0, 0.84, 0.15, 1.0],
-                    EffectorState::Grabbed => [0.95, 0.22, 0.18, 1.0],
-                };
-                let size = if cube.state == EffectorState::Normal {
-                    CUBE_SIZE
-                } else {
-                    CUBE_SIZE * 1.3
-                };
-                let rot = if cube.rotation.is_finite() {
-                    cube.rotation.normalize()
-                } else {
-                    Quat::IDENTITY
-                };
-                let world =
-                    Mat4::from_scale_rotation_translation(Vec3::splat(size), rot, cube.position);
-                if world.is_finite() {
-                    draw_mesh(
-                        self.cube,
-                        &MeshPush {
-                            world_from_model: world.to_cols_array(),
-                            colour,
-                            params: [0, 0, 0, 0],
-                        },
-                    );
-                }
-            }
-
-            // Ghosts (blended, depth-tested, no depth writes).
-            if let Some((meshes, _, world)) = character {
-                if !ghosts.is_empty() {
-                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ghost);
-                    for &(offset, alpha) in &ghosts {
-                        let push = MeshPush {
-                            world_from_model: world.to_cols_array(),
-                            colour: [0.55, 0.68, 0.95, alpha],
-                            params: [offset, 1, 0, 0],
-                        };
-                        for &id in meshes {
-                            draw_mesh(id, &push);
-                        }
-                    }
-                }
-            }
-
-            // Trajectories and markers, on top of everything.
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.line);
-            self.draw_trajectories(cmd, input, &uniforms);
-            for c in input.cursors {
-                if c.position.is_finite() {
-                    let colour = if c.grabbing {
-                        [0.3, 1.0, 0.4]
-                    } else {
-                        [0.95, 0.95, 0.95]
-                    };
-                    let push = LinePush {
-                        colour: [colour[0], colour[1], colour[2], 1.0],
-                        point: c.position.extend(1.0).to_array(),
-                        shape: [if c.grabbing { 7.0 } else { 10.0 }, 2.5, 0.0, 0.0],
-                        params: [0, MODE_RING, 1, 0],
-                    };
-                    d.cmd_push_constants(cmd, p.layout, stages, 0, bytemuck::bytes_of(&push));
-                    d.cmd_draw(cmd, 6, 1, 0, 0);
-                }
-            }
-            d.cmd_end_rendering(cmd);
         }
-        Ok(())
     }
 
-    /// Records the path draws (line pipeline bound). Full paths: every path in inspection mode,
-    /// else only the selected one; the others are drawn faded underneath. Each path is drawn at
-    /// the coarsest level of detail that stays within [`lod::MAX_ERROR_PX`] of the full path
-    /// through this frame's `clip_from_world`.
-    fn draw_trajectories(
+    /// # Safety
+    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`], mesh pipeline bound.
+    unsafe fn draw_mesh(&self, cmd: vk::CommandBuffer, id: MeshId, push: &MeshPush) {
+        let d = &self.device.raw;
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let m = &self.meshes[id.0];
+        d.cmd_bind_vertex_buffers(cmd, 0, &[m.vertices.raw], &[0]);
+        d.cmd_bind_index_buffer(cmd, m.indices.raw, 0, vk::IndexType::UINT32);
+        d.cmd_push_constants(
+            cmd,
+            self.pipelines.layout,
+            stages,
+            0,
+            bytemuck::bytes_of(push),
+        );
+        d.cmd_draw_indexed(cmd, m.index_count, 1, 0, 0, 0);
+    }
+
+    /// The ground grid, opaque over the clear colour (it blends with the background in the
+    /// shader, so it needs neither blending nor a depth test): everything else is drawn over it.
+    ///
+    /// # Safety
+    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`].
+    unsafe fn draw_grid(&self, cmd: vk::CommandBuffer, input: &FrameInput<'_>) {
+        if !input.grid {
+            return;
+        }
+        let d = &self.device.raw;
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let bg = input.background;
+        let push = GridPush {
+            background: [bg[0], bg[1], bg[2], 1.0],
+        };
+        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.grid);
+        d.cmd_push_constants(
+            cmd,
+            self.pipelines.layout,
+            stages,
+            0,
+            bytemuck::bytes_of(&push),
+        );
+        d.cmd_draw(cmd, 6, 1, 0, 0);
+    }
+
+    /// Records the path strips. Full paths: every path
+    /// in inspection mode, else only the selected one; the others are drawn faded underneath.
+    /// Each path is drawn at the coarsest level of detail that stays within
+    /// [`lod::MAX_ERROR_PX`] of the full path through this frame's `clip_from_world`.
+    ///
+    /// # Safety
+    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`].
+    unsafe fn draw_paths(
         &self,
         cmd: vk::CommandBuffer,
         input: &FrameInput<'_>,
@@ -806,16 +1341,30 @@ impl Renderer {
                 d.cmd_draw(cmd, 2 * level.count, 1, 0, 0);
             }
         };
-        // SAFETY: recording; the path pipeline shares the layout and descriptor set.
-        unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.path) };
+        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.path);
         for r in self.paths.iter().filter(|r| !full(r.effector)) {
             push_path(r, true);
         }
         for r in self.paths.iter().filter(|r| full(r.effector)) {
             push_path(r, false);
         }
-        // SAFETY: as above; markers are triangle lists.
-        unsafe { d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.line) };
+    }
+
+    /// The markers of the full paths (line pipeline bound): a dot per key in inspection mode
+    /// (when asked) and the playhead's point.
+    ///
+    /// # Safety
+    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`].
+    unsafe fn draw_path_markers(&self, cmd: vk::CommandBuffer, input: &FrameInput<'_>) {
+        let Some(tr) = input.trajectories else { return };
+        if self.points_generation != Some(tr.generation) {
+            return;
+        }
+        let d = &self.device.raw;
+        let layout = self.pipelines.layout;
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let view = &input.view;
+        let full = |e| view.inspect || view.selected == Some(e);
         for r in self.paths.iter().filter(|r| full(r.effector)) {
             if view.key_dots && view.inspect && r.keys_count <= 5000 {
                 let push = LinePush {
@@ -824,11 +1373,8 @@ impl Renderer {
                     params: [r.keys_first, MODE_DOTS, r.keys_count, 0],
                     ..LinePush::default()
                 };
-                // SAFETY: as above.
-                unsafe {
-                    d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
-                    d.cmd_draw(cmd, 6 * r.keys_count, 1, 0, 0);
-                }
+                d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
+                d.cmd_draw(cmd, 6 * r.keys_count, 1, 0, 0);
             }
             if let Some(p) = tr.point_at(r.effector, view.time) {
                 let push = LinePush {
@@ -837,14 +1383,27 @@ impl Renderer {
                     shape: [4.0, 1.5, 0.0, 0.0],
                     params: [0, MODE_DISC, 1, 0],
                 };
-                // SAFETY: as above.
-                unsafe {
-                    d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
-                    d.cmd_draw(cmd, 6, 1, 0, 0);
-                }
+                d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
+                d.cmd_draw(cmd, 6, 1, 0, 0);
             }
         }
     }
+}
+
+/// Where an effector cube is drawn (`None`: not finite).
+fn cube_world(cube: &EffectorCube) -> Option<Mat4> {
+    let size = if cube.state == EffectorState::Normal {
+        CUBE_SIZE
+    } else {
+        CUBE_SIZE * 1.3
+    };
+    let rot = if cube.rotation.is_finite() {
+        cube.rotation.normalize()
+    } else {
+        Quat::IDENTITY
+    };
+    let world = Mat4::from_scale_rotation_translation(Vec3::splat(size), rot, cube.position);
+    world.is_finite().then_some(world)
 }
 
 impl Drop for Renderer {
@@ -854,7 +1413,10 @@ impl Drop for Renderer {
         unsafe {
             self.device
                 .raw
-                .destroy_descriptor_pool(self.descriptor_pool, None)
+                .destroy_descriptor_pool(self.descriptor_pool, None);
+            if self.sampler != vk::Sampler::null() {
+                self.device.raw.destroy_sampler(self.sampler, None);
+            }
         };
         // Buffers, meshes and pipelines drop after this, each holding the device.
     }

@@ -23,6 +23,8 @@ pub const LINE_VERT: &[u8] = spirv!("line.vert");
 pub const LINE_FRAG: &[u8] = spirv!("line.frag");
 pub const PATH_VERT: &[u8] = spirv!("path.vert");
 pub const PATH_FRAG: &[u8] = spirv!("path.frag");
+pub const COMPOSITE_VERT: &[u8] = spirv!("composite.vert");
+pub const COMPOSITE_FRAG: &[u8] = spirv!("composite.frag");
 
 pub struct ShaderModule {
     device: Arc<Device>,

@@ -37,6 +37,8 @@ pub struct Swapchain {
     pub(crate) format: vk::Format,
     pub(crate) extent: vk::Extent2D,
     pub(crate) can_capture: bool,
+    /// The swapchain images can be copy destinations (`TRANSFER_DST`).
+    pub(crate) copy_in: bool,
 }
 
 /// The colour format a swapchain on `surface` will use.
@@ -110,11 +112,18 @@ impl Swapchain {
         let can_capture = caps
             .supported_usage_flags
             .contains(vk::ImageUsageFlags::TRANSFER_SRC);
-        let usage = if can_capture {
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC
-        } else {
-            vk::ImageUsageFlags::COLOR_ATTACHMENT
-        };
+        // Without multisampling the images themselves receive the renderer's cached layer.
+        let copy_in = samples == vk::SampleCountFlags::TYPE_1
+            && caps
+                .supported_usage_flags
+                .contains(vk::ImageUsageFlags::TRANSFER_DST);
+        let mut usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
+        if can_capture {
+            usage |= vk::ImageUsageFlags::TRANSFER_SRC;
+        }
+        if copy_in {
+            usage |= vk::ImageUsageFlags::TRANSFER_DST;
+        }
         let info = vk::SwapchainCreateInfoKHR::default()
             .surface(surface.raw)
             .min_image_count(count)
@@ -152,6 +161,7 @@ impl Swapchain {
             format: format.format,
             extent,
             can_capture,
+            copy_in,
         };
         if samples != vk::SampleCountFlags::TYPE_1 {
             sc.colour = Some(Image::new(

@@ -264,12 +264,14 @@ impl WindowRenderer {
                 resolve: Some(sc.view(index)),
                 depth: sc.depth.view,
                 extent: sc.extent,
+                colour_image: None,
             },
             None => Attachments {
                 colour: sc.view(index),
                 resolve: None,
                 depth: sc.depth.view,
                 extent: sc.extent,
+                colour_image: sc.copy_in.then_some(image),
             },
         };
         let mut recorded = self.renderer.record(cmd, frame_index, input, &targets);
