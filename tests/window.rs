@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use airpuppet::core::camera::OrbitCamera;
 use airpuppet::gpu::instance::Validation;
 use airpuppet::gpu::scene::FrameInput;
-use airpuppet::gpu::ui::UiFrame;
+use airpuppet::gpu::ui::{Backdrop, UiFrame, UiStats};
 use airpuppet::gpu::window::{FrameStatus, WindowRenderer};
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::application::ApplicationHandler;
@@ -28,7 +28,12 @@ impl Drop for Xvfb {
 }
 
 fn start_xvfb() -> Option<Xvfb> {
-    let n = 90 + std::process::id() % 100;
+    // A display nobody holds (a killed server leaves its lock and socket behind).
+    let first = 90 + std::process::id() % 100;
+    let n = (first..first + 100).find(|n| {
+        !std::path::Path::new(&format!("/tmp/.X{n}-lock")).exists()
+            && !std::path::Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
+    })?;
     let child = Command::new("Xvfb")
         .arg(format!(":{n}"))
         .args(["-screen", "0", "1024x768x24", "-nolisten", "tcp"])
@@ -63,6 +68,42 @@ struct App {
     started: Option<Instant>,
     egui: egui::Context,
     screenshot: Option<airpuppet::gpu::RgbaImage>,
+    /// Frames presented after `screenshot`, all with the same UI.
+    steady: u32,
+    /// The steady UI with cached panels, and the same frame with the cache off.
+    cached_shot: Option<airpuppet::gpu::RgbaImage>,
+    live_shot: Option<airpuppet::gpu::RgbaImage>,
+    stats_before_steady: Option<UiStats>,
+}
+
+const PANEL_FILL: egui::Color32 = egui::Color32::from_rgb(40, 44, 60);
+
+/// A top panel showing `label` and a static right panel, their fills left to the renderer
+/// as backdrops (as the editor's UI does).
+fn panels(ui: &mut egui::Ui, label: &str) -> Vec<Backdrop> {
+    let frame = egui::Frame::new()
+        .fill(egui::Color32::TRANSPARENT)
+        .inner_margin(4.0);
+    let top = egui::Panel::top("top")
+        .frame(frame)
+        .show_separator_line(false)
+        .show(ui, |ui| {
+            ui.label(label);
+            let _ = ui.button("record (R)");
+        });
+    let side = egui::Panel::right("side")
+        .frame(frame)
+        .show_separator_line(false)
+        .show(ui, |ui| {
+            ui.label("static panel");
+            let _ = ui.button("save");
+        });
+    [top.response.rect, side.response.rect]
+        .map(|rect| Backdrop {
+            rect,
+            colour: PANEL_FILL,
+        })
+        .to_vec()
 }
 
 impl App {
@@ -158,40 +199,76 @@ impl ApplicationHandler for App {
                 egui::Pos2::ZERO,
                 egui::vec2(size.width as f32, size.height as f32),
             )),
+            time: self.started.map(|s| s.elapsed().as_secs_f64()),
             ..egui::RawInput::default()
         };
-        let mut out = self.egui.run_ui(raw, |ui| {
-            ui.label("t = 1.25 s");
-            let _ = ui.button("record (R)");
-        });
+        self.egui.set_pixels_per_point(1.0);
+        // The label changes every UI frame until the first screenshot (the top panel is drawn
+        // again each time, the side panel copied), then stays.
+        let steady = self.screenshot.is_some();
+        let label = if steady {
+            "t = 1.25 s".to_string()
+        } else {
+            // Two labels in turn (UI frames are the even ones): once both were drawn their
+            // glyphs are in the font texture (a texture change redraws every panel).
+            format!("playing {}", 1 + self.presented % 4 / 2)
+        };
+        let mut backdrops = Vec::new();
+        let mut out = self.egui.run_ui(raw, |ui| backdrops = panels(ui, &label));
         let primitives = self
             .egui
             .tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
-        let with_ui = self.presented % 2 == 0 || !out.textures_delta.is_empty();
+        let with_ui = steady || self.presented % 2 == 0 || !out.textures_delta.is_empty();
         let pixels_per_point = out.pixels_per_point;
         let mut ui = UiFrame {
             primitives: &primitives,
             textures: &mut out.textures_delta,
             pixels_per_point,
+            backdrops: &backdrops,
         };
+        if steady {
+            if self.steady == 0 {
+                self.stats_before_steady = r.ui_stats();
+            }
+            if self.steady == 4 {
+                r.request_screenshot();
+            }
+            if self.steady == 5 {
+                if let Err(e) = r.set_ui_cache(false) {
+                    return self.fail(event_loop, format!("set_ui_cache: {e}"));
+                }
+                r.request_screenshot();
+            }
+        }
         let result = if with_ui {
             r.render_with_ui(&input, Some(&mut ui))
         } else {
             r.render(&input)
         };
         match result {
-            Ok(FrameStatus::Presented) => self.presented += 1,
+            Ok(FrameStatus::Presented) => {
+                self.presented += 1;
+                if steady {
+                    self.steady += 1;
+                }
+            }
             Ok(_) => {}
             Err(e) => return self.fail(event_loop, format!("render: {e}")),
         }
-        if self.resized && self.presented >= 12 && self.screenshot.is_none() {
+        if steady {
+            match self.steady {
+                5 if self.cached_shot.is_none() => self.cached_shot = r.take_screenshot(),
+                6 if self.live_shot.is_none() => self.live_shot = r.take_screenshot(),
+                _ => {}
+            }
+            if self.live_shot.is_some() || self.steady > 12 {
+                event_loop.exit();
+            }
+        } else if self.resized && self.presented >= 12 {
             if self.presented % 2 == 0 {
                 r.request_screenshot();
             }
             self.screenshot = r.take_screenshot();
-        }
-        if self.screenshot.is_some() {
-            event_loop.exit();
         }
         if let Some(w) = &self.window {
             w.request_redraw();
@@ -257,5 +334,38 @@ fn swapchain_presents_resizes_and_skips_when_minimised() {
     // the swapchain image (the screenshot above is one of them).
     let stats = r.renderer.layer_stats();
     assert!(stats.hits >= 6 && stats.builds >= 2, "{stats:?}");
+    // UI frames drew the top panel (its label changed) and copied the side panel; the steady
+    // frames copied both; and a frame with copied panels equals the same frame drawn in full.
+    let before = app.stats_before_steady.expect("UI stats");
+    assert!(
+        before.panels_drawn >= 5 && before.panels_copied >= 3,
+        "{before:?}"
+    );
+    let ui = r.ui_stats().expect("UI stats");
+    assert!(ui.panels_copied >= before.panels_copied + 6, "{ui:?}");
+    let cached = app
+        .cached_shot
+        .as_ref()
+        .expect("screenshot of cached panels");
+    let live = app.live_shot.as_ref().expect("screenshot of drawn panels");
+    // The frame with the cache off was drawn in full.
+    assert!(ui.live_frames > before.live_frames, "{ui:?}");
+    let differing = cached
+        .pixels
+        .chunks_exact(4)
+        .zip(live.pixels.chunks_exact(4))
+        .filter(|(a, b)| a != b)
+        .count();
+    assert_eq!(differing, 0, "cached panels differ from drawn ones");
+    let fill = PANEL_FILL.to_array();
+    let panel_pixels = live
+        .pixels
+        .chunks_exact(4)
+        .filter(|p| p[..3] == fill[..3])
+        .count();
+    assert!(
+        panel_pixels > 480 * 10,
+        "the panels' backdrops: {panel_pixels} pixels"
+    );
     drop(app);
 }

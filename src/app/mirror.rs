@@ -219,11 +219,11 @@ impl Mirror {
             ..egui::RawInput::default()
         };
         self.egui.set_pixels_per_point(ppp);
-        let mut actions = Vec::new();
-        let mut out = self.egui.run_ui(raw, |u| actions = ui::build(u, ed));
+        let mut built = ui::Built::default();
+        let mut out = self.egui.run_ui(raw, |u| built = ui::build(u, ed));
         ed.ui_wants_pointer = self.egui.is_pointer_over_egui() || self.egui.egui_is_using_pointer();
         ed.ui_wants_keyboard = self.egui.egui_wants_keyboard_input();
-        for a in actions {
+        for a in std::mem::take(&mut built.actions) {
             ed.apply(a);
         }
         let primitives = self
@@ -237,6 +237,7 @@ impl Mirror {
             primitives: &primitives,
             textures: &mut out.textures_delta,
             pixels_per_point: out.pixels_per_point,
+            backdrops: &built.backdrops,
         };
         let eye = view_for(size.width.max(1), size.height.max(1));
         scene

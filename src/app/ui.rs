@@ -9,20 +9,70 @@ use super::editor::{Action, Editor, SmoothingPanel, SHORTCUTS};
 use super::events::{self, AppEvent, Button};
 use crate::core::camera::ViewPreset;
 use crate::core::Effector;
+use crate::gpu::ui::Backdrop;
 
 /// Fill of the bottom timeline panel (tests look for it in screenshots).
 pub const TIMELINE_FILL: Color32 = Color32::from_rgb(34, 40, 58);
 
-/// Builds the whole UI for this frame; returns the actions its widgets asked for.
-pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Vec<Action> {
+/// What the UI of one frame asked for, and the panel backgrounds it left to the renderer.
+#[derive(Default)]
+pub struct Built {
+    pub actions: Vec<Action>,
+    pub backdrops: Vec<Backdrop>,
+}
+
+/// Shows `panel` in `frame`; an opaque fill is left to the renderer (a cleared rectangle,
+/// see [`Backdrop`]) instead of being painted by egui.
+fn panel_over_backdrop(
+    panel: egui::Panel,
+    frame: egui::Frame,
+    ui: &mut egui::Ui,
+    backdrops: &mut Vec<Backdrop>,
+    add: impl FnOnce(&mut egui::Ui),
+) {
+    let fill = frame.fill;
+    let opaque = fill.a() == 255;
+    let frame = if opaque {
+        frame.fill(Color32::TRANSPARENT)
+    } else {
+        frame
+    };
+    // egui's separator line would lie outside the panel's rectangle.
+    let shown = panel.frame(frame).show_separator_line(false).show(ui, add);
+    if opaque {
+        backdrops.push(Backdrop {
+            rect: shown.response.rect,
+            colour: fill,
+        });
+    }
+}
+
+/// Builds the whole UI for this frame.
+pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
     let mut actions = Vec::new();
-    egui::Panel::top("toolbar").show(ui, |ui| toolbar(ui, ed, &mut actions));
-    egui::Panel::bottom("timeline")
-        .frame(egui::Frame::new().fill(TIMELINE_FILL).inner_margin(6.0))
-        .show(ui, |ui| timeline(ui, ed, &mut actions));
-    egui::Panel::right("panels")
-        .default_size(230.0)
-        .show(ui, |ui| side(ui, ed, &mut actions));
+    let mut backdrops = Vec::new();
+    let panel_frame = egui::Frame::side_top_panel(ui.style());
+    panel_over_backdrop(
+        egui::Panel::top("toolbar"),
+        panel_frame,
+        ui,
+        &mut backdrops,
+        |ui| toolbar(ui, ed, &mut actions),
+    );
+    panel_over_backdrop(
+        egui::Panel::bottom("timeline"),
+        egui::Frame::new().fill(TIMELINE_FILL).inner_margin(6.0),
+        ui,
+        &mut backdrops,
+        |ui| timeline(ui, ed, &mut actions),
+    );
+    panel_over_backdrop(
+        egui::Panel::right("panels").default_size(230.0),
+        panel_frame,
+        ui,
+        &mut backdrops,
+        |ui| side(ui, ed, &mut actions),
+    );
     let ctx = ui.ctx().clone();
     if ed.show_help {
         let mut open = true;
@@ -62,7 +112,7 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Vec<Action> {
             });
         });
     }
-    actions
+    Built { actions, backdrops }
 }
 
 fn toolbar(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {

@@ -73,6 +73,7 @@ impl PanelFrame {
             primitives: &self.primitives,
             textures: &mut self.textures,
             pixels_per_point: 1.0,
+            backdrops: &[],
         }
     }
 }

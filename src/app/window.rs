@@ -205,13 +205,13 @@ impl WindowApp {
             ..egui::RawInput::default()
         };
         self.egui.set_pixels_per_point(ppp);
-        let mut actions = Vec::new();
+        let mut built = ui::Built::default();
         let ed = &mut self.editor;
-        let mut out = self.egui.run_ui(raw, |ui| actions = ui::build(ui, ed));
+        let mut out = self.egui.run_ui(raw, |ui| built = ui::build(ui, ed));
         self.editor.ui_wants_pointer =
             self.egui.is_pointer_over_egui() || self.egui.egui_is_using_pointer();
         self.editor.ui_wants_keyboard = self.egui.egui_wants_keyboard_input();
-        for a in actions {
+        for a in std::mem::take(&mut built.actions) {
             self.editor.apply(a);
         }
         let primitives = self
@@ -235,6 +235,7 @@ impl WindowApp {
             primitives: &primitives,
             textures: &mut out.textures_delta,
             pixels_per_point,
+            backdrops: &built.backdrops,
         };
         let camera = self.editor.camera;
         let rendered = frame.with_input(&self.scene, &self.meshes, camera, |input| {

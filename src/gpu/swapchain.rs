@@ -37,8 +37,10 @@ pub struct Swapchain {
     pub(crate) format: vk::Format,
     pub(crate) extent: vk::Extent2D,
     pub(crate) can_capture: bool,
-    /// The swapchain images can be copy destinations (`TRANSFER_DST`).
+    /// The renderer may start frames from its cached layer (copy destinations, one sample).
     pub(crate) copy_in: bool,
+    /// The UI pass may reuse cached panels (copy sources and destinations).
+    pub(crate) copy_panels: bool,
 }
 
 /// The colour format a swapchain on `surface` will use.
@@ -112,16 +114,18 @@ impl Swapchain {
         let can_capture = caps
             .supported_usage_flags
             .contains(vk::ImageUsageFlags::TRANSFER_SRC);
-        // Without multisampling the images themselves receive the renderer's cached layer.
-        let copy_in = samples == vk::SampleCountFlags::TYPE_1
-            && caps
-                .supported_usage_flags
-                .contains(vk::ImageUsageFlags::TRANSFER_DST);
+        // Copies into the images: the UI's cached panels, and without multisampling the
+        // renderer's cached layer.
+        let can_copy_in = caps
+            .supported_usage_flags
+            .contains(vk::ImageUsageFlags::TRANSFER_DST);
+        let copy_in = can_copy_in && samples == vk::SampleCountFlags::TYPE_1;
+        let copy_panels = can_copy_in && can_capture;
         let mut usage = vk::ImageUsageFlags::COLOR_ATTACHMENT;
         if can_capture {
             usage |= vk::ImageUsageFlags::TRANSFER_SRC;
         }
-        if copy_in {
+        if can_copy_in {
             usage |= vk::ImageUsageFlags::TRANSFER_DST;
         }
         let info = vk::SwapchainCreateInfoKHR::default()
@@ -162,6 +166,7 @@ impl Swapchain {
             extent,
             can_capture,
             copy_in,
+            copy_panels,
         };
         if samples != vk::SampleCountFlags::TYPE_1 {
             sc.colour = Some(Image::new(

@@ -122,6 +122,26 @@ impl WindowRenderer {
     }
 
     /// How many times the swapchain was rebuilt.
+    /// How the UI pass drew panels so far (none before the first UI frame).
+    pub fn ui_stats(&self) -> Option<super::ui::UiStats> {
+        self.ui.as_ref().map(UiPass::stats)
+    }
+
+    /// Whether the UI pass may reuse panels from earlier frames.
+    pub fn set_ui_cache(&mut self, enabled: bool) -> GpuResult<()> {
+        if self.ui.is_none() {
+            self.ui = Some(UiPass::new(
+                &self.device,
+                self.format.format,
+                FRAMES_IN_FLIGHT,
+            )?);
+        }
+        if let Some(u) = self.ui.as_mut() {
+            u.set_cache(enabled);
+        }
+        Ok(())
+    }
+
     pub fn rebuilds(&self) -> u64 {
         self.rebuilds
     }
@@ -292,7 +312,11 @@ impl WindowRenderer {
                 out,
                 (vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT, read_write),
             );
-            recorded = pass.record(cmd, sc.view(index), sc.extent, ui);
+            recorded = if sc.copy_panels {
+                pass.record_cached(cmd, image, sc.view(index), sc.extent, ui)
+            } else {
+                pass.record(cmd, sc.view(index), sc.extent, ui)
+            };
         }
         let capture = self.capture && sc.can_capture && recorded.is_ok();
         let mut layout = attach;
