@@ -78,8 +78,10 @@ struct App {
 
 const PANEL_FILL: egui::Color32 = egui::Color32::from_rgb(40, 44, 60);
 
-/// A top panel showing `label` and a static right panel, their fills left to the renderer
-/// as backdrops (as the editor's UI does).
+const INNER_FILL: egui::Color32 = egui::Color32::from_rgb(20, 22, 30);
+
+/// A top panel showing `label` and a right panel with a box inside showing `label` too, their
+/// fills (the box's as well) left to the renderer as backdrops, as the editor's UI does.
 fn panels(ui: &mut egui::Ui, label: &str) -> Vec<Backdrop> {
     let frame = egui::Frame::new()
         .fill(egui::Color32::TRANSPARENT)
@@ -97,13 +99,27 @@ fn panels(ui: &mut egui::Ui, label: &str) -> Vec<Backdrop> {
         .show(ui, |ui| {
             ui.label("static panel");
             let _ = ui.button("save");
+            let (rect, _) = ui.allocate_exact_size(egui::vec2(80.0, 24.0), egui::Sense::hover());
+            ui.painter_at(rect).text(
+                rect.left_center(),
+                egui::Align2::LEFT_CENTER,
+                label,
+                egui::FontId::proportional(12.0),
+                egui::Color32::WHITE,
+            );
+            rect
         });
-    [top.response.rect, side.response.rect]
+    let mut backdrops: Vec<Backdrop> = [top.response.rect, side.response.rect]
         .map(|rect| Backdrop {
             rect,
             colour: PANEL_FILL,
         })
-        .to_vec()
+        .to_vec();
+    backdrops.push(Backdrop {
+        rect: side.inner,
+        colour: INNER_FILL,
+    });
+    backdrops
 }
 
 impl App {
@@ -366,6 +382,16 @@ fn swapchain_presents_resizes_and_skips_when_minimised() {
     assert!(
         panel_pixels > 480 * 10,
         "the panels' backdrops: {panel_pixels} pixels"
+    );
+    let inner = INNER_FILL.to_array();
+    let box_pixels = live
+        .pixels
+        .chunks_exact(4)
+        .filter(|p| p[..3] == inner[..3])
+        .count();
+    assert!(
+        box_pixels > 40 * 10,
+        "the box inside a panel: {box_pixels} pixels"
     );
     drop(app);
 }

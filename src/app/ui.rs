@@ -13,6 +13,8 @@ use crate::gpu::ui::Backdrop;
 
 /// Fill of the bottom timeline panel (tests look for it in screenshots).
 pub const TIMELINE_FILL: Color32 = Color32::from_rgb(34, 40, 58);
+/// Background of the timeline bar.
+const TIMELINE_BAR: Color32 = Color32::from_rgb(20, 22, 30);
 
 /// What the UI of one frame asked for, and the panel backgrounds it left to the renderer.
 #[derive(Default)]
@@ -22,14 +24,13 @@ pub struct Built {
 }
 
 /// Shows `panel` in `frame`; an opaque fill is left to the renderer (a cleared rectangle,
-/// see [`Backdrop`]) instead of being painted by egui.
+/// see [`Backdrop`]) instead of being painted by egui: returned.
 fn panel_over_backdrop(
     panel: egui::Panel,
     frame: egui::Frame,
     ui: &mut egui::Ui,
-    backdrops: &mut Vec<Backdrop>,
     add: impl FnOnce(&mut egui::Ui),
-) {
+) -> Option<Backdrop> {
     let fill = frame.fill;
     let opaque = fill.a() == 255;
     let frame = if opaque {
@@ -39,12 +40,10 @@ fn panel_over_backdrop(
     };
     // egui's separator line would lie outside the panel's rectangle.
     let shown = panel.frame(frame).show_separator_line(false).show(ui, add);
-    if opaque {
-        backdrops.push(Backdrop {
-            rect: shown.response.rect,
-            colour: fill,
-        });
-    }
+    opaque.then_some(Backdrop {
+        rect: shown.response.rect,
+        colour: fill,
+    })
 }
 
 /// Builds the whole UI for this frame.
@@ -52,27 +51,26 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
     let mut actions = Vec::new();
     let mut backdrops = Vec::new();
     let panel_frame = egui::Frame::side_top_panel(ui.style());
-    panel_over_backdrop(
-        egui::Panel::top("toolbar"),
-        panel_frame,
-        ui,
-        &mut backdrops,
-        |ui| toolbar(ui, ed, &mut actions),
-    );
-    panel_over_backdrop(
+    let toolbar = panel_over_backdrop(egui::Panel::top("toolbar"), panel_frame, ui, |ui| {
+        toolbar(ui, ed, &mut actions)
+    });
+    backdrops.extend(toolbar);
+    let mut inner = Vec::new();
+    let timeline = panel_over_backdrop(
         egui::Panel::bottom("timeline"),
         egui::Frame::new().fill(TIMELINE_FILL).inner_margin(6.0),
         ui,
-        &mut backdrops,
-        |ui| timeline(ui, ed, &mut actions),
+        |ui| timeline(ui, ed, &mut actions, Some(&mut inner)),
     );
-    panel_over_backdrop(
+    backdrops.extend(timeline);
+    backdrops.extend(inner);
+    let side = panel_over_backdrop(
         egui::Panel::right("panels").default_size(230.0),
         panel_frame,
         ui,
-        &mut backdrops,
         |ui| side(ui, ed, &mut actions),
     );
+    backdrops.extend(side);
     let ctx = ui.ctx().clone();
     if ed.show_help {
         let mut open = true;
@@ -163,7 +161,14 @@ fn toolbar(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
     });
 }
 
-fn timeline(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
+/// The status line and the timeline bar; with `backdrops`, the bar's background is left to
+/// the renderer (pushed there), else painted.
+fn timeline(
+    ui: &mut egui::Ui,
+    ed: &Editor,
+    out: &mut Vec<Action>,
+    backdrops: Option<&mut Vec<Backdrop>>,
+) {
     let duration = ed.take().duration().max(0.0);
     ui.horizontal(|ui| {
         let sel = ed
@@ -204,7 +209,15 @@ fn timeline(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
     let width = ui.available_width().max(50.0);
     let (rect, resp) = ui.allocate_exact_size(Vec2::new(width, 28.0), Sense::click_and_drag());
     let painter = ui.painter_at(rect);
-    painter.rect_filled(rect, 3.0, Color32::from_rgb(20, 22, 30));
+    match backdrops {
+        Some(b) => b.push(Backdrop {
+            rect,
+            colour: TIMELINE_BAR,
+        }),
+        None => {
+            painter.rect_filled(rect, 0.0, TIMELINE_BAR);
+        }
+    }
     let x_of = |t: f64| -> f32 {
         if duration <= 0.0 {
             rect.left()
@@ -234,17 +247,20 @@ fn timeline(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
         }
     }
     if let Some(track) = ed.doc.selected.and_then(|e| ed.take().track(e)) {
+        // One mesh of 1-pixel rectangles: two triangles per tick.
         let step = (track.len() / 400).max(1);
+        let mut ticks = egui::Mesh::default();
         for k in track.keys().iter().step_by(step) {
             let x = x_of(k.t);
-            painter.line_segment(
-                [
-                    Pos2::new(x, rect.bottom() - 6.0),
-                    Pos2::new(x, rect.bottom()),
-                ],
-                Stroke::new(1.0, Color32::from_gray(150)),
+            ticks.add_colored_rect(
+                Rect::from_min_max(
+                    Pos2::new(x - 0.5, rect.bottom() - 6.0),
+                    Pos2::new(x + 0.5, rect.bottom()),
+                ),
+                Color32::from_gray(150),
             );
         }
+        painter.add(egui::Shape::mesh(ticks));
     }
     let px = x_of(ed.time);
     painter.line_segment(
@@ -374,7 +390,7 @@ pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor) -> Vec<Action> {
             ui.style_mut()
                 .text_styles
                 .insert(egui::TextStyle::Button, egui::FontId::proportional(18.0));
-            timeline(ui, ed, &mut actions);
+            timeline(ui, ed, &mut actions, None);
             ui.add_space(6.0);
             ui.horizontal(|ui| {
                 let play = if ed.playing { "Pause" } else { "Play" };

@@ -209,22 +209,56 @@ impl UiPass {
         let Some(cache) = self.panels.as_ref() else {
             return self.record(cmd, view, extent, ui);
         };
-        // Per backdrop: its pixels and the hash of what it shows.
-        let mut copy = Vec::new();
-        let mut draw = Vec::new();
-        let mut drawn_rects = Vec::new();
-        for (i, b) in ui.backdrops.iter().enumerate() {
-            let Some(rect) = pixel_rect(b.rect, ui.pixels_per_point, extent) else {
-                continue;
-            };
-            let hash = panel_hash(ui, &owners, i, rect);
-            if cache.held.contains(&(rect, hash)) {
-                copy.push(rect);
-            } else {
-                draw.push(i);
-                drawn_rects.push((rect, hash));
+        // Per backdrop: its pixels and the hash of what it shows; drawn when that is not
+        // cached, or when a backdrop holding it is drawn (its clear covers this one).
+        let rects: Vec<Option<vk::Rect2D>> = ui
+            .backdrops
+            .iter()
+            .map(|b| pixel_rect(b.rect, ui.pixels_per_point, extent))
+            .collect();
+        let hashes: Vec<u64> = rects
+            .iter()
+            .enumerate()
+            .map(|(i, r)| r.map_or(0, |r| panel_hash(ui, &owners, i, r)))
+            .collect();
+        let mut drawn: Vec<bool> = rects
+            .iter()
+            .zip(&hashes)
+            .map(|(r, &h)| r.is_some_and(|r| !cache.held.contains(&(r, h))))
+            .collect();
+        for i in 0..rects.len() {
+            if let (true, Some(outer)) = (drawn[i], rects[i]) {
+                for (j, r) in rects.iter().enumerate() {
+                    if r.is_some_and(|r| contains(&outer, &r)) {
+                        drawn[j] = true;
+                    }
+                }
             }
         }
+        let mut draw = Vec::new();
+        let mut drawn_rects = Vec::new();
+        let mut copied = Vec::new();
+        for (i, r) in rects.iter().enumerate() {
+            let Some(r) = *r else { continue };
+            if drawn[i] {
+                draw.push(i);
+                drawn_rects.push((r, hashes[i]));
+            } else {
+                copied.push(r);
+            }
+        }
+        // One copy per outermost rectangle (those inside it come with it).
+        let copy: Vec<vk::Rect2D> = copied
+            .iter()
+            .enumerate()
+            .filter(|(i, r)| {
+                !copied
+                    .iter()
+                    .enumerate()
+                    .any(|(j, o)| j != *i && contains(o, r) && (o != *r || j < *i))
+            })
+            .map(|(_, r)| *r)
+            .collect();
         let (cache_image, cache_layout) = (cache.image.raw, cache.layout);
         let device = self.device.clone();
         let d = &device.raw;
@@ -279,13 +313,18 @@ impl UiPass {
             transition(d, cmd, image, colour, src, attach, read, drawing);
             if let Some(p) = self.panels.as_mut() {
                 p.layout = src;
-                p.held
-                    .retain(|(r, _)| !drawn_rects.iter().any(|(w, _)| overlap(r, w)));
+                // A rectangle holding a redrawn one stays valid: whatever is inside it is
+                // copied or drawn after it.
+                p.held.retain(|(r, _)| {
+                    !drawn_rects
+                        .iter()
+                        .any(|(w, _)| overlap(r, w) && !contains(r, w))
+                });
                 p.held.extend(drawn_rects);
             }
         }
         self.stats.panels_drawn += draw.len() as u64;
-        self.stats.panels_copied += copy.len() as u64;
+        self.stats.panels_copied += (rects.iter().flatten().count() - draw.len()) as u64;
         Ok(())
     }
 
@@ -316,8 +355,25 @@ impl UiPass {
         let d = &self.device.raw;
         // SAFETY: `cmd` is recording; the view is in the colour attachment layout (caller).
         unsafe { d.cmd_begin_rendering(cmd, &info) };
-        for b in backdrops.iter().filter_map(|&i| ui.backdrops.get(i)) {
-            let Some(rect) = pixel_rect(b.rect, ui.pixels_per_point, extent) else {
+        // Outer backdrops first: the ones inside them are cleared over them.
+        let rect_of = |i: usize| {
+            ui.backdrops
+                .get(i)
+                .and_then(|b| pixel_rect(b.rect, ui.pixels_per_point, extent))
+        };
+        let mut order: Vec<(usize, vk::Rect2D)> = backdrops
+            .iter()
+            .filter_map(|&i| Some((i, rect_of(i)?)))
+            .collect();
+        let depth = |r: &vk::Rect2D| {
+            (0..ui.backdrops.len())
+                .filter_map(rect_of)
+                .filter(|o| contains(o, r))
+                .count()
+        };
+        order.sort_by_key(|(_, r)| depth(r));
+        for (i, rect) in order {
+            let Some(b) = ui.backdrops.get(i) else {
                 continue;
             };
             let rect = vk::ClearRect {
@@ -347,22 +403,28 @@ impl UiPass {
     }
 }
 
-/// For every primitive, the backdrop whose rectangle holds its clip rectangle (so it draws
-/// nowhere else); `None` when one lies in none (a floating window, a tooltip): then the
+/// For every primitive, the innermost backdrop whose rectangle holds its clip rectangle (so
+/// it draws nowhere else); `None` when one lies in none (a floating window, a tooltip): then the
 /// panels cannot be cached apart from the rest.
 fn panel_of_each(ui: &UiFrame<'_>) -> Option<Vec<usize>> {
     let eps = 1e-3;
     ui.primitives
         .iter()
         .map(|p| {
+            // The innermost backdrop holding the clip rectangle (the smallest).
             let c = p.clip_rect;
-            ui.backdrops.iter().position(|b| {
-                let r = b.rect;
-                c.min.x >= r.min.x - eps
-                    && c.min.y >= r.min.y - eps
-                    && c.max.x <= r.max.x + eps
-                    && c.max.y <= r.max.y + eps
-            })
+            ui.backdrops
+                .iter()
+                .enumerate()
+                .filter(|(_, b)| {
+                    let r = b.rect;
+                    c.min.x >= r.min.x - eps
+                        && c.min.y >= r.min.y - eps
+                        && c.max.x <= r.max.x + eps
+                        && c.max.y <= r.max.y + eps
+                })
+                .min_by(|(_, a), (_, b)| a.rect.area().total_cmp(&b.rect.area()))
+                .map(|(i, _)| i)
         })
         .collect()
 }
@@ -408,6 +470,16 @@ fn panel_hash(ui: &UiFrame<'_>, owners: &[usize], panel: usize, rect: vk::Rect2D
         }
     }
     h.finish()
+}
+
+/// Whether `outer` holds every pixel of `inner`.
+fn contains(outer: &vk::Rect2D, inner: &vk::Rect2D) -> bool {
+    let (ox, oy) = (outer.offset.x as i64, outer.offset.y as i64);
+    let (ix, iy) = (inner.offset.x as i64, inner.offset.y as i64);
+    ix >= ox
+        && iy >= oy
+        && ix + inner.extent.width as i64 <= ox + outer.extent.width as i64
+        && iy + inner.extent.height as i64 <= oy + outer.extent.height as i64
 }
 
 fn overlap(a: &vk::Rect2D, b: &vk::Rect2D) -> bool {
