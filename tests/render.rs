@@ -666,11 +666,12 @@ fn frames_from_the_cached_layer_match_frames_drawn_in_full() {
         images.push(a);
     }
     // The sequence means something: the character moved between frames, and most frames came
-    // from the cache (after each change of view or take: one frame in full, one building it).
+    // from the cache (after each change of view: one frame in full, one building it; after a
+    // change of take alone: one building it).
     assert!(differing_pixels(&images[0], &images[1]) > 100);
     let stats = cached.renderer.layer_stats();
     assert_eq!(stats.builds, 3, "{stats:?}");
-    assert_eq!(stats.hits, 2 + 1 + 1, "{stats:?}");
+    assert_eq!(stats.hits, 2 + 1 + 2, "{stats:?}");
     assert_eq!(direct.renderer.layer_stats().hits, 0);
     assert_no_validation(&cached);
     assert_no_validation(&direct);

@@ -845,8 +845,9 @@ impl Renderer {
 
     /// Decides how this frame uses the cached layer (the grid and the paths, which depend on
     /// the view but not on the playhead), making the cache image when it is to be built.
-    /// A layer is built only once its key has held for two frames in a row, so that frames
-    /// whose view changes every time (an orbit drag, a headset) draw directly, as without it.
+    /// A layer is built only once its view (the key without the take) has held for two frames
+    /// in a row, so that frames whose view changes every time (an orbit drag, a headset) draw
+    /// directly, as without it.
     fn layer_use(
         &mut self,
         input: &FrameInput<'_>,
@@ -887,7 +888,15 @@ impl Renderer {
             self.layer_stats.hits += 1;
             return Ok(LayerUse::Hit);
         }
-        if previous != Some(key) {
+        // Only the take changed (a recording's live path, an edit): the view holds, so the
+        // layer is built at once.
+        let same_view = |p: &LayerKey| {
+            LayerKey {
+                points: key.points,
+                ..*p
+            } == key
+        };
+        if !previous.as_ref().is_some_and(same_view) {
             self.layer_stats.direct += 1;
             return Ok(LayerUse::Direct);
         }
