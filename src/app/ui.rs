@@ -1,7 +1,8 @@
 //! The editor's egui overlay: toolbar with a button for every action (shortcut shown), the
 //! timeline (scrubbing, segment markers, playhead, key index), status and messages, the
 //! transform and smoothing panels, F1 help and the unsaved-changes modal. Builds widgets and
-//! returns [`Action`]s; must not edit the document itself.
+//! returns [`Action`]s and the panels' opaque fills as backdrops for the renderer; must not
+//! edit the document itself.
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
 
