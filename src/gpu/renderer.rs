@@ -203,7 +203,7 @@ enum LayerUse {
     /// The layer is drawn into the cache image, then used as for `Hit`.
     Build,
     /// The target starts as a copy of the cached layer; the character and cubes are drawn,
-    /// the paths again over them only, then the markers.
+    /// the cached paths composited over them only, then the markers.
     Hit,
 }
 
@@ -384,7 +384,10 @@ impl Renderer {
             .set_layouts(&layer_layouts);
         // SAFETY: the pool has room for this set.
         renderer.layer_set = unsafe { device.raw.allocate_descriptor_sets(&layer_alloc) }
-            .map_err(vk_err("vkAllocateDescriptorSets (cached layer)"))?[0];
+            .map_err(vk_err("vkAllocateDescriptorSets (cached layer)"))?
+            .into_iter()
+            .next()
+            .ok_or_else(|| GpuError::Invalid("no descriptor set for the cached layer".into()))?;
         let layouts = vec![renderer.pipelines.set_layout; frames_in_flight];
         let alloc = vk::DescriptorSetAllocateInfo::default()
             .descriptor_pool(descriptor_pool)
@@ -433,9 +436,9 @@ impl Renderer {
         self.frames.len()
     }
 
-    /// How many times trajectory points were uploaded (once per take generation).
     /// Whether frames may start from a cached layer of the grid and paths (on unless
-    /// `AIRPUPPET_LAYER_CACHE=0`); the pixels are the same either way.
+    /// `AIRPUPPET_LAYER_CACHE=0`); the pixels are the same either way (within rounding where a
+    /// path crosses the character).
     pub fn set_layer_cache(&mut self, enabled: bool) {
         self.layer_cache_enabled = enabled;
         if !enabled {
@@ -451,6 +454,7 @@ impl Renderer {
         self.layer_stats
     }
 
+    /// How many times trajectory points were uploaded (once per take generation).
     pub fn trajectory_uploads(&self) -> u64 {
         self.uploads
     }
@@ -549,9 +553,10 @@ impl Renderer {
     /// attachments in the attachment layouts, where they are left.
     ///
     /// When the grid and paths would come out as in the frame before (same view, take,
-    /// selection, segment and size; no ghosts), they are drawn once into a cache image and
-    /// later frames start from a copy of it: the character and cubes are drawn over it and
-    /// the paths again only over them, so the pixels are those of drawing everything.
+    /// selection, segment and size; no ghosts), they are drawn once into cache images and
+    /// later frames start from a copy of them: the character and cubes are drawn over it and
+    /// the cached paths composited over them only, so the pixels are those of drawing
+    /// everything (within rounding where a path crosses the character).
     pub fn record(
         &mut self,
         cmd: vk::CommandBuffer,
@@ -746,8 +751,8 @@ impl Renderer {
                 }
             }
 
-            // Trajectories, on top of everything. With the cached layer, which holds them
-            // already, they are drawn again only over what was drawn since the depth clear.
+            // Trajectories, on top of everything. The cached layer holds them already except
+            // over what was drawn since: there they are composited from the paths layer.
             if layer == LayerUse::Direct {
                 self.draw_paths(cmd, input, &uniforms);
             } else if character.is_some() || !input.cubes.is_empty() {
