@@ -11,7 +11,7 @@ use ash::vk;
 use super::device::Device;
 use super::error::{vk_err, GpuResult};
 use super::frames::FramesInFlight;
-use super::image::{range, transition, Image};
+use super::image::{colour_copy, range, transition, Image};
 use super::renderer::{Attachments, Renderer, DEPTH_FORMAT};
 use super::scene::FrameInput;
 use super::ui::{UiFrame, UiPass};
@@ -205,20 +205,10 @@ impl ExternalTarget {
             ),
             copy_write,
         );
-        let layers = vk::ImageSubresourceLayers {
-            aspect_mask: colour,
-            mip_level: 0,
-            base_array_layer: 0,
-            layer_count: 1,
-        };
-        let region = vk::ImageCopy::default()
-            .src_subresource(layers)
-            .dst_subresource(layers)
-            .extent(vk::Extent3D {
-                width: self.extent.width,
-                height: self.extent.height,
-                depth: 1,
-            });
+        let region = colour_copy(vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: self.extent,
+        });
         // SAFETY: recording; both images are in the transfer layouts (barriers above), of the
         // same size, in formats of one compatibility class (an sRGB format and its UNORM twin).
         unsafe { d.cmd_copy_image(cmd, s.raw, src, image, dst, &[region]) };

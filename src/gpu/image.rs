@@ -159,3 +159,29 @@ pub fn transition(
         );
     }
 }
+
+/// A copy of the rectangle `r` of a single-layer colour image to the same place in another.
+pub fn colour_copy(r: vk::Rect2D) -> vk::ImageCopy {
+    let layers = vk::ImageSubresourceLayers {
+        aspect_mask: vk::ImageAspectFlags::COLOR,
+        mip_level: 0,
+        base_array_layer: 0,
+        layer_count: 1,
+    };
+    let offset = vk::Offset3D {
+        x: r.offset.x,
+        y: r.offset.y,
+        z: 0,
+    };
+    vk::ImageCopy {
+        src_subresource: layers,
+        src_offset: offset,
+        dst_subresource: layers,
+        dst_offset: offset,
+        extent: vk::Extent3D {
+            width: r.extent.width,
+            height: r.extent.height,
+            depth: 1,
+        },
+    }
+}

@@ -13,7 +13,7 @@ use super::buffer::Buffer;
 use super::cover::{self, JointBox, PixelRect};
 use super::device::Device;
 use super::error::{vk_err, GpuError, GpuResult};
-use super::image::{transition, Image};
+use super::image::{colour_copy, transition, Image};
 use super::lod;
 use super::pipeline::{MeshVertex, Pipelines, PATH_BINDINGS, PATH_POINT_BYTES};
 use super::scene::{self, EffectorCube, EffectorState, FrameInput, Trajectories};
@@ -1107,20 +1107,10 @@ impl Renderer {
             ),
             write,
         );
-        let layers = vk::ImageSubresourceLayers {
-            aspect_mask: colour,
-            mip_level: 0,
-            base_array_layer: 0,
-            layer_count: 1,
-        };
-        let region = vk::ImageCopy::default()
-            .src_subresource(layers)
-            .dst_subresource(layers)
-            .extent(vk::Extent3D {
-                width: extent.width,
-                height: extent.height,
-                depth: 1,
-            });
+        let region = colour_copy(vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent,
+        });
         // SAFETY: recording; both images have this extent, format and sample count, the
         // layer in the transfer source layout (record_layer), the target in the destination
         // layout (barrier above).

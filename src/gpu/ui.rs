@@ -10,7 +10,7 @@ use egui_ash_renderer::{DynamicRendering, Options, RenderMode};
 use super::command::CommandPool;
 use super::device::Device;
 use super::error::{GpuError, GpuResult};
-use super::image::{transition, Image};
+use super::image::{colour_copy, transition, Image};
 
 /// One frame of UI from `egui::Context::run_ui` + `tessellate`. The texture changes are
 /// applied (and cleared) by the pass, even when the frame itself is skipped.
@@ -283,7 +283,7 @@ impl UiPass {
             vk::AccessFlags::TRANSFER_WRITE,
         );
         let regions = |rects: &[vk::Rect2D]| -> Vec<vk::ImageCopy> {
-            rects.iter().map(|r| image_copy(*r)).collect()
+            rects.iter().map(|r| colour_copy(*r)).collect()
         };
         if !copy.is_empty() {
             transition(d, cmd, image, colour, attach, dst, written, write);
@@ -489,31 +489,6 @@ fn overlap(a: &vk::Rect2D, b: &vk::Rect2D) -> bool {
         && bx < ax + a.extent.width as i64
         && ay < by + b.extent.height as i64
         && by < ay + a.extent.height as i64
-}
-
-fn image_copy(r: vk::Rect2D) -> vk::ImageCopy {
-    let layers = vk::ImageSubresourceLayers {
-        aspect_mask: vk::ImageAspectFlags::COLOR,
-        mip_level: 0,
-        base_array_layer: 0,
-        layer_count: 1,
-    };
-    let offset = vk::Offset3D {
-        x: r.offset.x,
-        y: r.offset.y,
-        z: 0,
-    };
-    vk::ImageCopy {
-        src_subresource: layers,
-        src_offset: offset,
-        dst_subresource: layers,
-        dst_offset: offset,
-        extent: vk::Extent3D {
-            width: r.extent.width,
-            height: r.extent.height,
-            depth: 1,
-        },
-    }
 }
 
 /// The pixels of `rect` (points) inside `extent`; `None` when there are none.

@@ -129,6 +129,12 @@ impl WindowRenderer {
 
     /// Whether the UI pass may reuse panels from earlier frames.
     pub fn set_ui_cache(&mut self, enabled: bool) -> GpuResult<()> {
+        self.ui_pass()?.set_cache(enabled);
+        Ok(())
+    }
+
+    /// The UI pass, made on first use.
+    fn ui_pass(&mut self) -> GpuResult<&mut UiPass> {
         if self.ui.is_none() {
             self.ui = Some(UiPass::new(
                 &self.device,
@@ -136,10 +142,9 @@ impl WindowRenderer {
                 FRAMES_IN_FLIGHT,
             )?);
         }
-        if let Some(u) = self.ui.as_mut() {
-            u.set_cache(enabled);
-        }
-        Ok(())
+        self.ui
+            .as_mut()
+            .ok_or_else(|| super::GpuError::Invalid("no UI pass".into()))
     }
 
     pub fn rebuilds(&self) -> u64 {
@@ -184,16 +189,7 @@ impl WindowRenderer {
         mut ui: Option<&mut UiFrame<'_>>,
     ) -> GpuResult<FrameStatus> {
         if let Some(ui) = ui.as_deref_mut() {
-            if self.ui.is_none() {
-                self.ui = Some(UiPass::new(
-                    &self.device,
-                    self.format.format,
-                    FRAMES_IN_FLIGHT,
-                )?);
-            }
-            if let Some(pass) = &mut self.ui {
-                pass.update_textures(ui.textures)?;
-            }
+            self.ui_pass()?.update_textures(ui.textures)?;
         }
         if self.size.0 == 0 || self.size.1 == 0 {
             return Ok(FrameStatus::Skipped);
