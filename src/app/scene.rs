@@ -43,6 +43,8 @@ pub struct SceneBuilder {
     trajectories: Option<Trajectories>,
     live_path_at: Option<Instant>,
     live_paths: u64,
+    /// The document generation the live paths were built from.
+    live_base: Option<u64>,
 }
 
 /// One frame's scene data, owned; [`SceneFrame::with_input`] lends it as a `FrameInput`.
@@ -72,10 +74,21 @@ impl SceneBuilder {
                 self.live_path_at = Some(Instant::now());
                 self.live_paths += 1;
                 if let Some(take) = live_take(ed.take(), rec) {
-                    self.trajectories = Some(Trajectories::from_take(
-                        &take,
-                        LIVE_GENERATION | self.live_paths,
-                    ));
+                    let live = LIVE_GENERATION | self.live_paths;
+                    // The other tracks are the document's: their paths are kept when the ones
+                    // drawn come from this document (or a live take of it).
+                    let same_document = |t: &Trajectories| {
+                        t.generation == generation
+                            || (t.generation & LIVE_GENERATION != 0
+                                && self.live_base == Some(generation))
+                    };
+                    self.trajectories = Some(match self.trajectories.take() {
+                        Some(previous) if same_document(&previous) => {
+                            Trajectories::rebuilt(&take, live, rec.effector, previous)
+                        }
+                        _ => Trajectories::from_take(&take, live),
+                    });
+                    self.live_base = Some(generation);
                 }
             }
         } else if self

@@ -256,6 +256,8 @@ pub struct Renderer {
     pipelines: Pipelines,
     device: Arc<Device>,
     paths: Vec<PathRange>,
+    /// Per path of the last upload: its points and their levels of detail.
+    path_levels: Vec<(crate::core::Effector, Vec<[f32; 4]>, Vec<lod::Level>)>,
     points_generation: Option<u64>,
     /// Incremented on every points upload (descriptor sets compare with it).
     points_version: u64,
@@ -358,6 +360,7 @@ impl Renderer {
             pipelines,
             device: device.clone(),
             paths: Vec::new(),
+            path_levels: Vec::new(),
             points_generation: None,
             points_version: 1,
             uploads: 0,
@@ -508,9 +511,19 @@ impl Renderer {
         let mut data: Vec<[f32; 4]> = Vec::with_capacity(tr.point_count() * 4);
         data.extend_from_slice(&PAD);
         let mut paths = Vec::new();
+        // A path equal to one of the last upload (a recording in progress changes one) keeps
+        // its levels of detail.
+        let mut previous = std::mem::take(&mut self.path_levels);
         for p in &tr.paths {
+            let levels_of_p = match previous
+                .iter()
+                .position(|(e, points, _)| *e == p.effector && *points == p.points)
+            {
+                Some(i) => previous.swap_remove(i).2,
+                None => lod::levels(&p.points),
+            };
             let mut levels = Vec::new();
-            for level in lod::levels(&p.points) {
+            for level in &levels_of_p {
                 levels.push(LevelRange {
                     tolerance: level.tolerance,
                     first: data.len() as u32,
@@ -518,6 +531,8 @@ impl Renderer {
                 });
                 data.extend_from_slice(&level.points);
             }
+            self.path_levels
+                .push((p.effector, p.points.clone(), levels_of_p));
             let keys_first = data.len() as u32;
             data.extend_from_slice(&p.keys);
             paths.push(PathRange {

@@ -209,6 +209,34 @@ pub struct TrajectoryPath {
     pub keys: Vec<[f32; 4]>,
 }
 
+impl TrajectoryPath {
+    /// `track` evaluated along its whole length (forward, amortised O(1) per point): each
+    /// key, plus up to [`MAX_SUBDIVISIONS`] points per key interval, simplified within
+    /// [`PATH_TOLERANCE`].
+    pub fn of(effector: Effector, track: &crate::core::Track) -> TrajectoryPath {
+        let keys = track.keys();
+        let mut cursor = track.cursor();
+        let mut points = Vec::with_capacity(keys.len());
+        let at = |p: glam::DVec3, t: f64| [p.x as f32, p.y as f32, p.z as f32, t as f32];
+        for (i, k) in keys.iter().enumerate() {
+            points.push(at(k.pos, k.t));
+            if let Some(next) = keys.get(i + 1) {
+                let dt = next.t - k.t;
+                let n = ((dt * SAMPLES_PER_SECOND).ceil() as usize).clamp(1, MAX_SUBDIVISIONS);
+                for j in 1..n {
+                    let t = k.t + dt * j as f64 / n as f64;
+                    points.push(at(cursor.sample(track, t).0, t));
+                }
+            }
+        }
+        TrajectoryPath {
+            effector,
+            points: simplify(&points, PATH_TOLERANCE),
+            keys: keys.iter().map(|k| at(k.pos, k.t)).collect(),
+        }
+    }
+}
+
 /// The paths of every track of a take, tagged with the take's generation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Trajectories {
@@ -223,31 +251,37 @@ impl Trajectories {
     /// Evaluates every track of `take` along its whole length (forward, amortised O(1) per
     /// point): each key, plus up to [`MAX_SUBDIVISIONS`] points per key interval.
     pub fn from_take(take: &Take, generation: u64) -> Trajectories {
-        let mut paths = Vec::new();
-        for (effector, track) in take.tracks() {
-            let keys = track.keys();
-            let mut cursor = track.cursor();
-            let mut points = Vec::with_capacity(keys.len());
-            let at = |p: glam::DVec3, t: f64| [p.x as f32, p.y as f32, p.z as f32, t as f32];
-            for (i, k) in keys.iter().enumerate() {
-                points.push(at(k.pos, k.t));
-                if let Some(next) = keys.get(i + 1) {
-                    let dt = next.t - k.t;
-                    let n = ((dt * SAMPLES_PER_SECOND).ceil() as usize).clamp(1, MAX_SUBDIVISIONS);
-                    for j in 1..n {
-                        let t = k.t + dt * j as f64 / n as f64;
-                        points.push(at(cursor.sample(track, t).0, t));
-                    }
-                }
-            }
-            let keys = keys.iter().map(|k| at(k.pos, k.t)).collect();
-            let points = simplify(&points, PATH_TOLERANCE);
-            paths.push(TrajectoryPath {
-                effector,
-                points,
-                keys,
-            });
+        Trajectories {
+            generation,
+            duration: take.duration(),
+            paths: take
+                .tracks()
+                .map(|(effector, track)| TrajectoryPath::of(effector, track))
+                .collect(),
         }
+    }
+
+    /// The paths of `take`, which differs from the take `previous` was built from only in
+    /// `changed`'s track (a recording in progress): the other paths are moved over from
+    /// `previous` instead of evaluated again.
+    pub fn rebuilt(
+        take: &Take,
+        generation: u64,
+        changed: Effector,
+        mut previous: Trajectories,
+    ) -> Trajectories {
+        let paths = take
+            .tracks()
+            .map(|(effector, track)| {
+                let kept = (effector != changed)
+                    .then(|| previous.paths.iter().position(|p| p.effector == effector))
+                    .flatten();
+                match kept {
+                    Some(i) => previous.paths.swap_remove(i),
+                    None => TrajectoryPath::of(effector, track),
+                }
+            })
+            .collect();
         Trajectories {
             generation,
             duration: take.duration(),
@@ -288,6 +322,41 @@ impl Trajectories {
 mod tests {
     use super::*;
     use crate::core::{Key, Track};
+
+    /// Rebuilding after one track changed gives the paths of building the new take in full.
+    #[test]
+    fn rebuilt_paths_equal_the_paths_built_in_full() {
+        let track = |phase: f64| {
+            let keys = (0..40)
+                .map(|i| {
+                    let t = i as f64 * 0.05;
+                    let a = t * 3.0 + phase;
+                    Key::new(
+                        t,
+                        glam::DVec3::new(a.cos(), 1.0 + 0.3 * a.sin(), 0.1 * a),
+                        glam::DQuat::IDENTITY,
+                    )
+                })
+                .collect();
+            Track::new(keys).expect("keys")
+        };
+        let mut take = Take::new("t");
+        for (i, e) in [Effector::LeftHand, Effector::RightHand, Effector::Head]
+            .into_iter()
+            .enumerate()
+        {
+            take.set_track(e, track(i as f64));
+        }
+        let before = Trajectories::from_take(&take, 1);
+        take.set_track(Effector::RightHand, track(5.0));
+        let full = Trajectories::from_take(&take, 2);
+        let rebuilt = Trajectories::rebuilt(&take, 2, Effector::RightHand, before.clone());
+        assert_eq!(rebuilt, full);
+        assert_ne!(
+            before.path(Effector::RightHand),
+            full.path(Effector::RightHand)
+        );
+    }
 
     #[test]
     fn paths_pass_through_every_key_in_time_order() {
