@@ -11,7 +11,7 @@ use ash::vk;
 use super::device::Device;
 use super::error::{vk_err, GpuResult};
 use super::frames::FramesInFlight;
-use super::image::{colour_copy, range, transition, Image};
+use super::image::{copy_into_attachment, range, transition, Image};
 use super::renderer::{Attachments, Renderer, DEPTH_FORMAT};
 use super::scene::FrameInput;
 use super::ui::{UiFrame, UiPass};
@@ -176,55 +176,25 @@ impl ExternalTarget {
             return;
         };
         let d = &self.device.raw;
-        let colour = vk::ImageAspectFlags::COLOR;
-        let written = (
-            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-            vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-        );
-        let copy_read = (
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_READ,
-        );
-        let copy_write = (
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_WRITE,
-        );
         let src = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
-        let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
-        transition(d, cmd, s.raw, colour, ATTACH, src, written, copy_read);
         transition(
             d,
             cmd,
-            image,
-            colour,
-            vk::ImageLayout::UNDEFINED,
-            dst,
-            (
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                vk::AccessFlags::empty(),
-            ),
-            copy_write,
-        );
-        let region = colour_copy(vk::Rect2D {
-            offset: vk::Offset2D { x: 0, y: 0 },
-            extent: self.extent,
-        });
-        // SAFETY: recording; both images are in the transfer layouts (barriers above), of the
-        // same size, in formats of one compatibility class (an sRGB format and its UNORM twin).
-        unsafe { d.cmd_copy_image(cmd, s.raw, src, image, dst, &[region]) };
-        transition(
-            d,
-            cmd,
-            image,
-            colour,
-            dst,
+            s.raw,
+            vk::ImageAspectFlags::COLOR,
             ATTACH,
-            copy_write,
+            src,
             (
                 vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
                 vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
             ),
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_READ,
+            ),
         );
+        // An sRGB format and its UNORM twin are of one compatibility class.
+        copy_into_attachment(d, cmd, s.raw, src, image, self.extent);
     }
 
     /// Records the scene into image `index` with the renderer's frame slot `frame`.

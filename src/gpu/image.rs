@@ -185,3 +185,55 @@ pub fn colour_copy(r: vk::Rect2D) -> vk::ImageCopy {
         },
     }
 }
+
+/// Records a copy of the whole of `src` (in `src_layout`) over `dst`, whose old contents are
+/// dropped, and leaves `dst` in the colour attachment layout, ready to be drawn over. Both
+/// images have `extent` and formats of one compatibility class.
+pub fn copy_into_attachment(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    src: vk::Image,
+    src_layout: vk::ImageLayout,
+    dst: vk::Image,
+    extent: vk::Extent2D,
+) {
+    let colour = vk::ImageAspectFlags::COLOR;
+    let write = (
+        vk::PipelineStageFlags::TRANSFER,
+        vk::AccessFlags::TRANSFER_WRITE,
+    );
+    let dst_layout = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
+    transition(
+        device,
+        cmd,
+        dst,
+        colour,
+        vk::ImageLayout::UNDEFINED,
+        dst_layout,
+        (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::empty(),
+        ),
+        write,
+    );
+    let region = colour_copy(vk::Rect2D {
+        offset: vk::Offset2D { x: 0, y: 0 },
+        extent,
+    });
+    // SAFETY: recording outside a pass; `src` is in `src_layout` (caller), `dst` in the
+    // destination layout (barrier above); the region lies inside both.
+    unsafe { device.cmd_copy_image(cmd, src, src_layout, dst, dst_layout, &[region]) };
+    transition(
+        device,
+        cmd,
+        dst,
+        colour,
+        dst_layout,
+        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        write,
+        (
+            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags::COLOR_ATTACHMENT_READ | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        ),
+    );
+}

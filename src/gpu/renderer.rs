@@ -13,7 +13,7 @@ use super::buffer::Buffer;
 use super::cover::{self, JointBox, PixelRect};
 use super::device::Device;
 use super::error::{vk_err, GpuError, GpuResult};
-use super::image::{colour_copy, transition, Image};
+use super::image::{copy_into_attachment, transition, Image};
 use super::lod;
 use super::pipeline::{MeshVertex, Pipelines, PATH_BINDINGS, PATH_POINT_BYTES};
 use super::scene::{self, EffectorCube, EffectorState, FrameInput, Trajectories};
@@ -196,12 +196,12 @@ pub struct Attachments {
 }
 
 /// How a frame uses the cached layer.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 enum LayerUse {
     /// Everything drawn into the cleared target.
     Direct,
-    /// The layer is drawn into the cache image, then used as for `Hit`.
-    Build,
+    /// The layer of this key is drawn into the cache images, then used as for `Hit`.
+    Build(LayerKey),
     /// The target starts as a copy of the cached layer; the character and cubes are drawn,
     /// the cached paths composited over them only, then the markers.
     Hit,
@@ -266,8 +266,6 @@ pub struct Renderer {
     samples: vk::SampleCountFlags,
     layer_cache_enabled: bool,
     last_layer_key: Option<LayerKey>,
-    /// The key of the layer being built this frame.
-    pending_layer: Option<LayerKey>,
     layer_stats: LayerStats,
 }
 
@@ -368,7 +366,6 @@ impl Renderer {
             samples,
             layer_cache_enabled: std::env::var_os("AIRPUPPET_LAYER_CACHE").is_none_or(|v| v != "0"),
             last_layer_key: None,
-            pending_layer: None,
             layer_stats: LayerStats::default(),
         };
         renderer.cube = renderer.upload_mesh(&cube_mesh())?;
@@ -692,8 +689,8 @@ impl Renderer {
         let set = self.frames[frame].set;
         let ghosts_drawn = character.is_some() && !ghosts.is_empty();
         let layer = self.layer_use(input, targets, &uniforms, ghosts_drawn)?;
-        if layer == LayerUse::Build {
-            self.record_layer(cmd, set, input, targets, &uniforms)?;
+        if let LayerUse::Build(key) = layer {
+            self.record_layer(cmd, set, input, targets, &uniforms, key)?;
         }
         if layer != LayerUse::Direct {
             if let Some(image) = targets.colour_image {
@@ -973,8 +970,7 @@ impl Renderer {
             }
         }
         self.layer_stats.builds += 1;
-        self.pending_layer = Some(key);
-        Ok(LayerUse::Build)
+        Ok(LayerUse::Build(key))
     }
 
     /// Records the cached layers: the grid with the paths over it (copied into targets), and
@@ -987,8 +983,9 @@ impl Renderer {
         input: &FrameInput<'_>,
         targets: &Attachments,
         uniforms: &FrameUniforms,
+        key: LayerKey,
     ) -> GpuResult<()> {
-        let (Some(layer), Some(key)) = (self.layer.as_ref(), self.pending_layer.take()) else {
+        let Some(layer) = self.layer.as_ref() else {
             return Err(GpuError::Invalid("no cache image to build".into()));
         };
         let d = &self.device.raw;
@@ -1099,59 +1096,17 @@ impl Renderer {
     /// Copies the cached layer into the frame's colour image (in the attachment layout, left
     /// in it).
     fn copy_layer_into(&self, cmd: vk::CommandBuffer, image: vk::Image, extent: vk::Extent2D) {
-        let Some(layer) = self.layer.as_ref() else {
-            return;
-        };
-        let d = &self.device.raw;
-        let colour = vk::ImageAspectFlags::COLOR;
-        let write = (
-            vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::TRANSFER_WRITE,
-        );
-        let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
-        transition(
-            d,
-            cmd,
-            image,
-            colour,
-            vk::ImageLayout::UNDEFINED,
-            dst,
-            (
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                vk::AccessFlags::empty(),
-            ),
-            write,
-        );
-        let region = colour_copy(vk::Rect2D {
-            offset: vk::Offset2D { x: 0, y: 0 },
-            extent,
-        });
-        // SAFETY: recording; both images have this extent, format and sample count, the
-        // layer in the transfer source layout (record_layer), the target in the destination
-        // layout (barrier above).
-        unsafe {
-            d.cmd_copy_image(
+        if let Some(layer) = self.layer.as_ref() {
+            // The layer was left in the transfer source layout by `record_layer`.
+            copy_into_attachment(
+                &self.device.raw,
                 cmd,
                 layer.scene.raw,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                 image,
-                dst,
-                &[region],
-            )
-        };
-        transition(
-            d,
-            cmd,
-            image,
-            colour,
-            dst,
-            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-            write,
-            (
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                vk::AccessFlags::COLOR_ATTACHMENT_READ | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-            ),
-        );
+                extent,
+            );
+        }
     }
 
     /// Begins a pass drawing into `colour` (resolved as `targets` says; cleared to `clear` when
