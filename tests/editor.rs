@@ -317,7 +317,7 @@ fn segment_rerecord_smoothing_methods_undo_redo() {
     let old = track(&base, Effector::RightHand);
     let over_take = take_file::load(&take).expect("saved after the overwrite");
     let over = track(&over_take, Effector::RightHand);
-    let seg = Segment::new(2.0, 4.0).expect("segment");
+    let seg = Segment::new(2.0, Some(4.0)).expect("segment");
     // Outside the segment the old keys are kept; inside, the new keys follow the hand.
     let outside = |t: &Track| -> Vec<airpuppet::core::Key> {
         t.keys()

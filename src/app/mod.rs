@@ -4,6 +4,7 @@
 
 pub mod editor;
 pub mod events;
+pub mod keymap;
 pub mod mirror;
 pub mod scene;
 pub mod script;
@@ -21,6 +22,7 @@ use crate::core::filter::FilterParams;
 use crate::core::hand::SceneMapping;
 use crate::core::Take;
 use crate::editor::document::Document;
+use crate::editor::{Input, Session, SessionOptions};
 use crate::gpu::take_scene::{take_centre, Posing, RigPosing};
 use crate::input::pipeline::HandPipeline;
 use crate::input::source::{LiveSource, SourceSpec};
@@ -142,7 +144,19 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
         EventLoop::new().map_err(|e| AppError::NoDisplay(no_display_message(&e.to_string())))?;
     let mut doc = Document::new(take);
     doc.mark_saved();
-    let mut ed = editor::Editor::new(doc, take_path.clone(), source, pipeline, opts.inspect);
+    let input = if matches!(source, LiveSource::Mouse) {
+        Input::Pointer
+    } else {
+        Input::Hand
+    };
+    let session = Session::new(
+        doc,
+        SessionOptions {
+            input,
+            ..SessionOptions::default()
+        },
+    );
+    let mut ed = editor::Editor::new(session, take_path.clone(), source, pipeline, opts.inspect);
     if let Some(c) = take_centre(ed.take()) {
         ed.camera.target = glam::Vec3::new(c.x, c.y.max(0.5), c.z);
     }
@@ -221,8 +235,8 @@ fn continue_on_desktop(
     save_on_exit: Option<&Path>,
 ) -> Result<(), AppError> {
     ed.source = LiveSource::Mouse;
-    ed.grab = None;
-    ed.hand = None;
+    ed.session.options.input = Input::Pointer;
+    ed.command(crate::editor::Command::GrabRelease);
     let title = format!(
         "airpuppet — {}",
         ed.take_path

@@ -7,8 +7,9 @@ use std::time::{Duration, Instant};
 
 use glam::{Mat4, Vec3};
 
-use super::editor::{Editor, Recording};
+use super::editor::Editor;
 use crate::core::Effector;
+use crate::editor::session::Recording;
 use crate::gpu::renderer::MeshId;
 use crate::gpu::scene::{CharacterPose, HandCursor, TrajectoryView};
 use crate::gpu::take_scene::{self, Posing};
@@ -18,20 +19,25 @@ use crate::gpu::{EffectorCube, EffectorState, FrameInput, Trajectories};
 const LIVE_PATH_EVERY: Duration = Duration::from_millis(200);
 /// Trajectory generations of live paths (never equal to a document's).
 const LIVE_GENERATION: u64 = 1 << 63;
-/// A hand cursor is drawn while its newest sample is younger than this.
-const CURSOR_TTL: Duration = Duration::from_millis(500);
+/// A hand cursor is drawn while its newest sample is younger than this (seconds).
+const CURSOR_TTL: f64 = 0.5;
 
 /// The take with the recording so far placed where finishing it now would put it.
 fn live_take(take: &crate::core::Take, rec: &Recording) -> Option<crate::core::Take> {
-    let samples = rec.recorder.samples();
+    let samples = rec.samples();
     if samples.len() < 2 {
         return None;
     }
     let track = crate::core::Track::new(samples.to_vec()).ok()?;
-    let e = rec.effector;
-    let placed =
-        crate::editor::recording::place(take.track(e), track, rec.start, rec.end, rec.segment)
-            .ok()?;
+    let e = rec.effector();
+    let placed = crate::editor::recording::place(
+        take.track(e),
+        track,
+        rec.start(),
+        rec.end(),
+        rec.segment(),
+    )
+    .ok()?;
     let mut live = take.clone();
     crate::editor::recording::apply_to_take(&mut live, e, placed).ok()?;
     Some(live)
@@ -66,7 +72,7 @@ impl SceneBuilder {
         extra_cursors: &[HandCursor],
     ) -> SceneFrame {
         let generation = ed.take_version();
-        if let Some(rec) = ed.recording.as_ref() {
+        if let Some(rec) = ed.session.recording() {
             if self
                 .live_path_at
                 .is_none_or(|t| t.elapsed() >= LIVE_PATH_EVERY)
@@ -84,7 +90,7 @@ impl SceneBuilder {
                     };
                     self.trajectories = Some(match self.trajectories.take() {
                         Some(previous) if same_document(&previous) => {
-                            Trajectories::rebuilt(&take, live, rec.effector, previous)
+                            Trajectories::rebuilt(&take, live, rec.effector(), previous)
                         }
                         _ => Trajectories::from_take(&take, live),
                     });
@@ -99,14 +105,16 @@ impl SceneBuilder {
             self.live_path_at = None;
             self.trajectories = Some(Trajectories::from_take(ed.take(), generation));
         }
-        let targets = ed.targets();
+        let targets = ed.session.targets();
         let (skinning, places) = posing.pose(&targets);
-        ed.places = places;
-        let grabbed = ed
-            .grab
+        ed.session.places = places;
+        let session = &ed.session;
+        let grabbed = session
+            .grab()
             .map(|g| g.effector)
-            .or(ed.mouse_drag.map(|d| d.0))
-            .or(ed.recording.as_ref().map(|r| r.effector));
+            .or(session.dragged().map(|d| d.0))
+            .or(session.recording().map(|r| r.effector()));
+        let selected = session.doc.selected;
         let cubes = Effector::ALL
             .iter()
             .map(|&e| EffectorCube {
@@ -115,19 +123,21 @@ impl SceneBuilder {
                 rotation: places[e.index()].1,
                 state: if grabbed == Some(e) {
                     EffectorState::Grabbed
-                } else if ed.doc.selected == Some(e) {
+                } else if selected == Some(e) {
                     EffectorState::Selected
                 } else {
                     EffectorState::Normal
                 },
             })
             .collect();
-        let mut cursors: Vec<HandCursor> = ed
-            .hand
-            .filter(|(_, at)| at.elapsed() < CURSOR_TTL)
-            .map(|(h, _)| HandCursor {
-                position: h.palm_scene,
-                grabbing: ed.grab.is_some() || ed.recording.is_some(),
+        let now = ed.now();
+        let holding = session.grab().is_some() || session.recording().is_some();
+        let mut cursors: Vec<HandCursor> = session
+            .hand()
+            .filter(|h| now - h.at < CURSOR_TTL || (holding && session.hand_lost()))
+            .map(|h| HandCursor {
+                position: h.sample.palm_scene,
+                grabbing: holding,
             })
             .into_iter()
             .collect();
@@ -138,12 +148,12 @@ impl SceneBuilder {
             Vec::new()
         };
         let view = TrajectoryView {
-            time: ed.time,
-            selected: ed.doc.selected,
-            segment: ed
+            time: session.time(),
+            selected,
+            segment: session
                 .doc
                 .segment_start
-                .map(|s| (s, ed.doc.segment_end.unwrap_or(-1.0))),
+                .map(|s| (s, session.doc.segment_end.unwrap_or(-1.0))),
             inspect: ed.inspect,
             key_dots: ed.inspect,
         };

@@ -6,10 +6,13 @@
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
 
-use super::editor::{Action, Editor, SmoothingPanel, SHORTCUTS};
+use super::editor::{Action, Editor};
 use super::events::{self, AppEvent, Button};
+use super::keymap::SHORTCUTS;
 use crate::core::camera::ViewPreset;
+use crate::core::edit::SmoothingMethod;
 use crate::core::Effector;
+use crate::editor::Command;
 use crate::gpu::ui::Backdrop;
 
 /// Fill of the bottom timeline panel (tests look for it in screenshots).
@@ -121,38 +124,58 @@ fn toolbar(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
                 out.push(a);
             }
         };
-        let rec = ed.recording.is_some();
-        b(ui, "⏺ Record (R)", Action::Record, !rec);
-        b(ui, "⏹ Finish (F)", Action::Finish, rec);
-        let play = if ed.playing {
+        let rec = ed.recording().is_some();
+        b(ui, "⏺ Record (R)", Action::Edit(Command::Record), !rec);
+        b(ui, "⏹ Finish (F)", Action::Edit(Command::Finish), rec);
+        let play = if ed.session.playing() {
             "⏸ Pause (Space)"
         } else {
             "▶ Play (Space)"
         };
-        b(ui, play, Action::TogglePlay, !rec);
-        b(ui, "⏮ Start (Home)", Action::Rewind, !rec);
+        b(ui, play, Action::Edit(Command::TogglePlay), !rec);
+        b(ui, "⏮ Start (Home)", Action::Edit(Command::Rewind), !rec);
         ui.separator();
-        b(ui, "Seg start (1)", Action::SegmentStart, !rec);
-        b(ui, "Seg end (2)", Action::SegmentEnd, !rec);
-        b(ui, "Clear seg", Action::ClearSegment, !rec);
+        b(
+            ui,
+            "Seg start (1)",
+            Action::Edit(Command::SegmentStart),
+            !rec,
+        );
+        b(ui, "Seg end (2)", Action::Edit(Command::SegmentEnd), !rec);
+        b(ui, "Clear seg", Action::Edit(Command::ClearSegment), !rec);
         b(
             ui,
             "Smooth (O)",
             Action::Smooth,
-            ed.doc.last_splice().is_some(),
+            ed.doc().last_splice().is_some(),
         );
         ui.separator();
-        b(ui, "Copy (C)", Action::Copy, ed.doc.selected.is_some());
+        b(
+            ui,
+            "Copy (C)",
+            Action::Edit(Command::Copy),
+            ed.doc().selected.is_some(),
+        );
         b(
             ui,
             "Paste mirrored (V)",
-            Action::PasteMirrored,
-            ed.doc.selected.is_some(),
+            Action::Edit(Command::PasteMirrored),
+            ed.doc().selected.is_some(),
         );
-        b(ui, "Undo (Ctrl+Z)", Action::Undo, ed.doc.can_undo());
-        b(ui, "Redo (Ctrl+Shift+Z)", Action::Redo, ed.doc.can_redo());
+        b(
+            ui,
+            "Undo (Ctrl+Z)",
+            Action::Edit(Command::Undo),
+            ed.doc().can_undo(),
+        );
+        b(
+            ui,
+            "Redo (Ctrl+Shift+Z)",
+            Action::Edit(Command::Redo),
+            ed.doc().can_redo(),
+        );
         ui.separator();
-        b(ui, "Next (Tab)", Action::NextEffector, !rec);
+        b(ui, "Next (Tab)", Action::Edit(Command::NextEffector), !rec);
         b(ui, "Save (Shift+S)", Action::Save, true);
         b(ui, "Inspect (I)", Action::ToggleInspect, true);
         b(ui, "Front (1)", Action::View(ViewPreset::Front), true);
@@ -173,11 +196,15 @@ fn timeline(
     let duration = ed.take().duration().max(0.0);
     ui.horizontal(|ui| {
         let sel = ed
-            .doc
+            .doc()
             .selected
             .map_or("none".to_string(), |e| e.to_string());
-        let keys = ed.key_index();
-        ui.label(format!("t = {:.3} s / {:.3} s", ed.time, duration));
+        let keys = ed.session.key_index();
+        ui.label(format!(
+            "t = {:.3} s / {:.3} s",
+            ed.session.time(),
+            duration
+        ));
         match keys {
             Some((i, n)) => ui.label(format!("key {} / {n}", i + 1)),
             None => ui.label("key -"),
@@ -189,19 +216,19 @@ fn timeline(
         ));
         ui.separator();
         ui.label(format!("source: {}", ed.source_status()));
-        if let Some(r) = &ed.recording {
+        if let Some(r) = ed.recording() {
             ui.separator();
             ui.colored_label(
                 Color32::from_rgb(255, 80, 80),
                 format!(
                     "● REC {} {:.2} s ({} samples)",
-                    r.effector,
-                    r.recorder.duration(),
-                    r.recorder.samples().len()
+                    r.effector(),
+                    r.duration(),
+                    r.samples().len()
                 ),
             );
         }
-        if ed.doc.is_dirty() {
+        if ed.doc().is_dirty() {
             ui.separator();
             ui.label("modified");
         }
@@ -226,8 +253,8 @@ fn timeline(
             rect.left() + (t / duration).clamp(0.0, 1.0) as f32 * rect.width()
         }
     };
-    if let Some(s) = ed.doc.segment_start {
-        let e = ed.doc.segment_end.map_or(rect.right(), x_of);
+    if let Some(s) = ed.doc().segment_start {
+        let e = ed.doc().segment_end.map_or(rect.right(), x_of);
         let seg = Rect::from_min_max(Pos2::new(x_of(s), rect.top()), Pos2::new(e, rect.bottom()));
         painter.rect_filled(seg, 0.0, Color32::from_rgba_unmultiplied(255, 184, 26, 70));
         painter.line_segment(
@@ -237,7 +264,7 @@ fn timeline(
             ],
             Stroke::new(2.0, Color32::from_rgb(255, 184, 26)),
         );
-        if let Some(e) = ed.doc.segment_end {
+        if let Some(e) = ed.doc().segment_end {
             painter.line_segment(
                 [
                     Pos2::new(x_of(e), rect.top()),
@@ -247,7 +274,7 @@ fn timeline(
             );
         }
     }
-    if let Some(track) = ed.doc.selected.and_then(|e| ed.take().track(e)) {
+    if let Some(track) = ed.doc().selected.and_then(|e| ed.take().track(e)) {
         // One mesh of 1-pixel rectangles: two triangles per tick.
         let step = (track.len() / 400).max(1);
         let mut ticks = egui::Mesh::default();
@@ -263,7 +290,7 @@ fn timeline(
         }
         painter.add(egui::Shape::mesh(ticks));
     }
-    let px = x_of(ed.time);
+    let px = x_of(ed.session.time());
     painter.line_segment(
         [Pos2::new(px, rect.top()), Pos2::new(px, rect.bottom())],
         Stroke::new(2.0, Color32::WHITE),
@@ -271,7 +298,7 @@ fn timeline(
     if (resp.dragged() || resp.clicked()) && duration > 0.0 {
         if let Some(p) = resp.interact_pointer_pos() {
             let s = ((p.x - rect.left()) / rect.width()).clamp(0.0, 1.0) as f64;
-            out.push(Action::SetTime(s * duration));
+            out.push(Action::Edit(Command::SetTime(s * duration)));
         }
     }
     // The newest few messages (all of them also go to stderr).
@@ -312,21 +339,21 @@ fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
             let n = ed.take().track(e).map_or(0, |t| t.len());
             let label = format!("{e} ({n} keys)");
             if ui
-                .selectable_label(ed.doc.selected == Some(e), label)
+                .selectable_label(ed.doc().selected == Some(e), label)
                 .clicked()
-                && ed.recording.is_none()
+                && ed.recording().is_none()
             {
-                out.push(Action::Select(e));
+                out.push(Action::Edit(Command::Select(e)));
             }
         }
         ui.separator();
         ui.heading("Smoothing");
         let s = &mut ed.smoothing;
         egui::ComboBox::from_label("method")
-            .selected_text(SmoothingPanel::METHODS[s.method.min(2)])
+            .selected_text(s.method.name())
             .show_ui(ui, |ui| {
-                for (i, m) in SmoothingPanel::METHODS.iter().enumerate() {
-                    ui.selectable_value(&mut s.method, i, *m);
+                for m in SmoothingMethod::ALL {
+                    ui.selectable_value(&mut s.method, m, m.name());
                 }
             });
         ui.add(egui::Slider::new(&mut s.window, 0.05..=3.0).text("window s"));
@@ -394,36 +421,40 @@ pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor) -> Vec<Action> {
             timeline(ui, ed, &mut actions, None);
             ui.add_space(6.0);
             ui.horizontal(|ui| {
-                let play = if ed.playing { "Pause" } else { "Play" };
+                let play = if ed.session.playing() {
+                    "Pause"
+                } else {
+                    "Play"
+                };
                 if ui.button(play).clicked() {
-                    actions.push(Action::TogglePlay);
+                    actions.push(Action::Edit(Command::TogglePlay));
                 }
-                let rec = if ed.recording.is_some() {
+                let rec = if ed.recording().is_some() {
                     "Finish"
                 } else {
                     "Record"
                 };
                 if ui.button(rec).clicked() {
-                    actions.push(if ed.recording.is_some() {
-                        Action::Finish
+                    actions.push(if ed.recording().is_some() {
+                        Action::Edit(Command::Finish)
                     } else {
-                        Action::Record
+                        Action::Edit(Command::Record)
                     });
                 }
                 if ui.button("|<").clicked() {
-                    actions.push(Action::Rewind);
+                    actions.push(Action::Edit(Command::Rewind));
                 }
                 if ui.button("[ Start").clicked() {
-                    actions.push(Action::SegmentStart);
+                    actions.push(Action::Edit(Command::SegmentStart));
                 }
                 if ui.button("End ]").clicked() {
-                    actions.push(Action::SegmentEnd);
+                    actions.push(Action::Edit(Command::SegmentEnd));
                 }
                 if ui.button("Smooth").clicked() {
                     actions.push(Action::Smooth);
                 }
                 if ui.button("Undo").clicked() {
-                    actions.push(Action::Undo);
+                    actions.push(Action::Edit(Command::Undo));
                 }
                 if ui.button("Save").clicked() {
                     actions.push(Action::Save);

@@ -13,14 +13,15 @@ use super::scene::{cursor, SceneBuilder};
 use super::ui;
 use super::AppError;
 use crate::core::filter::FilterParams;
-use crate::core::hand::{HandSample, Handedness, SceneMapping};
+use crate::core::hand::{HandFrame, HandSample, Handedness, SceneMapping};
 use crate::editor::document::Document;
+use crate::editor::{Command, Session, SessionOptions};
 use crate::gpu::instance::Validation;
 use crate::gpu::ui::UiFrame;
 use crate::gpu::EyeView;
 use crate::input::pipeline::HandPipeline;
 use crate::input::source::LiveSource;
-use crate::xr::grab::{hand_index, VrEvent};
+use crate::xr::grab::{hand_index, VrEvent, HANDS};
 use crate::xr::input::HandState;
 use crate::xr::panel::{pointing_ray, Panel};
 use crate::xr::session::{eye_view, Eye, XrSession};
@@ -182,6 +183,47 @@ impl PanelUi {
     }
 }
 
+/// The headset's hands on their way to the session: one input pipeline per side (hand
+/// selection, the 1€ filter, the mapping), timed by the runtime's predicted display time, as
+/// every other source. Positions enter in scene millimetres, so the filter's tuning applies.
+struct VrHands {
+    pipelines: [HandPipeline; 2],
+    /// The hand that drives the session (the last one to grab).
+    active: Handedness,
+}
+
+impl VrHands {
+    fn new() -> VrHands {
+        let mapping = SceneMapping::new(glam::Vec3::ZERO, 1.0);
+        let side = |h| HandPipeline::new(Some(h), Some(FilterParams::default()), mapping);
+        VrHands {
+            pipelines: [side(Handedness::Left), side(Handedness::Right)],
+            active: Handedness::Right,
+        }
+    }
+
+    /// The located hands of one frame as the hand frame a tracker would send.
+    fn frame(t: f64, hands: &[HandState; 2], placement: &Placement) -> HandFrame {
+        let hands = hands
+            .iter()
+            .filter_map(|h| {
+                let scene = placement.pose_to_scene(h.pose.as_ref()?);
+                Some(HandSample {
+                    t,
+                    id: hand_index(h.hand) as i64,
+                    handedness: h.hand,
+                    palm_source: scene.position * 1000.0,
+                    palm_scene: scene.position,
+                    rot: scene.orientation,
+                    grab: 0.0,
+                    pinch: h.pinch,
+                })
+            })
+            .collect();
+        HandFrame { t, hands }
+    }
+}
+
 /// What `vr` was asked to do.
 #[derive(Clone, Debug, Default)]
 pub struct VrOptions {
@@ -269,14 +311,20 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     }
     let mut doc = Document::new(take);
     doc.mark_saved();
-    let mapping = SceneMapping::default();
-    let pipeline = HandPipeline::new(None, Some(FilterParams::default()), mapping);
-    let mut ed = Editor::new(doc, take_path, LiveSource::OpenXr, pipeline, false);
+    // Grabs come from the pinch and trigger hysteresis of `xr::grab`, as commands.
+    let editing = Session::new(
+        doc,
+        SessionOptions {
+            grab_by_strength: false,
+            ..SessionOptions::default()
+        },
+    );
+    let unused = HandPipeline::new(None, None, SceneMapping::default());
+    let mut ed = Editor::new(editing, take_path, LiveSource::OpenXr, unused, false);
+    let mut hands = VrHands::new();
     let mut builder = SceneBuilder::default();
     let started = Instant::now();
-    let mut last = Instant::now();
     let mut exit_at: Option<Instant> = None;
-    let mut active = Handedness::Right;
     let mut panel_ui = PanelUi::new();
     let mut outcome: Result<(), XrError> = Ok(());
     loop {
@@ -323,46 +371,47 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
                 break;
             }
         };
-        let now = Instant::now();
-        ed.update((now - last).as_secs_f64(), now);
-        last = now;
+        ed.update();
         let placement = session.placement();
         let pointer = panel_ui.point(&session.panel, &frame.hands);
+        // Grabs and releases of the hand that drives the session, after its sample of this
+        // frame (a hand pressing on the panel grabs nothing: the panel took its event).
+        let mut grabs = Vec::new();
         for ev in &frame.events {
             if panel_ui.take_event(ev, pointer) {
                 continue;
             }
             match *ev {
-                VrEvent::Grab(h) if ed.grab.is_none() && ed.recording.is_none() => active = h,
-                VrEvent::Record if ed.recording.is_some() => ed.apply(Action::Finish),
-                VrEvent::Record => ed.apply(Action::Record),
-                VrEvent::TogglePlay => ed.apply(Action::TogglePlay),
+                VrEvent::Grab(h) => {
+                    if ed.session.grab().is_none() && ed.recording().is_none() {
+                        hands.active = h;
+                    }
+                    if h == hands.active {
+                        grabs.push(Command::GrabPress);
+                    }
+                }
+                VrEvent::Release(h) if h == hands.active => grabs.push(Command::GrabRelease),
+                VrEvent::Record if ed.recording().is_some() => ed.command(Command::Finish),
+                VrEvent::Record => ed.command(Command::Record),
+                VrEvent::TogglePlay => ed.command(Command::TogglePlay),
                 _ => {}
             }
         }
+        let located = VrHands::frame(frame.time, &frame.hands, &placement);
         let mut others = Vec::new();
-        for h in frame.hands {
-            let Some(pose) = h.pose else { continue };
-            let scene = placement.pose_to_scene(&pose);
-            // A hand pressing on the panel grabs nothing.
-            let grabbing = h.grabbing && panel_ui.pressing != Some(h.hand);
-            if h.hand == active {
-                ed.feed_hand(
-                    HandSample {
-                        t: frame.time,
-                        id: hand_index(h.hand) as i64,
-                        handedness: h.hand,
-                        palm_source: pose.position * 1000.0,
-                        palm_scene: scene.position,
-                        rot: scene.orientation,
-                        grab: if grabbing { 1.0 } else { 0.0 },
-                        pinch: h.pinch,
-                    },
-                    now,
-                );
+        for side in HANDS {
+            let Some(s) = hands.pipelines[hand_index(side)].process(&located) else {
+                continue;
+            };
+            if side == hands.active {
+                ed.feed_hand(s, false);
             } else {
-                others.push(cursor(scene.position, grabbing));
+                let grabbing = frame.hands[hand_index(side)].grabbing;
+                others.push(cursor(s.palm_scene, grabbing));
             }
+        }
+        for c in grabs {
+            ed.command(c);
         }
         for a in panel_ui.run(&session.panel, &ed) {
             ed.apply(a);
@@ -395,8 +444,8 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
             }
         }
     }
-    if ed.recording.is_some() {
-        ed.apply(Action::Finish);
+    if ed.recording().is_some() {
+        ed.command(Command::Finish);
     }
     let mut summary = session.lifecycle().summary(session.frames_submitted);
     if let Some(t) = session.times.describe() {
@@ -409,7 +458,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     let frames = session.frames_submitted;
     let lost = session.lifecycle().lost() || matches!(outcome, Err(XrError::Lost(_)));
     // However the session ended (the runtime's menu, a loss, a failure), unsaved work is kept.
-    if ed.doc.is_dirty() && opts.save_on_exit.is_none() {
+    if ed.doc().is_dirty() && opts.save_on_exit.is_none() {
         if let Some(p) = ed.autosave_now() {
             eprintln!(
                 "airpuppet: unsaved changes written to {} (open it with `airpuppet edit`)",

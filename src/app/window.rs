@@ -51,7 +51,6 @@ pub struct WindowApp {
     next_event: usize,
     opened: Option<Instant>,
     last_frame: Option<Instant>,
-    last_update: Option<Instant>,
     last_frame_end: Option<Instant>,
     quit_at: Option<Instant>,
     modifiers: ModifiersState,
@@ -92,7 +91,6 @@ impl WindowApp {
             next_event: 0,
             opened: None,
             last_frame: None,
-            last_update: None,
             last_frame_end: None,
             quit_at: None,
             modifiers: ModifiersState::empty(),
@@ -268,9 +266,9 @@ impl WindowApp {
             let previous = self.last_frame_end;
             let latency = self
                 .editor
-                .hand
-                .filter(|(_, at)| previous.is_none_or(|p| *at > p))
-                .map(|(_, at)| (now - at).as_secs_f64() * 1e3);
+                .hand_drained
+                .filter(|at| previous.is_none_or(|p| *at > p))
+                .map(|at| (now - at).as_secs_f64() * 1e3);
             let input_latency = self.input_at.take().map(|a| (now - a).as_secs_f64() * 1e3);
             self.editor.timings.push(FrameTiming {
                 at: self.elapsed(),
@@ -278,7 +276,7 @@ impl WindowApp {
                 ui_ms: (ui_done - start).as_secs_f64() * 1e3,
                 scene_ms: (scene_done - ui_done).as_secs_f64() * 1e3,
                 interval_ms: interval,
-                recording: self.editor.recording.is_some(),
+                recording: self.editor.recording().is_some(),
                 latency_ms: latency.or(input_latency),
             });
         }
@@ -362,12 +360,7 @@ impl ApplicationHandler for WindowApp {
                 self.pending_shots.push(p);
             }
         }
-        let dt = self
-            .last_update
-            .map_or(0.0, |l| (now - l).as_secs_f64())
-            .min(0.25);
-        self.last_update = Some(now);
-        self.editor.update(dt, now);
+        self.editor.update();
         if self.exit_after.is_some_and(|s| t >= s) {
             self.editor.quit = true;
         }

@@ -1,8 +1,9 @@
-//! `airpuppet record`: headless recording of one effector from a source, through the same
-//! pipeline as the editor (source -> filter -> mapping -> recorder -> reduction -> overwrite
-//! into a base take -> atomic save). Argument checks and exit codes only.
+//! `airpuppet record`: headless recording of one effector from a source, through the editor's
+//! own pipeline and editing session (source -> selection -> filter -> mapping -> session:
+//! the effector bound to the hand, held through tracking loss, recorded, reduced and placed
+//! into a base take -> atomic save). Argument checks, messages and exit codes only.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
@@ -10,11 +11,13 @@ use clap::{Args, ValueEnum};
 
 use super::stream::{duration_arg, interrupted, next_frame, FilterFlags, HandArg};
 use super::{CmdResult, Failure};
-use crate::core::edit::{self, Segment};
+use crate::core::edit::Segment;
 use crate::core::hand::{HandFrame, Handedness, SceneMapping};
-use crate::core::recorder::Recorder;
 use crate::core::reduce::{Reduction, DEFAULT_EPS, DEFAULT_EPS_ROT_DEG};
-use crate::core::{Effector, Key, Take, Track};
+use crate::core::{Effector, Take};
+use crate::editor::document::Document;
+use crate::editor::follow::Offset;
+use crate::editor::{Command, Effect, Input, Session, SessionOptions};
 use crate::input::capture::CaptureReader;
 use crate::input::pipeline::HandPipeline;
 use crate::input::source::{LiveSource, SourceSpec};
@@ -115,8 +118,7 @@ pub fn run(a: RecordArgs) -> CmdResult {
     // Check the base take and segment before recording anything.
     let base = match (&a.base, a.start) {
         (Some(path), Some(start)) => {
-            let seg = Segment::new(start, a.end)
-                .map_err(|e| Failure::bad(format!("--start/--end: {e}")))?;
+            let seg = super::take::segment_arg(start, a.end)?;
             Some((take_file::load(path)?, seg))
         }
         (Some(_), None) => {
@@ -131,12 +133,7 @@ pub fn run(a: RecordArgs) -> CmdResult {
     };
     let want = a.hand.map(Handedness::from);
     let mut pipeline = HandPipeline::new(want, filter, mapping);
-    let mut recorder = Recorder::new();
-    let mut feed = |frame: &HandFrame| {
-        if let Some(s) = pipeline.process(frame) {
-            recorder.push(s.t, s.palm_scene, s.rot);
-        }
-    };
+    let mut rec = Headless::new(base, &a.out, effector, reduction);
     match &spec {
         SourceSpec::Replay(path) => {
             let mut reader = CaptureReader::open(path, mapping)
@@ -147,7 +144,8 @@ pub fn run(a: RecordArgs) -> CmdResult {
                 if duration.is_some_and(|d| frame.t - t0 > d) {
                     break;
                 }
-                feed(&frame);
+                // The capture's own clock is the session's.
+                rec.frame(&mut pipeline, &frame, frame.t);
             }
         }
         SourceSpec::Mouse => {
@@ -170,64 +168,41 @@ pub fn run(a: RecordArgs) -> CmdResult {
             }
             eprintln!("recording {effector} from {} (Ctrl-C stops)", source.name());
             let stop = interrupted();
-            let deadline = duration.map(|d| Instant::now() + Duration::from_secs_f64(d));
+            let started = Instant::now();
+            let deadline = duration.map(|d| started + Duration::from_secs_f64(d));
             let mut frames = Vec::new();
-            while !stop.load(Ordering::SeqCst) && deadline.is_none_or(|d| Instant::now() < d) {
+            loop {
+                let last =
+                    stop.load(Ordering::SeqCst) || deadline.is_some_and(|d| Instant::now() >= d);
                 frames.clear();
                 source.poll(&mut frames);
-                frames.iter().for_each(&mut feed);
+                let now = started.elapsed().as_secs_f64();
+                for f in &frames {
+                    rec.frame(&mut pipeline, f, now);
+                }
+                rec.tick(now);
+                if last {
+                    break;
+                }
                 std::thread::sleep(Duration::from_millis(5));
             }
-            frames.clear();
-            source.poll(&mut frames);
-            frames.iter().for_each(&mut feed);
         }
     }
-    let samples = recorder.samples().len();
-    let recorded = recorder.finish(reduction).ok_or_else(|| {
+    let samples = rec.samples();
+    if samples == 0 {
         let msg = format!(
             "--source {}: no sample of a {} hand was recorded",
             spec.describe(),
             want.map_or("tracked", |h| h.name())
         );
-        match spec {
+        return Err(match spec {
             // The capture's content is at fault.
             SourceSpec::Replay(_) => Failure::bad(msg),
             // A device that sent nothing.
             _ => Failure::Other(anyhow::anyhow!(msg)),
-        }
-    })?;
-    let take = match base {
-        Some((mut take, seg)) => {
-            let track = match take.track(effector) {
-                Some(old) => {
-                    edit::overwrite(old, seg, &recorded)
-                        .map_err(|e| Failure::bad(format!("{effector}: {e}")))?
-                        .0
-                }
-                // A new effector in the base take: the recording placed at the segment start.
-                None => {
-                    let keys = recorded
-                        .keys()
-                        .iter()
-                        .map(|k| Key {
-                            t: k.t + seg.start,
-                            ..*k
-                        })
-                        .filter(|k| seg.contains(k.t))
-                        .collect();
-                    Track::new(keys).map_err(|e| Failure::bad(format!("{effector}: {e}")))?
-                }
-            };
-            take.set_track(effector, track);
-            take
-        }
-        None => {
-            let mut take = Take::new(take_file::take_name(&a.out));
-            take.set_track(effector, recorded);
-            take
-        }
-    };
+        });
+    }
+    let take = rec.finish()?;
     take_file::save(&a.out, &take).map_err(|e| Failure::Other(anyhow::Error::new(e)))?;
     let keys = take.track(effector).map_or(0, |t| t.len());
     eprintln!(
@@ -235,4 +210,112 @@ pub fn run(a: RecordArgs) -> CmdResult {
         a.out.display()
     );
     Ok(())
+}
+
+/// The editing session of a headless recording: the effector bound to the hand from the
+/// first frame with zero offset, recording from the segment start (or 0).
+struct Headless {
+    session: Session,
+    effector: Effector,
+    /// The newest error message of the session.
+    last_error: Option<String>,
+    /// The recording could not be placed into the take: why.
+    failed: Option<String>,
+}
+
+impl Headless {
+    fn new(
+        base: Option<(Take, Segment)>,
+        out: &Path,
+        effector: Effector,
+        reduction: Reduction,
+    ) -> Headless {
+        let (take, segment) = match base {
+            Some((take, seg)) => (take, Some(seg)),
+            None => (Take::new(take_file::take_name(out)), None),
+        };
+        let mut doc = Document::new(take);
+        doc.selected = Some(effector);
+        if let Some(seg) = segment {
+            doc.segment_start = Some(seg.start);
+            doc.segment_end = seg.end;
+        }
+        let session = Session::new(
+            doc,
+            SessionOptions {
+                input: Input::Hand,
+                reduction,
+                grab_by_strength: false,
+                offset: Offset::Zero,
+                autosave_every: None,
+            },
+        );
+        let mut h = Headless {
+            session,
+            effector,
+            last_error: None,
+            failed: None,
+        };
+        h.session.command(Command::Record, 0.0);
+        h.report();
+        h
+    }
+
+    /// One frame of the source at caller time `now`.
+    fn frame(&mut self, pipeline: &mut HandPipeline, frame: &HandFrame, now: f64) {
+        if let Some(s) = pipeline.process(frame) {
+            self.session.hand_sample(s, false, now);
+        }
+        self.tick(now);
+    }
+
+    fn tick(&mut self, now: f64) {
+        self.session.tick(now);
+        self.report();
+    }
+
+    /// Samples recorded so far (by the recording in progress or the finished one).
+    fn samples(&self) -> usize {
+        match self.session.recording() {
+            Some(r) => r.samples().len(),
+            None => self.session.take().track(self.effector).map_or(0, |_| 1),
+        }
+    }
+
+    /// Prints the session's messages (a lost hand, its return, the segment end).
+    fn report(&mut self) {
+        for e in self.session.drain_effects() {
+            match e {
+                Effect::Message { text, error } => {
+                    if text.starts_with("recording ") && !error {
+                        continue;
+                    }
+                    eprintln!("record: {text}");
+                    if error {
+                        self.last_error = Some(text);
+                    }
+                }
+                Effect::RecordingEnded { keep: true } => {
+                    self.failed = Some(
+                        self.last_error
+                            .take()
+                            .unwrap_or_else(|| "the recording could not be placed".into()),
+                    );
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// Finishes the recording; the take with it placed.
+    fn finish(mut self) -> Result<Take, Failure> {
+        if self.session.recording().is_some() {
+            self.session.command(Command::Finish, 0.0);
+            self.report();
+        }
+        if let Some(why) = self.failed {
+            return Err(Failure::bad(format!("{}: {why}", self.effector)));
+        }
+        Ok(self.session.take().clone())
+    }
 }

@@ -8,7 +8,7 @@ use clap::{Args, Subcommand, ValueEnum};
 use glam::DVec3;
 
 use super::{CmdResult, Failure};
-use crate::core::edit::{self, Segment, Smoothing};
+use crate::core::edit::{self, Segment, SmoothingMethod};
 use crate::core::transform::{self, Range};
 use crate::core::{Effector, Take, Track};
 use crate::io::{bvh, log, take_file};
@@ -150,10 +150,36 @@ pub enum SmoothArg {
     RetimeLocal,
 }
 
+impl SmoothArg {
+    fn method(self) -> Option<SmoothingMethod> {
+        match self {
+            SmoothArg::None => None,
+            SmoothArg::Blend => Some(SmoothingMethod::Blend),
+            SmoothArg::Retime => Some(SmoothingMethod::Retime),
+            SmoothArg::RetimeLocal => Some(SmoothingMethod::RetimeLocal),
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, ValueEnum)]
 pub enum MethodArg {
     Retime,
     RetimeLocal,
+}
+
+impl MethodArg {
+    fn method(self) -> SmoothingMethod {
+        match self {
+            MethodArg::Retime => SmoothingMethod::Retime,
+            MethodArg::RetimeLocal => SmoothingMethod::RetimeLocal,
+        }
+    }
+}
+
+/// `--start S --end E|-1` as a segment (`-1`, or any negative end, is open).
+pub fn segment_arg(start: f64, end: f64) -> Result<Segment, Failure> {
+    Segment::new(start, (end >= 0.0 || end.is_nan()).then_some(end))
+        .map_err(|err| Failure::bad(format!("--start/--end: {err}")))
 }
 
 #[derive(Args, Debug)]
@@ -235,19 +261,10 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             let mut t = load(&take)?;
             let e = effector_of(&t, &take, &effector)?;
             let track = t.track(e).ok_or_else(|| missing(&t, &take, &effector))?;
-            let seg = Segment::new(start, end)
-                .map_err(|err| Failure::bad(format!("--start/--end: {err}")))?;
+            let seg = segment_arg(start, end)?;
             let splice = edit::splice_from_segment(track, seg)
                 .map_err(|err| Failure::bad(format!("{effector}: {err}")))?;
-            let how = match method {
-                MethodArg::Retime => Smoothing::Retime {
-                    factor: params.factor,
-                },
-                MethodArg::RetimeLocal => Smoothing::RetimeLocal {
-                    factor: params.factor,
-                    window: params.window,
-                },
-            };
+            let how = method.method().with(params.window, params.factor);
             let result = edit::smooth(track.clone(), splice, how, track)
                 .map_err(|err| Failure::bad(format!("{effector}: {err}")))?;
             t.set_track(e, result);
@@ -558,23 +575,12 @@ fn overwrite(
         .track(e)
         .ok_or_else(|| missing(&take, path, effector))?;
     let new = load_log(with)?;
-    let seg =
-        Segment::new(start, end).map_err(|err| Failure::bad(format!("--start/--end: {err}")))?;
+    let seg = segment_arg(start, end)?;
     let (track, splice) = edit::overwrite(old, seg, &new)
         .map_err(|err| Failure::bad(format!("{effector}: {err}")))?;
-    let how = match smooth {
-        SmoothArg::None => None,
-        SmoothArg::Blend => Some(Smoothing::Blend {
-            window: params.window,
-        }),
-        SmoothArg::Retime => Some(Smoothing::Retime {
-            factor: params.factor,
-        }),
-        SmoothArg::RetimeLocal => Some(Smoothing::RetimeLocal {
-            factor: params.factor,
-            window: params.window,
-        }),
-    };
+    let how = smooth
+        .method()
+        .map(|m| m.with(params.window, params.factor));
     let track = match how {
         Some(how) => edit::smooth(track, splice, how, old)
             .map_err(|err| Failure::bad(format!("{effector}: {err}")))?,

@@ -20,9 +20,8 @@ pub struct Segment {
 }
 
 impl Segment {
-    /// `end < 0` (the `-1` of the command line) means open.
-    pub fn new(start: f64, end: f64) -> Result<Segment, EditError> {
-        let end = if end < 0.0 { None } else { Some(end) };
+    /// A checked segment: finite bounds, `end` (when closed) not before `start`.
+    pub fn new(start: f64, end: Option<f64>) -> Result<Segment, EditError> {
         let seg = Segment { start, end };
         seg.check()?;
         Ok(seg)
@@ -57,6 +56,58 @@ pub struct Splice {
     pub last: usize,
 }
 
+/// The splice smoothing methods (§3.4), as the UI, the editing session and the command line
+/// name them. The editor's default is [`SmoothingMethod::Blend`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum SmoothingMethod {
+    #[default]
+    Blend,
+    Retime,
+    RetimeLocal,
+}
+
+impl SmoothingMethod {
+    pub const ALL: [SmoothingMethod; 3] = [
+        SmoothingMethod::Blend,
+        SmoothingMethod::Retime,
+        SmoothingMethod::RetimeLocal,
+    ];
+
+    /// `blend`, `retime`, `retime-local`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SmoothingMethod::Blend => "blend",
+            SmoothingMethod::Retime => "retime",
+            SmoothingMethod::RetimeLocal => "retime-local",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<SmoothingMethod> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
+
+    /// The next method in [`Self::ALL`] (the editor's M key).
+    pub fn next(self) -> SmoothingMethod {
+        let i = Self::ALL.iter().position(|m| *m == self).unwrap_or(0);
+        Self::ALL[(i + 1) % Self::ALL.len()]
+    }
+
+    /// The smoothing of this method with these parameters (each method reads the ones it uses).
+    pub fn with(self, window: f64, factor: f64) -> Smoothing {
+        match self {
+            SmoothingMethod::Blend => Smoothing::Blend { window },
+            SmoothingMethod::Retime => Smoothing::Retime { factor },
+            SmoothingMethod::RetimeLocal => Smoothing::RetimeLocal { factor, window },
+        }
+    }
+}
+
+impl std::fmt::Display for SmoothingMethod {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// How to smooth the splices of an overwrite.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Smoothing {
@@ -66,6 +117,16 @@ pub enum Smoothing {
     RetimeLocal { factor: f64, window: f64 },
     /// Offset the new keys so the curve meets the old motion, fading out over `window`.
     Blend { window: f64 },
+}
+
+impl Smoothing {
+    pub fn method(&self) -> SmoothingMethod {
+        match self {
+            Smoothing::Retime { .. } => SmoothingMethod::Retime,
+            Smoothing::RetimeLocal { .. } => SmoothingMethod::RetimeLocal,
+            Smoothing::Blend { .. } => SmoothingMethod::Blend,
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]

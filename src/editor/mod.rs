@@ -1,5 +1,11 @@
-//! The document being edited (take, selection, undo history) and the commands that call core edits.
-//! Must not touch: GPU, windows, files (callers pass loaded takes in and save them out).
+//! The editing session shared by every front end (desktop window, VR, headless `record`):
+//! the document (take, selection, history), playback, recordings, grabs, and the effects the
+//! caller carries out. Must not touch: the GPU, windows, files or a clock (callers pass loaded
+//! takes in, save them out, and give every call its time).
 
 pub mod document;
+pub mod follow;
 pub mod recording;
+pub mod session;
+
+pub use session::{Command, Effect, Input, Session, SessionOptions};

@@ -33,7 +33,7 @@ pub fn place(
     } else {
         0.0
     };
-    let seg = Segment::new(start, if segment { end.unwrap_or(-1.0) } else { -1.0 })?;
+    let seg = Segment::new(start, if segment { end } else { None })?;
     match existing {
         None => {
             let keys: Vec<Key> = recorded
