@@ -734,3 +734,67 @@ fn ctrl_c_ends_the_session_cleanly() {
     );
     assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
 }
+
+/// A pinch held still with ±1 mm of hand-tracking noise records a path at least 3 times
+/// steadier than the raw input: the headset's hands go through the jitter filter.
+#[test]
+fn a_still_pinch_with_tracking_noise_records_a_steady_path() {
+    need_runtime!();
+    const NOISE_MM: f64 = 1.0;
+    let [x, y, z] = right_hand_in_stage();
+    let key = |t: f64, pinch: f32, a: bool| serde_json::json!({"t": t, "pos": [x, y, z], "trigger": pinch, "a": a});
+    let right = vec![
+        key(0.0, 0.0, false),
+        key(0.4, 0.0, false),
+        key(0.6, 1.0, false),
+        key(0.8, 1.0, true),
+        key(0.9, 1.0, false),
+        key(3.0, 1.0, false),
+        key(3.1, 1.0, true),
+        key(3.2, 1.0, false),
+        key(3.4, 0.0, false),
+    ];
+    let h = Headless::new()
+        .set("AIRPUPPET_XR_HEADLESS_HANDS", "1")
+        .set(
+            "AIRPUPPET_XR_HEADLESS_PROFILE",
+            "/interaction_profiles/oculus/touch_controller",
+        )
+        .set("AIRPUPPET_XR_HEADLESS_HAND_NOISE_MM", NOISE_MM.to_string());
+    let file = h.path("still.json");
+    std::fs::write(
+        &file,
+        serde_json::json!({"left": [], "right": right}).to_string(),
+    )
+    .expect("motion file");
+    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", file.display().to_string());
+    let saved = h.path("still.take.json");
+    // A precision far under the noise keeps every sample as a key.
+    let out = h.run(&[
+        "--exit-after",
+        "4",
+        "--precision",
+        "0.00001",
+        "--save-on-exit",
+        saved.to_str().expect("utf-8 path"),
+    ]);
+    let stderr = text(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(stderr.contains("recorded right_hand"), "{stderr}");
+    let take = take_file::load(&saved).expect("saved take");
+    let keys = take.track(Effector::RightHand).expect("track").keys();
+    // The hold after the filter settled (0.3 s in): RMS distance from the mean position.
+    let rest: Vec<glam::DVec3> = keys.iter().filter(|k| k.t > 0.3).map(|k| k.pos).collect();
+    assert!(rest.len() > 100, "{} keys at rest", rest.len());
+    let mean = rest.iter().copied().sum::<glam::DVec3>() / rest.len() as f64;
+    let rms = (rest.iter().map(|p| p.distance_squared(mean)).sum::<f64>() / rest.len() as f64)
+        .sqrt()
+        * 1000.0;
+    // Uniform noise in ±a on each axis has an RMS distance of a from the true position.
+    let raw = NOISE_MM;
+    assert!(
+        rms < raw / 3.0,
+        "rest jitter {rms:.3} mm RMS, raw {raw:.3} mm: the hands are not filtered"
+    );
+    h.assert_xr_valid(&out);
+}

@@ -40,6 +40,17 @@ pub struct EditOptions {
     pub save_on_exit: Option<PathBuf>,
     /// Write a CSV of frame times here at exit.
     pub frame_log: Option<PathBuf>,
+    /// Key reduction precision of recordings, metres (default 5 mm).
+    pub precision: Option<f64>,
+}
+
+/// The key reduction of recordings at `precision` metres (the default when `None`).
+pub fn reduction(precision: Option<f64>) -> crate::core::reduce::Reduction {
+    use crate::core::reduce::{Reduction, DEFAULT_EPS, DEFAULT_EPS_ROT_DEG};
+    Reduction::Bounded {
+        eps: precision.unwrap_or(DEFAULT_EPS),
+        eps_rot_deg: DEFAULT_EPS_ROT_DEG,
+    }
 }
 
 /// Why the editor could not run; the CLI maps these to exit codes.
@@ -153,6 +164,7 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
         doc,
         SessionOptions {
             input,
+            reduction: reduction(opts.precision),
             ..SessionOptions::default()
         },
     );

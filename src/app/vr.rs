@@ -233,6 +233,8 @@ pub struct VrOptions {
     pub exit_after: Option<f64>,
     /// Save the take here (atomically) when leaving.
     pub save_on_exit: Option<PathBuf>,
+    /// Key reduction precision of recordings, metres (default 5 mm).
+    pub precision: Option<f64>,
     /// Set (by Ctrl+C) to end the session cleanly, as `exit_after` does.
     pub interrupted: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
@@ -316,6 +318,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
         doc,
         SessionOptions {
             grab_by_strength: false,
+            reduction: super::reduction(opts.precision),
             ..SessionOptions::default()
         },
     );

@@ -75,6 +75,17 @@ pub struct RecordArgs {
     pub leap_offset: Option<String>,
 }
 
+/// `--precision EPS`: a positive number of metres.
+pub fn precision_arg(eps: f64) -> Result<f64, Failure> {
+    if eps.is_finite() && eps > 0.0 {
+        Ok(eps)
+    } else {
+        Err(Failure::bad(format!(
+            "--precision {eps}: must be a positive number of metres"
+        )))
+    }
+}
+
 pub fn run(a: RecordArgs) -> CmdResult {
     super::stream::init_logging();
     let effector = Effector::from_name(&a.effector).ok_or_else(|| {
@@ -86,12 +97,7 @@ pub fn run(a: RecordArgs) -> CmdResult {
     })?;
     let spec = SourceSpec::parse(&a.source).map_err(Failure::bad)?;
     let duration = duration_arg(a.duration)?;
-    if !(a.precision.is_finite() && a.precision > 0.0) {
-        return Err(Failure::bad(format!(
-            "--precision {}: must be a positive number of metres",
-            a.precision
-        )));
-    }
+    precision_arg(a.precision)?;
     if !(a.leap_gain.is_finite() && a.leap_gain > 0.0) {
         return Err(Failure::bad(format!(
             "--leap-gain {}: must be a positive number",

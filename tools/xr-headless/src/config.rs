@@ -12,6 +12,9 @@ pub const ENV_LOSE_AFTER: &str = "AIRPUPPET_XR_HEADLESS_LOSE_AFTER_FRAMES";
 pub const ENV_PROFILE: &str = "AIRPUPPET_XR_HEADLESS_PROFILE";
 pub const ENV_MOTION: &str = "AIRPUPPET_XR_HEADLESS_MOTION";
 pub const ENV_DUMP: &str = "AIRPUPPET_XR_HEADLESS_DUMP";
+pub const ENV_NOISE_MM: &str = "AIRPUPPET_XR_HEADLESS_HAND_NOISE_MM";
+/// Largest hand-tracking noise accepted, millimetres.
+pub const MAX_NOISE_MM: f32 = 100.0;
 
 pub const DEFAULT_WIDTH: u32 = 320;
 pub const DEFAULT_HEIGHT: u32 = 288;
@@ -31,6 +34,9 @@ pub struct Config {
     pub profile: Option<String>,
     pub motion: Option<PathBuf>,
     pub dump: Option<PathBuf>,
+    /// Tracked hands' joints jitter by up to this much on each axis, millimetres
+    /// (deterministic, per frame time and hand).
+    pub hand_noise_mm: f32,
 }
 
 fn var(name: &str) -> Option<String> {
@@ -108,6 +114,16 @@ impl Config {
             profile: var(ENV_PROFILE).map(|p| normalize_profile(&p)),
             motion: var(ENV_MOTION).map(PathBuf::from),
             dump: var(ENV_DUMP).map(PathBuf::from),
+            hand_noise_mm: match var(ENV_NOISE_MM) {
+                None => 0.0,
+                Some(v) => match v.trim().parse::<f32>() {
+                    Ok(n) if n.is_finite() && (0.0..=MAX_NOISE_MM).contains(&n) => n,
+                    _ => {
+                        warn(ENV_NOISE_MM, &v, "0");
+                        0.0
+                    }
+                },
+            },
         }
     }
 

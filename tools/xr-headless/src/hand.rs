@@ -101,6 +101,26 @@ fn radius(joint: usize) -> f32 {
     }
 }
 
+/// The tracking noise of one hand at time `t` (nanoseconds): the same offset for every joint
+/// of the hand (its shape, and so the pinch, stays steady), uniform in ±`amplitude` metres
+/// on each axis, and the same for the same time and hand on every run.
+fn noise(t: i64, hand: Hand, amplitude: f32) -> [f32; 3] {
+    if amplitude == 0.0 {
+        return [0.0; 3];
+    }
+    let seed = (t as u64) ^ if hand == Hand::Left { 0x9e37_79b9 } else { 0 };
+    let mut out = [0.0; 3];
+    for (k, o) in out.iter_mut().enumerate() {
+        let mut z = seed.wrapping_add(0x9e37_79b9_7f4a_7c15u64.wrapping_mul(k as u64 + 1));
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        let u = (z >> 11) as f64 / (1u64 << 53) as f64;
+        *o = ((u * 2.0 - 1.0) as f32) * amplitude;
+    }
+    out
+}
+
 pub unsafe extern "system" fn create_hand_tracker(
     session: xr::Session,
     info: *const xr::HandTrackerCreateInfoEXT,
@@ -221,6 +241,12 @@ pub unsafe extern "system" fn locate_hand_joints(
             }
         }
         let focused = rt.sessions.get(&session).is_some_and(|s| s.focused());
+        let noise_mm = rt
+            .sessions
+            .get(&session)
+            .and_then(|s| rt.instances.get(&s.instance))
+            .map_or(0.0, |i| i.cfg.hand_noise_mm);
+        let jitter = noise(t, hand, noise_mm / 1000.0);
         let sample = crate::space::motion_pose(&rt, session, hand, t);
         let base = pose_in_stage(&rt, &rt.spaces[&xr::Handle::into_raw(info.base_space)], t);
         let located = match (focused, sample, base) {
@@ -244,7 +270,13 @@ pub unsafe extern "system" fn locate_hand_joints(
                         position: v3(off.x * mirror, off.y, off.z),
                     };
                     j.location_flags = all_location_flags();
-                    j.pose = compose(to_base, compose(sample.pose, local));
+                    let mut pose = compose(sample.pose, local);
+                    pose.position = v3(
+                        pose.position.x + jitter[0],
+                        pose.position.y + jitter[1],
+                        pose.position.z + jitter[2],
+                    );
+                    j.pose = compose(to_base, pose);
                     j.radius = radius(i);
                 }
             }
