@@ -4,70 +4,15 @@
 //! screenshots, the crash journal and the exit codes.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::sync::{Mutex, OnceLock};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use airpuppet::core::edit::{self, Segment, Smoothing};
 use airpuppet::core::{Effector, Take, Track};
 use airpuppet::io::take_file;
 
-const BIN: &str = env!("CARGO_BIN_EXE_airpuppet");
-
-struct Xvfb(Child);
-
-impl Drop for Xvfb {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-/// The display to use: `DISPLAY`, or an `Xvfb` started once for this test binary.
-fn display() -> Option<String> {
-    static XVFB: OnceLock<Option<(Mutex<Xvfb>, String)>> = OnceLock::new();
-    if let Ok(d) = std::env::var("DISPLAY") {
-        if !d.is_empty() {
-            return Some(d);
-        }
-    }
-    XVFB.get_or_init(|| {
-        let n = 150 + std::process::id() % 100;
-        let child = Command::new("Xvfb")
-            .arg(format!(":{n}"))
-            .args(["-screen", "0", "1280x720x24", "-nolisten", "tcp"])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .ok()?;
-        let guard = Xvfb(child);
-        let socket = format!("/tmp/.X11-unix/X{n}");
-        let start = Instant::now();
-        while !Path::new(&socket).exists() {
-            if start.elapsed() > Duration::from_secs(10) {
-                return None;
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        Some((Mutex::new(guard), format!(":{n}")))
-    })
-    .as_ref()
-    .map(|(_, d)| d.clone())
-}
-
-macro_rules! need_display {
-    () => {
-        match display() {
-            Some(d) => d,
-            None => {
-                println!(
-                    "notice: no DISPLAY and no Xvfb (apt-get install xvfb): editor test skipped"
-                );
-                return;
-            }
-        }
-    };
-}
+mod window_common;
+use window_common::{demo, track, Session, Shot, BIN};
 
 /// A v6 frame with a right hand at `x` mm (y 250, z -10), as the tracking service sends it.
 fn frame(us: u64, x: f64) -> String {
@@ -101,63 +46,6 @@ fn write_capture(dir: &Path, secs: f64) -> PathBuf {
     let p = dir.join("capture.jsonl");
     std::fs::write(&p, lines.join("\n") + "\n").expect("capture");
     p
-}
-
-struct Session {
-    dir: tempfile::TempDir,
-}
-
-impl Session {
-    fn new() -> Session {
-        Session {
-            dir: tempfile::tempdir().expect("tempdir"),
-        }
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.dir.path().join(name)
-    }
-
-    fn command(&self, display: &str) -> Command {
-        let mut c = Command::new(BIN);
-        c.current_dir(self.dir.path())
-            .env("DISPLAY", display)
-            .env_remove("WAYLAND_DISPLAY")
-            .env("XDG_STATE_HOME", self.path("state"))
-            .env("AIRPUPPET_VALIDATION", "1");
-        c
-    }
-
-    fn run(&self, display: &str, args: &[&str], script: &str) -> Output {
-        let s = self.path("script.txt");
-        std::fs::write(&s, script).expect("script");
-        let out = self
-            .command(display)
-            .arg("edit")
-            .args(args)
-            .arg("--script")
-            .arg(&s)
-            .arg("--exit-after")
-            .arg("40")
-            .output()
-            .expect("run the editor");
-        let stderr = String::from_utf8_lossy(&out.stderr);
-        assert!(
-            out.status.success(),
-            "editor failed ({:?}):\n{stderr}",
-            out.status.code()
-        );
-        out
-    }
-}
-
-fn demo() -> Take {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json");
-    take_file::load(&p).expect("demo take")
-}
-
-fn track(take: &Take, e: Effector) -> &Track {
-    take.track(e).unwrap_or_else(|| panic!("no {e} track"))
 }
 
 /// Least-squares slope of x over t, and the largest spread of y and z.
@@ -402,22 +290,13 @@ fn screenshot_shows_the_timeline_and_the_trajectory() {
         &["--source", "mouse"],
         &format!("0.3 key tab\n1.0 screenshot {}\n1.5 quit\n", shot.display()),
     );
-    let file = std::fs::File::open(&shot).expect("screenshot written");
-    let dec = png::Decoder::new(std::io::BufReader::new(file));
-    let mut reader = dec.read_info().expect("png");
-    let mut buf = vec![0; reader.output_buffer_size().expect("size")];
-    let info = reader.next_frame(&mut buf).expect("frame");
-    let (w, h) = (info.width as usize, info.height as usize);
-    let ch = info.color_type.samples();
-    let px = |x: usize, y: usize| {
-        let i = (y * w + x) * ch;
-        [buf[i], buf[i + 1], buf[i + 2]]
-    };
+    let img = Shot::load(&shot);
+    let (w, h) = (img.w, img.h);
+    let px = |x: usize, y: usize| img.px(x, y);
     let fill = airpuppet::app::ui::TIMELINE_FILL;
-    let near = |p: [u8; 3], q: [u8; 3]| p.iter().zip(q).all(|(a, b)| a.abs_diff(b) <= 3);
     let panel = (h - 40..h)
         .flat_map(|y| (0..w).map(move |x| (x, y)))
-        .filter(|&(x, y)| near(px(x, y), [fill.r(), fill.g(), fill.b()]))
+        .filter(|&(x, y)| img.is(x, y, fill))
         .count();
     assert!(
         panel > w * 10,

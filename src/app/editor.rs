@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 
 use glam::Vec2;
 
+use super::dopesheet::Dopesheet;
 use super::events::{AppEvent, Button, Mods};
 use super::keymap::shortcut;
 use crate::core::camera::{OrbitCamera, ViewPreset};
@@ -60,6 +61,8 @@ pub enum Action {
     SaveAs(PathBuf),
     /// Start an empty take (refused while there are unsaved changes).
     NewTake,
+    /// Delete: the keys selected in the dopesheet.
+    DeleteKeys,
 }
 
 /// The smoothing panel.
@@ -164,6 +167,8 @@ pub struct Editor {
     pub mouse_drag: Option<(Effector, MouseDrag)>,
     pub smoothing: SmoothingPanel,
     pub transform: TransformPanel,
+    /// The timeline's view and key selection.
+    pub dopesheet: Dopesheet,
     pub show_help: bool,
     pub confirm_close: bool,
     pub quit: bool,
@@ -214,6 +219,7 @@ impl Editor {
             mouse_drag: None,
             smoothing: SmoothingPanel::default(),
             transform: TransformPanel::default(),
+            dopesheet: Dopesheet::default(),
             show_help: false,
             confirm_close: false,
             quit: false,
@@ -240,6 +246,11 @@ impl Editor {
             file_field: String::new(),
             clock: Instant::now(),
         }
+    }
+
+    /// The modifier keys held now.
+    pub fn modifiers(&self) -> Mods {
+        self.mods
     }
 
     /// Seconds on the session's clock (since the editor was made).
@@ -550,6 +561,13 @@ impl Editor {
                 }
                 self.replace_document(Take::new("untitled"), None);
                 self.info("new take");
+            }
+            Action::DeleteKeys => {
+                if !self.dopesheet.has_selection() {
+                    return self.error("delete: select keys in the timeline first");
+                }
+                let keys = self.dopesheet.selection();
+                self.command(Command::DeleteKeys { keys });
             }
         }
     }

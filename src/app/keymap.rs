@@ -34,6 +34,7 @@ pub fn shortcut(key: &str, m: Mods) -> Option<Action> {
         ("numpad3", _, _) => Action::View(ViewPreset::Right),
         ("numpad7", _, _) => Action::View(ViewPreset::Top),
         ("escape", _, _) => Action::CancelClose,
+        ("delete", false, _) => Action::DeleteKeys,
         _ => return None,
     })
 }
@@ -83,5 +84,19 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     (
         "left click",
         "select and drag an effector (mouse); on a path: jump to its time",
+    ),
+    (
+        "timeline: click / Shift+click / drag a box",
+        "select keys (a click on an empty lane selects its effector)",
+    ),
+    ("timeline: drag selected keys", "move them in time"),
+    ("Delete", "delete the selected keys"),
+    (
+        "timeline: Ctrl+wheel / wheel / middle-drag",
+        "zoom around the pointer / pan / pan (Fit shows the whole take)",
+    ),
+    (
+        "timeline: drag the playhead or a segment marker",
+        "scrub / move the segment's start or end",
     ),
 ];

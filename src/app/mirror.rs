@@ -176,14 +176,16 @@ impl Mirror {
         }
         let ppp = self.ppp();
         for ev in std::mem::take(&mut self.handler.events) {
+            let (pointer, wants_keyboard) = (ed.pointer, ed.ui_wants_keyboard);
+            ed.dispatch(&ev);
             ui::egui_events(
                 &ev,
                 ppp,
-                ed.pointer,
-                ed.ui_wants_keyboard,
+                pointer,
+                wants_keyboard,
+                ed.modifiers(),
                 &mut self.egui_events,
             );
-            ed.dispatch(&ev);
         }
     }
 

@@ -2,6 +2,7 @@
 //! `airpuppet inspect` (winit window, egui overlay, scripted driving, frame log). Owns the drop
 //! order (renderer before window). Must not hold motion maths, file formats or Vulkan code.
 
+pub mod dopesheet;
 pub mod editor;
 pub mod events;
 pub mod keymap;

@@ -4,8 +4,9 @@
 //! returns [`Action`]s and the panels' opaque fills as backdrops for the renderer; must not
 //! edit the document itself.
 
-use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
+use egui::{Color32, Pos2, Sense, Vec2};
 
+use super::dopesheet::{self, Dopesheet};
 use super::editor::{Action, Editor};
 use super::events::{self, AppEvent, Button};
 use super::keymap::SHORTCUTS;
@@ -17,8 +18,6 @@ use crate::gpu::ui::Backdrop;
 
 /// Fill of the bottom timeline panel (tests look for it in screenshots).
 pub const TIMELINE_FILL: Color32 = Color32::from_rgb(34, 40, 58);
-/// Background of the timeline bar.
-const TIMELINE_BAR: Color32 = Color32::from_rgb(20, 22, 30);
 
 /// What the UI of one frame asked for, and the panel backgrounds it left to the renderer.
 #[derive(Default)]
@@ -60,12 +59,14 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
     });
     backdrops.extend(toolbar);
     let mut inner = Vec::new();
+    let mut ds = std::mem::take(&mut ed.dopesheet);
     let timeline = panel_over_backdrop(
-        egui::Panel::bottom("timeline"),
+        egui::Panel::bottom("timeline").resizable(false),
         egui::Frame::new().fill(TIMELINE_FILL).inner_margin(6.0),
         ui,
-        |ui| timeline(ui, ed, &mut actions, Some(&mut inner)),
+        |ui| timeline(ui, ed, &mut ds, &mut actions, Some(&mut inner), false),
     );
+    ed.dopesheet = ds;
     backdrops.extend(timeline);
     backdrops.extend(inner);
     let side = panel_over_backdrop(
@@ -78,14 +79,18 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
     let ctx = ui.ctx().clone();
     if ed.show_help {
         let mut open = true;
+        // Wide enough for the descriptions, never wider than the window; long ones wrap.
+        let room = (ctx.content_rect().width() - 40.0).max(200.0);
         egui::Window::new("Shortcuts (F1)")
             .open(&mut open)
             .collapsible(false)
+            .default_width(room.min(640.0))
+            .max_width(room)
             .show(&ctx, |ui| {
                 egui::Grid::new("help").striped(true).show(ui, |ui| {
                     for (k, what) in SHORTCUTS {
                         ui.strong(*k);
-                        ui.label(*what);
+                        ui.add(egui::Label::new(*what).wrap());
                         ui.end_row();
                     }
                 });
@@ -185,13 +190,16 @@ fn toolbar(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
     });
 }
 
-/// The status line and the timeline bar; with `backdrops`, the bar's background is left to
-/// the renderer (pushed there), else painted.
+/// The status line, the dopesheet and the newest messages. With `backdrops`, the lane and
+/// ruler backgrounds are left to the renderer (pushed there), else painted. The messages
+/// have a fixed room, so the panel's height does not change when they come and go.
 fn timeline(
     ui: &mut egui::Ui,
     ed: &Editor,
+    ds: &mut Dopesheet,
     out: &mut Vec<Action>,
     backdrops: Option<&mut Vec<Backdrop>>,
+    compact: bool,
 ) {
     let duration = ed.take().duration().max(0.0);
     ui.horizontal(|ui| {
@@ -216,6 +224,10 @@ fn timeline(
         ));
         ui.separator();
         ui.label(format!("source: {}", ed.source_status()));
+        if ed.session.hand_lost() {
+            ui.separator();
+            ui.colored_label(Color32::from_rgb(255, 170, 60), "hand lost");
+        }
         if let Some(r) = ed.recording() {
             ui.separator();
             ui.colored_label(
@@ -232,85 +244,44 @@ fn timeline(
             ui.separator();
             ui.label("modified");
         }
+        if !compact {
+            ui.separator();
+            if ui.button("Fit").clicked() {
+                ds.fit();
+            }
+            ui.checkbox(&mut ds.frames, "frames (30 fps)");
+        }
     });
-    // The timeline bar: drag or click to scrub.
-    let width = ui.available_width().max(50.0);
-    let (rect, resp) = ui.allocate_exact_size(Vec2::new(width, 28.0), Sense::click_and_drag());
-    let painter = ui.painter_at(rect);
-    match backdrops {
-        Some(b) => b.push(Backdrop {
-            rect,
-            colour: TIMELINE_BAR,
-        }),
-        None => {
-            painter.rect_filled(rect, 0.0, TIMELINE_BAR);
-        }
+    dopesheet::show(ui, ed, ds, out, backdrops, compact);
+    if compact {
+        return;
     }
-    let x_of = |t: f64| -> f32 {
-        if duration <= 0.0 {
-            rect.left()
-        } else {
-            rect.left() + (t / duration).clamp(0.0, 1.0) as f32 * rect.width()
-        }
-    };
-    if let Some(s) = ed.doc().segment_start {
-        let e = ed.doc().segment_end.map_or(rect.right(), x_of);
-        let seg = Rect::from_min_max(Pos2::new(x_of(s), rect.top()), Pos2::new(e, rect.bottom()));
-        painter.rect_filled(seg, 0.0, Color32::from_rgba_unmultiplied(255, 184, 26, 70));
-        painter.line_segment(
-            [
-                Pos2::new(x_of(s), rect.top()),
-                Pos2::new(x_of(s), rect.bottom()),
-            ],
-            Stroke::new(2.0, Color32::from_rgb(255, 184, 26)),
-        );
-        if let Some(e) = ed.doc().segment_end {
-            painter.line_segment(
-                [
-                    Pos2::new(x_of(e), rect.top()),
-                    Pos2::new(x_of(e), rect.bottom()),
-                ],
-                Stroke::new(2.0, Color32::from_rgb(255, 184, 26)),
-            );
-        }
-    }
-    if let Some(track) = ed.doc().selected.and_then(|e| ed.take().track(e)) {
-        // One mesh of 1-pixel rectangles: two triangles per tick.
-        let step = (track.len() / 400).max(1);
-        let mut ticks = egui::Mesh::default();
-        for k in track.keys().iter().step_by(step) {
-            let x = x_of(k.t);
-            ticks.add_colored_rect(
-                Rect::from_min_max(
-                    Pos2::new(x - 0.5, rect.bottom() - 6.0),
-                    Pos2::new(x + 0.5, rect.bottom()),
-                ),
-                Color32::from_gray(150),
-            );
-        }
-        painter.add(egui::Shape::mesh(ticks));
-    }
-    let px = x_of(ed.session.time());
-    painter.line_segment(
-        [Pos2::new(px, rect.top()), Pos2::new(px, rect.bottom())],
-        Stroke::new(2.0, Color32::WHITE),
+    // The newest few messages (all of them also go to stderr), in a room of fixed height.
+    let line = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
+    let (rect, _) = ui.allocate_exact_size(
+        Vec2::new(ui.available_width(), line * MESSAGE_LINES as f32),
+        Sense::hover(),
     );
-    if (resp.dragged() || resp.clicked()) && duration > 0.0 {
-        if let Some(p) = resp.interact_pointer_pos() {
-            let s = ((p.x - rect.left()) / rect.width()).clamp(0.0, 1.0) as f64;
-            out.push(Action::Edit(Command::SetTime(s * duration)));
-        }
-    }
-    // The newest few messages (all of them also go to stderr).
-    for m in ed.messages.iter().rev().take(3).rev() {
+    let painter = ui.painter_at(rect);
+    let shown: Vec<_> = ed.messages.iter().rev().take(MESSAGE_LINES).rev().collect();
+    for (i, m) in shown.iter().enumerate() {
         let colour = if m.error {
             Color32::from_rgb(255, 110, 110)
         } else {
             Color32::from_gray(210)
         };
-        ui.colored_label(colour, &m.text);
+        painter.text(
+            Pos2::new(rect.left(), rect.top() + line * i as f32),
+            egui::Align2::LEFT_TOP,
+            &m.text,
+            egui::TextStyle::Body.resolve(ui.style()),
+            colour,
+        );
     }
 }
+
+/// Status messages shown under the timeline.
+const MESSAGE_LINES: usize = 3;
 
 fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
     egui::ScrollArea::vertical().show(ui, |ui| {
@@ -402,9 +373,10 @@ fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
     });
 }
 
-/// The in-headset panel: the timeline (scrub by pointing), play, record, segment markers,
-/// smoothing, undo and save, in large buttons for pointing at arm's length.
-pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor) -> Vec<Action> {
+/// The in-headset panel: play, record, segment markers, smoothing, undo and save in large
+/// buttons for pointing at arm's length, over the timeline's lanes of every effector (point
+/// at a lane to select it; point and pull to scrub).
+pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor, ds: &mut Dopesheet) -> Vec<Action> {
     let mut actions = Vec::new();
     egui::CentralPanel::default()
         .frame(
@@ -418,8 +390,6 @@ pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor) -> Vec<Action> {
             ui.style_mut()
                 .text_styles
                 .insert(egui::TextStyle::Button, egui::FontId::proportional(18.0));
-            timeline(ui, ed, &mut actions, None);
-            ui.add_space(6.0);
             ui.horizontal(|ui| {
                 let play = if ed.session.playing() {
                     "Pause"
@@ -460,8 +430,21 @@ pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor) -> Vec<Action> {
                     actions.push(Action::Save);
                 }
             });
+            ui.add_space(6.0);
+            timeline(ui, ed, ds, &mut actions, None, true);
         });
     actions
+}
+
+/// egui's modifiers for the editor's.
+pub fn egui_modifiers(m: events::Mods) -> egui::Modifiers {
+    egui::Modifiers {
+        alt: m.alt,
+        ctrl: m.ctrl,
+        shift: m.shift,
+        mac_cmd: false,
+        command: m.ctrl,
+    }
 }
 
 /// egui's copy of an editor input event (pointer in physical pixels, `ppp` pixels per point);
@@ -471,16 +454,11 @@ pub fn egui_events(
     ppp: f32,
     pointer: glam::Vec2,
     wants_keyboard: bool,
+    held: events::Mods,
     out: &mut Vec<egui::Event>,
 ) {
     let pos = egui::pos2(pointer.x / ppp, pointer.y / ppp);
-    let mods = |m: events::Mods| egui::Modifiers {
-        alt: m.alt,
-        ctrl: m.ctrl,
-        shift: m.shift,
-        mac_cmd: false,
-        command: m.ctrl,
-    };
+    let mods = egui_modifiers;
     match &ev {
         AppEvent::Key {
             key,
@@ -488,6 +466,9 @@ pub fn egui_events(
             mods: m,
             text,
         } => {
+            if matches!(key.0.as_str(), "shift" | "ctrl" | "alt") {
+                out.push(egui::Event::ModifiersChanged(mods(held)));
+            }
             let name = match key.0.as_str() {
                 k if k.len() == 1 => k.to_ascii_uppercase(),
                 "tab" => "Tab".into(),
@@ -531,13 +512,13 @@ pub fn egui_events(
                 Button::Middle => egui::PointerButton::Middle,
             },
             pressed: *pressed,
-            modifiers: egui::Modifiers::default(),
+            modifiers: mods(held),
         }),
         AppEvent::Scroll { dy } => out.push(egui::Event::MouseWheel {
             unit: egui::MouseWheelUnit::Line,
             delta: egui::vec2(0.0, *dy),
             phase: egui::TouchPhase::Move,
-            modifiers: egui::Modifiers::default(),
+            modifiers: mods(held),
         }),
         _ => {}
     }

@@ -7,6 +7,7 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use super::dopesheet::Dopesheet;
 use super::editor::{Action, Editor};
 use super::mirror::MirrorWindow;
 use super::scene::{cursor, SceneBuilder};
@@ -60,6 +61,8 @@ struct PanelUi {
     hovering: bool,
     started: Instant,
     output: Option<egui::FullOutput>,
+    /// The panel's own timeline view.
+    dopesheet: Dopesheet,
 }
 
 /// One tessellated panel frame, lent to the session as a `UiFrame`.
@@ -89,6 +92,7 @@ impl PanelUi {
             hovering: false,
             started: Instant::now(),
             output: None,
+            dopesheet: Dopesheet::default(),
         }
     }
 
@@ -168,7 +172,8 @@ impl PanelUi {
         };
         self.ctx.set_pixels_per_point(1.0);
         let mut actions = Vec::new();
-        self.output = Some(self.ctx.run_ui(raw, |u| actions = ui::vr_panel(u, ed)));
+        let ds = &mut self.dopesheet;
+        self.output = Some(self.ctx.run_ui(raw, |u| actions = ui::vr_panel(u, ed, ds)));
         actions
     }
 

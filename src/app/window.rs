@@ -123,8 +123,17 @@ impl WindowApp {
         let ppp = self.ppp();
         let pointer = self.editor.pointer;
         let wants_keyboard = self.editor.ui_wants_keyboard;
-        ui::egui_events(&ev, ppp, pointer, wants_keyboard, &mut self.egui_events);
+        // egui sees the modifiers as they are after this event.
         self.editor.dispatch(&ev);
+        let held = self.editor.modifiers();
+        ui::egui_events(
+            &ev,
+            ppp,
+            pointer,
+            wants_keyboard,
+            held,
+            &mut self.egui_events,
+        );
         if let Some(w) = &self.window {
             w.request_redraw();
         }

@@ -9,7 +9,7 @@ use clap::Args;
 use super::{CmdResult, Failure};
 use crate::app::{self, AppError, EditOptions};
 use crate::core::recorder::Recorder;
-use crate::core::reduce::{Reduction, DEFAULT_EPS};
+use crate::core::reduce::Reduction;
 use crate::core::Take;
 use crate::editor::recording;
 use crate::input::source::SourceSpec;
@@ -40,9 +40,9 @@ pub struct EditArgs {
     /// Save the take here (atomically) when leaving.
     #[arg(long)]
     pub save_on_exit: Option<PathBuf>,
-    /// Key reduction precision of recordings, metres.
-    #[arg(long, allow_negative_numbers = true, default_value_t = DEFAULT_EPS)]
-    pub precision: f64,
+    /// Key reduction precision of recordings, metres (default 0.005).
+    #[arg(long, allow_negative_numbers = true)]
+    pub precision: Option<f64>,
 }
 
 #[derive(Args, Debug)]
@@ -76,9 +76,12 @@ pub fn run_edit(a: EditArgs) -> CmdResult {
         .map(app::script::load)
         .transpose()
         .map_err(Failure::bad)?;
-    let precision = super::record::precision_arg(a.precision)?;
+    let precision = a
+        .precision
+        .map(super::record::precision_arg)
+        .transpose()?;
     let opts = EditOptions {
-        precision: Some(precision),
+        precision,
         take: a.take,
         rig: a.rig,
         source,

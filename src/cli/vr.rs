@@ -12,7 +12,6 @@ use clap::Args;
 use super::{CmdResult, Failure};
 use crate::app::vr::{self, VrOptions};
 use crate::app::AppError;
-use crate::core::reduce::DEFAULT_EPS;
 
 #[derive(Args, Debug)]
 pub struct VrArgs {
@@ -27,9 +26,9 @@ pub struct VrArgs {
     /// Save the take here (atomically) when leaving.
     #[arg(long)]
     pub save_on_exit: Option<PathBuf>,
-    /// Key reduction precision of recordings, metres.
-    #[arg(long, allow_negative_numbers = true, default_value_t = DEFAULT_EPS)]
-    pub precision: f64,
+    /// Key reduction precision of recordings, metres (default 0.005).
+    #[arg(long, allow_negative_numbers = true)]
+    pub precision: Option<f64>,
 }
 
 pub fn run(a: VrArgs) -> CmdResult {
@@ -41,7 +40,10 @@ pub fn run(a: VrArgs) -> CmdResult {
             )));
         }
     }
-    let precision = super::record::precision_arg(a.precision)?;
+    let precision = a
+        .precision
+        .map(super::record::precision_arg)
+        .transpose()?;
     // Ctrl+C ends the session the clean way (the runtime sees it end, unsaved work is kept).
     let interrupted = Arc::new(AtomicBool::new(false));
     let flag = interrupted.clone();
@@ -53,7 +55,7 @@ pub fn run(a: VrArgs) -> CmdResult {
         rig: a.rig,
         exit_after: a.exit_after,
         save_on_exit: a.save_on_exit,
-        precision: Some(precision),
+        precision,
         interrupted: Some(interrupted),
     })
     .map_err(|e| match e {

@@ -126,6 +126,29 @@ impl Track {
         Track::patched(keys, slopes, changed)
     }
 
+    /// This track without the keys at `remove` (indices in increasing order, each once; at
+    /// least one key must stay). Only the slopes next to the removed keys are recomputed.
+    pub fn without_keys(&self, remove: &[usize]) -> Result<Track, TrackError> {
+        let n = self.keys.len();
+        let mut keys = Vec::with_capacity(n.saturating_sub(remove.len()));
+        let mut slopes = Vec::with_capacity(keys.capacity());
+        // Where each removal leaves a seam in the new track.
+        let mut seams = Vec::with_capacity(remove.len());
+        let mut next = remove.iter().copied().peekable();
+        for i in 0..n {
+            if next.peek() == Some(&i) {
+                next.next();
+                if seams.last() != Some(&(keys.len()..keys.len())) {
+                    seams.push(keys.len()..keys.len());
+                }
+                continue;
+            }
+            keys.push(self.keys[i]);
+            slopes.push(self.slopes[i]);
+        }
+        Track::patched(keys, slopes, &seams)
+    }
+
     /// Validates the keys of `changed` (and the order at their borders), then recomputes the
     /// slopes that depend on them.
     fn patched(

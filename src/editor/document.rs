@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use crate::core::edit::{self, EditError, Segment, Smoothing, Splice};
 use crate::core::history::History;
+use crate::core::keys::{self, KeyEditError};
 use crate::core::transform::{self, Plan, TransformError};
 use crate::core::{Effector, Take, Track};
 
@@ -33,7 +34,28 @@ pub enum DocError {
     Edit(#[from] EditError),
     #[error(transparent)]
     Transform(#[from] TransformError),
+    #[error("{0}: {1}")]
+    Keys(Effector, KeyEditError),
 }
+
+/// One lane of the dopesheet: a base track (`layer: None`) or a layer's track.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct LaneId {
+    pub effector: Effector,
+    pub layer: Option<usize>,
+}
+
+impl LaneId {
+    pub fn base(effector: Effector) -> LaneId {
+        LaneId {
+            effector,
+            layer: None,
+        }
+    }
+}
+
+/// Selected keys: indices into each lane's track.
+pub type KeySelection = Vec<(LaneId, Vec<usize>)>;
 
 /// `History::undo` or `History::redo` on the document's states.
 type HistoryStep = fn(&mut History<State>, State) -> Result<(String, State), State>;
@@ -228,6 +250,60 @@ impl Document {
             take.set_track(e, transform::mirror(&src));
             Ok(None)
         })
+    }
+
+    fn lane_track(&self, lane: LaneId) -> Result<&Track, DocError> {
+        self.state
+            .take
+            .track(lane.effector)
+            .filter(|_| lane.layer.is_none())
+            .ok_or(DocError::NoTrack(lane.effector))
+    }
+
+    /// Moves the selected keys of every lane by one common `dt` (clamped so each lane's
+    /// times stay strictly increasing), as one undoable edit; returns the move applied.
+    pub fn move_keys(&mut self, sel: &KeySelection, dt: f64) -> Result<f64, DocError> {
+        let mut dt = dt;
+        for (lane, idx) in sel {
+            let t = self.lane_track(*lane)?;
+            let d = keys::clamp_move(t, idx, dt).map_err(|e| DocError::Keys(lane.effector, e))?;
+            if d.abs() < dt.abs() {
+                dt = d;
+            }
+        }
+        let mut moved = Vec::with_capacity(sel.len());
+        for (lane, idx) in sel {
+            let t = self.lane_track(*lane)?;
+            let (m, _) =
+                keys::move_keys(t, idx, dt).map_err(|e| DocError::Keys(lane.effector, e))?;
+            moved.push((lane.effector, m));
+        }
+        let n: usize = sel.iter().map(|(_, i)| i.len()).sum();
+        self.edit::<DocError>(&format!("move {n} key(s)"), |take| {
+            for (e, t) in moved {
+                take.set_track(e, t);
+            }
+            Ok(None)
+        })?;
+        Ok(dt)
+    }
+
+    /// Deletes the selected keys of every lane as one undoable edit; returns how many.
+    pub fn delete_keys(&mut self, sel: &KeySelection) -> Result<usize, DocError> {
+        let mut kept = Vec::with_capacity(sel.len());
+        for (lane, idx) in sel {
+            let t = self.lane_track(*lane)?;
+            let d = keys::delete_keys(t, idx).map_err(|e| DocError::Keys(lane.effector, e))?;
+            kept.push((lane.effector, d));
+        }
+        let n: usize = sel.iter().map(|(_, i)| i.len()).sum();
+        self.edit::<DocError>(&format!("delete {n} key(s)"), |take| {
+            for (e, t) in kept {
+                take.set_track(e, t);
+            }
+            Ok(None)
+        })?;
+        Ok(n)
     }
 
     /// Applies a transform plan to the given effectors' tracks.

@@ -7,7 +7,7 @@
 
 use glam::{Quat, Vec3};
 
-use super::document::Document;
+use super::document::{Document, KeySelection};
 use super::follow::{Follow, Offset, Step, GIVE_UP_AFTER};
 use super::recording;
 use crate::core::edit::Smoothing;
@@ -61,6 +61,20 @@ pub enum Command {
     Transform {
         all: bool,
         plan: Plan,
+    },
+    /// Set both segment markers (a marker dragged on the timeline); `end: None` is open.
+    SetSegment {
+        start: Option<f64>,
+        end: Option<f64>,
+    },
+    /// Move the selected keys of the dopesheet in time (one undoable edit).
+    MoveKeys {
+        keys: KeySelection,
+        by: f64,
+    },
+    /// Delete the selected keys of the dopesheet (one undoable edit).
+    DeleteKeys {
+        keys: KeySelection,
     },
     /// D pressed, a fist closed, a VR pinch or trigger: grab the effector the hand touches.
     GrabPress,
@@ -473,6 +487,40 @@ impl Session {
                 }
             }
             Command::Transform { all, plan } => self.transform(all, &plan),
+            Command::SetSegment { start, end } => {
+                let clean = |t: Option<f64>| t.filter(|t| t.is_finite()).map(|t| t.max(0.0));
+                let (start, end) = (clean(start), clean(end));
+                if let (Some(s), Some(e)) = (start, end) {
+                    if e < s {
+                        return self.error(format!("segment end {e:.3} s is before its start"));
+                    }
+                }
+                self.doc.segment_start = start.or(end.map(|_| 0.0));
+                self.doc.segment_end = end;
+                match (self.doc.segment_start, end) {
+                    (Some(s), Some(e)) => self.info(format!("segment {s:.3} s to {e:.3} s")),
+                    (Some(s), None) => self.info(format!("segment from {s:.3} s (open)")),
+                    _ => self.info("segment cleared"),
+                }
+            }
+            Command::MoveKeys { keys, by } => {
+                if self.recording.is_some() {
+                    return self.error("recording: press F to finish first");
+                }
+                match self.doc.move_keys(&keys, by) {
+                    Ok(dt) => self.info(format!("moved the selected keys by {dt:+.3} s")),
+                    Err(e) => self.error(format!("move keys: {e}")),
+                }
+            }
+            Command::DeleteKeys { keys } => {
+                if self.recording.is_some() {
+                    return self.error("recording: press F to finish first");
+                }
+                match self.doc.delete_keys(&keys) {
+                    Ok(n) => self.info(format!("deleted {n} key(s)")),
+                    Err(e) => self.error(format!("delete keys: {e}")),
+                }
+            }
             Command::GrabPress => self.try_grab(),
             Command::GrabRelease => self.grab = None,
         }
@@ -831,7 +879,16 @@ fn push_sample(
     rot: Quat,
 ) {
     if let (Some(e), Some(origin)) = (rec.end, rec.recorder.origin()) {
-        if t_source - origin > e - rec.start + 1e-9 {
+        let end = origin + (e - rec.start);
+        if t_source > end + 1e-9 {
+            // The segment is full: the effector reaches its end where this sample puts it,
+            // so the overwrite covers the segment exactly.
+            if !rec.full && rec.recorder.push(end, pos, rot) {
+                rec.current = Some((pos, rot));
+                if let Some(k) = rec.recorder.samples().last() {
+                    effects.push(Effect::Recorded(*k));
+                }
+            }
             rec.full = true;
             return;
         }
