@@ -333,22 +333,29 @@ fn box_selected_keys_move_by_the_drag_delete_and_undo() {
     let room = rh.keys()[last + 1].t - rh.keys()[last].t - MIN_GAP;
     let dx = (room / lay.axis.per_point() * 0.6).min(10.0) as f32;
     let grab = lay.axis.x_of(rh.keys()[idx[idx.len() / 2]].t);
-    let moved_at = s.path("moved.take.json");
-    take_file::save(&moved_at, &base).expect("copy");
-    let undone = s.path("undone.take.json");
-    run_script(
-        &d,
-        &s,
-        &moved_at,
-        &undone,
+    // The box, then an edit, Shift+S (the edited take), Ctrl+Z (saved on exit).
+    let edit = |name: &str, then: &str| -> (Take, Take) {
+        let at = with_take(&s, name);
+        let undone = s.path(&format!("{name}-undone.take.json"));
+        run_script(
+            &d,
+            &s,
+            &at,
+            &undone,
+            &format!("{box_script}{then}1.7 key shift+s\n2.0 key ctrl+z\n2.3 quit\n"),
+        );
+        let edited = take_file::load(&at).expect("saved after the edit");
+        (edited, take_file::load(&undone).expect("undone"))
+    };
+    let (moved, back) = edit(
+        "moved",
         &format!(
-            "{box_script}1.2 mouse-move {grab} {y}\n1.25 mouse-down left\n1.3 mouse-move {} {y}\n1.35 mouse-move {} {y}\n1.4 mouse-up left\n1.7 key shift+s\n2.0 key ctrl+z\n2.3 quit\n",
+            "1.2 mouse-move {grab} {y}\n1.25 mouse-down left\n1.3 mouse-move {} {y}\n1.35 mouse-move {} {y}\n1.4 mouse-up left\n",
             grab + dx / 2.0,
             grab + dx
         ),
     );
     let dt = dx as f64 * lay.axis.per_point();
-    let moved = take_file::load(&moved_at).expect("saved after the move");
     let m = track(&moved, Effector::RightHand);
     assert_eq!(m.len(), rh.len());
     for (i, (a, b)) in rh.keys().iter().zip(m.keys()).enumerate() {
@@ -368,21 +375,9 @@ fn box_selected_keys_move_by_the_drag_delete_and_undo() {
             assert_eq!(moved.track(e), base.track(e), "{e} untouched");
         }
     }
-    let back: Take = take_file::load(&undone).expect("undone");
     assert_eq!(back.track(Effector::RightHand), Some(rh), "Ctrl+Z restores");
-
     // The same box, then Delete.
-    let deleted_at = s.path("deleted.take.json");
-    take_file::save(&deleted_at, &base).expect("copy");
-    let undone = s.path("undone2.take.json");
-    run_script(
-        &d,
-        &s,
-        &deleted_at,
-        &undone,
-        &format!("{box_script}1.3 key delete\n1.6 key shift+s\n1.9 key ctrl+z\n2.2 quit\n"),
-    );
-    let deleted = take_file::load(&deleted_at).expect("saved after Delete");
+    let (deleted, back) = edit("deleted", "1.3 key delete\n");
     let kept: Vec<_> = rh
         .keys()
         .iter()
@@ -391,6 +386,5 @@ fn box_selected_keys_move_by_the_drag_delete_and_undo() {
         .map(|(_, k)| *k)
         .collect();
     assert_eq!(track(&deleted, Effector::RightHand).keys(), kept.as_slice());
-    let back: Take = take_file::load(&undone).expect("undone");
     assert_eq!(back.track(Effector::RightHand), Some(rh), "Ctrl+Z restores");
 }

@@ -76,10 +76,7 @@ pub fn run_edit(a: EditArgs) -> CmdResult {
         .map(app::script::load)
         .transpose()
         .map_err(Failure::bad)?;
-    let precision = a
-        .precision
-        .map(super::record::precision_arg)
-        .transpose()?;
+    let precision = a.precision.map(super::record::precision_arg).transpose()?;
     let opts = EditOptions {
         precision,
         take: a.take,

@@ -40,10 +40,7 @@ pub fn run(a: VrArgs) -> CmdResult {
             )));
         }
     }
-    let precision = a
-        .precision
-        .map(super::record::precision_arg)
-        .transpose()?;
+    let precision = a.precision.map(super::record::precision_arg).transpose()?;
     // Ctrl+C ends the session the clean way (the runtime sees it end, unsaved work is kept).
     let interrupted = Arc::new(AtomicBool::new(false));
     let flag = interrupted.clone();

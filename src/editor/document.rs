@@ -271,34 +271,34 @@ impl Document {
                 dt = d;
             }
         }
-        let mut moved = Vec::with_capacity(sel.len());
-        for (lane, idx) in sel {
-            let t = self.lane_track(*lane)?;
-            let (m, _) =
-                keys::move_keys(t, idx, dt).map_err(|e| DocError::Keys(lane.effector, e))?;
-            moved.push((lane.effector, m));
-        }
-        let n: usize = sel.iter().map(|(_, i)| i.len()).sum();
-        self.edit::<DocError>(&format!("move {n} key(s)"), |take| {
-            for (e, t) in moved {
-                take.set_track(e, t);
-            }
-            Ok(None)
+        self.edit_lanes("move", sel, |t, idx| {
+            keys::move_keys(t, idx, dt).map(|m| m.0)
         })?;
         Ok(dt)
     }
 
     /// Deletes the selected keys of every lane as one undoable edit; returns how many.
     pub fn delete_keys(&mut self, sel: &KeySelection) -> Result<usize, DocError> {
-        let mut kept = Vec::with_capacity(sel.len());
+        self.edit_lanes("delete", sel, keys::delete_keys)
+    }
+
+    /// One undoable edit of the selected keys of every lane (`verb` names it); returns how
+    /// many keys were selected.
+    fn edit_lanes(
+        &mut self,
+        verb: &str,
+        sel: &KeySelection,
+        f: impl Fn(&Track, &[usize]) -> Result<Track, KeyEditError>,
+    ) -> Result<usize, DocError> {
+        let mut edited = Vec::with_capacity(sel.len());
         for (lane, idx) in sel {
-            let t = self.lane_track(*lane)?;
-            let d = keys::delete_keys(t, idx).map_err(|e| DocError::Keys(lane.effector, e))?;
-            kept.push((lane.effector, d));
+            let t =
+                f(self.lane_track(*lane)?, idx).map_err(|e| DocError::Keys(lane.effector, e))?;
+            edited.push((lane.effector, t));
         }
         let n: usize = sel.iter().map(|(_, i)| i.len()).sum();
-        self.edit::<DocError>(&format!("delete {n} key(s)"), |take| {
-            for (e, t) in kept {
+        self.edit::<DocError>(&format!("{verb} {n} key(s)"), |take| {
+            for (e, t) in edited {
                 take.set_track(e, t);
             }
             Ok(None)
