@@ -12,6 +12,7 @@ pub mod hand;
 pub mod history;
 pub mod humanoid;
 pub mod ik;
+pub mod layer;
 pub mod pchip;
 pub mod pose;
 pub mod recorder;
@@ -23,5 +24,6 @@ pub mod track;
 pub mod transform;
 
 pub use effector::Effector;
+pub use layer::{Layer, LayerMode};
 pub use take::Take;
-pub use track::{Key, Track, TrackCursor, TrackError};
+pub use track::{Key, Track, TrackCursor, TrackError, POSITION_BOUND};

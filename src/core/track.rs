@@ -8,6 +8,15 @@ use super::pchip;
 /// Largest accepted deviation of a key rotation's length from 1 (it is renormalised).
 pub const UNIT_QUAT_TOLERANCE: f64 = 1e-3;
 
+/// Scene bounds (DESIGN §2): every coordinate of a key position is within ±10 000 m. PCHIP
+/// never overshoots its keys, so nothing evaluated from bounded keys can overflow.
+pub const POSITION_BOUND: f64 = 10_000.0;
+
+/// True when `p` is finite and within [`POSITION_BOUND`] on every axis.
+pub fn in_bounds(p: DVec3) -> bool {
+    p.abs().max_element() <= POSITION_BOUND
+}
+
 /// A key: time in seconds since the take's start, position in scene space (metres),
 /// rotation as a unit quaternion (scene from effector). Stored in f64 so that file
 /// round trips and long edit chains lose nothing; the renderer and IK take f32.
@@ -35,6 +44,8 @@ pub enum TrackError {
     NotIncreasing { index: usize, t: f64, prev: f64 },
     #[error("key {index}: rotation is not a unit quaternion (length {length})")]
     NotUnit { index: usize, length: f64 },
+    #[error("key {index}: position {value} m is beyond ±10 000 m")]
+    OutOfBounds { index: usize, value: f64 },
 }
 
 impl TrackError {
@@ -44,7 +55,8 @@ impl TrackError {
             TrackError::Empty => None,
             TrackError::NonFinite { index, .. }
             | TrackError::NotIncreasing { index, .. }
-            | TrackError::NotUnit { index, .. } => Some(*index),
+            | TrackError::NotUnit { index, .. }
+            | TrackError::OutOfBounds { index, .. } => Some(*index),
         }
     }
 }
@@ -255,6 +267,16 @@ fn validate(keys: &mut [Key], range: std::ops::Range<usize>) -> Result<(), Track
                 field: "position",
             });
         }
+        if !in_bounds(k.pos) {
+            let value = k.pos.to_array().into_iter().fold(0.0, |m: f64, x| {
+                if x.abs() > m.abs() {
+                    x
+                } else {
+                    m
+                }
+            });
+            return Err(TrackError::OutOfBounds { index, value });
+        }
         if !k.rot.is_finite() {
             return Err(TrackError::NonFinite {
                 index,
@@ -275,6 +297,13 @@ fn validate(keys: &mut [Key], range: std::ops::Range<usize>) -> Result<(), Track
                 index,
                 t: k.t,
                 prev,
+            });
+        }
+        // Finite times can still be more than f64::MAX apart: no slope can span that gap.
+        if prev.is_finite() && !(k.t - prev).is_finite() {
+            return Err(TrackError::NonFinite {
+                index,
+                field: "time gap",
             });
         }
         prev = k.t;
@@ -482,6 +511,23 @@ mod tests {
             TrackError::NonFinite {
                 index: 0,
                 field: "position"
+            }
+        );
+        assert!(Track::new(vec![k(0.0, -POSITION_BOUND)]).is_ok());
+        let e = Track::new(vec![k(0.0, 1.0), k(1.0, -1e308)]).unwrap_err();
+        assert_eq!(
+            e,
+            TrackError::OutOfBounds {
+                index: 1,
+                value: -1e308
+            }
+        );
+        let e = Track::new(vec![k(-1e308, 0.0), k(1e308, 1.0)]).unwrap_err();
+        assert_eq!(
+            e,
+            TrackError::NonFinite {
+                index: 1,
+                field: "time gap"
             }
         );
         let bad = Key::new(0.0, DVec3::ZERO, DQuat::from_xyzw(0.0, 0.0, 0.0, 2.0));
