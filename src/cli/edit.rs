@@ -10,7 +10,7 @@ use super::{CmdResult, Failure};
 use crate::app::{self, AppError, EditOptions};
 use crate::core::recorder::Recorder;
 use crate::core::reduce::Reduction;
-use crate::core::Take;
+use crate::core::{Layer, LayerMode, Take};
 use crate::editor::recording;
 use crate::input::source::SourceSpec;
 use crate::io::{journal, take_file};
@@ -105,7 +105,8 @@ pub fn run_inspect(a: InspectArgs) -> CmdResult {
     })
 }
 
-/// The recovered take of one journal; returns the path written.
+/// The recovered take of one journal; returns the path written. A recording into a layer goes
+/// into the layer of that name, made again (on top) when the saved take does not have it.
 pub fn recover_one(path: &Path) -> Result<PathBuf, String> {
     let j = journal::read(path)?;
     let e = j
@@ -130,15 +131,29 @@ pub fn recover_one(path: &Path) -> Result<PathBuf, String> {
         ),
         None => (Take::new(j.header.name.clone()), PathBuf::from(".")),
     };
+    let layer = match &j.header.layer {
+        None => None,
+        Some(name) => Some(match take.layer_index(name) {
+            Some(i) => i,
+            // Made after the take was last saved: made again, on top, with the journal's mode.
+            None => {
+                let mode = j.header.layer_mode().unwrap_or(LayerMode::Additive);
+                let top = take.layers().len();
+                take.insert_layer(top, Layer::new(name.clone(), mode))
+                    .map_err(|x| format!("{}: {x}", path.display()))?;
+                top
+            }
+        }),
+    };
     let placed = recording::place(
-        take.track(e),
+        take.track_in(layer, e),
         track,
         j.header.start,
         j.header.end,
         j.header.segment,
     )
     .map_err(|x| format!("{}: {x}", path.display()))?;
-    recording::apply_to_take(&mut take, e, placed)
+    recording::apply_to_layer(&mut take, layer, e, placed)
         .map_err(|x| format!("{}: {x}", path.display()))?;
     let out = dir.join(format!(
         "{}.recovered.take.json",

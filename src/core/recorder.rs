@@ -4,6 +4,7 @@
 use glam::{DQuat, DVec3, Quat, Vec3};
 
 use super::reduce::{reduce, Reduction};
+use super::track::in_bounds;
 use super::{Key, Track};
 
 /// Samples of one recording. Times are the source's timestamps, made relative to the
@@ -12,7 +13,8 @@ use super::{Key, Track};
 pub struct Recorder {
     origin: Option<f64>,
     samples: Vec<Key>,
-    /// Samples refused (non-finite values, time not after the previous sample).
+    /// Samples refused (non-finite values, beyond the scene bounds, time not after the
+    /// previous sample).
     rejected: usize,
 }
 
@@ -22,7 +24,8 @@ impl Recorder {
     }
 
     /// Adds a sample taken at source time `t_source` (seconds). Returns false (and counts
-    /// it) when the sample is not finite or not later than the previous one.
+    /// it) when the sample is not finite, lies beyond the scene bounds (±10 000 m) or is not
+    /// later than the previous one.
     pub fn push(&mut self, t_source: f64, pos: Vec3, rot: Quat) -> bool {
         self.push_f64(t_source, pos.as_dvec3(), rot.as_dquat())
     }
@@ -30,7 +33,7 @@ impl Recorder {
     /// [`Recorder::push`] at full precision.
     pub fn push_f64(&mut self, t_source: f64, pos: DVec3, rot: DQuat) -> bool {
         let len = rot.length();
-        if !t_source.is_finite() || !pos.is_finite() || !len.is_finite() || len < 1e-6 {
+        if !t_source.is_finite() || !in_bounds(pos) || !len.is_finite() || len < 1e-6 {
             self.rejected += 1;
             return false;
         }
@@ -81,7 +84,8 @@ mod tests {
         assert!(!r.push(100.5, Vec3::Y, Quat::IDENTITY));
         assert!(!r.push(100.2, Vec3::Y, Quat::IDENTITY));
         assert!(!r.push(101.0, Vec3::NAN, Quat::IDENTITY));
-        assert_eq!(r.rejected(), 3);
+        assert!(!r.push(101.0, Vec3::new(0.0, 2e4, 0.0), Quat::IDENTITY));
+        assert_eq!(r.rejected(), 4);
         let track = r.finish(Reduction::None).unwrap();
         assert_eq!(
             track.keys().iter().map(|k| k.t).collect::<Vec<_>>(),

@@ -225,6 +225,24 @@ impl Take {
         }
     }
 
+    /// Checks what [`Take::layer_mut`] could have broken: every layer's name, weight and fade,
+    /// unique names, and a base track under every layer track. The error names the first
+    /// offending layer's index.
+    pub fn check_layers(&self) -> Result<(), (usize, LayerError)> {
+        for (i, l) in self.layers.iter().enumerate() {
+            l.check().map_err(|e| (i, e))?;
+            if self.layers[..i].iter().any(|o| o.name == l.name) {
+                return Err((i, LayerError::DuplicateName(l.name.clone())));
+            }
+            if let Some(effector) = l.tracks().map(|(e, _)| e).find(|&e| self.track(e).is_none())
+            {
+                let layer = l.name.clone();
+                return Err((i, LayerError::NoBaseTrack { layer, effector }));
+            }
+        }
+        Ok(())
+    }
+
     /// True when any layer is solo.
     pub fn any_solo(&self) -> bool {
         self.layers.iter().any(|l| l.solo)

@@ -53,19 +53,30 @@ pub fn place(
     }
 }
 
-/// Applies a placement to a plain take (for recovery).
+/// Applies a placement to a plain take's base (for recovery).
 pub fn apply_to_take(take: &mut Take, e: Effector, p: Placement) -> Result<(), EditError> {
-    match p {
-        Placement::Replace(t) => take.set_track(e, t),
+    apply_to_layer(take, None, e, p)
+}
+
+/// Applies a placement to the track of `e` in `layer` (`None`: the base) of a plain take;
+/// decide it with [`place`] from `take.track_in(layer, e)`. A layer track needs a base track.
+pub fn apply_to_layer(
+    take: &mut Take,
+    layer: Option<usize>,
+    e: Effector,
+    p: Placement,
+) -> Result<(), EditError> {
+    let track = match p {
+        Placement::Replace(t) => t,
         Placement::Overwrite(seg, new) => {
             let old = take
-                .track(e)
+                .track_in(layer, e)
                 .ok_or_else(|| EditError::Invalid(format!("no track for {e}")))?;
-            let (t, _) = crate::core::edit::overwrite(old, seg, &new)?;
-            take.set_track(e, t);
+            crate::core::edit::overwrite(old, seg, &new)?.0
         }
-    }
-    Ok(())
+    };
+    take.set_track_in(layer, e, track)
+        .map_err(|err| EditError::Invalid(err.to_string()))
 }
 
 /// Applies a placement to the document, as one undoable edit.

@@ -6,6 +6,7 @@ use std::io::{self, BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::core::hand::{HandFrame, SceneMapping};
+use crate::core::track::in_bounds;
 use crate::input::leap::{LeapMessage, LeapStats};
 
 /// Appends messages to a capture file.
@@ -108,7 +109,8 @@ impl CaptureReader {
         &self.stats
     }
 
-    /// The number of the last line read (1-based).
+    /// The number of the last line read successfully (1-based); a line that fails to read is
+    /// `line() + 1`.
     pub fn line(&self) -> u64 {
         self.line_no
     }
@@ -117,7 +119,9 @@ impl CaptureReader {
         &self.path
     }
 
-    /// The next tracking frame, `Ok(None)` at the end of the file.
+    /// The next tracking frame, `Ok(None)` at the end of the file. A hand whose palm lies
+    /// beyond the scene bounds (±10 000 m, DESIGN §2) is bad input: an `InvalidData` error
+    /// naming the hand, at line `line() + 1`.
     pub fn next_frame(&mut self) -> io::Result<Option<HandFrame>> {
         loop {
             self.buf.clear();
@@ -135,6 +139,21 @@ impl CaptureReader {
             if let Some(LeapMessage::Tracking(f)) =
                 self.stats.parse_counted(line, &self.mapping, &where_)
             {
+                let far = f
+                    .hands
+                    .iter()
+                    .enumerate()
+                    .find(|(_, h)| !in_bounds(h.palm_source.as_dvec3() / 1000.0));
+                if let Some((i, h)) = far {
+                    self.line_no -= 1;
+                    return Err(io::Error::new(
+                        io::ErrorKind::InvalidData,
+                        format!(
+                            "hand {i}: palmPosition {:?} mm is beyond ±10 000 m",
+                            h.palm_source.to_array()
+                        ),
+                    ));
+                }
                 return Ok(Some(f));
             }
         }
@@ -178,5 +197,25 @@ mod tests {
         assert_eq!(times, vec![0.001, 0.002]);
         assert_eq!(r.stats().invalid.load(Ordering::Relaxed), 1);
         assert_eq!(r.stats().info.load(Ordering::Relaxed), 1);
+    }
+
+    #[test]
+    fn a_palm_beyond_the_scene_bounds_is_an_error_at_its_line() {
+        let hand = |x: &str| {
+            format!(
+                r#"{{"timestamp":1000,"hands":[{{"id":1,"type":"left","palmPosition":[{x},0,0],"palmNormal":[0,-1,0],"direction":[0,0,-1],"grabStrength":0,"pinchStrength":0}}]}}"#
+            )
+        };
+        let text = format!("{}\n\n{}\n", hand("9999000"), hand("1e12"));
+        let mut r = CaptureReader::from_reader(
+            Box::new(io::Cursor::new(text.into_bytes())),
+            Path::new("far.jsonl"),
+            SceneMapping::default(),
+        );
+        assert!(r.next_frame().unwrap().is_some());
+        let e = r.next_frame().unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::InvalidData);
+        assert!(e.to_string().contains("beyond ±10 000 m"), "{e}");
+        assert_eq!(r.line() + 1, 3);
     }
 }

@@ -1,7 +1,7 @@
-//! The recording journal (DESIGN §6 crash safety): a header line naming the take, effector and
-//! segment of a recording, then one sample per line, appended while recording and flushed by the
-//! caller at least every 0.5 s. Reading tolerates a torn last line. Must not touch: GPU, windows,
-//! input devices, the editor.
+//! The recording journal (DESIGN §6 crash safety): a header line naming the take, effector,
+//! segment and layer of a recording, then one sample per line, appended while recording and
+//! flushed by the caller at least every 0.5 s. Reading tolerates a torn last line. Must not
+//! touch: GPU, windows, input devices, the editor.
 
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, BufWriter, Write};
@@ -10,11 +10,13 @@ use std::path::{Path, PathBuf};
 use glam::{DQuat, DVec3};
 use serde::{Deserialize, Serialize};
 
-use crate::core::{Effector, Key};
+use crate::core::{Effector, Key, LayerMode};
 
 /// Format tag of the header line.
 pub const FORMAT: &str = "airpuppet-journal";
-pub const VERSION: u32 = 1;
+/// Version 2 adds the layer a recording goes into (`layer`, `layer_mode`); a version 1
+/// header reads as a recording into the base.
+pub const VERSION: u32 = 2;
 /// File name extension of journals.
 pub const EXTENSION: &str = "journal";
 
@@ -34,6 +36,14 @@ pub struct JournalHeader {
     pub end: Option<f64>,
     /// Whether a segment was set (the recording overwrites it) or the track is replaced.
     pub segment: bool,
+    /// The layer the recording goes into, by name (`None`: the base). Its samples are the
+    /// keys as they go into that layer's track: offsets for an additive layer.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layer: Option<String>,
+    /// That layer's mode (`additive` / `override`), so that recovery can make the layer again
+    /// when the saved take does not have it yet.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub layer_mode: Option<String>,
 }
 
 impl JournalHeader {
@@ -54,11 +64,25 @@ impl JournalHeader {
             start,
             end,
             segment,
+            layer: None,
+            layer_mode: None,
         }
+    }
+
+    /// The same header for a recording into the layer `name` of mode `mode`.
+    pub fn in_layer(mut self, name: &str, mode: LayerMode) -> JournalHeader {
+        self.layer = Some(name.into());
+        self.layer_mode = Some(mode.name().into());
+        self
     }
 
     pub fn effector(&self) -> Option<Effector> {
         Effector::from_name(&self.effector)
+    }
+
+    /// The mode of the layer recorded into (`None` for the base or an unknown name).
+    pub fn layer_mode(&self) -> Option<LayerMode> {
+        self.layer_mode.as_deref().and_then(LayerMode::from_name)
     }
 }
 
@@ -257,6 +281,16 @@ mod tests {
         assert_eq!(j.samples.len(), 2);
         assert_eq!(list(&dir), vec![path.clone()]);
         assert_eq!(file_safe("../a b/c"), "_a_b_c");
+        // A version 1 header (no layer) reads as a recording into the base.
+        let v1 = r#"{"format":"airpuppet-journal","version":1,"take":null,"name":"x","effector":"head","start":0.0,"end":null,"segment":false}"#;
+        std::fs::write(&path, format!("{v1}\n0 1 2 3 0 0 0 1\n")).expect("write");
+        let j = read(&path).expect("read v1");
+        assert_eq!((j.header.layer, j.samples.len()), (None, 1));
+        let h = h.in_layer("reach", LayerMode::Override);
+        let w = JournalWriter::create(&dir, "b", &h).expect("create");
+        let j = read(w.path()).expect("read");
+        assert_eq!(j.header.layer.as_deref(), Some("reach"));
+        assert_eq!(j.header.layer_mode(), Some(LayerMode::Override));
         assert_eq!(file_safe(".."), "take");
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -1,6 +1,7 @@
 //! The original plain-text log, one file per effector: one line per key,
 //! `dt, x, y, z, rx, ry, rz` (seconds since the previous line, metres, Euler degrees with
-//! rotation = Ry·Rx·Rz). Blank lines and `#` comment lines are allowed.
+//! rotation = Ry·Rx·Rz). Blank lines and `#` comment lines are allowed. Positions beyond the
+//! scene bounds (±10 000 m, DESIGN §2) are refused with the line.
 
 use std::io::Write;
 use std::path::Path;
@@ -8,7 +9,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::core::euler::{euler_deg_from_quat, quat_from_euler_deg};
-use crate::core::{Key, Track};
+use crate::core::{Key, Track, POSITION_BOUND};
 
 #[derive(Debug, thiserror::Error)]
 pub enum LogError {
@@ -93,6 +94,16 @@ pub fn parse(text: &str, path: &str) -> Result<Track, LogError> {
                 return Err(err(
                     line_no,
                     format!("field {} ({}) is not finite: {part}", j + 1, FIELDS[j]),
+                ));
+            }
+            if (1..=3).contains(&j) && x.abs() > POSITION_BOUND {
+                return Err(err(
+                    line_no,
+                    format!(
+                        "field {} ({}) is beyond ±10 000 m: {part}",
+                        j + 1,
+                        FIELDS[j]
+                    ),
                 ));
             }
             v[j] = x;
