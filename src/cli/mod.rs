@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod devices;
 mod edit;
+mod layer;
 mod record;
 mod render;
 mod rig;

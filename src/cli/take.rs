@@ -27,12 +27,19 @@ pub enum TakeCmd {
         take: PathBuf,
         #[arg(long)]
         effector: String,
+        /// A layer's stored keys (name or index) instead of the base track's.
+        #[arg(long, value_name = "N")]
+        layer: Option<String>,
     },
-    /// One track evaluated at given times, as CSV (t,x,y,z,qx,qy,qz,qw).
+    /// One effector evaluated at given times (the composition of every layer that plays), as
+    /// CSV (t,x,y,z,qx,qy,qz,qw).
     Sample {
         take: PathBuf,
         #[arg(long)]
         effector: String,
+        /// The base track only, without the layers.
+        #[arg(long)]
+        base: bool,
         /// Times (seconds) to evaluate at.
         #[arg(long, num_args = 1.., allow_negative_numbers = true, conflicts_with = "every", required_unless_present = "every")]
         time: Vec<f64>,
@@ -73,6 +80,9 @@ pub enum TakeCmd {
         smooth: SmoothArg,
         #[command(flatten)]
         params: SmoothParams,
+        /// Act on this layer's track (name or index) instead of the base.
+        #[arg(long, value_name = "N")]
+        layer: Option<String>,
     },
     /// Smooths the splices of a segment (retime or retime-local).
     Optimize {
@@ -89,6 +99,9 @@ pub enum TakeCmd {
         params: SmoothParams,
         #[arg(long)]
         out: PathBuf,
+        /// Act on this layer's track (name or index) instead of the base.
+        #[arg(long, value_name = "N")]
+        layer: Option<String>,
     },
     /// Speed, translate, rotate, scale one track or all, over a time range.
     Transform(TransformArgs),
@@ -101,6 +114,9 @@ pub enum TakeCmd {
         to: String,
         #[arg(long)]
         out: PathBuf,
+        /// Mirror within this layer (name or index) instead of the base.
+        #[arg(long, value_name = "N")]
+        layer: Option<String>,
     },
     /// Exports the take posed on a rig: glTF (.glb/.gltf, rig plus baked animation) or BVH.
     Export {
@@ -125,6 +141,9 @@ pub enum TakeCmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Layers: list, add, set, remove, import a log into one, flatten.
+    #[command(subcommand)]
+    Layer(super::layer::LayerCmd),
     /// Writes the built-in demo take (a few seconds of a simple dance).
     Demo {
         #[arg(long, default_value = "recordings/demo.take.json")]
@@ -178,24 +197,33 @@ pub struct TransformArgs {
     pivot: Option<String>,
     #[arg(long)]
     out: PathBuf,
+    /// Transform this layer's tracks (name or index) instead of the base.
+    #[arg(long, value_name = "N")]
+    layer: Option<String>,
 }
 
 pub fn run(cmd: TakeCmd) -> CmdResult {
     match cmd {
         TakeCmd::Info { take, json } => info(&take, json),
-        TakeCmd::Keys { take, effector } => {
+        TakeCmd::Keys {
+            take,
+            effector,
+            layer,
+        } => {
             let t = load(&take)?;
-            let track = track_of(&t, &take, &effector)?;
+            let layer = super::layer::resolve_opt(&t, &take, layer.as_deref())?;
+            let track = super::layer::track_in(&t, &take, layer, &effector)?;
             write_csv(track.keys().iter().map(|k| (k.t, k.pos, k.rot)))
         }
         TakeCmd::Sample {
             take,
             effector,
+            base,
             time,
             every,
         } => {
             let t = load(&take)?;
-            let track = track_of(&t, &take, &effector)?;
+            let e = effector_of(&t, &take, &effector)?;
             let times = match every {
                 Some(dt) => every_times(dt, t.duration())?,
                 None => time,
@@ -205,9 +233,9 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
                     "--time: {bad} is not a finite number"
                 )));
             }
-            let mut cursor = track.cursor();
+            let mut at = super::layer::sampler(&t, e, base);
             write_csv(times.iter().map(|&x| {
-                let (p, q) = cursor.sample(track, x);
+                let (p, q) = at(x);
                 (x, p, q)
             }))
         }
@@ -222,7 +250,18 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             out,
             smooth,
             params,
-        } => overwrite(&take, &effector, start, end, &with, &out, smooth, &params),
+            layer,
+        } => overwrite(
+            &take,
+            &effector,
+            start,
+            end,
+            &with,
+            &out,
+            smooth,
+            &params,
+            layer.as_deref(),
+        ),
         TakeCmd::Optimize {
             take,
             effector,
@@ -231,10 +270,12 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             method,
             params,
             out,
+            layer,
         } => {
             let mut t = load(&take)?;
-            let e = effector_of(&t, &take, &effector)?;
-            let track = t.track(e).ok_or_else(|| missing(&t, &take, &effector))?;
+            let layer = super::layer::resolve_opt(&t, &take, layer.as_deref())?;
+            let e = super::layer::effector_in(&t, &take, layer, &effector)?;
+            let track = super::layer::track_in(&t, &take, layer, &effector)?;
             let seg = Segment::new(start, end)
                 .map_err(|err| Failure::bad(format!("--start/--end: {err}")))?;
             let splice = edit::splice_from_segment(track, seg)
@@ -250,7 +291,7 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             };
             let result = edit::smooth(track.clone(), splice, how, track)
                 .map_err(|err| Failure::bad(format!("{effector}: {err}")))?;
-            t.set_track(e, result);
+            super::layer::set_in(&mut t, layer, e, result)?;
             save(&out, &t)
         }
         TakeCmd::Transform(args) => transform_cmd(args),
@@ -259,15 +300,17 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             from,
             to,
             out,
+            layer,
         } => {
             let mut t = load(&take)?;
-            let from_e = effector_of(&t, &take, &from)?;
+            let layer = super::layer::resolve_opt(&t, &take, layer.as_deref())?;
             let to_e = parse_effector(&to, "--to")?;
-            let track = t.track(from_e).ok_or_else(|| missing(&t, &take, &from))?;
+            let track = super::layer::track_in(&t, &take, layer, &from)?;
             let mirrored = transform::mirror(track);
-            t.set_track(to_e, mirrored);
+            super::layer::set_in(&mut t, layer, to_e, mirrored)?;
             save(&out, &t)
         }
+        TakeCmd::Layer(cmd) => super::layer::run(cmd),
         TakeCmd::Demo { out } => save(&out, &demo_on_builtin_rig()?),
         TakeCmd::ImportGltf {
             file,
@@ -380,21 +423,26 @@ pub fn demo_on_builtin_rig() -> Result<Take, Failure> {
     ))
 }
 
-fn load(path: &Path) -> Result<Take, Failure> {
+pub(super) fn load(path: &Path) -> Result<Take, Failure> {
     Ok(take_file::load(path)?)
 }
 
-fn save(path: &Path, take: &Take) -> CmdResult {
+pub(super) fn save(path: &Path, take: &Take) -> CmdResult {
     take_file::save(path, take).map_err(|e| Failure::Other(anyhow::Error::new(e)))?;
     let summary: Vec<String> = take
         .tracks()
         .map(|(e, t)| format!("{e} {}", t.len()))
         .collect();
-    eprintln!("wrote {} ({})", path.display(), summary.join(", "));
+    let layers = match take.layers().len() {
+        0 => String::new(),
+        1 => "; 1 layer".into(),
+        n => format!("; {n} layers"),
+    };
+    eprintln!("wrote {} ({}{layers})", path.display(), summary.join(", "));
     Ok(())
 }
 
-fn parse_effector(name: &str, what: &str) -> Result<Effector, Failure> {
+pub(super) fn parse_effector(name: &str, what: &str) -> Result<Effector, Failure> {
     Effector::from_name(name).ok_or_else(|| {
         Failure::bad(format!(
             "{what}: unknown effector {name:?}; effectors are {}",
@@ -417,14 +465,14 @@ fn missing(take: &Take, path: &Path, name: &str) -> Failure {
 }
 
 /// The effector named `name`, which must have a track in `take`.
-fn effector_of(take: &Take, path: &Path, name: &str) -> Result<Effector, Failure> {
+pub(super) fn effector_of(take: &Take, path: &Path, name: &str) -> Result<Effector, Failure> {
     match Effector::from_name(name) {
         Some(e) if take.track(e).is_some() => Ok(e),
         _ => Err(missing(take, path, name)),
     }
 }
 
-fn track_of<'a>(take: &'a Take, path: &Path, name: &str) -> Result<&'a Track, Failure> {
+pub(super) fn track_of<'a>(take: &'a Take, path: &Path, name: &str) -> Result<&'a Track, Failure> {
     let e = effector_of(take, path, name)?;
     take.track(e).ok_or_else(|| missing(take, path, name))
 }
@@ -480,14 +528,16 @@ fn info(path: &Path, json: bool) -> CmdResult {
         let v = serde_json::json!({
             "format": take_file::FORMAT, "version": take_file::VERSION, "name": take.name,
             "duration": take.duration(), "tracks": tracks,
+            "layers": super::layer::layers_json(&take),
         });
         println!("{v}");
     } else {
         println!(
-            "take {:?}: {:.3} s, {} tracks",
+            "take {:?}: {:.3} s, {} tracks, {} layers",
             take.name,
             take.duration(),
-            take.tracks().count()
+            take.tracks().count(),
+            take.layers().len()
         );
         for (e, t) in take.tracks() {
             println!(
@@ -498,11 +548,14 @@ fn info(path: &Path, json: bool) -> CmdResult {
                 t.end_time()
             );
         }
+        for line in super::layer::layers_text(&take) {
+            println!("{line}");
+        }
     }
     Ok(())
 }
 
-fn load_log(path: &Path) -> Result<Track, Failure> {
+pub(super) fn load_log(path: &Path) -> Result<Track, Failure> {
     log::load(path).map_err(|e| {
         if e.is_bad_input() {
             Failure::bad(e.to_string())
@@ -551,12 +604,12 @@ fn overwrite(
     out: &Path,
     smooth: SmoothArg,
     params: &SmoothParams,
+    layer: Option<&str>,
 ) -> CmdResult {
     let mut take = load(path)?;
-    let e = effector_of(&take, path, effector)?;
-    let old = take
-        .track(e)
-        .ok_or_else(|| missing(&take, path, effector))?;
+    let layer = super::layer::resolve_opt(&take, path, layer)?;
+    let e = super::layer::effector_in(&take, path, layer, effector)?;
+    let old = super::layer::track_in(&take, path, layer, effector)?;
     let new = load_log(with)?;
     let seg =
         Segment::new(start, end).map_err(|err| Failure::bad(format!("--start/--end: {err}")))?;
@@ -580,7 +633,7 @@ fn overwrite(
             .map_err(|err| Failure::bad(format!("{effector}: {err}")))?,
         None => track,
     };
-    take.set_track(e, track);
+    super::layer::set_in(&mut take, layer, e, track)?;
     save(out, &take)
 }
 
@@ -626,10 +679,16 @@ fn parse_range(s: &str) -> Result<Range, Failure> {
 
 fn transform_cmd(a: TransformArgs) -> CmdResult {
     let mut take = load(&a.take)?;
+    let layer = super::layer::resolve_opt(&take, &a.take, a.layer.as_deref())?;
     let effectors: Vec<Effector> = if a.effector == "all" {
-        take.effectors()
+        super::layer::effectors_in(&take, layer)
     } else {
-        vec![effector_of(&take, &a.take, &a.effector)?]
+        vec![super::layer::effector_in(
+            &take,
+            &a.take,
+            layer,
+            &a.effector,
+        )?]
     };
     if effectors.is_empty() {
         return Err(Failure::bad(format!(
@@ -664,10 +723,13 @@ fn transform_cmd(a: TransformArgs) -> CmdResult {
         translate,
         pivot,
     };
-    let tracks: Vec<&Track> = effectors.iter().filter_map(|e| take.track(*e)).collect();
+    let tracks: Vec<&Track> = effectors
+        .iter()
+        .filter_map(|e| take.track_in(layer, *e))
+        .collect();
     let results = transform::apply_plan(&tracks, &plan).map_err(|e| Failure::bad(e.to_string()))?;
     for (e, track) in effectors.into_iter().zip(results) {
-        take.set_track(e, track);
+        super::layer::set_in(&mut take, layer, e, track)?;
     }
     save(&a.out, &take)
 }

@@ -11,7 +11,7 @@ use super::{Effector, Track, TrackError};
 
 mod flatten;
 
-pub use flatten::{flatten, FLATTEN_TOLERANCE_M, FLATTEN_TOLERANCE_DEG};
+pub use flatten::{flatten, FLATTEN_TOLERANCE_DEG, FLATTEN_TOLERANCE_M};
 
 /// Default weight of a new layer.
 pub const DEFAULT_WEIGHT: f64 = 1.0;
@@ -282,7 +282,10 @@ mod tests {
         assert_eq!((l.effective_weight(), l.effective_fade()), (0.0, 0.0));
         l.weight = 7.0;
         assert_eq!(l.effective_weight(), 1.0);
-        assert_eq!(Layer::new(" ", LayerMode::Override).check(), Err(LayerError::EmptyName));
+        assert_eq!(
+            Layer::new(" ", LayerMode::Override).check(),
+            Err(LayerError::EmptyName)
+        );
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use glam::{DQuat, DVec3, Quat, Vec3};
 
 use super::reduce::{reduce, Reduction};
-use super::track::in_bounds;
+use super::track::{in_bounds, MIN_KEY_GAP, TIME_BOUND};
 use super::{Key, Track};
 
 /// Samples of one recording. Times are the source's timestamps, made relative to the
@@ -25,7 +25,7 @@ impl Recorder {
 
     /// Adds a sample taken at source time `t_source` (seconds). Returns false (and counts
     /// it) when the sample is not finite, lies beyond the scene bounds (±10 000 m) or is not
-    /// later than the previous one.
+    /// later than the previous one (by at least [`MIN_KEY_GAP`]).
     pub fn push(&mut self, t_source: f64, pos: Vec3, rot: Quat) -> bool {
         self.push_f64(t_source, pos.as_dvec3(), rot.as_dquat())
     }
@@ -39,7 +39,12 @@ impl Recorder {
         }
         let origin = *self.origin.get_or_insert(t_source);
         let t = t_source - origin;
-        if self.samples.last().is_some_and(|k| t <= k.t) {
+        if t > TIME_BOUND
+            || self
+                .samples
+                .last()
+                .is_some_and(|k| !(t - k.t >= MIN_KEY_GAP))
+        {
             self.rejected += 1;
             return false;
         }

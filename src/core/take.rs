@@ -128,7 +128,10 @@ impl Take {
         if self.layer_index(&l.name).is_some() {
             return Err(LayerError::DuplicateName(l.name));
         }
-        let orphan = l.tracks().map(|(e, _)| e).find(|&e| self.track(e).is_none());
+        let orphan = l
+            .tracks()
+            .map(|(e, _)| e)
+            .find(|&e| self.track(e).is_none());
         if let Some(effector) = orphan {
             return Err(LayerError::NoBaseTrack {
                 layer: l.name,
@@ -234,7 +237,10 @@ impl Take {
             if self.layers[..i].iter().any(|o| o.name == l.name) {
                 return Err((i, LayerError::DuplicateName(l.name.clone())));
             }
-            if let Some(effector) = l.tracks().map(|(e, _)| e).find(|&e| self.track(e).is_none())
+            if let Some(effector) = l
+                .tracks()
+                .map(|(e, _)| e)
+                .find(|&e| self.track(e).is_none())
             {
                 let layer = l.name.clone();
                 return Err((i, LayerError::NoBaseTrack { layer, effector }));
@@ -390,7 +396,10 @@ mod tests {
         l.set_track(Effector::Head, line(0.0, 1.0, DVec3::ZERO, DVec3::Y));
         assert!(matches!(
             take.insert_layer(0, l.clone()),
-            Err(LayerError::NoBaseTrack { effector: Effector::Head, .. })
+            Err(LayerError::NoBaseTrack {
+                effector: Effector::Head,
+                ..
+            })
         ));
         l.remove_track(Effector::Head);
         take.insert_layer(0, l.clone()).expect("insert");
@@ -398,23 +407,43 @@ mod tests {
             take.insert_layer(1, l.clone()),
             Err(LayerError::DuplicateName("up".into()))
         );
-        assert!(take.insert_layer(3, Layer::new("x", LayerMode::Additive)).is_err());
+        assert!(take
+            .insert_layer(3, Layer::new("x", LayerMode::Additive))
+            .is_err());
         take.insert_layer(0, Layer::new("low", LayerMode::Override))
             .expect("insert");
         assert_eq!(take.layer_index("up"), Some(1));
-        assert_eq!(take.rename_layer(0, "up"), Err(LayerError::DuplicateName("up".into())));
+        assert_eq!(
+            take.rename_layer(0, "up"),
+            Err(LayerError::DuplicateName("up".into()))
+        );
         take.rename_layer(0, "low2").expect("rename");
         assert!(take
-            .set_track_in(Some(1), Effector::Root, line(0.0, 1.0, DVec3::ZERO, DVec3::Y))
+            .set_track_in(
+                Some(1),
+                Effector::Root,
+                line(0.0, 1.0, DVec3::ZERO, DVec3::Y)
+            )
             .is_err());
-        take.set_track_in(Some(1), Effector::LeftHand, line(1.0, 2.0, DVec3::Y, DVec3::Y))
-            .expect("layer track");
+        take.set_track_in(
+            Some(1),
+            Effector::LeftHand,
+            line(1.0, 2.0, DVec3::Y, DVec3::Y),
+        )
+        .expect("layer track");
         assert_eq!(take.duration(), 4.0);
-        take.set_track_in(Some(1), Effector::LeftHand, line(1.0, 6.0, DVec3::Y, DVec3::Y))
-            .expect("layer track");
+        take.set_track_in(
+            Some(1),
+            Effector::LeftHand,
+            line(1.0, 6.0, DVec3::Y, DVec3::Y),
+        )
+        .expect("layer track");
         assert_eq!(take.duration(), 6.0, "a layer track extends the take");
         take.remove_track(Effector::LeftHand);
-        assert!(take.layers()[1].is_empty(), "layer tracks go with the base track");
+        assert!(
+            take.layers()[1].is_empty(),
+            "layer tracks go with the base track"
+        );
         assert_eq!(take.remove_layer(0).map(|l| l.name), Some("low2".into()));
         assert!(take.remove_layer(5).is_none());
     }

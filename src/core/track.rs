@@ -12,6 +12,16 @@ pub const UNIT_QUAT_TOLERANCE: f64 = 1e-3;
 /// never overshoots its keys, so nothing evaluated from bounded keys can overflow.
 pub const POSITION_BOUND: f64 = 10_000.0;
 
+/// Key times are within ±`TIME_BOUND` seconds (about 32 years) and consecutive keys at least
+/// [`MIN_KEY_GAP`] apart: with positions bounded too, no secant, slope or evaluation of the
+/// curve can overflow (the largest intermediate, `(2 h0 + h1) m0` in the end slope, stays below
+/// `6e9 · 2e4 / MIN_KEY_GAP`), so nothing accepted evaluates to NaN or infinity; and PCHIP never
+/// overshoots its keys, so evaluated positions stay within the bounds too.
+pub const TIME_BOUND: f64 = 1e9;
+/// The smallest time between consecutive keys, seconds: far below any recording or edit (whose
+/// rounding can leave keys 1e-16 s apart), far enough above the smallest double for the above.
+pub const MIN_KEY_GAP: f64 = 1e-290;
+
 /// True when `p` is finite and within [`POSITION_BOUND`] on every axis.
 pub fn in_bounds(p: DVec3) -> bool {
     p.abs().max_element() <= POSITION_BOUND
@@ -44,8 +54,21 @@ pub enum TrackError {
     NotIncreasing { index: usize, t: f64, prev: f64 },
     #[error("key {index}: rotation is not a unit quaternion (length {length})")]
     NotUnit { index: usize, length: f64 },
-    #[error("key {index}: position {value} m is beyond ±10 000 m")]
+    #[error("key {index}: position {} m is beyond ±10 000 m", short(*.value))]
     OutOfBounds { index: usize, value: f64 },
+    #[error("key {index}: time {} s is beyond ±1e9 s", short(*.t))]
+    TimeOutOfBounds { index: usize, t: f64 },
+    #[error("key {index}: {} s after the previous key, closer than 1e-290 s", short(*.gap))]
+    TooClose { index: usize, gap: f64 },
+}
+
+/// A number for a message: scientific notation when very large or very small.
+fn short(x: f64) -> String {
+    if x != 0.0 && !(1e-4..1e7).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
 }
 
 impl TrackError {
@@ -56,7 +79,9 @@ impl TrackError {
             TrackError::NonFinite { index, .. }
             | TrackError::NotIncreasing { index, .. }
             | TrackError::NotUnit { index, .. }
-            | TrackError::OutOfBounds { index, .. } => Some(*index),
+            | TrackError::OutOfBounds { index, .. }
+            | TrackError::TimeOutOfBounds { index, .. }
+            | TrackError::TooClose { index, .. } => Some(*index),
         }
     }
 }
@@ -234,7 +259,8 @@ impl Track {
     fn sample_in(&self, i: usize, t: f64) -> (DVec3, DQuat) {
         let n = self.keys.len();
         let k0 = &self.keys[i];
-        if t <= k0.t || i + 1 >= n {
+        // `!(t > k0.t)` also holds a NaN time at the first key.
+        if !(t > k0.t) || i + 1 >= n {
             return (k0.pos, k0.rot);
         }
         let k1 = &self.keys[i + 1];
@@ -258,9 +284,7 @@ fn validate(keys: &mut [Key], range: std::ops::Range<usize>) -> Result<(), Track
     };
     for index in range.start..end {
         let k = &mut keys[index];
-        if !k.t.is_finite() {
-            return Err(TrackError::NonFinite { index, field: "t" });
-        }
+        check_time(index, k.t, prev)?;
         if !k.pos.is_finite() {
             return Err(TrackError::NonFinite {
                 index,
@@ -268,13 +292,17 @@ fn validate(keys: &mut [Key], range: std::ops::Range<usize>) -> Result<(), Track
             });
         }
         if !in_bounds(k.pos) {
-            let value = k.pos.to_array().into_iter().fold(0.0, |m: f64, x| {
-                if x.abs() > m.abs() {
-                    x
-                } else {
-                    m
-                }
-            });
+            let value =
+                k.pos.to_array().into_iter().fold(
+                    0.0,
+                    |m: f64, x| {
+                        if x.abs() > m.abs() {
+                            x
+                        } else {
+                            m
+                        }
+                    },
+                );
             return Err(TrackError::OutOfBounds { index, value });
         }
         if !k.rot.is_finite() {
@@ -292,20 +320,6 @@ fn validate(keys: &mut [Key], range: std::ops::Range<usize>) -> Result<(), Track
         if (length - 1.0).abs() > 4.0 * f64::EPSILON {
             k.rot /= length;
         }
-        if k.t <= prev {
-            return Err(TrackError::NotIncreasing {
-                index,
-                t: k.t,
-                prev,
-            });
-        }
-        // Finite times can still be more than f64::MAX apart: no slope can span that gap.
-        if prev.is_finite() && !(k.t - prev).is_finite() {
-            return Err(TrackError::NonFinite {
-                index,
-                field: "time gap",
-            });
-        }
         prev = k.t;
     }
     Ok(())
@@ -321,17 +335,37 @@ fn all_slopes(keys: &[Key]) -> Vec<DVec3> {
     out
 }
 
-/// The error of the first key at or after gap `bad` (see [`fill_slopes`]) whose time is not
-/// finite or not after the one before.
+/// Checks the time `t` of key `index`; `prev` is the previous key's (`-inf` for the first).
+fn check_time(index: usize, t: f64, prev: f64) -> Result<(), TrackError> {
+    if !t.is_finite() {
+        return Err(TrackError::NonFinite { index, field: "t" });
+    }
+    if t.abs() > TIME_BOUND {
+        return Err(TrackError::TimeOutOfBounds { index, t });
+    }
+    if t <= prev {
+        return Err(TrackError::NotIncreasing { index, t, prev });
+    }
+    if t - prev < MIN_KEY_GAP {
+        return Err(TrackError::TooClose {
+            index,
+            gap: t - prev,
+        });
+    }
+    Ok(())
+}
+
+/// The error of the first key at or after gap `bad` (see [`fill_slopes`]) whose time is
+/// refused by [`check_time`].
 fn time_error(keys: &[Key], bad: usize) -> TrackError {
     for index in bad.saturating_sub(1)..keys.len() {
-        let t = keys[index].t;
-        if !t.is_finite() {
-            return TrackError::NonFinite { index, field: "t" };
-        }
-        if index > 0 && t <= keys[index - 1].t {
-            let prev = keys[index - 1].t;
-            return TrackError::NotIncreasing { index, t, prev };
+        let prev = if index > 0 {
+            keys[index - 1].t
+        } else {
+            f64::NEG_INFINITY
+        };
+        if let Err(e) = check_time(index, keys[index].t, prev) {
+            return e;
         }
     }
     TrackError::NonFinite {
@@ -340,15 +374,21 @@ fn time_error(keys: &[Key], bad: usize) -> TrackError {
     }
 }
 
-/// [`all_slopes`] into `out`, reusing its memory. Returns the index of the first gap that is
-/// not a positive finite number (times out of order or not finite), if any; `out` is then
-/// incomplete.
+/// [`all_slopes`] into `out`, reusing its memory. Returns the index of the first key whose
+/// time [`check_time`] refuses (out of order, too close, out of bounds or not finite), if any;
+/// `out` is then incomplete.
 fn fill_slopes(keys: &[Key], out: &mut Vec<DVec3>) -> Option<usize> {
     out.clear();
     let n = keys.len();
-    if let Some(i) =
-        (0..n.min(3)).find(|&i| !keys[i].t.is_finite() || (i > 0 && keys[i].t <= keys[i - 1].t))
-    {
+    let time_ok = |i: usize| {
+        let prev = if i > 0 {
+            keys[i - 1].t
+        } else {
+            f64::NEG_INFINITY
+        };
+        check_time(i, keys[i].t, prev).is_ok()
+    };
+    if let Some(i) = (0..n.min(3)).find(|&i| !time_ok(i)) {
         return Some(i);
     }
     if n < 3 {
@@ -367,7 +407,7 @@ fn fill_slopes(keys: &[Key], out: &mut Vec<DVec3>) -> Option<usize> {
     let (mut h0, mut m0) = secant(0);
     for k in 1..n - 1 {
         let (h1, m1) = secant(k);
-        if !(h1 > 0.0 && h1.is_finite()) {
+        if !(h1 >= MIN_KEY_GAP && keys[k + 1].t.abs() <= TIME_BOUND) {
             return Some(k + 1);
         }
         out.push(DVec3::new(
@@ -522,14 +562,24 @@ mod tests {
                 value: -1e308
             }
         );
-        let e = Track::new(vec![k(-1e308, 0.0), k(1e308, 1.0)]).unwrap_err();
-        assert_eq!(
-            e,
-            TrackError::NonFinite {
-                index: 1,
-                field: "time gap"
-            }
-        );
+        let e = Track::new(vec![k(0.0, 0.0), k(1e308, 1.0)]).unwrap_err();
+        assert_eq!(e, TrackError::TimeOutOfBounds { index: 1, t: 1e308 });
+        assert!(e.to_string().contains("1e308 s"), "{e}");
+        let e = Track::new(vec![k(0.0, 0.0), k(1e-300, 1.0)]).unwrap_err();
+        assert!(matches!(e, TrackError::TooClose { index: 1, .. }), "{e:?}");
+        // Rounding noise between keys is fine, and the slopes across it stay finite.
+        let near = Track::new(vec![
+            k(0.0, -1e4),
+            k(1.1, 1e4),
+            k(1.1 + 2e-16, -1e4),
+            k(1e9, 1e4),
+        ])
+        .expect("near keys");
+        for t in [0.5, 1.1 + 1e-16, 2.0, 5e8] {
+            let p = near.position(t).x;
+            assert!(p.abs() <= POSITION_BOUND, "t {t}: {p}");
+        }
+        assert!(Track::new(vec![k(-TIME_BOUND, 0.0), k(TIME_BOUND, 1.0)]).is_ok());
         let bad = Key::new(0.0, DVec3::ZERO, DQuat::from_xyzw(0.0, 0.0, 0.0, 2.0));
         assert!(matches!(
             Track::new(vec![bad]),

@@ -209,9 +209,7 @@ pub fn parse(bytes: &[u8], path: &str) -> Result<Take, TakeFileError> {
                     // Version 1 knows no layers: whatever its `layers` holds is ignored.
                     if let Ok(v1) = serde_json::from_slice::<FileV1>(bytes) {
                         let mut take = Take::new(v1.name);
-                        read_tracks(v1.tracks, "tracks", path, &mut |e, t| {
-                            take.set_track(e, t)
-                        })?;
+                        read_tracks(v1.tracks, "tracks", path, &mut |e, t| take.set_track(e, t))?;
                         return Ok(take);
                     }
                 }
@@ -222,7 +220,9 @@ pub fn parse(bytes: &[u8], path: &str) -> Result<Take, TakeFileError> {
     check_header(file.format.as_deref(), file.version.as_ref())?;
     let version = file.version.as_ref().and_then(|v| v.as_u64());
     let mut take = Take::new(file.name);
-    read_tracks(file.tracks, "tracks", path, &mut |e, t| take.set_track(e, t))?;
+    read_tracks(file.tracks, "tracks", path, &mut |e, t| {
+        take.set_track(e, t)
+    })?;
     if version == Some(1) {
         return Ok(take);
     }
@@ -357,8 +357,16 @@ pub fn write(take: &Take, w: &mut dyn Write) -> std::io::Result<()> {
         write!(w, "{sep}\n    {{\n      \"name\": ")?;
         serde_json::to_writer(&mut *w, &l.name)?;
         write!(w, ",\n      \"mode\": \"{}\",", l.mode.name())?;
-        write!(w, "\n      \"weight\": {},", buf.format_finite(l.effective_weight()))?;
-        write!(w, "\n      \"fade\": {},", buf.format_finite(l.effective_fade()))?;
+        write!(
+            w,
+            "\n      \"weight\": {},",
+            buf.format_finite(l.effective_weight())
+        )?;
+        write!(
+            w,
+            "\n      \"fade\": {},",
+            buf.format_finite(l.effective_fade())
+        )?;
         write!(w, "\n      \"muted\": {},", l.muted)?;
         write!(w, "\n      \"solo\": {},", l.solo)?;
         write!(w, "\n      \"tracks\": ")?;
@@ -520,7 +528,10 @@ mod tests {
             write(&take, &mut bytes).unwrap();
             let text = String::from_utf8(bytes.clone()).unwrap();
             assert!(text.contains("\"version\": 2"));
-            assert_eq!(text.matches("keys_f64le").count(), if n > 3 { 3 } else { 0 });
+            assert_eq!(
+                text.matches("keys_f64le").count(),
+                if n > 3 { 3 } else { 0 }
+            );
             let back = parse(&bytes, "x").unwrap();
             assert_eq!(back, take);
             assert_eq!(back.layers()[0].name, "reach \"up\"");
@@ -544,13 +555,22 @@ mod tests {
         let cases = [
             (r#"[{"mode":"additive"}]"#, "layers[0].name: missing"),
             (r#"[{"name":"a"}]"#, "layers[0].mode: missing"),
-            (r#"[{"name":"a","mode":"blend"}]"#, "layers[0].mode: \"blend\""),
+            (
+                r#"[{"name":"a","mode":"blend"}]"#,
+                "layers[0].mode: \"blend\"",
+            ),
             (
                 r#"[{"name":"a","mode":"additive"},{"name":"a","mode":"override"}]"#,
                 "layers[1].name: layer \"a\": the take already has",
             ),
-            (r#"[{"name":"a","mode":"additive","weight":1.5}]"#, "layers[0].weight"),
-            (r#"[{"name":"a","mode":"additive","fade":-1}]"#, "layers[0].fade"),
+            (
+                r#"[{"name":"a","mode":"additive","weight":1.5}]"#,
+                "layers[0].weight",
+            ),
+            (
+                r#"[{"name":"a","mode":"additive","fade":-1}]"#,
+                "layers[0].fade",
+            ),
             (
                 r#"[{"name":"a","mode":"additive","tracks":{"head":{"keys":[[0,0,0,0,0,0,0,1]]}}}]"#,
                 "layers[0].tracks.head: layer \"a\": a layer track for head needs a base track",
@@ -565,17 +585,17 @@ mod tests {
             ),
         ];
         for (layers, want) in cases {
-            let text = format!(
-                r#"{{"format":"airpuppet.take","version":2,{base},"layers":{layers}}}"#
-            );
-            let e = parse(text.as_bytes(), "l.take.json").unwrap_err().to_string();
+            let text =
+                format!(r#"{{"format":"airpuppet.take","version":2,{base},"layers":{layers}}}"#);
+            let e = parse(text.as_bytes(), "l.take.json")
+                .unwrap_err()
+                .to_string();
             assert!(e.starts_with(&format!("l.take.json: {want}")), "{e}");
         }
         // Version 1 knows no layers: whatever its `layers` holds is ignored.
         for layers in [r#"[{"name":"a","mode":"additive"}]"#, "7"] {
-            let text = format!(
-                r#"{{"format":"airpuppet.take","version":1,{base},"layers":{layers}}}"#
-            );
+            let text =
+                format!(r#"{{"format":"airpuppet.take","version":1,{base},"layers":{layers}}}"#);
             let take = parse(text.as_bytes(), "v1").unwrap();
             assert!(take.layers().is_empty() && take.track(Effector::Root).is_some());
         }

@@ -13,6 +13,7 @@
 use glam::{DQuat, DVec3};
 
 use super::{envelope, LayerError, LayerMode};
+use crate::core::track::MIN_KEY_GAP;
 use crate::core::{Key, Take, Track, TrackCursor, TrackError};
 
 /// Largest position error accepted at a check point, metres.
@@ -194,7 +195,11 @@ fn composed_times(base: &Track, parts: &[Part], spans: &[(f64, f64)]) -> Vec<f64
         let (a, b) = p.span();
         extra.extend([a, b]);
         if p.fade > 0.0 {
-            extra.extend([a + p.fade, b - p.fade].into_iter().filter(|&t| t > a && t < b));
+            extra.extend(
+                [a + p.fade, b - p.fade]
+                    .into_iter()
+                    .filter(|&t| t > a && t < b),
+            );
         } else {
             extra.extend([a - EDGE, b + EDGE]);
         }
@@ -217,24 +222,30 @@ fn bake(base: &Track, parts: &[Part]) -> Result<Track, (f64, TrackError)> {
     let outside = |t: f64| !spans.iter().any(|&(a, b)| t >= a && t <= b);
     let mut keys: Vec<Key> = Vec::with_capacity(base.len() + times.len());
     let mut changed: Vec<bool> = Vec::with_capacity(keys.capacity());
+    // A composed key closer than MIN_KEY_GAP to the key before it is left out.
+    let mut compose = |t: f64, keys: &mut Vec<Key>, changed: &mut Vec<bool>| {
+        if keys.last().is_none_or(|l| t - l.t >= MIN_KEY_GAP) {
+            let (pos, rot) = composer.at(t);
+            keys.push(Key::new(t, pos, rot));
+            changed.push(true);
+        }
+    };
     let mut next = 0;
     for k in base.keys().iter().filter(|k| outside(k.t)) {
         while next < times.len() && times[next] < k.t {
-            let (pos, rot) = composer.at(times[next]);
-            keys.push(Key::new(times[next], pos, rot));
-            changed.push(true);
+            compose(times[next], &mut keys, &mut changed);
             next += 1;
         }
-        if next < times.len() && times[next] == k.t {
-            next += 1;
+        // The base key stays; composed keys too close to it go.
+        while keys.last().is_some_and(|l| k.t - l.t < MIN_KEY_GAP) {
+            keys.pop();
+            changed.pop();
         }
         keys.push(*k);
         changed.push(false);
     }
     for &t in &times[next..] {
-        let (pos, rot) = composer.at(t);
-        keys.push(Key::new(t, pos, rot));
-        changed.push(true);
+        compose(t, &mut keys, &mut changed);
     }
     let mut track = build(keys)?;
     for _ in 0..MAX_PASSES {
@@ -381,7 +392,10 @@ mod tests {
             flatten(&take, &[0]),
             Err(LayerError::Inactive { why: "muted", .. })
         ));
-        assert!(matches!(flatten(&take, &[3]), Err(LayerError::NoLayer { index: 3, .. })));
+        assert!(matches!(
+            flatten(&take, &[3]),
+            Err(LayerError::NoLayer { index: 3, .. })
+        ));
         let mut s = Layer::new("s", LayerMode::Additive);
         s.solo = true;
         take.insert_layer(1, s).expect("layer");
@@ -389,7 +403,10 @@ mod tests {
             .expect("layer");
         assert!(matches!(
             flatten(&take, &[2]),
-            Err(LayerError::Inactive { why: "silenced by another layer's solo", .. })
+            Err(LayerError::Inactive {
+                why: "silenced by another layer's solo",
+                ..
+            })
         ));
         // Flattening the solo layer mutes the layers it was silencing.
         let flat = flatten(&take, &[1]).expect("flatten");
