@@ -2,6 +2,8 @@
 //! that bad input exits with code 2, one line naming what is wrong, and no `--out` written.
 #![allow(dead_code)]
 
+pub mod layers;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -45,6 +47,16 @@ pub fn csv(text: &str) -> Vec<[f64; 8]> {
             v.try_into().unwrap()
         })
         .collect()
+}
+
+/// The words of a command line (the temporary paths of these tests hold no spaces).
+pub fn words(line: &str) -> Vec<&str> {
+    line.split_whitespace().collect()
+}
+
+/// [`ok`] of a command line given as one string.
+pub fn ok_line(line: &str) -> String {
+    ok(&words(line))
 }
 
 pub fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
