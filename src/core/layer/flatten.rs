@@ -22,11 +22,15 @@ pub const FLATTEN_TOLERANCE_M: f64 = 1e-4;
 pub const FLATTEN_TOLERANCE_DEG: f64 = 0.05;
 /// Where a layer with no fade starts or ends, the composition jumps; a key this far outside
 /// the span (seconds) holds the motion below up to the jump.
-const EDGE: f64 = 1e-6;
-/// Intervals shorter than this are not checked or split further (seconds).
-const MIN_CHECKED: f64 = 1e-5;
-/// Refinement passes at most (each halves, at least, every interval still off).
-const MAX_PASSES: usize = 48;
+const EDGE: f64 = 1e-9;
+/// Intervals shorter than this are not checked or split further (seconds). The composition
+/// itself can jump (at the ends of a layer without fade, or where a partial slerp's shorter arc
+/// changes sides as two rotations pass half a turn apart); such a jump is left inside an
+/// interval this short.
+const MIN_CHECKED: f64 = 3e-9;
+/// Refinement passes at most (each splits every interval still off in three: 0.4 s comes down
+/// to `MIN_CHECKED` in 17).
+const MAX_PASSES: usize = 40;
 
 /// Flattens the layers `layers` (indices, any order; duplicates ignored) into the base.
 ///
@@ -379,6 +383,64 @@ mod tests {
                 assert!(after.contains(k), "key at {} changed", k.t);
             }
         }
+    }
+
+    #[test]
+    fn a_jump_in_the_composition_is_kept_within_nanoseconds() {
+        // Half an override from a still base to a layer turning through half a turn away from
+        // it: the shorter arc changes sides, and the composition jumps.
+        let mut take = Take::new("t");
+        take.set_track(
+            Effector::Head,
+            Track::new(vec![
+                Key::new(0.0, DVec3::ZERO, DQuat::IDENTITY),
+                Key::new(2.0, DVec3::ZERO, DQuat::IDENTITY),
+            ])
+            .expect("base"),
+        );
+        let mut l = Layer::new("turn", LayerMode::Override);
+        l.weight = 0.5;
+        l.set_track(
+            Effector::Head,
+            Track::new(vec![
+                Key::new(0.0, DVec3::ZERO, DQuat::from_rotation_y(2.5)),
+                Key::new(2.0, DVec3::ZERO, DQuat::from_rotation_y(4.0)),
+            ])
+            .expect("layer"),
+        );
+        take.insert_layer(0, l).expect("layer");
+        let jump = (std::f64::consts::PI - 2.5) / 1.5 * 2.0;
+        let before = take
+            .sample_effector(Effector::Head, jump - 1e-6)
+            .expect("t")
+            .1;
+        let after = take
+            .sample_effector(Effector::Head, jump + 1e-6)
+            .expect("t")
+            .1;
+        assert!(
+            before.angle_between(after).to_degrees() > 80.0,
+            "the composition jumps"
+        );
+        let flat = flatten(&take, &[0]).expect("flatten");
+        let keys = flat.track(Effector::Head).expect("head").keys();
+        let i = keys.partition_point(|k| k.t <= jump);
+        assert!(
+            keys[i].t - keys[i - 1].t < 1e-8,
+            "{} .. {}",
+            keys[i - 1].t,
+            keys[i].t
+        );
+        for j in 0..=2000 {
+            let t = jump - 0.01 + j as f64 * 1e-5;
+            if (t - jump).abs() < 1e-8 {
+                continue;
+            }
+            let q0 = take.sample_effector(Effector::Head, t).expect("t").1;
+            let q1 = flat.sample_effector(Effector::Head, t).expect("t").1;
+            assert!(q0.angle_between(q1).to_degrees() < 0.5, "t {t}");
+        }
+        assert!(keys.len() < 200, "{} keys", keys.len());
     }
 
     #[test]
