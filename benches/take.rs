@@ -1,10 +1,12 @@
 //! Benchmarks of the motion core (DESIGN §10): evaluation per track (forward and random),
-//! overwrite + smoothing on a 1-hour 120 Hz track, load/save of a take with six such tracks.
+//! overwrite + smoothing on a 1-hour 120 Hz track, load/save of a take with six such tracks,
+//! forward evaluation through layers and flattening a 1-hour 120 Hz layer.
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use airpuppet::core::edit::{self, Segment, Smoothing};
+use airpuppet::core::layer::{self, Layer, LayerMode};
 use airpuppet::core::take::TakeCursor;
 use airpuppet::core::{Effector, Key, Take, Track};
 use airpuppet::io::take_file;
@@ -16,15 +18,20 @@ const HOUR_KEYS: usize = 432_000;
 
 /// A hand-like wandering motion, `n` keys at 120 Hz.
 fn track(n: usize, seed: f64) -> Track {
+    track_from(n, seed, 0.0, 1.0)
+}
+
+/// The same motion from `t0`, scaled by `amp` (offsets of a layer are small).
+fn track_from(n: usize, seed: f64, t0: f64, amp: f64) -> Track {
     let keys = (0..n)
         .map(|i| {
-            let t = i as f64 / RATE;
+            let t = t0 + i as f64 / RATE;
             let p = DVec3::new(
                 (t * 0.7 + seed).sin() * 0.3,
                 1.2 + (t * 1.3).cos() * 0.2,
                 (t * 0.4 + seed).sin() * 0.25,
-            );
-            Key::new(t, p, DQuat::from_rotation_y((t * 0.5).sin()))
+            ) * amp;
+            Key::new(t, p, DQuat::from_rotation_y((t * 0.5).sin() * amp))
         })
         .collect();
     Track::new(keys).unwrap()
@@ -121,5 +128,74 @@ fn files(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, evaluation, overwrite_and_smooth, files);
+/// Six 1-hour base tracks under four layers, each with a 1-hour track for every effector:
+/// additive at weight 1, override at 0.6, additive at 0.5, override at 1 (fade 0.2 s).
+fn layered_take() -> Take {
+    let mut take = take(HOUR_KEYS);
+    for (i, (mode, weight)) in [
+        (LayerMode::Additive, 1.0),
+        (LayerMode::Override, 0.6),
+        (LayerMode::Additive, 0.5),
+        (LayerMode::Override, 1.0),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let mut l = Layer::new(format!("layer {i}"), mode);
+        l.weight = weight;
+        let amp = if mode == LayerMode::Additive {
+            0.1
+        } else {
+            1.0
+        };
+        for (j, e) in Effector::ALL.into_iter().enumerate() {
+            let phase = (i + 1) as f64 / (RATE * 5.0);
+            l.set_track(e, track_from(HOUR_KEYS - 1, (i * 6 + j) as f64, phase, amp));
+        }
+        take.insert_layer(i, l).unwrap();
+    }
+    take
+}
+
+fn layers(c: &mut Criterion) {
+    let take = layered_take();
+    let duration = take.duration();
+    let mut g = c.benchmark_group("layers");
+    // One step of forward playback at 144 fps: 6 effectors, each through 4 layers.
+    g.bench_function("forward_6_effectors_4_layers", |b| {
+        let mut cursor = TakeCursor::new();
+        let mut t = 0.0;
+        b.iter(|| {
+            t += 1.0 / 144.0;
+            if t > duration {
+                t = 0.0;
+            }
+            black_box(cursor.sample(&take, t))
+        })
+    });
+    drop(take);
+    // One effector's 1-hour base and a 1-hour 120 Hz additive layer track over it, its keys
+    // half a frame off the base's (so the flattened span holds twice the keys), and the same
+    // with the layer's keys on the base's frames.
+    for (name, phase) in [
+        ("flatten_1h_120hz_layer", 0.5 / RATE),
+        ("flatten_1h_120hz_layer_aligned", 0.0),
+    ] {
+        let mut take = Take::new("flatten");
+        take.set_track(Effector::LeftHand, track(HOUR_KEYS, 0.0));
+        let mut l = Layer::new("fix", LayerMode::Additive);
+        l.set_track(
+            Effector::LeftHand,
+            track_from(HOUR_KEYS - 1, 3.0, phase, 0.1),
+        );
+        take.insert_layer(0, l).unwrap();
+        g.sample_size(10).measurement_time(Duration::from_secs(15));
+        g.bench_function(name, |b| {
+            b.iter(|| black_box(layer::flatten(&take, &[0]).unwrap()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, evaluation, overwrite_and_smooth, files, layers);
 criterion_main!(benches);

@@ -50,7 +50,7 @@ impl LayerMode {
     /// `k = 0` returns `(p, q)` unchanged, bit for bit.
     #[inline]
     pub fn apply(self, (p, q): (DVec3, DQuat), (vp, vq): (DVec3, DQuat), k: f64) -> (DVec3, DQuat) {
-        if !(k > 0.0) {
+        if k.is_nan() || k <= 0.0 {
             return (p, q);
         }
         match self {

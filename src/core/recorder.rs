@@ -39,12 +39,7 @@ impl Recorder {
         }
         let origin = *self.origin.get_or_insert(t_source);
         let t = t_source - origin;
-        if t > TIME_BOUND
-            || self
-                .samples
-                .last()
-                .is_some_and(|k| !(t - k.t >= MIN_KEY_GAP))
-        {
+        if t > TIME_BOUND || self.samples.last().is_some_and(|k| t - k.t < MIN_KEY_GAP) {
             self.rejected += 1;
             return false;
         }

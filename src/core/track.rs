@@ -259,8 +259,8 @@ impl Track {
     fn sample_in(&self, i: usize, t: f64) -> (DVec3, DQuat) {
         let n = self.keys.len();
         let k0 = &self.keys[i];
-        // `!(t > k0.t)` also holds a NaN time at the first key.
-        if !(t > k0.t) || i + 1 >= n {
+        // A NaN time holds the first key too.
+        if t.is_nan() || t <= k0.t || i + 1 >= n {
             return (k0.pos, k0.rot);
         }
         let k1 = &self.keys[i + 1];
