@@ -5,6 +5,7 @@ use airpuppet::io::{log, take_file};
 use proptest::prelude::*;
 
 const TAKE: &str = include_str!("fixtures/take_v1.take.json");
+const TAKE_V2: &str = include_str!("fixtures/take_v2.take.json");
 const LOG: &str = "0, 0.1, 1.2, 0.3, 10, 20, 30\n0.0083, 0.11, 1.21, 0.31, 11, -21.5, 31\n\n0.01, 0.2, 1, 0.3, 85, 170, -179\n";
 
 fn mutate(base: &str, edits: &[(usize, u8, u8)]) -> Vec<u8> {
@@ -26,17 +27,36 @@ fn mutate(base: &str, edits: &[(usize, u8, u8)]) -> Vec<u8> {
     b
 }
 
+/// Whatever parses writes and parses back identically, and evaluates to finite numbers
+/// everywhere (its layers composed).
+fn check_accepted(bytes: &[u8], times: &[f64]) -> Result<(), TestCaseError> {
+    if let Ok(take) = take_file::parse(bytes, "m.take.json") {
+        let mut out = Vec::new();
+        take_file::write(&take, &mut out).unwrap();
+        prop_assert_eq!(&take_file::parse(&out, "w.take.json").unwrap(), &take);
+        for &t in times {
+            for (p, q) in take.sample(t).into_iter().flatten() {
+                prop_assert!(p.is_finite() && q.is_finite(), "at {}", t);
+            }
+        }
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 
     #[test]
     fn take_parser_never_panics(edits in prop::collection::vec((any::<usize>(), any::<u8>(), any::<u8>()), 0..8)) {
-        let bytes = mutate(TAKE, &edits);
-        if let Ok(take) = take_file::parse(&bytes, "m.take.json") {
-            let mut out = Vec::new();
-            take_file::write(&take, &mut out).unwrap();
-            prop_assert_eq!(take_file::parse(&out, "w.take.json").unwrap(), take);
-        }
+        check_accepted(&mutate(TAKE, &edits), &[-1e300, 0.3, 1.0, 1e300])?;
+    }
+
+    #[test]
+    fn take_v2_parser_never_panics(
+        edits in prop::collection::vec((any::<usize>(), any::<u8>(), any::<u8>()), 0..8),
+        times in prop::collection::vec(-3.0f64..3.0, 8),
+    ) {
+        check_accepted(&mutate(TAKE_V2, &edits), &times)?;
     }
 
     #[test]
