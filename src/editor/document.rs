@@ -1,11 +1,13 @@
-//! The open document: the take, the selected effector, the segment markers, the last splice
-//! and the undo history. Every edit goes through [`Document::edit`], so every edit is undoable.
+//! The open document: the take, the selected effector and layer, the segment markers, the last
+//! splice and the undo history. Every edit goes through [`Document::edit`], so every edit is
+//! undoable; track edits go to the selected layer's track (the base when none is selected).
 
 use std::sync::Arc;
 
 use crate::core::edit::{self, EditError, Segment, Smoothing, Splice};
 use crate::core::history::History;
 use crate::core::keys::{self, KeyEditError};
+use crate::core::layer::LayerError;
 use crate::core::transform::{self, Plan, TransformError};
 use crate::core::{Effector, Take, Track};
 
@@ -13,6 +15,8 @@ use crate::core::{Effector, Take, Track};
 #[derive(Clone, Debug)]
 pub struct LastSplice {
     pub effector: Effector,
+    /// The layer whose track was overwritten (`None`: the base).
+    pub layer: Option<usize>,
     pub splice: Splice,
     /// The track before the overwrite (the motion `blend` meets).
     pub before: Arc<Track>,
@@ -36,6 +40,10 @@ pub enum DocError {
     Transform(#[from] TransformError),
     #[error("{0}: {1}")]
     Keys(Effector, KeyEditError),
+    #[error(transparent)]
+    Layer(#[from] LayerError),
+    #[error("no layer {0}")]
+    NoLayer(usize),
 }
 
 /// One lane of the dopesheet: a base track (`layer: None`) or a layer's track.
@@ -61,17 +69,21 @@ pub type KeySelection = Vec<(LaneId, Vec<usize>)>;
 type HistoryStep = fn(&mut History<State>, State) -> Result<(String, State), State>;
 
 #[derive(Clone, Debug, Default)]
-struct State {
-    take: Take,
-    last_splice: Option<LastSplice>,
+pub(super) struct State {
+    pub(super) take: Take,
+    pub(super) last_splice: Option<LastSplice>,
 }
 
 /// The document. Saving does not clear the history.
 #[derive(Debug, Default)]
 pub struct Document {
-    state: State,
+    pub(super) state: State,
     history: History<State>,
+    /// An edit that later edits of the same label merge into (a slider being dragged).
+    merging: Option<String>,
     pub selected: Option<Effector>,
+    /// The layer edits and recordings go to (`None`: the base); see [`Document::target`].
+    pub selected_layer: Option<usize>,
     pub segment_start: Option<f64>,
     pub segment_end: Option<f64>,
     clipboard: Option<Arc<Track>>,
@@ -140,8 +152,53 @@ impl Document {
         next
     }
 
+    /// The layer track edits go to: the selected layer while it exists, else the base.
+    pub fn target(&self) -> Option<usize> {
+        self.selected_layer
+            .filter(|&i| i < self.state.take.layers().len())
+    }
+
+    /// The target's name for messages: ` in NAME`, or nothing for the base.
+    pub fn target_suffix(&self) -> String {
+        match self.target().and_then(|i| self.state.take.layers().get(i)) {
+            Some(l) => format!(" in {}", l.name),
+            None => String::new(),
+        }
+    }
+
     /// Runs an undoable edit of the take.
     pub fn edit<E>(
+        &mut self,
+        label: &str,
+        f: impl FnOnce(&mut Take) -> Result<Option<LastSplice>, E>,
+    ) -> Result<(), E> {
+        self.merging = None;
+        self.edit_step(label, f)
+    }
+
+    /// An undoable edit that merges into the previous one when that had the same `label`
+    /// and nothing came between (a slider dragged over many frames is one undo step).
+    pub fn edit_merging<E>(
+        &mut self,
+        label: &str,
+        f: impl FnOnce(&mut Take) -> Result<Option<LastSplice>, E>,
+    ) -> Result<(), E> {
+        if self.merging.as_deref() == Some(label) && self.history.undo_label() == Some(label) {
+            let mut take = self.state.take.clone();
+            let splice = f(&mut take)?;
+            self.state = State {
+                take,
+                last_splice: splice,
+            };
+            self.generation += 1;
+            return Ok(());
+        }
+        self.edit_step(label, f)?;
+        self.merging = Some(label.to_string());
+        Ok(())
+    }
+
+    fn edit_step<E>(
         &mut self,
         label: &str,
         f: impl FnOnce(&mut Take) -> Result<Option<LastSplice>, E>,
@@ -168,6 +225,7 @@ impl Document {
 
     /// One step through the history (undo or redo); `none` when there is nowhere to go.
     fn step(&mut self, go: HistoryStep, none: DocError) -> Result<String, DocError> {
+        self.merging = None;
         let current = std::mem::take(&mut self.state);
         match go(&mut self.history, current) {
             Ok((label, s)) => {
@@ -182,32 +240,38 @@ impl Document {
         }
     }
 
-    /// Sets (or replaces) a whole track, e.g. a first recording.
-    pub fn set_track(&mut self, e: Effector, track: Track) {
-        let _ = self.edit::<DocError>(&format!("record {e}"), |take| {
-            take.set_track(e, track);
+    /// Sets (or replaces) a whole track of the target, e.g. a first recording.
+    pub fn set_track(&mut self, e: Effector, track: Track) -> Result<(), DocError> {
+        let layer = self.target();
+        let label = format!("record {e}{}", self.target_suffix());
+        self.edit::<DocError>(&label, |take| {
+            take.set_track_in(layer, e, track)?;
             Ok(None)
-        });
+        })
     }
 
-    /// Overwrites `seg` of `e` with `new` and remembers the splice for smoothing.
+    /// Overwrites `seg` of the target's track of `e` with `new` and remembers the splice
+    /// for smoothing.
     pub fn overwrite(
         &mut self,
         e: Effector,
         seg: Segment,
         new: &Track,
     ) -> Result<Splice, DocError> {
+        let layer = self.target();
         let before = self
             .state
             .take
-            .track_arc(e)
+            .track_arc_in(layer, e)
             .cloned()
             .ok_or(DocError::NoTrack(e))?;
         let (track, splice) = edit::overwrite(&before, seg, new)?;
-        self.edit::<DocError>(&format!("overwrite {e}"), |take| {
-            take.set_track(e, track);
+        let label = format!("overwrite {e}{}", self.target_suffix());
+        self.edit::<DocError>(&label, |take| {
+            take.set_track_in(layer, e, track)?;
             Ok(Some(LastSplice {
                 effector: e,
+                layer,
                 splice,
                 before,
             }))
@@ -215,39 +279,41 @@ impl Document {
         Ok(splice)
     }
 
-    /// Smooths the splices of the last overwrite.
+    /// Smooths the splices of the last overwrite (in the track it overwrote).
     pub fn smooth_last(&mut self, how: Smoothing) -> Result<(), DocError> {
         let last = self.state.last_splice.clone().ok_or(DocError::NoSplice)?;
         let current = self
             .state
             .take
-            .track(last.effector)
+            .track_in(last.layer, last.effector)
             .ok_or(DocError::NoTrack(last.effector))?;
         let smoothed = edit::smooth(current.clone(), last.splice, how, &last.before)?;
         self.edit::<DocError>(&format!("smooth {}", last.effector), |take| {
-            take.set_track(last.effector, smoothed);
+            take.set_track_in(last.layer, last.effector, smoothed)?;
             // Smoothing twice would stretch twice: the splice is used up.
             Ok(None)
         })
     }
 
-    /// C: copies the track of `e`.
+    /// C: copies the target's track of `e`.
     pub fn copy(&mut self, e: Effector) -> Result<(), DocError> {
         self.clipboard = Some(
             self.state
                 .take
-                .track_arc(e)
+                .track_arc_in(self.target(), e)
                 .cloned()
                 .ok_or(DocError::NoTrack(e))?,
         );
         Ok(())
     }
 
-    /// V: pastes the copied track onto `e`, mirrored in the sagittal plane.
+    /// V: pastes the copied track onto the target's `e`, mirrored in the sagittal plane.
     pub fn paste_mirrored(&mut self, e: Effector) -> Result<(), DocError> {
         let src = self.clipboard.clone().ok_or(DocError::EmptyClipboard)?;
-        self.edit::<DocError>(&format!("paste mirrored onto {e}"), |take| {
-            take.set_track(e, transform::mirror(&src));
+        let layer = self.target();
+        let label = format!("paste mirrored onto {e}{}", self.target_suffix());
+        self.edit::<DocError>(&label, |take| {
+            take.set_track_in(layer, e, transform::mirror(&src))?;
             Ok(None)
         })
     }
@@ -255,8 +321,7 @@ impl Document {
     fn lane_track(&self, lane: LaneId) -> Result<&Track, DocError> {
         self.state
             .take
-            .track(lane.effector)
-            .filter(|_| lane.layer.is_none())
+            .track_in(lane.layer, lane.effector)
             .ok_or(DocError::NoTrack(lane.effector))
     }
 
@@ -306,16 +371,23 @@ impl Document {
         Ok(n)
     }
 
-    /// Applies a transform plan to the given effectors' tracks.
+    /// Applies a transform plan to the given effectors' tracks in the target.
     pub fn transform(&mut self, effectors: &[Effector], plan: &Plan) -> Result<(), DocError> {
+        let layer = self.target();
         let tracks: Vec<&Track> = effectors
             .iter()
-            .map(|e| self.state.take.track(*e).ok_or(DocError::NoTrack(*e)))
+            .map(|e| {
+                self.state
+                    .take
+                    .track_in(layer, *e)
+                    .ok_or(DocError::NoTrack(*e))
+            })
             .collect::<Result<_, _>>()?;
         let results = transform::apply_plan(&tracks, plan)?;
-        self.edit::<DocError>("transform", |take| {
+        let label = format!("transform{}", self.target_suffix());
+        self.edit::<DocError>(&label, |take| {
             for (e, t) in effectors.iter().zip(results) {
-                take.set_track(*e, t);
+                take.set_track_in(layer, *e, t)?;
             }
             Ok(None)
         })

@@ -5,6 +5,7 @@
 
 pub mod document;
 pub mod follow;
+pub mod layers;
 pub mod recording;
 pub mod session;
 

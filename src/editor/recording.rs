@@ -79,13 +79,11 @@ pub fn apply_to_layer(
         .map_err(|err| EditError::Invalid(err.to_string()))
 }
 
-/// Applies a placement to the document, as one undoable edit.
+/// Applies a placement to the document's target (the selected layer, or the base), as one
+/// undoable edit.
 pub fn apply_to_document(doc: &mut Document, e: Effector, p: Placement) -> Result<(), DocError> {
     match p {
-        Placement::Replace(t) => {
-            doc.set_track(e, t);
-            Ok(())
-        }
+        Placement::Replace(t) => doc.set_track(e, t),
         Placement::Overwrite(seg, new) => doc.overwrite(e, seg, &new).map(|_| ()),
     }
 }
