@@ -22,7 +22,7 @@ use super::scene::{SceneBuilder, SceneFrame};
 use super::ui;
 use crate::gpu::device::Device;
 use crate::gpu::instance::Instance;
-use crate::gpu::renderer::MeshId;
+use crate::gpu::scene::MeshId;
 use crate::gpu::surface::Surface;
 use crate::gpu::take_scene::Posing;
 use crate::gpu::ui::UiFrame;

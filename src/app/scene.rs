@@ -9,7 +9,7 @@ use glam::{Mat4, Vec3};
 
 use super::editor::{Editor, Recording};
 use crate::core::Effector;
-use crate::gpu::renderer::MeshId;
+use crate::gpu::scene::MeshId;
 use crate::gpu::scene::{CharacterPose, HandCursor, TrajectoryView};
 use crate::gpu::take_scene::{self, Posing};
 use crate::gpu::{EffectorCube, EffectorState, FrameInput, Trajectories};

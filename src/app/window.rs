@@ -20,7 +20,7 @@ use super::scene::SceneBuilder;
 use super::script::Script;
 use super::ui;
 use crate::gpu::instance::Validation;
-use crate::gpu::renderer::MeshId;
+use crate::gpu::scene::MeshId;
 use crate::gpu::take_scene::Posing;
 use crate::gpu::ui::UiFrame;
 use crate::gpu::window::{FrameStatus, WindowRenderer};

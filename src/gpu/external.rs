@@ -10,9 +10,10 @@ use ash::vk;
 
 use super::device::Device;
 use super::error::{vk_err, GpuResult};
+use super::frame::{begin_commands, prepare_attachments};
 use super::frames::FramesInFlight;
 use super::image::{copy_into_attachment, range, transition, Image};
-use super::renderer::{Attachments, Renderer, DEPTH_FORMAT};
+use super::renderer::{Attachments, Renderer};
 use super::scene::FrameInput;
 use super::ui::{UiFrame, UiPass};
 
@@ -95,14 +96,10 @@ impl ExternalTarget {
             )?);
         }
         if depth {
-            target.depth = Some(Image::new(
+            target.depth = Some(Image::depth(
                 device,
                 extent,
-                DEPTH_FORMAT,
                 samples,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                    | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
-                vk::ImageAspectFlags::DEPTH,
                 &format!("{name} depth"),
             )?);
             if samples != vk::SampleCountFlags::TYPE_1 {
@@ -134,39 +131,17 @@ impl ExternalTarget {
     }
 
     /// The image drawn into for image `index` (the staging image, or the image itself) and
-    /// its view, after a barrier that puts it in the attachment layout.
-    fn draw_target(&self, cmd: vk::CommandBuffer, index: usize) -> GpuResult<vk::ImageView> {
-        let (image, view) = match &self.staging {
-            Some(s) => (s.raw, s.view),
+    /// its view.
+    fn draw_target(&self, index: usize) -> GpuResult<(vk::Image, vk::ImageView)> {
+        match &self.staging {
+            Some(s) => Ok((s.raw, s.view)),
             None => match (self.images.get(index), self.views.get(index)) {
-                (Some(&i), Some(&v)) => (i, v),
-                _ => {
-                    return Err(super::GpuError::Invalid(format!(
-                        "no target for image {index}"
-                    )))
-                }
+                (Some(&i), Some(&v)) => Ok((i, v)),
+                _ => Err(super::GpuError::Invalid(format!(
+                    "no target for image {index}"
+                ))),
             },
-        };
-        let before = (
-            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT | vk::PipelineStageFlags::TRANSFER,
-            vk::AccessFlags::empty(),
-        );
-        let out = (
-            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-            vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::COLOR_ATTACHMENT_READ,
-        );
-        // The old contents are cleared anyway: from UNDEFINED, after earlier uses.
-        transition(
-            &self.device.raw,
-            cmd,
-            image,
-            vk::ImageAspectFlags::COLOR,
-            vk::ImageLayout::UNDEFINED,
-            ATTACH,
-            before,
-            out,
-        );
-        Ok(view)
+        }
     }
 
     /// Copies the staging image into image `index` (byte for byte), which is left in the
@@ -211,58 +186,13 @@ impl ExternalTarget {
                 "this target has no depth image for a scene".into(),
             ));
         };
-        let view = self.draw_target(cmd, index)?;
-        let d = &self.device.raw;
-        let colour_out = (
-            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-            vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-        );
-        let depth_io = (
-            vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
-                | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS,
-            vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
-                | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
-        );
-        if let Some(m) = &self.msaa {
-            transition(
-                d,
-                cmd,
-                m.raw,
-                vk::ImageAspectFlags::COLOR,
-                vk::ImageLayout::UNDEFINED,
-                ATTACH,
-                colour_out,
-                colour_out,
-            );
-        }
-        transition(
-            d,
-            cmd,
-            depth.raw,
-            vk::ImageAspectFlags::DEPTH,
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-            depth_io,
-            depth_io,
-        );
-        let targets = match &self.msaa {
-            Some(m) => Attachments {
-                colour: m.view,
-                resolve: Some(view),
-                depth: depth.view,
-                extent: self.extent,
-                // Headset eyes change their view every frame: no cached layer.
-                colour_image: None,
-            },
-            None => Attachments {
-                colour: view,
-                resolve: None,
-                depth: depth.view,
-                extent: self.extent,
-                // Headset eyes change their view every frame: no cached layer.
-                colour_image: None,
-            },
-        };
+        let (image, view) = self.draw_target(index)?;
+        let mut colours = vec![image];
+        colours.extend(self.msaa.as_ref().map(|m| m.raw));
+        prepare_attachments(&self.device.raw, cmd, &colours, Some(depth.raw));
+        // Headset eyes change their view every frame: no cached layer.
+        let msaa = self.msaa.as_ref().map(|m| m.view);
+        let targets = Attachments::new(view, msaa, depth.view, self.extent, None);
         renderer.record(cmd, frame, input, &targets)?;
         self.finish(cmd, index);
         Ok(())
@@ -277,8 +207,9 @@ impl ExternalTarget {
         clear: [f32; 4],
         ui: &UiFrame<'_>,
     ) -> GpuResult<()> {
-        let view = self.draw_target(cmd, index)?;
+        let (image, view) = self.draw_target(index)?;
         let d = &self.device.raw;
+        prepare_attachments(d, cmd, &[image], None);
         let colour_out = (
             vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
             vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::COLOR_ATTACHMENT_READ,
@@ -303,7 +234,6 @@ impl ExternalTarget {
             d.cmd_begin_rendering(cmd, &info);
             d.cmd_end_rendering(cmd);
         }
-        let image = self.staging.as_ref().map_or(self.images[index], |s| s.raw);
         transition(
             d,
             cmd,
@@ -368,18 +298,8 @@ impl FrameRecorder {
             self.device
                 .wait_fence(done, "the previous use of this frame")?;
         }
-        let d = &self.device.raw;
-        // SAFETY: the fence was waited for, so the command buffer is not in use.
-        unsafe {
-            d.reset_fences(&[done])
-                .map_err(vk_err("vkResetFences (frame)"))?;
-            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
-                .map_err(vk_err("vkResetCommandBuffer (frame)"))?;
-            let begin = vk::CommandBufferBeginInfo::default()
-                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            d.begin_command_buffer(cmd, &begin)
-                .map_err(vk_err("vkBeginCommandBuffer (frame)"))?;
-        }
+        // The fence was waited for, so the command buffer is not in use.
+        begin_commands(&self.device, cmd, Some(done), "frame")?;
         self.recording = Some(cmd);
         Ok((slot, cmd))
     }

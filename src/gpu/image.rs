@@ -9,6 +9,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
 use super::error::{alloc_err, vk_err, GpuResult};
+use super::renderer::DEPTH_FORMAT;
 
 pub struct Image {
     device: Arc<Device>,
@@ -90,6 +91,25 @@ impl Image {
 }
 
 impl Image {
+    /// A transient depth attachment in [`DEPTH_FORMAT`], the frames' depth.
+    pub fn depth(
+        device: &Arc<Device>,
+        extent: vk::Extent2D,
+        samples: vk::SampleCountFlags,
+        name: &str,
+    ) -> GpuResult<Image> {
+        Image::new(
+            device,
+            extent,
+            DEPTH_FORMAT,
+            samples,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+            vk::ImageAspectFlags::DEPTH,
+            name,
+        )
+    }
+
     pub fn format(&self) -> vk::Format {
         self.format
     }

@@ -12,6 +12,7 @@ pub mod cover;
 pub mod device;
 pub mod error;
 pub mod external;
+pub mod frame;
 pub mod frames;
 pub mod image;
 pub mod instance;
@@ -31,7 +32,8 @@ pub mod window;
 
 pub use error::GpuError;
 pub use offscreen::{Offscreen, RgbaImage};
-pub use renderer::{MeshData, MeshId, Renderer};
+pub use renderer::{MeshData, Renderer};
 pub use scene::{
-    EffectorCube, EffectorState, EyeView, FrameInput, HandCursor, Trajectories, TrajectoryView,
+    EffectorCube, EffectorState, EyeView, FrameInput, HandCursor, MeshId, Trajectories,
+    TrajectoryView,
 };

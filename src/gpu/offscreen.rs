@@ -6,15 +6,14 @@ use std::path::Path;
 use std::sync::Arc;
 
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 
-use super::buffer::Buffer;
 use super::command::{CommandPool, Fence};
 use super::device::Device;
 use super::error::{vk_err, GpuError, GpuResult};
-use super::image::{transition, Image};
+use super::frame::{begin_commands, prepare_attachments, Readback};
+use super::image::Image;
 use super::instance::{Instance, InstanceOptions};
-use super::renderer::{Attachments, Renderer, DEPTH_FORMAT};
+use super::renderer::{Attachments, Renderer};
 use super::scene::FrameInput;
 
 /// The offscreen colour format: 8-bit RGBA, values written as they are (no sRGB encoding).
@@ -55,7 +54,7 @@ impl RgbaImage {
 
 /// A colour (+ resolve) + depth target of a fixed size with its command buffer and readback.
 pub struct Offscreen {
-    readback: Buffer,
+    readback: Readback,
     fence: Fence,
     cmd: vk::CommandBuffer,
     /// Owns `cmd`.
@@ -112,28 +111,12 @@ impl Offscreen {
         } else {
             None
         };
-        let depth = Image::new(
-            device,
-            extent,
-            DEPTH_FORMAT,
-            samples,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
-            vk::ImageAspectFlags::DEPTH,
-            "offscreen depth",
-        )?;
+        let depth = Image::depth(device, extent, samples, "offscreen depth")?;
         let pool = CommandPool::new(device.clone(), "offscreen")?;
         let cmd = pool.allocate(1)?[0];
         let fence = Fence::new(device.clone(), false)?;
-        let readback = Buffer::new(
-            device,
-            width as u64 * height as u64 * 4,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-            "offscreen readback",
-        )?;
         Ok(Offscreen {
-            readback,
+            readback: Readback::default(),
             fence,
             cmd,
             _pool: pool,
@@ -161,126 +144,37 @@ impl Offscreen {
         let started = std::time::Instant::now();
         let d = &self.device.raw;
         let cmd = self.cmd;
-        let colour = vk::ImageAspectFlags::COLOR;
-        let depth = vk::ImageAspectFlags::DEPTH;
-        let undefined = (
-            vk::PipelineStageFlags::TOP_OF_PIPE,
-            vk::AccessFlags::empty(),
-        );
-        let colour_out = (
-            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-            vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-        );
-        let depth_out = (
-            vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
-                | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS,
-            vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE
-                | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ,
-        );
-        let attach = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
-        let final_image = self.resolve.as_ref().unwrap_or(&self.colour).raw;
-        // SAFETY: the previous submission of `cmd` was waited for (fence) before returning.
-        unsafe {
-            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
-                .map_err(vk_err("vkResetCommandBuffer (offscreen)"))?;
-            let begin = vk::CommandBufferBeginInfo::default()
-                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            d.begin_command_buffer(cmd, &begin)
-                .map_err(vk_err("vkBeginCommandBuffer (offscreen)"))?;
-        }
-        transition(
-            d,
-            cmd,
-            self.colour.raw,
-            colour,
-            vk::ImageLayout::UNDEFINED,
-            attach,
-            undefined,
-            colour_out,
-        );
-        if let Some(r) = &self.resolve {
-            transition(
-                d,
-                cmd,
-                r.raw,
-                colour,
-                vk::ImageLayout::UNDEFINED,
-                attach,
-                undefined,
-                colour_out,
-            );
-        }
-        transition(
-            d,
-            cmd,
-            self.depth.raw,
-            depth,
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-            undefined,
-            depth_out,
-        );
-        let targets = Attachments {
-            colour: self.colour.view,
-            resolve: self.resolve.as_ref().map(|r| r.view),
-            depth: self.depth.view,
-            extent: self.extent,
-            colour_image: self.resolve.is_none().then_some(self.colour.raw),
+        // The previous submission of `cmd` was waited for (fence) before returning.
+        begin_commands(&self.device, cmd, None, "offscreen")?;
+        let mut colours = vec![self.colour.raw];
+        colours.extend(self.resolve.as_ref().map(|r| r.raw));
+        prepare_attachments(d, cmd, &colours, Some(self.depth.raw));
+        let targets = match &self.resolve {
+            Some(r) => Attachments::new(
+                r.view,
+                Some(self.colour.view),
+                self.depth.view,
+                self.extent,
+                None,
+            ),
+            None => Attachments::new(
+                self.colour.view,
+                None,
+                self.depth.view,
+                self.extent,
+                Some(self.colour.raw),
+            ),
         };
-        let recorded = renderer.record(cmd, 0, input, &targets);
+        let mut recorded = renderer.record(cmd, 0, input, &targets);
         if recorded.is_ok() && read_back {
-            transition(
-                d,
+            let final_image = self.resolve.as_ref().unwrap_or(&self.colour).raw;
+            recorded = self.readback.record(
+                &self.device,
                 cmd,
                 final_image,
-                colour,
-                attach,
-                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                colour_out,
-                (
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_READ,
-                ),
+                self.extent,
+                "offscreen readback",
             );
-            let region = vk::BufferImageCopy::default()
-                .image_subresource(vk::ImageSubresourceLayers {
-                    aspect_mask: colour,
-                    mip_level: 0,
-                    base_array_layer: 0,
-                    layer_count: 1,
-                })
-                .image_extent(vk::Extent3D {
-                    width: self.extent.width,
-                    height: self.extent.height,
-                    depth: 1,
-                });
-            let to_host = vk::BufferMemoryBarrier::default()
-                .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                .dst_access_mask(vk::AccessFlags::HOST_READ)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .buffer(self.readback.raw)
-                .offset(0)
-                .size(vk::WHOLE_SIZE);
-            // SAFETY: recording; the buffer holds width * height * 4 bytes.
-            unsafe {
-                d.cmd_copy_image_to_buffer(
-                    cmd,
-                    final_image,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    self.readback.raw,
-                    &[region],
-                );
-                d.cmd_pipeline_barrier(
-                    cmd,
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::PipelineStageFlags::HOST,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[to_host],
-                    &[],
-                );
-            }
         }
         // SAFETY: ends the recording started above (also after a failed `record`).
         unsafe { d.end_command_buffer(cmd) }.map_err(vk_err("vkEndCommandBuffer (offscreen)"))?;
@@ -301,17 +195,7 @@ impl Offscreen {
 
     /// The last read-back image.
     pub fn image(&mut self) -> GpuResult<RgbaImage> {
-        let n = self.extent.width as usize * self.extent.height as usize * 4;
-        let bytes = self.readback.mapped_mut()?;
-        let pixels = bytes
-            .get(..n)
-            .ok_or_else(|| GpuError::Invalid("readback buffer too small".into()))?
-            .to_vec();
-        Ok(RgbaImage {
-            width: self.extent.width,
-            height: self.extent.height,
-            pixels,
-        })
+        self.readback.pixels(false, false)
     }
 }
 

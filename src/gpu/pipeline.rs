@@ -12,6 +12,10 @@ use super::shader::{self, ShaderModule};
 
 /// Bytes of push constants shared by every pipeline (the guaranteed minimum).
 pub const PUSH_BYTES: u32 = 128;
+/// The stages every pipeline's push constants are visible to.
+pub const PUSH_STAGES: vk::ShaderStageFlags = vk::ShaderStageFlags::from_raw(
+    vk::ShaderStageFlags::VERTEX.as_raw() | vk::ShaderStageFlags::FRAGMENT.as_raw(),
+);
 
 /// One vertex of a (skinned) mesh as the vertex shader reads it.
 #[repr(C)]
@@ -81,7 +85,7 @@ impl Pipelines {
         depth_format: vk::Format,
         samples: vk::SampleCountFlags,
     ) -> GpuResult<Pipelines> {
-        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let stages = PUSH_STAGES;
         let bindings = [
             vk::DescriptorSetLayoutBinding::default()
                 .binding(0)

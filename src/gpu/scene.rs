@@ -4,7 +4,6 @@
 
 use glam::{Mat4, Quat, Vec3};
 
-use super::renderer::MeshId;
 use crate::core::camera::OrbitCamera;
 use crate::core::{Effector, Take};
 
@@ -117,6 +116,11 @@ pub struct HandCursor {
     pub position: Vec3,
     pub grabbing: bool,
 }
+
+/// A mesh uploaded to a renderer (`Renderer::upload_mesh`): a plain handle, valid for the
+/// renderer that returned it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct MeshId(pub(crate) usize);
 
 /// A skinned mesh in one pose.
 #[derive(Clone, Copy, Debug)]

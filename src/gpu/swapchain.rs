@@ -10,7 +10,6 @@ use super::command::Semaphore;
 use super::device::Device;
 use super::error::{vk_err, GpuError, GpuResult};
 use super::image::{range, Image};
-use super::renderer::DEPTH_FORMAT;
 use super::surface::Surface;
 
 /// The colour formats tried first, in order (values written as they are, like offscreen).
@@ -146,16 +145,7 @@ impl Swapchain {
         let raw = unsafe { loader.create_swapchain(&info, None) }
             .map_err(vk_err("vkCreateSwapchainKHR"))?;
         let mut sc = Swapchain {
-            depth: Image::new(
-                device,
-                extent,
-                DEPTH_FORMAT,
-                samples,
-                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
-                    | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
-                vk::ImageAspectFlags::DEPTH,
-                "window depth",
-            )?,
+            depth: Image::depth(device, extent, samples, "window depth")?,
             colour: None,
             render_finished: Vec::new(),
             views: Vec::new(),

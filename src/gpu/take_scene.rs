@@ -6,9 +6,10 @@ use glam::{Mat4, Quat, Vec3};
 
 use super::error::GpuResult;
 use super::offscreen::{Headless, RgbaImage};
-use super::renderer::{MeshData, MeshId};
+use super::renderer::MeshData;
 use super::scene::{
-    CharacterPose, EffectorCube, EffectorState, FrameInput, Ghost, Trajectories, TrajectoryView,
+    CharacterPose, EffectorCube, EffectorState, FrameInput, Ghost, MeshId, Trajectories,
+    TrajectoryView,
 };
 use super::stand_in;
 use crate::core::camera::OrbitCamera;

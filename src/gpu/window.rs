@@ -8,9 +8,9 @@ use std::sync::Arc;
 use ash::vk;
 use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 
-use super::buffer::Buffer;
 use super::device::Device;
 use super::error::{vk_err, GpuResult};
+use super::frame::{begin_commands, prepare_attachments, Readback};
 use super::frames::{FramesInFlight, FRAMES_IN_FLIGHT};
 use super::image::transition;
 use super::instance::{Instance, InstanceOptions};
@@ -47,7 +47,7 @@ pub struct WindowRenderer {
     rebuilds: u64,
     capture: bool,
     captured: Option<RgbaImage>,
-    readback: Option<Buffer>,
+    readback: Readback,
 }
 
 impl WindowRenderer {
@@ -98,7 +98,7 @@ impl WindowRenderer {
             rebuilds: 0,
             capture: false,
             captured: None,
-            readback: None,
+            readback: Readback::default(),
         })
     }
 
@@ -215,81 +215,26 @@ impl WindowRenderer {
             }
         };
         let d = &self.device.raw;
-        // SAFETY: the fence was waited for above, so the command buffer is not in use; the
-        // fence is reset only now that a submission will signal it.
-        unsafe {
-            d.reset_fences(&[done])
-                .map_err(vk_err("vkResetFences (frame)"))?;
-            d.reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
-                .map_err(vk_err("vkResetCommandBuffer (frame)"))?;
-            let begin = vk::CommandBufferBeginInfo::default()
-                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            d.begin_command_buffer(cmd, &begin)
-                .map_err(vk_err("vkBeginCommandBuffer (frame)"))?;
-        }
-        let colour = vk::ImageAspectFlags::COLOR;
-        let none = (
-            vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-            vk::AccessFlags::empty(),
+        // The fence was waited for above, so the command buffer is not in use; the fence is
+        // reset only now that a submission will signal it.
+        begin_commands(&self.device, cmd, Some(done), "frame")?;
+        let image = sc.images[index as usize];
+        let mut colours = vec![image];
+        colours.extend(sc.colour.as_ref().map(|c| c.raw));
+        prepare_attachments(d, cmd, &colours, Some(sc.depth.raw));
+        let targets = Attachments::new(
+            sc.view(index),
+            sc.colour.as_ref().map(|c| c.view),
+            sc.depth.view,
+            sc.extent,
+            sc.copy_in.then_some(image),
         );
+        let colour = vk::ImageAspectFlags::COLOR;
         let out = (
             vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
             vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
         );
         let attach = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
-        let image = sc.images[index as usize];
-        transition(
-            d,
-            cmd,
-            image,
-            colour,
-            vk::ImageLayout::UNDEFINED,
-            attach,
-            none,
-            out,
-        );
-        if let Some(c) = &sc.colour {
-            transition(
-                d,
-                cmd,
-                c.raw,
-                colour,
-                vk::ImageLayout::UNDEFINED,
-                attach,
-                none,
-                out,
-            );
-        }
-        let depth_stages = vk::PipelineStageFlags::EARLY_FRAGMENT_TESTS
-            | vk::PipelineStageFlags::LATE_FRAGMENT_TESTS;
-        let depth_access = vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_READ
-            | vk::AccessFlags::DEPTH_STENCIL_ATTACHMENT_WRITE;
-        transition(
-            d,
-            cmd,
-            sc.depth.raw,
-            vk::ImageAspectFlags::DEPTH,
-            vk::ImageLayout::UNDEFINED,
-            vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL,
-            (depth_stages, depth_access),
-            (depth_stages, depth_access),
-        );
-        let targets = match &sc.colour {
-            Some(c) => Attachments {
-                colour: c.view,
-                resolve: Some(sc.view(index)),
-                depth: sc.depth.view,
-                extent: sc.extent,
-                colour_image: None,
-            },
-            None => Attachments {
-                colour: sc.view(index),
-                resolve: None,
-                depth: sc.depth.view,
-                extent: sc.extent,
-                colour_image: sc.copy_in.then_some(image),
-            },
-        };
         let mut recorded = self.renderer.record(cmd, frame_index, input, &targets);
         let sc = self
             .swapchain
@@ -318,73 +263,14 @@ impl WindowRenderer {
         let mut layout = attach;
         let mut after = out;
         if capture {
-            let bytes = sc.extent.width as u64 * sc.extent.height as u64 * 4;
-            if self.readback.as_ref().is_none_or(|b| b.size() < bytes) {
-                self.readback = Some(Buffer::new(
-                    &self.device,
-                    bytes,
-                    vk::BufferUsageFlags::TRANSFER_DST,
-                    gpu_allocator::MemoryLocation::GpuToCpu,
-                    "window screenshot",
-                )?);
-            }
-            if let Some(buf) = &self.readback {
-                let transfer = (
-                    vk::PipelineStageFlags::TRANSFER,
-                    vk::AccessFlags::TRANSFER_READ,
-                );
-                transition(
-                    d,
-                    cmd,
-                    image,
-                    colour,
-                    attach,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    out,
-                    transfer,
-                );
-                let region = vk::BufferImageCopy::default()
-                    .image_subresource(vk::ImageSubresourceLayers {
-                        aspect_mask: colour,
-                        mip_level: 0,
-                        base_array_layer: 0,
-                        layer_count: 1,
-                    })
-                    .image_extent(vk::Extent3D {
-                        width: sc.extent.width,
-                        height: sc.extent.height,
-                        depth: 1,
-                    });
-                let to_host = vk::BufferMemoryBarrier::default()
-                    .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
-                    .dst_access_mask(vk::AccessFlags::HOST_READ)
-                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .buffer(buf.raw)
-                    .offset(0)
-                    .size(vk::WHOLE_SIZE);
-                // SAFETY: recording; the buffer holds the whole image.
-                unsafe {
-                    d.cmd_copy_image_to_buffer(
-                        cmd,
-                        image,
-                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                        buf.raw,
-                        &[region],
-                    );
-                    d.cmd_pipeline_barrier(
-                        cmd,
-                        vk::PipelineStageFlags::TRANSFER,
-                        vk::PipelineStageFlags::HOST,
-                        vk::DependencyFlags::empty(),
-                        &[],
-                        &[to_host],
-                        &[],
-                    );
-                }
-                layout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
-                after = transfer;
-            }
+            recorded =
+                self.readback
+                    .record(&self.device, cmd, image, sc.extent, "window screenshot");
+            layout = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+            after = (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_READ,
+            );
         }
         transition(
             d,
@@ -414,29 +300,9 @@ impl WindowRenderer {
         self.device.submit(&[submit], done, "window frame")?;
         let stale = sc.present(index)?;
         if capture {
-            let (w, h, bgra) = (
-                sc.extent.width,
-                sc.extent.height,
-                sc.format == vk::Format::B8G8R8A8_UNORM,
-            );
             self.device.wait_fence(done, "the captured frame")?;
-            if let Some(buf) = &mut self.readback {
-                let n = w as usize * h as usize * 4;
-                let mut pixels = buf
-                    .mapped_mut()?
-                    .get(..n)
-                    .map(<[u8]>::to_vec)
-                    .unwrap_or_default();
-                if bgra {
-                    pixels.chunks_exact_mut(4).for_each(|p| p.swap(0, 2));
-                }
-                pixels.chunks_exact_mut(4).for_each(|p| p[3] = 255);
-                self.captured = Some(RgbaImage {
-                    width: w,
-                    height: h,
-                    pixels,
-                });
-            }
+            let bgra = sc.format == vk::Format::B8G8R8A8_UNORM;
+            self.captured = Some(self.readback.pixels(bgra, true)?);
             self.capture = false;
         }
         self.frames.advance();

@@ -1,18 +1,18 @@
-//! glTF 2.0 export: a rig's meshes, skin and skeleton plus one animation baked from a take's
+//! glTF 2.0 export: a rig (written by `gltf_rig_write`) plus one animation baked from a take's
 //! solved pose, and animated empty nodes for the effector targets. Owns the glTF layout only;
 //! posing is `core::pose`. Must not touch: the take or rig it is given, GPU types, the clock.
 
-use std::collections::BTreeMap;
 use std::io::{self, Write};
 use std::path::Path;
 
 use base64::Engine as _;
-use glam::{Mat4, Quat, Vec3};
+use glam::{Quat, Vec3};
 use gltf_json as json;
-use json::validation::{Checked, USize64};
+use json::validation::Checked;
 
 use super::bvh::{frame_count, ExportError, Progress};
 use super::gltf_bin::{f32_bytes, glb, Bin};
+use super::gltf_rig_write::{add_accessor, write_rig};
 use crate::core::effector::Effector;
 use crate::core::pose::{pose_take_cursor, Pose, PoseOptions};
 use crate::core::rig::Rig;
@@ -23,46 +23,6 @@ use crate::core::take::{Take, TakeCursor};
 pub struct GltfSummary {
     pub joints: usize,
     pub frames: usize,
-}
-
-/// Adds an accessor over fresh bytes and returns its index.
-#[allow(clippy::too_many_arguments)]
-fn add_accessor(
-    root: &mut json::Root,
-    bin: &mut Bin,
-    bytes: &[u8],
-    target: Option<json::buffer::Target>,
-    count: usize,
-    component: json::accessor::ComponentType,
-    type_: json::accessor::Type,
-    minmax: Option<(Vec<f32>, Vec<f32>)>,
-) -> json::Index<json::Accessor> {
-    let view = bin.push(bytes, target);
-    root.accessors.push(json::Accessor {
-        buffer_view: Some(view),
-        byte_offset: None,
-        count: USize64(count as u64),
-        component_type: Checked::Valid(json::accessor::GenericComponentType(component)),
-        extensions: None,
-        extras: Default::default(),
-        type_: Checked::Valid(type_),
-        min: minmax.as_ref().map(|(lo, _)| json::Value::from(lo.clone())),
-        max: minmax.map(|(_, hi)| json::Value::from(hi)),
-        name: None,
-        normalized: false,
-        sparse: None,
-    });
-    json::Index::new(root.accessors.len() as u32 - 1)
-}
-
-fn bounds(points: &[Vec3]) -> (Vec<f32>, Vec<f32>) {
-    let mut lo = Vec3::splat(f32::MAX);
-    let mut hi = Vec3::splat(f32::MIN);
-    for p in points {
-        lo = lo.min(*p);
-        hi = hi.max(*p);
-    }
-    (lo.to_array().to_vec(), hi.to_array().to_vec())
 }
 
 /// Local TRS of joint `j` in `pose` (parent from joint, the root motion folded into roots).
@@ -99,170 +59,15 @@ pub fn build_gltf(
     let mut bin = Bin::default();
 
     // Nodes: 0..n = joints (skeleton order), then one node per mesh, then one per effector.
-    let mut nodes = Vec::with_capacity(n + rig.meshes().len() + 6);
-    for (i, joint) in s.joints().iter().enumerate() {
-        let children: Vec<json::Index<json::Node>> = s
-            .children(i)
-            .iter()
-            .map(|&c| json::Index::new(c as u32))
-            .collect();
-        let r = joint.rest;
-        nodes.push(json::Node {
-            name: Some(joint.name.clone()),
-            translation: Some(r.translation.to_array()),
-            rotation: Some(json::scene::UnitQuaternion(
-                r.rotation.normalize().to_array(),
-            )),
-            scale: (r.scale != Vec3::ONE).then(|| r.scale.to_array()),
-            children: (!children.is_empty()).then_some(children),
-            ..Default::default()
-        });
-    }
-    let mut scene_nodes: Vec<json::Index<json::Node>> = (0..n)
-        .filter(|&i| s.parent(i).is_none())
-        .map(|i| json::Index::new(i as u32))
-        .collect();
-
-    let slots = s.skin_joints().len();
-    let ibm = f32_bytes(s.joint_from_mesh().iter().flat_map(Mat4::to_cols_array));
-    let ibm_acc = add_accessor(
-        &mut root,
-        &mut bin,
-        &ibm,
-        None,
-        slots,
-        C::F32,
-        T::Mat4,
-        None,
-    );
-    root.skins.push(json::Skin {
-        extensions: None,
-        extras: Default::default(),
-        inverse_bind_matrices: Some(ibm_acc),
-        joints: s
-            .skin_joints()
-            .iter()
-            .map(|&j| json::Index::new(j as u32))
-            .collect(),
-        name: Some(rig.name.clone()),
-        skeleton: None,
-    });
-
-    for (m, mesh) in rig.meshes().iter().enumerate() {
-        let count = mesh.positions.len();
-        let target = Some(json::buffer::Target::ArrayBuffer);
-        let mut attributes = BTreeMap::new();
-        use json::mesh::Semantic as S;
-        let pos = f32_bytes(mesh.positions.iter().flat_map(|p| p.to_array()));
-        let acc = add_accessor(
-            &mut root,
-            &mut bin,
-            &pos,
-            target,
-            count,
-            C::F32,
-            T::Vec3,
-            Some(bounds(&mesh.positions)),
-        );
-        attributes.insert(Checked::Valid(S::Positions), acc);
-        if mesh.normals.len() == count {
-            let nb = f32_bytes(
-                mesh.normals
-                    .iter()
-                    .flat_map(|v| v.try_normalize().unwrap_or(Vec3::Y).to_array()),
-            );
-            let acc = add_accessor(
-                &mut root,
-                &mut bin,
-                &nb,
-                target,
-                count,
-                C::F32,
-                T::Vec3,
-                None,
-            );
-            attributes.insert(Checked::Valid(S::Normals), acc);
-        }
-        let jb: Vec<u8> = mesh
-            .joints
-            .iter()
-            .flatten()
-            .flat_map(|j| j.to_le_bytes())
-            .collect();
-        let acc = add_accessor(
-            &mut root,
-            &mut bin,
-            &jb,
-            target,
-            count,
-            C::U16,
-            T::Vec4,
-            None,
-        );
-        attributes.insert(Checked::Valid(S::Joints(0)), acc);
-        let wb = f32_bytes(mesh.weights.iter().flatten().copied());
-        let acc = add_accessor(
-            &mut root,
-            &mut bin,
-            &wb,
-            target,
-            count,
-            C::F32,
-            T::Vec4,
-            None,
-        );
-        attributes.insert(Checked::Valid(S::Weights(0)), acc);
-        let ib: Vec<u8> = mesh.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
-        let indices = add_accessor(
-            &mut root,
-            &mut bin,
-            &ib,
-            Some(json::buffer::Target::ElementArrayBuffer),
-            mesh.indices.len(),
-            C::U32,
-            T::Scalar,
-            None,
-        );
-        let mut material = json::Material {
-            name: Some(format!("{}_material", mesh.name)),
-            ..Default::default()
-        };
-        material.pbr_metallic_roughness.base_color_factor =
-            json::material::PbrBaseColorFactor(mesh.base_colour.unwrap_or([0.8, 0.8, 0.8, 1.0]));
-        material.pbr_metallic_roughness.metallic_factor = json::material::StrengthFactor(0.0);
-        root.materials.push(material);
-        root.meshes.push(json::Mesh {
-            extensions: None,
-            extras: Default::default(),
-            name: Some(mesh.name.clone()),
-            primitives: vec![json::mesh::Primitive {
-                attributes,
-                extensions: None,
-                extras: Default::default(),
-                indices: Some(indices),
-                material: Some(json::Index::new(m as u32)),
-                mode: Checked::Valid(json::mesh::Mode::Triangles),
-                targets: None,
-            }],
-            weights: None,
-        });
-        scene_nodes.push(json::Index::new(nodes.len() as u32));
-        nodes.push(json::Node {
-            name: Some(mesh.name.clone()),
-            mesh: Some(json::Index::new(m as u32)),
-            skin: Some(json::Index::new(0)),
-            ..Default::default()
-        });
-    }
-    let effector_node0 = nodes.len();
+    let mut scene_nodes = write_rig(&mut root, &mut bin, &rig.name, s, rig.meshes());
+    let effector_node0 = root.nodes.len();
     for e in Effector::ALL {
-        scene_nodes.push(json::Index::new(nodes.len() as u32));
-        nodes.push(json::Node {
+        scene_nodes.push(json::Index::new(root.nodes.len() as u32));
+        root.nodes.push(json::Node {
             name: Some(e.name().to_string()),
             ..Default::default()
         });
     }
-    root.nodes = nodes;
 
     // Sample the pose.
     let mut pose = Pose::new(rig);

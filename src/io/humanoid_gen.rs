@@ -1,15 +1,15 @@
 //! Generates the built-in rig `assets/humanoid.glb` with gltf-json: a 1.72 m low-poly skinned
-//! humanoid facing +Z (left = +X), standard bone set, box limbs with flat normals, four materials.
+//! humanoid facing +Z (left = +X), standard bone set, box limbs with flat normals, four materials,
+//! written by the rig writer every export uses (`gltf_rig_write`).
 //! Output is byte-for-byte deterministic (no transcendental maths, ordered maps).
 //! Must not touch: the file system (callers write the bytes), GPU types.
 
-use std::collections::BTreeMap;
-
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Quat, Vec3};
 use gltf_json as json;
 
-use super::gltf_bin::{f32_bytes, glb, Bin};
-use json::validation::{Checked, USize64};
+use super::gltf_bin::{glb, Bin};
+use super::gltf_rig_write::write_rig;
+use crate::core::skeleton::{Joint, Skeleton, SkinnedMesh, Trs};
 
 /// The file the command writes and the binary embeds.
 pub const BUILTIN_RIG_PATH: &str = "assets/humanoid.glb";
@@ -239,32 +239,35 @@ fn build_parts() -> [Part; 4] {
     [skin, shirt, trousers, shoes]
 }
 
-fn accessor(
-    view: json::Index<json::buffer::View>,
-    count: usize,
-    component: json::accessor::ComponentType,
-    type_: json::accessor::Type,
-    minmax: Option<([f32; 3], [f32; 3])>,
-) -> json::Accessor {
-    json::Accessor {
-        buffer_view: Some(view),
-        byte_offset: None,
-        count: USize64(count as u64),
-        component_type: Checked::Valid(json::accessor::GenericComponentType(component)),
-        extensions: None,
-        extras: Default::default(),
-        type_: Checked::Valid(type_),
-        min: minmax.map(|(lo, _)| json::Value::from(lo.to_vec())),
-        max: minmax.map(|(_, hi)| json::Value::from(hi.to_vec())),
-        name: None,
-        normalized: false,
-        sparse: None,
-    }
+/// The built-in rig's skeleton: [`JOINTS`] in order, every joint in the skin, rotations
+/// identity at rest.
+fn skeleton() -> Skeleton {
+    let joints = JOINTS
+        .iter()
+        .map(|(name, parent, p)| {
+            let local = match parent {
+                Some(pn) => Vec3::from(*p) - pos(pn),
+                None => Vec3::from(*p),
+            };
+            Joint {
+                name: (*name).into(),
+                parent: parent.map(joint_index),
+                rest: Trs::new(local, Quat::IDENTITY, Vec3::ONE),
+            }
+        })
+        .collect();
+    let ibm = JOINTS
+        .iter()
+        .map(|j| Mat4::from_translation(-Vec3::from(j.2)))
+        .collect();
+    // The table lists parents before children, finite and unscaled: always a valid skeleton.
+    Skeleton::new(joints, (0..JOINTS.len()).collect(), ibm).unwrap_or_else(|e| {
+        unreachable!("the built-in joint table is invalid: {e}");
+    })
 }
 
 /// The built-in rig as `.glb` bytes.
 pub fn generate_humanoid_glb() -> Vec<u8> {
-    use json::accessor::{ComponentType as C, Type as T};
     let mut root = json::Root {
         asset: json::Asset {
             generator: Some("airpuppet rig generate".into()),
@@ -274,154 +277,26 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
         ..Default::default()
     };
     let mut bin = Bin::default();
-
-    // Nodes: 0 = the character (scene root), 1 = the mesh, 2.. = joints in JOINTS order.
-    let joint_node = |i: usize| json::Index::<json::Node>::new(2 + i as u32);
-    let mut nodes = vec![
-        json::Node {
-            name: Some("humanoid".into()),
-            children: Some(vec![joint_node(0), json::Index::new(1)]),
-            ..Default::default()
-        },
-        json::Node {
-            name: Some("body".into()),
-            mesh: Some(json::Index::new(0)),
-            skin: Some(json::Index::new(0)),
-            ..Default::default()
-        },
-    ];
-    for (name, parent, p) in JOINTS.iter() {
-        let local = match parent {
-            Some(pn) => Vec3::from(*p) - pos(pn),
-            None => Vec3::from(*p),
-        };
-        let children: Vec<_> = JOINTS
-            .iter()
-            .enumerate()
-            .filter(|(_, j)| j.1 == Some(*name))
-            .map(|(k, _)| joint_node(k))
-            .collect();
-        nodes.push(json::Node {
-            name: Some((*name).into()),
-            translation: Some(local.to_array()),
-            children: (!children.is_empty()).then_some(children),
-            ..Default::default()
-        });
-    }
-    root.nodes = nodes;
-
-    let ibm: Vec<f32> = JOINTS
-        .iter()
-        .flat_map(|j| Mat4::from_translation(-Vec3::from(j.2)).to_cols_array())
+    let meshes: Vec<SkinnedMesh> = build_parts()
+        .into_iter()
+        .zip(MATERIALS)
+        .map(|(part, (name, colour))| SkinnedMesh {
+            name: name.into(),
+            weights: vec![[1.0, 0.0, 0.0, 0.0]; part.positions.len()],
+            positions: part.positions.iter().map(|&p| Vec3::from(p)).collect(),
+            normals: part.normals.iter().map(|&n| Vec3::from(n)).collect(),
+            joints: part.joints.iter().map(|j| j.map(u16::from)).collect(),
+            indices: part.indices.iter().map(|&i| u32::from(i)).collect(),
+            base_colour: Some(colour),
+        })
         .collect();
-    let ibm_view = bin.push(&f32_bytes(ibm), None);
-    root.accessors
-        .push(accessor(ibm_view, JOINTS.len(), C::F32, T::Mat4, None));
-    root.skins.push(json::Skin {
-        extensions: None,
-        extras: Default::default(),
-        inverse_bind_matrices: Some(json::Index::new(0)),
-        joints: (0..JOINTS.len()).map(joint_node).collect(),
-        name: Some("humanoid".into()),
-        skeleton: Some(joint_node(0)),
-    });
-
-    let mut primitives = Vec::new();
-    for (m, part) in build_parts().iter().enumerate() {
-        let (name, colour) = MATERIALS[m];
-        let mut material = json::Material {
-            name: Some(name.into()),
-            ..Default::default()
-        };
-        material.pbr_metallic_roughness.base_color_factor =
-            json::material::PbrBaseColorFactor(colour);
-        material.pbr_metallic_roughness.metallic_factor = json::material::StrengthFactor(0.0);
-        material.pbr_metallic_roughness.roughness_factor = json::material::StrengthFactor(0.8);
-        root.materials.push(material);
-
-        let n = part.positions.len();
-        let mut lo = [f32::MAX; 3];
-        let mut hi = [f32::MIN; 3];
-        for p in &part.positions {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
-        }
-        let target = Some(json::buffer::Target::ArrayBuffer);
-        let mut attributes = BTreeMap::new();
-        let mut add = |semantic, bytes: Vec<u8>, c, t, mm, root: &mut json::Root, bin: &mut Bin| {
-            let view = bin.push(&bytes, target);
-            root.accessors.push(accessor(view, n, c, t, mm));
-            attributes.insert(
-                Checked::Valid(semantic),
-                json::Index::new(root.accessors.len() as u32 - 1),
-            );
-        };
-        use json::mesh::Semantic as S;
-        add(
-            S::Positions,
-            f32_bytes(part.positions.iter().flatten().copied()),
-            C::F32,
-            T::Vec3,
-            Some((lo, hi)),
-            &mut root,
-            &mut bin,
-        );
-        add(
-            S::Normals,
-            f32_bytes(part.normals.iter().flatten().copied()),
-            C::F32,
-            T::Vec3,
-            None,
-            &mut root,
-            &mut bin,
-        );
-        add(
-            S::Joints(0),
-            part.joints.iter().flatten().copied().collect(),
-            C::U8,
-            T::Vec4,
-            None,
-            &mut root,
-            &mut bin,
-        );
-        add(
-            S::Weights(0),
-            f32_bytes(part.joints.iter().flat_map(|_| [1.0, 0.0, 0.0, 0.0])),
-            C::F32,
-            T::Vec4,
-            None,
-            &mut root,
-            &mut bin,
-        );
-        let idx: Vec<u8> = part.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
-        let view = bin.push(&idx, Some(json::buffer::Target::ElementArrayBuffer));
-        root.accessors
-            .push(accessor(view, part.indices.len(), C::U16, T::Scalar, None));
-        primitives.push(json::mesh::Primitive {
-            attributes,
-            extensions: None,
-            extras: Default::default(),
-            indices: Some(json::Index::new(root.accessors.len() as u32 - 1)),
-            material: Some(json::Index::new(m as u32)),
-            mode: Checked::Valid(json::mesh::Mode::Triangles),
-            targets: None,
-        });
-    }
-    root.meshes.push(json::Mesh {
-        extensions: None,
-        extras: Default::default(),
-        name: Some("body".into()),
-        primitives,
-        weights: None,
-    });
+    let scene_nodes = write_rig(&mut root, &mut bin, "humanoid", &skeleton(), &meshes);
     let data = bin.into_root(&mut root);
     root.scenes.push(json::Scene {
         extensions: None,
         extras: Default::default(),
         name: Some("humanoid".into()),
-        nodes: vec![json::Index::new(0)],
+        nodes: scene_nodes,
     });
     root.scene = Some(json::Index::new(0));
 

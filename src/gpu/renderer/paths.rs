@@ -1,0 +1,278 @@
+//! Trajectory paths on the GPU: the points buffer with every path at each level of detail
+//! (re-uploaded only when the take's generation changes, unchanged paths keep their levels),
+//! and the recording of the path strips and their markers. Must not know the layer cache.
+
+use ash::vk;
+use glam::Mat4;
+use gpu_allocator::MemoryLocation;
+
+use super::super::buffer::Buffer;
+use super::super::device::Device;
+use super::super::error::{GpuError, GpuResult};
+use super::super::lod;
+use super::super::pipeline::{PATH_BINDINGS, PATH_POINT_BYTES, PUSH_STAGES};
+use super::super::scene::{self, FrameInput, Trajectories};
+use super::draw::{LinePush, PathPush, MODE_DISC, MODE_DOTS};
+use super::{FrameUniforms, Renderer, FADED_HALF_WIDTH, PATH_HALF_WIDTH};
+
+/// One level of detail of a path in the points buffer.
+#[derive(Clone, Copy, Debug)]
+struct LevelRange {
+    /// Distance to the full path, metres.
+    tolerance: f32,
+    first: u32,
+    count: u32,
+}
+
+/// Where a path's points (at every level of detail) and keys live in the points buffer.
+#[derive(Clone, Debug)]
+struct PathRange {
+    effector: crate::core::Effector,
+    /// Full detail first, then coarser.
+    levels: Vec<LevelRange>,
+    tolerances: Vec<f32>,
+    bounds: Option<lod::Bounds>,
+    keys_first: u32,
+    keys_count: u32,
+}
+
+/// The points buffer and where each path lies in it.
+pub(super) struct PathBuffer {
+    pub(super) points: Buffer,
+    ranges: Vec<PathRange>,
+    /// Per path of the last upload: its points and their levels of detail.
+    levels: Vec<(crate::core::Effector, Vec<[f32; 4]>, Vec<lod::Level>)>,
+    /// The take generation uploaded.
+    pub(super) generation: Option<u64>,
+    /// Incremented on every points upload (descriptor sets compare with it).
+    pub(super) version: u64,
+    pub(super) uploads: u64,
+}
+
+impl PathBuffer {
+    pub(super) fn new(device: &std::sync::Arc<Device>) -> GpuResult<PathBuffer> {
+        Ok(PathBuffer {
+            points: Buffer::new(
+                device,
+                16,
+                vk::BufferUsageFlags::STORAGE_BUFFER,
+                MemoryLocation::GpuOnly,
+                "trajectory points (empty)",
+            )?,
+            ranges: Vec::new(),
+            levels: Vec::new(),
+            generation: None,
+            version: 1,
+            uploads: 0,
+        })
+    }
+
+    /// Whether `trajectories` are the ones uploaded.
+    pub(super) fn holds(&self, trajectories: &Trajectories) -> bool {
+        self.generation == Some(trajectories.generation)
+    }
+}
+
+impl Renderer {
+    /// The frame's trajectories when they are the ones in the points buffer.
+    fn uploaded<'a>(&self, input: &FrameInput<'a>) -> Option<&'a Trajectories> {
+        input.trajectories.filter(|tr| self.paths.holds(tr))
+    }
+
+    /// Replaces the trajectory points when `trajectories.generation` differs from the last
+    /// upload (waits for the device to be idle first, since in-flight frames read them).
+    pub(super) fn sync_trajectories(
+        &mut self,
+        trajectories: Option<&Trajectories>,
+    ) -> GpuResult<()> {
+        let Some(tr) = trajectories else {
+            return Ok(());
+        };
+        if self.paths.holds(tr) {
+            return Ok(());
+        }
+        // Two points of padding at both ends: the path pipeline's vertex bindings start up to
+        // 24 bytes before a level's first point and read 16 bytes past its last.
+        const PAD: [[f32; 4]; 2] = [[0.0; 4]; 2];
+        let mut data: Vec<[f32; 4]> = Vec::with_capacity(tr.point_count() * 4);
+        data.extend_from_slice(&PAD);
+        let mut paths = Vec::new();
+        // A path equal to one of the last upload (a recording in progress changes one) keeps
+        // its levels of detail.
+        let mut previous = std::mem::take(&mut self.paths.levels);
+        for p in &tr.paths {
+            let levels_of_p = match previous
+                .iter()
+                .position(|(e, points, _)| *e == p.effector && *points == p.points)
+            {
+                Some(i) => previous.swap_remove(i).2,
+                None => lod::levels(&p.points),
+            };
+            let mut levels = Vec::new();
+            for level in &levels_of_p {
+                levels.push(LevelRange {
+                    tolerance: level.tolerance,
+                    first: data.len() as u32,
+                    count: level.points.len() as u32,
+                });
+                data.extend_from_slice(&level.points);
+            }
+            self.paths
+                .levels
+                .push((p.effector, p.points.clone(), levels_of_p));
+            let keys_first = data.len() as u32;
+            data.extend_from_slice(&p.keys);
+            paths.push(PathRange {
+                effector: p.effector,
+                tolerances: levels.iter().map(|l| l.tolerance).collect(),
+                levels,
+                bounds: lod::Bounds::of(&p.points),
+                keys_first,
+                keys_count: p.keys.len() as u32,
+            });
+        }
+        data.extend_from_slice(&PAD);
+        if data.iter().any(|p| !p.iter().all(|v| v.is_finite())) {
+            return Err(GpuError::Invalid("a trajectory point is not finite".into()));
+        }
+        let buffer = Buffer::with_data(
+            &self.device,
+            vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::VERTEX_BUFFER,
+            bytemuck::cast_slice(&data),
+            "trajectory points",
+        )?;
+        self.device.wait_idle()?;
+        self.paths.points = buffer;
+        self.paths.ranges = paths;
+        self.paths.generation = Some(tr.generation);
+        self.paths.version += 1;
+        self.paths.uploads += 1;
+        Ok(())
+    }
+
+    /// Records the path strips. Full paths: every path
+    /// in inspection mode, else only the selected one; the others are drawn faded underneath.
+    /// Each path is drawn at the coarsest level of detail that stays within
+    /// [`lod::MAX_ERROR_PX`] of the full path through this frame's `clip_from_world`.
+    ///
+    /// # Safety
+    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`].
+    pub(super) unsafe fn draw_paths(
+        &self,
+        cmd: vk::CommandBuffer,
+        input: &FrameInput<'_>,
+        frame: &FrameUniforms,
+    ) {
+        let Some(tr) = self.uploaded(input) else {
+            return;
+        };
+        let d = &self.device.raw;
+        let layout = self.pipelines.layout;
+        let stages = PUSH_STAGES;
+        let view = &input.view;
+        let duration = tr.duration.max(1e-6) as f32;
+        let (seg_on, seg_start, seg_end) = match view.segment {
+            Some((s, e)) => (1.0, s as f32, if e < 0.0 { -1.0 } else { e as f32 }),
+            None => (0.0, 0.0, -1.0),
+        };
+        let full = |e| view.inspect || view.selected == Some(e);
+        let bg = input.background;
+        let clip_from_world = Mat4::from_cols_array(&frame.clip_from_world);
+        let (width, height) = (frame.viewport[0], frame.viewport[1]);
+        let push_path = |r: &PathRange, faded: bool| {
+            let ppm = r
+                .bounds
+                .and_then(|b| lod::pixels_per_metre(clip_from_world, width, height, &b));
+            let Some(level) = r.levels.get(lod::choose(&r.tolerances, ppm)) else {
+                return;
+            };
+            if level.count < 2 {
+                return;
+            }
+            let highlighted = !faded && (view.inspect || view.selected == Some(r.effector));
+            // Faded paths are mixed towards the background rather than made transparent, so
+            // that overlapping segments do not darken; the mix is linear in the colour, so the
+            // gradient's ends and the highlight are mixed here.
+            let fade = if faded { scene::FADE } else { 0.0 };
+            let mixed = |c: [f32; 3], a: f32| {
+                let m = |i: usize| c[i] + (bg[i] - c[i]) * fade;
+                [m(0), m(1), m(2), a]
+            };
+            let push = PathPush {
+                colour0: mixed(scene::PATH_START, 1.0),
+                colour1: mixed(scene::PATH_END, 0.0),
+                highlight: mixed(
+                    scene::SEGMENT_HIGHLIGHT,
+                    if highlighted { seg_on } else { 0.0 },
+                ),
+                times: [1.0 / duration, seg_start, seg_end, 0.0],
+                shape: [
+                    if faded {
+                        FADED_HALF_WIDTH
+                    } else {
+                        PATH_HALF_WIDTH
+                    },
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                params: [level.first, level.count, 0, 0],
+            };
+            let first = level.first as u64 * PATH_POINT_BYTES;
+            let offsets: [u64; PATH_BINDINGS as usize] =
+                std::array::from_fn(|b| first + b as u64 * PATH_POINT_BYTES / 2 - 3 * 8);
+            let buffers = [self.paths.points.raw; PATH_BINDINGS as usize];
+            // SAFETY: recording; the level lies inside the points buffer with two points of
+            // padding on each side, so every binding's reads stay inside it.
+            unsafe {
+                d.cmd_bind_vertex_buffers(cmd, 0, &buffers, &offsets);
+                d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
+                d.cmd_draw(cmd, 2 * level.count, 1, 0, 0);
+            }
+        };
+        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.path);
+        for r in self.paths.ranges.iter().filter(|r| !full(r.effector)) {
+            push_path(r, true);
+        }
+        for r in self.paths.ranges.iter().filter(|r| full(r.effector)) {
+            push_path(r, false);
+        }
+    }
+
+    /// The markers of the full paths (line pipeline bound): a dot per key in inspection mode
+    /// (when asked) and the playhead's point.
+    ///
+    /// # Safety
+    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`].
+    pub(super) unsafe fn draw_path_markers(&self, cmd: vk::CommandBuffer, input: &FrameInput<'_>) {
+        let Some(tr) = self.uploaded(input) else {
+            return;
+        };
+        let d = &self.device.raw;
+        let (layout, stages) = (self.pipelines.layout, PUSH_STAGES);
+        let view = &input.view;
+        let full = |e| view.inspect || view.selected == Some(e);
+        for r in self.paths.ranges.iter().filter(|r| full(r.effector)) {
+            if view.key_dots && view.inspect && r.keys_count <= 5000 {
+                let push = LinePush {
+                    colour: [0.92, 0.92, 0.95, 1.0],
+                    shape: [1.2, 0.0, 0.0, 0.0],
+                    params: [r.keys_first, MODE_DOTS, r.keys_count, 0],
+                    ..LinePush::default()
+                };
+                d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
+                d.cmd_draw(cmd, 6 * r.keys_count, 1, 0, 0);
+            }
+            if let Some(p) = tr.point_at(r.effector, view.time) {
+                let push = LinePush {
+                    colour: [1.0, 1.0, 1.0, 1.0],
+                    point: p.extend(1.0).to_array(),
+                    shape: [4.0, 1.5, 0.0, 0.0],
+                    params: [0, MODE_DISC, 1, 0],
+                };
+                d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
+                d.cmd_draw(cmd, 6, 1, 0, 0);
+            }
+        }
+    }
+}
