@@ -11,7 +11,7 @@ use airpuppet::gpu::offscreen::Headless;
 use airpuppet::gpu::scene::{
     CharacterPose, EffectorCube, EffectorState, FrameInput, Trajectories, TrajectoryView,
 };
-use airpuppet::gpu::take_scene::{Posing, RigPosing};
+use airpuppet::gpu::take_scene::{upload_character, Posing, RigPosing};
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{DQuat, DVec3, Mat4};
 
@@ -65,11 +65,7 @@ fn bench(c: &mut Criterion) {
         Err(e) => panic!("built-in rig: {e}"),
     };
     let mut posing = RigPosing::new(rig);
-    let meshes: Vec<_> = posing
-        .meshes()
-        .iter()
-        .map(|m| h.renderer.upload_mesh(m).expect("mesh"))
-        .collect();
+    let meshes = upload_character(&mut h.renderer, &posing).expect("character");
     let posing = std::cell::RefCell::new(&mut posing);
     let camera = OrbitCamera::default();
     let mut group = c.benchmark_group("frame_1280x720");

@@ -133,11 +133,7 @@ impl MirrorWindow {
             .map_or(PhysicalSize::new(960, 540), |w| w.inner_size());
         let mut renderer = WindowRenderer::with_device(device, surface, size.width, size.height)
             .map_err(|e| e.to_string())?;
-        let meshes = posing
-            .meshes()
-            .iter()
-            .map(|m| renderer.renderer.upload_mesh(m))
-            .collect::<Result<Vec<_>, _>>()
+        let meshes = crate::gpu::take_scene::upload_character(&mut renderer.renderer, posing)
             .map_err(|e| e.to_string())?;
         Ok(Mirror {
             renderer: Some(renderer),

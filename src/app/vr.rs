@@ -258,15 +258,8 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
         session.hand_tracking,
         session.profiles.join(", ")
     );
-    let mut meshes = Vec::new();
-    for m in posing.meshes() {
-        meshes.push(
-            session
-                .renderer
-                .upload_mesh(&m)
-                .map_err(|e| AppError::Other(format!("uploading the character: {e}")))?,
-        );
-    }
+    let meshes = crate::gpu::take_scene::upload_character(&mut session.renderer, posing.as_ref())
+        .map_err(|e| AppError::Other(format!("uploading the character: {e}")))?;
     let mut doc = Document::new(take);
     doc.mark_saved();
     let mapping = SceneMapping::default();

@@ -168,13 +168,9 @@ impl WindowApp {
             )
         }
         .map_err(|e| LoopError::Other(format!("renderer: {e}")))?;
-        let meshes = self
-            .posing
-            .meshes()
-            .iter()
-            .map(|m| renderer.renderer.upload_mesh(m))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| LoopError::Other(format!("uploading the character: {e}")))?;
+        let meshes =
+            crate::gpu::take_scene::upload_character(&mut renderer.renderer, self.posing.as_ref())
+                .map_err(|e| LoopError::Other(format!("uploading the character: {e}")))?;
         self.meshes = meshes;
         self.renderer = Some(renderer);
         self.editor.size = (size.width.max(1), size.height.max(1));

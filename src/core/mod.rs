@@ -12,6 +12,7 @@ pub mod hand;
 pub mod history;
 pub mod humanoid;
 pub mod ik;
+pub mod material;
 pub mod pchip;
 pub mod pose;
 pub mod recorder;

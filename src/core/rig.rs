@@ -1,4 +1,5 @@
-//! A rig: a validated skeleton, its humanoid map, skinned meshes, and the IK set-up derived once
+//! A rig: a validated skeleton, its humanoid map, skinned meshes and their appearance
+//! (materials), and the IK set-up derived once
 //! from the rest pose (limb chains with hinge axes and poles, head look-at frame, root, rest
 //! effector targets). Built once; posing it cannot fail. Must not touch: files, glTF, GPU types.
 
@@ -7,6 +8,7 @@ use glam::{Affine3A, Quat, Vec3};
 use super::effector::Effector;
 use super::humanoid::{Bone, HumanoidMap, MapError};
 use super::ik::{any_perpendicular, LookAt, LookAtLimits, RootMotion, TwoBoneChain};
+use super::material::{Appearance, AppearanceError};
 use super::skeleton::{rotation_of, MeshError, Skeleton, SkinnedMesh};
 
 /// Angle (radians) under which the head counts as aimed at its target.
@@ -19,6 +21,8 @@ pub enum RigError {
     Map(#[from] MapError),
     #[error(transparent)]
     Mesh(#[from] MeshError),
+    #[error(transparent)]
+    Appearance(#[from] AppearanceError),
 }
 
 /// The four limbs, in effector order.
@@ -47,6 +51,8 @@ pub struct Rig {
     skeleton: Skeleton,
     map: HumanoidMap,
     meshes: Vec<SkinnedMesh>,
+    /// Materials, textures and per-mesh surface attributes (empty: base colours only).
+    appearance: Appearance,
     rest_world: Vec<Affine3A>,
     limbs: [TwoBoneChain; 4],
     /// World rotation of each limb's end joint at rest (effector rotation identity = this).
@@ -182,6 +188,7 @@ impl Rig {
             skeleton,
             map,
             meshes,
+            appearance: Appearance::default(),
             rest_world,
             limbs,
             rest_end_rotation,
@@ -205,6 +212,19 @@ impl Rig {
 
     pub fn meshes(&self) -> &[SkinnedMesh] {
         &self.meshes
+    }
+
+    /// How the meshes look: materials, textures, UVs and vertex colours.
+    pub fn appearance(&self) -> &Appearance {
+        &self.appearance
+    }
+
+    /// The rig with `appearance` (one surface per mesh, validated against the meshes).
+    pub fn with_appearance(mut self, mut appearance: Appearance) -> Result<Rig, RigError> {
+        let vertices: Vec<usize> = self.meshes.iter().map(|m| m.positions.len()).collect();
+        appearance.validate(&vertices)?;
+        self.appearance = appearance;
+        Ok(self)
     }
 
     /// World transforms of the rest pose, per joint.

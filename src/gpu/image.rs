@@ -30,6 +30,21 @@ impl Image {
         aspect: vk::ImageAspectFlags,
         name: &str,
     ) -> GpuResult<Image> {
+        Image::with_levels(device, extent, format, samples, 1, usage, aspect, name)
+    }
+
+    /// An image with `levels` mip levels (its view sees them all).
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_levels(
+        device: &Arc<Device>,
+        extent: vk::Extent2D,
+        format: vk::Format,
+        samples: vk::SampleCountFlags,
+        levels: u32,
+        usage: vk::ImageUsageFlags,
+        aspect: vk::ImageAspectFlags,
+        name: &str,
+    ) -> GpuResult<Image> {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(format)
@@ -38,7 +53,7 @@ impl Image {
                 height: extent.height,
                 depth: 1,
             })
-            .mip_levels(1)
+            .mip_levels(levels.max(1))
             .array_layers(1)
             .samples(samples)
             .tiling(vk::ImageTiling::OPTIMAL)
@@ -82,7 +97,10 @@ impl Image {
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(format)
-            .subresource_range(range(aspect));
+            .subresource_range(vk::ImageSubresourceRange {
+                level_count: levels.max(1),
+                ..range(aspect)
+            });
         // SAFETY: valid image.
         image.view = unsafe { device.raw.create_image_view(&view_info, None) }
             .map_err(vk_err(format!("vkCreateImageView ({name})")))?;

@@ -27,12 +27,13 @@ pub mod stand_in;
 pub mod surface;
 pub mod swapchain;
 pub mod take_scene;
+pub mod texture;
 pub mod ui;
 pub mod window;
 
 pub use error::GpuError;
 pub use offscreen::{Offscreen, RgbaImage};
-pub use renderer::{MeshData, Renderer};
+pub use renderer::{MaterialId, MeshData, Renderer};
 pub use scene::{
     EffectorCube, EffectorState, EyeView, FrameInput, HandCursor, MeshId, Trajectories,
     TrajectoryView,

@@ -1,5 +1,6 @@
 //! The descriptor set layout, pipeline layout and graphics pipelines (dynamic rendering) of the
-//! scene: lit skinned meshes (opaque and ghost), ground grid, screen-space paths and markers.
+//! scene: lit, textured skinned meshes (opaque; blended for BLEND materials and ghosts), ground
+//! grid, screen-space paths and markers.
 //! Must not record draws.
 
 use std::sync::Arc;
@@ -25,6 +26,9 @@ pub struct MeshVertex {
     pub normal: [f32; 3],
     pub joints: [u16; 4],
     pub weights: [f32; 4],
+    pub uv: [f32; 2],
+    /// Linear RGBA vertex colour.
+    pub colour: [f32; 4],
 }
 
 /// Vertex bindings of the path pipeline: one buffer of path points `[x, y, z, t]` bound at
@@ -58,6 +62,8 @@ struct Fixed {
     cull: vk::CullModeFlags,
     input: Input,
     strip: bool,
+    /// The cull mode is set per draw (`vkCmdSetCullMode`).
+    dynamic_cull: bool,
 }
 
 pub struct Pipelines {
@@ -71,7 +77,8 @@ pub struct Pipelines {
     pub(crate) line: vk::Pipeline,
     /// Paths: one triangle strip each.
     pub(crate) path: vk::Pipeline,
-    /// Set 1: the cached paths layer, read by `composite`.
+    /// Set 1: an image and a sampler: the cached paths layer (read by `composite`), or a
+    /// material's base colour texture (read by the mesh pipelines).
     pub(crate) layer_set_layout: vk::DescriptorSetLayout,
     /// The cached paths layer (premultiplied) blended over what was drawn since the depth
     /// clear only: a full-screen triangle at depth 1, the clear value, tested GREATER.
@@ -175,6 +182,7 @@ impl Pipelines {
             cull: vk::CullModeFlags::NONE,
             input: Input::Mesh,
             strip: false,
+            dynamic_cull: true,
         };
         p.mesh = p.build(&mesh_vs, &mesh_fs, opaque, formats, "mesh")?;
         p.ghost = p.build(
@@ -197,6 +205,7 @@ impl Pipelines {
             cull: vk::CullModeFlags::NONE,
             input: Input::None,
             strip: false,
+            dynamic_cull: false,
         };
         // The grid is drawn first and mixes itself with the clear colour.
         p.grid = p.build(
@@ -289,6 +298,18 @@ impl Pipelines {
                 format: vk::Format::R32G32B32A32_SFLOAT,
                 offset: 32,
             },
+            vk::VertexInputAttributeDescription {
+                location: 4,
+                binding: 0,
+                format: vk::Format::R32G32_SFLOAT,
+                offset: 48,
+            },
+            vk::VertexInputAttributeDescription {
+                location: 5,
+                binding: 0,
+                format: vk::Format::R32G32B32A32_SFLOAT,
+                offset: 56,
+            },
         ];
         let path_bindings: Vec<_> = (0..PATH_BINDINGS)
             .map(|b| vk::VertexInputBindingDescription {
@@ -349,8 +370,13 @@ impl Pipelines {
             .color_write_mask(vk::ColorComponentFlags::RGBA);
         let attachments = [attachment];
         let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachments);
-        let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
-        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+        let dynamic_states = [
+            vk::DynamicState::VIEWPORT,
+            vk::DynamicState::SCISSOR,
+            vk::DynamicState::CULL_MODE,
+        ];
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default()
+            .dynamic_states(&dynamic_states[..if fixed.dynamic_cull { 3 } else { 2 }]);
         let colour_formats = [colour_format];
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
             .color_attachment_formats(&colour_formats)

@@ -6,20 +6,25 @@ use glam::{Mat4, Quat, Vec3};
 
 use super::error::GpuResult;
 use super::offscreen::{Headless, RgbaImage};
-use super::renderer::MeshData;
+use super::renderer::{MeshData, Renderer};
 use super::scene::{
     CharacterPose, EffectorCube, EffectorState, FrameInput, Ghost, MeshId, Trajectories,
     TrajectoryView,
 };
 use super::stand_in;
 use crate::core::camera::OrbitCamera;
+use crate::core::material::{Appearance, MeshSurface};
 use crate::core::take::EffectorTargets;
 use crate::core::{Effector, Take};
 
 /// Turns effector targets into skinning matrices for one mesh.
 pub trait Posing {
-    /// The meshes posed by [`Posing::pose`] (one skin shared by all).
+    /// The meshes posed by [`Posing::pose`] (one skin shared by all), without materials.
     fn meshes(&self) -> Vec<MeshData>;
+    /// Materials, textures and which mesh uses which (`None`: base colours only).
+    fn appearance(&self) -> Option<&Appearance> {
+        None
+    }
     /// World-space skinning matrices (`world_from_bind`, per skin joint) and where each
     /// effector is in that pose, for these targets (`None`: at rest).
     fn pose(&mut self, targets: &EffectorTargets) -> (Vec<Mat4>, [(Vec3, Quat); 6]);
@@ -87,8 +92,12 @@ impl RigPosing {
     }
 }
 
-/// A rig's skinned mesh as renderer mesh data (grey when it has no base colour).
-pub fn mesh_data(m: &crate::core::skeleton::SkinnedMesh) -> MeshData {
+/// A rig's skinned mesh as renderer mesh data (grey when it has no base colour), with the
+/// UVs and vertex colours of its surface; the material is set by [`upload_character`].
+pub fn mesh_data(
+    m: &crate::core::skeleton::SkinnedMesh,
+    surface: Option<&MeshSurface>,
+) -> MeshData {
     MeshData {
         positions: m.positions.iter().map(|p| p.to_array()).collect(),
         normals: m.normals.iter().map(|n| n.to_array()).collect(),
@@ -96,12 +105,48 @@ pub fn mesh_data(m: &crate::core::skeleton::SkinnedMesh) -> MeshData {
         weights: m.weights.clone(),
         indices: m.indices.clone(),
         base_colour: m.base_colour.unwrap_or([0.78, 0.74, 0.68, 1.0]),
+        uvs: surface.map(|s| s.uvs.clone()).unwrap_or_default(),
+        colours: surface.map(|s| s.colours.clone()).unwrap_or_default(),
+        material: None,
     }
+}
+
+/// Uploads a character: its appearance's textures and materials once, then its meshes, each
+/// with its material.
+pub fn upload_character(
+    renderer: &mut Renderer,
+    posing: &(impl Posing + ?Sized),
+) -> GpuResult<Vec<MeshId>> {
+    let (materials, surfaces) = match posing.appearance() {
+        Some(a) => (renderer.upload_appearance(a)?, a.meshes.as_slice()),
+        None => (Vec::new(), &[][..]),
+    };
+    posing
+        .meshes()
+        .into_iter()
+        .enumerate()
+        .map(|(i, mut m)| {
+            m.material = surfaces
+                .get(i)
+                .and_then(|s| s.material)
+                .and_then(|k| materials.get(k).copied());
+            renderer.upload_mesh(&m)
+        })
+        .collect()
 }
 
 impl Posing for RigPosing {
     fn meshes(&self) -> Vec<MeshData> {
-        self.rig.meshes().iter().map(mesh_data).collect()
+        let a = self.rig.appearance();
+        self.rig
+            .meshes()
+            .iter()
+            .enumerate()
+            .map(|(i, m)| mesh_data(m, a.surface(i)))
+            .collect()
+    }
+    fn appearance(&self) -> Option<&Appearance> {
+        Some(self.rig.appearance())
     }
     fn pose(&mut self, targets: &EffectorTargets) -> (Vec<Mat4>, [(Vec3, Quat); 6]) {
         crate::core::pose::solve_pose(&self.rig, targets, &self.options, &mut self.pose);
@@ -149,11 +194,7 @@ impl<P: Posing> TakeScene<P> {
         posing: P,
         generation: u64,
     ) -> GpuResult<TakeScene<P>> {
-        let meshes = posing
-            .meshes()
-            .iter()
-            .map(|m| headless.renderer.upload_mesh(m))
-            .collect::<GpuResult<Vec<_>>>()?;
+        let meshes = upload_character(&mut headless.renderer, &posing)?;
         let trajectories = Trajectories::from_take(&take, generation);
         Ok(TakeScene {
             posing,

@@ -12,7 +12,7 @@ use json::validation::Checked;
 
 use super::bvh::{frame_count, ExportError, Progress};
 use super::gltf_bin::{f32_bytes, glb, Bin};
-use super::gltf_rig_write::{add_accessor, write_rig};
+use super::gltf_rig_write::{add_accessor, write_rig, ImageFiles, Images};
 use crate::core::effector::Effector;
 use crate::core::pose::{pose_take_cursor, Pose, PoseOptions};
 use crate::core::rig::Rig;
@@ -37,12 +37,13 @@ fn local_of(rig: &Rig, pose: &Pose, j: usize) -> (Vec3, Quat, Vec3) {
 }
 
 /// The glTF document and binary buffer of `take` posed on `rig` at `fps`.
-pub fn build_gltf(
+pub(crate) fn build_gltf(
     rig: &Rig,
     take: &Take,
     fps: f64,
     options: &PoseOptions,
     progress: Progress,
+    images: &mut (Images<'_>, ImageFiles),
 ) -> Result<(json::Root, Vec<u8>, GltfSummary), ExportError> {
     use json::accessor::{ComponentType as C, Type as T};
     let frames = frame_count(take.duration(), fps)?;
@@ -59,7 +60,15 @@ pub fn build_gltf(
     let mut bin = Bin::default();
 
     // Nodes: 0..n = joints (skeleton order), then one node per mesh, then one per effector.
-    let mut scene_nodes = write_rig(&mut root, &mut bin, &rig.name, s, rig.meshes());
+    let mut scene_nodes = write_rig(
+        &mut root,
+        &mut bin,
+        &rig.name,
+        s,
+        rig.meshes(),
+        rig.appearance(),
+        images,
+    );
     let effector_node0 = root.nodes.len();
     for e in Effector::ALL {
         scene_nodes.push(json::Index::new(root.nodes.len() as u32));
@@ -200,7 +209,8 @@ pub fn build_gltf(
     Ok((root, data, GltfSummary { joints: n, frames }))
 }
 
-/// Writes `take` posed on `rig` to `path`: `.gltf` embeds the buffer as a base64 data URI,
+/// Writes `take` posed on `rig` to `path`: `.gltf` embeds the buffer as a base64 data URI and
+/// writes the images beside it as files (`STEM_N.png`, `.jpg`),
 /// anything else is written as binary `.glb`. Atomic: nothing is left on error or when
 /// `progress` cancels.
 pub fn export_gltf(
@@ -211,10 +221,19 @@ pub fn export_gltf(
     options: &PoseOptions,
     progress: Progress,
 ) -> Result<GltfSummary, ExportError> {
-    let (mut root, data, summary) = build_gltf(rig, take, fps, options, progress)?;
     let text_form = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("gltf"));
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "export".into());
+    let mut images = if text_form {
+        (Images::Files { stem: &stem }, Vec::new())
+    } else {
+        (Images::Embedded, Vec::new())
+    };
+    let (mut root, data, summary) = build_gltf(rig, take, fps, options, progress, &mut images)?;
     let write_err = |source| ExportError::Write {
         path: path.display().to_string(),
         source,
@@ -235,6 +254,17 @@ pub fn export_gltf(
         }
         glb(&json_bytes, &data).map_err(write_err)?
     };
+    // The images first, so the document never names a file that is not there yet.
+    let dir = path.parent().unwrap_or(Path::new(""));
+    for (name, data) in &images.1 {
+        let image_path = dir.join(name);
+        super::atomic::write_atomic(&image_path, |w: &mut dyn Write| w.write_all(data)).map_err(
+            |source| ExportError::Write {
+                path: image_path.display().to_string(),
+                source,
+            },
+        )?;
+    }
     super::atomic::write_atomic(path, |w: &mut dyn Write| w.write_all(&bytes))
         .map_err(write_err)?;
     Ok(summary)

@@ -10,7 +10,9 @@ use glam::{Mat4, Quat, Vec3};
 use gltf_json as json;
 use json::validation::Checked;
 
+use super::gltf_material::{read_materials, uv_set};
 use crate::core::humanoid::Bone;
+use crate::core::material::{Appearance, MeshSurface};
 use crate::core::rig::{Rig, RigError};
 use crate::core::skeleton::{Joint, Skeleton, SkinnedMesh, Trs, MAX_JOINTS};
 
@@ -51,6 +53,9 @@ pub enum ImportErrorKind {
         uri: String,
         why: String,
     },
+    /// A relative URI that obeys the path rules but names no file.
+    #[error("{what} URI {uri:?} refused: file not found beside the model")]
+    NotFound { what: String, uri: String },
     #[error("{0}")]
     Rig(#[from] RigError),
     #[error("bone map: {0}")]
@@ -90,6 +95,9 @@ pub struct RigFile {
     pub skin_count: usize,
     /// The bone-map override file that was applied, if any.
     pub map_file: Option<PathBuf>,
+    /// What was read with a fallback, one line each (an image file that is missing: its
+    /// material is drawn with the base colour factor).
+    pub warnings: Vec<String>,
 }
 
 /// Bone-map overrides: (bone, joint name).
@@ -296,7 +304,6 @@ impl Importer<'_> {
                 root.asset.version
             )));
         }
-        self.check_images(root)?;
         if root.skins.is_empty() {
             return Err(ImportErrorKind::NoSkin);
         }
@@ -414,25 +421,24 @@ impl Importer<'_> {
         };
         let skeleton = Skeleton::new(joints, skin_slots, ibm)
             .map_err(|e| ImportErrorKind::Invalid(format!("skin {skin_index}: {e}")))?;
-        let meshes = self.meshes(root, &buffers, skin_index, skeleton.skin_joints().len())?;
-        let rig = Rig::new(name, skeleton, meshes, overrides)?;
+        let mut surfaces = Vec::new();
+        let slots = skeleton.skin_joints().len();
+        let meshes = self.meshes(root, &buffers, skin_index, slots, &mut surfaces)?;
+        let resolve = |what: &str, uri: &str| self.resolve(what, uri);
+        let found = read_materials(root, &buffers, &resolve)?;
+        let appearance = Appearance {
+            materials: found.materials,
+            images: found.images,
+            meshes: surfaces,
+        };
+        let rig = Rig::new(name, skeleton, meshes, overrides)?.with_appearance(appearance)?;
         Ok(RigFile {
             rig,
             node_joint,
             skin_count: root.skins.len(),
             map_file: None,
+            warnings: found.warnings,
         })
-    }
-
-    fn check_images(&self, root: &json::Root) -> R<()> {
-        for (i, img) in root.images.iter().enumerate() {
-            if let Some(uri) = &img.uri {
-                if !uri.starts_with("data:") {
-                    self.resolve(&format!("image {i}"), uri)?;
-                }
-            }
-        }
-        Ok(())
     }
 
     /// Checks that an external URI stays inside the model's folder and returns its path.
@@ -465,7 +471,12 @@ impl Importer<'_> {
         let path = dir.join(rel);
         let (canon_dir, canon) = match (dir.canonicalize(), path.canonicalize()) {
             (Ok(d), Ok(p)) => (d, p),
-            _ => return Err(refuse("file not found beside the model")),
+            _ => {
+                return Err(ImportErrorKind::NotFound {
+                    what: what.into(),
+                    uri: uri.into(),
+                })
+            }
         };
         if !canon.starts_with(&canon_dir) {
             return Err(refuse(
@@ -704,6 +715,7 @@ impl Importer<'_> {
         buffers: &[Vec<u8>],
         skin_index: usize,
         slots: usize,
+        surfaces: &mut Vec<MeshSurface>,
     ) -> R<Vec<SkinnedMesh>> {
         use json::accessor::Type as T;
         use json::mesh::Semantic as S;
@@ -791,10 +803,61 @@ impl Importer<'_> {
                 };
                 m.validate(slots)
                     .map_err(|e| ImportErrorKind::Invalid(e.to_string()))?;
+                surfaces.push(self.surface(root, buffers, prim, &m.name, n)?);
                 out.push(m);
             }
         }
         Ok(out)
+    }
+}
+
+impl Importer<'_> {
+    /// The UVs (of the set its material's texture reads), `COLOR_0` and material of a
+    /// primitive of `n` vertices.
+    fn surface(
+        &self,
+        root: &json::Root,
+        buffers: &[Vec<u8>],
+        prim: &json::mesh::Primitive,
+        name: &str,
+        n: usize,
+    ) -> R<MeshSurface> {
+        use json::accessor::Type as T;
+        use json::mesh::Semantic as S;
+        let material = prim.material.map(|m| m.value());
+        let attr = |s: S| prim.attributes.get(&Checked::Valid(s)).map(|a| a.value());
+        let set = uv_set(root, material);
+        let uvs = match attr(S::TexCoords(set)) {
+            Some(a) => {
+                let v = self.read_floats(root, buffers, a, &[T::Vec2])?;
+                if v.len() / 2 != n {
+                    return invalid(format!("{name}: TEXCOORD_{set} count differs from POSITION"));
+                }
+                v.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
+            }
+            None => Vec::new(),
+        };
+        let colours = match attr(S::Colors(0)) {
+            Some(a) => {
+                let v = self.read_floats(root, buffers, a, &[T::Vec3, T::Vec4])?;
+                let dims = if v.len() == n * 3 { 3 } else { 4 };
+                if v.len() != n * dims {
+                    return invalid(format!("{name}: COLOR_0 count differs from POSITION"));
+                }
+                v.chunks_exact(dims)
+                    .map(|c| [c[0], c[1], c[2], if dims == 4 { c[3] } else { 1.0 }])
+                    .collect()
+            }
+            None => Vec::new(),
+        };
+        if let Some(m) = material.filter(|&m| m >= root.materials.len()) {
+            return invalid(format!("{name}: material {m} does not exist"));
+        }
+        Ok(MeshSurface {
+            uvs,
+            colours,
+            material,
+        })
     }
 }
 
@@ -1020,11 +1083,12 @@ mod tests {
             "C:\\x",
             "\\\\server\\x",
             "http://x/y.bin",
-            "missing.bin",
         ] {
             let e = imp.resolve("buffer 0", bad).unwrap_err();
             assert!(matches!(e, ImportErrorKind::Uri { .. }), "{bad}: {e}");
         }
+        let e = imp.resolve("buffer 0", "missing.bin").unwrap_err();
+        assert!(matches!(e, ImportErrorKind::NotFound { .. }), "{e}");
         let none = Importer { dir: None };
         assert!(none.resolve("buffer 0", "ok.bin").is_err());
     }

@@ -8,7 +8,8 @@ use glam::{Mat4, Quat, Vec3};
 use gltf_json as json;
 
 use super::gltf_bin::{glb, Bin};
-use super::gltf_rig_write::write_rig;
+use super::gltf_rig_write::{write_rig, Images};
+use crate::core::material::{Appearance, Material, MeshSurface};
 use crate::core::skeleton::{Joint, Skeleton, SkinnedMesh, Trs};
 
 /// The file the command writes and the binary embeds.
@@ -277,6 +278,26 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
         ..Default::default()
     };
     let mut bin = Bin::default();
+    // Double-sided, as the renderer drew every mesh before materials were read: the built-in
+    // rig looks as it always did.
+    let appearance = Appearance {
+        materials: MATERIALS
+            .iter()
+            .map(|&(name, colour)| Material {
+                name: name.into(),
+                base_colour: colour,
+                double_sided: true,
+                ..Material::default()
+            })
+            .collect(),
+        images: Vec::new(),
+        meshes: (0..MATERIALS.len())
+            .map(|m| MeshSurface {
+                material: Some(m),
+                ..MeshSurface::default()
+            })
+            .collect(),
+    };
     let meshes: Vec<SkinnedMesh> = build_parts()
         .into_iter()
         .zip(MATERIALS)
@@ -290,7 +311,17 @@ pub fn generate_humanoid_glb() -> Vec<u8> {
             base_colour: Some(colour),
         })
         .collect();
-    let scene_nodes = write_rig(&mut root, &mut bin, "humanoid", &skeleton(), &meshes);
+    let mut images = (Images::Embedded, Vec::new());
+    let skeleton = skeleton();
+    let scene_nodes = write_rig(
+        &mut root,
+        &mut bin,
+        "humanoid",
+        &skeleton,
+        &meshes,
+        &appearance,
+        &mut images,
+    );
     let data = bin.into_root(&mut root);
     root.scenes.push(json::Scene {
         extensions: None,

@@ -10,6 +10,7 @@ use super::super::cover::{self, PixelRect};
 use super::super::pipeline::PUSH_STAGES;
 use super::super::scene::{EffectorCube, EffectorState, FrameInput, MeshId};
 use super::layer::LayerUse;
+use super::material::{GpuMaterial, FLAG_BLEND, FLAG_FLAT};
 use super::{Attachments, FrameUniforms, Renderer, CUBE_SIZE};
 
 #[repr(C)]
@@ -17,7 +18,21 @@ use super::{Attachments, FrameUniforms, Renderer, CUBE_SIZE};
 pub(super) struct MeshPush {
     pub(super) world_from_model: [f32; 16],
     pub(super) colour: [f32; 4],
+    /// First joint matrix, skinned (0 / 1), material flags, alpha cutoff (`f32` bits).
     pub(super) params: [u32; 4],
+    /// The material's UV transform, two rows of a 2x3 matrix.
+    pub(super) uv_rows: [[f32; 4]; 2],
+}
+
+impl MeshPush {
+    fn new(world: Mat4, colour: [f32; 4], params: [u32; 4], material: &GpuMaterial) -> MeshPush {
+        MeshPush {
+            world_from_model: world.to_cols_array(),
+            colour,
+            params,
+            uv_rows: material.uv_rows,
+        }
+    }
 }
 
 /// Push constants of `line.vert` / `line.frag` (markers).
@@ -88,50 +103,49 @@ impl Renderer {
                 self.draw_grid(cmd, input);
             }
 
-            // Opaque: character, then the effector cubes.
+            // Opaque: character, then the effector cubes; blended materials after them.
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.mesh);
+            let mut blended = Vec::new();
             if let Some((meshes, offset, world)) = character {
                 for &id in meshes {
-                    let colour = self.meshes[id.0].colour;
-                    let push = MeshPush {
-                        world_from_model: world.to_cols_array(),
-                        colour,
-                        params: [offset, 1, 0, 0],
+                    let Some((push, material)) = self.character_push(id, world, offset) else {
+                        continue;
                     };
-                    self.draw_mesh(cmd, id, &push);
+                    if material.blend {
+                        blended.push((id, push, material));
+                    } else {
+                        self.draw_mesh(cmd, id, &push, material);
+                    }
                 }
             }
+            let plain = self.material(None);
             for cube in input.cubes {
                 let colour = match cube.state {
                     EffectorState::Normal => [0.82, 0.83, 0.88, 1.0],
                     EffectorState::Selected => [1.0, 0.84, 0.15, 1.0],
                     EffectorState::Grabbed => [0.95, 0.22, 0.18, 1.0],
                 };
-                if let Some(world) = cube_world(cube) {
-                    self.draw_mesh(
-                        cmd,
-                        self.cube,
-                        &MeshPush {
-                            world_from_model: world.to_cols_array(),
-                            colour,
-                            params: [0, 0, 0, 0],
-                        },
-                    );
+                if let (Some(world), Some(plain)) = (cube_world(cube), plain) {
+                    let push = MeshPush::new(world, colour, [0, 0, 0, 0], plain);
+                    self.draw_mesh(cmd, self.cube, &push, plain);
                 }
             }
 
-            // Ghosts (blended, depth-tested, no depth writes).
-            if let Some((meshes, _, world)) = character {
+            // Blended materials, then ghosts (both blended, depth-tested, no depth writes).
+            if !blended.is_empty() || ghosts_drawn {
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ghost);
+            }
+            for (id, push, material) in blended {
+                self.draw_mesh(cmd, id, &push, material);
+            }
+            if let (Some((meshes, _, world)), Some(plain)) = (character, plain) {
                 if ghosts_drawn {
-                    d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.ghost);
                     for &(offset, alpha) in ghosts {
-                        let push = MeshPush {
-                            world_from_model: world.to_cols_array(),
-                            colour: [0.55, 0.68, 0.95, alpha],
-                            params: [offset, 1, 0, 0],
-                        };
+                        let colour = [0.55, 0.68, 0.95, alpha];
+                        let flags = FLAG_FLAT | FLAG_BLEND;
+                        let push = MeshPush::new(world, colour, [offset, 1, flags, 0], plain);
                         for &id in meshes {
-                            self.draw_mesh(cmd, id, &push);
+                            self.draw_mesh(cmd, id, &push, plain);
                         }
                     }
                 }
@@ -283,18 +297,61 @@ impl Renderer {
         }
     }
 
+    /// The push constants and material of character mesh `id` (`None`: unknown mesh).
+    fn character_push(
+        &self,
+        id: MeshId,
+        world: Mat4,
+        joints: u32,
+    ) -> Option<(MeshPush, &GpuMaterial)> {
+        let mesh = self.mesh(id)?;
+        let material = self.material(mesh.material)?;
+        let colour = if mesh.material.is_some() {
+            material.colour
+        } else {
+            mesh.colour
+        };
+        let params = [joints, 1, material.flags, material.cutoff.to_bits()];
+        Some((MeshPush::new(world, colour, params, material), material))
+    }
+
+    /// Draws mesh `id` with `material`'s texture, culling back faces unless it is
+    /// double-sided.
+    ///
     /// # Safety
-    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`], mesh pipeline bound.
-    unsafe fn draw_mesh(&self, cmd: vk::CommandBuffer, id: MeshId, push: &MeshPush) {
+    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`], a mesh pipeline
+    /// bound.
+    unsafe fn draw_mesh(
+        &self,
+        cmd: vk::CommandBuffer,
+        id: MeshId,
+        push: &MeshPush,
+        material: &GpuMaterial,
+    ) {
         let d = &self.device.raw;
-        let stages = PUSH_STAGES;
-        let m = &self.meshes[id.0];
+        let Some(m) = self.mesh(id) else {
+            return;
+        };
+        let cull = if material.double_sided {
+            vk::CullModeFlags::NONE
+        } else {
+            vk::CullModeFlags::BACK
+        };
+        d.cmd_set_cull_mode(cmd, cull);
+        d.cmd_bind_descriptor_sets(
+            cmd,
+            vk::PipelineBindPoint::GRAPHICS,
+            self.pipelines.layout,
+            1,
+            &[material.set],
+            &[],
+        );
         d.cmd_bind_vertex_buffers(cmd, 0, &[m.vertices.raw], &[0]);
         d.cmd_bind_index_buffer(cmd, m.indices.raw, 0, vk::IndexType::UINT32);
         d.cmd_push_constants(
             cmd,
             self.pipelines.layout,
-            stages,
+            PUSH_STAGES,
             0,
             bytemuck::bytes_of(push),
         );

@@ -10,6 +10,7 @@ use super::super::cover::{self, JointBox};
 use super::super::error::{GpuError, GpuResult};
 use super::super::pipeline::MeshVertex;
 use super::super::scene::MeshId;
+use super::material::MaterialId;
 use super::Renderer;
 
 /// Mesh data as plain arrays (all per-vertex arrays the same length). `joints` index the
@@ -21,8 +22,14 @@ pub struct MeshData {
     pub joints: Vec<[u16; 4]>,
     pub weights: Vec<[f32; 4]>,
     pub indices: Vec<u32>,
-    /// Linear RGBA.
+    /// Linear RGBA, used when the mesh has no material.
     pub base_colour: [f32; 4],
+    /// Texture coordinates (empty: all zero).
+    pub uvs: Vec<[f32; 2]>,
+    /// Linear RGBA vertex colours (empty: all white).
+    pub colours: Vec<[f32; 4]>,
+    /// The material drawn with (`None`: the base colour alone, double-sided).
+    pub material: Option<MaterialId>,
 }
 
 impl MeshData {
@@ -56,6 +63,14 @@ impl MeshData {
         {
             return Err("mesh has a non-finite position, normal or weight".into());
         }
+        for (what, len) in [("UVs", self.uvs.len()), ("colours", self.colours.len())] {
+            if len != 0 && len != n {
+                return Err(format!("mesh has {len} {what} for {n} vertices"));
+            }
+        }
+        if !self.uvs.iter().all(|p| finite(p)) || !self.colours.iter().all(|p| finite(p)) {
+            return Err("mesh has a non-finite UV or vertex colour".into());
+        }
         Ok(())
     }
 
@@ -80,6 +95,7 @@ pub(super) struct GpuMesh {
     pub(super) index_count: u32,
     pub(super) joint_count: usize,
     pub(super) colour: [f32; 4],
+    pub(super) material: Option<MaterialId>,
     /// Bounds of the skinned mesh (`None`: it cannot be bounded, see `cover::joint_boxes`).
     pub(super) joint_boxes: Option<Vec<JointBox>>,
 }
@@ -122,12 +138,17 @@ impl Renderer {
     /// Uploads a mesh (validated first) into device-local buffers.
     pub fn upload_mesh(&mut self, data: &MeshData) -> GpuResult<MeshId> {
         data.validate().map_err(GpuError::Invalid)?;
+        if self.material(data.material).is_none() {
+            return Err(GpuError::Invalid("unknown material id".into()));
+        }
         let vertices: Vec<MeshVertex> = (0..data.positions.len())
             .map(|i| MeshVertex {
                 position: data.positions[i],
                 normal: data.normals[i],
                 joints: data.joints[i],
                 weights: data.weights[i],
+                uv: data.uvs.get(i).copied().unwrap_or([0.0; 2]),
+                colour: data.colours.get(i).copied().unwrap_or([1.0; 4]),
             })
             .collect();
         let vb = Buffer::with_data(
@@ -148,6 +169,7 @@ impl Renderer {
             index_count: data.indices.len() as u32,
             joint_count: data.joint_count(),
             colour: data.base_colour,
+            material: data.material,
             joint_boxes: cover::joint_boxes(&data.positions, &data.joints, &data.weights),
         });
         Ok(MeshId(self.meshes.len() - 1))

@@ -1,11 +1,13 @@
 //! The scene renderer: pipelines, per-frame uniform and joint buffers and the recording of one
-//! frame into a command buffer, split by concept into [`mesh`] (meshes), [`paths`] (path upload
+//! frame into a command buffer, split by concept into [`mesh`] (meshes), [`material`] (textures
+//! and materials), [`paths`] (path upload
 //! and levels of detail), [`layer`] (the cached layers of grid and paths) and [`draw`] (the
 //! pass's draws). Knows nothing about where the image goes (offscreen target, swapchain or an
 //! external image) and never touches windows or the editor.
 
 mod draw;
 mod layer;
+mod material;
 mod mesh;
 mod paths;
 
@@ -21,10 +23,12 @@ use super::error::{vk_err, GpuError, GpuResult};
 use super::pipeline::Pipelines;
 use super::scene::{FrameInput, MeshId};
 use layer::{LayerState, LayerUse};
+use material::MaterialStore;
 use mesh::GpuMesh;
 use paths::PathBuffer;
 
 pub use layer::LayerStats;
+pub use material::MaterialId;
 pub use mesh::MeshData;
 
 /// The depth attachment format of every target.
@@ -103,6 +107,9 @@ pub struct Renderer {
     paths: PathBuffer,
     meshes: Vec<GpuMesh>,
     cube: MeshId,
+    materials: MaterialStore,
+    /// The material of meshes without one (white, untextured, double-sided).
+    plain: MaterialId,
     descriptor_pool: vk::DescriptorPool,
     pipelines: Pipelines,
     device: Arc<Device>,
@@ -168,12 +175,15 @@ impl Renderer {
             paths: PathBuffer::new(device)?,
             meshes: Vec::new(),
             cube: MeshId(0),
+            materials: MaterialStore::default(),
+            plain: MaterialId(0),
             descriptor_pool,
             pipelines,
             device: device.clone(),
             colour_format,
             samples,
         };
+        renderer.plain = renderer.plain_material()?;
         renderer.cube = renderer.upload_mesh(&mesh::cube_mesh())?;
         let layouts = vec![renderer.pipelines.set_layout; frames_in_flight];
         let alloc = vk::DescriptorSetAllocateInfo::default()
@@ -392,6 +402,7 @@ impl Drop for Renderer {
                 .raw
                 .destroy_descriptor_pool(self.descriptor_pool, None);
             self.device.raw.destroy_sampler(self.layer.sampler, None);
+            self.materials.destroy(&self.device);
         };
         // Buffers, meshes and pipelines drop after this, each holding the device.
     }
