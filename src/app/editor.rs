@@ -265,6 +265,8 @@ pub struct Editor {
     doc_epoch: u64,
     /// The file field of the UI.
     pub file_field: String,
+    /// The loaded rig, as the side panel names it.
+    pub rig: Option<crate::io::gltf_rig::RigSummary>,
 }
 
 impl Editor {
@@ -315,6 +317,7 @@ impl Editor {
             journal_seq: 0,
             doc_epoch: 0,
             file_field: String::new(),
+            rig: None,
         }
     }
 

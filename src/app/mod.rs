@@ -24,6 +24,7 @@ use crate::editor::document::Document;
 use crate::gpu::take_scene::{take_centre, Posing, RigPosing};
 use crate::input::pipeline::HandPipeline;
 use crate::input::source::{LiveSource, SourceSpec};
+use crate::io::gltf_rig::RigSummary;
 
 /// What `edit` was asked to do.
 #[derive(Clone, Debug, Default)]
@@ -77,7 +78,9 @@ pub fn find_demo_take(rest: &RestTargets) -> (Take, Option<PathBuf>) {
     (demo_take(rest), None)
 }
 
-fn load_posing(rig: Option<&Path>) -> Result<(Box<dyn Posing>, RestTargets), AppError> {
+/// The rig to pose (`--rig`, else the built-in one), its rest targets and what the side panel
+/// says of it.
+fn load_posing(rig: Option<&Path>) -> Result<(Box<dyn Posing>, RestTargets, RigSummary), AppError> {
     let file = match rig {
         Some(p) => crate::io::gltf_rig::load_rig(p, None).map_err(|e| {
             if e.is_bad_input() {
@@ -89,7 +92,17 @@ fn load_posing(rig: Option<&Path>) -> Result<(Box<dyn Posing>, RestTargets), App
         None => crate::io::gltf_rig::builtin_rig().map_err(|e| AppError::Other(e.to_string()))?,
     };
     let rest = RestTargets(file.rig.rest_targets().map(|(p, _)| p.as_dvec3()));
-    Ok((Box::new(RigPosing::new(file.rig)), rest))
+    let summary = file.summary();
+    Ok((Box::new(RigPosing::new(file.rig)), rest, summary))
+}
+
+/// Names the rig in the side panel; each of its load warnings (a missing texture) goes to the
+/// status line.
+fn show_rig(ed: &mut editor::Editor, summary: RigSummary) {
+    for w in &summary.warnings {
+        ed.info(format!("warning: {w}"));
+    }
+    ed.rig = Some(summary);
 }
 
 /// The take to open: the file (a new take named after it when it does not exist yet), else
@@ -129,7 +142,7 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
             "neither DISPLAY nor WAYLAND_DISPLAY is set",
         )));
     }
-    let (posing, rest) = load_posing(opts.rig.as_deref())?;
+    let (posing, rest, rig) = load_posing(opts.rig.as_deref())?;
     let (take, take_path) = open_take(opts.take.as_deref(), opts.rig.is_some(), &rest)?;
     let mapping = SceneMapping::default();
     let spec = opts.source.clone().unwrap_or(SourceSpec::Auto);
@@ -143,6 +156,7 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
     let mut doc = Document::new(take);
     doc.mark_saved();
     let mut ed = editor::Editor::new(doc, take_path.clone(), source, pipeline, opts.inspect);
+    show_rig(&mut ed, rig);
     if let Some(c) = take_centre(ed.take()) {
         ed.camera.target = glam::Vec3::new(c.x, c.y.max(0.5), c.z);
     }

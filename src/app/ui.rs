@@ -293,6 +293,15 @@ fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
                 .as_ref()
                 .map_or("(not saved yet)".to_string(), |p| p.display().to_string()),
         );
+        if let Some(r) = &ed.rig {
+            ui.label(format!(
+                "rig: {} ({} joints, {} material{})",
+                r.name,
+                r.joints,
+                r.materials,
+                if r.materials == 1 { "" } else { "s" }
+            ));
+        }
         ui.text_edit_singleline(&mut ed.file_field);
         ui.horizontal(|ui| {
             let path = std::path::PathBuf::from(ed.file_field.trim());

@@ -209,7 +209,7 @@ fn xr_failure(e: XrError) -> AppError {
 /// Runs a VR session until the runtime ends it, the user quits or `exit_after` passes.
 pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     let sys = XrSystem::open().map_err(xr_failure)?;
-    let (mut posing, rest) = super::load_posing(opts.rig.as_deref())?;
+    let (mut posing, rest, rig) = super::load_posing(opts.rig.as_deref())?;
     let (take, take_path) = super::open_take(opts.take.as_deref(), opts.rig.is_some(), &rest)?;
     // The mirror window opens first: the Vulkan instance needs its display's extensions and
     // the device must be able to present to it.
@@ -265,6 +265,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     let mapping = SceneMapping::default();
     let pipeline = HandPipeline::new(None, Some(FilterParams::default()), mapping);
     let mut ed = Editor::new(doc, take_path, LiveSource::OpenXr, pipeline, false);
+    super::show_rig(&mut ed, rig);
     let mut builder = SceneBuilder::default();
     let started = Instant::now();
     let mut last = Instant::now();

@@ -95,6 +95,9 @@ pub fn run(args: RenderArgs) -> CmdResult {
             Failure::Other(anyhow::anyhow!("{e}"))
         }
     })?;
+    for w in &rig_file.warnings {
+        eprintln!("airpuppet: warning: {w}");
+    }
     let rig = rig_file.rig;
     let rest = rig.rest_targets().map(|(p, _)| p.as_dvec3());
     let take = match &args.take {

@@ -223,9 +223,9 @@ fn image_bytes(
         let v = root.buffer_views.get(vi).ok_or_else(|| {
             ImportErrorKind::Invalid(format!("{what}: buffer view {vi} does not exist"))
         })?;
-        let buffer = buffers.get(v.buffer.value()).ok_or_else(|| {
-            ImportErrorKind::Invalid(format!("buffer view {vi}: no such buffer"))
-        })?;
+        let buffer = buffers
+            .get(v.buffer.value())
+            .ok_or_else(|| ImportErrorKind::Invalid(format!("buffer view {vi}: no such buffer")))?;
         let start = v.byte_offset.map_or(0, |o| o.0);
         let end = start
             .checked_add(v.byte_length.0)
@@ -318,10 +318,10 @@ pub fn decode_image(bytes: &[u8], name: &str) -> Result<TextureImage, String> {
         ImageFormat::Jpeg => image::ImageFormat::Jpeg,
     };
     let mut reader = image::ImageReader::with_format(std::io::Cursor::new(bytes), image_format);
+    // The declared size is checked below, before any pixel is decoded; the decoder's own
+    // allocations are bounded too (the image and the decoder's working buffers).
     let mut limits = image::Limits::default();
-    limits.max_image_width = Some(MAX_IMAGE_EDGE);
-    limits.max_image_height = Some(MAX_IMAGE_EDGE);
-    limits.max_alloc = Some(MAX_IMAGE_BYTES);
+    limits.max_alloc = Some(2 * MAX_IMAGE_BYTES);
     reader.limits(limits);
     let one_line = |e: image::ImageError| {
         let s = e.to_string();
@@ -386,7 +386,10 @@ mod tests {
         let pixels: Vec<u8> = (0..4 * 3 * 2).map(|i| (i * 10) as u8).collect();
         let bytes = png(3, 2, &pixels);
         let img = decode_image(&bytes, "p").unwrap();
-        assert_eq!((img.width, img.height, img.format), (3, 2, ImageFormat::Png));
+        assert_eq!(
+            (img.width, img.height, img.format),
+            (3, 2, ImageFormat::Png)
+        );
         assert_eq!(img.rgba.as_slice(), pixels.as_slice());
         assert_eq!(img.encoded.as_slice(), bytes.as_slice());
         let e = decode_image(&bytes[..bytes.len() - 20], "p").unwrap_err();

@@ -100,6 +100,27 @@ pub struct RigFile {
     pub warnings: Vec<String>,
 }
 
+/// What the editor shows of a loaded rig.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RigSummary {
+    pub name: String,
+    pub joints: usize,
+    pub materials: usize,
+    /// The load's warnings ([`RigFile::warnings`]).
+    pub warnings: Vec<String>,
+}
+
+impl RigFile {
+    pub fn summary(&self) -> RigSummary {
+        RigSummary {
+            name: self.rig.name.clone(),
+            joints: self.rig.skeleton().len(),
+            materials: self.rig.appearance().materials.len(),
+            warnings: self.warnings.clone(),
+        }
+    }
+}
+
 /// Bone-map overrides: (bone, joint name).
 pub type BoneOverrides = Vec<(Bone, String)>;
 
@@ -831,7 +852,9 @@ impl Importer<'_> {
             Some(a) => {
                 let v = self.read_floats(root, buffers, a, &[T::Vec2])?;
                 if v.len() / 2 != n {
-                    return invalid(format!("{name}: TEXCOORD_{set} count differs from POSITION"));
+                    return invalid(format!(
+                        "{name}: TEXCOORD_{set} count differs from POSITION"
+                    ));
                 }
                 v.chunks_exact(2).map(|c| [c[0], c[1]]).collect()
             }

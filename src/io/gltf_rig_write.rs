@@ -120,7 +120,10 @@ pub(crate) fn write_rig(
     for (i, mesh) in meshes.iter().enumerate() {
         let surface = appearance.surface(i);
         let mut primitive = write_primitive(root, bin, mesh, surface);
-        let material = match surface.and_then(|s| s.material).and_then(|m| materials.get(m)) {
+        let material = match surface
+            .and_then(|s| s.material)
+            .and_then(|m| materials.get(m))
+        {
             Some(&m) => m,
             None => {
                 // A mesh without a material: its base colour alone.
