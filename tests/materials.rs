@@ -882,3 +882,43 @@ fn shared_textured_models_render_with_their_texture_colours() {
         source_sat * 100.0
     );
 }
+
+/// `KHR_texture_transform` moves the texture (an offset of half a texture across shows the
+/// right-hand quadrants on the left) and `KHR_materials_unlit` draws the texture's colours
+/// without lighting, as they are in the image.
+#[test]
+fn texture_transform_and_unlit_are_applied() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = write_figure(
+        dir.path(),
+        "t.gltf",
+        &png_bytes(64, 64, &checker_rgba()),
+        Store::DataUri,
+    );
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    v["materials"][0]["extensions"] = json!({"KHR_materials_unlit": {}});
+    v["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] =
+        json!({"KHR_texture_transform": {"offset": [0.5, 0.0]}});
+    v["extensionsUsed"] = json!(["KHR_materials_unlit", "KHR_texture_transform"]);
+    std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
+    let file = load_rig(&path, None).expect("loads");
+    let m = &file.rig.appearance().materials[0];
+    assert!(m.unlit);
+    assert_eq!(
+        m.base_texture.expect("texture").transform.offset,
+        glam::Vec2::new(0.5, 0.0)
+    );
+    let img = draw(&mut RigPosing::new(file.rig), camera());
+    let cam = camera();
+    // Left half of the face reads u + 0.5: the right-hand quadrants; clamped beyond 1.
+    for (uv, q) in [((0.25, 0.25), 1), ((0.25, 0.75), 3)] {
+        let c = pixel_at(&img, &cam, torso_front(uv.0, uv.1));
+        let want = QUADRANTS[q];
+        for k in 0..3 {
+            assert!(
+                (c[k] as i32 - want[k] as i32).abs() <= 2,
+                "uv {uv:?}: {c:?}, unlit texel {want:?}"
+            );
+        }
+    }
+}

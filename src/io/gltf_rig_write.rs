@@ -305,7 +305,6 @@ fn write_materials(
         if m.unlit {
             material.extensions = Some(json::extensions::material::Material {
                 unlit: Some(json::extensions::material::Unlit {}),
-                ..Default::default()
             });
             used(root, "KHR_materials_unlit");
         }
