@@ -60,10 +60,16 @@ fn bench(c: &mut Criterion) {
     let take = big_take();
     let trajectories = Trajectories::from_take(&take, 1);
     println!("trajectory points: {}", trajectories.point_count());
-    let rig = match airpuppet::io::gltf_rig::builtin_rig() {
-        Ok(r) => r.rig,
-        Err(e) => panic!("built-in rig: {e}"),
+    // `AIRPUPPET_BENCH_RIG=FILE`: another character (a textured one) instead of the built-in.
+    let rig = match std::env::var_os("AIRPUPPET_BENCH_RIG") {
+        Some(p) => airpuppet::io::gltf_rig::load_rig(std::path::Path::new(&p), None),
+        None => airpuppet::io::gltf_rig::builtin_rig(),
     };
+    let rig = match rig {
+        Ok(r) => r.rig,
+        Err(e) => panic!("rig: {e}"),
+    };
+    println!("rig: {} ({} materials)", rig.name, rig.appearance().materials.len());
     let mut posing = RigPosing::new(rig);
     let meshes = upload_character(&mut h.renderer, &posing).expect("character");
     let posing = std::cell::RefCell::new(&mut posing);

@@ -1,14 +1,38 @@
-//! In-suite fuzzing of the take and log parsers: random bytes and mutations of valid files
-//! must give a value or an error, never a panic (the coverage-guided targets live in fuzz/).
+//! In-suite fuzzing of the take and log parsers and of the texture image decoder: random bytes
+//! and mutations of valid files must give a value or an error, never a panic (the
+//! coverage-guided targets live in fuzz/).
 
+use airpuppet::io::gltf_material::{decode_image, MAX_IMAGE_EDGE};
 use airpuppet::io::{log, take_file};
 use proptest::prelude::*;
 
 const TAKE: &str = include_str!("fixtures/take_v1.take.json");
 const LOG: &str = "0, 0.1, 1.2, 0.3, 10, 20, 30\n0.0083, 0.11, 1.21, 0.31, 11, -21.5, 31\n\n0.01, 0.2, 1, 0.3, 85, 170, -179\n";
 
+/// A small PNG and JPEG (a gradient), as the fuzzer's starting points.
+fn images() -> [Vec<u8>; 2] {
+    let (w, h) = (12u32, 9u32);
+    let rgb: Vec<u8> = (0..w * h * 3).map(|i| (i * 7 % 256) as u8).collect();
+    let mut png_bytes = Vec::new();
+    let mut enc = png::Encoder::new(&mut png_bytes, w, h);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut wr = enc.write_header().unwrap();
+    wr.write_image_data(&rgb).unwrap();
+    wr.finish().unwrap();
+    let mut jpeg = Vec::new();
+    image::codecs::jpeg::JpegEncoder::new_with_quality(&mut jpeg, 80)
+        .encode(&rgb, w, h, image::ExtendedColorType::Rgb8)
+        .unwrap();
+    [png_bytes, jpeg]
+}
+
 fn mutate(base: &str, edits: &[(usize, u8, u8)]) -> Vec<u8> {
-    let mut b = base.as_bytes().to_vec();
+    mutate_bytes(base.as_bytes(), edits)
+}
+
+fn mutate_bytes(base: &[u8], edits: &[(usize, u8, u8)]) -> Vec<u8> {
+    let mut b = base.to_vec();
     for &(pos, op, byte) in edits {
         if b.is_empty() {
             break;
@@ -48,8 +72,21 @@ proptest! {
     }
 
     #[test]
+    fn image_decoder_never_panics(
+        which in 0usize..2,
+        edits in prop::collection::vec((any::<usize>(), any::<u8>(), any::<u8>()), 0..6),
+    ) {
+        let bytes = mutate_bytes(&images()[which], &edits);
+        if let Ok(im) = decode_image(&bytes, "m") {
+            prop_assert!(im.width <= MAX_IMAGE_EDGE && im.height <= MAX_IMAGE_EDGE);
+            prop_assert_eq!(im.rgba.len(), im.width as usize * im.height as usize * 4);
+        }
+    }
+
+    #[test]
     fn random_bytes_are_refused_cleanly(bytes in prop::collection::vec(any::<u8>(), 0..300)) {
         let _ = take_file::parse(&bytes, "r.take.json");
+        let _ = decode_image(&bytes, "r");
         if let Ok(text) = std::str::from_utf8(&bytes) {
             let _ = log::parse(text, "r.log");
         }
