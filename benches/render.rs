@@ -69,7 +69,11 @@ fn bench(c: &mut Criterion) {
         Ok(r) => r.rig,
         Err(e) => panic!("rig: {e}"),
     };
-    println!("rig: {} ({} materials)", rig.name, rig.appearance().materials.len());
+    println!(
+        "rig: {} ({} materials)",
+        rig.name,
+        rig.appearance().materials.len()
+    );
     let mut posing = RigPosing::new(rig);
     let meshes = upload_character(&mut h.renderer, &posing).expect("character");
     let posing = std::cell::RefCell::new(&mut posing);

@@ -35,7 +35,11 @@ fn bench(c: &mut Criterion) {
         Err(e) => panic!("{e}"),
     };
     let a = file.rig.appearance();
-    let texels: u64 = a.images.iter().map(|i| i.width as u64 * i.height as u64).sum();
+    let texels: u64 = a
+        .images
+        .iter()
+        .map(|i| i.width as u64 * i.height as u64)
+        .sum();
     println!(
         "{}: {} joints, {} meshes, {} materials, {} images ({} texels)",
         path.display(),

@@ -175,6 +175,21 @@ pub fn transition(
     src: (vk::PipelineStageFlags, vk::AccessFlags),
     dst: (vk::PipelineStageFlags, vk::AccessFlags),
 ) {
+    transition_range(device, cmd, image, range(aspect), from, to, src, dst);
+}
+
+/// [`transition`] of the subresources `range` (several mip levels, say).
+#[allow(clippy::too_many_arguments)]
+pub fn transition_range(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
+    from: vk::ImageLayout,
+    to: vk::ImageLayout,
+    src: (vk::PipelineStageFlags, vk::AccessFlags),
+    dst: (vk::PipelineStageFlags, vk::AccessFlags),
+) {
     let barrier = vk::ImageMemoryBarrier::default()
         .old_layout(from)
         .new_layout(to)
@@ -183,7 +198,7 @@ pub fn transition(
         .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .image(image)
-        .subresource_range(range(aspect));
+        .subresource_range(range);
     // SAFETY: recording into a command buffer in the recording state (caller).
     unsafe {
         device.cmd_pipeline_barrier(

@@ -11,7 +11,7 @@ use super::buffer::Buffer;
 use super::command::one_shot;
 use super::device::Device;
 use super::error::{vk_err, GpuError, GpuResult};
-use super::image::Image;
+use super::image::{transition_range, Image};
 use crate::core::material::{Filter, Sampler, Wrap};
 
 /// The format of every texture: RGBA, sRGB-encoded colour (decoded to linear when sampled).
@@ -144,53 +144,37 @@ pub fn upload(
         base_array_layer: 0,
         layer_count: 1,
     };
-    let barrier = |from, to, src, dst| {
-        vk::ImageMemoryBarrier::default()
-            .old_layout(from)
-            .new_layout(to)
-            .src_access_mask(src)
-            .dst_access_mask(dst)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .image(image.raw)
-            .subresource_range(all)
-    };
     let d = &device.raw;
     one_shot(device, &format!("uploading {name}"), |cmd| {
         let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
+        let transfer = (
+            vk::PipelineStageFlags::TRANSFER,
+            vk::AccessFlags::TRANSFER_WRITE,
+        );
+        let before = (
+            vk::PipelineStageFlags::TOP_OF_PIPE,
+            vk::AccessFlags::empty(),
+        );
+        transition_range(
+            d,
+            cmd,
+            image.raw,
+            all,
+            vk::ImageLayout::UNDEFINED,
+            dst,
+            before,
+            transfer,
+        );
         // SAFETY: recording a fresh command buffer; the staging buffer holds every level at
-        // the offsets of `regions`, and the one-shot waits for completion before it drops.
-        unsafe {
-            d.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TOP_OF_PIPE,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[barrier(
-                    vk::ImageLayout::UNDEFINED,
-                    dst,
-                    vk::AccessFlags::empty(),
-                    vk::AccessFlags::TRANSFER_WRITE,
-                )],
-            );
-            d.cmd_copy_buffer_to_image(cmd, staging.raw, image.raw, dst, &regions);
-            d.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::FRAGMENT_SHADER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[barrier(
-                    dst,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                    vk::AccessFlags::SHADER_READ,
-                )],
-            );
-        }
+        // the offsets of `regions`, the image is in the destination layout (barrier above),
+        // and the one-shot waits for completion before the staging buffer drops.
+        unsafe { d.cmd_copy_buffer_to_image(cmd, staging.raw, image.raw, dst, &regions) };
+        let read = (
+            vk::PipelineStageFlags::FRAGMENT_SHADER,
+            vk::AccessFlags::SHADER_READ,
+        );
+        let shader = vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL;
+        transition_range(d, cmd, image.raw, all, dst, shader, transfer, read);
     })?;
     Ok(image)
 }
