@@ -922,3 +922,45 @@ fn texture_transform_and_unlit_are_applied() {
         }
     }
 }
+
+/// The editor opens a rig whose texture is missing: it says so on its status line (which is
+/// also written to stderr) and keeps running; the side panel's summary counts its joints and
+/// materials.
+#[test]
+fn the_editor_warns_of_a_missing_texture_and_names_the_rig() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = write_figure(
+        dir.path(),
+        "figure.gltf",
+        &png_bytes(64, 64, &checker_rgba()),
+        Store::Files,
+    );
+    std::fs::remove_file(dir.path().join("checker.png")).expect("remove");
+    let summary = load_rig(&path, None).expect("loads").summary();
+    assert_eq!(summary.name, "figure");
+    assert_eq!(summary.materials, 2);
+    assert_eq!(summary.joints, builtin_rig().unwrap().rig.skeleton().len());
+    assert_eq!(summary.warnings.len(), 1);
+    let Some(display) = std::env::var_os("DISPLAY").filter(|d| !d.is_empty()) else {
+        println!("notice: no DISPLAY (run under xvfb-run): editor part skipped");
+        return;
+    };
+    let shot = dir.path().join("shot.png");
+    let o = bin()
+        .args(["edit", "--rig"])
+        .arg(&path)
+        .args(["--exit-after", "1.5", "--screenshot"])
+        .arg(&shot)
+        .env("DISPLAY", display)
+        .env("AIRPUPPET_VALIDATION", "1")
+        .env("XDG_STATE_HOME", dir.path())
+        .output()
+        .expect("run the editor");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{stderr}");
+    assert!(
+        stderr.contains("airpuppet: warning: image 0 (\"checker.png\") not found"),
+        "{stderr}"
+    );
+    assert!(shot.is_file(), "the editor drew frames");
+}
