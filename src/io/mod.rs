@@ -7,6 +7,7 @@ pub mod gltf_bin;
 pub mod gltf_export;
 pub mod gltf_import;
 pub mod gltf_material;
+mod gltf_mesh;
 pub mod gltf_rig;
 pub mod gltf_rig_write;
 pub mod humanoid_gen;
