@@ -964,3 +964,72 @@ fn the_editor_warns_of_a_missing_texture_and_names_the_rig() {
     );
     assert!(shot.is_file(), "the editor drew frames");
 }
+
+/// Every material property read survives an export and a new import unchanged: factor,
+/// texture with its sampler and transform, alpha mode and cutoff, sidedness, unlit; and the
+/// images, UVs and vertex colours.
+#[test]
+fn materials_survive_an_export_and_a_new_import() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    let path = write_figure(
+        dir.path(),
+        "t.gltf",
+        &png_bytes(64, 64, &checker_rgba()),
+        Store::DataUri,
+    );
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    v["materials"][0]["extensions"] = json!({"KHR_materials_unlit": {}});
+    v["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = json!([0.9, 0.8, 0.7, 1.0]);
+    v["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] = json!({
+        "KHR_texture_transform": {"offset": [0.25, 0.5], "rotation": 0.3, "scale": [2.0, 0.5]}
+    });
+    v["materials"][1]["alphaMode"] = json!("BLEND");
+    v["materials"][1]
+        .as_object_mut()
+        .unwrap()
+        .remove("alphaCutoff");
+    v["samplers"][0] =
+        json!({"magFilter": 9729, "minFilter": 9986, "wrapS": 33648, "wrapT": 10497});
+    v["extensionsUsed"] = json!(["KHR_materials_unlit", "KHR_texture_transform"]);
+    std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
+    let source = load_rig(&path, None).expect("source loads");
+
+    let log = dir.path().join("h.log");
+    std::fs::write(
+        &log,
+        "0, 0.3, 1.1, 0.2, 0, 0, 0\n0.5, 0.35, 1.1, 0.2, 0, 0, 0\n",
+    )
+    .unwrap();
+    let take = dir.path().join("t.take.json");
+    let o = bin()
+        .args(["take", "import-log", "--effector", "left_hand"])
+        .arg(&log)
+        .arg("--out")
+        .arg(&take)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for out in ["e.glb", "e.gltf"] {
+        let out = dir.path().join(out);
+        let o = bin()
+            .args(["take", "export"])
+            .arg(&take)
+            .args(["--format", "gltf", "--rig"])
+            .arg(&path)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let back = load_rig(&out, None).expect("export loads");
+        let (a, b) = (source.rig.appearance(), back.rig.appearance());
+        assert_eq!(a.materials, b.materials, "{}", out.display());
+        assert_eq!(a.images.len(), b.images.len());
+        for (x, y) in a.images.iter().zip(&b.images) {
+            assert_eq!((x.width, x.height, x.format), (y.width, y.height, y.format));
+            assert_eq!(x.rgba, y.rgba);
+            assert_eq!(x.encoded, y.encoded);
+        }
+        assert_eq!(a.meshes, b.meshes, "{}", out.display());
+    }
+}
