@@ -61,13 +61,19 @@ fn bench(c: &mut Criterion) {
     let trajectories = Trajectories::from_take(&take, 1);
     println!("trajectory points: {}", trajectories.point_count());
     // `AIRPUPPET_BENCH_RIG=FILE`: another character (a textured one) instead of the built-in.
-    let rig = match std::env::var_os("AIRPUPPET_BENCH_RIG") {
+    let rig = match std::env::var_os("AIRPUPPET_BENCH_RIG").filter(|p| !p.is_empty()) {
         Some(p) => airpuppet::io::gltf_rig::load_rig(std::path::Path::new(&p), None),
         None => airpuppet::io::gltf_rig::builtin_rig(),
     };
     let rig = match rig {
         Ok(r) => r.rig,
         Err(e) => panic!("rig: {e}"),
+    };
+    // `AIRPUPPET_BENCH_PLAIN=1`: the rig without its materials (base colours only).
+    let rig = if std::env::var_os("AIRPUPPET_BENCH_PLAIN").is_some() {
+        rig.with_appearance(Default::default()).expect("no appearance")
+    } else {
+        rig
     };
     println!(
         "rig: {} ({} materials)",
