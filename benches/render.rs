@@ -71,7 +71,8 @@ fn bench(c: &mut Criterion) {
     };
     // `AIRPUPPET_BENCH_PLAIN=1`: the rig without its materials (base colours only).
     let rig = if std::env::var_os("AIRPUPPET_BENCH_PLAIN").is_some() {
-        rig.with_appearance(Default::default()).expect("no appearance")
+        rig.with_appearance(Default::default())
+            .expect("no appearance")
     } else {
         rig
     };
