@@ -385,6 +385,26 @@ fn write_figure(dir: &Path, name: &str, checker: &[u8], store: Store) -> PathBuf
     path
 }
 
+/// Rewrites the JSON of the `.gltf` at `path` with `edit`.
+fn edit_gltf(path: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let mut v: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(path).expect("read")).expect("json");
+    edit(&mut v);
+    std::fs::write(path, serde_json::to_vec(&v).expect("json")).expect("write");
+}
+
+/// The textured figure in a `.gltf` with its images as `data:` URIs, as `edit` changes it.
+fn edited_figure(dir: &Path, edit: impl FnOnce(&mut serde_json::Value)) -> PathBuf {
+    let path = write_figure(
+        dir,
+        "t.gltf",
+        &png_bytes(64, 64, &checker_rgba()),
+        Store::DataUri,
+    );
+    edit_gltf(&path, edit);
+    path
+}
+
 fn headless() -> Headless {
     let opts = InstanceOptions {
         validation: Validation::Required,
@@ -612,14 +632,12 @@ fn bad_images_are_refused_with_exit_code_2() {
     ];
     // A texture index out of range, and an image URI that leaves the model's folder.
     let ok = figure("e", "index.gltf", &png, Store::DataUri);
-    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&ok).unwrap()).unwrap();
-    v["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"] = json!(7);
-    std::fs::write(&ok, serde_json::to_vec(&v).unwrap()).unwrap();
+    edit_gltf(&ok, |v| {
+        v["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["index"] = json!(7)
+    });
     cases.push((ok, "baseColorTexture"));
     let esc = figure("f", "escape.gltf", &png, Store::Files);
-    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&esc).unwrap()).unwrap();
-    v["images"][0]["uri"] = json!("../a/checker.png");
-    std::fs::write(&esc, serde_json::to_vec(&v).unwrap()).unwrap();
+    edit_gltf(&esc, |v| v["images"][0]["uri"] = json!("../a/checker.png"));
     cases.push((esc, "image 0"));
     for (path, names) in cases {
         let out = dir.path().join("out.png");
@@ -889,18 +907,12 @@ fn shared_textured_models_render_with_their_texture_colours() {
 #[test]
 fn texture_transform_and_unlit_are_applied() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let path = write_figure(
-        dir.path(),
-        "t.gltf",
-        &png_bytes(64, 64, &checker_rgba()),
-        Store::DataUri,
-    );
-    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-    v["materials"][0]["extensions"] = json!({"KHR_materials_unlit": {}});
-    v["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] =
-        json!({"KHR_texture_transform": {"offset": [0.5, 0.0]}});
-    v["extensionsUsed"] = json!(["KHR_materials_unlit", "KHR_texture_transform"]);
-    std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
+    let path = edited_figure(dir.path(), |v| {
+        v["materials"][0]["extensions"] = json!({"KHR_materials_unlit": {}});
+        v["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] =
+            json!({"KHR_texture_transform": {"offset": [0.5, 0.0]}});
+        v["extensionsUsed"] = json!(["KHR_materials_unlit", "KHR_texture_transform"]);
+    });
     let file = load_rig(&path, None).expect("loads");
     let m = &file.rig.appearance().materials[0];
     assert!(m.unlit);
@@ -971,27 +983,21 @@ fn the_editor_warns_of_a_missing_texture_and_names_the_rig() {
 #[test]
 fn materials_survive_an_export_and_a_new_import() {
     let dir = tempfile::tempdir().expect("temp dir");
-    let path = write_figure(
-        dir.path(),
-        "t.gltf",
-        &png_bytes(64, 64, &checker_rgba()),
-        Store::DataUri,
-    );
-    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
-    v["materials"][0]["extensions"] = json!({"KHR_materials_unlit": {}});
-    v["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = json!([0.9, 0.8, 0.7, 1.0]);
-    v["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] = json!({
-        "KHR_texture_transform": {"offset": [0.25, 0.5], "rotation": 0.3, "scale": [2.0, 0.5]}
+    let path = edited_figure(dir.path(), |v| {
+        v["materials"][0]["extensions"] = json!({"KHR_materials_unlit": {}});
+        v["materials"][0]["pbrMetallicRoughness"]["baseColorFactor"] = json!([0.9, 0.8, 0.7, 1.0]);
+        v["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"]["extensions"] = json!({
+            "KHR_texture_transform": {"offset": [0.25, 0.5], "rotation": 0.3, "scale": [2.0, 0.5]}
+        });
+        v["materials"][1]["alphaMode"] = json!("BLEND");
+        v["materials"][1]
+            .as_object_mut()
+            .unwrap()
+            .remove("alphaCutoff");
+        v["samplers"][0] =
+            json!({"magFilter": 9729, "minFilter": 9986, "wrapS": 33648, "wrapT": 10497});
+        v["extensionsUsed"] = json!(["KHR_materials_unlit", "KHR_texture_transform"]);
     });
-    v["materials"][1]["alphaMode"] = json!("BLEND");
-    v["materials"][1]
-        .as_object_mut()
-        .unwrap()
-        .remove("alphaCutoff");
-    v["samplers"][0] =
-        json!({"magFilter": 9729, "minFilter": 9986, "wrapS": 33648, "wrapT": 10497});
-    v["extensionsUsed"] = json!(["KHR_materials_unlit", "KHR_texture_transform"]);
-    std::fs::write(&path, serde_json::to_vec(&v).unwrap()).unwrap();
     let source = load_rig(&path, None).expect("source loads");
 
     let log = dir.path().join("h.log");
