@@ -385,6 +385,51 @@ fn write_figure(dir: &Path, name: &str, checker: &[u8], store: Store) -> PathBuf
     path
 }
 
+/// A take of a left hand moving 16 cm to the side over 2 s, imported from a log into `dir`.
+fn small_take(dir: &Path) -> PathBuf {
+    let log = dir.join("lh.log");
+    let lines: String = (0..40)
+        .map(|i| format!("0.05, {}, 1.1, 0.25, 0, 0, 0\n", 0.3 + 0.004 * i as f64))
+        .collect();
+    std::fs::write(&log, lines).expect("log");
+    let take = dir.join("t.take.json");
+    let o = bin()
+        .args(["take", "import-log", "--effector", "left_hand"])
+        .arg(&log)
+        .arg("--out")
+        .arg(&take)
+        .output()
+        .expect("run airpuppet take import-log");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    take
+}
+
+/// `airpuppet take export TAKE --format gltf --rig RIG --out OUT`, which must succeed.
+fn export_take(take: &Path, rig: &Path, out: &Path) {
+    let o = bin()
+        .args(["take", "export"])
+        .arg(take)
+        .args(["--format", "gltf", "--rig"])
+        .arg(rig)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .expect("run airpuppet take export");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// `airpuppet render --rig RIG --size SIZE --out OUT`.
+fn render_with(rig: &Path, size: &str, out: &Path) -> std::process::Output {
+    bin()
+        .arg("render")
+        .arg("--rig")
+        .arg(rig)
+        .args(["--size", size, "--out"])
+        .arg(out)
+        .output()
+        .expect("run airpuppet render")
+}
+
 /// Rewrites the JSON of the `.gltf` at `path` with `edit`.
 fn edit_gltf(path: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
     let mut v: serde_json::Value =
@@ -573,14 +618,7 @@ fn a_missing_image_file_is_a_warning_and_draws_the_factor() {
         "grey-white factor colour, got {c:?}"
     );
     let out = dir.path().join("r.png");
-    let o = bin()
-        .arg("render")
-        .arg("--rig")
-        .arg(&path)
-        .args(["--size", "64x64", "--out"])
-        .arg(&out)
-        .output()
-        .expect("run");
+    let o = render_with(&path, "64x64", &out);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{stderr}");
     assert!(
@@ -641,14 +679,7 @@ fn bad_images_are_refused_with_exit_code_2() {
     cases.push((esc, "image 0"));
     for (path, names) in cases {
         let out = dir.path().join("out.png");
-        let o = bin()
-            .arg("render")
-            .arg("--rig")
-            .arg(&path)
-            .args(["--size", "32x32", "--out"])
-            .arg(&out)
-            .output()
-            .expect("run");
+        let o = render_with(&path, "32x32", &out);
         let stderr = String::from_utf8_lossy(&o.stderr);
         let file = path.file_name().unwrap().to_string_lossy().to_string();
         assert_eq!(o.status.code(), Some(2), "{file}: {stderr}");
@@ -676,32 +707,8 @@ fn textured_exports_keep_their_materials_images_and_motion() {
     let rgba = checker_rgba();
     let jpeg = jpeg_bytes(64, 64, &rgba);
     let figure = write_figure(dir.path(), "figure.glb", &jpeg, Store::Glb);
-    let log = dir.path().join("lh.log");
-    let lines: String = (0..40)
-        .map(|i| format!("0.05, {}, 1.1, 0.25, 0, 0, 0\n", 0.3 + 0.004 * i as f64))
-        .collect();
-    std::fs::write(&log, lines).unwrap();
-    let take = dir.path().join("t.take.json");
-    let o = bin()
-        .args(["take", "import-log", "--effector", "left_hand"])
-        .arg(&log)
-        .arg("--out")
-        .arg(&take)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let export = |rig: &Path, out: &Path| {
-        let o = bin()
-            .args(["take", "export"])
-            .arg(&take)
-            .args(["--format", "gltf", "--rig"])
-            .arg(rig)
-            .arg("--out")
-            .arg(out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    };
+    let take = small_take(dir.path());
+    let export = |rig: &Path, out: &Path| export_take(&take, rig, out);
     let glb = dir.path().join("out.glb");
     export(&figure, &glb);
     let (doc, buffers, _) = gltf::import(&glb).expect("the export opens with the gltf crate");
@@ -1000,33 +1007,10 @@ fn materials_survive_an_export_and_a_new_import() {
     });
     let source = load_rig(&path, None).expect("source loads");
 
-    let log = dir.path().join("h.log");
-    std::fs::write(
-        &log,
-        "0, 0.3, 1.1, 0.2, 0, 0, 0\n0.5, 0.35, 1.1, 0.2, 0, 0, 0\n",
-    )
-    .unwrap();
-    let take = dir.path().join("t.take.json");
-    let o = bin()
-        .args(["take", "import-log", "--effector", "left_hand"])
-        .arg(&log)
-        .arg("--out")
-        .arg(&take)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let take = small_take(dir.path());
     for out in ["e.glb", "e.gltf"] {
         let out = dir.path().join(out);
-        let o = bin()
-            .args(["take", "export"])
-            .arg(&take)
-            .args(["--format", "gltf", "--rig"])
-            .arg(&path)
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        export_take(&take, &path, &out);
         let back = load_rig(&out, None).expect("export loads");
         let (a, b) = (source.rig.appearance(), back.rig.appearance());
         assert_eq!(a.materials, b.materials, "{}", out.display());
