@@ -11,7 +11,7 @@ use airpuppet::gpu::offscreen::Headless;
 use airpuppet::gpu::scene::{
     CharacterPose, EffectorCube, EffectorState, FrameInput, Trajectories, TrajectoryView,
 };
-use airpuppet::gpu::take_scene::{Posing, RigPosing};
+use airpuppet::gpu::take_scene::{upload_character, Posing, RigPosing};
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{DQuat, DVec3, Mat4};
 
@@ -60,16 +60,29 @@ fn bench(c: &mut Criterion) {
     let take = big_take();
     let trajectories = Trajectories::from_take(&take, 1);
     println!("trajectory points: {}", trajectories.point_count());
-    let rig = match airpuppet::io::gltf_rig::builtin_rig() {
-        Ok(r) => r.rig,
-        Err(e) => panic!("built-in rig: {e}"),
+    // `AIRPUPPET_BENCH_RIG=FILE`: another character (a textured one) instead of the built-in.
+    let rig = match std::env::var_os("AIRPUPPET_BENCH_RIG").filter(|p| !p.is_empty()) {
+        Some(p) => airpuppet::io::gltf_rig::load_rig(std::path::Path::new(&p), None),
+        None => airpuppet::io::gltf_rig::builtin_rig(),
     };
+    let rig = match rig {
+        Ok(r) => r.rig,
+        Err(e) => panic!("rig: {e}"),
+    };
+    // `AIRPUPPET_BENCH_PLAIN=1`: the rig without its materials (base colours only).
+    let rig = if std::env::var_os("AIRPUPPET_BENCH_PLAIN").is_some() {
+        rig.with_appearance(Default::default())
+            .expect("no appearance")
+    } else {
+        rig
+    };
+    println!(
+        "rig: {} ({} materials)",
+        rig.name,
+        rig.appearance().materials.len()
+    );
     let mut posing = RigPosing::new(rig);
-    let meshes: Vec<_> = posing
-        .meshes()
-        .iter()
-        .map(|m| h.renderer.upload_mesh(m).expect("mesh"))
-        .collect();
+    let meshes = upload_character(&mut h.renderer, &posing).expect("character");
     let posing = std::cell::RefCell::new(&mut posing);
     let camera = OrbitCamera::default();
     let mut group = c.benchmark_group("frame_1280x720");

@@ -199,6 +199,8 @@ pub struct Editor {
     pub file_field: String,
     /// The session's clock: caller time 0.
     clock: Instant,
+    /// The loaded rig, as the side panel names it.
+    pub rig: Option<crate::io::gltf_rig::RigSummary>,
 }
 
 impl Editor {
@@ -245,6 +247,7 @@ impl Editor {
             doc_epoch: 0,
             file_field: String::new(),
             clock: Instant::now(),
+            rig: None,
         }
     }
 

@@ -10,7 +10,7 @@ use glam::{Mat4, Vec3};
 use super::editor::Editor;
 use crate::core::Effector;
 use crate::editor::session::Recording;
-use crate::gpu::renderer::MeshId;
+use crate::gpu::scene::MeshId;
 use crate::gpu::scene::{CharacterPose, HandCursor, TrajectoryView};
 use crate::gpu::take_scene::{self, Posing};
 use crate::gpu::{EffectorCube, EffectorState, FrameInput, Trajectories};

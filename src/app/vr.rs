@@ -258,7 +258,7 @@ fn xr_failure(e: XrError) -> AppError {
 /// Runs a VR session until the runtime ends it, the user quits or `exit_after` passes.
 pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     let sys = XrSystem::open().map_err(xr_failure)?;
-    let (mut posing, rest) = super::load_posing(opts.rig.as_deref())?;
+    let (mut posing, rest, rig) = super::load_posing(opts.rig.as_deref())?;
     let (take, take_path) = super::open_take(opts.take.as_deref(), opts.rig.is_some(), &rest)?;
     // The mirror window opens first: the Vulkan instance needs its display's extensions and
     // the device must be able to present to it.
@@ -307,15 +307,8 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
         session.hand_tracking,
         session.profiles.join(", ")
     );
-    let mut meshes = Vec::new();
-    for m in posing.meshes() {
-        meshes.push(
-            session
-                .renderer
-                .upload_mesh(&m)
-                .map_err(|e| AppError::Other(format!("uploading the character: {e}")))?,
-        );
-    }
+    let meshes = crate::gpu::take_scene::upload_character(&mut session.renderer, posing.as_ref())
+        .map_err(|e| AppError::Other(format!("uploading the character: {e}")))?;
     let mut doc = Document::new(take);
     doc.mark_saved();
     // Grabs come from the pinch and trigger hysteresis of `xr::grab`, as commands.
@@ -329,6 +322,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     );
     let unused = HandPipeline::new(None, None, SceneMapping::default());
     let mut ed = Editor::new(editing, take_path, LiveSource::OpenXr, unused, false);
+    super::show_rig(&mut ed, rig);
     let mut hands = VrHands::new();
     let mut builder = SceneBuilder::default();
     let started = Instant::now();

@@ -20,7 +20,7 @@ use super::scene::SceneBuilder;
 use super::script::Script;
 use super::ui;
 use crate::gpu::instance::Validation;
-use crate::gpu::renderer::MeshId;
+use crate::gpu::scene::MeshId;
 use crate::gpu::take_scene::Posing;
 use crate::gpu::ui::UiFrame;
 use crate::gpu::window::{FrameStatus, WindowRenderer};
@@ -175,13 +175,9 @@ impl WindowApp {
             )
         }
         .map_err(|e| LoopError::Other(format!("renderer: {e}")))?;
-        let meshes = self
-            .posing
-            .meshes()
-            .iter()
-            .map(|m| renderer.renderer.upload_mesh(m))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| LoopError::Other(format!("uploading the character: {e}")))?;
+        let meshes =
+            crate::gpu::take_scene::upload_character(&mut renderer.renderer, self.posing.as_ref())
+                .map_err(|e| LoopError::Other(format!("uploading the character: {e}")))?;
         self.meshes = meshes;
         self.renderer = Some(renderer);
         self.editor.size = (size.width.max(1), size.height.max(1));

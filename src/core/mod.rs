@@ -14,6 +14,7 @@ pub mod humanoid;
 pub mod ik;
 pub mod keys;
 pub mod layer;
+pub mod material;
 pub mod pchip;
 pub mod pose;
 pub mod recorder;

@@ -9,6 +9,7 @@ use gpu_allocator::MemoryLocation;
 
 use super::device::Device;
 use super::error::{alloc_err, vk_err, GpuResult};
+use super::renderer::DEPTH_FORMAT;
 
 pub struct Image {
     device: Arc<Device>,
@@ -29,6 +30,21 @@ impl Image {
         aspect: vk::ImageAspectFlags,
         name: &str,
     ) -> GpuResult<Image> {
+        Image::with_levels(device, extent, format, samples, 1, usage, aspect, name)
+    }
+
+    /// An image with `levels` mip levels (its view sees them all).
+    #[allow(clippy::too_many_arguments)]
+    pub fn with_levels(
+        device: &Arc<Device>,
+        extent: vk::Extent2D,
+        format: vk::Format,
+        samples: vk::SampleCountFlags,
+        levels: u32,
+        usage: vk::ImageUsageFlags,
+        aspect: vk::ImageAspectFlags,
+        name: &str,
+    ) -> GpuResult<Image> {
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
             .format(format)
@@ -37,7 +53,7 @@ impl Image {
                 height: extent.height,
                 depth: 1,
             })
-            .mip_levels(1)
+            .mip_levels(levels.max(1))
             .array_layers(1)
             .samples(samples)
             .tiling(vk::ImageTiling::OPTIMAL)
@@ -81,7 +97,10 @@ impl Image {
             .image(raw)
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(format)
-            .subresource_range(range(aspect));
+            .subresource_range(vk::ImageSubresourceRange {
+                level_count: levels.max(1),
+                ..range(aspect)
+            });
         // SAFETY: valid image.
         image.view = unsafe { device.raw.create_image_view(&view_info, None) }
             .map_err(vk_err(format!("vkCreateImageView ({name})")))?;
@@ -90,6 +109,25 @@ impl Image {
 }
 
 impl Image {
+    /// A transient depth attachment in [`DEPTH_FORMAT`], the frames' depth.
+    pub fn depth(
+        device: &Arc<Device>,
+        extent: vk::Extent2D,
+        samples: vk::SampleCountFlags,
+        name: &str,
+    ) -> GpuResult<Image> {
+        Image::new(
+            device,
+            extent,
+            DEPTH_FORMAT,
+            samples,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+                | vk::ImageUsageFlags::TRANSIENT_ATTACHMENT,
+            vk::ImageAspectFlags::DEPTH,
+            name,
+        )
+    }
+
     pub fn format(&self) -> vk::Format {
         self.format
     }
@@ -137,6 +175,21 @@ pub fn transition(
     src: (vk::PipelineStageFlags, vk::AccessFlags),
     dst: (vk::PipelineStageFlags, vk::AccessFlags),
 ) {
+    transition_range(device, cmd, image, range(aspect), from, to, src, dst);
+}
+
+/// [`transition`] of the subresources `range` (several mip levels, say).
+#[allow(clippy::too_many_arguments)]
+pub fn transition_range(
+    device: &ash::Device,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
+    from: vk::ImageLayout,
+    to: vk::ImageLayout,
+    src: (vk::PipelineStageFlags, vk::AccessFlags),
+    dst: (vk::PipelineStageFlags, vk::AccessFlags),
+) {
     let barrier = vk::ImageMemoryBarrier::default()
         .old_layout(from)
         .new_layout(to)
@@ -145,7 +198,7 @@ pub fn transition(
         .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .image(image)
-        .subresource_range(range(aspect));
+        .subresource_range(range);
     // SAFETY: recording into a command buffer in the recording state (caller).
     unsafe {
         device.cmd_pipeline_barrier(

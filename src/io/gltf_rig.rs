@@ -1,6 +1,7 @@
 //! glTF 2.0 rig import (`.gltf` with embedded or external buffers, `.glb`): skin, joints, inverse
 //! bind matrices, TRS / matrix nodes (the transforms above the skeleton folded in, so the rig is in
-//! +Y-up scene space), skinned meshes, and the bone-map override file. Refuses unsafe URIs and
+//! +Y-up scene space), the skinned meshes (read by `gltf_mesh`), their materials (`gltf_material`),
+//! and the bone-map override file. Refuses unsafe URIs and
 //! oversized buffers with a one-line error naming the file. Must not touch: GPU, windows, devices.
 
 use std::fmt;
@@ -10,9 +11,11 @@ use glam::{Mat4, Quat, Vec3};
 use gltf_json as json;
 use json::validation::Checked;
 
+use super::gltf_material::read_materials;
 use crate::core::humanoid::Bone;
+use crate::core::material::Appearance;
 use crate::core::rig::{Rig, RigError};
-use crate::core::skeleton::{Joint, Skeleton, SkinnedMesh, Trs, MAX_JOINTS};
+use crate::core::skeleton::{Joint, Skeleton, Trs, MAX_JOINTS};
 
 /// Largest model file read (bytes).
 pub const MAX_FILE_BYTES: u64 = 512 << 20;
@@ -51,6 +54,9 @@ pub enum ImportErrorKind {
         uri: String,
         why: String,
     },
+    /// A relative URI that obeys the path rules but names no file.
+    #[error("{what} URI {uri:?} refused: file not found beside the model")]
+    NotFound { what: String, uri: String },
     #[error("{0}")]
     Rig(#[from] RigError),
     #[error("bone map: {0}")]
@@ -90,6 +96,30 @@ pub struct RigFile {
     pub skin_count: usize,
     /// The bone-map override file that was applied, if any.
     pub map_file: Option<PathBuf>,
+    /// What was read with a fallback, one line each (an image file that is missing: its
+    /// material is drawn with the base colour factor).
+    pub warnings: Vec<String>,
+}
+
+/// What the editor shows of a loaded rig.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RigSummary {
+    pub name: String,
+    pub joints: usize,
+    pub materials: usize,
+    /// The load's warnings ([`RigFile::warnings`]).
+    pub warnings: Vec<String>,
+}
+
+impl RigFile {
+    pub fn summary(&self) -> RigSummary {
+        RigSummary {
+            name: self.rig.name.clone(),
+            joints: self.rig.skeleton().len(),
+            materials: self.rig.appearance().materials.len(),
+            warnings: self.warnings.clone(),
+        }
+    }
 }
 
 /// Bone-map overrides: (bone, joint name).
@@ -234,13 +264,13 @@ pub fn load_rig_from_slice(
         .map_err(|kind| RigImportError::new(file, kind))
 }
 
-type R<T> = Result<T, ImportErrorKind>;
+pub(super) type R<T> = Result<T, ImportErrorKind>;
 
-fn invalid<T>(msg: impl Into<String>) -> R<T> {
+pub(super) fn invalid<T>(msg: impl Into<String>) -> R<T> {
     Err(ImportErrorKind::Invalid(msg.into()))
 }
 
-struct Importer<'a> {
+pub(super) struct Importer<'a> {
     dir: Option<&'a Path>,
 }
 
@@ -296,7 +326,6 @@ impl Importer<'_> {
                 root.asset.version
             )));
         }
-        self.check_images(root)?;
         if root.skins.is_empty() {
             return Err(ImportErrorKind::NoSkin);
         }
@@ -414,25 +443,24 @@ impl Importer<'_> {
         };
         let skeleton = Skeleton::new(joints, skin_slots, ibm)
             .map_err(|e| ImportErrorKind::Invalid(format!("skin {skin_index}: {e}")))?;
-        let meshes = self.meshes(root, &buffers, skin_index, skeleton.skin_joints().len())?;
-        let rig = Rig::new(name, skeleton, meshes, overrides)?;
+        let mut surfaces = Vec::new();
+        let slots = skeleton.skin_joints().len();
+        let meshes = self.meshes(root, &buffers, skin_index, slots, &mut surfaces)?;
+        let resolve = |what: &str, uri: &str| self.resolve(what, uri);
+        let found = read_materials(root, &buffers, &resolve)?;
+        let appearance = Appearance {
+            materials: found.materials,
+            images: found.images,
+            meshes: surfaces,
+        };
+        let rig = Rig::new(name, skeleton, meshes, overrides)?.with_appearance(appearance)?;
         Ok(RigFile {
             rig,
             node_joint,
             skin_count: root.skins.len(),
             map_file: None,
+            warnings: found.warnings,
         })
-    }
-
-    fn check_images(&self, root: &json::Root) -> R<()> {
-        for (i, img) in root.images.iter().enumerate() {
-            if let Some(uri) = &img.uri {
-                if !uri.starts_with("data:") {
-                    self.resolve(&format!("image {i}"), uri)?;
-                }
-            }
-        }
-        Ok(())
     }
 
     /// Checks that an external URI stays inside the model's folder and returns its path.
@@ -465,7 +493,12 @@ impl Importer<'_> {
         let path = dir.join(rel);
         let (canon_dir, canon) = match (dir.canonicalize(), path.canonicalize()) {
             (Ok(d), Ok(p)) => (d, p),
-            _ => return Err(refuse("file not found beside the model")),
+            _ => {
+                return Err(ImportErrorKind::NotFound {
+                    what: what.into(),
+                    uri: uri.into(),
+                })
+            }
         };
         if !canon.starts_with(&canon_dir) {
             return Err(refuse(
@@ -624,7 +657,7 @@ impl Importer<'_> {
     }
 
     /// Reads an accessor as f32 components (normalized integers mapped to [0, 1] / [-1, 1]).
-    fn read_floats(
+    pub(super) fn read_floats(
         &self,
         root: &json::Root,
         buffers: &[Vec<u8>],
@@ -667,7 +700,7 @@ impl Importer<'_> {
     }
 
     /// Reads an accessor of unsigned integers.
-    fn read_uints(
+    pub(super) fn read_uints(
         &self,
         root: &json::Root,
         buffers: &[Vec<u8>],
@@ -693,105 +726,6 @@ impl Importer<'_> {
                     C::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
                     _ => return invalid(format!("accessor {index}: expected unsigned integers")),
                 });
-            }
-        }
-        Ok(out)
-    }
-
-    fn meshes(
-        &self,
-        root: &json::Root,
-        buffers: &[Vec<u8>],
-        skin_index: usize,
-        slots: usize,
-    ) -> R<Vec<SkinnedMesh>> {
-        use json::accessor::Type as T;
-        use json::mesh::Semantic as S;
-        let mut out = Vec::new();
-        let mut total = 0usize;
-        for node in &root.nodes {
-            let (Some(mesh_index), Some(skin)) = (node.mesh, node.skin) else {
-                continue;
-            };
-            if skin.value() != skin_index {
-                continue;
-            }
-            let mesh = root.meshes.get(mesh_index.value()).ok_or_else(|| {
-                ImportErrorKind::Invalid(format!("mesh {} does not exist", mesh_index.value()))
-            })?;
-            for (pi, prim) in mesh.primitives.iter().enumerate() {
-                if prim.mode != Checked::Valid(json::mesh::Mode::Triangles) {
-                    continue;
-                }
-                let attr = |s: S| prim.attributes.get(&Checked::Valid(s)).map(|a| a.value());
-                let (Some(p), Some(j), Some(w)) =
-                    (attr(S::Positions), attr(S::Joints(0)), attr(S::Weights(0)))
-                else {
-                    continue;
-                };
-                let positions = self.read_floats(root, buffers, p, &[T::Vec3])?;
-                let n = positions.len() / 3;
-                total += n;
-                if total > MAX_VERTICES {
-                    return invalid(format!("more than {MAX_VERTICES} skinned vertices"));
-                }
-                let positions: Vec<Vec3> =
-                    positions.chunks_exact(3).map(Vec3::from_slice).collect();
-                let joints = self.read_uints(root, buffers, j, &[T::Vec4])?;
-                let weights = self.read_floats(root, buffers, w, &[T::Vec4])?;
-                let indices = match prim.indices {
-                    Some(ix) => self.read_uints(root, buffers, ix.value(), &[T::Scalar])?,
-                    None => (0..n as u32).collect(),
-                };
-                let name = format!(
-                    "{}#{pi}",
-                    mesh.name
-                        .clone()
-                        .unwrap_or_else(|| format!("mesh{}", mesh_index.value()))
-                );
-                if joints.len() / 4 != n || weights.len() / 4 != n {
-                    return invalid(format!(
-                        "{name}: JOINTS_0 / WEIGHTS_0 count differs from POSITION"
-                    ));
-                }
-                let normals = match attr(S::Normals) {
-                    Some(nrm) => {
-                        let v = self.read_floats(root, buffers, nrm, &[T::Vec3])?;
-                        if v.len() / 3 != n {
-                            return invalid(format!("{name}: NORMAL count differs from POSITION"));
-                        }
-                        v.chunks_exact(3)
-                            .map(|c| Vec3::from_slice(c).normalize_or_zero())
-                            .collect()
-                    }
-                    None => face_normals(&positions, &indices),
-                };
-                let joints: Vec<[u16; 4]> = joints
-                    .chunks_exact(4)
-                    .map(|c| [c[0], c[1], c[2], c[3]].map(|x| u16::try_from(x).unwrap_or(u16::MAX)))
-                    .collect();
-                let weights: Vec<[f32; 4]> = weights
-                    .chunks_exact(4)
-                    .map(|c| [c[0], c[1], c[2], c[3]])
-                    .collect();
-                let base_colour = prim
-                    .material
-                    .and_then(|m| root.materials.get(m.value()))
-                    .map(|m| m.pbr_metallic_roughness.base_color_factor.0);
-                let mut indices = indices;
-                indices.truncate(indices.len() / 3 * 3);
-                let mut m = SkinnedMesh {
-                    name,
-                    positions,
-                    normals,
-                    joints,
-                    weights,
-                    indices,
-                    base_colour,
-                };
-                m.validate(slots)
-                    .map_err(|e| ImportErrorKind::Invalid(e.to_string()))?;
-                out.push(m);
             }
         }
         Ok(out)
@@ -919,22 +853,6 @@ fn decompose(m: &Mat4) -> Option<Trs> {
     Some(Trs::new(t, r / len, s))
 }
 
-/// Smooth normals from triangle faces (used when a primitive has none).
-fn face_normals(positions: &[Vec3], indices: &[u32]) -> Vec<Vec3> {
-    let mut n = vec![Vec3::ZERO; positions.len()];
-    for t in indices.chunks_exact(3) {
-        let [a, b, c] = [t[0] as usize, t[1] as usize, t[2] as usize];
-        if a >= positions.len() || b >= positions.len() || c >= positions.len() {
-            continue;
-        }
-        let f = (positions[b] - positions[a]).cross(positions[c] - positions[a]);
-        n[a] += f;
-        n[b] += f;
-        n[c] += f;
-    }
-    n.into_iter().map(|v| v.normalize_or_zero()).collect()
-}
-
 fn percent_decode(s: &str) -> Option<String> {
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
@@ -1020,11 +938,12 @@ mod tests {
             "C:\\x",
             "\\\\server\\x",
             "http://x/y.bin",
-            "missing.bin",
         ] {
             let e = imp.resolve("buffer 0", bad).unwrap_err();
             assert!(matches!(e, ImportErrorKind::Uri { .. }), "{bad}: {e}");
         }
+        let e = imp.resolve("buffer 0", "missing.bin").unwrap_err();
+        assert!(matches!(e, ImportErrorKind::NotFound { .. }), "{e}");
         let none = Importer { dir: None };
         assert!(none.resolve("buffer 0", "ok.bin").is_err());
     }
