@@ -47,6 +47,57 @@ fn arb_track(min: usize, max: usize) -> impl Strategy<Value = Track> {
     arb_keys(min, max).prop_map(|k| Track::new(k).unwrap())
 }
 
+/// A recording-like stream: smooth motion (per axis a sum of two sines of random amplitude,
+/// frequency and phase) with noise on top, one hold (the same pose repeated), rotations
+/// turning smoothly with noise, 60–144 Hz with jittered timestamps.
+fn arb_stream() -> impl Strategy<Value = Vec<Key>> {
+    let wave = (0.0f64..0.4, 0.1f64..5.0, 0.0f64..6.3);
+    (
+        (20usize..400, 60.0f64..144.0, any::<u64>()),
+        prop::array::uniform3((wave.clone(), wave)),
+        (0.0f64..0.01, 0.0f64..0.05),
+        (0.0f64..1.0, 0.0f64..0.5),
+        (0.0f64..3.0, 0.1f64..3.0),
+    )
+        .prop_map(
+            |((n, rate, seed), waves, (noise, rot_noise), (hold_at, hold_len), (turn, turn_hz))| {
+                let mut x = seed | 1;
+                let mut rand = move || {
+                    x ^= x << 13;
+                    x ^= x >> 7;
+                    x ^= x << 17;
+                    (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+                };
+                let hold =
+                    (hold_at * n as f64) as usize..((hold_at + hold_len) * n as f64) as usize;
+                let mut out: Vec<Key> = Vec::with_capacity(n);
+                let mut t = 0.0;
+                for i in 0..n {
+                    if i > 0 {
+                        t += (1.0 + 0.2 * rand()) / rate;
+                    }
+                    if hold.contains(&i) && i > hold.start {
+                        let held = out[i - 1];
+                        out.push(Key { t, ..held });
+                        continue;
+                    }
+                    let axis =
+                        |((a0, f0, p0), (a1, f1, p1)): ((f64, f64, f64), (f64, f64, f64))| {
+                            a0 * (std::f64::consts::TAU * f0 * t + p0).sin()
+                                + a1 * (std::f64::consts::TAU * f1 * t + p1).sin()
+                        };
+                    let p = DVec3::new(axis(waves[0]), 1.0 + axis(waves[1]), axis(waves[2]))
+                        + DVec3::new(rand(), rand(), rand()) * noise;
+                    let angle =
+                        turn * (std::f64::consts::TAU * turn_hz * t).sin() + rot_noise * rand();
+                    let axis_dir = DVec3::new(0.3 + 0.1 * rand(), 1.0, 0.2).normalize();
+                    out.push(Key::new(t, p, DQuat::from_axis_angle(axis_dir, angle)));
+                }
+                out
+            },
+        )
+}
+
 // ---------- naive PCHIP (written from the Fritsch–Carlson / scipy definition) ----------
 
 fn naive_pchip(x: &[f64], y: &[f64], t: f64) -> f64 {
@@ -188,7 +239,7 @@ proptest! {
     }
 
     #[test]
-    fn bounded_reduction_stays_within_its_bounds(keys in arb_keys(2, 80), eps in 0.001f64..0.8, eps_rot in 0.5f64..40.0) {
+    fn bounded_reduction_plays_within_its_bounds(keys in prop_oneof![arb_keys(2, 80), arb_stream()], eps in 0.0005f64..0.2, eps_rot in 0.2f64..20.0) {
         let out = reduce(&keys, Reduction::Bounded { eps, eps_rot_deg: eps_rot });
         prop_assert_eq!(out[0], keys[0]);
         prop_assert_eq!(*out.last().unwrap(), *keys.last().unwrap());
@@ -197,14 +248,24 @@ proptest! {
         for k in &out {
             while keys[j] != *k { j += 1; }
         }
+        // The reduced track as it plays (naive PCHIP and slerp, written here) at every sample.
+        let x: Vec<f64> = out.iter().map(|k| k.t).collect();
+        let axes: Vec<Vec<f64>> = (0..3).map(|a| out.iter().map(|k| k.pos[a]).collect()).collect();
         for k in &keys {
+            let p = DVec3::new(naive_pchip(&x, &axes[0], k.t), naive_pchip(&x, &axes[1], k.t), naive_pchip(&x, &axes[2], k.t));
+            prop_assert!((p - k.pos).length() <= eps + 1e-9, "position off by {} at {}", (p - k.pos).length(), k.t);
             let i = out.partition_point(|o| o.t <= k.t).saturating_sub(1).min(out.len() - 2);
             let (a, b) = (out[i], out[i + 1]);
-            let u = (k.t - a.t) / (b.t - a.t);
-            let p = a.pos + (b.pos - a.pos) * u;
-            prop_assert!((p - k.pos).length() <= eps * (1.0 + 1e-9), "position off by {}", (p - k.pos).length());
-            let q = slerp_ref(a.rot, b.rot, u);
+            let q = slerp_ref(a.rot, b.rot, ((k.t - a.t) / (b.t - a.t)).clamp(0.0, 1.0));
             prop_assert!(q.angle_between(k.rot).to_degrees() <= eps_rot * (1.0 + 1e-6) + 1e-6);
+        }
+        // A hold (a run of equal positions) plays flat between its ends.
+        for w in keys.windows(2).filter(|w| w[0].pos == w[1].pos) {
+            for f in [0.25, 0.5, 0.75] {
+                let t = w[0].t + f * (w[1].t - w[0].t);
+                let p = DVec3::new(naive_pchip(&x, &axes[0], t), naive_pchip(&x, &axes[1], t), naive_pchip(&x, &axes[2], t));
+                prop_assert!((p - w[0].pos).length() < 1e-9, "hold drifts by {} at {t}", (p - w[0].pos).length());
+            }
         }
     }
 

@@ -1,6 +1,8 @@
 //! Key reduction: turns a recording's samples into keys (DESIGN §3.2). Pure; owns no state.
 
-use super::Key;
+use glam::DVec3;
+
+use super::{Key, Track};
 
 /// Default position precision, metres.
 pub const DEFAULT_EPS: f64 = 0.005;
@@ -13,8 +15,10 @@ pub enum Reduction {
     /// The original method: keep sample 0, then each sample more than `eps` metres from the
     /// last kept one, and always the last sample. Rotations are ignored.
     Threshold { eps: f64 },
-    /// Error-bounded (the default): linear interpolation between kept keys stays within
-    /// `eps` metres and `eps_rot_deg` degrees of every dropped sample. First and last kept.
+    /// Error-bounded (the default): the track as it plays (PCHIP positions, slerp rotations,
+    /// DESIGN §3.1) stays within `eps` metres and `eps_rot_deg` degrees of every dropped
+    /// sample. First and last kept; holds (runs of equal samples) stay exactly flat.
+    /// `eps_rot_deg <= 0` ignores rotations.
     Bounded { eps: f64, eps_rot_deg: f64 },
     /// Keep every sample.
     None,
@@ -58,57 +62,115 @@ fn threshold(samples: &[Key], eps: f64) -> Vec<Key> {
     out
 }
 
-/// Worst error of the samples strictly between `i` and `j` against linear interpolation
-/// (lerp positions, slerp rotations) of `i` and `j`, as a multiple of the tolerance, with
-/// the index where it happens.
-fn worst(samples: &[Key], i: usize, j: usize, eps: f64, eps_rot: f64) -> (f64, usize) {
-    let (a, b) = (&samples[i], &samples[j]);
-    let span = b.t - a.t;
-    let mut worst = (0.0, i);
+/// The sample of span `a` (the samples strictly between `samples[i]` and `samples[j]`, the
+/// track's keys `a` and `a + 1`) whose error against the track as it plays is largest, when
+/// that error is over the tolerance. Errors are compared as squared multiples of the tolerance
+/// (`(d / eps)²`, `(angle / eps_rot)²`), so "over" is exact. Rotations are checked only when
+/// `eps_rot` is `Some` (the span is new); they depend on the span's two keys alone.
+fn worst(
+    samples: &[Key],
+    track: &Track,
+    a: usize,
+    (i, j): (usize, usize),
+    eps: f64,
+    eps_rot: Option<f64>,
+) -> Option<usize> {
+    let inv_eps2 = 1.0 / (eps * eps);
+    let mut worst = (1.0, None);
     for (m, k) in samples.iter().enumerate().take(j).skip(i + 1) {
-        let u = (k.t - a.t) / span;
-        let p = a.pos.lerp(b.pos, u);
-        let mut e = p.distance(k.pos) / eps;
-        if eps_rot > 0.0 {
-            let q = a.rot.slerp(b.rot, u);
-            e = e.max(q.angle_between(k.rot) / eps_rot);
-        }
+        let e = match eps_rot {
+            Some(eps_rot) => {
+                let (p, q) = track.sample_in(a, k.t);
+                let r = q.angle_between(k.rot) / eps_rot;
+                (p.distance_squared(k.pos) * inv_eps2).max(r * r)
+            }
+            None => track.position_in(a, k.t).distance_squared(k.pos) * inv_eps2,
+        };
         if e > worst.0 {
-            worst = (e, m);
+            worst = (e, Some(m));
         }
     }
-    worst
+    worst.1
 }
 
-/// Douglas–Peucker in time: split each span at its worst sample until every span is
-/// within tolerance. Iterative, so long takes cannot overflow the stack.
+/// The samples that are always keys: the first and the last, and both ends of every run of
+/// equal positions or equal rotations (a hold), so that the curve through a hold is flat
+/// (PCHIP slopes are 0 at keys next to a zero secant) and never a slow drift.
+fn forced(samples: &[Key]) -> Vec<usize> {
+    let n = samples.len();
+    let mut out = vec![0];
+    for (i, w) in samples.windows(3).enumerate() {
+        let edge = |same_before: bool, same_after: bool| same_before != same_after;
+        if edge(w[0].pos == w[1].pos, w[1].pos == w[2].pos)
+            || edge(w[0].rot == w[1].rot, w[1].rot == w[2].rot)
+        {
+            out.push(i + 1);
+        }
+    }
+    out.push(n - 1);
+    out
+}
+
+/// Error-bounded against the track as it plays (DESIGN §3.2): starting from the forced keys,
+/// every span between kept keys whose worst sample is out of tolerance gets that sample as a
+/// key, in rounds, until the [`Track`] built from the kept keys (the same evaluation as
+/// playback: PCHIP positions, slerp rotations) is within tolerance at every sample.
+///
+/// A new key changes the PCHIP slopes of its neighbours (and of the end keys near the ends),
+/// so after each round only the spans next to a new key or a key whose slope changed are
+/// checked again; rotations (slerp depends on the span's two keys alone) only in new spans.
+/// Samples that do not make a valid track (times not increasing, values not finite) are
+/// returned as they are, for the caller's validation to report.
 fn bounded(samples: &[Key], eps: f64, eps_rot: f64) -> Vec<Key> {
     let n = samples.len();
     if n <= 2 {
         return samples.to_vec();
     }
     let eps = eps.max(f64::MIN_POSITIVE);
-    let mut keep = vec![false; n];
-    keep[0] = true;
-    keep[n - 1] = true;
-    let mut stack = vec![(0usize, n - 1)];
-    while let Some((i, j)) = stack.pop() {
-        if j <= i + 1 {
-            continue;
+    let eps_rot = (eps_rot > 0.0).then_some(eps_rot);
+    let mut kept = forced(samples);
+    // Per kept key: whether it was added in the last round, and its slope before that round.
+    let mut new = vec![true; kept.len()];
+    let mut slopes = vec![DVec3::ZERO; kept.len()];
+    loop {
+        let Ok(track) = Track::new(kept.iter().map(|&i| samples[i]).collect()) else {
+            return samples.to_vec();
+        };
+        let changed: Vec<bool> = (0..kept.len())
+            .map(|k| new[k] || track.slope(k) != slopes[k])
+            .collect();
+        let mut add = Vec::new();
+        for a in 0..kept.len() - 1 {
+            if !(changed[a] || changed[a + 1]) {
+                continue;
+            }
+            let rot = eps_rot.filter(|_| new[a] || new[a + 1]);
+            if let Some(m) = worst(samples, &track, a, (kept[a], kept[a + 1]), eps, rot) {
+                add.push((a, m));
+            }
         }
-        let (e, m) = worst(samples, i, j, eps, eps_rot);
-        if e > 1.0 {
-            keep[m] = true;
-            stack.push((i, m));
-            stack.push((m, j));
+        if add.is_empty() {
+            return kept.iter().map(|&i| samples[i]).collect();
         }
+        let len = kept.len() + add.len();
+        let (mut next_kept, mut next_new, mut next_slopes) = (
+            Vec::with_capacity(len),
+            Vec::with_capacity(len),
+            Vec::with_capacity(len),
+        );
+        let mut add = add.into_iter().peekable();
+        for (k, &i) in kept.iter().enumerate() {
+            next_kept.push(i);
+            next_new.push(false);
+            next_slopes.push(track.slope(k));
+            if let Some((_, m)) = add.next_if(|&(a, _)| a == k) {
+                next_kept.push(m);
+                next_new.push(true);
+                next_slopes.push(DVec3::ZERO);
+            }
+        }
+        (kept, new, slopes) = (next_kept, next_new, next_slopes);
     }
-    samples
-        .iter()
-        .zip(keep)
-        .filter(|(_, k)| *k)
-        .map(|(s, _)| *s)
-        .collect()
 }
 
 #[cfg(test)]
@@ -132,40 +194,185 @@ mod tests {
         assert_eq!(xs, vec![0.0, 0.01, 0.012]);
     }
 
+    /// The track as it plays, sampled every millisecond over `[t0, t1]`.
+    fn played(keys: &[Key], t0: f64, t1: f64) -> Vec<(f64, DVec3, DQuat)> {
+        let track = Track::new(keys.to_vec()).unwrap();
+        let steps = ((t1 - t0) * 1000.0).ceil() as usize;
+        (0..=steps)
+            .map(|i| {
+                let t = (t0 + i as f64 * 1e-3).min(t1);
+                let (p, q) = track.sample(t);
+                (t, p, q)
+            })
+            .collect()
+    }
+
+    /// Worst position (m) and rotation (degrees) error of the track through `keys`, as it
+    /// plays, against every sample.
+    pub(super) fn played_error(keys: &[Key], samples: &[Key]) -> (f64, f64) {
+        let track = Track::new(keys.to_vec()).unwrap();
+        samples.iter().fold((0.0, 0.0), |(ep, er), k| {
+            let (p, q) = track.sample(k.t);
+            (
+                ep.max(p.distance(k.pos)),
+                er.max(q.angle_between(k.rot).to_degrees()),
+            )
+        })
+    }
+
     #[test]
     fn a_hold_stays_a_hold() {
-        // Rest, a quick move, rest again: the reduced keys must not turn the rest into a drift.
+        // Rest, a quick move, rest again, with a turn: the keys must not turn either rest
+        // into a drift, at any time (not only at the samples).
         let mut s = Vec::new();
         for i in 0..100 {
             let t = i as f64 / 100.0;
-            let x = if t < 0.4 {
-                0.0
-            } else if t < 0.6 {
-                (t - 0.4) / 0.2
-            } else {
-                1.0
-            };
-            s.push(key(t, x));
+            let u = ((t - 0.4) / 0.2).clamp(0.0, 1.0);
+            let x = u * u * (3.0 - 2.0 * u);
+            s.push(Key::new(
+                t,
+                DVec3::new(x, 1.0, 0.3 * x),
+                DQuat::from_rotation_y(x),
+            ));
         }
         let out = bounded(&s, 0.005, 1f64.to_radians());
-        let track = crate::core::Track::new(out.clone()).unwrap();
-        for k in &s {
-            if k.t < 0.4 || k.t > 0.6 {
-                let p = lerp_at(&out, k.t);
-                assert!((p - k.pos.x).abs() < 1e-12, "at {} got {p}", k.t);
-            }
-        }
+        assert_eq!(out[0], s[0]);
+        assert_eq!(out.last(), s.last());
         assert!(out.len() < 30, "{}", out.len());
-        assert_eq!(track.first().t, 0.0);
-        assert_eq!(track.last().t, s[99].t);
+        for (t, p, q) in played(&out, 0.0, 0.99) {
+            let hold = if t <= 0.4 {
+                s[0]
+            } else if t >= 0.6 {
+                s[99]
+            } else {
+                continue;
+            };
+            assert!(p.distance(hold.pos) < 1e-12, "position at {t}: {p}");
+            assert!(q.angle_between(hold.rot) < 1e-12, "rotation at {t}: {q}");
+        }
     }
 
-    fn lerp_at(keys: &[Key], t: f64) -> f64 {
-        let i = keys
-            .partition_point(|k| k.t <= t)
-            .saturating_sub(1)
-            .min(keys.len() - 2);
-        let (a, b) = (&keys[i], &keys[i + 1]);
-        a.pos.x + (b.pos.x - a.pos.x) * (t - a.t) / (b.t - a.t)
+    #[test]
+    fn a_hold_between_noisy_motion_is_flat_and_the_rest_within_bounds() {
+        // The effector held through a tracking loss (the same pose repeated) between jittery
+        // motion: the hold plays exactly flat, everything else within the bounds.
+        let mut s = Vec::new();
+        for i in 0..360 {
+            let t = i as f64 / 120.0;
+            let jitter = ((i * 7919) % 13) as f64 * 1e-4;
+            let held = (120..230).contains(&i);
+            let x = if held {
+                0.5
+            } else {
+                0.5 + (t - 1.0) * 0.8 + jitter
+            };
+            let y = if held {
+                1.2
+            } else {
+                1.2 + (t * 5.0).sin() * 0.05
+            };
+            let rot = if held {
+                DQuat::from_rotation_x(0.2)
+            } else {
+                DQuat::from_rotation_x(0.2 + (t - 1.0) * 0.3)
+            };
+            s.push(Key::new(t, DVec3::new(x, y, 0.0), rot));
+        }
+        let out = bounded(&s, 0.005, 1f64.to_radians());
+        let (ep, er) = played_error(&out, &s);
+        assert!(ep <= 0.005 && er <= 1.0 + 1e-9, "{ep} m, {er} degrees");
+        for (t, p, _) in played(&out, s[120].t, s[229].t) {
+            assert!(p.distance(s[120].pos) < 1e-12, "drift at {t}: {p}");
+        }
+        assert!(
+            out.contains(&s[120]) && out.contains(&s[229]),
+            "both ends of the hold"
+        );
+    }
+
+    /// Douglas–Peucker on straight lines between keys (lerp positions): the reduction of
+    /// DESIGN §3.2 before it checked the track as it plays.
+    pub(super) fn straight_line_reduction(samples: &[Key], eps: f64) -> Vec<Key> {
+        let mut keep = vec![false; samples.len()];
+        let last = samples.len() - 1;
+        (keep[0], keep[last]) = (true, true);
+        let mut spans = vec![(0, last)];
+        while let Some((i, j)) = spans.pop() {
+            let (a, b) = (samples[i], samples[j]);
+            let far = (i + 1..j)
+                .map(|m| {
+                    let u = (samples[m].t - a.t) / (b.t - a.t);
+                    (a.pos.lerp(b.pos, u).distance(samples[m].pos), m)
+                })
+                .fold((0.0, i), |w, e| if e.0 > w.0 { e } else { w });
+            if far.0 > eps {
+                keep[far.1] = true;
+                spans.push((i, far.1));
+                spans.push((far.1, j));
+            }
+        }
+        samples
+            .iter()
+            .zip(keep)
+            .filter_map(|(s, k)| k.then_some(*s))
+            .collect()
+    }
+
+    /// A hook, as a punch that curves: 0.2 m along +x, a quarter turn of radius 0.1 m, 0.2 m
+    /// up, at 2 m/s, reaching that speed in 50 ms and stopping as fast, between rests.
+    fn hook(t: f64) -> DVec3 {
+        let (r, straight, v, ramp) = (0.1, 0.2, 2.0, 0.05);
+        let arc = r * std::f64::consts::FRAC_PI_2;
+        let len = 2.0 * straight + arc;
+        let duration = len / v + ramp;
+        let x = (t - 0.3).clamp(0.0, duration);
+        let l = if x < ramp {
+            0.5 * v / ramp * x * x
+        } else if x < duration - ramp {
+            v * (x - 0.5 * ramp)
+        } else {
+            len - 0.5 * v / ramp * (duration - x).powi(2)
+        };
+        let base = DVec3::new(0.0, 1.2, 0.0);
+        if l < straight {
+            base + DVec3::new(l, 0.0, 0.0)
+        } else if l < straight + arc {
+            let a = (l - straight) / r;
+            base + DVec3::new(straight + r * a.sin(), r * (1.0 - a.cos()), 0.0)
+        } else {
+            base + DVec3::new(straight + r, r + l - straight - arc, 0.0)
+        }
+    }
+
+    #[test]
+    fn a_fast_curved_gesture_plays_within_the_precision() {
+        let eps = 0.005;
+        let s: Vec<Key> = (0..120)
+            .map(|i| {
+                let t = i as f64 / 120.0;
+                Key::new(t, hook(t), DQuat::from_rotation_z(hook(t).x * 2.0))
+            })
+            .collect();
+        // Straight lines between the keys of a line-bounded reduction are within eps, but the
+        // curve that plays through those keys is not.
+        let lines = straight_line_reduction(&s, eps);
+        let (line_played, _) = played_error(&lines, &s);
+        assert!(line_played > eps, "played {line_played} m");
+        let out = reduce(
+            &s,
+            Reduction::Bounded {
+                eps,
+                eps_rot_deg: 1.0,
+            },
+        );
+        let (ep, er) = played_error(&out, &s);
+        assert!(ep <= eps, "played {ep} m from the samples");
+        assert!(er <= 1.0 + 1e-9, "played {er} degrees from the samples");
+        assert!(
+            out.len() <= lines.len() + lines.len() / 2,
+            "economical: {} keys, {} for straight lines",
+            out.len(),
+            lines.len()
+        );
     }
 }

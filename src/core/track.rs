@@ -208,9 +208,9 @@ impl Track {
         self.sample_in(self.interval(t), t)
     }
 
-    /// Position only.
+    /// Position only (the rotation is not evaluated).
     pub fn position(&self, t: f64) -> DVec3 {
-        self.sample(t).0
+        self.position_in(self.interval(t), t)
     }
 
     /// A playback cursor at the first key.
@@ -218,20 +218,46 @@ impl Track {
         TrackCursor { index: 0 }
     }
 
-    /// Evaluates within interval `i` (`keys[i].t <= t < keys[i+1].t`, or the ends).
-    fn sample_in(&self, i: usize, t: f64) -> (DVec3, DQuat) {
-        let n = self.keys.len();
-        let k0 = &self.keys[i];
-        if t <= k0.t || i + 1 >= n {
-            return (k0.pos, k0.rot);
+    /// Evaluates within interval `i`, which must be [`Self::interval`]`(t)`: for a caller that
+    /// already knows the interval (it walks the keys), the same result as [`Self::sample`]
+    /// without the search.
+    pub fn sample_in(&self, i: usize, t: f64) -> (DVec3, DQuat) {
+        match self.local(i, t) {
+            None => (self.keys[i].pos, self.keys[i].rot),
+            Some((s, h)) => {
+                let (k0, k1) = (&self.keys[i], &self.keys[i + 1]);
+                (self.hermite(i, s, h), k0.rot.slerp(k1.rot, s))
+            }
         }
-        let k1 = &self.keys[i + 1];
-        let h = k1.t - k0.t;
-        let s = ((t - k0.t) / h).clamp(0.0, 1.0);
+    }
+
+    /// The position part of [`Self::sample_in`].
+    pub fn position_in(&self, i: usize, t: f64) -> DVec3 {
+        match self.local(i, t) {
+            None => self.keys[i].pos,
+            Some((s, h)) => self.hermite(i, s, h),
+        }
+    }
+
+    /// The local parameter `s` in `[0, 1]` and the gap `h` of interval `i` at `t`; `None`
+    /// where the track holds key `i` (at or before it, or after the last key).
+    #[inline]
+    fn local(&self, i: usize, t: f64) -> Option<(f64, f64)> {
+        let k0 = &self.keys[i];
+        if t <= k0.t || i + 1 >= self.keys.len() {
+            return None;
+        }
+        let h = self.keys[i + 1].t - k0.t;
+        Some((((t - k0.t) / h).clamp(0.0, 1.0), h))
+    }
+
+    /// PCHIP position on interval `i` at local parameter `s`.
+    #[inline]
+    fn hermite(&self, i: usize, s: f64, h: f64) -> DVec3 {
+        let (k0, k1) = (&self.keys[i], &self.keys[i + 1]);
         let [w00, w10, w01, w11] = pchip::hermite_weights(s);
         let (d0, d1) = (self.slopes[i], self.slopes[i + 1]);
-        let p = k0.pos * w00 + d0 * (w10 * h) + k1.pos * w01 + d1 * (w11 * h);
-        (p, k0.rot.slerp(k1.rot, s))
+        k0.pos * w00 + d0 * (w10 * h) + k1.pos * w01 + d1 * (w11 * h)
     }
 }
 
