@@ -201,6 +201,12 @@ impl HandFilter {
         self.filter.params
     }
 
+    /// Starts over: the next sample is returned unchanged (a hand found again after a loss).
+    pub fn reset(&mut self) {
+        self.filter.reset();
+        self.id = None;
+    }
+
     /// Filters `sample.palm_source` and `sample.rot` in place; `palm_scene` is left for the
     /// caller to remap from the filtered position.
     pub fn apply(&mut self, sample: &mut HandSample) {

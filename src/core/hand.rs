@@ -121,12 +121,20 @@ pub struct HandFrame {
     pub hands: Vec<HandSample>,
 }
 
-/// Picks the one hand that drives an effector from each frame: the hand with the id followed
-/// so far while it is present, otherwise the first hand of the wanted side (any side when
-/// `want` is `None`). Keeps following one person's hand when a frame holds several.
+/// Picks the one hand that drives an effector from each frame (DESIGN §4, hand selection).
+///
+/// Only hands of the followed side are candidates: `want`, or without it the side of the first
+/// hand seen (the first of its frame), kept from then on. Among them the hand with the id
+/// followed so far while it is present, otherwise the first one: a hand of the same side under
+/// a new id (the tracker lost and found it again) is followed and is a new hand, whose filter
+/// starts over. A hand of the other side never takes over, even while the followed side is
+/// absent. Keeps following one person's hand when a frame holds several.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct HandSelector {
+    /// The side asked for (`--hand`); `None`: the side of the first hand seen.
     pub want: Option<Handedness>,
+    /// The side of the first hand seen, when `want` is `None`.
+    seen: Option<Handedness>,
     followed: Option<i64>,
 }
 
@@ -134,19 +142,36 @@ impl HandSelector {
     pub fn new(want: Option<Handedness>) -> HandSelector {
         HandSelector {
             want,
+            seen: None,
             followed: None,
         }
     }
 
-    /// The chosen hand of `frame`, or `None` when no hand of the wanted side is present.
+    /// The side followed: `want`, else the side of the first hand seen (`None` before it).
+    pub fn side(&self) -> Option<Handedness> {
+        self.want.or(self.seen)
+    }
+
+    /// The id of the hand chosen last (kept while that side is absent).
+    pub fn followed(&self) -> Option<i64> {
+        self.followed
+    }
+
+    /// The chosen hand of `frame`, or `None` when no hand of the followed side is present.
     pub fn select<'a>(&mut self, frame: &'a HandFrame) -> Option<&'a HandSample> {
-        let fits = |h: &&HandSample| self.want.is_none_or(|w| h.handedness == w);
+        let side = self.side();
+        let mut fits = frame
+            .hands
+            .iter()
+            .filter(|h| side.is_none_or(|s| h.handedness == s));
+        let first = fits.clone().next()?;
         let chosen = self
             .followed
-            .and_then(|id| frame.hands.iter().filter(fits).find(|h| h.id == id))
-            .or_else(|| frame.hands.iter().find(fits));
-        self.followed = chosen.map(|h| h.id);
-        chosen
+            .and_then(|id| fits.find(|h| h.id == id))
+            .unwrap_or(first);
+        self.seen = Some(chosen.handedness);
+        self.followed = Some(chosen.id);
+        Some(chosen)
     }
 }
 
@@ -232,10 +257,66 @@ mod tests {
         assert_eq!(sel.select(&f3).map(|h| h.id), None);
         assert_eq!(
             sel.select(&f2).map(|h| h.id),
+            Some(7),
+            "the same id found again is the same hand"
+        );
+        sel.select(&f3);
+        let f4 = HandFrame {
+            t: 0.3,
+            hands: vec![sample(1, Handedness::Left), sample(9, Handedness::Right)],
+        };
+        assert_eq!(
+            sel.select(&f4).map(|h| h.id),
             Some(9),
-            "after losing it, the first one"
+            "after losing it, the first one of its side"
         );
         let mut any = HandSelector::new(None);
         assert_eq!(any.select(&f3).map(|h| h.id), Some(1));
+    }
+
+    fn at(id: i64, handedness: Handedness, x: f32) -> HandSample {
+        HandSample {
+            palm_source: Vec3::new(x, 250.0, 0.0),
+            ..sample(id, handedness)
+        }
+    }
+
+    #[test]
+    fn without_a_wanted_side_the_first_hand_seen_is_followed_by_its_side() {
+        let mut sel = HandSelector::new(None);
+        let frame = |hands: Vec<HandSample>| HandFrame { t: 0.0, hands };
+        assert_eq!(sel.select(&frame(vec![])), None);
+        assert_eq!(sel.side(), None);
+        let right = frame(vec![at(3, Handedness::Right, 100.0)]);
+        assert_eq!(sel.select(&right).map(|h| h.id), Some(3));
+        assert_eq!(sel.side(), Some(Handedness::Right));
+        // The left hand comes into view, then the right hand is lost: the left is ignored,
+        // however long the right stays away.
+        let both = frame(vec![
+            at(5, Handedness::Left, -150.0),
+            at(3, Handedness::Right, 100.0),
+        ]);
+        assert_eq!(sel.select(&both).map(|h| h.id), Some(3));
+        let left_only = frame(vec![at(5, Handedness::Left, -150.0)]);
+        for _ in 0..100 {
+            assert_eq!(
+                sel.select(&left_only),
+                None,
+                "the other side never takes over"
+            );
+        }
+        // The right hand is found again under a new id: it is followed.
+        let back = frame(vec![
+            at(5, Handedness::Left, -150.0),
+            at(8, Handedness::Right, 300.0),
+        ]);
+        assert_eq!(sel.select(&back).map(|h| h.id), Some(8));
+        assert_eq!(sel.followed(), Some(8));
+        assert_eq!(sel.side(), Some(Handedness::Right));
+        // A wanted side is followed from the start, whatever comes first.
+        let mut left = HandSelector::new(Some(Handedness::Left));
+        assert_eq!(left.select(&right), None);
+        assert_eq!(left.select(&both).map(|h| h.id), Some(5));
+        assert_eq!(left.select(&right), None);
     }
 }
