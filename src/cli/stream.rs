@@ -16,7 +16,7 @@ use crate::core::filter::{FilterMode, FilterParams};
 use crate::core::hand::{Handedness, SceneMapping};
 use crate::input::capture::{CaptureReader, CaptureWriter};
 use crate::input::leap::{LeapClient, LeapConfig};
-use crate::input::pipeline::HandPipeline;
+use crate::input::pipeline::{HandPipeline, Tracking, LOSS_AFTER};
 use crate::input::source::SourceSpec;
 
 #[derive(Subcommand, Debug)]
@@ -110,7 +110,7 @@ pub struct FilterArgs {
     /// The CSV to write.
     #[arg(long)]
     pub out: PathBuf,
-    /// Which hand (default: the first hand seen, followed by its id).
+    /// Which hand (default: the side of the first hand seen; the other side is never taken).
     #[arg(long, value_enum)]
     pub hand: Option<HandArg>,
     #[command(flatten)]
@@ -263,12 +263,26 @@ fn filter(a: FilterArgs) -> CmdResult {
     let mut t0 = None;
     let mut frames = 0u64;
     let mut samples = 0u64;
+    // Losses of the followed hand: (start, length) in seconds since the first frame.
+    let mut losses = Vec::new();
+    let mut last = None;
     while let Some(frame) = next_frame(&mut reader)? {
         frames += 1;
         let t0 = *t0.get_or_insert(frame.t);
-        let Some((raw, f)) = pipeline.process_both(&frame) else {
+        let Tracking::Hand {
+            sample: f,
+            returned,
+        } = pipeline.track(&frame)
+        else {
             continue;
         };
+        let Some(raw) = pipeline.raw() else {
+            continue;
+        };
+        if let Some(since) = last.filter(|s| returned && f.t - s > LOSS_AFTER) {
+            losses.push((since - t0, f.t - since));
+        }
+        last = Some(f.t);
         samples += 1;
         let (r, p) = (raw.palm_source, f.palm_source);
         use std::fmt::Write as _;
@@ -301,6 +315,21 @@ fn filter(a: FilterArgs) -> CmdResult {
             stats.invalid,
             stats.bad_hands,
             pipeline.out_of_order
+        );
+    }
+    if !losses.is_empty() {
+        let side = pipeline.side().map_or("followed", |h| h.name());
+        let shown: Vec<String> = losses
+            .iter()
+            .take(5)
+            .map(|(at, len)| format!("at {at:.3} s for {len:.3} s"))
+            .collect();
+        let more = if losses.len() > 5 { ", ..." } else { "" };
+        eprintln!(
+            "{}: the {side} hand was lost {} time(s): {}{more}",
+            a.capture.display(),
+            losses.len(),
+            shown.join(", ")
         );
     }
     eprintln!("{}: {samples} samples", a.out.display());

@@ -69,6 +69,11 @@ impl HandPipeline {
         }
     }
 
+    /// The followed hand's last sample before filtering (mapped, on the source clock).
+    pub fn raw(&self) -> Option<HandSample> {
+        self.raw
+    }
+
     /// The side followed (`None` until a hand was seen when no side was asked for).
     pub fn side(&self) -> Option<Handedness> {
         self.selector.side()

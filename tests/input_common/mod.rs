@@ -125,3 +125,101 @@ pub fn with_noise(good: &[String]) -> Vec<String> {
     }
     out
 }
+
+/// One hand of a frame written by [`write_hands_capture`]: what a Leap v6 frame says of it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CapturedHand {
+    /// The service's id: a hand lost and found again comes back under a new id.
+    pub id: i64,
+    pub side: airpuppet::core::hand::Handedness,
+    /// `palmPosition`, mm in Leap space (origin on the device, +Y up, +Z towards the user).
+    pub palm: [f64; 3],
+    /// `palmNormal` and `direction` (unit vectors); by default a flat hand, fingers away.
+    pub normal: [f64; 3],
+    pub direction: [f64; 3],
+    pub grab: f64,
+    pub pinch: f64,
+}
+
+impl CapturedHand {
+    /// A flat, open hand of `side` with id `id` at `palm` (mm).
+    pub fn new(id: i64, side: airpuppet::core::hand::Handedness, palm: [f64; 3]) -> CapturedHand {
+        CapturedHand {
+            id,
+            side,
+            palm,
+            normal: [0.0, -1.0, 0.0],
+            direction: [0.0, 0.0, -1.0],
+            grab: 0.0,
+            pinch: 0.0,
+        }
+    }
+
+    pub fn right(id: i64, palm: [f64; 3]) -> CapturedHand {
+        CapturedHand::new(id, airpuppet::core::hand::Handedness::Right, palm)
+    }
+
+    pub fn left(id: i64, palm: [f64; 3]) -> CapturedHand {
+        CapturedHand::new(id, airpuppet::core::hand::Handedness::Left, palm)
+    }
+}
+
+/// A v6 tracking frame at `t` seconds of the service's clock holding `hands` (none: the
+/// hands left the view; the service keeps sending frames), with the fields a real service
+/// sends around them.
+pub fn hands_frame(t: f64, hands: &[CapturedHand]) -> String {
+    let v = |a: [f64; 3]| format!("[{:.4},{:.4},{:.4}]", a[0], a[1], a[2]);
+    let hands: Vec<String> = hands
+        .iter()
+        .map(|h| {
+            format!(
+                concat!(
+                    r#"{{"id":{},"type":"{}","palmPosition":{},"palmNormal":{},"direction":{},"#,
+                    r#""palmVelocity":[0.0,0.0,0.0],"grabStrength":{},"pinchStrength":{},"confidence":1.0,"timeVisible":0.5}}"#
+                ),
+                h.id,
+                h.side.name(),
+                v(h.palm),
+                v(h.normal),
+                v(h.direction),
+                h.grab,
+                h.pinch
+            )
+        })
+        .collect();
+    let us = (t * 1e6).round() as u64;
+    format!(
+        concat!(
+            r#"{{"currentFrameRate":110.0,"id":{},"timestamp":{},"devices":[],"gestures":[],"#,
+            r#""hands":[{}],"pointables":[],"interactionBox":{{"center":[0,200,0],"size":[235,235,147]}}}}"#
+        ),
+        us / 8333,
+        us,
+        hands.join(",")
+    )
+}
+
+/// Writes a Leap v6 JSON-lines capture (the format `stream capture` writes and `replay:`
+/// reads, docs/input.md): the service's greeting, then one tracking frame per `(time in
+/// seconds, hands)` entry, in order.
+pub fn write_hands_capture(path: &std::path::Path, frames: &[(f64, Vec<CapturedHand>)]) {
+    let mut lines = vec![GREETING.to_owned()];
+    lines.extend(frames.iter().map(|(t, hands)| hands_frame(*t, hands)));
+    std::fs::write(path, lines.join("\n") + "\n").unwrap();
+}
+
+/// Frame times from `t0` for `secs` seconds at the uneven rate of a real tracker (each gap
+/// between 1/113 and 1/74 s, deterministic).
+pub fn tracker_times(t0: f64, secs: f64) -> Vec<f64> {
+    let mut out = Vec::new();
+    let (mut t, mut x) = (t0, 0x2545_f491_4f6c_dd1du64);
+    while t < t0 + secs {
+        out.push(t);
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let u = (x >> 11) as f64 / (1u64 << 53) as f64;
+        t += 1.0 / (74.0 + 39.0 * u);
+    }
+    out
+}

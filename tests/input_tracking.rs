@@ -1,0 +1,187 @@
+//! Real tracking data through the input pipeline: captures shaped like a real tracker's (74–113
+//! frames/s, two hands, the followed hand lost twice and found again under new ids), read from
+//! files as `replay:` reads them, and the commands that follow one hand (`stream filter`,
+//! `record`).
+
+mod input_common;
+use input_common::{self as common, CapturedHand};
+
+use std::path::Path;
+use std::process::Command;
+
+use airpuppet::core::filter::FilterParams;
+use airpuppet::core::hand::{Handedness, SceneMapping};
+use airpuppet::core::Effector;
+use airpuppet::input::capture::CaptureReader;
+use airpuppet::input::pipeline::{HandPipeline, Tracking, LOSS_AFTER};
+
+/// The two losses of the right hand: (start, end) in seconds.
+const LOSSES: [(f64, f64); 2] = [(2.0, 2.36), (4.0, 4.88)];
+
+/// Six seconds: the right hand (first seen, alone) sweeping on the right; from 0.5 s the left
+/// hand 420 mm to its left (2.5 m in the scene) stays in view to the end; the right hand is
+/// lost twice and comes back under a new id each time, the second time 150 mm higher.
+fn write_two_losses(path: &Path) {
+    let mut frames = Vec::new();
+    for t in common::tracker_times(10.0, 6.0) {
+        let s = t - 10.0;
+        let mut hands = Vec::new();
+        if s >= 0.5 {
+            hands.push(CapturedHand::left(11, [-300.0, 230.0, 0.0]));
+        }
+        let lost = LOSSES.iter().any(|(a, b)| s >= *a && s < *b);
+        if !lost {
+            let (id, lift) = if s < LOSSES[0].0 {
+                (10, 0.0)
+            } else if s < LOSSES[1].0 {
+                (12, 0.0)
+            } else {
+                (13, 150.0)
+            };
+            let palm = [
+                120.0 + 60.0 * s.sin(),
+                250.0 + lift + 40.0 * (1.3 * s).cos(),
+                -10.0,
+            ];
+            hands.push(CapturedHand::right(id, palm));
+        }
+        frames.push((t, hands));
+    }
+    common::write_hands_capture(path, &frames);
+}
+
+#[test]
+fn the_followed_hand_is_held_to_its_side_through_two_losses_in_a_capture() {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("two_losses.jsonl");
+    write_two_losses(&cap);
+    let mapping = SceneMapping::default();
+    let mut reader = CaptureReader::open(&cap, mapping).unwrap();
+    let mut p = HandPipeline::new(None, Some(FilterParams::default()), mapping);
+    let mut returns = Vec::new();
+    let mut lost_since = Vec::new();
+    let mut previous: Option<f64> = None;
+    while let Some(frame) = reader.next_frame().unwrap() {
+        let s = frame.t - 10.0;
+        match p.track(&frame) {
+            Tracking::Hand { sample, returned } => {
+                assert_eq!(sample.handedness, Handedness::Right, "at {s}");
+                assert!(
+                    sample.palm_source.x > 0.0,
+                    "at {s}: {:?}",
+                    sample.palm_source
+                );
+                if returned {
+                    // The filter starts over on the returning hand.
+                    assert_eq!(Some(sample.palm_source), p.raw().map(|r| r.palm_source));
+                    returns.push((s, sample.id, sample.t - previous.unwrap()));
+                }
+                previous = Some(sample.t);
+            }
+            Tracking::Missing { t, since, lost } => {
+                assert!(
+                    LOSSES.iter().any(|(a, b)| s >= *a && s < *b),
+                    "missing at {s}"
+                );
+                assert_eq!(Some(since), previous);
+                assert_eq!(lost, t - since > LOSS_AFTER);
+                if lost && lost_since.last() != Some(&since) {
+                    lost_since.push(since);
+                }
+            }
+            Tracking::Nothing => panic!("at {s}: the right hand is in the first frame"),
+        }
+    }
+    assert_eq!(lost_since.len(), 2, "both losses are reported as lost");
+    assert_eq!(returns.len(), 2, "{returns:?}");
+    for ((at, id, gap), ((a, b), want_id)) in returns.iter().zip(LOSSES.iter().zip([12, 13])) {
+        assert_eq!(*id, want_id);
+        assert!(*at >= *b && *at < b + 0.014, "returned at {at}");
+        assert!(*gap > b - a && *gap < b - a + 0.03, "gap {gap}");
+    }
+}
+
+fn airpuppet(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_airpuppet"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn stream_filter_follows_the_side_and_reports_the_losses() {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("two_losses.jsonl");
+    write_two_losses(&cap);
+    let csv = dir.path().join("f.csv");
+    let o = airpuppet(&[
+        "stream",
+        "filter",
+        cap.to_str().unwrap(),
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 400, "{} rows", rows.len());
+    for r in &rows {
+        let in_loss = LOSSES.iter().any(|(a, b)| r[0] >= *a && r[0] < *b);
+        assert!(!in_loss, "a row during a loss: {r:?}");
+        assert!(r[1] > 0.0 && r[4] > 0.0, "the left hand: {r:?}");
+    }
+    let line = err
+        .lines()
+        .find(|l| l.contains("the right hand was lost 2 time(s)"))
+        .unwrap_or_else(|| panic!("{err}"));
+    // "at A s for L s" per loss: A the last sample before it, L until the first after it.
+    let printed: Vec<(f64, f64)> = line
+        .split("at ")
+        .skip(1)
+        .map(|x| {
+            let w: Vec<&str> = x.split(' ').collect();
+            (w[0].parse().unwrap(), w[3].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(printed.len(), 2, "{line}");
+    for ((at, len), (a, b)) in printed.into_iter().zip(LOSSES) {
+        assert!(at < a && at > a - 0.014, "{line}");
+        assert!(len > b - a && len < b - a + 0.03, "{line}");
+    }
+}
+
+#[test]
+fn record_without_a_side_never_follows_the_other_hand() {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("two_losses.jsonl");
+    write_two_losses(&cap);
+    let take = dir.path().join("t.take.json");
+    let replay = format!("replay:{}", cap.display());
+    let o = airpuppet(&[
+        "record",
+        "--source",
+        &replay,
+        "--effector",
+        "right_hand",
+        "--out",
+        take.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = airpuppet::io::take_file::load(&take).unwrap();
+    let track = t.track(Effector::RightHand).unwrap();
+    // The right hand is at x = 0.36..1.08 m in the scene, the left at -1.8 m.
+    for k in track.keys() {
+        assert!(
+            k.pos.x > 0.3,
+            "key at {} follows the left hand: {}",
+            k.t,
+            k.pos
+        );
+    }
+    assert!(track.end_time() > 5.9, "to the end of the capture");
+}
