@@ -1,4 +1,5 @@
-//! Key reduction: turns a recording's samples into keys (DESIGN §3.2). Pure; owns no state.
+//! Key reduction: turns a recording's samples into keys (DESIGN §3.2). Pure, no state; must not
+//! evaluate tracks its own way (the error is measured on `Track`, the evaluation playback uses).
 
 use glam::DVec3;
 
