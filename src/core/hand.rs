@@ -152,6 +152,13 @@ impl HandSelector {
         self.want.or(self.seen)
     }
 
+    /// Forgets the side learned from the first hand seen (not `want`): the next hand seen,
+    /// of either side, is followed by its side. For a caller that lets the performer change
+    /// hands while nothing is grabbed or recorded; never during a grab or a recording.
+    pub fn forget_side(&mut self) {
+        self.seen = None;
+    }
+
     /// The id of the hand chosen last (kept while that side is absent).
     pub fn followed(&self) -> Option<i64> {
         self.followed
@@ -313,10 +320,21 @@ mod tests {
         assert_eq!(sel.select(&back).map(|h| h.id), Some(8));
         assert_eq!(sel.followed(), Some(8));
         assert_eq!(sel.side(), Some(Handedness::Right));
+        // Told to forget the side, the selector takes the next hand seen, of either side.
+        sel.forget_side();
+        assert_eq!(sel.select(&left_only).map(|h| h.id), Some(5));
+        assert_eq!(sel.side(), Some(Handedness::Left));
+        assert_eq!(sel.select(&right), None);
         // A wanted side is followed from the start, whatever comes first.
         let mut left = HandSelector::new(Some(Handedness::Left));
         assert_eq!(left.select(&right), None);
         assert_eq!(left.select(&both).map(|h| h.id), Some(5));
         assert_eq!(left.select(&right), None);
+        left.forget_side();
+        assert_eq!(
+            left.select(&right),
+            None,
+            "a wanted side is never forgotten"
+        );
     }
 }

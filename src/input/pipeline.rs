@@ -74,6 +74,12 @@ impl HandPipeline {
         self.raw
     }
 
+    /// Lets the next hand seen choose the side again (see [`HandSelector::forget_side`]); the
+    /// hand then followed is a new hand (`returned`, its filter reset) if its id differs.
+    pub fn forget_side(&mut self) {
+        self.selector.forget_side();
+    }
+
     /// The side followed (`None` until a hand was seen when no side was asked for).
     pub fn side(&self) -> Option<Handedness> {
         self.selector.side()
