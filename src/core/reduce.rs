@@ -76,7 +76,8 @@ fn worst(
     eps: f64,
     eps_rot: Option<f64>,
 ) -> Option<usize> {
-    let inv_eps2 = 1.0 / (eps * eps);
+    // An `eps` of 0 keeps every sample that is not exactly on the curve.
+    let inv_eps2 = 1.0 / (eps * eps).max(f64::MIN_POSITIVE);
     let mut worst = (1.0, None);
     for (m, k) in samples.iter().enumerate().take(j).skip(i + 1) {
         let e = match eps_rot {
@@ -127,7 +128,6 @@ fn bounded(samples: &[Key], eps: f64, eps_rot: f64) -> Vec<Key> {
     if n <= 2 {
         return samples.to_vec();
     }
-    let eps = eps.max(f64::MIN_POSITIVE);
     let eps_rot = (eps_rot > 0.0).then_some(eps_rot);
     let mut kept = forced(samples);
     // Per kept key: whether it was added in the last round, and its slope before that round.
@@ -210,7 +210,7 @@ mod tests {
 
     /// Worst position (m) and rotation (degrees) error of the track through `keys`, as it
     /// plays, against every sample.
-    pub(super) fn played_error(keys: &[Key], samples: &[Key]) -> (f64, f64) {
+    fn played_error(keys: &[Key], samples: &[Key]) -> (f64, f64) {
         let track = Track::new(keys.to_vec()).unwrap();
         samples.iter().fold((0.0, 0.0), |(ep, er), k| {
             let (p, q) = track.sample(k.t);
@@ -293,7 +293,7 @@ mod tests {
 
     /// Douglas–Peucker on straight lines between keys (lerp positions): the reduction of
     /// DESIGN §3.2 before it checked the track as it plays.
-    pub(super) fn straight_line_reduction(samples: &[Key], eps: f64) -> Vec<Key> {
+    fn straight_line_reduction(samples: &[Key], eps: f64) -> Vec<Key> {
         let mut keep = vec![false; samples.len()];
         let last = samples.len() - 1;
         (keep[0], keep[last]) = (true, true);
@@ -375,5 +375,29 @@ mod tests {
             out.len(),
             lines.len()
         );
+    }
+
+    #[test]
+    fn zero_precision_keeps_every_sample_off_the_curve_and_bad_samples_pass_through() {
+        let s: Vec<Key> = (0..50)
+            .map(|i| key(i as f64 * 0.01, ((i * i) % 7) as f64 * 0.01))
+            .collect();
+        let out = reduce(
+            &s,
+            Reduction::Bounded {
+                eps: 0.0,
+                eps_rot_deg: 0.0,
+            },
+        );
+        assert_eq!(played_error(&out, &s).0, 0.0);
+        let mut bad = s.clone();
+        bad[10].t = bad[9].t;
+        assert_eq!(
+            reduce(&bad, Reduction::default()),
+            bad,
+            "left for the caller to report"
+        );
+        bad[10].t = f64::NAN;
+        assert_eq!(reduce(&bad, Reduction::default()).len(), bad.len());
     }
 }
