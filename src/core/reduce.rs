@@ -1,6 +1,8 @@
 //! Key reduction: turns a recording's samples into keys (DESIGN §3.2). Pure, no state; must not
 //! evaluate tracks its own way (the error is measured on `Track`, the evaluation playback uses).
 
+use std::f64::consts::TAU;
+
 use glam::DVec3;
 
 use super::{Key, Track};
@@ -63,10 +65,16 @@ fn threshold(samples: &[Key], eps: f64) -> Vec<Key> {
     out
 }
 
-/// The sample of span `a` (the samples strictly between `samples[i]` and `samples[j]`, the
-/// track's keys `a` and `a + 1`) whose error against the track as it plays is largest, when
-/// that error is over the tolerance. Errors are compared as squared multiples of the tolerance
-/// (`(d / eps)²`, `(angle / eps_rot)²`), so "over" is exact. Rotations are checked only when
+/// Spans of more than twice this many samples are first searched on about this many evenly
+/// spaced ones: a long span is almost always out of tolerance somewhere, and splitting it at
+/// the worst of those is nearly as good as at the worst of all, for a fraction of the cost.
+/// A span is accepted only after every one of its samples was checked.
+const PROBES: usize = 32;
+
+/// A sample of span `a` (the samples strictly between `samples[i]` and `samples[j]`, the
+/// track's keys `a` and `a + 1`) whose error against the track as it plays is over the
+/// tolerance: the worst of the probes of a long span when one of them is over, else the worst
+/// of all. `None` when every sample is within tolerance. Rotations are checked only when
 /// `eps_rot` is `Some` (the span is new); they depend on the span's two keys alone.
 fn worst(
     samples: &[Key],
@@ -76,15 +84,41 @@ fn worst(
     eps: f64,
     eps_rot: Option<f64>,
 ) -> Option<usize> {
+    let inside = j - i - 1;
+    if inside > 2 * PROBES {
+        let probes = (i + 1..j).step_by(inside / PROBES);
+        if let Some(m) = worst_of(samples, track, a, probes, eps, eps_rot) {
+            return Some(m);
+        }
+    }
+    worst_of(samples, track, a, i + 1..j, eps, eps_rot)
+}
+
+/// The worst of the samples `at` (all in span `a`) when it is over the tolerance. Errors are
+/// compared as multiples of the tolerance that are over 1 exactly when the error is over it
+/// (`(d / eps)²`, and about `(angle / eps_rot)²`).
+fn worst_of(
+    samples: &[Key],
+    track: &Track,
+    a: usize,
+    at: impl Iterator<Item = usize>,
+    eps: f64,
+    eps_rot: Option<f64>,
+) -> Option<usize> {
     // An `eps` of 0 keeps every sample that is not exactly on the curve.
     let inv_eps2 = 1.0 / (eps * eps).max(f64::MIN_POSITIVE);
+    // The angle between unit quaternions is 2 acos |q1 · q2|, so it is over `eps_rot` exactly
+    // when 1 - |q1 · q2| is over 1 - cos(eps_rot / 2) = 2 sin²(eps_rot / 4); the ratio of the
+    // two is about (angle / eps_rot)², like the squared ratio of the positions.
+    let inv_rot = eps_rot.map(|e| 1.0 / (2.0 * (e.min(TAU) / 4.0).sin().powi(2)));
     let mut worst = (1.0, None);
-    for (m, k) in samples.iter().enumerate().take(j).skip(i + 1) {
-        let e = match eps_rot {
-            Some(eps_rot) => {
+    for m in at {
+        let k = &samples[m];
+        let e = match inv_rot {
+            Some(inv_rot) => {
                 let (p, q) = track.sample_in(a, k.t);
-                let r = q.angle_between(k.rot) / eps_rot;
-                (p.distance_squared(k.pos) * inv_eps2).max(r * r)
+                let r = (1.0 - q.dot(k.rot).abs()) * inv_rot;
+                (p.distance_squared(k.pos) * inv_eps2).max(r)
             }
             None => track.position_in(a, k.t).distance_squared(k.pos) * inv_eps2,
         };
@@ -113,30 +147,101 @@ fn forced(samples: &[Key]) -> Vec<usize> {
     out
 }
 
+/// Samples per block of the first pass of [`bounded`] (about 34 s at 120 Hz).
+const BLOCK: usize = 4096;
+
 /// Error-bounded against the track as it plays (DESIGN §3.2): starting from the forced keys,
-/// every span between kept keys whose worst sample is out of tolerance gets that sample as a
-/// key, in rounds, until the [`Track`] built from the kept keys (the same evaluation as
+/// every span between kept keys whose worst sample is out of tolerance gets a sample as a
+/// key (see [`refine`]) until the [`Track`] built from the kept keys (the same evaluation as
 /// playback: PCHIP positions, slerp rotations) is within tolerance at every sample.
 ///
-/// A new key changes the PCHIP slopes of its neighbours (and of the end keys near the ends),
-/// so after each round only the spans next to a new key or a key whose slope changed are
-/// checked again; rotations (slerp depends on the span's two keys alone) only in new spans.
-/// Samples that do not make a valid track (times not increasing, values not finite) are
-/// returned as they are, for the caller's validation to report.
+/// Long recordings are first reduced in blocks of [`BLOCK`] samples, each on a track of its
+/// own keys (its two ends kept), so that every round rebuilds a small track; then the whole
+/// track is refined, where only the spans next to the block ends (whose slopes now see the
+/// neighbouring block) need checking again. Samples that do not make a valid track (times not
+/// increasing, values not finite) are returned as they are, for the caller's validation to
+/// report.
 fn bounded(samples: &[Key], eps: f64, eps_rot: f64) -> Vec<Key> {
+    bounded_in_blocks(samples, eps, eps_rot, BLOCK)
+}
+
+/// [`bounded`] with blocks of `block` samples.
+fn bounded_in_blocks(samples: &[Key], eps: f64, eps_rot: f64, block: usize) -> Vec<Key> {
     let n = samples.len();
     if n <= 2 {
         return samples.to_vec();
     }
-    let eps_rot = (eps_rot > 0.0).then_some(eps_rot);
-    let mut kept = forced(samples);
-    // Per kept key: whether it was added in the last round, and its slope before that round.
-    let mut new = vec![true; kept.len()];
-    let mut slopes = vec![DVec3::ZERO; kept.len()];
-    loop {
-        let Ok(track) = Track::new(kept.iter().map(|&i| samples[i]).collect()) else {
+    let tol = Tolerance {
+        eps,
+        eps_rot: (eps_rot > 0.0).then_some(eps_rot),
+    };
+    let forced = forced(samples);
+    let (mut kept, mut slopes) = (Vec::new(), Vec::new());
+    let (mut lo, mut blocks, mut next_forced) = (0, 0, 0);
+    while lo < n - 1 {
+        blocks += 1;
+        let hi = (lo + block.max(2)).min(n - 1);
+        let mut init = vec![lo];
+        while next_forced < forced.len() && forced[next_forced] <= lo {
+            next_forced += 1;
+        }
+        init.extend(forced[next_forced..].iter().take_while(|&&i| i < hi));
+        init.push(hi);
+        let Some((reduced, reduced_slopes)) = refine(samples, init, tol) else {
             return samples.to_vec();
         };
+        if lo > 0 {
+            // The block's first key ends the block before: its slope on the whole track
+            // depends on both blocks.
+            slopes.pop();
+            slopes.push(DVec3::NAN);
+            kept.extend_from_slice(&reduced[1..]);
+            slopes.extend_from_slice(&reduced_slopes[1..]);
+        } else {
+            (kept, slopes) = (reduced, reduced_slopes);
+        }
+        lo = hi;
+    }
+    if blocks > 1 {
+        let old = vec![false; kept.len()];
+        let Some((all, _)) = refine_from(samples, kept, old, slopes, tol) else {
+            return samples.to_vec();
+        };
+        kept = all;
+    }
+    kept.iter().map(|&i| samples[i]).collect()
+}
+
+/// The precision of a reduction: metres, and radians (`None`: rotations ignored).
+#[derive(Clone, Copy, Debug)]
+struct Tolerance {
+    eps: f64,
+    eps_rot: Option<f64>,
+}
+
+/// Adds keys to `kept` (sample indices, sorted) until the track through them is
+/// within tolerance at every sample between its first and last key. Returns the kept indices
+/// and the final track's slopes; `None` when the samples do not make a track.
+fn refine(samples: &[Key], kept: Vec<usize>, tol: Tolerance) -> Option<(Vec<usize>, Vec<DVec3>)> {
+    let (new, slopes) = (vec![true; kept.len()], vec![DVec3::ZERO; kept.len()]);
+    refine_from(samples, kept, new, slopes, tol)
+}
+
+/// [`refine`] from a state where the spans between old keys (not `new`) were checked against
+/// a track whose slopes at them were `slopes` (NaN: unknown): in rounds, each span next to a
+/// new key or a key whose slope changed is checked again (rotations only in new spans: slerp
+/// depends on the span's two keys alone), and one sample of each span out of tolerance becomes
+/// a key. A new key changes the PCHIP slopes of its neighbours (and of the end keys near the
+/// ends), which is why the spans beside it are checked again.
+fn refine_from(
+    samples: &[Key],
+    mut kept: Vec<usize>,
+    mut new: Vec<bool>,
+    mut slopes: Vec<DVec3>,
+    tol: Tolerance,
+) -> Option<(Vec<usize>, Vec<DVec3>)> {
+    loop {
+        let track = Track::new(kept.iter().map(|&i| samples[i]).collect()).ok()?;
         let changed: Vec<bool> = (0..kept.len())
             .map(|k| new[k] || track.slope(k) != slopes[k])
             .collect();
@@ -145,13 +250,14 @@ fn bounded(samples: &[Key], eps: f64, eps_rot: f64) -> Vec<Key> {
             if !(changed[a] || changed[a + 1]) {
                 continue;
             }
-            let rot = eps_rot.filter(|_| new[a] || new[a + 1]);
-            if let Some(m) = worst(samples, &track, a, (kept[a], kept[a + 1]), eps, rot) {
+            let rot = tol.eps_rot.filter(|_| new[a] || new[a + 1]);
+            if let Some(m) = worst(samples, &track, a, (kept[a], kept[a + 1]), tol.eps, rot) {
                 add.push((a, m));
             }
         }
         if add.is_empty() {
-            return kept.iter().map(|&i| samples[i]).collect();
+            let slopes = (0..kept.len()).map(|k| track.slope(k)).collect();
+            return Some((kept, slopes));
         }
         let len = kept.len() + add.len();
         let (mut next_kept, mut next_new, mut next_slopes) = (
@@ -399,5 +505,67 @@ mod tests {
         );
         bad[10].t = f64::NAN;
         assert_eq!(reduce(&bad, Reduction::default()).len(), bad.len());
+    }
+
+    /// A noisy, turning stream of `n` samples at 120 Hz with holds.
+    fn stream(n: usize, seed: u64) -> Vec<Key> {
+        let mut x = seed | 1;
+        let mut rand = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let mut out: Vec<Key> = Vec::with_capacity(n);
+        for i in 0..n {
+            let t = i as f64 / 120.0;
+            if i % 500 > 440 {
+                let held = out[i - 1];
+                out.push(Key { t, ..held });
+                continue;
+            }
+            let p = DVec3::new((t * 1.3).sin() * 0.4, 1.0 + (t * 0.7).cos() * 0.3, t.sin())
+                + DVec3::new(rand(), rand(), rand()) * 0.004;
+            out.push(Key::new(
+                t,
+                p,
+                DQuat::from_rotation_y((t * 0.9).sin() + rand() * 0.01),
+            ));
+        }
+        out
+    }
+
+    #[test]
+    fn blocks_of_any_size_give_a_track_within_the_bounds_across_their_ends() {
+        let s = stream(3000, 5);
+        let (eps, eps_rot) = (0.005, 1f64.to_radians());
+        let whole = bounded_in_blocks(&s, eps, eps_rot, s.len());
+        for block in [2, 3, 17, 64, 500, 2999] {
+            let out = bounded_in_blocks(&s, eps, eps_rot, block);
+            let (ep, er) = played_error(&out, &s);
+            assert!(
+                ep <= eps && er <= 1.0 + 1e-9,
+                "block {block}: {ep} m, {er} degrees"
+            );
+            assert_eq!((out[0], out.last()), (s[0], s.last()));
+            // Holds stay flat across the block ends too.
+            let track = Track::new(out.clone()).unwrap();
+            for w in s.windows(2).filter(|w| w[0].pos == w[1].pos) {
+                let p = track.position(0.5 * (w[0].t + w[1].t));
+                assert!(
+                    p.distance(w[0].pos) < 1e-12,
+                    "block {block}: drift at {}",
+                    w[0].t
+                );
+            }
+            // Only the block ends are extra keys, at most.
+            let extra = s.len() / block + 1;
+            assert!(
+                out.len() <= whole.len() + extra + whole.len() / 20,
+                "block {block}: {} keys, {} in one block",
+                out.len(),
+                whole.len()
+            );
+        }
     }
 }
