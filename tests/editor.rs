@@ -11,7 +11,9 @@ use airpuppet::core::edit::{self, Segment, Smoothing};
 use airpuppet::core::{Effector, Take, Track};
 use airpuppet::io::take_file;
 
+mod input_common;
 mod window_common;
+use input_common::CapturedHand;
 use window_common::{demo, track, Session, Shot, BIN};
 
 /// A v6 frame with a right hand at `x` mm (y 250, z -10), as the tracking service sends it.
@@ -407,4 +409,80 @@ fn malformed_script_is_bad_input_naming_the_line() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("bad.txt:3:"), "{err}");
+}
+
+/// A replayed capture whose hand is lost mid-recording for 0.9 s and comes back 300 mm away
+/// under a new id: the saved track holds through the loss and continues without a jump.
+#[test]
+fn a_hand_lost_mid_recording_holds_and_continues_without_a_jump() {
+    let d = need_display!();
+    let s = Session::new();
+    let (lost, back) = (5.0, 5.9);
+    let frames: Vec<(f64, Vec<CapturedHand>)> = input_common::tracker_times(0.0, 12.0)
+        .into_iter()
+        .map(|t| {
+            let hands = if t < lost {
+                vec![CapturedHand::right(
+                    3,
+                    [-150.0 + SPEED_MM * t, 250.0, -10.0],
+                )]
+            } else if t < back {
+                Vec::new()
+            } else {
+                vec![CapturedHand::right(4, [150.0 + SPEED_MM * t, 250.0, -10.0])]
+            };
+            (t, hands)
+        })
+        .collect();
+    let cap = s.path("lost.jsonl");
+    input_common::write_hands_capture(&cap, &frames);
+    let src = format!("replay:{}", cap.display());
+    let out_take = s.path("out.take.json");
+    let out = s.run(
+        &d,
+        &[
+            "--source",
+            &src,
+            "--save-on-exit",
+            out_take.to_str().expect("utf-8"),
+        ],
+        "0.3 key tab\n0.5 key tab\n1.0 key r\n8.0 key f\n8.3 quit\n",
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("hand lost"), "{stderr}");
+    assert!(stderr.contains("hand back"), "{stderr}");
+    let saved = take_file::load(&out_take).expect("saved take");
+    let keys = track(&saved, Effector::RightHand).keys();
+    // The hold: the longest run of keys at one position.
+    let mut best = (0.0, 0usize, 0usize);
+    let mut i = 0;
+    while i < keys.len() {
+        let mut j = i;
+        while j + 1 < keys.len() && keys[j + 1].pos == keys[i].pos {
+            j += 1;
+        }
+        if keys[j].t - keys[i].t > best.0 {
+            best = (keys[j].t - keys[i].t, i, j);
+        }
+        i = j + 1;
+    }
+    let (held, _, end) = best;
+    assert!(
+        (back - lost - 0.1..back - lost + 0.1).contains(&held),
+        "the effector held {held} s for a {} s loss",
+        back - lost
+    );
+    let rh = track(&saved, Effector::RightHand);
+    let t_end = keys[end].t;
+    let at = |t: f64| rh.sample(t).0;
+    assert!(
+        (at(t_end + 0.03) - at(t_end)).length() < 0.03,
+        "no jump at the return: {} m",
+        (at(t_end + 0.03) - at(t_end)).length()
+    );
+    let moved = at(t_end + 0.5).x - at(t_end).x;
+    assert!(
+        (moved - 0.5 * SPEED_SCENE).abs() < 0.1 * SPEED_SCENE,
+        "continues with the hand: {moved} m in 0.5 s"
+    );
 }

@@ -23,7 +23,7 @@ use crate::editor::session::Recording;
 use crate::editor::{Command, Effect, Session};
 use crate::gpu::renderer::CUBE_SIZE;
 use crate::input::mouse::{pick, MouseDrag, Ray};
-use crate::input::pipeline::HandPipeline;
+use crate::input::pipeline::{HandPipeline, Tracking};
 use crate::input::source::LiveSource;
 use crate::io::journal::{JournalHeader, JournalWriter};
 
@@ -747,10 +747,17 @@ impl Editor {
         let now = self.now();
         let mut n = 0;
         for f in &frames {
-            if let Some(s) = self.pipeline.process(f) {
-                n += 1;
-                let age = (newest - f.t).clamp(0.0, 10.0);
-                self.feed_hand_at(s, false, now - age);
+            let taken = now - (newest - f.t).clamp(0.0, 10.0);
+            match self.pipeline.track(f) {
+                Tracking::Hand { sample, returned } => {
+                    n += 1;
+                    self.feed_hand_at(sample, returned, taken);
+                }
+                Tracking::Missing { t, .. } => {
+                    self.session.hand_missing(t, taken);
+                    self.carry_out();
+                }
+                Tracking::Nothing => {}
             }
         }
         self.frames = frames;
@@ -765,6 +772,13 @@ impl Editor {
     pub fn feed_hand(&mut self, s: HandSample, returned: bool) {
         let now = self.now();
         self.feed_hand_at(s, returned, now);
+    }
+
+    /// A frame of the source without the followed hand, at source time `t`, taken now.
+    pub fn hand_missing(&mut self, t: f64) {
+        let now = self.now();
+        self.session.hand_missing(t, now);
+        self.carry_out();
     }
 
     fn feed_hand_at(&mut self, s: HandSample, returned: bool, taken: f64) {

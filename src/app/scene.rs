@@ -138,6 +138,7 @@ impl SceneBuilder {
             .map(|h| HandCursor {
                 position: h.sample.palm_scene,
                 grabbing: holding,
+                lost: session.hand_lost(),
             })
             .into_iter()
             .collect();
@@ -201,5 +202,9 @@ impl SceneFrame {
 
 /// A cursor for a hand at `position` (scene space).
 pub fn cursor(position: Vec3, grabbing: bool) -> HandCursor {
-    HandCursor { position, grabbing }
+    HandCursor {
+        position,
+        grabbing,
+        lost: false,
+    }
 }

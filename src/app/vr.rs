@@ -20,7 +20,7 @@ use crate::editor::{Command, Session, SessionOptions};
 use crate::gpu::instance::Validation;
 use crate::gpu::ui::UiFrame;
 use crate::gpu::EyeView;
-use crate::input::pipeline::HandPipeline;
+use crate::input::pipeline::{HandPipeline, Tracking};
 use crate::input::source::LiveSource;
 use crate::xr::grab::{hand_index, VrEvent, HANDS};
 use crate::xr::input::HandState;
@@ -402,14 +402,15 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
         let located = VrHands::frame(frame.time, &frame.hands, &placement);
         let mut others = Vec::new();
         for side in HANDS {
-            let Some(s) = hands.pipelines[hand_index(side)].process(&located) else {
-                continue;
-            };
-            if side == hands.active {
-                ed.feed_hand(s, false);
-            } else {
-                let grabbing = frame.hands[hand_index(side)].grabbing;
-                others.push(cursor(s.palm_scene, grabbing));
+            let tracking = hands.pipelines[hand_index(side)].track(&located);
+            match (tracking, side == hands.active) {
+                (Tracking::Hand { sample, returned }, true) => ed.feed_hand(sample, returned),
+                (Tracking::Hand { sample, .. }, false) => {
+                    let grabbing = frame.hands[hand_index(side)].grabbing;
+                    others.push(cursor(sample.palm_scene, grabbing));
+                }
+                (Tracking::Missing { t, .. }, true) => ed.hand_missing(t),
+                _ => {}
             }
         }
         for c in grabs {

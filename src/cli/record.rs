@@ -19,7 +19,7 @@ use crate::editor::document::Document;
 use crate::editor::follow::Offset;
 use crate::editor::{Command, Effect, Input, Session, SessionOptions};
 use crate::input::capture::CaptureReader;
-use crate::input::pipeline::HandPipeline;
+use crate::input::pipeline::{HandPipeline, Tracking};
 use crate::input::source::{LiveSource, SourceSpec};
 use crate::io::take_file;
 
@@ -269,8 +269,10 @@ impl Headless {
 
     /// One frame of the source at caller time `now`.
     fn frame(&mut self, pipeline: &mut HandPipeline, frame: &HandFrame, now: f64) {
-        if let Some(s) = pipeline.process(frame) {
-            self.session.hand_sample(s, false, now);
+        match pipeline.track(frame) {
+            Tracking::Hand { sample, returned } => self.session.hand_sample(sample, returned, now),
+            Tracking::Missing { t, .. } => self.session.hand_missing(t, now),
+            Tracking::Nothing => {}
         }
         self.tick(now);
     }

@@ -115,6 +115,8 @@ pub struct HandCursor {
     /// World space, metres.
     pub position: Vec3,
     pub grabbing: bool,
+    /// The hand is lost: the cursor stays where it was seen last, greyed.
+    pub lost: bool,
 }
 
 /// A mesh uploaded to a renderer (`Renderer::upload_mesh`): a plain handle, valid for the

@@ -198,7 +198,9 @@ impl Renderer {
             self.draw_path_markers(cmd, input);
             for c in input.cursors {
                 if c.position.is_finite() {
-                    let colour = if c.grabbing {
+                    let colour = if c.lost {
+                        [0.45, 0.45, 0.45]
+                    } else if c.grabbing {
                         [0.3, 1.0, 0.4]
                     } else {
                         [0.95, 0.95, 0.95]
