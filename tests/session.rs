@@ -79,7 +79,8 @@ fn record_overwrite_smooth_and_undo_through_the_session() {
         effector: E,
         start: 1.0,
         end: Some(2.0),
-        segment: true
+        segment: true,
+        layer: None,
     }));
     assert_eq!(s.time(), 1.0, "recording starts at the segment start");
     // 1.5 s of a hand moving +x at 0.2 m/s, on its own clock (starting at 100 s), fed at
@@ -327,4 +328,58 @@ fn headless_binding_puts_the_effector_on_the_hand_and_commands_refuse_mid_record
     assert!(s
         .drain_effects()
         .contains(&Effect::RecordingEnded { keep: false }));
+}
+
+#[test]
+fn recording_into_an_additive_layer_keeps_the_base_and_records_offsets() {
+    use airpuppet::core::layer::LayerMode;
+    let take = demo_take(&RestTargets::default());
+    let base = take.clone();
+    let mut s = session(
+        take,
+        SessionOptions {
+            reduction: ALL_SAMPLES,
+            ..SessionOptions::default()
+        },
+    );
+    s.command(Command::NewLayer(LayerMode::Additive), 0.0);
+    assert_eq!(s.doc.target(), Some(0));
+    s.command(Command::Select(E), 0.0);
+    s.command(Command::SetTime(1.0), 0.0);
+    s.places[E.index()] = (Vec3::new(0.5, 1.2, 0.0), Quat::IDENTITY);
+    s.command(Command::Record, 0.0);
+    let started = s.drain_effects();
+    assert!(started.iter().any(|e| matches!(
+        e,
+        Effect::RecordingStarted { layer: Some((name, LayerMode::Additive)), .. } if name == "layer 1"
+    )));
+    // The hand moves +y 0.2 m/s for 1.5 s.
+    for i in 0..=180 {
+        let t = 50.0 + i as f64 / 120.0;
+        let p = Vec3::new(0.1, 1.0 + 0.2 * (t - 50.0) as f32, 0.3);
+        s.hand_sample(hand(t, 1, p, 0.0), false, t - 50.0);
+        if i == 60 {
+            // Shown: the motion below plus the offset so far (0.1 m up after 0.5 s).
+            let shown = s.targets()[E.index()].expect("shown").0;
+            let below = base.sample(s.time())[E.index()].expect("base").0;
+            assert!(
+                (shown - below - Vec3::Y * 0.1).length() < 0.01,
+                "{shown} vs {below}"
+            );
+        }
+    }
+    s.command(Command::Finish, 2.0);
+    assert_eq!(s.take().track(E), base.track(E), "the base is untouched");
+    let layer = &s.take().layers()[0];
+    let offsets = layer.track(E).expect("a layer track");
+    assert!(offsets.first().pos.length() < 1e-6, "offsets start at zero");
+    assert!((offsets.last().pos - glam::DVec3::Y * 0.3).length() < 1e-3);
+    assert!((offsets.start_time() - 1.0).abs() < 1e-9);
+    // The composition is the base plus the offset where the fade is complete.
+    let t = 2.0;
+    let composed = s.take().sample_effector(E, t).expect("composed").0;
+    let below = base.sample_effector(E, t).expect("base").0;
+    assert!((composed - below - glam::DVec3::Y * 0.2).length() < 1e-3);
+    s.command(Command::Undo, 3.0);
+    assert!(s.take().layers()[0].track(E).is_none());
 }

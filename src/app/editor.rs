@@ -638,7 +638,8 @@ impl Editor {
                     start,
                     end,
                     segment,
-                } => self.open_journal(effector, start, end, segment),
+                    layer,
+                } => self.open_journal(effector, start, end, segment, layer),
                 Effect::Recorded(k) => {
                     if let Some(j) = self.journal.as_mut() {
                         if let Err(err) = j.push(k.t, k.pos, k.rot) {
@@ -668,7 +669,14 @@ impl Editor {
         }
     }
 
-    fn open_journal(&mut self, e: Effector, start: f64, end: Option<f64>, segment: bool) {
+    fn open_journal(
+        &mut self,
+        e: Effector,
+        start: f64,
+        end: Option<f64>,
+        segment: bool,
+        layer: Option<(String, crate::core::layer::LayerMode)>,
+    ) {
         let Some(dir) = self.journal_dir.clone() else {
             return;
         };
@@ -683,6 +691,10 @@ impl Editor {
             end,
             segment,
         );
+        let header = match layer {
+            Some((name, mode)) => header.in_layer(&name, mode),
+            None => header,
+        };
         let name = format!(
             "{}-{}-{}",
             self.take_name(),

@@ -82,6 +82,7 @@ pub const KEY_NAMES: &[&str] = &[
     "down",
     "home",
     "end",
+    "[ ]",
     "f1..f12",
     "numpad0..numpad9",
     "shift",
@@ -94,7 +95,7 @@ pub fn canonical_key(name: &str) -> Option<KeyName> {
     let n = name.to_ascii_lowercase();
     let ok = match n.as_str() {
         "tab" | "space" | "escape" | "enter" | "backspace" | "delete" | "left" | "right" | "up"
-        | "down" | "home" | "end" | "shift" | "ctrl" | "alt" => true,
+        | "down" | "home" | "end" | "shift" | "ctrl" | "alt" | "[" | "]" => true,
         s if s.len() == 1 => s.chars().all(|c| c.is_ascii_alphanumeric()),
         s if s.starts_with("numpad") => s.len() == 7 && s[6..].chars().all(|c| c.is_ascii_digit()),
         s if s.starts_with('f') => s[1..].parse::<u8>().is_ok_and(|k| (1..=12).contains(&k)),
@@ -174,6 +175,8 @@ fn key_name(code: KeyCode) -> Option<&'static str> {
         Enter | NumpadEnter => "enter",
         Backspace => "backspace",
         Delete => "delete",
+        BracketLeft => "[",
+        BracketRight => "]",
         ArrowLeft => "left",
         ArrowRight => "right",
         ArrowUp => "up",

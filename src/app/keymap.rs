@@ -4,6 +4,7 @@
 use super::editor::Action;
 use super::events::Mods;
 use crate::core::camera::ViewPreset;
+use crate::core::layer::LayerMode;
 use crate::editor::Command;
 
 /// The action of a key chord, if it has one.
@@ -35,6 +36,12 @@ pub fn shortcut(key: &str, m: Mods) -> Option<Action> {
         ("numpad7", _, _) => Action::View(ViewPreset::Top),
         ("escape", _, _) => Action::CancelClose,
         ("delete", false, _) => Action::DeleteKeys,
+        ("l", false, false) => edit(Command::NewLayer(LayerMode::Additive)),
+        ("l", false, true) => edit(Command::NewLayer(LayerMode::Override)),
+        ("[", false, _) => edit(Command::LayerStep(-1)),
+        ("]", false, _) => edit(Command::LayerStep(1)),
+        ("h", false, _) => edit(Command::ToggleMute),
+        ("b", true, _) => edit(Command::FlattenLayer),
         _ => return None,
     })
 }
@@ -91,6 +98,13 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ),
     ("timeline: drag selected keys", "move them in time"),
     ("Delete", "delete the selected keys"),
+    (
+        "L / Shift+L",
+        "new additive / override layer above the selected one (recordings go to the selected layer)",
+    ),
+    ("[ / ]", "select the layer below / above (the base is the bottom)"),
+    ("H", "mute / unmute the selected layer"),
+    ("Ctrl+B", "flatten (bake) the selected layer into the base"),
     (
         "timeline: Ctrl+wheel / wheel / middle-drag",
         "zoom around the pointer / pan / pan (Fit shows the whole take)",

@@ -31,7 +31,7 @@ fn live_take(take: &crate::core::Take, rec: &Recording) -> Option<crate::core::T
     let track = crate::core::Track::new(samples.to_vec()).ok()?;
     let e = rec.effector();
     let placed = crate::editor::recording::place(
-        take.track(e),
+        take.track_in(rec.layer(), e),
         track,
         rec.start(),
         rec.end(),
@@ -39,7 +39,7 @@ fn live_take(take: &crate::core::Take, rec: &Recording) -> Option<crate::core::T
     )
     .ok()?;
     let mut live = take.clone();
-    crate::editor::recording::apply_to_take(&mut live, e, placed).ok()?;
+    crate::editor::recording::apply_to_layer(&mut live, rec.layer(), e, placed).ok()?;
     Some(live)
 }
 

@@ -9,9 +9,11 @@ use glam::{Quat, Vec3};
 
 use super::document::{Document, KeySelection};
 use super::follow::{Follow, Offset, Step, GIVE_UP_AFTER};
+use super::layers::LayerChange;
 use super::recording;
 use crate::core::edit::Smoothing;
 use crate::core::hand::HandSample;
+use crate::core::layer::LayerMode;
 use crate::core::recorder::Recorder;
 use crate::core::reduce::Reduction;
 use crate::core::take::EffectorTargets;
@@ -76,6 +78,23 @@ pub enum Command {
     DeleteKeys {
         keys: KeySelection,
     },
+    /// L / Shift+L: a new layer above the selected one, selected.
+    NewLayer(LayerMode),
+    /// `[` / `]`: the layer below / above (`-1` / `+1`; the base is at the bottom).
+    LayerStep(i32),
+    /// Select a layer by index (`None`: the base).
+    SelectLayer(Option<usize>),
+    /// H: mute or unmute the selected layer.
+    ToggleMute,
+    /// A layer's weight, fade, mute, solo or name.
+    SetLayer {
+        index: usize,
+        change: LayerChange,
+    },
+    /// Delete a layer.
+    RemoveLayer(usize),
+    /// Ctrl+B: bake the selected layer into the base.
+    FlattenLayer,
     /// D pressed, a fist closed, a VR pinch or trigger: grab the effector the hand touches.
     GrabPress,
     /// D released, the hand opened, the pinch or trigger let go.
@@ -93,6 +112,8 @@ pub enum Effect {
         start: f64,
         end: Option<f64>,
         segment: bool,
+        /// The layer it goes into (name and mode; `None`: the base).
+        layer: Option<(String, LayerMode)>,
     },
     /// A sample of the recording (time from its start): append it to the journal.
     Recorded(Key),
@@ -162,6 +183,10 @@ pub struct Recording {
     began: f64,
     /// Source time up to which the effector held after its hand was lost for good.
     hold_until: Option<f64>,
+    /// The layer recorded into (`None`: the base).
+    layer: Option<usize>,
+    /// That layer is additive: the samples are offsets from the motion below (§3.8).
+    additive: bool,
 }
 
 impl Recording {
@@ -184,6 +209,11 @@ impl Recording {
         self.segment
     }
 
+    /// The layer recorded into (`None`: the base).
+    pub fn layer(&self) -> Option<usize> {
+        self.layer
+    }
+
     /// The samples so far (times from the first one).
     pub fn samples(&self) -> &[Key] {
         self.recorder.samples()
@@ -202,9 +232,15 @@ impl Recording {
         }
     }
 
-    /// Where the effector is now.
+    /// The newest recorded value: where the effector is, or for an additive layer its
+    /// offset from the motion below.
     pub fn pose(&self) -> (Vec3, Quat) {
         self.current.unwrap_or(self.base)
+    }
+
+    /// Take time of a sample at source time `t` (or caller time, for the mouse).
+    fn take_time(&self, t: f64) -> f64 {
+        self.start + self.recorder.origin().map_or(0.0, |o| t - o)
     }
 
     /// A closed segment is full: the recording has lasted `end - start` on its own clock.
@@ -386,9 +422,32 @@ impl Session {
             t[i] = Some((p, rot));
         }
         if let Some(rec) = &self.recording {
-            t[rec.effector.index()] = Some(rec.pose());
+            t[rec.effector.index()] = Some(self.shown(rec, self.time));
         }
         t
+    }
+
+    /// Where a recording's effector is shown at take time `t`: its value, or for an
+    /// additive layer the motion below plus the offset recorded.
+    fn shown(&self, rec: &Recording, t: f64) -> (Vec3, Quat) {
+        let (p, q) = rec.pose();
+        match rec.layer.filter(|_| rec.additive) {
+            Some(layer) => match self.take().sample_below(rec.effector, layer, t) {
+                Some((bp, bq)) => (bp.as_vec3() + p, (q * bq.as_quat()).normalize()),
+                None => (p, q),
+            },
+            None => (p, q),
+        }
+    }
+
+    /// The motion below an additive recording at take time `t` (identity otherwise).
+    fn below(&self, rec: &Recording, t: f64) -> (Vec3, Quat) {
+        rec.layer
+            .filter(|_| rec.additive)
+            .and_then(|layer| self.take().sample_below(rec.effector, layer, t))
+            .map_or((Vec3::ZERO, Quat::IDENTITY), |(p, q)| {
+                (p.as_vec3(), q.as_quat())
+            })
     }
 
     pub fn set_time(&mut self, t: f64) {
@@ -521,6 +580,58 @@ impl Session {
                     Err(e) => self.error(format!("delete keys: {e}")),
                 }
             }
+            Command::NewLayer(_)
+            | Command::LayerStep(_)
+            | Command::SelectLayer(_)
+            | Command::ToggleMute
+            | Command::SetLayer { .. }
+            | Command::RemoveLayer(_)
+            | Command::FlattenLayer
+                if self.recording.is_some() =>
+            {
+                self.error("recording: press F to finish first")
+            }
+            Command::NewLayer(mode) => match self.doc.add_layer(mode) {
+                Ok(name) => self.info(format!("new {} layer {name} (selected)", mode.name())),
+                Err(e) => self.error(format!("new layer: {e}")),
+            },
+            Command::LayerStep(step) => {
+                let name = self.doc.select_layer_step(step);
+                self.info(format!("layer: {name}"));
+            }
+            Command::SelectLayer(i) => {
+                self.doc.selected_layer = i.filter(|&i| i < self.take().layers().len());
+            }
+            Command::ToggleMute => match self.doc.target() {
+                None => self.error("mute: select a layer first ([ / ])"),
+                Some(i) => {
+                    let muted = !self.take().layers()[i].muted;
+                    match self.doc.set_layer(i, LayerChange::Muted(muted)) {
+                        Ok(()) => self.info(format!(
+                            "{} {}",
+                            if muted { "muted" } else { "unmuted" },
+                            self.doc.layer_name()
+                        )),
+                        Err(e) => self.error(format!("mute: {e}")),
+                    }
+                }
+            },
+            Command::SetLayer { index, change } => {
+                if let Err(e) = self.doc.set_layer(index, change) {
+                    self.error(format!("layer: {e}"));
+                }
+            }
+            Command::RemoveLayer(i) => match self.doc.remove_layer(i) {
+                Ok(name) => self.info(format!("deleted layer {name}")),
+                Err(e) => self.error(format!("delete layer: {e}")),
+            },
+            Command::FlattenLayer => match self.doc.target() {
+                None => self.error("flatten: select a layer first ([ / ])"),
+                Some(i) => match self.doc.flatten_layer(i) {
+                    Ok(name) => self.info(format!("flattened {name} into the base")),
+                    Err(e) => self.error(format!("flatten: {e}")),
+                },
+            },
             Command::GrabPress => self.try_grab(),
             Command::GrabRelease => self.grab = None,
         }
@@ -586,16 +697,37 @@ impl Session {
         self.time = start;
         self.playing = false;
         let i = e.index();
-        let base = match (self.grab, self.pointer) {
+        let shown = match (self.grab, self.pointer) {
             (Some(g), _) if g.effector == e => (g.position(), self.places[i].1),
             (_, Some((d, p))) if d == e => (p, self.places[i].1),
             _ => self.places[i],
         };
+        let layer = self.doc.target();
+        let into = layer.and_then(|l| self.take().layers().get(l));
+        if into.is_some() && self.take().track(e).is_none() {
+            return self.error(format!(
+                "a layer adds to the base: record {e} on the base first ([ selects it)"
+            ));
+        }
+        let additive = into.is_some_and(|l| l.mode == LayerMode::Additive);
+        // An additive recording follows the hand in offsets, from the layer's own offset at
+        // the start (none on a new layer).
+        let base = match into.filter(|_| additive) {
+            Some(l) => l
+                .track(e)
+                .map(|t| t.sample(start))
+                .map_or((Vec3::ZERO, Quat::IDENTITY), |(p, q)| {
+                    (p.as_vec3(), q.as_quat())
+                }),
+            None => shown,
+        };
+        let layer_info = into.map(|l| (l.name.clone(), l.mode));
         self.effects.push(Effect::RecordingStarted {
             effector: e,
             start,
             end,
             segment,
+            layer: layer_info.clone(),
         });
         self.recording = Some(Recording {
             effector: e,
@@ -611,13 +743,19 @@ impl Session {
             last_flush: self.now,
             began: self.now,
             hold_until: None,
+            layer,
+            additive,
         });
         let until = match end {
             Some(t) => format!(" until {t:.3} s"),
             None => String::new(),
         };
+        let into = match layer_info {
+            Some((name, mode)) => format!(" into {} layer {name}", mode.name()),
+            None => String::new(),
+        };
         self.info(format!(
-            "recording {e} from {start:.3} s{until} (F finishes)"
+            "recording {e}{into} from {start:.3} s{until} (F finishes)"
         ));
     }
 
@@ -645,7 +783,15 @@ impl Session {
             self.effects.push(Effect::RecordingEnded { keep: false });
             return;
         };
-        let placed = recording::place(self.take().track(e), track, start, end, segment);
+        let placed = recording::place(
+            self.take().track_in(rec.layer, e),
+            track,
+            start,
+            end,
+            segment,
+        );
+        // The document's target is the layer recorded into (layer commands wait for F).
+        self.doc.selected_layer = rec.layer;
         let result = match placed {
             Ok(p) => recording::apply_to_document(&mut self.doc, e, p).map_err(|x| x.to_string()),
             Err(x) => Err(x.to_string()),
@@ -727,13 +873,35 @@ impl Session {
     pub fn drag(&mut self, e: Effector, pos: Vec3, now: f64) {
         self.clock(now);
         self.pointer = Some((e, pos));
-        if let Some(rec) = self.recording.as_mut() {
-            if rec.pointer && rec.effector == e {
-                let q = rec.base.1;
-                push_sample(rec, &mut self.effects, self.now, pos, q);
-            }
-        }
+        self.push_pointer(Some((e, pos)));
         self.finish_if_full();
+    }
+
+    /// A mouse recording's sample now: the effector where the mouse drags it (`moved`), or
+    /// held where it was; for an additive layer, as the offset from the motion below.
+    fn push_pointer(&mut self, moved: Option<(Effector, Vec3)>) {
+        let Some(rec) = self.recording.as_ref().filter(|r| r.pointer) else {
+            return;
+        };
+        let e = rec.effector;
+        if moved.is_some_and(|(m, _)| m != e) {
+            return;
+        }
+        let t = rec.take_time(self.now);
+        let shown = match self.pointer {
+            Some((d, p)) if d == e => Some(p),
+            _ => None,
+        };
+        let (bp, _) = self.below(rec, t);
+        let (p, q) = match shown {
+            Some(p) if rec.additive => (p - bp, rec.base.1),
+            Some(p) => (p, rec.base.1),
+            None => rec.pose(),
+        };
+        let now = self.now;
+        if let Some(rec) = self.recording.as_mut() {
+            push_sample(rec, &mut self.effects, now, p, q);
+        }
     }
 
     /// The mouse let go of the dragged effector.
@@ -776,15 +944,9 @@ impl Session {
         self.last_tick = Some(self.now);
         self.watch_hand();
         let now = self.now;
+        // The mouse records on the caller's clock: between drag events the effector holds.
+        self.push_pointer(None);
         if let Some(rec) = self.recording.as_mut() {
-            // The mouse records on the caller's clock: between drag events the effector holds.
-            if rec.pointer {
-                let (p, q) = match self.pointer {
-                    Some((e, p)) if e == rec.effector => (p, rec.base.1),
-                    _ => rec.pose(),
-                };
-                push_sample(rec, &mut self.effects, now, p, q);
-            }
             self.time = rec.start + rec.duration();
             if now - rec.last_flush >= JOURNAL_FLUSH {
                 rec.last_flush = now;
