@@ -55,11 +55,27 @@ impl LayerMode {
         }
         match self {
             LayerMode::Additive if k >= 1.0 => (p + vp, vq * q),
-            LayerMode::Additive => (p + vp * k, DQuat::IDENTITY.slerp(vq, k) * q),
+            LayerMode::Additive => (p + vp * k, scaled(vq, k) * q),
             LayerMode::Override if k >= 1.0 => (vp, vq),
-            LayerMode::Override => (p + (vp - p) * k, q.slerp(vq, k)),
+            // slerp(q, ql, k) = q (q⁻¹ ql)^k.
+            LayerMode::Override => (p + (vp - p) * k, q * scaled(q.conjugate() * vq, k)),
         }
     }
+}
+
+/// `slerp(identity, q, k)` along the shorter arc: the rotation `q` with its angle scaled by
+/// `k`, in one `atan2` and one `sin_cos` (the same function as glam's slerp, to rounding).
+#[inline]
+fn scaled(q: DQuat, k: f64) -> DQuat {
+    let q = if q.w < 0.0 { -q } else { q };
+    let v = DVec3::new(q.x, q.y, q.z);
+    let len = v.length();
+    if len < 1e-12 {
+        return DQuat::IDENTITY.lerp(q, k);
+    }
+    let (sin, cos) = (len.atan2(q.w) * k).sin_cos();
+    let a = v * (sin / len);
+    DQuat::from_xyzw(a.x, a.y, a.z, cos)
 }
 
 impl std::fmt::Display for LayerMode {
@@ -301,5 +317,21 @@ mod tests {
         assert_eq!(LayerMode::Override.apply(below, v, 1.0), v);
         let (p, _) = LayerMode::Override.apply(below, v, 0.5);
         assert!((p - (below.0 + v.0) * 0.5).length() < 1e-12);
+    }
+
+    #[test]
+    fn partial_rotations_are_glams_slerp() {
+        let same = |a: DQuat, b: DQuat| (a - b).length().min((a + b).length()) < 1e-14;
+        for i in 0..200 {
+            let x = i as f64 * 0.37;
+            let q = DQuat::from_euler(glam::EulerRot::YXZ, x.sin() * 3.0, x.cos() * 2.0, x * 0.1);
+            let r = DQuat::from_rotation_z(x * 0.7) * DQuat::from_rotation_x(1.0 - x);
+            let q = if i % 2 == 0 { q } else { -q };
+            let k = (i as f64 * 0.61).fract();
+            assert!(same(scaled(q, k), DQuat::IDENTITY.slerp(q, k)), "{i}");
+            let (_, o) = LayerMode::Override.apply((DVec3::ZERO, r), (DVec3::ZERO, q), k);
+            assert!(same(o, r.slerp(q, k)), "{i}");
+        }
+        assert_eq!(scaled(DQuat::IDENTITY, 0.3), DQuat::IDENTITY);
     }
 }

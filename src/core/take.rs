@@ -334,8 +334,9 @@ impl TakeCursor {
     /// Same result as [`Take::sample`].
     pub fn sample(&mut self, take: &Take, t: f64) -> EffectorTargets {
         let mut out = [None; 6];
-        for &e in take.tracks.keys() {
-            out[e.index()] = self.sample_effector(take, e, t).map(to_target);
+        let solo = take.any_solo();
+        for (&e, base) in &take.tracks {
+            out[e.index()] = Some(to_target(self.compose(take, e, base, solo, t)));
         }
         out
     }
@@ -343,15 +344,25 @@ impl TakeCursor {
     /// Same result as [`Take::sample_effector`].
     pub fn sample_effector(&mut self, take: &Take, e: Effector, t: f64) -> Option<(DVec3, DQuat)> {
         let base = take.track(e)?;
+        Some(self.compose(take, e, base, take.any_solo(), t))
+    }
+
+    fn compose(
+        &mut self,
+        take: &Take,
+        e: Effector,
+        base: &Track,
+        solo: bool,
+        t: f64,
+    ) -> (DVec3, DQuat) {
         let i = e.index();
         let mut pose = self.cursors[i].sample(base, t);
         if take.layers.is_empty() {
-            return Some(pose);
+            return pose;
         }
         if self.layers.len() < take.layers.len() {
             self.layers.resize(take.layers.len(), Default::default());
         }
-        let solo = take.any_solo();
         for (l, cursors) in take.layers.iter().zip(&mut self.layers) {
             let Some(track) = l.track(e) else { continue };
             if !layer_plays(l, solo) {
@@ -362,7 +373,7 @@ impl TakeCursor {
                 pose = l.mode.apply(pose, cursors[i].sample(track, t), k);
             }
         }
-        Some(pose)
+        pose
     }
 }
 

@@ -87,12 +87,64 @@ impl TrackError {
 }
 
 /// A validated track: at least one key, strictly increasing finite times, finite
-/// positions, unit rotations. PCHIP slopes are computed once here.
+/// positions, unit rotations. PCHIP slopes and the rotation arcs are computed once here.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Track {
     keys: Vec<Key>,
     /// d position / dt at every key (metres per second), per axis.
     slopes: Vec<DVec3>,
+    /// The rotation arc from key `i` to key `i + 1` (the last entry is unused), so that the
+    /// slerp of an evaluation costs one `sin_cos`.
+    arcs: Vec<RotArc>,
+}
+
+/// The arc between two key rotations along the shorter way: the half-angle `theta` between
+/// the quaternions and `1 / sin(theta)`; `theta = 0` where they are equal to rounding (the
+/// slerp is then a normalised lerp, as glam's).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct RotArc {
+    theta: f64,
+    inv_sin: f64,
+}
+
+impl RotArc {
+    fn between(a: DQuat, b: DQuat) -> RotArc {
+        let d = a.dot(b);
+        let b = if d < 0.0 { -b } else { b };
+        if d.abs() > 1.0 - f64::EPSILON {
+            return RotArc::default();
+        }
+        // Accurate at every angle, unlike acos near 1.
+        let theta = 2.0 * (a - b).length().atan2((a + b).length());
+        RotArc {
+            theta,
+            inv_sin: 1.0 / theta.sin(),
+        }
+    }
+
+    /// The spherical linear interpolation from `a` (at 0) to `b` (at 1) along the shorter arc
+    /// (the same function as `DQuat::slerp`, to rounding), `s` in [0, 1].
+    #[inline]
+    fn slerp(self, a: DQuat, b: DQuat, s: f64) -> DQuat {
+        let d = a.dot(b);
+        let (b, d) = if d < 0.0 { (-b, -d) } else { (b, d) };
+        if self.theta == 0.0 {
+            return a.lerp(b, s);
+        }
+        let (sin, cos) = (s * self.theta).sin_cos();
+        let kb = sin * self.inv_sin;
+        a * (cos - d * kb) + b * kb
+    }
+}
+
+/// The arc of every interval of `keys` (one entry per key, the last unused).
+fn all_arcs(keys: &[Key]) -> Vec<RotArc> {
+    let mut arcs: Vec<RotArc> = keys
+        .windows(2)
+        .map(|w| RotArc::between(w[0].rot, w[1].rot))
+        .collect();
+    arcs.push(RotArc::default());
+    arcs
 }
 
 impl Track {
@@ -104,7 +156,8 @@ impl Track {
         }
         validate(&mut keys, 0..usize::MAX)?;
         let slopes = all_slopes(&keys);
-        Ok(Track { keys, slopes })
+        let arcs = all_arcs(&keys);
+        Ok(Track { keys, slopes, arcs })
     }
 
     /// Edits the key times only (positions and rotations must be left as they are): checks
@@ -114,13 +167,15 @@ impl Track {
         let Track {
             mut keys,
             mut slopes,
+            arcs,
         } = self;
         edit(&mut keys);
         // The order is checked by the pass that refills the slopes (one pass over the keys).
         if let Some(bad) = fill_slopes(&keys, &mut slopes) {
             return Err(time_error(&keys, bad));
         }
-        Ok(Track { keys, slopes })
+        // The rotations, and so their arcs, are as they were.
+        Ok(Track { keys, slopes, arcs })
     }
 
     /// This track with the keys `start .. start + remove` replaced by `insert`. Only the
@@ -143,9 +198,14 @@ impl Track {
         slopes.extend_from_slice(&self.slopes[..start]);
         slopes.resize(start + insert.len(), DVec3::ZERO);
         slopes.extend_from_slice(&self.slopes[end..]);
+        let mut arcs = Vec::with_capacity(keys.len());
+        arcs.extend_from_slice(&self.arcs[..start]);
+        arcs.resize(start + insert.len(), RotArc::default());
+        arcs.extend_from_slice(&self.arcs[end..]);
         Track::patched(
             keys,
             slopes,
+            arcs,
             std::slice::from_ref(&(start..start + insert.len())),
         )
     }
@@ -158,16 +218,21 @@ impl Track {
         changed: &[std::ops::Range<usize>],
         edit: impl FnOnce(&mut [Key]),
     ) -> Result<Track, TrackError> {
-        let Track { mut keys, slopes } = self;
+        let Track {
+            mut keys,
+            slopes,
+            arcs,
+        } = self;
         edit(&mut keys);
-        Track::patched(keys, slopes, changed)
+        Track::patched(keys, slopes, arcs, changed)
     }
 
     /// Validates the keys of `changed` (and the order at their borders), then recomputes the
-    /// slopes that depend on them.
+    /// slopes and arcs that depend on them.
     fn patched(
         mut keys: Vec<Key>,
         mut slopes: Vec<DVec3>,
+        mut arcs: Vec<RotArc>,
         changed: &[std::ops::Range<usize>],
     ) -> Result<Track, TrackError> {
         if keys.is_empty() {
@@ -189,7 +254,16 @@ impl Track {
         // End slopes depend on the first / last three keys; n == 2 makes both the secant.
         redo(0, 3);
         redo(n.saturating_sub(3), n);
-        Ok(Track { keys, slopes })
+        for r in changed {
+            // The intervals on either side of every changed key.
+            for i in r.start.saturating_sub(1)..r.end.min(n) {
+                arcs[i] = match keys.get(i + 1) {
+                    Some(next) => RotArc::between(keys[i].rot, next.rot),
+                    None => RotArc::default(),
+                };
+            }
+        }
+        Ok(Track { keys, slopes, arcs })
     }
     /// A one-key track holding `pos`, `rot` at time `t`.
     pub fn constant(t: f64, pos: DVec3, rot: DQuat) -> Result<Track, TrackError> {
@@ -235,6 +309,12 @@ impl Track {
         self.slopes[i]
     }
 
+    /// The angle the rotation turns through from key `i` to key `i + 1` along the shorter arc
+    /// (radians; 0 for the last key).
+    pub fn turn(&self, i: usize) -> f64 {
+        2.0 * self.arcs[i].theta
+    }
+
     /// Index of the last key with `t_i <= t` (0 before the first key). O(log n).
     pub fn interval(&self, t: f64) -> usize {
         self.keys.partition_point(|k| k.t <= t).saturating_sub(1)
@@ -269,7 +349,7 @@ impl Track {
         let [w00, w10, w01, w11] = pchip::hermite_weights(s);
         let (d0, d1) = (self.slopes[i], self.slopes[i + 1]);
         let p = k0.pos * w00 + d0 * (w10 * h) + k1.pos * w01 + d1 * (w11 * h);
-        (p, k0.rot.slerp(k1.rot, s))
+        (p, self.arcs[i].slerp(k0.rot, k1.rot, s))
     }
 }
 
@@ -596,6 +676,48 @@ mod tests {
         assert!((two.position(0.5).x - 1.0).abs() < 1e-6);
         assert_eq!(two.position(-1.0).x, 0.0);
         assert_eq!(two.position(3.0).x, 4.0);
+    }
+
+    #[test]
+    fn incremental_edits_equal_a_rebuild_and_the_slerp_is_glams() {
+        let spun: Vec<Key> = wiggly(30)
+            .into_iter()
+            .enumerate()
+            .map(|(i, k)| Key {
+                rot: DQuat::from_rotation_y(i as f64 * 0.7) * DQuat::from_rotation_x(i as f64),
+                ..k
+            })
+            .collect();
+        let track = Track::new(spun.clone()).unwrap();
+        for (start, remove) in [(0, 0), (0, 3), (12, 2), (12, 0), (28, 2), (29, 1), (30, 0)] {
+            let before = if start > 0 { spun[start - 1].t } else { -1.0 };
+            let after = spun.get(start + remove).map_or(before + 2.0, |k| k.t);
+            let t = (before + after) / 2.0;
+            let new = [Key::new(t, DVec3::ONE, DQuat::from_rotation_z(2.0))];
+            let spliced = track.splice_keys(start, remove, &new).unwrap();
+            assert_eq!(spliced, Track::new(spliced.keys().to_vec()).unwrap());
+        }
+        let removed = track.splice_keys(10, 3, &[]).unwrap();
+        assert_eq!(removed, Track::new(removed.keys().to_vec()).unwrap());
+        let edited = track
+            .clone()
+            .edit_keys(std::slice::from_ref(&(5..7)), |k| {
+                k[6].rot = DQuat::from_rotation_x(-1.0)
+            })
+            .unwrap();
+        assert_eq!(edited, Track::new(edited.keys().to_vec()).unwrap());
+        for i in 0..300 {
+            let t = i as f64 * 0.011;
+            let j = track.interval(t).min(28);
+            let (a, b) = (spun[j], spun[j + 1]);
+            let s = ((t - a.t) / (b.t - a.t)).clamp(0.0, 1.0);
+            let want = a.rot.slerp(b.rot, s);
+            let got = track.sample(t).1;
+            assert!(
+                (got - want).length().min((got + want).length()) < 1e-14,
+                "t {t}"
+            );
+        }
     }
 
     #[test]

@@ -275,12 +275,13 @@ fn build(keys: Vec<Key>) -> Result<Track, (f64, TrackError)> {
 /// The check points where `track` strays from the composition, with the composed keys to
 /// insert there (in time order). Only intervals whose curve depends on a changed key
 /// (`changed[i]`: keys `i - 1 ..= i + 2` decide the curve between keys `i` and `i + 1`) are
-/// checked.
+/// checked, and of those only the ones that [`Bound`] cannot clear are evaluated.
 fn strays(track: &Track, changed: &[bool], base: &Track, parts: &[Part]) -> Vec<Key> {
     let keys = track.keys();
     let n = keys.len();
     let tol_rot = FLATTEN_TOLERANCE_DEG.to_radians();
     let mut composer = Composer::new(base, parts);
+    let mut bound = Bound::new(base, parts);
     let mut cursor = TrackCursor::default();
     let mut out = Vec::new();
     for i in 0..n.saturating_sub(1) {
@@ -294,8 +295,18 @@ fn strays(track: &Track, changed: &[bool], base: &Track, parts: &[Part]) -> Vec<
         if h < MIN_CHECKED {
             continue;
         }
+        let slopes = (track.slope(i), track.slope(i + 1));
+        if bound.clears(t0, t1, slopes, tol_rot) {
+            continue;
+        }
+        let mut last = t0;
         for s in [1.0 / 3.0, 2.0 / 3.0] {
             let t = t0 + s * h;
+            // Far from 0, an interval may hold too few doubles for two points inside it.
+            if !(t > last && t < t1) {
+                continue;
+            }
+            last = t;
             let (p, q) = composer.at(t);
             let (ap, aq) = cursor.sample(track, t);
             if p.distance(ap) > FLATTEN_TOLERANCE_M || q.angle_between(aq) > tol_rot {
@@ -304,6 +315,105 @@ fn strays(track: &Track, changed: &[bool], base: &Track, parts: &[Part]) -> Vec<
         }
     }
     out
+}
+
+/// Where every chosen layer's strength is constant over an interval between keys of the
+/// flattened track (outside its span, or at full envelope), the composed position there is one
+/// cubic: the flattened curve, which meets it at both keys, differs from it only through the
+/// slopes, by at most `h · 4/27 · (|S0 - D0| + |S1 - D1|)` (`S` the track's slopes, `D` the
+/// cubic's derivatives). When, besides, every layer that acts there acts at strength 1, the
+/// composed rotation is a product of geodesics turning through angles α (the base or an
+/// override, times the additive offsets above it): the slerp between its ends follows one
+/// geodesic exactly and a product to within about `(Σα)² / 8` (the commutator term), bounded
+/// here by twice that. An interval both bounds clear needs no evaluation.
+struct Bound<'a> {
+    base: &'a Track,
+    parts: &'a [Part<'a>],
+    cursors: Vec<TrackCursor>,
+}
+
+/// A chosen layer track at a time: outside its span, fully on, or fading.
+#[derive(Clone, Copy, PartialEq)]
+enum Strength {
+    Off,
+    Full,
+    Fading,
+}
+
+impl<'a> Bound<'a> {
+    fn new(base: &'a Track, parts: &'a [Part<'a>]) -> Bound<'a> {
+        Bound {
+            base,
+            parts,
+            cursors: vec![TrackCursor::default(); parts.len() + 1],
+        }
+    }
+
+    fn clears(&mut self, t0: f64, t1: f64, (s0, s1): (DVec3, DVec3), tol_rot: f64) -> bool {
+        let strength = |p: &Part, t: f64| {
+            let (a, b) = p.span();
+            if t < a || t > b {
+                Strength::Off
+            } else if p.fade == 0.0 || (t >= a + p.fade && t <= b - p.fade) {
+                Strength::Full
+            } else {
+                Strength::Fading
+            }
+        };
+        let (first, rest) = self.cursors.split_at_mut(1);
+        let (mut d0, mut d1, mut turn) = piece(self.base, &mut first[0], t0, t1);
+        let mut rotation_ok = true;
+        // Geodesics multiplied together; one alone is followed exactly by the slerp.
+        let mut factors = 1;
+        for (p, c) in self.parts.iter().zip(rest) {
+            let s = strength(p, t0);
+            if s != strength(p, t1) || s == Strength::Fading {
+                return false;
+            }
+            if s == Strength::Off {
+                continue;
+            }
+            let (l0, l1, l_turn) = piece(p.track, c, t0, t1);
+            let w = p.weight;
+            rotation_ok &= w >= 1.0;
+            match p.mode {
+                LayerMode::Additive => {
+                    (d0, d1) = (d0 + l0 * w, d1 + l1 * w);
+                    turn += l_turn;
+                    factors += 1;
+                }
+                LayerMode::Override => {
+                    (d0, d1) = (d0 + (l0 - d0) * w, d1 + (l1 - d1) * w);
+                    turn = l_turn;
+                    factors = 1;
+                }
+            }
+        }
+        let h = t1 - t0;
+        let position = h * (4.0 / 27.0) * ((s0 - d0).length() + (s1 - d1).length());
+        let rotation_ok =
+            rotation_ok && (factors == 1 || (turn < 0.5 && turn * turn / 4.0 < tol_rot));
+        rotation_ok && position < FLATTEN_TOLERANCE_M
+    }
+}
+
+/// The derivatives at `t0` and `t1` of the one Hermite piece of `track` over `[t0, t1]` (no key
+/// strictly inside), and the angle its rotation turns through there; zero where it holds.
+fn piece(track: &Track, cursor: &mut TrackCursor, t0: f64, t1: f64) -> (DVec3, DVec3, f64) {
+    let keys = track.keys();
+    let mid = 0.5 * (t0 + t1);
+    if keys.len() < 2 || mid <= keys[0].t || mid >= keys[keys.len() - 1].t {
+        return (DVec3::ZERO, DVec3::ZERO, 0.0);
+    }
+    let i = cursor.seek(track, mid);
+    let (k0, k1) = (&keys[i], &keys[i + 1]);
+    let h = k1.t - k0.t;
+    let (m, a, b) = ((k1.pos - k0.pos) / h, track.slope(i), track.slope(i + 1));
+    let at = |t: f64| {
+        let s = (t - k0.t) / h;
+        m * (6.0 * s * (1.0 - s)) + a * (1.0 - 4.0 * s + 3.0 * s * s) + b * (3.0 * s * s - 2.0 * s)
+    };
+    (at(t0), at(t1), track.turn(i) * (t1 - t0) / h)
 }
 
 /// `keys` with `inserts` (sorted, at times strictly between existing keys) merged in; the
@@ -441,6 +551,53 @@ mod tests {
             assert!(q0.angle_between(q1).to_degrees() < 0.5, "t {t}");
         }
         assert!(keys.len() < 200, "{} keys", keys.len());
+    }
+
+    #[test]
+    fn intervals_cleared_by_the_bounds_are_within_the_check_tolerance() {
+        // Full-strength layers over smooth 120 Hz motion: most intervals are cleared without
+        // evaluation, so this checks the bounds themselves. The intervals that are evaluated
+        // meet the tolerance at their check points and may exceed it a little between them.
+        let mut take = Take::new("t");
+        take.set_track(Effector::RightHand, wave(1200, 1.0 / 120.0, 0.0, 0.5));
+        for (name, mode, t0) in [
+            ("a", LayerMode::Additive, 1.0),
+            ("b", LayerMode::Additive, 2.0 + 0.3 / 120.0),
+            ("o", LayerMode::Override, 6.5),
+        ] {
+            let mut l = Layer::new(name, mode);
+            l.set_track(Effector::RightHand, wave(400, 1.0 / 120.0, t0, 0.3));
+            let n = take.layers().len();
+            take.insert_layer(n, l).expect("layer");
+        }
+        // Fast turns at 30 Hz on the left hand: the offsets' rotations do not commute with the
+        // base's, and the product strays from a slerp between keys unless keys are added.
+        let spin = |axis: DVec3, speed: f64, t0: f64, n: usize| {
+            let keys = (0..n)
+                .map(|i| {
+                    let t = t0 + i as f64 / 30.0;
+                    Key::new(t, DVec3::ZERO, DQuat::from_axis_angle(axis, speed * t))
+                })
+                .collect();
+            Track::new(keys).expect("keys")
+        };
+        take.set_track(Effector::LeftHand, spin(DVec3::Y, 4.0, 0.0, 300));
+        let mut l = Layer::new("spin", LayerMode::Additive);
+        l.set_track(Effector::LeftHand, spin(DVec3::X, 5.0, 1.0, 200));
+        take.insert_layer(3, l).expect("layer");
+        let flat = flatten(&take, &[0, 1, 2, 3]).expect("flatten");
+        for e in [Effector::RightHand, Effector::LeftHand] {
+            let (mut worst_p, mut worst_q) = (0.0f64, 0.0f64);
+            for i in 0..60_000 {
+                let t = i as f64 * 1e-4 + 0.3e-4;
+                let (p0, q0) = take.sample_effector(e, t).expect("before");
+                let (p1, q1) = flat.sample_effector(e, t).expect("after");
+                worst_p = worst_p.max(p0.distance(p1));
+                worst_q = worst_q.max(q0.angle_between(q1).to_degrees());
+            }
+            assert!(worst_p < 2.0 * FLATTEN_TOLERANCE_M, "{e}: {worst_p} m");
+            assert!(worst_q < 2.0 * FLATTEN_TOLERANCE_DEG, "{e}: {worst_q}°");
+        }
     }
 
     #[test]
