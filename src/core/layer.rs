@@ -247,11 +247,11 @@ pub fn envelope(track: &Track, w: f64, f: f64, t: f64) -> f64 {
     if !(t >= a && t <= b) {
         return 0.0;
     }
-    let r = if f > 0.0 {
-        ((t - a) / f).min((b - t) / f).min(1.0)
-    } else {
-        1.0
-    };
+    // Past both fades (the common case), no division.
+    if f == 0.0 || (t - a >= f && b - t >= f) {
+        return w;
+    }
+    let r = ((t - a) / f).min((b - t) / f).min(1.0);
     w * r * r * (3.0 - 2.0 * r)
 }
 

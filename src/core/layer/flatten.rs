@@ -354,7 +354,7 @@ impl<'a> Bound<'a> {
             let (a, b) = p.span();
             if t < a || t > b {
                 Strength::Off
-            } else if p.fade == 0.0 || (t >= a + p.fade && t <= b - p.fade) {
+            } else if p.fade == 0.0 || (t - a >= p.fade && b - t >= p.fade) {
                 Strength::Full
             } else {
                 Strength::Fading
