@@ -114,11 +114,11 @@ impl RotArc {
         if d.abs() > 1.0 - f64::EPSILON {
             return RotArc::default();
         }
-        // Accurate at every angle, unlike acos near 1.
-        let theta = 2.0 * (a - b).length().atan2((a + b).length());
+        // Accurate at every angle, unlike acos near 1: |a - b| = 2 sin(θ/2), |a + b| = 2 cos(θ/2).
+        let (minus, plus) = ((a - b).length(), (a + b).length());
         RotArc {
-            theta,
-            inv_sin: 1.0 / theta.sin(),
+            theta: 2.0 * minus.atan2(plus),
+            inv_sin: 2.0 / (minus * plus),
         }
     }
 
