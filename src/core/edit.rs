@@ -304,7 +304,7 @@ pub fn blend(track: Track, splice: Splice, old: &Track, window: f64) -> Result<T
     let seam = |t: f64, i_new: usize| {
         let (p_old, q_old) = old.sample(t);
         let value = p_old - keys[i_new].pos;
-        let slope = old_slope(old, t) - new_seg.slope(i_new - a);
+        let slope = old.velocity(t) - new_seg.slope(i_new - a);
         let rot = q_old * keys[i_new].rot.inverse();
         (value, slope, rot)
     };
@@ -341,22 +341,4 @@ pub fn blend(track: Track, splice: Splice, old: &Track, window: f64) -> Result<T
         }
     };
     Ok(track.edit_keys(std::slice::from_ref(&(a..b + 1)), fade)?)
-}
-
-/// The slope of the old track's position curve at `t` (zero outside its keys, where it holds).
-fn old_slope(old: &Track, t: f64) -> glam::DVec3 {
-    let keys = old.keys();
-    if old.len() < 2 || t < old.start_time() || t > old.end_time() {
-        return glam::DVec3::ZERO;
-    }
-    let i = old.interval(t).min(old.len() - 2);
-    let (k0, k1) = (&keys[i], &keys[i + 1]);
-    let h = k1.t - k0.t;
-    let s = ((t - k0.t) / h).clamp(0.0, 1.0);
-    let (d0, d1) = (old.slope(i), old.slope(i + 1));
-    glam::DVec3::new(
-        pchip::hermite_derivative(s, h, k0.pos.x, k1.pos.x, d0.x, d1.x),
-        pchip::hermite_derivative(s, h, k0.pos.y, k1.pos.y, d0.y, d1.y),
-        pchip::hermite_derivative(s, h, k0.pos.z, k1.pos.z, d0.z, d1.z),
-    )
 }

@@ -3,7 +3,10 @@
 #![forbid(unsafe_code)]
 
 pub mod camera;
+pub mod cleanup;
+pub mod cycle;
 pub mod demo;
+pub mod drag;
 pub mod edit;
 pub mod effector;
 pub mod euler;

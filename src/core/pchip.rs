@@ -97,6 +97,13 @@ pub fn hermite_weights(s: f64) -> [f64; 4] {
     ]
 }
 
+/// Smoothstep `3u² − 2u³` of `u` clamped to `[0, 1]` (the Hermite weight `h01`): 0 with zero
+/// slope at 0, 1 with zero slope at 1. The fade of corrections that must start and end flat.
+#[inline]
+pub fn smoothstep(u: f64) -> f64 {
+    hermite_weights(u.clamp(0.0, 1.0))[2]
+}
+
 /// Value of the cubic on `[x0, x0 + h]` with end values `y0, y1` and end slopes `d0, d1`.
 #[inline]
 pub fn hermite(s: f64, h: f64, y0: f64, y1: f64, d0: f64, d1: f64) -> f64 {

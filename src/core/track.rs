@@ -213,6 +213,27 @@ impl Track {
         self.sample(t).0
     }
 
+    /// The PCHIP derivative of the position at `t` (metres per second); zero outside the
+    /// keys, where the track holds, and for a one-key track. O(log n).
+    pub fn velocity(&self, t: f64) -> DVec3 {
+        let keys = &self.keys;
+        let n = keys.len();
+        if n < 2 || t < self.start_time() || t > self.end_time() {
+            return DVec3::ZERO;
+        }
+        let i = self.interval(t).min(n - 2);
+        let (k0, k1) = (&keys[i], &keys[i + 1]);
+        let h = k1.t - k0.t;
+        let s = ((t - k0.t) / h).clamp(0.0, 1.0);
+        let (d0, d1) = (self.slopes[i], self.slopes[i + 1]);
+        let (a, b) = (k0.pos, k1.pos);
+        DVec3::new(
+            pchip::hermite_derivative(s, h, a.x, b.x, d0.x, d1.x),
+            pchip::hermite_derivative(s, h, a.y, b.y, d0.y, d1.y),
+            pchip::hermite_derivative(s, h, a.z, b.z, d0.z, d1.z),
+        )
+    }
+
     /// A playback cursor at the first key.
     pub fn cursor(&self) -> TrackCursor {
         TrackCursor { index: 0 }
