@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod devices;
 mod edit;
+mod motion;
 mod record;
 mod render;
 mod rig;

@@ -125,6 +125,12 @@ pub enum TakeCmd {
         #[arg(long)]
         out: PathBuf,
     },
+    /// Drags the point of a track at a time by a displacement, the keys around following.
+    Drag(super::motion::DragArgs),
+    /// Pins the feet during their ground contacts (no sliding, no sinking); prints the contacts.
+    Cleanup(super::motion::CleanupArgs),
+    /// Makes a time range a loop clip with root motion (or in place), repeated N times.
+    Cycle(super::motion::CycleArgs),
     /// Writes the built-in demo take (a few seconds of a simple dance).
     Demo {
         #[arg(long, default_value = "recordings/demo.take.json")]
@@ -254,6 +260,9 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             save(&out, &t)
         }
         TakeCmd::Transform(args) => transform_cmd(args),
+        TakeCmd::Drag(args) => super::motion::drag(args),
+        TakeCmd::Cleanup(args) => super::motion::cleanup(args),
+        TakeCmd::Cycle(args) => super::motion::cycle(args),
         TakeCmd::Mirror {
             take,
             from,
@@ -380,11 +389,11 @@ pub fn demo_on_builtin_rig() -> Result<Take, Failure> {
     ))
 }
 
-fn load(path: &Path) -> Result<Take, Failure> {
+pub(super) fn load(path: &Path) -> Result<Take, Failure> {
     Ok(take_file::load(path)?)
 }
 
-fn save(path: &Path, take: &Take) -> CmdResult {
+pub(super) fn save(path: &Path, take: &Take) -> CmdResult {
     take_file::save(path, take).map_err(|e| Failure::Other(anyhow::Error::new(e)))?;
     let summary: Vec<String> = take
         .tracks()
@@ -417,7 +426,7 @@ fn missing(take: &Take, path: &Path, name: &str) -> Failure {
 }
 
 /// The effector named `name`, which must have a track in `take`.
-fn effector_of(take: &Take, path: &Path, name: &str) -> Result<Effector, Failure> {
+pub(super) fn effector_of(take: &Take, path: &Path, name: &str) -> Result<Effector, Failure> {
     match Effector::from_name(name) {
         Some(e) if take.track(e).is_some() => Ok(e),
         _ => Err(missing(take, path, name)),
@@ -599,7 +608,7 @@ pub fn parse_vec3(s: &str, what: &str) -> Result<DVec3, Failure> {
     }
 }
 
-fn parse_range(s: &str) -> Result<Range, Failure> {
+pub(super) fn parse_range(s: &str) -> Result<Range, Failure> {
     let bad = || {
         Failure::bad(format!(
             "--range: expected S:E in seconds (E = -1 or empty for the end), got {s:?}"

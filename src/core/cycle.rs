@@ -96,7 +96,7 @@ fn check(take: &Take, p: &CycleParams) -> Result<(), CycleError> {
     let tol = KEY_TIME_TOLERANCE;
     if p.start < -tol || p.end > d + tol {
         return Err(invalid(
-            "end",
+            if p.start < -tol { "start" } else { "end" },
             format!(
                 "the range {} .. {} s is outside the take (0 .. {d} s)",
                 p.start, p.end
@@ -376,7 +376,7 @@ mod tests {
         assert_eq!(field(CycleParams::new(2.0, 1.0)), "end");
         assert_eq!(field(CycleParams::new(1.0, 1.0)), "end");
         assert_eq!(field(CycleParams::new(1.0, 9.0)), "end");
-        assert_eq!(field(CycleParams::new(-1.0, 1.0)), "end");
+        assert_eq!(field(CycleParams::new(-1.0, 1.0)), "start");
         assert_eq!(field(CycleParams::new(f64::NAN, 1.0)), "start");
         let mut p = CycleParams::new(0.0, 1.0);
         p.repeat = 0;

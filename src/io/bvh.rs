@@ -58,8 +58,13 @@ pub struct BvhSummary {
     pub frame_time: f64,
 }
 
+/// Slack (in frames) when the duration is turned into a frame count: a take lasting a whole
+/// number of frames up to rounding (a cycle of 3 × 1.2 s is 3.5999999999999996 s) keeps its
+/// last frame, so a loop's last frame is its wrap.
+const FRAME_SLACK: f64 = 1e-6;
+
 /// The number of frames exported for `duration` seconds at `fps`: `floor(duration · fps) + 1`
-/// (frame `i` is the pose at `i / fps`).
+/// (frame `i` is the pose at `i / fps`), up to [`FRAME_SLACK`].
 pub fn frame_count(duration: f64, fps: f64) -> Result<usize, ExportError> {
     if !(fps.is_finite() && fps > 0.0) {
         return Err(ExportError::BadFps(fps));
@@ -69,7 +74,7 @@ pub fn frame_count(duration: f64, fps: f64) -> Result<usize, ExportError> {
     } else {
         0.0
     };
-    let n = (d * fps).floor();
+    let n = (d * fps + FRAME_SLACK).floor();
     if n >= MAX_FRAMES as f64 {
         return Err(ExportError::TooLong(d, fps));
     }
