@@ -114,7 +114,7 @@ proptest! {
             prop_assert_eq!(got.t, want.t, "time of key {}", i);
             prop_assert_eq!(got.rot, want.rot, "rotation of key {}", i);
             prop_assert!((got.pos - want.pos).length() < 1e-12, "key {}: {} vs {}", i, got.pos, want.pos);
-            let outside = i != picked && !((got.t - t).abs() < w);
+            let outside = i != picked && (got.t - t).abs() >= w;
             if outside {
                 let orig = track.keys()[if inserted && i > picked { i - 1 } else { i }];
                 prop_assert_eq!(*got, orig, "key {} outside the falloff is bit-identical", i);

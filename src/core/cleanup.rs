@@ -201,7 +201,7 @@ impl Grid {
     fn of(track: &Track) -> Result<Grid, CleanupError> {
         let (t0, t1) = (track.start_time(), track.end_time());
         let n = ((t1 - t0) * SAMPLE_RATE + GRID_SLACK).floor();
-        if !(n < MAX_SAMPLES) {
+        if n.is_nan() || n >= MAX_SAMPLES {
             return Err(invalid(
                 "range",
                 format!(

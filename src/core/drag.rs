@@ -37,7 +37,7 @@ impl Profile {
 
     /// The weight `g(x)` for `x = |t − T| / W`; 0 from `x = 1` on.
     pub fn weight(self, x: f64) -> f64 {
-        if !(x < 1.0) {
+        if x.is_nan() || x >= 1.0 {
             return 0.0;
         }
         match self {
@@ -128,7 +128,7 @@ fn key_at(keys: &[Key], time: f64) -> (Option<usize>, usize) {
 /// The keys `k` with `|t_k − T| < W`, as an index range (times are increasing, so they are
 /// contiguous). Empty for `W = 0`.
 fn within(keys: &[Key], time: f64, falloff: f64) -> Range<usize> {
-    let lo = keys.partition_point(|k| !(time - k.t < falloff));
+    let lo = keys.partition_point(|k| time - k.t >= falloff);
     let hi = keys.partition_point(|k| k.t - time < falloff);
     lo..hi.max(lo)
 }
