@@ -63,13 +63,11 @@ fn drags(c: &mut Criterion) {
     let mut g = c.benchmark_group("drag_1h_120hz");
     // The commit at release: the last move of the live drag, on the copy the press made.
     g.bench_function("commit_w1s", |b| {
-        let (live, begun) = LiveDrag::begin(&track, time, 1.0, Profile::Smooth).unwrap();
-        let mut work = Some(begun);
+        let (live, mut work) = LiveDrag::begin(&track, time, 1.0, Profile::Smooth).unwrap();
         let mut k = 0.0;
         b.iter(|| {
             k += 1e-6;
-            let t = work.take().unwrap();
-            work = Some(live.apply(t, black_box(by * (1.0 + k))).unwrap());
+            live.apply(&mut work, black_box(by * (1.0 + k))).unwrap();
         })
     });
     // The press: the editable copy of the track with the key at T inserted.

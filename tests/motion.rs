@@ -138,7 +138,7 @@ proptest! {
         let t = time_in(&track, 2, pick);
         let (live, mut work) = LiveDrag::begin(&track, t, w, profile).unwrap();
         for m in &moves {
-            work = live.apply(work, DVec3::from(*m)).unwrap();
+            live.apply(&mut work, DVec3::from(*m)).unwrap();
         }
         let last = DVec3::from(*moves.last().unwrap());
         prop_assert_eq!(&work, &drag::drag(&track, t, last, w, profile).unwrap());
@@ -152,7 +152,8 @@ proptest! {
             prop_assert_eq!(p, work.keys()[i].pos);
         }
         // Esc: the drag undone leaves the keys as they were.
-        let restored = live.restore(work).unwrap();
+        let mut restored = work;
+        live.restore(&mut restored).unwrap();
         prop_assert_eq!(restored.keys().len(), track.len() + shift);
         let kept: Vec<Key> = restored
             .keys()

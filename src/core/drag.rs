@@ -196,11 +196,24 @@ impl LiveDrag {
                 (track.splice_keys(i, 0, &[key])?, i, true)
             }
         };
+        let drag = LiveDrag::plan(&begun, time, falloff, profile, picked, inserted);
+        Ok((drag, begun))
+    }
+
+    /// The keys of `begun` that move, their weights and their positions now.
+    fn plan(
+        begun: &Track,
+        time: f64,
+        falloff: f64,
+        profile: Profile,
+        picked: usize,
+        inserted: bool,
+    ) -> LiveDrag {
         let keys = begun.keys();
-        let mut moved = within(keys, time, falloff);
-        moved = moved.start.min(picked)..moved.end.max(picked + 1);
-        let origins = keys[moved.clone()].iter().map(|k| k.pos).collect();
-        let weights = moved
+        let within = within(keys, time, falloff);
+        let span = within.start.min(picked)..within.end.max(picked + 1);
+        let origins = keys[span.clone()].iter().map(|k| k.pos).collect();
+        let weights = span
             .clone()
             .map(|i| {
                 if i == picked {
@@ -212,41 +225,53 @@ impl LiveDrag {
                 }
             })
             .collect();
-        let drag = LiveDrag {
+        LiveDrag {
             time,
             falloff,
             profile,
             picked,
             picked_time: keys[picked].t,
             inserted,
-            span: moved,
+            span,
             origins,
             weights,
-        };
-        Ok((drag, begun))
+        }
     }
 
     /// Moves the keys of the drag to their positions before the drag plus `by` times their
-    /// weight, in `track` (the track [`LiveDrag::begin`] returned, or an earlier `apply`'s
-    /// result), and recomputes only the slopes next to them. Keys of weight 0 are not written,
-    /// so every key outside the falloff stays bit-identical. O(moved keys).
-    pub fn apply(&self, track: Track, by: DVec3) -> Result<Track, DragError> {
+    /// weight, in `track` (the track [`LiveDrag::begin`] returned, as earlier calls left it),
+    /// and recomputes only the slopes next to them. Keys of weight 0 are not written, so every
+    /// key outside the falloff stays bit-identical. O(moved keys). On an error (a displacement
+    /// that is not finite or carries a key out of the scene, another track) `track` is left as
+    /// it was.
+    pub fn apply(&self, track: &mut Track, by: DVec3) -> Result<(), DragError> {
         if !by.is_finite() {
             return Err(invalid(
                 "displacement",
                 format!("{by} is not three finite numbers"),
             ));
         }
+        if let Some((_, p)) = self.moved(by).find(|(_, p)| !p.is_finite()) {
+            return Err(invalid(
+                "displacement",
+                format!("{by} moves a key to {p}, out of the scene"),
+            ));
+        }
         self.write(track, |p, g| p + by * g)
     }
 
     /// Puts the moved keys back where they were before the drag (Esc), bit for bit.
-    pub fn restore(&self, track: Track) -> Result<Track, DragError> {
+    pub fn restore(&self, track: &mut Track) -> Result<(), DragError> {
         self.write(track, |p, _| p)
     }
 
-    /// Sets each moved key of non-zero weight to `place(origin, weight)`.
-    fn write(&self, track: Track, place: impl Fn(DVec3, f64) -> DVec3) -> Result<Track, DragError> {
+    /// Sets each moved key of non-zero weight to `place(origin, weight)`. Only positions
+    /// change, and the callers have checked them, so the edit cannot fail half-way.
+    fn write(
+        &self,
+        track: &mut Track,
+        place: impl Fn(DVec3, f64) -> DVec3,
+    ) -> Result<(), DragError> {
         if track.len() < self.span.end || track.keys()[self.picked].t != self.picked_time {
             return Err(invalid(
                 "track",
@@ -254,14 +279,16 @@ impl LiveDrag {
             ));
         }
         let start = self.span.start;
-        let edited = track.edit_keys(std::slice::from_ref(&self.span), |keys| {
+        let stand_in = Track::constant(self.time, DVec3::ZERO, glam::DQuat::IDENTITY)?;
+        let owned = std::mem::replace(track, stand_in);
+        *track = owned.edit_keys(std::slice::from_ref(&self.span), |keys| {
             for (j, (&p, &g)) in self.origins.iter().zip(&self.weights).enumerate() {
                 if g != 0.0 {
                     keys[start + j].pos = place(p, g);
                 }
             }
         })?;
-        Ok(edited)
+        Ok(())
     }
 
     /// The positions the moved keys take for displacement `by`, with their indices in the
@@ -302,14 +329,20 @@ impl LiveDrag {
         self.profile
     }
 
-    /// The same drag with another falloff (the wheel while dragging), on the track
-    /// [`LiveDrag::begin`] returned: the keys are put back first, so the result is as if the
-    /// drag had begun with `falloff`.
-    pub fn with_falloff(&self, track: Track, falloff: f64) -> Result<(LiveDrag, Track), DragError> {
-        let restored = self.restore(track)?;
-        let (mut drag, begun) = LiveDrag::begin(&restored, self.time, falloff, self.profile)?;
-        drag.inserted = self.inserted;
-        Ok((drag, begun))
+    /// The same drag with another falloff (the wheel while dragging): the keys of `track` are
+    /// put back, and the drag returned acts as if it had begun with `falloff`. O(moved keys);
+    /// no copy of the track.
+    pub fn with_falloff(&self, track: &mut Track, falloff: f64) -> Result<LiveDrag, DragError> {
+        check(track, self.time, falloff)?;
+        self.restore(track)?;
+        Ok(LiveDrag::plan(
+            track,
+            self.time,
+            falloff,
+            self.profile,
+            self.picked,
+            self.inserted,
+        ))
     }
 }
 
@@ -329,8 +362,9 @@ pub fn drag(
             format!("{by} is not three finite numbers"),
         ));
     }
-    let (live, begun) = LiveDrag::begin(track, time, falloff, profile)?;
-    live.apply(begun, by)
+    let (live, mut begun) = LiveDrag::begin(track, time, falloff, profile)?;
+    live.apply(&mut begun, by)?;
+    Ok(begun)
 }
 
 #[cfg(test)]
@@ -386,15 +420,16 @@ mod tests {
         let t = track(40);
         let (live, mut work) = LiveDrag::begin(&t, 2.05, 0.4, Profile::Linear).unwrap();
         for step in 0..10 {
-            work = live.apply(work, DVec3::splat(step as f64 * 0.01)).unwrap();
+            live.apply(&mut work, DVec3::splat(step as f64 * 0.01))
+                .unwrap();
         }
         let last = DVec3::new(0.05, 0.0, -0.1);
-        work = live.apply(work, last).unwrap();
+        live.apply(&mut work, last).unwrap();
         assert_eq!(work, drag(&t, 2.05, last, 0.4, Profile::Linear).unwrap());
-        let (wider, work) = live.with_falloff(work, 0.8).unwrap();
+        let wider = live.with_falloff(&mut work, 0.8).unwrap();
         assert!(wider.span().len() > live.span().len());
         assert!(wider.inserted());
-        let work = wider.apply(work, last).unwrap();
+        wider.apply(&mut work, last).unwrap();
         assert_eq!(work, drag(&t, 2.05, last, 0.8, Profile::Linear).unwrap());
     }
 
