@@ -348,6 +348,30 @@ mod tests {
     }
 
     #[test]
+    fn one_effector_wraps_and_the_others_repeat_as_they_are() {
+        let take = walk();
+        let mut p = CycleParams::new(0.5, 2.0);
+        p.effector = Some(Effector::LeftHand);
+        p.repeat = 2;
+        let c = cycle(&take, &p).unwrap();
+        let hand = c.take.track(Effector::LeftHand).unwrap();
+        let want = take.track(Effector::LeftHand).unwrap().position(0.5) + c.root_motion;
+        assert!(hand.position(1.5 - 1e-9).distance(want) < 1e-6);
+        // The root is not corrected: its keys in the blend window are the acted ones, shifted.
+        let orig = take.track(Effector::Root).unwrap();
+        let root = c.take.track(Effector::Root).unwrap();
+        for k in orig
+            .keys()
+            .iter()
+            .filter(|k| k.t > 1.75 && k.t < 2.0 - 1e-6)
+        {
+            let i = root.interval(k.t - 0.5);
+            assert_eq!((root.keys()[i].pos, root.keys()[i].rot), (k.pos, k.rot));
+        }
+        assert_eq!(root.end_time(), 3.0);
+    }
+
+    #[test]
     fn in_place_loops_the_root() {
         let take = walk();
         let mut p = CycleParams::new(0.5, 2.0);
