@@ -2,8 +2,10 @@
 //! `airpuppet inspect` (winit window, egui overlay, scripted driving, frame log). Owns the drop
 //! order (renderer before window). Must not hold motion maths, file formats or Vulkan code.
 
+pub mod dopesheet;
 pub mod editor;
 pub mod events;
+pub mod keymap;
 pub mod mirror;
 pub mod scene;
 pub mod script;
@@ -21,6 +23,7 @@ use crate::core::filter::FilterParams;
 use crate::core::hand::SceneMapping;
 use crate::core::Take;
 use crate::editor::document::Document;
+use crate::editor::{Input, Session, SessionOptions};
 use crate::gpu::take_scene::{take_centre, Posing, RigPosing};
 use crate::input::pipeline::HandPipeline;
 use crate::input::source::{LiveSource, SourceSpec};
@@ -38,6 +41,17 @@ pub struct EditOptions {
     pub save_on_exit: Option<PathBuf>,
     /// Write a CSV of frame times here at exit.
     pub frame_log: Option<PathBuf>,
+    /// Key reduction precision of recordings, metres (default 5 mm).
+    pub precision: Option<f64>,
+}
+
+/// The key reduction of recordings at `precision` metres (the default when `None`).
+pub fn reduction(precision: Option<f64>) -> crate::core::reduce::Reduction {
+    use crate::core::reduce::{Reduction, DEFAULT_EPS, DEFAULT_EPS_ROT_DEG};
+    Reduction::Bounded {
+        eps: precision.unwrap_or(DEFAULT_EPS),
+        eps_rot_deg: DEFAULT_EPS_ROT_DEG,
+    }
 }
 
 /// Why the editor could not run; the CLI maps these to exit codes.
@@ -142,7 +156,20 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
         EventLoop::new().map_err(|e| AppError::NoDisplay(no_display_message(&e.to_string())))?;
     let mut doc = Document::new(take);
     doc.mark_saved();
-    let mut ed = editor::Editor::new(doc, take_path.clone(), source, pipeline, opts.inspect);
+    let input = if matches!(source, LiveSource::Mouse) {
+        Input::Pointer
+    } else {
+        Input::Hand
+    };
+    let session = Session::new(
+        doc,
+        SessionOptions {
+            input,
+            reduction: reduction(opts.precision),
+            ..SessionOptions::default()
+        },
+    );
+    let mut ed = editor::Editor::new(session, take_path.clone(), source, pipeline, opts.inspect);
     if let Some(c) = take_centre(ed.take()) {
         ed.camera.target = glam::Vec3::new(c.x, c.y.max(0.5), c.z);
     }
@@ -221,8 +248,8 @@ fn continue_on_desktop(
     save_on_exit: Option<&Path>,
 ) -> Result<(), AppError> {
     ed.source = LiveSource::Mouse;
-    ed.grab = None;
-    ed.hand = None;
+    ed.session.options.input = Input::Pointer;
+    ed.command(crate::editor::Command::GrabRelease);
     let title = format!(
         "airpuppet — {}",
         ed.take_path

@@ -4,18 +4,20 @@
 //! returns [`Action`]s and the panels' opaque fills as backdrops for the renderer; must not
 //! edit the document itself.
 
-use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
+use egui::{Color32, Pos2, Sense, Vec2};
 
-use super::editor::{Action, Editor, SmoothingPanel, SHORTCUTS};
+use super::dopesheet::{self, Dopesheet};
+use super::editor::{Action, Editor};
 use super::events::{self, AppEvent, Button};
+use super::keymap::SHORTCUTS;
 use crate::core::camera::ViewPreset;
+use crate::core::edit::SmoothingMethod;
 use crate::core::Effector;
+use crate::editor::Command;
 use crate::gpu::ui::Backdrop;
 
 /// Fill of the bottom timeline panel (tests look for it in screenshots).
 pub const TIMELINE_FILL: Color32 = Color32::from_rgb(34, 40, 58);
-/// Background of the timeline bar.
-const TIMELINE_BAR: Color32 = Color32::from_rgb(20, 22, 30);
 
 /// What the UI of one frame asked for, and the panel backgrounds it left to the renderer.
 #[derive(Default)]
@@ -57,12 +59,14 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
     });
     backdrops.extend(toolbar);
     let mut inner = Vec::new();
+    let mut ds = std::mem::take(&mut ed.dopesheet);
     let timeline = panel_over_backdrop(
-        egui::Panel::bottom("timeline"),
+        egui::Panel::bottom("timeline").resizable(false),
         egui::Frame::new().fill(TIMELINE_FILL).inner_margin(6.0),
         ui,
-        |ui| timeline(ui, ed, &mut actions, Some(&mut inner)),
+        |ui| timeline(ui, ed, &mut ds, &mut actions, Some(&mut inner), false),
     );
+    ed.dopesheet = ds;
     backdrops.extend(timeline);
     backdrops.extend(inner);
     let side = panel_over_backdrop(
@@ -75,14 +79,18 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
     let ctx = ui.ctx().clone();
     if ed.show_help {
         let mut open = true;
+        // Wide enough for the descriptions, never wider than the window; long ones wrap.
+        let room = (ctx.content_rect().width() - 40.0).max(200.0);
         egui::Window::new("Shortcuts (F1)")
             .open(&mut open)
             .collapsible(false)
+            .default_width(room.min(640.0))
+            .max_width(room)
             .show(&ctx, |ui| {
                 egui::Grid::new("help").striped(true).show(ui, |ui| {
                     for (k, what) in SHORTCUTS {
                         ui.strong(*k);
-                        ui.label(*what);
+                        ui.add(egui::Label::new(*what).wrap());
                         ui.end_row();
                     }
                 });
@@ -121,38 +129,58 @@ fn toolbar(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
                 out.push(a);
             }
         };
-        let rec = ed.recording.is_some();
-        b(ui, "⏺ Record (R)", Action::Record, !rec);
-        b(ui, "⏹ Finish (F)", Action::Finish, rec);
-        let play = if ed.playing {
+        let rec = ed.recording().is_some();
+        b(ui, "⏺ Record (R)", Action::Edit(Command::Record), !rec);
+        b(ui, "⏹ Finish (F)", Action::Edit(Command::Finish), rec);
+        let play = if ed.session.playing() {
             "⏸ Pause (Space)"
         } else {
             "▶ Play (Space)"
         };
-        b(ui, play, Action::TogglePlay, !rec);
-        b(ui, "⏮ Start (Home)", Action::Rewind, !rec);
+        b(ui, play, Action::Edit(Command::TogglePlay), !rec);
+        b(ui, "⏮ Start (Home)", Action::Edit(Command::Rewind), !rec);
         ui.separator();
-        b(ui, "Seg start (1)", Action::SegmentStart, !rec);
-        b(ui, "Seg end (2)", Action::SegmentEnd, !rec);
-        b(ui, "Clear seg", Action::ClearSegment, !rec);
+        b(
+            ui,
+            "Seg start (1)",
+            Action::Edit(Command::SegmentStart),
+            !rec,
+        );
+        b(ui, "Seg end (2)", Action::Edit(Command::SegmentEnd), !rec);
+        b(ui, "Clear seg", Action::Edit(Command::ClearSegment), !rec);
         b(
             ui,
             "Smooth (O)",
             Action::Smooth,
-            ed.doc.last_splice().is_some(),
+            ed.doc().last_splice().is_some(),
         );
         ui.separator();
-        b(ui, "Copy (C)", Action::Copy, ed.doc.selected.is_some());
+        b(
+            ui,
+            "Copy (C)",
+            Action::Edit(Command::Copy),
+            ed.doc().selected.is_some(),
+        );
         b(
             ui,
             "Paste mirrored (V)",
-            Action::PasteMirrored,
-            ed.doc.selected.is_some(),
+            Action::Edit(Command::PasteMirrored),
+            ed.doc().selected.is_some(),
         );
-        b(ui, "Undo (Ctrl+Z)", Action::Undo, ed.doc.can_undo());
-        b(ui, "Redo (Ctrl+Shift+Z)", Action::Redo, ed.doc.can_redo());
+        b(
+            ui,
+            "Undo (Ctrl+Z)",
+            Action::Edit(Command::Undo),
+            ed.doc().can_undo(),
+        );
+        b(
+            ui,
+            "Redo (Ctrl+Shift+Z)",
+            Action::Edit(Command::Redo),
+            ed.doc().can_redo(),
+        );
         ui.separator();
-        b(ui, "Next (Tab)", Action::NextEffector, !rec);
+        b(ui, "Next (Tab)", Action::Edit(Command::NextEffector), !rec);
         b(ui, "Save (Shift+S)", Action::Save, true);
         b(ui, "Inspect (I)", Action::ToggleInspect, true);
         b(ui, "Front (1)", Action::View(ViewPreset::Front), true);
@@ -162,22 +190,29 @@ fn toolbar(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
     });
 }
 
-/// The status line and the timeline bar; with `backdrops`, the bar's background is left to
-/// the renderer (pushed there), else painted.
+/// The status line, the dopesheet and the newest messages. With `backdrops`, the lane and
+/// ruler backgrounds are left to the renderer (pushed there), else painted. The messages
+/// have a fixed room, so the panel's height does not change when they come and go.
 fn timeline(
     ui: &mut egui::Ui,
     ed: &Editor,
+    ds: &mut Dopesheet,
     out: &mut Vec<Action>,
     backdrops: Option<&mut Vec<Backdrop>>,
+    compact: bool,
 ) {
     let duration = ed.take().duration().max(0.0);
     ui.horizontal(|ui| {
         let sel = ed
-            .doc
+            .doc()
             .selected
             .map_or("none".to_string(), |e| e.to_string());
-        let keys = ed.key_index();
-        ui.label(format!("t = {:.3} s / {:.3} s", ed.time, duration));
+        let keys = ed.session.key_index();
+        ui.label(format!(
+            "t = {:.3} s / {:.3} s",
+            ed.session.time(),
+            duration
+        ));
         match keys {
             Some((i, n)) => ui.label(format!("key {} / {n}", i + 1)),
             None => ui.label("key -"),
@@ -189,101 +224,64 @@ fn timeline(
         ));
         ui.separator();
         ui.label(format!("source: {}", ed.source_status()));
-        if let Some(r) = &ed.recording {
+        if ed.session.hand_lost() {
+            ui.separator();
+            ui.colored_label(Color32::from_rgb(255, 170, 60), "hand lost");
+        }
+        if let Some(r) = ed.recording() {
             ui.separator();
             ui.colored_label(
                 Color32::from_rgb(255, 80, 80),
                 format!(
                     "● REC {} {:.2} s ({} samples)",
-                    r.effector,
-                    r.recorder.duration(),
-                    r.recorder.samples().len()
+                    r.effector(),
+                    r.duration(),
+                    r.samples().len()
                 ),
             );
         }
-        if ed.doc.is_dirty() {
+        if ed.doc().is_dirty() {
             ui.separator();
             ui.label("modified");
         }
+        if !compact {
+            ui.separator();
+            if ui.button("Fit").clicked() {
+                ds.fit();
+            }
+            ui.checkbox(&mut ds.frames, "frames (30 fps)");
+        }
     });
-    // The timeline bar: drag or click to scrub.
-    let width = ui.available_width().max(50.0);
-    let (rect, resp) = ui.allocate_exact_size(Vec2::new(width, 28.0), Sense::click_and_drag());
-    let painter = ui.painter_at(rect);
-    match backdrops {
-        Some(b) => b.push(Backdrop {
-            rect,
-            colour: TIMELINE_BAR,
-        }),
-        None => {
-            painter.rect_filled(rect, 0.0, TIMELINE_BAR);
-        }
+    dopesheet::show(ui, ed, ds, out, backdrops, compact);
+    if compact {
+        return;
     }
-    let x_of = |t: f64| -> f32 {
-        if duration <= 0.0 {
-            rect.left()
-        } else {
-            rect.left() + (t / duration).clamp(0.0, 1.0) as f32 * rect.width()
-        }
-    };
-    if let Some(s) = ed.doc.segment_start {
-        let e = ed.doc.segment_end.map_or(rect.right(), x_of);
-        let seg = Rect::from_min_max(Pos2::new(x_of(s), rect.top()), Pos2::new(e, rect.bottom()));
-        painter.rect_filled(seg, 0.0, Color32::from_rgba_unmultiplied(255, 184, 26, 70));
-        painter.line_segment(
-            [
-                Pos2::new(x_of(s), rect.top()),
-                Pos2::new(x_of(s), rect.bottom()),
-            ],
-            Stroke::new(2.0, Color32::from_rgb(255, 184, 26)),
-        );
-        if let Some(e) = ed.doc.segment_end {
-            painter.line_segment(
-                [
-                    Pos2::new(x_of(e), rect.top()),
-                    Pos2::new(x_of(e), rect.bottom()),
-                ],
-                Stroke::new(2.0, Color32::from_rgb(255, 184, 26)),
-            );
-        }
-    }
-    if let Some(track) = ed.doc.selected.and_then(|e| ed.take().track(e)) {
-        // One mesh of 1-pixel rectangles: two triangles per tick.
-        let step = (track.len() / 400).max(1);
-        let mut ticks = egui::Mesh::default();
-        for k in track.keys().iter().step_by(step) {
-            let x = x_of(k.t);
-            ticks.add_colored_rect(
-                Rect::from_min_max(
-                    Pos2::new(x - 0.5, rect.bottom() - 6.0),
-                    Pos2::new(x + 0.5, rect.bottom()),
-                ),
-                Color32::from_gray(150),
-            );
-        }
-        painter.add(egui::Shape::mesh(ticks));
-    }
-    let px = x_of(ed.time);
-    painter.line_segment(
-        [Pos2::new(px, rect.top()), Pos2::new(px, rect.bottom())],
-        Stroke::new(2.0, Color32::WHITE),
+    // The newest few messages (all of them also go to stderr), in a room of fixed height.
+    let line = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
+    let (rect, _) = ui.allocate_exact_size(
+        Vec2::new(ui.available_width(), line * MESSAGE_LINES as f32),
+        Sense::hover(),
     );
-    if (resp.dragged() || resp.clicked()) && duration > 0.0 {
-        if let Some(p) = resp.interact_pointer_pos() {
-            let s = ((p.x - rect.left()) / rect.width()).clamp(0.0, 1.0) as f64;
-            out.push(Action::SetTime(s * duration));
-        }
-    }
-    // The newest few messages (all of them also go to stderr).
-    for m in ed.messages.iter().rev().take(3).rev() {
+    let painter = ui.painter_at(rect);
+    let shown: Vec<_> = ed.messages.iter().rev().take(MESSAGE_LINES).rev().collect();
+    for (i, m) in shown.iter().enumerate() {
         let colour = if m.error {
             Color32::from_rgb(255, 110, 110)
         } else {
             Color32::from_gray(210)
         };
-        ui.colored_label(colour, &m.text);
+        painter.text(
+            Pos2::new(rect.left(), rect.top() + line * i as f32),
+            egui::Align2::LEFT_TOP,
+            &m.text,
+            egui::TextStyle::Body.resolve(ui.style()),
+            colour,
+        );
     }
 }
+
+/// Status messages shown under the timeline.
+const MESSAGE_LINES: usize = 3;
 
 fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
     egui::ScrollArea::vertical().show(ui, |ui| {
@@ -312,21 +310,21 @@ fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
             let n = ed.take().track(e).map_or(0, |t| t.len());
             let label = format!("{e} ({n} keys)");
             if ui
-                .selectable_label(ed.doc.selected == Some(e), label)
+                .selectable_label(ed.doc().selected == Some(e), label)
                 .clicked()
-                && ed.recording.is_none()
+                && ed.recording().is_none()
             {
-                out.push(Action::Select(e));
+                out.push(Action::Edit(Command::Select(e)));
             }
         }
         ui.separator();
         ui.heading("Smoothing");
         let s = &mut ed.smoothing;
         egui::ComboBox::from_label("method")
-            .selected_text(SmoothingPanel::METHODS[s.method.min(2)])
+            .selected_text(s.method.name())
             .show_ui(ui, |ui| {
-                for (i, m) in SmoothingPanel::METHODS.iter().enumerate() {
-                    ui.selectable_value(&mut s.method, i, *m);
+                for m in SmoothingMethod::ALL {
+                    ui.selectable_value(&mut s.method, m, m.name());
                 }
             });
         ui.add(egui::Slider::new(&mut s.window, 0.05..=3.0).text("window s"));
@@ -375,9 +373,10 @@ fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
     });
 }
 
-/// The in-headset panel: the timeline (scrub by pointing), play, record, segment markers,
-/// smoothing, undo and save, in large buttons for pointing at arm's length.
-pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor) -> Vec<Action> {
+/// The in-headset panel: play, record, segment markers, smoothing, undo and save in large
+/// buttons for pointing at arm's length, over the timeline's lanes of every effector (point
+/// at a lane to select it; point and pull to scrub).
+pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor, ds: &mut Dopesheet) -> Vec<Action> {
     let mut actions = Vec::new();
     egui::CentralPanel::default()
         .frame(
@@ -391,46 +390,61 @@ pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor) -> Vec<Action> {
             ui.style_mut()
                 .text_styles
                 .insert(egui::TextStyle::Button, egui::FontId::proportional(18.0));
-            timeline(ui, ed, &mut actions, None);
-            ui.add_space(6.0);
             ui.horizontal(|ui| {
-                let play = if ed.playing { "Pause" } else { "Play" };
+                let play = if ed.session.playing() {
+                    "Pause"
+                } else {
+                    "Play"
+                };
                 if ui.button(play).clicked() {
-                    actions.push(Action::TogglePlay);
+                    actions.push(Action::Edit(Command::TogglePlay));
                 }
-                let rec = if ed.recording.is_some() {
+                let rec = if ed.recording().is_some() {
                     "Finish"
                 } else {
                     "Record"
                 };
                 if ui.button(rec).clicked() {
-                    actions.push(if ed.recording.is_some() {
-                        Action::Finish
+                    actions.push(if ed.recording().is_some() {
+                        Action::Edit(Command::Finish)
                     } else {
-                        Action::Record
+                        Action::Edit(Command::Record)
                     });
                 }
                 if ui.button("|<").clicked() {
-                    actions.push(Action::Rewind);
+                    actions.push(Action::Edit(Command::Rewind));
                 }
                 if ui.button("[ Start").clicked() {
-                    actions.push(Action::SegmentStart);
+                    actions.push(Action::Edit(Command::SegmentStart));
                 }
                 if ui.button("End ]").clicked() {
-                    actions.push(Action::SegmentEnd);
+                    actions.push(Action::Edit(Command::SegmentEnd));
                 }
                 if ui.button("Smooth").clicked() {
                     actions.push(Action::Smooth);
                 }
                 if ui.button("Undo").clicked() {
-                    actions.push(Action::Undo);
+                    actions.push(Action::Edit(Command::Undo));
                 }
                 if ui.button("Save").clicked() {
                     actions.push(Action::Save);
                 }
             });
+            ui.add_space(6.0);
+            timeline(ui, ed, ds, &mut actions, None, true);
         });
     actions
+}
+
+/// egui's modifiers for the editor's.
+pub fn egui_modifiers(m: events::Mods) -> egui::Modifiers {
+    egui::Modifiers {
+        alt: m.alt,
+        ctrl: m.ctrl,
+        shift: m.shift,
+        mac_cmd: false,
+        command: m.ctrl,
+    }
 }
 
 /// egui's copy of an editor input event (pointer in physical pixels, `ppp` pixels per point);
@@ -440,16 +454,11 @@ pub fn egui_events(
     ppp: f32,
     pointer: glam::Vec2,
     wants_keyboard: bool,
+    held: events::Mods,
     out: &mut Vec<egui::Event>,
 ) {
     let pos = egui::pos2(pointer.x / ppp, pointer.y / ppp);
-    let mods = |m: events::Mods| egui::Modifiers {
-        alt: m.alt,
-        ctrl: m.ctrl,
-        shift: m.shift,
-        mac_cmd: false,
-        command: m.ctrl,
-    };
+    let mods = egui_modifiers;
     match &ev {
         AppEvent::Key {
             key,
@@ -457,6 +466,9 @@ pub fn egui_events(
             mods: m,
             text,
         } => {
+            if matches!(key.0.as_str(), "shift" | "ctrl" | "alt") {
+                out.push(egui::Event::ModifiersChanged(mods(held)));
+            }
             let name = match key.0.as_str() {
                 k if k.len() == 1 => k.to_ascii_uppercase(),
                 "tab" => "Tab".into(),
@@ -500,13 +512,13 @@ pub fn egui_events(
                 Button::Middle => egui::PointerButton::Middle,
             },
             pressed: *pressed,
-            modifiers: egui::Modifiers::default(),
+            modifiers: mods(held),
         }),
         AppEvent::Scroll { dy } => out.push(egui::Event::MouseWheel {
             unit: egui::MouseWheelUnit::Line,
             delta: egui::vec2(0.0, *dy),
             phase: egui::TouchPhase::Move,
-            modifiers: egui::Modifiers::default(),
+            modifiers: mods(held),
         }),
         _ => {}
     }

@@ -7,20 +7,22 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use super::dopesheet::Dopesheet;
 use super::editor::{Action, Editor};
 use super::mirror::MirrorWindow;
 use super::scene::{cursor, SceneBuilder};
 use super::ui;
 use super::AppError;
 use crate::core::filter::FilterParams;
-use crate::core::hand::{HandSample, Handedness, SceneMapping};
+use crate::core::hand::{HandFrame, HandSample, Handedness, SceneMapping};
 use crate::editor::document::Document;
+use crate::editor::{Command, Session, SessionOptions};
 use crate::gpu::instance::Validation;
 use crate::gpu::ui::UiFrame;
 use crate::gpu::EyeView;
 use crate::input::pipeline::HandPipeline;
 use crate::input::source::LiveSource;
-use crate::xr::grab::{hand_index, VrEvent};
+use crate::xr::grab::{hand_index, VrEvent, HANDS};
 use crate::xr::input::HandState;
 use crate::xr::panel::{pointing_ray, Panel};
 use crate::xr::session::{eye_view, Eye, XrSession};
@@ -59,6 +61,8 @@ struct PanelUi {
     hovering: bool,
     started: Instant,
     output: Option<egui::FullOutput>,
+    /// The panel's own timeline view.
+    dopesheet: Dopesheet,
 }
 
 /// One tessellated panel frame, lent to the session as a `UiFrame`.
@@ -88,6 +92,7 @@ impl PanelUi {
             hovering: false,
             started: Instant::now(),
             output: None,
+            dopesheet: Dopesheet::default(),
         }
     }
 
@@ -167,7 +172,8 @@ impl PanelUi {
         };
         self.ctx.set_pixels_per_point(1.0);
         let mut actions = Vec::new();
-        self.output = Some(self.ctx.run_ui(raw, |u| actions = ui::vr_panel(u, ed)));
+        let ds = &mut self.dopesheet;
+        self.output = Some(self.ctx.run_ui(raw, |u| actions = ui::vr_panel(u, ed, ds)));
         actions
     }
 
@@ -182,6 +188,47 @@ impl PanelUi {
     }
 }
 
+/// The headset's hands on their way to the session: one input pipeline per side (hand
+/// selection, the 1€ filter, the mapping), timed by the runtime's predicted display time, as
+/// every other source. Positions enter in scene millimetres, so the filter's tuning applies.
+struct VrHands {
+    pipelines: [HandPipeline; 2],
+    /// The hand that drives the session (the last one to grab).
+    active: Handedness,
+}
+
+impl VrHands {
+    fn new() -> VrHands {
+        let mapping = SceneMapping::new(glam::Vec3::ZERO, 1.0);
+        let side = |h| HandPipeline::new(Some(h), Some(FilterParams::default()), mapping);
+        VrHands {
+            pipelines: [side(Handedness::Left), side(Handedness::Right)],
+            active: Handedness::Right,
+        }
+    }
+
+    /// The located hands of one frame as the hand frame a tracker would send.
+    fn frame(t: f64, hands: &[HandState; 2], placement: &Placement) -> HandFrame {
+        let hands = hands
+            .iter()
+            .filter_map(|h| {
+                let scene = placement.pose_to_scene(h.pose.as_ref()?);
+                Some(HandSample {
+                    t,
+                    id: hand_index(h.hand) as i64,
+                    handedness: h.hand,
+                    palm_source: scene.position * 1000.0,
+                    palm_scene: scene.position,
+                    rot: scene.orientation,
+                    grab: 0.0,
+                    pinch: h.pinch,
+                })
+            })
+            .collect();
+        HandFrame { t, hands }
+    }
+}
+
 /// What `vr` was asked to do.
 #[derive(Clone, Debug, Default)]
 pub struct VrOptions {
@@ -191,6 +238,8 @@ pub struct VrOptions {
     pub exit_after: Option<f64>,
     /// Save the take here (atomically) when leaving.
     pub save_on_exit: Option<PathBuf>,
+    /// Key reduction precision of recordings, metres (default 5 mm).
+    pub precision: Option<f64>,
     /// Set (by Ctrl+C) to end the session cleanly, as `exit_after` does.
     pub interrupted: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
@@ -269,14 +318,21 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     }
     let mut doc = Document::new(take);
     doc.mark_saved();
-    let mapping = SceneMapping::default();
-    let pipeline = HandPipeline::new(None, Some(FilterParams::default()), mapping);
-    let mut ed = Editor::new(doc, take_path, LiveSource::OpenXr, pipeline, false);
+    // Grabs come from the pinch and trigger hysteresis of `xr::grab`, as commands.
+    let editing = Session::new(
+        doc,
+        SessionOptions {
+            grab_by_strength: false,
+            reduction: super::reduction(opts.precision),
+            ..SessionOptions::default()
+        },
+    );
+    let unused = HandPipeline::new(None, None, SceneMapping::default());
+    let mut ed = Editor::new(editing, take_path, LiveSource::OpenXr, unused, false);
+    let mut hands = VrHands::new();
     let mut builder = SceneBuilder::default();
     let started = Instant::now();
-    let mut last = Instant::now();
     let mut exit_at: Option<Instant> = None;
-    let mut active = Handedness::Right;
     let mut panel_ui = PanelUi::new();
     let mut outcome: Result<(), XrError> = Ok(());
     loop {
@@ -323,46 +379,47 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
                 break;
             }
         };
-        let now = Instant::now();
-        ed.update((now - last).as_secs_f64(), now);
-        last = now;
+        ed.update();
         let placement = session.placement();
         let pointer = panel_ui.point(&session.panel, &frame.hands);
+        // Grabs and releases of the hand that drives the session, after its sample of this
+        // frame (a hand pressing on the panel grabs nothing: the panel took its event).
+        let mut grabs = Vec::new();
         for ev in &frame.events {
             if panel_ui.take_event(ev, pointer) {
                 continue;
             }
             match *ev {
-                VrEvent::Grab(h) if ed.grab.is_none() && ed.recording.is_none() => active = h,
-                VrEvent::Record if ed.recording.is_some() => ed.apply(Action::Finish),
-                VrEvent::Record => ed.apply(Action::Record),
-                VrEvent::TogglePlay => ed.apply(Action::TogglePlay),
+                VrEvent::Grab(h) => {
+                    if ed.session.grab().is_none() && ed.recording().is_none() {
+                        hands.active = h;
+                    }
+                    if h == hands.active {
+                        grabs.push(Command::GrabPress);
+                    }
+                }
+                VrEvent::Release(h) if h == hands.active => grabs.push(Command::GrabRelease),
+                VrEvent::Record if ed.recording().is_some() => ed.command(Command::Finish),
+                VrEvent::Record => ed.command(Command::Record),
+                VrEvent::TogglePlay => ed.command(Command::TogglePlay),
                 _ => {}
             }
         }
+        let located = VrHands::frame(frame.time, &frame.hands, &placement);
         let mut others = Vec::new();
-        for h in frame.hands {
-            let Some(pose) = h.pose else { continue };
-            let scene = placement.pose_to_scene(&pose);
-            // A hand pressing on the panel grabs nothing.
-            let grabbing = h.grabbing && panel_ui.pressing != Some(h.hand);
-            if h.hand == active {
-                ed.feed_hand(
-                    HandSample {
-                        t: frame.time,
-                        id: hand_index(h.hand) as i64,
-                        handedness: h.hand,
-                        palm_source: pose.position * 1000.0,
-                        palm_scene: scene.position,
-                        rot: scene.orientation,
-                        grab: if grabbing { 1.0 } else { 0.0 },
-                        pinch: h.pinch,
-                    },
-                    now,
-                );
+        for side in HANDS {
+            let Some(s) = hands.pipelines[hand_index(side)].process(&located) else {
+                continue;
+            };
+            if side == hands.active {
+                ed.feed_hand(s, false);
             } else {
-                others.push(cursor(scene.position, grabbing));
+                let grabbing = frame.hands[hand_index(side)].grabbing;
+                others.push(cursor(s.palm_scene, grabbing));
             }
+        }
+        for c in grabs {
+            ed.command(c);
         }
         for a in panel_ui.run(&session.panel, &ed) {
             ed.apply(a);
@@ -395,8 +452,8 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
             }
         }
     }
-    if ed.recording.is_some() {
-        ed.apply(Action::Finish);
+    if ed.recording().is_some() {
+        ed.command(Command::Finish);
     }
     let mut summary = session.lifecycle().summary(session.frames_submitted);
     if let Some(t) = session.times.describe() {
@@ -409,7 +466,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     let frames = session.frames_submitted;
     let lost = session.lifecycle().lost() || matches!(outcome, Err(XrError::Lost(_)));
     // However the session ended (the runtime's menu, a loss, a failure), unsaved work is kept.
-    if ed.doc.is_dirty() && opts.save_on_exit.is_none() {
+    if ed.doc().is_dirty() && opts.save_on_exit.is_none() {
         if let Some(p) = ed.autosave_now() {
             eprintln!(
                 "airpuppet: unsaved changes written to {} (open it with `airpuppet edit`)",

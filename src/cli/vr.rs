@@ -26,6 +26,9 @@ pub struct VrArgs {
     /// Save the take here (atomically) when leaving.
     #[arg(long)]
     pub save_on_exit: Option<PathBuf>,
+    /// Key reduction precision of recordings, metres (default 0.005).
+    #[arg(long, allow_negative_numbers = true)]
+    pub precision: Option<f64>,
 }
 
 pub fn run(a: VrArgs) -> CmdResult {
@@ -37,6 +40,7 @@ pub fn run(a: VrArgs) -> CmdResult {
             )));
         }
     }
+    let precision = a.precision.map(super::record::precision_arg).transpose()?;
     // Ctrl+C ends the session the clean way (the runtime sees it end, unsaved work is kept).
     let interrupted = Arc::new(AtomicBool::new(false));
     let flag = interrupted.clone();
@@ -48,6 +52,7 @@ pub fn run(a: VrArgs) -> CmdResult {
         rig: a.rig,
         exit_after: a.exit_after,
         save_on_exit: a.save_on_exit,
+        precision,
         interrupted: Some(interrupted),
     })
     .map_err(|e| match e {
