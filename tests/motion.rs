@@ -2,8 +2,10 @@
 //! tests), then `take drag | cleanup | cycle` through the real binary on a synthetic walk with
 //! sliding, sinking feet, and the exports of a cycle (glTF and BVH) closing on the wrap.
 
+mod cli_common;
+use cli_common::{ok, refused, s};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use airpuppet::core::drag::{self, LiveDrag, Profile};
 use airpuppet::core::{Effector, Key, Take, Track};
@@ -168,38 +170,10 @@ proptest! {
 
 // ---------- the binary ----------
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-}
-
-fn run<S: AsRef<std::ffi::OsStr>>(args: &[S]) -> Output {
-    bin().args(args).output().expect("run airpuppet")
-}
-
-fn ok(args: &[&str]) -> String {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "{args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-/// Exit code 2, one line on stderr holding each of `needles`, and `out` not written.
-fn refused<S: AsRef<std::ffi::OsStr> + std::fmt::Debug>(args: &[S], needles: &[&str], out: &Path) {
-    let o = run(args);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: {err:?} lacks {n:?}");
-    }
-    assert!(!out.exists(), "{} was written", out.display());
+/// [`refused`] of a command line built as owned strings.
+fn refused_words(args: &[String], needles: &[&str], out: &Path) {
+    let words: Vec<&str> = args.iter().map(String::as_str).collect();
+    refused(&words, needles, Some(out));
 }
 
 fn saved(dir: &Path, name: &str, take: &Take) -> PathBuf {
@@ -620,11 +594,11 @@ fn bad_motion_arguments_are_refused_with_one_line_and_nothing_written() {
         a.extend_from_slice(&["--out", o]);
         a.into_iter().map(String::from).collect::<Vec<_>>()
     };
-    refused(&drag(&["0.1,0,0", "--falloff", "-1"]), &["--falloff"], &out);
+    refused_words(&drag(&["0.1,0,0", "--falloff", "-1"]), &["--falloff"], &out);
     for by in ["0.1,0", "1,2,3,4", "0.1,nan,0", "inf,0,0", "a,b,c", ""] {
-        refused(&drag(&[by]), &["--by"], &out);
+        refused_words(&drag(&[by]), &["--by"], &out);
     }
-    refused(
+    refused_words(
         &drag(&["0,0,0.1", "--profile", "cubic"]),
         &["--profile", "cubic"],
         &out,
@@ -644,7 +618,7 @@ fn bad_motion_arguments_are_refused_with_one_line_and_nothing_written() {
             o,
         ],
         &["--time"],
-        &out,
+        Some(&out),
     );
     refused(
         &[
@@ -661,7 +635,7 @@ fn bad_motion_arguments_are_refused_with_one_line_and_nothing_written() {
             o,
         ],
         &["tail"],
-        &out,
+        Some(&out),
     );
 
     let cycle = |extra: &[&str]| {
@@ -670,19 +644,19 @@ fn bad_motion_arguments_are_refused_with_one_line_and_nothing_written() {
         a.extend_from_slice(&["--out", o]);
         a.into_iter().map(String::from).collect::<Vec<_>>()
     };
-    refused(&cycle(&["--start", "2", "--end", "1"]), &["--end"], &out);
-    refused(
+    refused_words(&cycle(&["--start", "2", "--end", "1"]), &["--end"], &out);
+    refused_words(
         &cycle(&["--start", "1", "--end", "2", "--repeat", "0"]),
         &["--repeat"],
         &out,
     );
-    refused(
+    refused_words(
         &cycle(&["--start", "1", "--end", "9"]),
         &["--end", "outside"],
         &out,
     );
-    refused(&cycle(&["--start", "-1", "--end", "2"]), &["--start"], &out);
-    refused(
+    refused_words(&cycle(&["--start", "-1", "--end", "2"]), &["--start"], &out);
+    refused_words(
         &cycle(&["--start", "1", "--end", "2", "--blend", "-0.1"]),
         &["--blend"],
         &out,
@@ -695,11 +669,11 @@ fn bad_motion_arguments_are_refused_with_one_line_and_nothing_written() {
         a.into_iter().map(String::from).collect::<Vec<_>>()
     };
     for flag in ["--speed", "--height", "--min-contact", "--blend"] {
-        refused(&cleanup(&[flag, "-0.01"]), &[flag], &out);
+        refused_words(&cleanup(&[flag, "-0.01"]), &[flag], &out);
     }
-    refused(&cleanup(&["--range", "1:9"]), &["--range", "outside"], &out);
-    refused(&cleanup(&["--range", "5:6"]), &["--range", "outside"], &out);
-    refused(&cleanup(&["--range", "2:1"]), &["--range"], &out);
+    refused_words(&cleanup(&["--range", "1:9"]), &["--range", "outside"], &out);
+    refused_words(&cleanup(&["--range", "5:6"]), &["--range", "outside"], &out);
+    refused_words(&cleanup(&["--range", "2:1"]), &["--range"], &out);
 
     let mut handless = Take::new("hands only");
     handless.set_track(
@@ -713,7 +687,7 @@ fn bad_motion_arguments_are_refused_with_one_line_and_nothing_written() {
     refused(
         &["take", "cleanup", s(&hands), "--feet", "--out", o],
         &["--feet", "foot"],
-        &out,
+        Some(&out),
     );
 }
 
@@ -887,4 +861,184 @@ fn a_cycle_exports_to_gltf_and_bvh_with_the_last_frame_on_the_wrap() {
             "channel {i}: first {a} vs last {b}"
         );
     }
+}
+
+// ---------- layers ----------
+
+/// `take` with one more layer on top, `name`, additive, holding offset keys `offset` every
+/// 0.1 s over `[a, b]` for `e`.
+fn with_layer(take: &Take, name: &str, e: Effector, (a, b): (f64, f64), offset: DVec3) -> Take {
+    use airpuppet::core::layer::{Layer, LayerMode};
+    let mut out = take.clone();
+    let top = out.layers().len();
+    out.insert_layer(top, Layer::new(name, LayerMode::Additive))
+        .unwrap();
+    let n = ((b - a) * 10.0).round() as usize;
+    let keys = (0..=n)
+        .map(|i| Key::new(a + i as f64 * 0.1, offset, DQuat::IDENTITY))
+        .collect();
+    out.set_track_in(Some(top), e, Track::new(keys).unwrap())
+        .unwrap();
+    out
+}
+
+#[test]
+fn a_drag_on_an_additive_layer_moves_its_offsets_and_not_the_base() {
+    let dir = tempfile::tempdir().unwrap();
+    let take = with_layer(
+        &walk(3.0, plain_rest()),
+        "fix",
+        Effector::RightHand,
+        (0.5, 2.5),
+        DVec3::ZERO,
+    );
+    let input = saved(dir.path(), "layered.take.json", &take);
+    let out = dir.path().join("dragged.take.json");
+    ok(&[
+        "take",
+        "drag",
+        s(&input),
+        "--layer",
+        "fix",
+        "--effector",
+        "right_hand",
+        "--time",
+        "1.5",
+        "--by",
+        "0.1,0,-0.02",
+        "--falloff",
+        "0.3",
+        "--out",
+        s(&out),
+    ]);
+    let dragged = loaded(&out);
+    let d = DVec3::new(0.1, 0.0, -0.02);
+    let (layer, before) = (
+        dragged.track_in(Some(0), Effector::RightHand).unwrap(),
+        take.track_in(Some(0), Effector::RightHand).unwrap(),
+    );
+    assert_eq!(layer.position(1.5), before.position(1.5) + d);
+    assert_eq!(
+        dragged.track(Effector::RightHand),
+        take.track(Effector::RightHand),
+        "the base is untouched"
+    );
+    // Far from the layer's fades the composition moves by the whole displacement.
+    let (p0, _) = take.sample_effector(Effector::RightHand, 1.5).unwrap();
+    let (p1, _) = dragged.sample_effector(Effector::RightHand, 1.5).unwrap();
+    assert!((p1 - p0 - d).length() < 1e-12, "{}", p1 - p0);
+    refused(
+        &[
+            "take",
+            "drag",
+            s(&input),
+            "--layer",
+            "nope",
+            "--effector",
+            "right_hand",
+            "--time",
+            "1.5",
+            "--by",
+            "0.1,0,0",
+            "--out",
+            s(&out.with_extension("x")),
+        ],
+        &["nope"],
+        Some(&out.with_extension("x")),
+    );
+}
+
+#[test]
+fn cleanup_and_cycle_refuse_layers_that_play_over_their_tracks_unless_flattened() {
+    let dir = tempfile::tempdir().unwrap();
+    let walk = walk(3.0, plain_rest());
+    let feet = with_layer(
+        &walk,
+        "lift",
+        Effector::LeftFoot,
+        (1.0, 2.0),
+        DVec3::Y * 0.01,
+    );
+    let both = with_layer(
+        &feet,
+        "reach",
+        Effector::LeftHand,
+        (0.5, 1.5),
+        DVec3::Z * 0.05,
+    );
+    let input = saved(dir.path(), "layered.take.json", &both);
+    let i = s(&input);
+    let out = dir.path().join("out.take.json");
+    let o = s(&out);
+    // Cleanup touches the feet: only the layer on a foot is in the way.
+    refused(
+        &["take", "cleanup", i, "--feet", "--ground", "0", "--out", o],
+        &["\"lift\"", "--flatten"],
+        Some(&out),
+    );
+    let err =
+        String::from_utf8(cli_common::run(&["take", "cleanup", i, "--feet", "--out", o]).stderr)
+            .unwrap();
+    assert!(!err.contains("reach"), "{err}");
+    // A cycle re-times every track: both layers are.
+    refused(
+        &[
+            "take", "cycle", i, "--start", "0.5", "--end", "2.5", "--out", o,
+        ],
+        &["\"lift\"", "\"reach\"", "--flatten"],
+        Some(&out),
+    );
+    // A muted layer plays nothing and is not in the way.
+    let mut muted = feet.clone();
+    muted.layer_mut(0).unwrap().muted = true;
+    let quiet = saved(dir.path(), "muted.take.json", &muted);
+    ok(&[
+        "take",
+        "cleanup",
+        s(&quiet),
+        "--feet",
+        "--ground",
+        "0",
+        "--out",
+        o,
+    ]);
+    assert_eq!(loaded(&out).layers().len(), 1, "the muted layer is kept");
+
+    // --flatten bakes the layers in the way into the base, then cleans the base.
+    let flat = dir.path().join("flat.take.json");
+    ok(&[
+        "take",
+        "cleanup",
+        i,
+        "--feet",
+        "--ground",
+        "0",
+        "--flatten",
+        "--out",
+        s(&flat),
+    ]);
+    let cleaned = loaded(&flat);
+    let names: Vec<&str> = cleaned.layers().iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(names, ["reach"], "only the layer on a foot was baked");
+    let lf = cleaned.track(Effector::LeftFoot).unwrap();
+    assert!((0..=3000).all(|k| lf.position(k as f64 / 1000.0).y >= 0.0));
+    let cyc = dir.path().join("cyc.take.json");
+    ok(&[
+        "take",
+        "cycle",
+        i,
+        "--start",
+        "0.5",
+        "--end",
+        "2.5",
+        "--flatten",
+        "--out",
+        s(&cyc),
+    ]);
+    let cycled = loaded(&cyc);
+    assert!(cycled.layers().is_empty());
+    // The baked lift is in the cycle: 1 cm up at 1.5 s of the take, 1.0 s into the loop.
+    let (lifted, _) = feet.sample_effector(Effector::LeftFoot, 1.5).unwrap();
+    let got = cycled.track(Effector::LeftFoot).unwrap().position(1.0);
+    assert!((got - lifted).length() < 1e-3, "{got} vs {lifted}");
 }

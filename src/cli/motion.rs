@@ -7,11 +7,13 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
+use super::layer;
 use super::take::{effector_of, load, parse_range, parse_vec3, save};
 use super::{CmdResult, Failure};
 use crate::core::cleanup::{self, CleanupError, CleanupParams};
 use crate::core::cycle::{self, CycleError, CycleParams};
 use crate::core::drag::{self, DragError, Profile};
+use crate::core::{Effector, Take};
 
 /// `take drag`: moves the point of a track at a time, the neighbouring keys following.
 #[derive(Args, Debug)]
@@ -31,6 +33,10 @@ pub struct DragArgs {
     /// How the displacement fades along time: smooth, linear or constant.
     #[arg(long, default_value = "smooth")]
     profile: String,
+    /// Drag this layer's track (name or index) instead of the base (offsets, on an additive
+    /// layer).
+    #[arg(long, value_name = "N")]
+    layer: Option<String>,
     #[arg(long)]
     out: PathBuf,
 }
@@ -60,6 +66,9 @@ pub struct CleanupArgs {
     /// Clean only the contacts in S:E (E = -1 or empty: to the end). Default: the whole take.
     #[arg(long, allow_hyphen_values = true, value_name = "S:E")]
     range: Option<String>,
+    /// Bake the layers that play on the feet into the base first (else they are refused).
+    #[arg(long)]
+    flatten: bool,
     #[arg(long)]
     out: PathBuf,
 }
@@ -89,6 +98,9 @@ pub struct CycleArgs {
     /// The effector made to wrap, or `all`.
     #[arg(long, default_value = "all", value_name = "E|all")]
     effector: String,
+    /// Bake the layers that play into the base first (else they are refused).
+    #[arg(long)]
+    flatten: bool,
     #[arg(long)]
     out: PathBuf,
 }
@@ -103,7 +115,8 @@ fn flag(field: &str) -> &str {
 
 pub fn drag(a: DragArgs) -> CmdResult {
     let mut take = load(&a.take)?;
-    let e = effector_of(&take, &a.take, &a.effector)?;
+    let layer = layer::resolve_opt(&take, &a.take, a.layer.as_deref())?;
+    let e = layer::effector_in(&take, &a.take, layer, &a.effector)?;
     let by = parse_vec3(&a.by, "--by")?;
     let profile = Profile::from_name(&a.profile).ok_or_else(|| {
         Failure::bad(format!(
@@ -111,21 +124,60 @@ pub fn drag(a: DragArgs) -> CmdResult {
             a.profile
         ))
     })?;
-    let track = take
-        .track(e)
-        .ok_or_else(|| Failure::bad(format!("{}: no track for {e}", a.take.display())))?;
+    let track = layer::track_in(&take, &a.take, layer, &a.effector)?;
     let moved = drag::drag(track, a.time, by, a.falloff, profile).map_err(|err| match err {
         DragError::Invalid { field, reason } => {
             Failure::bad(format!("--{}: {reason}", flag(field)))
         }
         other => Failure::bad(format!("{}: {e}: {other}", a.take.display())),
     })?;
-    take.set_track(e, moved);
+    layer::set_in(&mut take, layer, e, moved)?;
     save(&a.out, &take)
 }
 
+/// `take` with the layers that play on `effectors` baked into its base, or refused naming them
+/// unless `flatten`: `what` acts on the base tracks, and would otherwise change a motion that
+/// the layers then still alter.
+fn base_of(
+    take: Take,
+    path: &Path,
+    effectors: &[Effector],
+    flatten: bool,
+    what: &str,
+) -> Result<Take, Failure> {
+    let playing: Vec<usize> = (0..take.layers().len())
+        .filter(|&i| take.is_active(i))
+        .filter(|&i| {
+            effectors
+                .iter()
+                .any(|&e| take.layers()[i].track(e).is_some())
+        })
+        .collect();
+    if playing.is_empty() {
+        return Ok(take);
+    }
+    if !flatten {
+        let names: Vec<String> = playing
+            .iter()
+            .map(|&i| format!("{:?}", take.layers()[i].name))
+            .collect();
+        return Err(Failure::bad(format!(
+            "{}: {what} acts on the base tracks, and layer{} {} play{} over them; \
+             give --flatten to bake {} into the base first",
+            path.display(),
+            if names.len() > 1 { "s" } else { "" },
+            names.join(", "),
+            if names.len() > 1 { "" } else { "s" },
+            if names.len() > 1 { "them" } else { "it" },
+        )));
+    }
+    crate::core::layer::flatten(&take, &playing)
+        .map_err(|err| Failure::bad(format!("{}: --flatten: {err}", path.display())))
+}
+
 pub fn cleanup(a: CleanupArgs) -> CmdResult {
-    let mut take = load(&a.take)?;
+    let take = load(&a.take)?;
+    let mut take = base_of(take, &a.take, &cleanup::FEET, a.flatten, "cleanup")?;
     let range = a
         .range
         .as_deref()
@@ -173,6 +225,8 @@ pub fn cleanup(a: CleanupArgs) -> CmdResult {
 
 pub fn cycle(a: CycleArgs) -> CmdResult {
     let take = load(&a.take)?;
+    // A cycle re-times every track: every layer that plays is in the way.
+    let take = base_of(take, &a.take, &Effector::ALL, a.flatten, "cycle")?;
     let repeat = u32::try_from(a.repeat)
         .ok()
         .filter(|&n| n >= 1)

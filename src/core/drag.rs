@@ -13,6 +13,7 @@ use std::ops::Range;
 
 use glam::DVec3;
 
+use super::track::{in_bounds, POSITION_BOUND};
 use super::{Key, Track, TrackError};
 
 /// Default falloff W, seconds.
@@ -251,10 +252,13 @@ impl LiveDrag {
                 format!("{by} is not three finite numbers"),
             ));
         }
-        if let Some((_, p)) = self.moved(by).find(|(_, p)| !p.is_finite()) {
+        if let Some((_, p)) = self
+            .moved(by)
+            .find(|&(_, p)| !(p.is_finite() && in_bounds(p)))
+        {
             return Err(invalid(
                 "displacement",
-                format!("{by} moves a key to {p}, out of the scene"),
+                format!("{by} moves a key to {p}, beyond the scene's ±{POSITION_BOUND} m"),
             ));
         }
         self.write(track, |p, g| p + by * g)
@@ -431,6 +435,17 @@ mod tests {
         assert!(wider.inserted());
         wider.apply(&mut work, last).unwrap();
         assert_eq!(work, drag(&t, 2.05, last, 0.8, Profile::Linear).unwrap());
+        // A move that would leave the scene is refused and leaves the track as it was.
+        let before = work.clone();
+        let far = DVec3::new(2.0e4, 0.0, 0.0);
+        assert!(matches!(
+            wider.apply(&mut work, far),
+            Err(DragError::Invalid {
+                field: "displacement",
+                ..
+            })
+        ));
+        assert_eq!(work, before);
     }
 
     #[test]
