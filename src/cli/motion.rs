@@ -13,7 +13,7 @@ use super::{CmdResult, Failure};
 use crate::core::cleanup::{self, CleanupError, CleanupParams};
 use crate::core::cycle::{self, CycleError, CycleParams};
 use crate::core::drag::{self, DragError, Profile};
-use crate::core::{Effector, Take};
+use crate::core::Take;
 
 /// `take drag`: moves the point of a track at a time, the neighbouring keys following.
 #[derive(Args, Debug)]
@@ -135,24 +135,15 @@ pub fn drag(a: DragArgs) -> CmdResult {
     save(&a.out, &take)
 }
 
-/// `take` with the layers that play on `effectors` baked into its base, or refused naming them
-/// unless `flatten`: `what` acts on the base tracks, and would otherwise change a motion that
-/// the layers then still alter.
+/// `take` with the layers `playing` (those in the way of `what`, which acts on the base tracks)
+/// baked into its base, or refused naming them unless `flatten`.
 fn base_of(
     take: Take,
     path: &Path,
-    effectors: &[Effector],
+    playing: Vec<usize>,
     flatten: bool,
     what: &str,
 ) -> Result<Take, Failure> {
-    let playing: Vec<usize> = (0..take.layers().len())
-        .filter(|&i| take.is_active(i))
-        .filter(|&i| {
-            effectors
-                .iter()
-                .any(|&e| take.layers()[i].track(e).is_some())
-        })
-        .collect();
     if playing.is_empty() {
         return Ok(take);
     }
@@ -177,7 +168,8 @@ fn base_of(
 
 pub fn cleanup(a: CleanupArgs) -> CmdResult {
     let take = load(&a.take)?;
-    let mut take = base_of(take, &a.take, &cleanup::FEET, a.flatten, "cleanup")?;
+    let in_the_way = cleanup::layers_in_the_way(&take);
+    let mut take = base_of(take, &a.take, in_the_way, a.flatten, "cleanup")?;
     let range = a
         .range
         .as_deref()
@@ -225,8 +217,8 @@ pub fn cleanup(a: CleanupArgs) -> CmdResult {
 
 pub fn cycle(a: CycleArgs) -> CmdResult {
     let take = load(&a.take)?;
-    // A cycle re-times every track: every layer that plays is in the way.
-    let take = base_of(take, &a.take, &Effector::ALL, a.flatten, "cycle")?;
+    let in_the_way = cycle::layers_in_the_way(&take);
+    let take = base_of(take, &a.take, in_the_way, a.flatten, "cycle")?;
     let repeat = u32::try_from(a.repeat)
         .ok()
         .filter(|&n| n >= 1)

@@ -156,6 +156,25 @@ fn check_params(p: &CleanupParams, duration: f64) -> Result<(), CleanupError> {
     Ok(())
 }
 
+/// The layers (indices, bottom up) that play with a track on one of `effectors`: what an edit
+/// of those base tracks (cleanup, cycle) would leave still altering the motion. The command
+/// line refuses them unless told to flatten them; the editor offers to flatten them first.
+pub fn playing_layers_on(take: &Take, effectors: &[Effector]) -> Vec<usize> {
+    (0..take.layers().len())
+        .filter(|&i| take.is_active(i))
+        .filter(|&i| {
+            effectors
+                .iter()
+                .any(|&e| take.layers()[i].track(e).is_some())
+        })
+        .collect()
+}
+
+/// The layers in the way of a cleanup: those that play on a foot.
+pub fn layers_in_the_way(take: &Take) -> Vec<usize> {
+    playing_layers_on(take, &FEET)
+}
+
 /// Cleans the foot contacts of `take`'s `left_foot` and `right_foot` tracks (those it has).
 pub fn cleanup(take: &Take, p: &CleanupParams) -> Result<Cleanup, CleanupError> {
     let feet: Vec<(Effector, &Track)> = FEET

@@ -120,6 +120,11 @@ fn check(take: &Take, p: &CycleParams) -> Result<(), CycleError> {
     Ok(())
 }
 
+/// The layers in the way of a cycle: every layer that plays (a cycle re-times every track).
+pub fn layers_in_the_way(take: &Take) -> Vec<usize> {
+    super::cleanup::playing_layers_on(take, &Effector::ALL)
+}
+
 /// Makes `[start, end]` of `take` a loop clip (§3.11). In place (`in_place`), the root's
 /// travel over the range, `D = root(end) − root(start)` in x and z, is taken out of every
 /// track linearly in time (`p(t) − D · (t − start) / (end − start)`), so the body walks on the
