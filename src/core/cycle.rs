@@ -167,7 +167,7 @@ pub fn cycle(take: &Take, p: &CycleParams) -> Result<Cycle, CycleError> {
                 ),
             ));
         }
-        let keys = repeat(&clip, period, root_motion, p.repeat);
+        let keys = repeat(clip, period, root_motion, p.repeat);
         let cycled = Track::new(keys).map_err(|error| CycleError::Track { effector: e, error })?;
         out.set_track(e, cycled);
     }
@@ -262,24 +262,33 @@ impl Window {
 }
 
 /// `repeat` copies of one repetition's keys, shifted to start at 0, copy k at `k · period`
-/// offset by `k · R`. Where copies meet, the next copy's first key is kept (the wrap).
-fn repeat(clip: &[Key], period: f64, root_motion: DVec3, repeat: u32) -> Vec<Key> {
+/// offset by `k · R`. Where copies meet, the next copy's first key is kept (the wrap). One
+/// repetition is shifted in place.
+fn repeat(mut clip: Vec<Key>, period: f64, root_motion: DVec3, repeat: u32) -> Vec<Key> {
     let start = clip[0].t;
     let n = repeat as usize;
-    let mut out = Vec::with_capacity(clip.len() * n);
-    for k in 0..n {
-        let (dt, dp) = (k as f64 * period, root_motion * k as f64);
-        let body = if k + 1 < n {
-            &clip[..clip.len() - 1]
-        } else {
-            clip
-        };
-        out.extend(body.iter().map(|key| Key {
-            t: (key.t - start) + dt,
-            pos: key.pos + dp,
-            rot: key.rot,
-        }));
-    }
+    let mut out = if n == 1 {
+        for key in &mut clip {
+            key.t -= start;
+        }
+        clip
+    } else {
+        let mut out = Vec::with_capacity(clip.len() * n);
+        for k in 0..n {
+            let (dt, dp) = (k as f64 * period, root_motion * k as f64);
+            let body = if k + 1 < n {
+                &clip[..clip.len() - 1]
+            } else {
+                &clip[..]
+            };
+            out.extend(body.iter().map(|key| Key {
+                t: (key.t - start) + dt,
+                pos: key.pos + dp,
+                rot: key.rot,
+            }));
+        }
+        out
+    };
     if let Some(last) = out.last_mut() {
         // The end lands exactly on N · period.
         last.t = n as f64 * period;
