@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod devices;
 mod edit;
 mod layer;
+mod motion;
 mod record;
 mod render;
 mod rig;

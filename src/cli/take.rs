@@ -144,6 +144,12 @@ pub enum TakeCmd {
     /// Layers: list, add, set, remove, import a log into one, flatten.
     #[command(subcommand)]
     Layer(super::layer::LayerCmd),
+    /// Drags the point of a track at a time by a displacement, the keys around following.
+    Drag(super::motion::DragArgs),
+    /// Pins the feet during their ground contacts (no sliding, no sinking); prints the contacts.
+    Cleanup(super::motion::CleanupArgs),
+    /// Makes a time range a loop clip with root motion (or in place), repeated N times.
+    Cycle(super::motion::CycleArgs),
     /// Writes the built-in demo take (a few seconds of a simple dance).
     Demo {
         #[arg(long, default_value = "recordings/demo.take.json")]
@@ -312,6 +318,9 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             save(&out, &t)
         }
         TakeCmd::Transform(args) => transform_cmd(args),
+        TakeCmd::Drag(args) => super::motion::drag(args),
+        TakeCmd::Cleanup(args) => super::motion::cleanup(args),
+        TakeCmd::Cycle(args) => super::motion::cycle(args),
         TakeCmd::Mirror {
             take,
             from,
@@ -658,7 +667,7 @@ pub fn parse_vec3(s: &str, what: &str) -> Result<DVec3, Failure> {
     }
 }
 
-fn parse_range(s: &str) -> Result<Range, Failure> {
+pub(super) fn parse_range(s: &str) -> Result<Range, Failure> {
     let bad = || {
         Failure::bad(format!(
             "--range: expected S:E in seconds (E = -1 or empty for the end), got {s:?}"
