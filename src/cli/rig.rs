@@ -10,7 +10,7 @@ use glam::{Quat, Vec3};
 
 use super::{CmdResult, Failure};
 use crate::core::effector::Effector;
-use crate::core::humanoid::Bone;
+use crate::core::humanoid::{Axis, Bone, Found};
 use crate::core::pose::{solve_pose, Pose, PoseOptions};
 use crate::core::take::EffectorTargets;
 use crate::io::gltf_rig::{builtin_rig, load_rig, RigFile, RigImportError};
@@ -96,15 +96,24 @@ fn info(file: &Path, map: Option<&Path>, json: bool) -> CmdResult {
     let s = rig.skeleton();
     let vertices: usize = rig.meshes().iter().map(|m| m.positions.len()).sum();
     let triangles: usize = rig.meshes().iter().map(|m| m.indices.len() / 3).sum();
-    let bones: Vec<(Bone, &str)> = rig
+    let bones: Vec<(Bone, &str, Found)> = rig
         .map()
         .iter()
-        .map(|(b, j)| (b, s.joint(j).name.as_str()))
+        .map(|(b, j)| {
+            let found = rig.map().found(b).unwrap_or(Found::Shape);
+            (b, s.joint(j).name.as_str(), found)
+        })
         .collect();
+    // The axis the file's rest pose stands along (the rig is turned to +Y when it is another).
+    let up_in_file = Axis::nearest(rig.upright().inverse() * Vec3::Y).0;
     if json {
         let map_obj: serde_json::Map<String, serde_json::Value> = bones
             .iter()
-            .map(|(b, n)| (b.name().to_string(), serde_json::Value::from(*n)))
+            .map(|(b, n, _)| (b.name().to_string(), serde_json::Value::from(*n)))
+            .collect();
+        let found_obj: serde_json::Map<String, serde_json::Value> = bones
+            .iter()
+            .map(|(b, _, f)| (b.name().to_string(), serde_json::Value::from(f.name())))
             .collect();
         let v = serde_json::json!({
             "file": file.display().to_string(),
@@ -118,6 +127,8 @@ fn info(file: &Path, map: Option<&Path>, json: bool) -> CmdResult {
             "forward": v3(rig.forward()),
             "joint_names": s.joints().iter().map(|j| j.name.as_str()).collect::<Vec<_>>(),
             "humanoid": map_obj,
+            "found": found_obj,
+            "up_in_file": up_in_file.name(),
             "map_file": rf.map_file.as_ref().map(|p| p.display().to_string()),
         });
         println!(
@@ -149,12 +160,19 @@ fn info(file: &Path, map: Option<&Path>, json: bool) -> CmdResult {
         f.y,
         f.z
     );
+    if up_in_file != Axis::PosY {
+        let _ = writeln!(
+            out,
+            "stands along {} in the file: turned to stand along +Y",
+            up_in_file.name()
+        );
+    }
     if let Some(m) = &rf.map_file {
         let _ = writeln!(out, "bone map override: {}", m.display());
     }
-    let _ = writeln!(out, "humanoid map:");
-    for (b, n) in bones {
-        let _ = writeln!(out, "  {:<16} {n}", b.name());
+    let _ = writeln!(out, "humanoid map (bone, joint, found by):");
+    for (b, n, f) in bones {
+        let _ = writeln!(out, "  {:<16} {n:<24} {}", b.name(), f.name());
     }
     print!("{out}");
     Ok(())

@@ -1,13 +1,19 @@
 //! The humanoid bone map: which skeleton joint plays hips, spine, chest, neck, head and each
-//! side's shoulder, arm and leg bones. Found from joint names (Mixamo, Blender, Unity/VRM, Unreal,
-//! 3ds Max biped) and topology (numbered chains such as `arm_joint_L_3`), checked against the rest
-//! pose, and overridable bone by bone. Must not touch: files (overrides arrive as name pairs).
+//! side's shoulder, arm and leg bones, how each was found (override, name or shape) and which
+//! axis the rest pose stands along. Overrides win, then names (`names`), then the skeleton's
+//! shape (`shape`); the result is checked against the topology and the rest pose.
+//! Must not touch: files (overrides arrive as name pairs).
 
 use std::fmt;
 
 use glam::Vec3;
 
 use super::skeleton::Skeleton;
+
+mod names;
+mod shape;
+#[cfg(test)]
+mod test_bodies;
 
 /// A humanoid bone. `Left` is the character's own left (+X for a character facing +Z).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -180,11 +186,111 @@ fn list(bones: &[Bone]) -> String {
         .join(", ")
 }
 
+/// How the joint of a bone was found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Found {
+    /// Named in the bone-map override file.
+    Override,
+    /// Its joint name says the bone (`hand.L`, `mixamorig:LeftForeArm` …).
+    Name,
+    /// From the skeleton's topology and rest geometry (no name says it).
+    Shape,
+}
+
+impl Found {
+    /// The word used in `rig info` (`override`, `name`, `shape`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Found::Override => "override",
+            Found::Name => "name",
+            Found::Shape => "shape",
+        }
+    }
+}
+
+/// A coordinate axis with a sign: the direction a rig stands along in its rest pose.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Axis {
+    PosX,
+    NegX,
+    PosY,
+    NegY,
+    PosZ,
+    NegZ,
+}
+
+impl Axis {
+    pub const ALL: [Axis; 6] = [
+        Axis::PosX,
+        Axis::NegX,
+        Axis::PosY,
+        Axis::NegY,
+        Axis::PosZ,
+        Axis::NegZ,
+    ];
+
+    /// The unit vector of the axis.
+    pub fn vec(self) -> Vec3 {
+        match self {
+            Axis::PosX => Vec3::X,
+            Axis::NegX => Vec3::NEG_X,
+            Axis::PosY => Vec3::Y,
+            Axis::NegY => Vec3::NEG_Y,
+            Axis::PosZ => Vec3::Z,
+            Axis::NegZ => Vec3::NEG_Z,
+        }
+    }
+
+    /// `+X`, `-Z` …
+    pub fn name(self) -> &'static str {
+        match self {
+            Axis::PosX => "+X",
+            Axis::NegX => "-X",
+            Axis::PosY => "+Y",
+            Axis::NegY => "-Y",
+            Axis::PosZ => "+Z",
+            Axis::NegZ => "-Z",
+        }
+    }
+
+    /// The quarter (or half) turn that takes this axis to +Y: about Z for ±X and -Y, about X for
+    /// ±Z, so a Z-up file's front stays its front.
+    pub fn rotation_to_y(self) -> glam::Quat {
+        use std::f32::consts::{FRAC_PI_2, PI};
+        match self {
+            Axis::PosY => glam::Quat::IDENTITY,
+            Axis::NegY => glam::Quat::from_rotation_z(PI),
+            Axis::PosX => glam::Quat::from_rotation_z(FRAC_PI_2),
+            Axis::NegX => glam::Quat::from_rotation_z(-FRAC_PI_2),
+            Axis::PosZ => glam::Quat::from_rotation_x(-FRAC_PI_2),
+            Axis::NegZ => glam::Quat::from_rotation_x(FRAC_PI_2),
+        }
+    }
+
+    /// The axis nearest to a unit direction, with the cosine of the angle between them.
+    pub fn nearest(dir: Vec3) -> (Axis, f32) {
+        Axis::ALL.into_iter().map(|a| (a, a.vec().dot(dir))).fold(
+            (Axis::PosY, f32::MIN),
+            |best, c| if c.1 > best.1 { c } else { best },
+        )
+    }
+}
+
 /// A validated humanoid map: every required bone names a joint, limbs are chains in the skeleton.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct HumanoidMap {
     joints: [Option<usize>; Bone::COUNT],
+    found: [Option<Found>; Bone::COUNT],
+    up: Axis,
 }
+
+/// Joints per bone, before checking.
+type Joints = [Option<usize>; Bone::COUNT];
+
+/// Cosine under which the head and the feet, seen from the hips, count as opposite (120°).
+const OPPOSITE_COS: f32 = -0.5;
+/// Cosine above which the body's up direction counts as along an axis (about 35°).
+const AXIS_COS: f32 = 0.8;
 
 impl HumanoidMap {
     /// The joint playing `bone` (always `Some` for the required bones).
@@ -204,25 +310,49 @@ impl HumanoidMap {
             .filter_map(|b| self.joints[b.index()].map(|j| (b, j)))
     }
 
-    /// Builds a map from explicit assignments and checks it (see [`HumanoidMap::detect`]).
-    pub fn from_joints(
-        skeleton: &Skeleton,
-        joints: [Option<usize>; Bone::COUNT],
-    ) -> Result<HumanoidMap, MapError> {
-        let map = HumanoidMap { joints };
+    /// How the joint of a mapped bone was found (`None` for an unmapped bone).
+    pub fn found(&self, bone: Bone) -> Option<Found> {
+        self.found[bone.index()]
+    }
+
+    /// The axis the rest pose stands along: the hips-to-head direction, away from the feet
+    /// (`+Y` for a glTF-upright rig, `+Z` for a Z-up file without a correcting root node).
+    pub fn up(&self) -> Axis {
+        self.up
+    }
+
+    /// The same map for the skeleton turned so that it stands along +Y.
+    pub fn upright(&self) -> HumanoidMap {
+        HumanoidMap {
+            up: Axis::PosY,
+            ..self.clone()
+        }
+    }
+
+    /// Builds a map from explicit assignments and checks it (see [`HumanoidMap::detect`]). The
+    /// bones count as overrides; the rig is taken to stand along +Y.
+    pub fn from_joints(skeleton: &Skeleton, joints: Joints) -> Result<HumanoidMap, MapError> {
+        let map = HumanoidMap {
+            joints,
+            found: joints.map(|j| j.map(|_| Found::Override)),
+            up: Axis::PosY,
+        };
         map.check(skeleton)?;
         Ok(map)
     }
 
-    /// Finds the map from joint names and topology. `overrides` (bone, joint name) win over
-    /// detection. `world_rest` holds the rest-pose world position of every joint (scene space,
-    /// +Y up); it is used to check that the result stands like a humanoid.
+    /// Finds the map. `overrides` (bone, joint name) win; then joint names (conventions in
+    /// `names`); where names say nothing or give no valid humanoid, the skeleton's shape
+    /// (topology and rest geometry, `shape`) finds the rest, left and right taken from the side
+    /// of the body each limb lies on. `world_rest` holds the rest-pose world position of every
+    /// joint, in any units and with any axis up; the result must stand like a humanoid (head and
+    /// feet on opposite sides of the hips, along an axis: [`HumanoidMap::up`]).
     pub fn detect(
         skeleton: &Skeleton,
         world_rest: &[Vec3],
         overrides: &[(Bone, String)],
     ) -> Result<HumanoidMap, MapError> {
-        let mut fixed: [Option<usize>; Bone::COUNT] = [None; Bone::COUNT];
+        let mut fixed: Joints = [None; Bone::COUNT];
         for (bone, name) in overrides {
             let j = skeleton.find(name).ok_or_else(|| MapError::UnknownJoint {
                 bone: *bone,
@@ -230,28 +360,88 @@ impl HumanoidMap {
             })?;
             fixed[bone.index()] = Some(j);
         }
-        let names: Vec<NameInfo> = skeleton
-            .joints()
-            .iter()
-            .map(|j| NameInfo::parse(&j.name))
-            .collect();
-        let mut d = Detector {
-            s: skeleton,
-            names: &names,
-            pos: world_rest,
-            map: fixed,
+        let by_name = names::detect(skeleton, world_rest, &fixed);
+        let found_by_name = |joints: &Joints| -> [Option<Found>; Bone::COUNT] {
+            let mut f = [None; Bone::COUNT];
+            for b in Bone::ALL {
+                f[b.index()] = joints[b.index()].map(|j| {
+                    if fixed[b.index()] == Some(j) {
+                        Found::Override
+                    } else if names::says(b, &skeleton.joint(j).name) {
+                        Found::Name
+                    } else {
+                        Found::Shape
+                    }
+                });
+            }
+            f
         };
-        d.run();
+        let names_error =
+            match HumanoidMap::assemble(skeleton, world_rest, by_name, found_by_name(&by_name)) {
+                Ok(map) => return Ok(map),
+                Err(e) => e,
+            };
+        // The names give no valid humanoid: the shape of the skeleton fills in what they do not
+        // say. Bones the names say stay; when their sides disagree with the shape's, the shape's
+        // sides are swapped; failing both, the overrides and the shape alone.
+        let Some(by_shape) = shape::find(skeleton, world_rest) else {
+            return Err(names_error);
+        };
+        let said: Joints = {
+            let f = found_by_name(&by_name);
+            let mut s = [None; Bone::COUNT];
+            for b in Bone::ALL {
+                if matches!(f[b.index()], Some(Found::Override | Found::Name)) {
+                    s[b.index()] = by_name[b.index()];
+                }
+            }
+            s
+        };
+        let mirrored = shape::mirrored(&by_shape);
+        for (keep, shape) in [(&said, &by_shape), (&said, &mirrored), (&fixed, &by_shape)] {
+            let mut joints = *keep;
+            let mut found = [None; Bone::COUNT];
+            for b in Bone::ALL {
+                let i = b.index();
+                if joints[i].is_some() {
+                    found[i] = Some(if fixed[i].is_some() {
+                        Found::Override
+                    } else {
+                        Found::Name
+                    });
+                } else if let Some(j) = shape[i].filter(|j| !joints.contains(&Some(*j))) {
+                    joints[i] = Some(j);
+                    found[i] = Some(Found::Shape);
+                }
+            }
+            if let Ok(map) = HumanoidMap::assemble(skeleton, world_rest, joints, found) {
+                return Ok(map);
+            }
+        }
+        Err(names_error)
+    }
+
+    /// A map from found joints: every required bone present, topology and stance checked.
+    fn assemble(
+        skeleton: &Skeleton,
+        world_rest: &[Vec3],
+        joints: Joints,
+        found: [Option<Found>; Bone::COUNT],
+    ) -> Result<HumanoidMap, MapError> {
         let missing: Vec<Bone> = Bone::REQUIRED
             .into_iter()
-            .filter(|b| d.map[b.index()].is_none())
+            .filter(|b| joints[b.index()].is_none())
             .collect();
         if !missing.is_empty() {
             return Err(MapError::Missing { missing });
         }
-        let map = HumanoidMap { joints: d.map };
+        let mut map = HumanoidMap {
+            joints,
+            found,
+            up: Axis::PosY,
+        };
         map.check(skeleton)?;
-        map.check_stance(skeleton, world_rest)?;
+        map.up = map.stance(skeleton, world_rest)?;
         Ok(map)
     }
 
@@ -359,859 +549,55 @@ impl HumanoidMap {
         Ok(())
     }
 
-    /// Rest-pose checks: the head is above the hips and the feet below them (a humanoid stands).
-    fn check_stance(&self, s: &Skeleton, pos: &[Vec3]) -> Result<(), MapError> {
+    /// Rest-pose check: seen from the hips, the head and the feet lie on opposite sides (a
+    /// humanoid stands; a four-legged body has its head ahead of its hips), along an axis of
+    /// the file. Gives that axis, pointing to the head.
+    fn stance(&self, s: &Skeleton, pos: &[Vec3]) -> Result<Axis, MapError> {
         let at = |b: Bone| pos.get(self.required(b)).copied().unwrap_or(Vec3::ZERO);
         let name = |b: Bone| s.joint(self.required(b)).name.clone();
         let hips = at(Bone::Hips);
-        let head = at(Bone::Head);
         let feet = 0.5 * (at(Bone::LeftFoot) + at(Bone::RightFoot));
-        let up = head - hips;
-        let down = feet - hips;
-        let scale = (up.length() + down.length()).max(1e-9);
-        // The head must sit above the hips and the feet below them, in +Y-up scene space.
-        if up.y < 0.5 * up.length() || up.y < 0.05 * scale {
+        let (Some(up), Some(down)) = (
+            (at(Bone::Head) - hips).try_normalize(),
+            (feet - hips).try_normalize(),
+        ) else {
             return Err(MapError::NotHumanoid(format!(
-                "the torso is not upright: head {} is not above hips {} in the rest pose (up is +Y){}",
+                "the torso is not upright: head {} or feet {} / {} sit on hips {} in the rest pose",
                 name(Bone::Head),
-                name(Bone::Hips),
-                if down.y < -0.5 * down.length() { "; four-legged?" } else { "" }
-            )));
-        }
-        if down.y > -0.5 * down.length() {
-            return Err(MapError::NotHumanoid(format!(
-                "the legs do not stand: feet {} / {} are not below hips {} in the rest pose",
                 name(Bone::LeftFoot),
                 name(Bone::RightFoot),
                 name(Bone::Hips)
             )));
-        }
-        Ok(())
-    }
-}
-
-/// A joint name split into words with its side and trailing number.
-#[derive(Clone, Debug, PartialEq)]
-struct NameInfo {
-    side: Option<Side>,
-    /// Words other than side and number markers and generic prefixes, joined ("upperarm").
-    stem: String,
-    number: Option<u32>,
-}
-
-/// Generic words that carry no meaning for the role (prefixes of exporters and rigs).
-const NOISE: &[&str] = &[
-    "mixamorig",
-    "bip",
-    "bip01",
-    "bip001",
-    "b",
-    "j",
-    "bn",
-    "def",
-    "org",
-    "jnt",
-    "joint",
-    "bone",
-    "c",
-    "sk",
-    "ik",
-    "fk",
-    "drv",
-    "rig",
-];
-
-impl NameInfo {
-    fn parse(raw: &str) -> NameInfo {
-        // Drop namespaces: "mixamorig:LeftHand", "Armature|hand.L".
-        let base = raw.rsplit([':', '|']).next().unwrap_or(raw);
-        let words = split_words(base);
-        let mut side = None;
-        let mut number = None;
-        let mut stem = String::new();
-        for w in &words {
-            match w.as_str() {
-                "l" | "left" | "lft" => side = side.or(Some(Side::Left)),
-                "r" | "right" | "rgt" | "rt" => side = side.or(Some(Side::Right)),
-                _ if w.bytes().all(|b| b.is_ascii_digit()) => {
-                    // "spine.001", "arm_joint_L_3", "b_Spine01_02": the first number names the joint.
-                    if number.is_none() {
-                        number = w.parse().ok();
-                    }
-                }
-                _ if NOISE.contains(&w.as_str()) => {}
-                _ => stem.push_str(w),
-            }
-        }
-        // "LeftHand" written "Lefthand" or "hand_left": handled above; "lefthand" as one word:
-        for (prefix, s) in [("left", Side::Left), ("right", Side::Right)] {
-            if side.is_none() && stem.len() > prefix.len() && stem.starts_with(prefix) {
-                side = Some(s);
-                stem = stem[prefix.len()..].to_string();
-            }
-        }
-        NameInfo { side, stem, number }
-    }
-}
-
-/// Splits at separators, lower/upper-case changes and letter/digit changes; lowercases.
-fn split_words(s: &str) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    let mut cur = String::new();
-    let mut prev: Option<char> = None;
-    let chars: Vec<char> = s.chars().collect();
-    for (i, &c) in chars.iter().enumerate() {
-        if !c.is_alphanumeric() {
-            if !cur.is_empty() {
-                out.push(std::mem::take(&mut cur));
-            }
-            prev = None;
-            continue;
-        }
-        if let Some(p) = prev {
-            let next_lower = chars.get(i + 1).is_some_and(|n| n.is_lowercase());
-            let boundary = (p.is_lowercase() && c.is_uppercase())
-                || (p.is_uppercase() && c.is_uppercase() && next_lower)
-                || (p.is_ascii_digit() != c.is_ascii_digit());
-            if boundary && !cur.is_empty() {
-                out.push(std::mem::take(&mut cur));
-            }
-        }
-        cur.extend(c.to_lowercase());
-        prev = Some(c);
-    }
-    if !cur.is_empty() {
-        out.push(cur);
-    }
-    out
-}
-
-/// What a name stem says about the role of a joint.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Role {
-    Hips,
-    Spine,
-    Chest,
-    Neck,
-    Head,
-    Shoulder,
-    UpperArm,
-    LowerArm,
-    Hand,
-    Wrist,
-    UpperLeg,
-    LowerLeg,
-    Foot,
-    /// A member of a numbered or ambiguous arm chain ("arm_joint_L_3", "LeftArm").
-    Arm,
-    /// A member of a numbered or ambiguous leg chain ("leg_joint_L_1", mixamo "LeftLeg").
-    Leg,
-    /// A member of a numbered torso chain ("torso_joint_2").
-    Torso,
-}
-
-fn role_of(stem: &str) -> Option<Role> {
-    Some(match stem {
-        "hips" | "pelvis" | "hip" => Role::Hips,
-        "spine" | "abdomen" | "belly" | "waist" | "lowerspine" => Role::Spine,
-        "chest" | "upperchest" | "thorax" | "ribcage" | "spineupper" | "upperspine" => Role::Chest,
-        "torso" => Role::Torso,
-        "neck" => Role::Neck,
-        "head" => Role::Head,
-        "shoulder" | "clavicle" | "collar" | "collarbone" | "clav" => Role::Shoulder,
-        "upperarm" | "uparm" | "humerus" | "armupper" => Role::UpperArm,
-        "lowerarm" | "forearm" | "lowarm" | "elbow" | "armlower" => Role::LowerArm,
-        "hand" | "palm" => Role::Hand,
-        "wrist" => Role::Wrist,
-        "upperleg" | "upleg" | "thigh" | "legupper" | "femur" => Role::UpperLeg,
-        "lowerleg" | "lowleg" | "calf" | "shin" | "knee" | "leglower" | "crus" => Role::LowerLeg,
-        "foot" | "ankle" => Role::Foot,
-        "arm" => Role::Arm,
-        "leg" => Role::Leg,
-        _ => return None,
-    })
-}
-
-struct Detector<'a> {
-    s: &'a Skeleton,
-    names: &'a [NameInfo],
-    pos: &'a [Vec3],
-    map: [Option<usize>; Bone::COUNT],
-}
-
-impl Detector<'_> {
-    fn role(&self, j: usize) -> Option<Role> {
-        role_of(&self.names[j].stem)
-    }
-
-    fn get(&self, b: Bone) -> Option<usize> {
-        self.map[b.index()]
-    }
-
-    fn set(&mut self, b: Bone, j: Option<usize>) {
-        if self.map[b.index()].is_none() {
-            self.map[b.index()] = j;
-        }
-    }
-
-    fn used(&self, j: usize) -> bool {
-        self.map.contains(&Some(j))
-    }
-
-    /// Joints with this role (and side), the one highest in the hierarchy first, then by number.
-    fn candidates(&self, role: Role, side: Option<Side>) -> Vec<usize> {
-        let mut v: Vec<usize> = (0..self.s.len())
-            .filter(|&j| self.role(j) == Some(role) && self.names[j].side == side && !self.used(j))
-            .collect();
-        v.sort_by_key(|&j| (self.s.depth(j), self.names[j].number.unwrap_or(0), j));
-        v
-    }
-
-    fn dist(&self, a: usize, b: usize) -> f32 {
-        match (self.pos.get(a), self.pos.get(b)) {
-            (Some(x), Some(y)) => x.distance(*y),
-            _ => 0.0,
-        }
-    }
-
-    fn run(&mut self) {
-        for side in [Side::Left, Side::Right] {
-            self.limbs(side);
-        }
-        self.torso();
-    }
-
-    fn limbs(&mut self, side: Side) {
-        let [shoulder, upper_arm, lower_arm, hand, upper_leg, lower_leg, foot] =
-            Bone::side_bones(side);
-        // Explicitly named bones first.
-        let first = |d: &Detector, r: Role| d.candidates(r, Some(side)).first().copied();
-        let named_hand = first(self, Role::Hand).or_else(|| first(self, Role::Wrist));
-        self.set(hand, named_hand);
-        let f = first(self, Role::Foot);
-        self.set(foot, f);
-        // Arm: walk up from the hand looking for the named bones.
-        if let Some(h) = self.get(hand) {
-            let up = self.ancestors(h);
-            let lower = up
-                .iter()
-                .copied()
-                .find(|&j| matches!(self.role(j), Some(Role::LowerArm)));
-            self.set(lower_arm, lower);
-            let from = self.get(lower_arm).unwrap_or(h);
-            let up2 = self.ancestors(from);
-            let upper = up2
-                .iter()
-                .copied()
-                .find(|&j| matches!(self.role(j), Some(Role::UpperArm | Role::Arm)));
-            self.set(upper_arm, upper);
-            if self.get(lower_arm).is_none() {
-                // "LeftArm" / "LeftForeArm" style gave no lower arm: take the joint between upper arm and hand
-                // that best splits the limb.
-                if let Some(u) = self.get(upper_arm) {
-                    let mid = self.split_joint(u, h);
-                    self.set(lower_arm, mid);
-                }
-            }
-            if let Some(u) = self.get(upper_arm) {
-                let sh = self
-                    .ancestors(u)
-                    .into_iter()
-                    .take(2)
-                    .find(|&j| self.role(j) == Some(Role::Shoulder));
-                self.set(shoulder, sh);
-            }
-        }
-        if self.get(foot).is_some() {
-            let fj = self.get(foot).unwrap_or(0);
-            let up = self.ancestors(fj);
-            let lower = up
-                .iter()
-                .copied()
-                .find(|&j| self.role(j) == Some(Role::LowerLeg));
-            self.set(lower_leg, lower);
-            let from = self.get(lower_leg).unwrap_or(fj);
-            let upper = self
-                .ancestors(from)
-                .into_iter()
-                .find(|&j| matches!(self.role(j), Some(Role::UpperLeg)));
-            self.set(upper_leg, upper);
-            // Mixamo: "LeftUpLeg" -> "LeftLeg" -> "LeftFoot"; "leg" chains numbered 01, 02.
-            let legs: Vec<usize> = self
-                .ancestors(fj)
-                .into_iter()
-                .filter(|&j| self.role(j) == Some(Role::Leg))
-                .collect();
-            match (self.get(upper_leg), self.get(lower_leg)) {
-                (Some(_), None) => {
-                    let l = legs.first().copied();
-                    self.set(lower_leg, l);
-                }
-                (None, Some(_)) => {
-                    let u = legs.first().copied();
-                    self.set(upper_leg, u);
-                }
-                (None, None) if legs.len() >= 2 => {
-                    // legs are nearest-first: [.., lower, upper]
-                    self.set(lower_leg, Some(legs[legs.len() - 2]));
-                    self.set(upper_leg, Some(legs[legs.len() - 1]));
-                }
-                (None, None) if legs.len() == 1 => {
-                    self.set(upper_leg, Some(legs[0]));
-                    let mid = self.split_joint(legs[0], fj);
-                    self.set(lower_leg, mid);
-                }
-                _ => {}
-            }
-        }
-        // Numbered chains ("arm_joint_L_1" .. "_3", "leg_joint_L_1" .. "_5"): order by topology.
-        if self.get(hand).is_none() {
-            if let Some(chain) = self.numbered_chain(Role::Arm, side) {
-                let short_first = chain.len() >= 4
-                    && self.dist(chain[0], chain[1]) < 0.6 * self.dist(chain[1], chain[2]);
-                let c = if short_first { &chain[1..] } else { &chain[..] };
-                if short_first {
-                    self.set(shoulder, Some(chain[0]));
-                }
-                if c.len() >= 3 {
-                    self.set(upper_arm, Some(c[0]));
-                    self.set(lower_arm, Some(c[1]));
-                    self.set(hand, Some(c[2]));
-                }
-            }
-        }
-        if self.get(foot).is_none() {
-            if let Some(chain) = self.numbered_chain(Role::Leg, side) {
-                if chain.len() >= 3 {
-                    self.set(upper_leg, Some(chain[0]));
-                    self.set(lower_leg, Some(chain[1]));
-                    self.set(foot, Some(chain[2]));
-                }
-            }
-        }
-    }
-
-    /// Joints of one role and side that form a single parent-child line, top first.
-    fn numbered_chain(&self, role: Role, side: Side) -> Option<Vec<usize>> {
-        let mut members: Vec<usize> = (0..self.s.len())
-            .filter(|&j| {
-                self.role(j) == Some(role) && self.names[j].side == Some(side) && !self.used(j)
-            })
-            .collect();
-        members.sort_by_key(|&j| self.s.depth(j));
-        let top = *members.first()?;
-        let mut chain = vec![top];
-        let mut cur = top;
-        loop {
-            let next = self
-                .s
-                .children(cur)
-                .iter()
-                .copied()
-                .find(|c| members.contains(c));
-            match next {
-                Some(n) => {
-                    chain.push(n);
-                    cur = n;
-                }
-                None => break,
-            }
-        }
-        Some(chain)
-    }
-
-    /// Ancestors of `j`, nearest first (not including `j`).
-    fn ancestors(&self, j: usize) -> Vec<usize> {
-        let mut out = Vec::new();
-        let mut p = self.s.parent(j);
-        while let Some(i) = p {
-            out.push(i);
-            p = self.s.parent(i);
-        }
-        out
-    }
-
-    /// The joint strictly between `top` and `end` that best splits the limb (the elbow or knee).
-    fn split_joint(&self, top: usize, end: usize) -> Option<usize> {
-        let path = self.s.path(top, end)?;
-        path.iter()
-            .copied()
-            .filter(|&j| j != top && j != end)
-            .max_by(|&a, &b| {
-                let sa = self.dist(top, a).min(self.dist(a, end));
-                let sb = self.dist(top, b).min(self.dist(b, end));
-                sa.total_cmp(&sb)
-            })
-    }
-
-    /// The nearest common ancestor of two joints.
-    fn common(&self, a: usize, b: usize) -> Option<usize> {
-        let mut x = Some(a);
-        while let Some(i) = x {
-            if self.s.is_ancestor_or_self(i, b) {
-                return Some(i);
-            }
-            x = self.s.parent(i);
-        }
-        None
-    }
-
-    fn torso(&mut self) {
-        let ul = self.get(Bone::LeftUpperLeg);
-        let ur = self.get(Bone::RightUpperLeg);
-        let al = self
-            .get(Bone::LeftShoulder)
-            .or(self.get(Bone::LeftUpperArm));
-        let ar = self
-            .get(Bone::RightShoulder)
-            .or(self.get(Bone::RightUpperArm));
-        // Hips: named, else where the legs meet.
-        let named_hips = self.candidates(Role::Hips, None).first().copied();
-        self.set(Bone::Hips, named_hips);
-        if self.get(Bone::Hips).is_none() {
-            if let (Some(l), Some(r)) = (ul, ur) {
-                let c = self.common(l, r);
-                self.set(Bone::Hips, c);
-            }
-        }
-        // A named "hips" that the legs do not hang from (an extra root above): keep it only when it is
-        // an ancestor of the legs.
-        let Some(hips) = self.get(Bone::Hips) else {
-            return;
         };
-        // Chest: named, else where the arms meet.
-        let chest_named = self
-            .candidates(Role::Chest, None)
-            .into_iter()
-            .find(|&c| al.is_none_or(|a| self.s.is_ancestor_or_self(c, a)));
-        self.set(Bone::Chest, chest_named);
-        let arms_meet = match (al, ar) {
-            (Some(l), Some(r)) => self.common(l, r),
-            _ => None,
-        };
-        if self.get(Bone::Chest).is_none() {
-            if let Some(c) = arms_meet.filter(|&c| c != hips && self.s.is_ancestor_or_self(hips, c))
-            {
-                self.set(Bone::Chest, Some(c));
-            }
+        if up.dot(down) > OPPOSITE_COS {
+            return Err(MapError::NotHumanoid(format!(
+                "the torso is not upright: head {} is not above hips {} with feet {} / {} below them in the rest pose{}",
+                name(Bone::Head),
+                name(Bone::Hips),
+                name(Bone::LeftFoot),
+                name(Bone::RightFoot),
+                if up.dot(down).abs() < 0.5 { "; four-legged?" } else { "" }
+            )));
         }
-        // Head: named, else the end of the branch above the chest that is not an arm.
-        let head_named = self
-            .candidates(Role::Head, None)
-            .into_iter()
-            .find(|&h| self.s.is_ancestor_or_self(hips, h));
-        self.set(Bone::Head, head_named);
-        let top = self.get(Bone::Chest).or(arms_meet).unwrap_or(hips);
-        if self.get(Bone::Head).is_none() {
-            let branch = self.s.children(top).iter().copied().find(|&c| {
-                ![al, ar, ul, ur]
-                    .iter()
-                    .flatten()
-                    .any(|&limb| self.s.is_ancestor_or_self(c, limb))
-                    && matches!(
-                        self.role(c),
-                        Some(Role::Neck | Role::Head | Role::Torso | Role::Spine) | None
-                    )
-            });
-            if let Some(first) = branch {
-                // Follow single children: neck_1 -> neck_2 (head).
-                let mut chain = vec![first];
-                while let [only] = self.s.children(chain[chain.len() - 1]) {
-                    if self.names[*only].stem.contains("end")
-                        || self.names[*only].stem.contains("top")
-                    {
-                        break;
-                    }
-                    chain.push(*only);
-                    if chain.len() > 4 {
-                        break;
-                    }
-                }
-                if chain.len() >= 2 {
-                    self.set(Bone::Neck, Some(chain[0]));
-                    self.set(Bone::Head, Some(chain[1]));
-                } else {
-                    self.set(Bone::Head, Some(chain[0]));
-                }
-            }
+        let dir = (up - down).try_normalize().unwrap_or(Vec3::Y);
+        let (axis, cos) = Axis::nearest(dir);
+        if cos < AXIS_COS {
+            return Err(MapError::NotHumanoid(format!(
+                "the torso is not upright: hips {} to head {} leans {:.0}° from the nearest axis ({}) in the rest pose",
+                name(Bone::Hips),
+                name(Bone::Head),
+                cos.clamp(-1.0, 1.0).acos().to_degrees(),
+                axis.name()
+            )));
         }
-        let Some(head) = self.get(Bone::Head) else {
-            return;
-        };
-        // Neck: named, else the head's parent when it lies above the chest.
-        let neck_named = self.candidates(Role::Neck, None).into_iter().find(|&n| {
-            n != head && self.s.is_ancestor_or_self(n, head) && self.s.is_ancestor_or_self(hips, n)
-        });
-        self.set(Bone::Neck, neck_named);
-        if self.get(Bone::Neck).is_none() {
-            if let Some(p) = self.s.parent(head) {
-                if p != hips
-                    && Some(p) != self.get(Bone::Chest)
-                    && Some(p) != arms_meet
-                    && !self.used(p)
-                {
-                    self.set(Bone::Neck, Some(p));
-                }
-            }
-        }
-        // Spine: named, else the first joint on the way from the hips to the chest.
-        let spine_named = self
-            .candidates(Role::Spine, None)
-            .into_iter()
-            .chain(self.candidates(Role::Torso, None))
-            .find(|&sp| {
-                sp != hips
-                    && self.s.is_ancestor_or_self(hips, sp)
-                    && self.s.is_ancestor_or_self(sp, head)
-            });
-        self.set(Bone::Spine, spine_named);
-        if self.get(Bone::Spine).is_none() {
-            let target = self.get(Bone::Chest).unwrap_or(head);
-            if let Some(path) = self.s.path(hips, target) {
-                if path.len() >= 3 {
-                    let sp = path[1];
-                    if !self.used(sp) {
-                        self.set(Bone::Spine, Some(sp));
-                    }
-                }
-            }
-        }
-        if self.get(Bone::Chest).is_none() {
-            // Several spine joints and no chest ("Spine", "Spine1", "Spine2"): the last one the arms hang from.
-            if let (Some(sp), Some(meet)) = (self.get(Bone::Spine), arms_meet) {
-                if meet != sp
-                    && self.s.is_ancestor_or_self(sp, meet)
-                    && self.s.is_ancestor_or_self(meet, head)
-                {
-                    self.set(Bone::Chest, Some(meet));
-                }
-            }
-        }
+        Ok(axis)
     }
 }
 
 #[cfg(test)]
 mod tests {
+    use super::test_bodies::{body, detect_with, side_word, skeleton};
     use super::*;
-    use crate::core::skeleton::{Joint, Trs};
-    use glam::{Mat4, Quat};
-
-    #[test]
-    fn names_split_into_side_stem_and_number() {
-        let p = NameInfo::parse;
-        assert_eq!(
-            p("mixamorig:LeftHand"),
-            NameInfo {
-                side: Some(Side::Left),
-                stem: "hand".into(),
-                number: None
-            }
-        );
-        assert_eq!(
-            p("hand.L"),
-            NameInfo {
-                side: Some(Side::Left),
-                stem: "hand".into(),
-                number: None
-            }
-        );
-        assert_eq!(
-            p("hand_r"),
-            NameInfo {
-                side: Some(Side::Right),
-                stem: "hand".into(),
-                number: None
-            }
-        );
-        assert_eq!(p("upperarm.l").stem, "upperarm");
-        assert_eq!(p("upper_arm.L").stem, "upperarm");
-        assert_eq!(p("LeftUpperArm").stem, "upperarm");
-        assert_eq!(
-            p("arm_joint_L_3"),
-            NameInfo {
-                side: Some(Side::Left),
-                stem: "arm".into(),
-                number: Some(3)
-            }
-        );
-        assert_eq!(
-            p("J_Bip_R_LowerLeg"),
-            NameInfo {
-                side: Some(Side::Right),
-                stem: "lowerleg".into(),
-                number: None
-            }
-        );
-        assert_eq!(
-            p("Bip01 L Forearm"),
-            NameInfo {
-                side: Some(Side::Left),
-                stem: "forearm".into(),
-                number: Some(1)
-            }
-        );
-        assert_eq!(p("spine.001").number, Some(1));
-        assert_eq!(p("mixamorig:LeftHandIndex1").stem, "handindex");
-        assert_eq!(p("HeadTop_End").stem, "headtopend");
-        assert_eq!(
-            p("b_LeftLeg01_015"),
-            NameInfo {
-                side: Some(Side::Left),
-                stem: "leg".into(),
-                number: Some(1)
-            }
-        );
-        assert_eq!(p("Lefthand").side, Some(Side::Left));
-    }
-
-    /// A humanoid skeleton with the given names, in T-pose, 1.7 m, facing +Z.
-    fn skeleton(names: &[(&str, Option<&str>, [f32; 3])]) -> (Skeleton, Vec<Vec3>) {
-        let mut joints = Vec::new();
-        for (name, parent, t) in names {
-            let parent = parent.map(|p| {
-                joints
-                    .iter()
-                    .position(|j: &Joint| j.name == p)
-                    .expect("parent listed first")
-            });
-            joints.push(Joint {
-                name: name.to_string(),
-                parent,
-                rest: Trs::new(Vec3::from(*t), Quat::IDENTITY, Vec3::ONE),
-            });
-        }
-        let n = joints.len();
-        let s = Skeleton::new(joints, (0..n).collect(), vec![Mat4::IDENTITY; n]).unwrap();
-        let pos = s
-            .rest_world()
-            .iter()
-            .map(|a| Vec3::from(a.translation))
-            .collect();
-        (s, pos)
-    }
-
-    fn body(
-        f: impl Fn(&str, Option<Side>) -> String,
-        numbered_spine: bool,
-    ) -> Vec<(String, Option<String>, [f32; 3])> {
-        let mut v: Vec<(String, Option<String>, [f32; 3])> = Vec::new();
-        let mut add = |n: String, p: Option<String>, t: [f32; 3]| v.push((n, p, t));
-        add(f("hips", None), None, [0.0, 1.0, 0.0]);
-        if numbered_spine {
-            add(f("spine", None), Some(f("hips", None)), [0.0, 0.1, 0.0]);
-            add(f("spine1", None), Some(f("spine", None)), [0.0, 0.15, 0.0]);
-            add(f("spine2", None), Some(f("spine1", None)), [0.0, 0.15, 0.0]);
-        } else {
-            add(f("spine", None), Some(f("hips", None)), [0.0, 0.15, 0.0]);
-            add(f("chest", None), Some(f("spine", None)), [0.0, 0.2, 0.0]);
-        }
-        let chest = if numbered_spine {
-            f("spine2", None)
-        } else {
-            f("chest", None)
-        };
-        add(f("neck", None), Some(chest.clone()), [0.0, 0.15, 0.0]);
-        add(f("head", None), Some(f("neck", None)), [0.0, 0.1, 0.0]);
-        for (side, sx) in [(Side::Left, 1.0), (Side::Right, -1.0)] {
-            let s = Some(side);
-            add(f("shoulder", s), Some(chest.clone()), [0.05 * sx, 0.1, 0.0]);
-            add(
-                f("upperarm", s),
-                Some(f("shoulder", s)),
-                [0.12 * sx, 0.0, 0.0],
-            );
-            add(
-                f("lowerarm", s),
-                Some(f("upperarm", s)),
-                [0.28 * sx, 0.0, 0.0],
-            );
-            add(f("hand", s), Some(f("lowerarm", s)), [0.25 * sx, 0.0, 0.0]);
-            add(
-                f("upperleg", s),
-                Some(f("hips", None)),
-                [0.1 * sx, -0.05, 0.0],
-            );
-            add(f("lowerleg", s), Some(f("upperleg", s)), [0.0, -0.45, 0.0]);
-            add(f("foot", s), Some(f("lowerleg", s)), [0.0, -0.42, 0.0]);
-        }
-        v
-    }
-
-    fn detect_with(
-        f: impl Fn(&str, Option<Side>) -> String,
-        numbered_spine: bool,
-    ) -> (HumanoidMap, Skeleton) {
-        let b = body(&f, numbered_spine);
-        let refs: Vec<(&str, Option<&str>, [f32; 3])> = b
-            .iter()
-            .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
-            .collect();
-        let (s, pos) = skeleton(&refs);
-        let m = HumanoidMap::detect(&s, &pos, &[])
-            .unwrap_or_else(|e| panic!("{e}: {:?}", refs.iter().map(|r| r.0).collect::<Vec<_>>()));
-        (m, s)
-    }
-
-    fn assert_full(m: &HumanoidMap, s: &Skeleton, expect: impl Fn(&str, Option<Side>) -> String) {
-        let generic = |b: Bone| -> (&'static str, Option<Side>) {
-            match b {
-                Bone::Hips => ("hips", None),
-                Bone::Spine => ("spine", None),
-                Bone::Chest => ("chest", None),
-                Bone::Neck => ("neck", None),
-                Bone::Head => ("head", None),
-                Bone::LeftShoulder => ("shoulder", Some(Side::Left)),
-                Bone::LeftUpperArm => ("upperarm", Some(Side::Left)),
-                Bone::LeftLowerArm => ("lowerarm", Some(Side::Left)),
-                Bone::LeftHand => ("hand", Some(Side::Left)),
-                Bone::RightShoulder => ("shoulder", Some(Side::Right)),
-                Bone::RightUpperArm => ("upperarm", Some(Side::Right)),
-                Bone::RightLowerArm => ("lowerarm", Some(Side::Right)),
-                Bone::RightHand => ("hand", Some(Side::Right)),
-                Bone::LeftUpperLeg => ("upperleg", Some(Side::Left)),
-                Bone::LeftLowerLeg => ("lowerleg", Some(Side::Left)),
-                Bone::LeftFoot => ("foot", Some(Side::Left)),
-                Bone::RightUpperLeg => ("upperleg", Some(Side::Right)),
-                Bone::RightLowerLeg => ("lowerleg", Some(Side::Right)),
-                Bone::RightFoot => ("foot", Some(Side::Right)),
-            }
-        };
-        for b in Bone::ALL {
-            let (g, side) = generic(b);
-            let want = expect(g, side);
-            let got = m.get(b).map(|j| s.joint(j).name.clone());
-            assert_eq!(got.as_deref(), Some(want.as_str()), "{b}");
-        }
-    }
-
-    fn side_word(side: Option<Side>, l: &str, r: &str) -> String {
-        match side {
-            Some(Side::Left) => l.to_string(),
-            Some(Side::Right) => r.to_string(),
-            None => String::new(),
-        }
-    }
-
-    #[test]
-    fn detects_mixamo_names() {
-        let f = |g: &str, side: Option<Side>| {
-            let base = match g {
-                "hips" => "Hips",
-                "spine" => "Spine",
-                "spine1" => "Spine1",
-                "spine2" => "Spine2",
-                "neck" => "Neck",
-                "head" => "Head",
-                "shoulder" => "Shoulder",
-                "upperarm" => "Arm",
-                "lowerarm" => "ForeArm",
-                "hand" => "Hand",
-                "upperleg" => "UpLeg",
-                "lowerleg" => "Leg",
-                "foot" => "Foot",
-                "chest" => "Spine2",
-                _ => unreachable!(),
-            };
-            format!("mixamorig:{}{}", side_word(side, "Left", "Right"), base)
-        };
-        let (m, s) = detect_with(f, true);
-        assert_full(&m, &s, f);
-    }
-
-    #[test]
-    fn detects_blender_unity_unreal_names() {
-        let blender = |g: &str, side: Option<Side>| {
-            let base = match g {
-                "upperarm" => "upper_arm",
-                "lowerarm" => "forearm",
-                "upperleg" => "thigh",
-                "lowerleg" => "shin",
-                other => other,
-            };
-            format!("{base}{}", side_word(side, ".L", ".R"))
-        };
-        let (m, s) = detect_with(blender, false);
-        assert_full(&m, &s, blender);
-        let unity = |g: &str, side: Option<Side>| {
-            let base = match g {
-                "upperarm" => "UpperArm",
-                "lowerarm" => "LowerArm",
-                "upperleg" => "UpperLeg",
-                "lowerleg" => "LowerLeg",
-                "upperchest" => "UpperChest",
-                other => {
-                    let mut c = other.chars();
-                    let first = c.next().map(|x| x.to_ascii_uppercase()).unwrap_or('X');
-                    return format!("{}{first}{}", side_word(side, "Left", "Right"), c.as_str());
-                }
-            };
-            format!("{}{base}", side_word(side, "Left", "Right"))
-        };
-        let (m, s) = detect_with(unity, false);
-        assert_full(&m, &s, unity);
-        let unreal = |g: &str, side: Option<Side>| {
-            let base = match g {
-                "hips" => "pelvis",
-                "spine" => "spine_01",
-                "chest" => "spine_03",
-                "shoulder" => "clavicle",
-                "upperleg" => "thigh",
-                "lowerleg" => "calf",
-                other => other,
-            };
-            format!("{base}{}", side_word(side, "_l", "_r"))
-        };
-        let (m, s) = detect_with(unreal, false);
-        assert_full(&m, &s, unreal);
-    }
-
-    #[test]
-    fn detects_vrm_and_biped_names() {
-        let vrm = |g: &str, side: Option<Side>| {
-            let base = match g {
-                "hips" => "Hips",
-                "spine" => "Spine",
-                "chest" => "UpperChest",
-                "neck" => "Neck",
-                "head" => "Head",
-                "shoulder" => "Shoulder",
-                "upperarm" => "UpperArm",
-                "lowerarm" => "LowerArm",
-                "hand" => "Hand",
-                "upperleg" => "UpperLeg",
-                "lowerleg" => "LowerLeg",
-                _ => "Foot",
-            };
-            format!(
-                "J_Bip_{}_{base}",
-                side_word(side, "L", "R").chars().next().unwrap_or('C')
-            )
-        };
-        let (m, s) = detect_with(vrm, false);
-        assert_full(&m, &s, vrm);
-        let biped = |g: &str, side: Option<Side>| {
-            let base = match g {
-                "hips" => "Pelvis",
-                "spine" => "Spine",
-                "chest" => "Spine2",
-                "neck" => "Neck",
-                "head" => "Head",
-                "shoulder" => "Clavicle",
-                "upperarm" => "UpperArm",
-                "lowerarm" => "Forearm",
-                "hand" => "Hand",
-                "upperleg" => "Thigh",
-                "lowerleg" => "Calf",
-                _ => "Foot",
-            };
-            match side {
-                None => format!("Bip01 {base}"),
-                Some(_) => format!("Bip01 {} {base}", side_word(side, "L", "R")),
-            }
-        };
-        let (m, s) = detect_with(biped, false);
-        assert_full(&m, &s, biped);
-    }
 
     #[test]
     fn missing_limbs_are_named() {
@@ -1236,12 +622,11 @@ mod tests {
             .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
             .collect();
         let (s, pos) = skeleton(&refs);
-        let m = HumanoidMap::detect(&s, &pos, &[(Bone::Neck, "chest".into())]).unwrap_err();
-        // The neck overridden to the chest joint: the chest is then missing its place in the chain.
-        assert!(
-            matches!(m, MapError::NotBelow { .. } | MapError::Shared { .. }),
-            "{m}"
-        );
+        // The neck overridden to the chest joint: the override wins, the chest stays unmapped.
+        let m = HumanoidMap::detect(&s, &pos, &[(Bone::Neck, "chest".into())]).unwrap();
+        assert_eq!(m.get(Bone::Neck), s.find("chest"));
+        assert_eq!(m.get(Bone::Chest), None);
+        assert_eq!(m.get(Bone::Spine), s.find("spine"));
         let m = HumanoidMap::detect(&s, &pos, &[(Bone::LeftHand, "lowerarm_l".into())]);
         assert!(m.is_err());
         let err = HumanoidMap::detect(&s, &pos, &[(Bone::LeftHand, "nope".into())]).unwrap_err();
@@ -1265,7 +650,50 @@ mod tests {
     }
 
     #[test]
-    fn a_skeleton_lying_down_is_refused() {
+    fn a_z_up_skeleton_maps_the_same_bones_standing_along_z() {
+        let f = |g: &str, side: Option<Side>| format!("{g}{}", side_word(side, "_l", "_r"));
+        let (upright, s) = detect_with(f, false);
+        assert_eq!(upright.up(), Axis::PosY);
+        let b = body(f, false);
+        let refs: Vec<(&str, Option<&str>, [f32; 3])> = b
+            .iter()
+            .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
+            .collect();
+        let (_, pos) = skeleton(&refs);
+        // Swap Y and Z: the head along +Z from the hips, as a Z-up file without a root node.
+        let lying: Vec<Vec3> = pos.iter().map(|p| Vec3::new(p.x, p.z, p.y)).collect();
+        let m = HumanoidMap::detect(&s, &lying, &[]).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(m.up(), Axis::PosZ);
+        assert_eq!(m.upright().up(), Axis::PosY);
+        for b in Bone::ALL {
+            assert_eq!(m.get(b), upright.get(b), "{b}");
+        }
+        // Head ahead of the hips with the feet below: refused, and named so.
+        let ahead: Vec<Vec3> = pos
+            .iter()
+            .map(|p| {
+                if p.y > 1.0 {
+                    Vec3::new(p.x, 1.0, p.z + (p.y - 1.0))
+                } else {
+                    *p
+                }
+            })
+            .collect();
+        let err = HumanoidMap::detect(&s, &ahead, &[]).unwrap_err();
+        assert!(err.to_string().contains("upright"), "{err}");
+    }
+
+    #[test]
+    fn every_axis_turns_to_y() {
+        for a in Axis::ALL {
+            let v = a.rotation_to_y() * a.vec();
+            assert!(v.distance(Vec3::Y) < 1e-6, "{a:?} -> {v:?}");
+            assert_eq!(Axis::nearest(a.vec()).0, a);
+        }
+    }
+
+    #[test]
+    fn each_bone_says_how_it_was_found() {
         let f = |g: &str, side: Option<Side>| format!("{g}{}", side_word(side, "_l", "_r"));
         let b = body(f, false);
         let refs: Vec<(&str, Option<&str>, [f32; 3])> = b
@@ -1273,9 +701,34 @@ mod tests {
             .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
             .collect();
         let (s, pos) = skeleton(&refs);
-        // Swap Y and Z: head along +Z from the hips.
-        let lying: Vec<Vec3> = pos.iter().map(|p| Vec3::new(p.x, p.z, p.y)).collect();
-        let err = HumanoidMap::detect(&s, &lying, &[]).unwrap_err();
-        assert!(err.to_string().contains("upright"), "{err}");
+        let m = HumanoidMap::detect(&s, &pos, &[(Bone::LeftHand, "hand_l".into())]).unwrap();
+        assert_eq!(m.found(Bone::LeftHand), Some(Found::Override));
+        assert_eq!(m.found(Bone::RightHand), Some(Found::Name));
+        assert_eq!(m.found(Bone::Hips), Some(Found::Name));
+        // Renamed joints: only the ones still named say their bone, the shape finds the rest.
+        let r = |x: &str| {
+            let i = b.iter().position(|j| j.0 == x).unwrap_or(0);
+            if x.starts_with("hand") {
+                x.to_string()
+            } else {
+                format!("part{i}")
+            }
+        };
+        let renamed: Vec<(String, Option<String>, [f32; 3])> = b
+            .iter()
+            .map(|(n, p, t)| (r(n), p.as_deref().map(r), *t))
+            .collect();
+        let refs: Vec<(&str, Option<&str>, [f32; 3])> = renamed
+            .iter()
+            .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
+            .collect();
+        let (s2, pos2) = skeleton(&refs);
+        let m2 = HumanoidMap::detect(&s2, &pos2, &[]).unwrap_or_else(|e| panic!("{e}"));
+        for b in Bone::ALL {
+            assert_eq!(m2.get(b), m.get(b), "{b}");
+        }
+        assert_eq!(m2.found(Bone::LeftHand), Some(Found::Name));
+        assert_eq!(m2.found(Bone::LeftLowerArm), Some(Found::Shape));
+        assert_eq!(m2.found(Bone::Hips), Some(Found::Shape));
     }
 }

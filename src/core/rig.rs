@@ -5,7 +5,7 @@
 use glam::{Affine3A, Quat, Vec3};
 
 use super::effector::Effector;
-use super::humanoid::{Bone, HumanoidMap, MapError};
+use super::humanoid::{Axis, Bone, HumanoidMap, MapError};
 use super::ik::{any_perpendicular, LookAt, LookAtLimits, RootMotion, TwoBoneChain};
 use super::skeleton::{rotation_of, MeshError, Skeleton, SkinnedMesh};
 
@@ -19,6 +19,8 @@ pub enum RigError {
     Map(#[from] MapError),
     #[error(transparent)]
     Mesh(#[from] MeshError),
+    #[error("standing the rig up: {0}")]
+    Turn(#[from] super::skeleton::SkeletonError),
 }
 
 /// The four limbs, in effector order.
@@ -56,10 +58,14 @@ pub struct Rig {
     forward: Vec3,
     rest_targets: [(Vec3, Quat); 6],
     height: f32,
+    /// The turn applied to the skeleton to stand it along +Y (identity for a +Y-up rest pose).
+    upright: Quat,
 }
 
 impl Rig {
-    /// Finds the humanoid map (with `overrides` winning) and derives the IK set-up.
+    /// Finds the humanoid map (with `overrides` winning) and derives the IK set-up. A rest pose
+    /// that stands along another axis (a Z-up file without a correcting root node) is first
+    /// turned to stand along +Y ([`Rig::upright`]).
     pub fn new(
         name: impl Into<String>,
         skeleton: Skeleton,
@@ -72,7 +78,13 @@ impl Rig {
             .map(|w| Vec3::from(w.translation))
             .collect();
         let map = HumanoidMap::detect(&skeleton, &pos, overrides)?;
-        Rig::with_map(name, skeleton, map, meshes)
+        if map.up() == Axis::PosY {
+            return Rig::with_map(name, skeleton, map, meshes);
+        }
+        let upright = map.up().rotation_to_y();
+        let mut rig = Rig::with_map(name, skeleton.turned(upright)?, map.upright(), meshes)?;
+        rig.upright = upright;
+        Ok(rig)
     }
 
     /// Uses a map that is already checked.
@@ -192,6 +204,7 @@ impl Rig {
             forward,
             rest_targets,
             height,
+            upright: Quat::IDENTITY,
         })
     }
 
@@ -236,6 +249,12 @@ impl Rig {
     /// The direction the character faces at rest (horizontal unit vector; +Z for a glTF-facing rig).
     pub fn forward(&self) -> Vec3 {
         self.forward
+    }
+
+    /// The turn that stood the file's skeleton up along +Y: scene from file, about the origin
+    /// (identity when the file's rest pose already stands along +Y).
+    pub fn upright(&self) -> Quat {
+        self.upright
     }
 
     /// Standing height at rest: mesh bounds, or joint bounds without a mesh (metres).

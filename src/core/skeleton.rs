@@ -295,6 +295,22 @@ impl Skeleton {
         d
     }
 
+    /// The same skeleton turned by `rotation` about the scene origin: every root joint's rest
+    /// transform is pre-multiplied by it (how a Z-up file is stood up along +Y). Children, skin
+    /// slots and inverse bind matrices are unchanged, so skinned meshes turn with it.
+    pub fn turned(&self, rotation: Quat) -> Result<Skeleton, SkeletonError> {
+        let mut joints = self.joints.clone();
+        for j in joints.iter_mut().filter(|j| j.parent.is_none()) {
+            j.rest.translation = rotation * j.rest.translation;
+            j.rest.rotation = (rotation * j.rest.rotation).normalize();
+        }
+        Skeleton::new(
+            joints,
+            self.skin_joints.clone(),
+            self.joint_from_mesh.clone(),
+        )
+    }
+
     /// The rest local transforms, one per joint.
     pub fn rest_locals(&self) -> Vec<Trs> {
         self.joints.iter().map(|j| j.rest).collect()

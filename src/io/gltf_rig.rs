@@ -10,7 +10,7 @@ use glam::{Mat4, Quat, Vec3};
 use gltf_json as json;
 use json::validation::Checked;
 
-use crate::core::humanoid::Bone;
+use crate::core::humanoid::{Bone, MapError};
 use crate::core::rig::{Rig, RigError};
 use crate::core::skeleton::{Joint, Skeleton, SkinnedMesh, Trs, MAX_JOINTS};
 
@@ -145,7 +145,22 @@ pub fn load_rig(path: &Path, map: Option<&Path>) -> Result<RigFile, RigImportErr
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_else(|| file.clone());
-    let mut out = load_rig_from_slice(&bytes, &file, &name, Some(dir), &overrides)?;
+    let mut out =
+        load_rig_from_slice(&bytes, &file, &name, Some(dir), &overrides).map_err(|e| {
+            // A joint the override file names but the model lacks: the override file is at fault.
+            match (&e.kind, &map_file) {
+                (
+                    ImportErrorKind::Rig(RigError::Map(MapError::UnknownJoint { bone, joint })),
+                    Some(m),
+                ) => RigImportError::new(
+                    &m.display().to_string(),
+                    ImportErrorKind::BoneMap(format!(
+                        "no joint named {joint:?} in {file} (for {bone})"
+                    )),
+                ),
+                _ => e,
+            }
+        })?;
     out.map_file = map_file;
     Ok(out)
 }
