@@ -483,3 +483,48 @@ fn shared_fox_is_refused_as_not_upright() {
 fn shared_rigged_simple_is_refused_naming_the_missing_limbs() {
     refused("RiggedSimple.gltf", &["left_hand"]);
 }
+
+#[test]
+fn animations_of_z_up_files_import_standing() {
+    let Some(dir) = models() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let path = dir.join("RiggedFigure.gltf");
+    let mut g = Gltf::open(&path);
+    let z_up = g.node("Z_UP");
+    g.json["nodes"][z_up]
+        .as_object_mut()
+        .unwrap()
+        .remove("matrix");
+    let raw = g.write(tmp.path(), "raw_z_up");
+    let rest = solve(&path, &[], 1.0);
+    let hips = rest.json["effectors"]["root"]["position"].clone();
+    for (what, file) in [("with its Z_UP node", path), ("raw Z-up", raw)] {
+        let out = tmp.path().join("t.take.json").display().to_string();
+        let (code, _, err) = airpuppet(&[
+            "take",
+            "import-gltf",
+            &file.display().to_string(),
+            "--out",
+            &out,
+        ]);
+        assert_eq!(code, 0, "{what}: {err}");
+        let (code, csv, err) =
+            airpuppet(&["take", "sample", &out, "--effector", "root", "--time", "0"]);
+        assert_eq!(code, 0, "{err}");
+        let row: Vec<f32> = csv
+            .lines()
+            .nth(1)
+            .unwrap()
+            .split(',')
+            .map(|x| x.parse().unwrap())
+            .collect();
+        let at = Vec3::new(row[1], row[2], row[3]);
+        assert!(
+            at.distance(v3(&hips)) < 1e-3,
+            "{what}: root {at:?}, rest hips {hips}"
+        );
+        // Upright: the root's rotation turns +Y (nearly) to +Y.
+        let q = Quat::from_xyzw(row[4], row[5], row[6], row[7]);
+        assert!((q * Vec3::Y).y > 0.9, "{what}: root rotation {q:?}");
+    }
+}

@@ -159,23 +159,61 @@ pub fn import_animation(path: &Path, name: Option<&str>) -> Result<Take, ImportE
 
     let s = rig.skeleton();
     let rest_world = rig.rest_world();
+    // Channels hold the file's local transforms. A top joint's rest in the skeleton also holds
+    // what sat above it in the file (a Z_UP node, the turn that stood a Z-up rig up): `fold`
+    // carries that over, skeleton local = fold * file local.
+    let mut joint_node = vec![None; s.len()];
+    for (node, j) in rf.node_joint.iter().enumerate() {
+        if let Some(j) = *j {
+            joint_node[j] = Some(node);
+        }
+    }
+    let mut file_rest: Vec<Trs> = s.rest_locals();
+    let mut fold: Vec<Option<glam::Mat4>> = vec![None; s.len()];
+    for j in (0..s.len()).filter(|&j| s.parent(j).is_none()) {
+        let Some(node) = joint_node[j].and_then(|n| doc.nodes().nth(n)) else {
+            continue;
+        };
+        let (t, r, sc) = node.transform().decomposed();
+        let file = Trs::new(
+            Vec3::from(t),
+            Quat::from_array(r).normalize(),
+            Vec3::from(sc),
+        );
+        let inverse = glam::Mat4::from(file.to_affine()).inverse();
+        if inverse.is_finite() {
+            fold[j] = Some(glam::Mat4::from(s.joint(j).rest.to_affine()) * inverse);
+            file_rest[j] = file;
+        }
+    }
+    let mut file_locals: Vec<Trs> = file_rest.clone();
     let mut locals: Vec<Trs> = s.rest_locals();
     let mut world = vec![Affine3A::IDENTITY; s.len()];
     let mut keys: [Vec<Key>; 6] = Default::default();
     let hips = rig.map().get(Bone::Hips);
     let head = rig.map().get(Bone::Head);
     for &t in &all_times {
-        locals.copy_from_slice(&s.rest_locals());
+        file_locals.copy_from_slice(&file_rest);
         for c in &channels {
             let (i, u) = bracket(&c.times, t);
             let u = if c.step { 0.0 } else { u };
             let j = (i + 1).min(c.times.len() - 1);
             match &c.values {
-                Values::Translation(v) => locals[c.joint].translation = v[i].lerp(v[j], u),
+                Values::Translation(v) => file_locals[c.joint].translation = v[i].lerp(v[j], u),
                 Values::Rotation(v) => {
-                    locals[c.joint].rotation = v[i].slerp(v[j], u).normalize();
+                    file_locals[c.joint].rotation = v[i].slerp(v[j], u).normalize();
                 }
             }
+        }
+        for (j, local) in locals.iter_mut().enumerate() {
+            *local = match fold[j] {
+                Some(f) => {
+                    let (sc, r, tr) = (f * glam::Mat4::from(file_locals[j].to_affine()))
+                        .to_scale_rotation_translation();
+                    Trs::new(tr, r.normalize(), sc)
+                }
+                None => file_locals[j],
+            };
         }
         s.world_from_locals(Affine3A::IDENTITY, &locals, &mut world);
         let at = |j: usize| -> (Vec3, Quat) {
