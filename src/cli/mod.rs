@@ -7,6 +7,7 @@ mod devices;
 mod edit;
 mod record;
 mod render;
+mod retarget;
 mod rig;
 mod stream;
 mod take;

@@ -98,7 +98,11 @@ pub fn run(args: RenderArgs) -> CmdResult {
     let rig = rig_file.rig;
     let rest = rig.rest_targets().map(|(p, _)| p.as_dvec3());
     let take = match &args.take {
-        Some(path) => crate::io::take_file::load(path)?,
+        Some(path) => {
+            let take = crate::io::take_file::load(path)?;
+            super::retarget::note_body(&take, &crate::core::retarget::body_of(&rig), path);
+            take
+        }
         None => demo_take(&RestTargets(rest)),
     };
     let mut camera = match cam {

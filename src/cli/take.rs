@@ -113,9 +113,14 @@ pub enum TakeCmd {
         /// Frames per second of the exported animation.
         #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
         fps: f64,
+        /// Rescale the take from the body it was acted on to the rig's first (take retarget).
+        #[arg(long)]
+        retarget: bool,
         #[arg(long)]
         out: PathBuf,
     },
+    /// Rescales a take acted on one rig to play on another (leg, arm and torso ratios).
+    Retarget(super::retarget::RetargetArgs),
     /// Makes a take from a glTF animation on a humanoid: effector tracks solved per frame.
     ImportGltf {
         file: PathBuf,
@@ -289,8 +294,10 @@ pub fn run(cmd: TakeCmd) -> CmdResult {
             format,
             rig,
             fps,
+            retarget,
             out,
-        } => export(&take, format, rig.as_deref(), fps, &out),
+        } => export(&take, format, rig.as_deref(), fps, retarget, &out),
+        TakeCmd::Retarget(args) => super::retarget::run(args),
     }
 }
 
@@ -306,10 +313,12 @@ fn export(
     format: ExportFormat,
     rig: Option<&Path>,
     fps: f64,
+    retarget: bool,
     out: &Path,
 ) -> CmdResult {
     let take = load(take_path)?;
     let rig_file = super::rig::load(rig, None)?;
+    let take = super::retarget::for_rig(take, &rig_file.rig, retarget, take_path)?;
     let options = crate::core::pose::PoseOptions::default();
     // Ctrl+C stops the export between frames; the atomic write then leaves no partial file.
     static CANCEL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
@@ -384,7 +393,7 @@ fn load(path: &Path) -> Result<Take, Failure> {
     Ok(take_file::load(path)?)
 }
 
-fn save(path: &Path, take: &Take) -> CmdResult {
+pub(super) fn save(path: &Path, take: &Take) -> CmdResult {
     take_file::save(path, take).map_err(|e| Failure::Other(anyhow::Error::new(e)))?;
     let summary: Vec<String> = take
         .tracks()
@@ -480,6 +489,7 @@ fn info(path: &Path, json: bool) -> CmdResult {
         let v = serde_json::json!({
             "format": take_file::FORMAT, "version": take_file::VERSION, "name": take.name,
             "duration": take.duration(), "tracks": tracks,
+            "rig": take.body.as_ref().map(|b| serde_json::json!({"name": b.name, "leg": b.leg, "arm": b.arm, "torso": b.torso})),
         });
         println!("{v}");
     } else {
@@ -489,6 +499,12 @@ fn info(path: &Path, json: bool) -> CmdResult {
             take.duration(),
             take.tracks().count()
         );
+        if let Some(b) = &take.body {
+            println!(
+                "  acted on {}: leg {:.3} m, arm {:.3} m, torso {:.3} m",
+                b.name, b.leg, b.arm, b.torso
+            );
+        }
         for (e, t) in take.tracks() {
             println!(
                 "  {:<10} {:>8} keys  {:.3} .. {:.3} s",

@@ -16,6 +16,7 @@ pub mod pchip;
 pub mod pose;
 pub mod recorder;
 pub mod reduce;
+pub mod retarget;
 pub mod rig;
 pub mod skeleton;
 pub mod take;

@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use glam::{Quat, Vec3};
 
+use super::retarget::Body;
 use super::{Effector, Track, TrackCursor};
 
 /// The unit of work. Tracks are shared (`Arc`) so that undo snapshots of a take
@@ -14,6 +15,9 @@ pub struct Take {
     /// Free-form name shown in the editor (the file stem by default).
     pub name: String,
     tracks: BTreeMap<Effector, Arc<Track>>,
+    /// The body the take was acted on, when known (`core::retarget`); `None` for takes that do
+    /// not say.
+    pub body: Option<Body>,
 }
 
 /// Where every effector is at one instant, in scene space (f32, as IK and the GPU
@@ -29,6 +33,7 @@ impl Take {
         Take {
             name: name.into(),
             tracks: BTreeMap::new(),
+            body: None,
         }
     }
 

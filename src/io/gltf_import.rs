@@ -237,6 +237,7 @@ pub fn import_animation(path: &Path, name: Option<&str>) -> Result<Take, ImportE
         }
     }
     let mut take = Take::new(anim.name().unwrap_or("imported"));
+    take.body = Some(crate::core::retarget::body_of(rig));
     for e in Effector::ALL {
         let k = std::mem::take(&mut keys[e.index()]);
         if k.is_empty() {

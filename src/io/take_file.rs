@@ -6,6 +6,8 @@
 //! { "format": "airpuppet.take", "version": 1, "name": "demo",
 //!   "tracks": { "left_hand": { "keys": [[t, x, y, z, qx, qy, qz, qw], ...] } } }
 //! ```
+//! An optional `"rig"` object names the body the take was acted on and the proportions that
+//! retargeting needs (`core::retarget::Body`; written when the take knows its body).
 //! A track longer than [`TEXT_KEYS_MAX`] keys is written as `"keys_f64le": "<base64>"`
 //! instead: the same eight numbers per key as little-endian f64, so that an hour-long take
 //! loads and saves in well under a second. Readers accept both forms.
@@ -17,6 +19,7 @@ use std::path::Path;
 use glam::{DQuat, DVec3};
 use serde::Deserialize;
 
+use crate::core::retarget::Body;
 use crate::core::{Effector, Key, Take, Track};
 
 /// The format tag every take file carries.
@@ -66,6 +69,40 @@ struct FileV1 {
     name: String,
     #[serde(default)]
     tracks: BTreeMap<String, TrackV1>,
+    /// The body the take was acted on (`core::retarget::Body`), optional.
+    #[serde(default)]
+    rig: Option<BodyFile>,
+}
+
+/// `"rig": {"name", "leg", "arm", "torso", "hips": [x, y, z], "shoulders": [[…], […]],
+/// "hip_joints": [[…], […]]}`: metres, scene space, left then right.
+#[derive(Deserialize)]
+struct BodyFile {
+    #[serde(default)]
+    name: String,
+    leg: f64,
+    arm: f64,
+    torso: f64,
+    hips: [f64; 3],
+    shoulders: [[f64; 3]; 2],
+    hip_joints: [[f64; 3]; 2],
+}
+
+impl BodyFile {
+    fn body(self) -> Result<Body, String> {
+        let v = DVec3::from_array;
+        let body = Body {
+            name: self.name,
+            leg: self.leg,
+            arm: self.arm,
+            torso: self.torso,
+            hips: v(self.hips),
+            shoulders: self.shoulders.map(v),
+            hip_joints: self.hip_joints.map(v),
+        };
+        body.check()?;
+        Ok(body)
+    }
 }
 
 #[derive(Deserialize)]
@@ -177,6 +214,9 @@ pub fn parse(bytes: &[u8], path: &str) -> Result<Take, TakeFileError> {
     };
     check_header(file.format.as_deref(), file.version.as_ref())?;
     let mut take = Take::new(file.name);
+    if let Some(b) = file.rig {
+        take.body = Some(b.body().map_err(|msg| field("rig", msg))?);
+    }
     for (name, t) in file.tracks {
         let e = Effector::from_name(&name).ok_or_else(|| {
             field(
@@ -225,6 +265,9 @@ pub fn write(take: &Take, w: &mut dyn Write) -> std::io::Result<()> {
         "{{\n  \"format\": \"{FORMAT}\",\n  \"version\": {VERSION},\n  \"name\": "
     )?;
     serde_json::to_writer(&mut *w, &take.name)?;
+    if let Some(body) = &take.body {
+        write_body(body, w)?;
+    }
     write!(w, ",\n  \"tracks\": {{")?;
     for (n, (e, track)) in take.tracks().enumerate() {
         let sep = if n > 0 { "," } else { "" };
@@ -237,6 +280,29 @@ pub fn write(take: &Take, w: &mut dyn Write) -> std::io::Result<()> {
         write!(w, "\n    }}")?;
     }
     writeln!(w, "\n  }}\n}}")
+}
+
+fn write_body(body: &Body, w: &mut dyn Write) -> std::io::Result<()> {
+    let mut buf = ryu::Buffer::new();
+    let mut num = |x: f64| buf.format_finite(x).to_string();
+    let mut point = |p: DVec3| format!("[{}, {}, {}]", num(p.x), num(p.y), num(p.z));
+    let (hips, s0, s1, h0, h1) = (
+        point(body.hips),
+        point(body.shoulders[0]),
+        point(body.shoulders[1]),
+        point(body.hip_joints[0]),
+        point(body.hip_joints[1]),
+    );
+    write!(w, ",\n  \"rig\": {{\"name\": ")?;
+    serde_json::to_writer(&mut *w, &body.name)?;
+    let mut buf = ryu::Buffer::new();
+    write!(w, ", \"leg\": {}", buf.format_finite(body.leg))?;
+    write!(w, ", \"arm\": {}", buf.format_finite(body.arm))?;
+    write!(w, ", \"torso\": {}", buf.format_finite(body.torso))?;
+    write!(
+        w,
+        ",\n    \"hips\": {hips}, \"shoulders\": [{s0}, {s1}], \"hip_joints\": [{h0}, {h1}]}}"
+    )
 }
 
 fn key_row(k: &Key) -> [f64; 8] {
@@ -338,6 +404,32 @@ mod tests {
             assert_eq!(text.contains("keys_f64le"), n > TEXT_KEYS_MAX);
             assert_eq!(parse(&bytes, "x").unwrap(), take);
         }
+    }
+
+    #[test]
+    fn the_body_a_take_was_acted_on_round_trips_and_is_checked() {
+        let mut take = take_with(3);
+        let rig = crate::io::gltf_rig::builtin_rig().unwrap().rig;
+        take.body = Some(crate::core::retarget::body_of(&rig));
+        let mut bytes = Vec::new();
+        write(&take, &mut bytes).unwrap();
+        let back = parse(&bytes, "x").unwrap();
+        assert_eq!(back, take);
+        assert_eq!(
+            back.body.as_ref().map(|b| b.name.as_str()),
+            Some("humanoid")
+        );
+        let text = String::from_utf8(bytes)
+            .unwrap()
+            .replace("\"leg\": ", "\"leg\": -");
+        let e = parse(text.as_bytes(), "b.take.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("b.take.json: rig: leg"), "{e}");
+        let mut plain = Vec::new();
+        write(&take_with(3), &mut plain).unwrap();
+        assert!(!String::from_utf8_lossy(&plain).contains("\"rig\""));
+        assert_eq!(parse(&plain, "x").unwrap().body, None);
     }
 
     #[test]
