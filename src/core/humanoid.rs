@@ -583,7 +583,7 @@ impl HumanoidMap {
         let (axis, cos) = Axis::nearest(dir);
         if cos < AXIS_COS {
             return Err(MapError::NotHumanoid(format!(
-                "the torso is not upright: hips {} to head {} leans {:.0}° from the nearest axis ({}) in the rest pose",
+                "the torso is not upright: hips {} to head {} leans {:.0}° from the nearest axis ({}) in the rest pose; four-legged, or lying at an angle?",
                 name(Bone::Hips),
                 name(Bone::Head),
                 cos.clamp(-1.0, 1.0).acos().to_degrees(),

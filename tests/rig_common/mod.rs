@@ -276,6 +276,54 @@ impl Gltf {
         }
     }
 
+    /// Other proportions: every node's offset from its parent times `stretch(node)`, frames
+    /// unchanged, then everything moved by `lift`; the mesh follows its joints.
+    pub fn reshape(&mut self, stretch: impl Fn(usize) -> f32, lift: Vec3) {
+        let old = self.world();
+        let parents = self.parents();
+        let mut order: Vec<usize> = (0..old.len()).collect();
+        let depth = |mut i: usize| {
+            let mut d = 0;
+            while let Some(p) = parents[i] {
+                d += 1;
+                i = p;
+            }
+            d
+        };
+        order.sort_by_key(|&i| depth(i));
+        let mut new = old.clone();
+        for i in order {
+            let at = match parents[i] {
+                Some(p) => {
+                    new[p].w_axis.truncate()
+                        + (old[i].w_axis.truncate() - old[p].w_axis.truncate()) * stretch(i)
+                }
+                None => old[i].w_axis.truncate(),
+            };
+            new[i].w_axis = at.extend(1.0);
+        }
+        for m in &mut new {
+            m.w_axis = (m.w_axis.truncate() + lift).extend(1.0);
+        }
+        let follow: Vec<Mat4> = new
+            .iter()
+            .zip(&old)
+            .map(|(n, o)| *n * o.inverse())
+            .collect();
+        self.set_world(&new, |j| follow[j]);
+    }
+
+    /// Every node's world transform scaled by `k` about `centre`, frames without scale; the
+    /// mesh scales with it.
+    pub fn scale_about(&mut self, k: f32, centre: Vec3) {
+        let about = Mat4::from_translation(centre)
+            * Mat4::from_scale(Vec3::splat(k))
+            * Mat4::from_translation(-centre);
+        let unscale = Mat4::from_scale(Vec3::splat(1.0 / k));
+        let new: Vec<Mat4> = self.world().iter().map(|w| about * *w * unscale).collect();
+        self.set_world(&new, |_| about);
+    }
+
     /// Nodes below (and including) `top`.
     pub fn subtree(&self, top: usize) -> Vec<usize> {
         let parents = self.parents();
