@@ -1,6 +1,6 @@
 //! glTF 2.0 rig import (`.gltf` with embedded or external buffers, `.glb`): skin, joints, inverse
 //! bind matrices, TRS / matrix nodes (the transforms above the skeleton folded in, so the rig is in
-//! +Y-up scene space), skinned meshes, and the bone-map override file. Refuses unsafe URIs and
+//! +Y-up scene space), skinned meshes; the bone-map override file through `bone_map`. Refuses unsafe URIs and
 //! oversized buffers with a one-line error naming the file. Must not touch: GPU, windows, devices.
 
 use std::fmt;
@@ -10,7 +10,7 @@ use glam::{Mat4, Quat, Vec3};
 use gltf_json as json;
 use json::validation::Checked;
 
-use crate::core::humanoid::{Bone, MapError};
+use crate::core::humanoid::Bone;
 use crate::core::rig::{Rig, RigError};
 use crate::core::skeleton::{Joint, Skeleton, SkinnedMesh, Trs, MAX_JOINTS};
 
@@ -66,7 +66,7 @@ impl fmt::Display for RigImportError {
 impl std::error::Error for RigImportError {}
 
 impl RigImportError {
-    fn new(file: &str, kind: ImportErrorKind) -> RigImportError {
+    pub(super) fn new(file: &str, kind: ImportErrorKind) -> RigImportError {
         RigImportError {
             file: file.to_string(),
             kind,
@@ -92,8 +92,7 @@ pub struct RigFile {
     pub map_file: Option<PathBuf>,
 }
 
-/// Bone-map overrides: (bone, joint name).
-pub type BoneOverrides = Vec<(Bone, String)>;
+pub use super::bone_map::{parse_bone_map, read_bone_map, BoneOverrides};
 
 /// Loads a rig from a file. `map` names a bone-map override file; without one,
 /// `<model stem>.bonemap.json` beside the model is used when it exists.
@@ -126,41 +125,13 @@ pub fn load_rig(path: &Path, map: Option<&Path>) -> Result<RigFile, RigImportErr
             }
         })
         .unwrap_or(Path::new("."));
-    let (overrides, map_file) = match map {
-        Some(m) => (read_bone_map(m)?, Some(m.to_path_buf())),
-        None => {
-            let stem = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().to_string())
-                .unwrap_or_default();
-            let side = dir.join(format!("{stem}.bonemap.json"));
-            if side.is_file() {
-                (read_bone_map(&side)?, Some(side))
-            } else {
-                (Vec::new(), None)
-            }
-        }
-    };
+    let (overrides, map_file) = super::bone_map::overrides_for(path, dir, map)?;
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_else(|| file.clone());
-    let mut out =
-        load_rig_from_slice(&bytes, &file, &name, Some(dir), &overrides).map_err(|e| {
-            // A joint the override file names but the model lacks: the override file is at fault.
-            match (&e.kind, &map_file) {
-                (
-                    ImportErrorKind::Rig(RigError::Map(MapError::UnknownJoint { bone, joint })),
-                    Some(m),
-                ) => RigImportError::new(
-                    &m.display().to_string(),
-                    ImportErrorKind::BoneMap(format!(
-                        "no joint named {joint:?} in {file} (for {bone})"
-                    )),
-                ),
-                _ => e,
-            }
-        })?;
+    let mut out = load_rig_from_slice(&bytes, &file, &name, Some(dir), &overrides)
+        .map_err(|e| super::bone_map::blame_map(e, map_file.as_deref()))?;
     out.map_file = map_file;
     Ok(out)
 }
@@ -174,65 +145,6 @@ pub fn builtin_rig() -> Result<RigFile, RigImportError> {
         None,
         &[],
     )
-}
-
-/// Reads a bone-map override file (format in `docs/rig.md`):
-/// `{"format": "airpuppet-bonemap", "version": 1, "bones": {"left_hand": "arm_joint_L_3", …}}`.
-pub fn read_bone_map(path: &Path) -> Result<BoneOverrides, RigImportError> {
-    let file = path.display().to_string();
-    let err = |m: String| RigImportError::new(&file, ImportErrorKind::BoneMap(m));
-    let meta = std::fs::metadata(path).map_err(|e| {
-        RigImportError::new(&file, ImportErrorKind::Io(format!("cannot open: {e}")))
-    })?;
-    if meta.len() > 1 << 20 {
-        return Err(err("file is over 1 MiB".into()));
-    }
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        RigImportError::new(&file, ImportErrorKind::Io(format!("cannot read: {e}")))
-    })?;
-    parse_bone_map(&text).map_err(err)
-}
-
-/// Parses the bone-map JSON text.
-pub fn parse_bone_map(text: &str) -> Result<BoneOverrides, String> {
-    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
-    let obj = v.as_object().ok_or("expected a JSON object")?;
-    if let Some(f) = obj.get("format") {
-        if f.as_str() != Some("airpuppet-bonemap") {
-            return Err(format!(
-                "field \"format\": expected \"airpuppet-bonemap\", found {f}"
-            ));
-        }
-    }
-    if let Some(ver) = obj.get("version") {
-        if ver.as_u64() != Some(1) {
-            return Err(format!(
-                "field \"version\": only version 1 is known, found {ver}"
-            ));
-        }
-    }
-    let bones = obj
-        .get("bones")
-        .and_then(|b| b.as_object())
-        .ok_or("missing object field \"bones\"")?;
-    let mut out = Vec::new();
-    for (k, v) in bones {
-        let bone = Bone::from_name(k).ok_or_else(|| {
-            format!(
-                "unknown bone {k:?} (known: {})",
-                Bone::ALL
-                    .iter()
-                    .map(|b| b.name())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        })?;
-        let joint = v
-            .as_str()
-            .ok_or_else(|| format!("bone {k:?}: expected a joint name string"))?;
-        out.push((bone, joint.to_string()));
-    }
-    Ok(out)
 }
 
 /// Loads a rig from bytes. `dir` is the folder external URIs resolve in (`None`: external URIs are

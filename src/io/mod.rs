@@ -2,6 +2,7 @@
 //! Must not touch: GPU, windows, input devices.
 
 pub mod atomic;
+pub mod bone_map;
 pub mod bvh;
 pub mod gltf_bin;
 pub mod gltf_export;
