@@ -48,7 +48,7 @@ fn retargeting(c: &mut Criterion) {
     let mut g = c.benchmark_group("retarget");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
     g.bench_function("1h_120hz_6_tracks", |b| {
-        b.iter(|| black_box(retarget(&take, &from, &to)))
+        b.iter(|| black_box(retarget(&take, &from, &to).unwrap()))
     });
     g.finish();
 }

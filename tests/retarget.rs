@@ -359,7 +359,9 @@ fn bad_rigs_and_maps_are_refused_naming_the_file_and_writing_nothing() {
     let cargo = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.toml"));
     let builtin = Path::new(BUILTIN);
     let map = |m: &Path| m.display().to_string();
-    let cases: Vec<(&str, &Path, &Path, Vec<String>, Vec<String>)> = vec![
+    /// What, RIG_A, RIG_B, extra arguments, what the one line of stderr must name.
+    type Case<'a> = (&'a str, &'a Path, &'a Path, Vec<String>, Vec<String>);
+    let cases: Vec<Case> = vec![
         (
             "not glTF",
             cargo,

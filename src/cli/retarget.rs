@@ -48,7 +48,8 @@ pub fn run(a: RetargetArgs) -> CmdResult {
             a.from.display()
         );
     }
-    let out = retarget(&take, &from, &to);
+    let out = retarget(&take, &from, &to)
+        .map_err(|e| Failure::bad(format!("{}: {e}", a.take.display())))?;
     let k = Ratios::between(&from, &to);
     eprintln!(
         "retargeted from {} to {}: legs ×{:.3}, arms ×{:.3}, torso ×{:.3}",
@@ -78,7 +79,7 @@ pub fn for_rig(take: Take, rig: &Rig, retarget_it: bool, path: &Path) -> Result<
             body_of(&builtin.rig)
         }
     };
-    Ok(retarget(&take, &from, &to))
+    retarget(&take, &from, &to).map_err(|e| Failure::bad(format!("{}: {e}", path.display())))
 }
 
 /// Prints the editor's offer as a note when `take` was acted on a body other than `rig_body`.

@@ -14,7 +14,7 @@ use super::humanoid::Bone;
 use super::ik::facing_yaw;
 use super::rig::Rig;
 use super::take::Take;
-use super::track::{Key, Track};
+use super::track::{Key, Track, TrackError};
 
 /// Lengths under this (metres) count as zero: a ratio against one is 1.
 pub const MIN_LENGTH: f64 = 1e-6;
@@ -98,7 +98,7 @@ impl Body {
                 ));
             }
         }
-        if !(self.ground().abs() <= MAX_COORDINATE) {
+        if !self.ground().is_finite() || self.ground().abs() > MAX_COORDINATE {
             return Err(format!(
                 "leg: the ground (hips y - leg = {}) is out of bounds",
                 self.ground()
@@ -151,6 +151,15 @@ impl Ratios {
     }
 }
 
+/// Why a take cannot be retargeted: a rescaled track is not a valid track (its keys would leave
+/// the scene's bounds, say).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{effector}: after retargeting, {source}")]
+pub struct RetargetError {
+    pub effector: Effector,
+    pub source: TrackError,
+}
+
 /// Where a body stands at one instant: its root effector (the hips) and facing.
 #[derive(Clone, Copy)]
 struct Placement {
@@ -180,8 +189,9 @@ impl Placement {
 ///
 /// Retargeting onto the same body is the identity (to rounding); onto `from` scaled by `k`
 /// about its floor point, every position scales by `k` about that point; A → B → A gives back
-/// the take. One pass over the keys with a forward cursor on the root track: O(keys).
-pub fn retarget(take: &Take, from: &Body, to: &Body) -> Take {
+/// the take. One pass over the keys with a forward cursor on the root track: O(keys). Fails
+/// only when a rescaled track is not valid (keys beyond the scene's bounds).
+pub fn retarget(take: &Take, from: &Body, to: &Body) -> Result<Take, RetargetError> {
     let k = Ratios::between(from, to);
     let root_track = take.track(Effector::Root);
     let mut out = take.clone();
@@ -215,12 +225,13 @@ pub fn retarget(take: &Take, from: &Body, to: &Body) -> Take {
                 }
             })
             .collect();
-        // Finite bodies and finite keys give finite keys at the same times: the track is valid.
-        if let Ok(t) = Track::new(keys) {
-            out.set_track(e, t);
-        }
+        let track = Track::new(keys).map_err(|source| RetargetError {
+            effector: e,
+            source,
+        })?;
+        out.set_track(e, track);
     }
-    out
+    Ok(out)
 }
 
 /// The turn about +Y of a root rotation (its facing; tilt and roll ignored, as root motion
@@ -269,7 +280,7 @@ pub struct Offer {
 
 /// `Some` when `take` remembers a body that does not match `rig_body` (see [`Body::matches`]):
 /// the editor then shows the note and a button calling [`retarget`]`(take, &offer.from,
-/// &offer.to)`. `None` for a take without a body or acted on a matching one.
+/// &offer.to)` (showing its error, if any, instead of replacing the take). `None` for a take without a body or acted on a matching one.
 pub fn offer(take: &Take, rig_body: &Body) -> Option<Offer> {
     let from = take.body.as_ref()?;
     (!from.matches(rig_body)).then(|| Offer {
@@ -388,7 +399,7 @@ mod tests {
     fn onto_the_same_body_nothing_moves() {
         let a = body("a", 1.0);
         let t = take();
-        let r = retarget(&t, &a, &a);
+        let r = retarget(&t, &a, &a).unwrap();
         assert!(max_difference(&t, &r) < 1e-12);
         assert_eq!(r.body, Some(a));
     }
@@ -407,7 +418,7 @@ mod tests {
                 ..body("b", k)
             };
             let t = take();
-            let r = retarget(&t, &a, &b);
+            let r = retarget(&t, &a, &b).unwrap();
             for (e, track) in t.tracks() {
                 for (ka, kb) in track.keys().iter().zip(r.track(e).unwrap().keys()) {
                     let want = shift(ka.pos);
@@ -425,10 +436,10 @@ mod tests {
     fn there_and_back_gives_the_take_back() {
         let (a, b) = (body("a", 1.0), other());
         let t = take();
-        let back = retarget(&retarget(&t, &a, &b), &b, &a);
+        let back = retarget(&retarget(&t, &a, &b).unwrap(), &b, &a).unwrap();
         assert!(max_difference(&t, &back) < 1e-9);
         assert!(
-            max_difference(&t, &retarget(&t, &a, &b)) > 0.05,
+            max_difference(&t, &retarget(&t, &a, &b).unwrap()) > 0.05,
             "the bodies differ"
         );
     }
@@ -449,7 +460,7 @@ mod tests {
                 (1.0, [0.4, a.ground(), 1.2], 0.0),
             ]),
         );
-        let r = retarget(&t, &a, &b);
+        let r = retarget(&t, &a, &b).unwrap();
         let feet = r.track(Effector::LeftFoot).unwrap().keys();
         assert!((feet[0].pos.y - b.ground()).abs() < 1e-12);
         assert!((feet[2].pos.y - b.ground()).abs() < 1e-12);
@@ -471,7 +482,7 @@ mod tests {
             torso: 0.0,
             ..body("z", 1.0)
         };
-        let r = retarget(&take(), &zero, &a);
+        let r = retarget(&take(), &zero, &a).unwrap();
         assert!(r
             .tracks()
             .all(|(_, t)| t.keys().iter().all(|k| k.pos.is_finite())));
@@ -494,7 +505,7 @@ mod tests {
             text.contains("humanoid") && text.contains("other") && text.contains("×1.21"),
             "{text}"
         );
-        let same = retarget(&t, &o.from, &o.to);
+        let same = retarget(&t, &o.from, &o.to).unwrap();
         assert_eq!(same.body.as_ref(), Some(&b));
     }
 
@@ -617,14 +628,14 @@ mod tests {
             for (e, t) in Effector::ALL[..5].iter().zip(tracks) {
                 take.set_track(*e, t);
             }
-            let got = retarget(&take, &a, &b);
+            let got = retarget(&take, &a, &b).unwrap();
             for (e, want) in reference(&take, &a, &b) {
                 let keys = got.track(e).unwrap().keys();
                 for (k, w) in keys.iter().zip(&want) {
                     prop_assert!(k.pos.distance(*w) < 1e-9, "{e} at {}: {} vs {w}", k.t, k.pos);
                 }
             }
-            let back = retarget(&got, &b, &a);
+            let back = retarget(&got, &b, &a).unwrap();
             prop_assert!(max_difference(&take, &back) < 1e-9);
         }
     }

@@ -544,6 +544,32 @@ mod tests {
     }
 
     #[test]
+    fn without_toes_the_knees_say_which_way_the_body_faces_and_then_the_elbows() {
+        // Knees bent towards -Z: the body faces -Z, its left is on -X.
+        let (s, mut pos, names) = unnamed(Quat::IDENTITY, 1.0);
+        let at = |n: &str| names.iter().position(|m| m == n).unwrap();
+        for knee in ["lowerleg_l", "lowerleg_r"] {
+            pos[at(knee)].z -= 0.05;
+        }
+        let m = HumanoidMap::detect(&s, &pos, &[]).unwrap();
+        assert_eq!(names[m.required(Bone::LeftUpperLeg)], "upperleg_r");
+        assert_eq!(names[m.required(Bone::LeftHand)], "hand_r");
+        // Straight legs, elbows bent towards -Z (back): the body faces +Z.
+        let (s, mut pos, names) = unnamed(Quat::IDENTITY, 1.0);
+        for elbow in ["lowerarm_l", "lowerarm_r"] {
+            pos[at(elbow)].z -= 0.05;
+        }
+        let m = HumanoidMap::detect(&s, &pos, &[]).unwrap();
+        assert_eq!(names[m.required(Bone::LeftHand)], "hand_l");
+        // Elbows bent towards +Z: it faces -Z.
+        for elbow in ["lowerarm_l", "lowerarm_r"] {
+            pos[at(elbow)].z += 0.1;
+        }
+        let m = HumanoidMap::detect(&s, &pos, &[]).unwrap();
+        assert_eq!(names[m.required(Bone::LeftHand)], "hand_r");
+    }
+
+    #[test]
     fn a_four_legged_body_is_not_a_humanoid() {
         // Hind legs at the hips, front legs at the chest, the head ahead: every leg points down.
         let (s, pos) = skeleton(&[
