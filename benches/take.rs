@@ -6,37 +6,13 @@ use std::time::Duration;
 
 use airpuppet::core::edit::{self, Segment, Smoothing};
 use airpuppet::core::take::TakeCursor;
-use airpuppet::core::{Effector, Key, Take, Track};
+use airpuppet::core::Effector;
 use airpuppet::io::take_file;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use glam::{DQuat, DVec3};
 
-const RATE: f64 = 120.0;
-const HOUR_KEYS: usize = 432_000;
+mod common;
 
-/// A hand-like wandering motion, `n` keys at 120 Hz.
-fn track(n: usize, seed: f64) -> Track {
-    let keys = (0..n)
-        .map(|i| {
-            let t = i as f64 / RATE;
-            let p = DVec3::new(
-                (t * 0.7 + seed).sin() * 0.3,
-                1.2 + (t * 1.3).cos() * 0.2,
-                (t * 0.4 + seed).sin() * 0.25,
-            );
-            Key::new(t, p, DQuat::from_rotation_y((t * 0.5).sin()))
-        })
-        .collect();
-    Track::new(keys).unwrap()
-}
-
-fn take(n: usize) -> Take {
-    let mut take = Take::new("bench");
-    for (i, e) in Effector::ALL.into_iter().enumerate() {
-        take.set_track(e, track(n, i as f64));
-    }
-    take
-}
+use common::{take, track, HOUR_KEYS};
 
 fn evaluation(c: &mut Criterion) {
     let take = take(HOUR_KEYS);

@@ -243,25 +243,28 @@ fn feet_on_the_ground_stay_on_the_targets_ground_without_sliding() {
     assert!(ratio > 1.05, "stride ×{ratio}");
 }
 
+/// `take export TAKE --format bvh [--rig RIG] [--retarget] --out OUT`; gives stderr.
+fn export_bvh(take: &str, rig: Option<&str>, retarget: bool, out: &str) -> String {
+    let mut args = vec!["take", "export", take, "--format", "bvh", "--out", out];
+    if let Some(r) = rig {
+        args.extend(["--rig", r]);
+    }
+    if retarget {
+        args.push("--retarget");
+    }
+    let (code, _, err) = airpuppet(&args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    err
+}
+
 #[test]
 fn export_retargets_when_asked_and_notes_another_body_otherwise() {
     let tmp = tempfile::tempdir().unwrap();
     let d = |n: &str| tmp.path().join(n).display().to_string();
+    let read = |n: &str| std::fs::read(d(n)).unwrap();
     let other = other_proportions(tmp.path()).display().to_string();
     // The demo take remembers no body: it is taken as acted on the built-in humanoid.
-    let (code, _, err) = airpuppet(&[
-        "take",
-        "export",
-        DEMO,
-        "--rig",
-        &other,
-        "--retarget",
-        "--format",
-        "bvh",
-        "--out",
-        &d("a.bvh"),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let err = export_bvh(DEMO, Some(&other), true, &d("a.bvh"));
     assert!(err.contains("does not say which body"), "{err}");
     let (code, err) = retarget(
         Path::new(DEMO),
@@ -271,49 +274,16 @@ fn export_retargets_when_asked_and_notes_another_body_otherwise() {
         &[],
     );
     assert_eq!(code, 0, "{err}");
-    let (code, _, err) = airpuppet(&[
-        "take",
-        "export",
-        &d("r.take.json"),
-        "--rig",
-        &other,
-        "--format",
-        "bvh",
-        "--out",
-        &d("b.bvh"),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let err = export_bvh(&d("r.take.json"), Some(&other), false, &d("b.bvh"));
     assert!(!err.contains("note"), "{err}");
-    assert_eq!(
-        std::fs::read(d("a.bvh")).unwrap(),
-        std::fs::read(d("b.bvh")).unwrap()
-    );
+    assert_eq!(read("a.bvh"), read("b.bvh"));
     // Acted on the other body, exported on the built-in: a note, or the retargeted take.
-    let (code, _, err) = airpuppet(&[
-        "take",
-        "export",
-        &d("r.take.json"),
-        "--format",
-        "bvh",
-        "--out",
-        &d("c.bvh"),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let err = export_bvh(&d("r.take.json"), None, false, &d("c.bvh"));
     assert!(
         err.contains("acted on other") && err.contains("--retarget"),
         "{err}"
     );
-    let (code, _, err) = airpuppet(&[
-        "take",
-        "export",
-        &d("r.take.json"),
-        "--format",
-        "bvh",
-        "--retarget",
-        "--out",
-        &d("d.bvh"),
-    ]);
-    assert_eq!(code, 0, "{err}");
+    export_bvh(&d("r.take.json"), None, true, &d("d.bvh"));
     let (code, err) = retarget(
         Path::new(&d("r.take.json")),
         Path::new(&other),
@@ -322,24 +292,9 @@ fn export_retargets_when_asked_and_notes_another_body_otherwise() {
         &[],
     );
     assert_eq!(code, 0, "{err}");
-    let (code, _, err) = airpuppet(&[
-        "take",
-        "export",
-        &d("e.take.json"),
-        "--format",
-        "bvh",
-        "--out",
-        &d("e.bvh"),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    assert_eq!(
-        std::fs::read(d("d.bvh")).unwrap(),
-        std::fs::read(d("e.bvh")).unwrap()
-    );
-    assert_ne!(
-        std::fs::read(d("c.bvh")).unwrap(),
-        std::fs::read(d("d.bvh")).unwrap()
-    );
+    export_bvh(&d("e.take.json"), None, false, &d("e.bvh"));
+    assert_eq!(read("d.bvh"), read("e.bvh"));
+    assert_ne!(read("c.bvh"), read("d.bvh"));
 }
 
 #[test]

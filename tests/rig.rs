@@ -1,8 +1,9 @@
 //! Rig import, humanoid maps and IK on the built-in rig and the shared third-party models,
 //! the `rig` commands through the real binary, and mutated-file robustness of the importer.
 
+mod rig_common;
+
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use airpuppet::core::effector::Effector;
 use airpuppet::core::humanoid::Bone;
@@ -14,23 +15,13 @@ use airpuppet::io::gltf_rig::{builtin_rig, load_rig, load_rig_from_slice, BUILTI
 use airpuppet::io::humanoid_gen::generate_humanoid_glb;
 use glam::{Quat, Vec3};
 use proptest::prelude::*;
+use rig_common::{airpuppet, models};
 
-const MODELS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/testdata/models");
 const HUMANOIDS: [&str; 3] = [
     "RiggedFigure.gltf",
     "KayKit_Knight.glb",
     "KayKit_Rig_Medium_MovementBasic.glb",
 ];
-
-fn models() -> Option<PathBuf> {
-    let p = PathBuf::from(MODELS);
-    if p.is_dir() {
-        Some(p)
-    } else {
-        println!("skipping: ../shared/testdata not present");
-        None
-    }
-}
 
 fn builtin() -> Rig {
     builtin_rig().expect("built-in rig loads").rig
@@ -528,19 +519,6 @@ fn oversized_buffers_are_refused() {
 }
 
 // ---- the binary ----
-
-fn airpuppet(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 #[test]
 fn cli_rig_info() {

@@ -7,7 +7,7 @@
 
 mod rig_common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use airpuppet::core::effector::Effector;
 use airpuppet::io::gltf_rig::builtin_rig;
@@ -385,6 +385,19 @@ fn shared_model(file: &str, expect: &[(&str, &str)], shape_differs: &[&str]) {
     }
 }
 
+/// RiggedFigure.gltf and a copy in `tmp` without its `Z_UP` root matrix (a raw Z-up file).
+fn rigged_figure_without_z_up_node(models: &Path, tmp: &Path) -> (PathBuf, PathBuf) {
+    let path = models.join("RiggedFigure.gltf");
+    let mut g = Gltf::open(&path);
+    let z_up = g.node("Z_UP");
+    g.json["nodes"][z_up]
+        .as_object_mut()
+        .unwrap()
+        .remove("matrix");
+    let raw = g.write(tmp, "raw_z_up");
+    (path, raw)
+}
+
 #[test]
 fn shared_rigged_figure_maps_named_unnamed_and_without_its_z_up_node() {
     shared_model(
@@ -402,14 +415,7 @@ fn shared_rigged_figure_maps_named_unnamed_and_without_its_z_up_node() {
     let Some(dir) = models() else { return };
     // Without the Z_UP node the file stands along +Z: it maps the same and is stood up the same.
     let tmp = tempfile::tempdir().unwrap();
-    let path = dir.join("RiggedFigure.gltf");
-    let mut g = Gltf::open(&path);
-    let z_up = g.node("Z_UP");
-    g.json["nodes"][z_up]
-        .as_object_mut()
-        .unwrap()
-        .remove("matrix");
-    let raw = g.write(tmp.path(), "raw_z_up");
+    let (path, raw) = rigged_figure_without_z_up_node(&dir, tmp.path());
     let (a, b) = (info(&path), info(&raw));
     assert_eq!(bone_joints(&a), bone_joints(&b));
     assert_eq!(b["up_in_file"], "+Z");
@@ -488,14 +494,7 @@ fn shared_rigged_simple_is_refused_naming_the_missing_limbs() {
 fn animations_of_z_up_files_import_standing() {
     let Some(dir) = models() else { return };
     let tmp = tempfile::tempdir().unwrap();
-    let path = dir.join("RiggedFigure.gltf");
-    let mut g = Gltf::open(&path);
-    let z_up = g.node("Z_UP");
-    g.json["nodes"][z_up]
-        .as_object_mut()
-        .unwrap()
-        .remove("matrix");
-    let raw = g.write(tmp.path(), "raw_z_up");
+    let (path, raw) = rigged_figure_without_z_up_node(&dir, tmp.path());
     let rest = solve(&path, &[], 1.0);
     let hips = rest.json["effectors"]["root"]["position"].clone();
     for (what, file) in [("with its Z_UP node", path), ("raw Z-up", raw)] {

@@ -596,7 +596,7 @@ impl HumanoidMap {
 
 #[cfg(test)]
 mod tests {
-    use super::test_bodies::{body, detect_with, side_word, skeleton};
+    use super::test_bodies::{body, detect_with, side_word, skeleton, skeleton_of};
     use super::*;
 
     #[test]
@@ -617,11 +617,7 @@ mod tests {
     fn overrides_win_and_unknown_names_are_refused() {
         let f = |g: &str, side: Option<Side>| format!("{g}{}", side_word(side, "_l", "_r"));
         let b = body(f, false);
-        let refs: Vec<(&str, Option<&str>, [f32; 3])> = b
-            .iter()
-            .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
-            .collect();
-        let (s, pos) = skeleton(&refs);
+        let (s, pos) = skeleton_of(&b);
         // The neck overridden to the chest joint: the override wins, the chest stays unmapped.
         let m = HumanoidMap::detect(&s, &pos, &[(Bone::Neck, "chest".into())]).unwrap();
         assert_eq!(m.get(Bone::Neck), s.find("chest"));
@@ -655,11 +651,7 @@ mod tests {
         let (upright, s) = detect_with(f, false);
         assert_eq!(upright.up(), Axis::PosY);
         let b = body(f, false);
-        let refs: Vec<(&str, Option<&str>, [f32; 3])> = b
-            .iter()
-            .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
-            .collect();
-        let (_, pos) = skeleton(&refs);
+        let (_, pos) = skeleton_of(&b);
         // Swap Y and Z: the head along +Z from the hips, as a Z-up file without a root node.
         let lying: Vec<Vec3> = pos.iter().map(|p| Vec3::new(p.x, p.z, p.y)).collect();
         let m = HumanoidMap::detect(&s, &lying, &[]).unwrap_or_else(|e| panic!("{e}"));
@@ -696,11 +688,7 @@ mod tests {
     fn each_bone_says_how_it_was_found() {
         let f = |g: &str, side: Option<Side>| format!("{g}{}", side_word(side, "_l", "_r"));
         let b = body(f, false);
-        let refs: Vec<(&str, Option<&str>, [f32; 3])> = b
-            .iter()
-            .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
-            .collect();
-        let (s, pos) = skeleton(&refs);
+        let (s, pos) = skeleton_of(&b);
         let m = HumanoidMap::detect(&s, &pos, &[(Bone::LeftHand, "hand_l".into())]).unwrap();
         assert_eq!(m.found(Bone::LeftHand), Some(Found::Override));
         assert_eq!(m.found(Bone::RightHand), Some(Found::Name));
@@ -718,11 +706,7 @@ mod tests {
             .iter()
             .map(|(n, p, t)| (r(n), p.as_deref().map(r), *t))
             .collect();
-        let refs: Vec<(&str, Option<&str>, [f32; 3])> = renamed
-            .iter()
-            .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
-            .collect();
-        let (s2, pos2) = skeleton(&refs);
+        let (s2, pos2) = skeleton_of(&renamed);
         let m2 = HumanoidMap::detect(&s2, &pos2, &[]).unwrap_or_else(|e| panic!("{e}"));
         for b in Bone::ALL {
             assert_eq!(m2.get(b), m.get(b), "{b}");

@@ -422,7 +422,7 @@ fn arm(s: &Skeleton, pos: &[Vec3], chain: &[usize]) -> Option<Limb> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_bodies::{body, skeleton};
+    use super::super::test_bodies::{body, skeleton, skeleton_of};
     use super::super::HumanoidMap;
     use super::*;
     use glam::Quat;
@@ -442,11 +442,7 @@ mod tests {
                 )
             })
             .collect();
-        let r: Vec<(&str, Option<&str>, [f32; 3])> = refs
-            .iter()
-            .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
-            .collect();
-        let (s, pos) = skeleton(&r);
+        let (s, pos) = skeleton_of(&refs);
         let pos = pos.iter().map(|p| rotate * (*p * scale)).collect();
         (s, pos, names)
     }

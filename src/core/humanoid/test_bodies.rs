@@ -1,9 +1,19 @@
-//! Humanoid skeletons built in code for the map's unit tests (names chosen per test).
+//! Humanoid skeletons built in code for the map's unit tests (names chosen per test). Test-only;
+//! must not be used by the map itself.
 
 use glam::{Mat4, Quat, Vec3};
 
 use super::{Bone, HumanoidMap, Side};
 use crate::core::skeleton::{Joint, Skeleton, Trs};
+
+/// [`skeleton`] of owned rows, as [`body`] gives them.
+pub(crate) fn skeleton_of(rows: &[(String, Option<String>, [f32; 3])]) -> (Skeleton, Vec<Vec3>) {
+    let refs: Vec<(&str, Option<&str>, [f32; 3])> = rows
+        .iter()
+        .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
+        .collect();
+    skeleton(&refs)
+}
 
 /// A humanoid skeleton with the given names, in T-pose, 1.7 m, facing +Z.
 pub(crate) fn skeleton(names: &[(&str, Option<&str>, [f32; 3])]) -> (Skeleton, Vec<Vec3>) {
@@ -83,13 +93,9 @@ pub(crate) fn detect_with(
     numbered_spine: bool,
 ) -> (HumanoidMap, Skeleton) {
     let b = body(&f, numbered_spine);
-    let refs: Vec<(&str, Option<&str>, [f32; 3])> = b
-        .iter()
-        .map(|(n, p, t)| (n.as_str(), p.as_deref(), *t))
-        .collect();
-    let (s, pos) = skeleton(&refs);
+    let (s, pos) = skeleton_of(&b);
     let m = HumanoidMap::detect(&s, &pos, &[])
-        .unwrap_or_else(|e| panic!("{e}: {:?}", refs.iter().map(|r| r.0).collect::<Vec<_>>()));
+        .unwrap_or_else(|e| panic!("{e}: {:?}", b.iter().map(|r| &r.0).collect::<Vec<_>>()));
     (m, s)
 }
 
