@@ -32,4 +32,3 @@ pub fn take(n: usize) -> Take {
     }
     take
 }
-

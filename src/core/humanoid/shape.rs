@@ -206,9 +206,9 @@ fn best_body<'a>(
     best.map(|(_, b)| b)
 }
 
-/// Upper, lower and end joints of a limb, and what its shape says about the facing.
+/// Upper, lower and end joints of a limb, and an arm's shoulder (clavicle) when it has one.
 struct Limb {
-    first: Option<usize>,
+    shoulder: Option<usize>,
     upper: usize,
     lower: usize,
     end: usize,
@@ -279,7 +279,7 @@ impl Body<'_> {
                     (None, upper_leg, lower_leg, foot)
                 };
                 if let Some(f) = first {
-                    put(f, limb.first);
+                    put(f, limb.shoulder);
                 }
                 put(upper, Some(limb.upper));
                 put(lower, Some(limb.lower));
@@ -371,7 +371,7 @@ fn leg(pos: &[Vec3], chain: &[usize], across: Vec3) -> Option<(Limb, Option<f32>
     let knee = split(pos, &c[..=ankle])?;
     Some((
         Limb {
-            first: None,
+            shoulder: None,
             upper: c[0],
             lower: knee,
             end: c[ankle],
@@ -384,7 +384,7 @@ fn leg(pos: &[Vec3], chain: &[usize], across: Vec3) -> Option<(Limb, Option<f32>
 /// first joint where fingers branch off (at a plausible forearm length), else the joint that
 /// makes the forearm as long as the upper arm.
 fn arm(s: &Skeleton, pos: &[Vec3], chain: &[usize]) -> Option<Limb> {
-    let (first, c) =
+    let (shoulder, c) =
         if chain.len() >= 4 && seg(pos, chain, 0) < SHORT_FIRST_ARM * seg(pos, chain, 1) {
             (Some(chain[0]), &chain[1..])
         } else {
@@ -413,7 +413,7 @@ fn arm(s: &Skeleton, pos: &[Vec3], chain: &[usize]) -> Option<Limb> {
     };
     let (elbow, _) = ratio(hand)?;
     Some(Limb {
-        first,
+        shoulder,
         upper: c[0],
         lower: elbow,
         end: c[hand],
