@@ -30,6 +30,14 @@ fn retargeting(c: &mut Criterion) {
     g.bench_function("1h_120hz_6_tracks", |b| {
         b.iter(|| black_box(retarget(&take, &from, &to).unwrap()))
     });
+    // The share of that spent building the six new tracks (validation and PCHIP slopes).
+    g.bench_function("rebuild_6_tracks_only", |b| {
+        b.iter(|| {
+            for (_, t) in take.tracks() {
+                black_box(airpuppet::core::Track::new(t.keys().to_vec()).unwrap());
+            }
+        })
+    });
     g.finish();
 }
 

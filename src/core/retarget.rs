@@ -11,7 +11,6 @@ use glam::{DQuat, DVec3};
 
 use super::effector::Effector;
 use super::humanoid::Bone;
-use super::ik::facing_yaw;
 use super::rig::Rig;
 use super::take::Take;
 use super::track::{Key, Track, TrackError};
@@ -160,17 +159,70 @@ pub struct RetargetError {
     pub source: TrackError,
 }
 
-/// Where a body stands at one instant: its root effector (the hips) and facing.
+/// The facing of a root rotation: its turn about +Y, as the sine and cosine of the yaw that
+/// root motion reads (`ik::facing_yaw`: +Z turned as the rotation turns it, tilt and roll
+/// ignored; no turn when +Z points straight up or down). In f64, without trigonometry.
 #[derive(Clone, Copy)]
-struct Placement {
-    root: DVec3,
-    turn: DQuat,
+struct Facing {
+    sin: f64,
+    cos: f64,
 }
 
-impl Placement {
-    /// A rest point of `body` moved with the root: `root + turn * (point - rest hips)`.
-    fn carry(&self, body: &Body, point: DVec3) -> DVec3 {
-        self.root + self.turn * (point - body.hips)
+impl Facing {
+    const NONE: Facing = Facing { sin: 0.0, cos: 1.0 };
+
+    /// `q` is a unit quaternion (a track's keys and their slerps are).
+    fn of(q: DQuat) -> Facing {
+        // q * +Z, its x and z.
+        let (x, z) = (
+            2.0 * (q.x * q.z + q.w * q.y),
+            1.0 - 2.0 * (q.x * q.x + q.y * q.y),
+        );
+        let len = (x * x + z * z).sqrt();
+        if len > 0.0 && len.is_finite() {
+            Facing {
+                sin: x / len,
+                cos: z / len,
+            }
+        } else {
+            Facing::NONE
+        }
+    }
+
+    /// `v` turned about +Y by the yaw.
+    fn turn(&self, v: DVec3) -> DVec3 {
+        DVec3::new(
+            v.x * self.cos + v.z * self.sin,
+            v.y,
+            v.z * self.cos - v.x * self.sin,
+        )
+    }
+}
+
+/// What a key of one effector is rescaled by: `p_B = root_B + (p - root_A) k + turn(offset)`,
+/// with `offset = (pivot_B - hips_B) - k (pivot_A - hips_A)` for the rest pivot it is scaled
+/// about (shoulder, hip joint, hips); the same as carrying both pivots with their roots.
+struct Scaling {
+    k: f64,
+    offset: DVec3,
+    /// Heights measured from the ground (feet).
+    grounded: bool,
+}
+
+impl Scaling {
+    fn of(e: Effector, from: &Body, to: &Body, k: &Ratios) -> Scaling {
+        let about = |a: DVec3, b: DVec3, k: f64, grounded: bool| Scaling {
+            k,
+            offset: (b - to.hips) - (a - from.hips) * k,
+            grounded,
+        };
+        match e {
+            Effector::LeftHand => about(from.shoulders[0], to.shoulders[0], k.arm, false),
+            Effector::RightHand => about(from.shoulders[1], to.shoulders[1], k.arm, false),
+            Effector::LeftFoot => about(from.hip_joints[0], to.hip_joints[0], k.leg, true),
+            Effector::RightFoot => about(from.hip_joints[1], to.hip_joints[1], k.leg, true),
+            Effector::Head | Effector::Root => about(from.hips, to.hips, k.torso, false),
+        }
     }
 }
 
@@ -193,38 +245,45 @@ impl Placement {
 /// only when a rescaled track is not valid (keys beyond the scene's bounds).
 pub fn retarget(take: &Take, from: &Body, to: &Body) -> Result<Take, RetargetError> {
     let k = Ratios::between(from, to);
+    let (floor_a, floor_b) = (from.floor_below_hips(), to.floor_below_hips());
+    let (ground_a, ground_b) = (from.ground(), to.ground());
+    let map_root = |p: DVec3| (p - floor_a) * k.leg + floor_b;
     let root_track = take.track(Effector::Root);
     let mut out = take.clone();
     out.body = Some(to.clone());
     for (e, track) in take.tracks() {
-        let mut cursor = root_track.map(Track::cursor);
-        let keys: Vec<Key> = track
-            .keys()
-            .iter()
-            .map(|key| {
-                let a = match (root_track, cursor.as_mut()) {
-                    (Some(r), Some(c)) => {
-                        let (p, q) = c.sample(r, key.t);
-                        Placement {
-                            root: p,
-                            turn: yaw_turn(q),
-                        }
-                    }
-                    _ => Placement {
-                        root: from.hips,
-                        turn: DQuat::IDENTITY,
-                    },
-                };
-                let b = Placement {
-                    root: map_root(a.root, from, to, k.leg),
-                    turn: a.turn,
-                };
-                Key {
-                    pos: map_position(e, key.pos, &a, &b, from, to, &k),
+        let keys: Vec<Key> = if e == Effector::Root {
+            track
+                .keys()
+                .iter()
+                .map(|key| Key {
+                    pos: map_root(key.pos),
                     ..*key
-                }
-            })
-            .collect();
+                })
+                .collect()
+        } else {
+            let s = Scaling::of(e, from, to, &k);
+            let mut cursor = root_track.map(Track::cursor);
+            track
+                .keys()
+                .iter()
+                .map(|key| {
+                    let (root_a, facing) = match (root_track, cursor.as_mut()) {
+                        (Some(r), Some(c)) => {
+                            let (p, q) = c.sample(r, key.t);
+                            (p, Facing::of(q))
+                        }
+                        _ => (from.hips, Facing::NONE),
+                    };
+                    let mut pos =
+                        map_root(root_a) + (key.pos - root_a) * s.k + facing.turn(s.offset);
+                    if s.grounded {
+                        pos.y = ground_b + (key.pos.y - ground_a) * s.k;
+                    }
+                    Key { pos, ..*key }
+                })
+                .collect()
+        };
         let track = Track::new(keys).map_err(|source| RetargetError {
             effector: e,
             source,
@@ -232,40 +291,6 @@ pub fn retarget(take: &Take, from: &Body, to: &Body) -> Result<Take, RetargetErr
         out.set_track(e, track);
     }
     Ok(out)
-}
-
-/// The turn about +Y of a root rotation (its facing; tilt and roll ignored, as root motion
-/// does).
-fn yaw_turn(q: DQuat) -> DQuat {
-    DQuat::from_rotation_y(facing_yaw(q.as_quat()) as f64)
-}
-
-fn map_root(p: DVec3, from: &Body, to: &Body, k_leg: f64) -> DVec3 {
-    (p - from.floor_below_hips()) * k_leg + to.floor_below_hips()
-}
-
-fn map_position(
-    e: Effector,
-    p: DVec3,
-    a: &Placement,
-    b: &Placement,
-    from: &Body,
-    to: &Body,
-    k: &Ratios,
-) -> DVec3 {
-    let about = |pa: DVec3, pb: DVec3, k: f64| b.carry(to, pb) + (p - a.carry(from, pa)) * k;
-    match e {
-        Effector::Root => b.root,
-        Effector::LeftHand => about(from.shoulders[0], to.shoulders[0], k.arm),
-        Effector::RightHand => about(from.shoulders[1], to.shoulders[1], k.arm),
-        Effector::LeftFoot | Effector::RightFoot => {
-            let side = usize::from(e == Effector::RightFoot);
-            let across = about(from.hip_joints[side], to.hip_joints[side], k.leg);
-            let y = to.ground() + (p.y - from.ground()) * k.leg;
-            DVec3::new(across.x, y, across.z)
-        }
-        Effector::Head => b.root + (p - a.root) * k.torso,
-    }
 }
 
 /// What the editor offers when a take acted on one body is opened on another.
@@ -474,6 +499,28 @@ mod tests {
     }
 
     #[test]
+    fn the_facing_is_the_yaw_root_motion_reads() {
+        for (yaw, tilt, roll) in [
+            (0.3, 0.0, 0.0),
+            (-2.9, 0.4, 0.1),
+            (1.6, -1.2, 2.0),
+            (0.0, 1.5707963, 0.0),
+        ] {
+            let q = DQuat::from_rotation_y(yaw)
+                * DQuat::from_rotation_x(tilt)
+                * DQuat::from_rotation_z(roll);
+            let f = Facing::of(q);
+            let want = crate::core::ik::facing_yaw(q.as_quat()) as f64;
+            assert!(
+                (f.sin - want.sin()).abs() < 1e-5 && (f.cos - want.cos()).abs() < 1e-5,
+                "{yaw} {tilt} {roll}"
+            );
+        }
+        let none = Facing::of(DQuat::IDENTITY);
+        assert_eq!((none.sin, none.cos), (0.0, 1.0));
+    }
+
+    #[test]
     fn a_degenerate_body_makes_no_nan() {
         let a = body("a", 1.0);
         let zero = Body {
@@ -529,8 +576,12 @@ mod tests {
                         let (ra, qa) = take
                             .track(Effector::Root)
                             .map_or((from.hips, DQuat::IDENTITY), |r| r.sample(k.t));
-                        // The facing as root motion reads it.
-                        let yaw = crate::core::ik::facing_yaw(qa.as_quat()) as f64;
+                        let f = qa * DVec3::Z;
+                        let yaw = if f.x == 0.0 && f.z == 0.0 {
+                            0.0
+                        } else {
+                            f.x.atan2(f.z)
+                        };
                         let rb = (ra - floor(from)) * kl + floor(to);
                         let (ma, mb) = (placed(from, ra, yaw), placed(to, rb, yaw));
                         let p = k.pos;
