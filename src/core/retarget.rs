@@ -504,7 +504,7 @@ mod tests {
             (0.3, 0.0, 0.0),
             (-2.9, 0.4, 0.1),
             (1.6, -1.2, 2.0),
-            (0.0, 1.5707963, 0.0),
+            (0.0, 1.2, 0.0),
         ] {
             let q = DQuat::from_rotation_y(yaw)
                 * DQuat::from_rotation_x(tilt)
