@@ -403,3 +403,108 @@ fn bad_rigs_and_maps_are_refused_naming_the_file_and_writing_nothing() {
     assert_eq!(code, 0, "{err}");
     assert!(out.exists());
 }
+
+#[test]
+fn layers_go_there_and_back_with_the_base() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = |n: &str| tmp.path().join(n).display().to_string();
+    let log = d("reach.log");
+    std::fs::write(&log, "0, 0.5, 1.2, 0.3, 0, 0, 0\n0.5, 0.55, 1.3, 0.35, 10, 0, 0\n0.5, 0.5, 1.25, 0.4, 0, 20, 0\n").unwrap();
+    let offsets = d("offsets.log");
+    std::fs::write(
+        &offsets,
+        "0, 0, 0.05, 0, 0, 0, 0\n1, 0.02, 0.1, 0, 0, 0, 0\n",
+    )
+    .unwrap();
+    for args in [
+        vec![
+            "take",
+            "layer",
+            "add",
+            DEMO,
+            "--name",
+            "fix",
+            "--mode",
+            "override",
+            "--out",
+            &d("l1.take.json"),
+        ],
+        vec![
+            "take",
+            "layer",
+            "import-log",
+            &d("l1.take.json"),
+            "--layer",
+            "fix",
+            "--effector",
+            "left_hand",
+            &log,
+            "--at",
+            "1",
+            "--out",
+            &d("l2.take.json"),
+        ],
+        vec![
+            "take",
+            "layer",
+            "add",
+            &d("l2.take.json"),
+            "--name",
+            "lift",
+            "--mode",
+            "additive",
+            "--out",
+            &d("l3.take.json"),
+        ],
+        vec![
+            "take",
+            "layer",
+            "import-log",
+            &d("l3.take.json"),
+            "--layer",
+            "lift",
+            "--effector",
+            "right_foot",
+            &offsets,
+            "--at",
+            "2",
+            "--out",
+            &d("layered.take.json"),
+        ],
+    ] {
+        let (code, _, err) = airpuppet(&args);
+        assert_eq!(code, 0, "{args:?}: {err}");
+    }
+    let other = other_proportions(tmp.path());
+    let (layered, there, back) = (
+        tmp.path().join("layered.take.json"),
+        tmp.path().join("there.take.json"),
+        tmp.path().join("back.take.json"),
+    );
+    let (code, err) = retarget(&layered, Path::new(BUILTIN), &other, &there, &[]);
+    assert_eq!(code, 0, "{err}");
+    let (code, err) = retarget(&there, &other, Path::new(BUILTIN), &back, &[]);
+    assert_eq!(code, 0, "{err}");
+    let (a, b, c) = (load(&layered), load(&there), load(&back));
+    assert_eq!(b.layers().len(), 2);
+    for ((la, lb), lc) in a.layers().iter().zip(b.layers()).zip(c.layers()) {
+        assert_eq!((&la.name, la.mode), (&lb.name, lb.mode));
+        for (e, ta) in la.tracks() {
+            let (tb, tc) = (lb.track(e).unwrap(), lc.track(e).unwrap());
+            let moved = ta
+                .keys()
+                .iter()
+                .zip(tb.keys())
+                .map(|(x, y)| x.pos.distance(y.pos))
+                .fold(0.0, f64::max);
+            assert!(
+                moved > 1e-3,
+                "{} {e}: the layer's track was not rescaled",
+                la.name
+            );
+            for (x, z) in ta.keys().iter().zip(tc.keys()) {
+                assert!(x.pos.distance(z.pos) < 1e-3, "{} {e} at {}", la.name, x.t);
+            }
+        }
+    }
+}

@@ -12,6 +12,8 @@ pub mod hand;
 pub mod history;
 pub mod humanoid;
 pub mod ik;
+pub mod keys;
+pub mod layer;
 pub mod pchip;
 pub mod pose;
 pub mod recorder;
@@ -24,5 +26,6 @@ pub mod track;
 pub mod transform;
 
 pub use effector::Effector;
+pub use layer::{Layer, LayerMode};
 pub use take::Take;
-pub use track::{Key, Track, TrackCursor, TrackError};
+pub use track::{Key, Track, TrackCursor, TrackError, POSITION_BOUND};

@@ -11,9 +11,10 @@ use glam::{DQuat, DVec3};
 
 use super::effector::Effector;
 use super::humanoid::Bone;
+use super::layer::LayerMode;
 use super::rig::Rig;
-use super::take::Take;
-use super::track::{Key, Track, TrackError};
+use super::take::{Take, TakeCursor};
+use super::track::{Key, Track};
 
 /// Lengths under this (metres) count as zero: a ratio against one is 1.
 pub const MIN_LENGTH: f64 = 1e-6;
@@ -153,10 +154,12 @@ impl Ratios {
 /// Why a take cannot be retargeted: a rescaled track is not a valid track (its keys would leave
 /// the scene's bounds, say).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
-#[error("{effector}: after retargeting, {source}")]
+#[error("{effector}{}: after retargeting, {reason}", .layer.as_ref().map(|l| format!(" in layer {l:?}")).unwrap_or_default())]
 pub struct RetargetError {
     pub effector: Effector,
-    pub source: TrackError,
+    /// The layer of the track (`None`: the base track).
+    pub layer: Option<String>,
+    pub reason: String,
 }
 
 /// The facing of a root rotation: its turn about +Y, as the sine and cosine of the yaw that
@@ -227,8 +230,8 @@ impl Scaling {
 }
 
 /// Rescales `take`, acted on `from`, for `to` (DESIGN §3.12). With `k` the ratio of `to`'s
-/// length to `from`'s, and A's rest points moved with A's root effector (position and yaw)
-/// at each key's time, B's with the retargeted root:
+/// length to `from`'s, and A's rest points moved with A's root effector (position and yaw) at
+/// each key's time, B's with the retargeted root:
 /// - root: `(p - floor_A) k_leg + floor_B`, the floors being the ground points below the rest
 ///   hips;
 /// - hands: `shoulder_B(t) + (p - shoulder_A(t)) k_arm` (shoulder = upper-arm joint);
@@ -239,56 +242,84 @@ impl Scaling {
 /// - head: `hips_B(t) + (p - hips_A(t)) k_torso`;
 /// - rotations and key times unchanged. The result remembers `to` as its body.
 ///
+/// Layers: the root at time t is the root as it plays (the composition of §3.8); base and
+/// override-layer keys are mapped as above, additive-layer offsets are scaled by the
+/// effector's ratio (`k_arm`, `k_leg`, `k_torso`). Each map is affine with a uniform scale, so
+/// at every key time the composition of the result is the composition of the take, mapped.
+///
 /// Retargeting onto the same body is the identity (to rounding); onto `from` scaled by `k`
 /// about its floor point, every position scales by `k` about that point; A → B → A gives back
-/// the take. One pass over the keys with a forward cursor on the root track: O(keys). Fails
-/// only when a rescaled track is not valid (keys beyond the scene's bounds).
+/// the take. One pass over the keys with a forward cursor on the root: O(keys). Fails only
+/// when a rescaled track is not valid (keys beyond the scene's bounds).
 pub fn retarget(take: &Take, from: &Body, to: &Body) -> Result<Take, RetargetError> {
     let k = Ratios::between(from, to);
     let (floor_a, floor_b) = (from.floor_below_hips(), to.floor_below_hips());
     let (ground_a, ground_b) = (from.ground(), to.ground());
     let map_root = |p: DVec3| (p - floor_a) * k.leg + floor_b;
-    let root_track = take.track(Effector::Root);
+    let has_root = take.track(Effector::Root).is_some();
     let mut out = take.clone();
     out.body = Some(to.clone());
-    for (e, track) in take.tracks() {
-        let keys: Vec<Key> = if e == Effector::Root {
-            track
-                .keys()
-                .iter()
-                .map(|key| Key {
-                    pos: map_root(key.pos),
-                    ..*key
-                })
-                .collect()
-        } else {
-            let s = Scaling::of(e, from, to, &k);
-            let mut cursor = root_track.map(Track::cursor);
-            track
-                .keys()
-                .iter()
-                .map(|key| {
-                    let (root_a, facing) = match (root_track, cursor.as_mut()) {
-                        (Some(r), Some(c)) => {
-                            let (p, q) = c.sample(r, key.t);
-                            (p, Facing::of(q))
-                        }
-                        _ => (from.hips, Facing::NONE),
-                    };
-                    let mut pos =
-                        map_root(root_a) + (key.pos - root_a) * s.k + facing.turn(s.offset);
-                    if s.grounded {
-                        pos.y = ground_b + (key.pos.y - ground_a) * s.k;
-                    }
-                    Key { pos, ..*key }
-                })
-                .collect()
+    let layers = take.layers();
+    for layer in std::iter::once(None).chain((0..layers.len()).map(Some)) {
+        let (tracks, additive): (Vec<(Effector, &Track)>, bool) = match layer {
+            None => (take.tracks().collect(), false),
+            Some(i) => (
+                layers[i].tracks().collect(),
+                layers[i].mode == LayerMode::Additive,
+            ),
         };
-        let track = Track::new(keys).map_err(|source| RetargetError {
-            effector: e,
-            source,
-        })?;
-        out.set_track(e, track);
+        for (e, track) in tracks {
+            let s = Scaling::of(e, from, to, &k);
+            let keys: Vec<Key> = if additive {
+                let ratio = if e == Effector::Root { k.leg } else { s.k };
+                track
+                    .keys()
+                    .iter()
+                    .map(|key| Key {
+                        pos: key.pos * ratio,
+                        ..*key
+                    })
+                    .collect()
+            } else if e == Effector::Root {
+                track
+                    .keys()
+                    .iter()
+                    .map(|key| Key {
+                        pos: map_root(key.pos),
+                        ..*key
+                    })
+                    .collect()
+            } else {
+                let mut cursor = TakeCursor::new();
+                track
+                    .keys()
+                    .iter()
+                    .map(|key| {
+                        let (root_a, facing) = match has_root
+                            .then(|| cursor.sample_effector(take, Effector::Root, key.t))
+                            .flatten()
+                        {
+                            Some((p, q)) => (p, Facing::of(q)),
+                            None => (from.hips, Facing::NONE),
+                        };
+                        let mut pos =
+                            map_root(root_a) + (key.pos - root_a) * s.k + facing.turn(s.offset);
+                        if s.grounded {
+                            pos.y = ground_b + (key.pos.y - ground_a) * s.k;
+                        }
+                        Key { pos, ..*key }
+                    })
+                    .collect()
+            };
+            let error = |reason: String| RetargetError {
+                effector: e,
+                layer: layer.map(|i| layers[i].name.clone()),
+                reason,
+            };
+            let track = Track::new(keys).map_err(|err| error(err.to_string()))?;
+            out.set_track_in(layer, e, track)
+                .map_err(|err| error(err.to_string()))?;
+        }
     }
     Ok(out)
 }
@@ -556,9 +587,9 @@ mod tests {
         assert_eq!(same.body.as_ref(), Some(&b));
     }
 
-    /// The formulas of DESIGN §3.12 written out directly: the root sampled without a cursor,
-    /// rest points moved by a 4×4 matrix.
-    fn reference(take: &Take, from: &Body, to: &Body) -> Vec<(Effector, Vec<DVec3>)> {
+    /// The formulas of DESIGN §3.12 written out directly for one point `p` of effector `e`, the
+    /// root of A at `(ra, qa)`: rest points moved by 4×4 matrices, the yaw by `atan2`.
+    fn formula(e: Effector, p: DVec3, (ra, qa): (DVec3, DQuat), from: &Body, to: &Body) -> DVec3 {
         use glam::DMat4;
         let (kl, ka, kt) = (to.leg / from.leg, to.arm / from.arm, to.torso / from.torso);
         let floor = |b: &Body| DVec3::new(b.hips.x, b.hips.y - b.leg, b.hips.z);
@@ -567,48 +598,124 @@ mod tests {
                 * DMat4::from_rotation_y(yaw)
                 * DMat4::from_translation(-b.hips)
         };
+        let f = qa * DVec3::Z;
+        let yaw = if f.x == 0.0 && f.z == 0.0 {
+            0.0
+        } else {
+            f.x.atan2(f.z)
+        };
+        let rb = (ra - floor(from)) * kl + floor(to);
+        let (ma, mb) = (placed(from, ra, yaw), placed(to, rb, yaw));
+        match e {
+            Effector::Root => (p - floor(from)) * kl + floor(to),
+            Effector::Head => rb + (p - ra) * kt,
+            Effector::LeftHand | Effector::RightHand => {
+                let i = usize::from(e == Effector::RightHand);
+                mb.transform_point3(to.shoulders[i])
+                    + (p - ma.transform_point3(from.shoulders[i])) * ka
+            }
+            _ => {
+                let i = usize::from(e == Effector::RightFoot);
+                let q = mb.transform_point3(to.hip_joints[i])
+                    + (p - ma.transform_point3(from.hip_joints[i])) * kl;
+                DVec3::new(
+                    q.x,
+                    to.hips.y - to.leg + (p.y - (from.hips.y - from.leg)) * kl,
+                    q.z,
+                )
+            }
+        }
+    }
+
+    /// [`formula`] for every key of a take without layers, the root sampled without a cursor.
+    fn reference(take: &Take, from: &Body, to: &Body) -> Vec<(Effector, Vec<DVec3>)> {
         take.tracks()
             .map(|(e, track)| {
                 let keys = track
                     .keys()
                     .iter()
                     .map(|k| {
-                        let (ra, qa) = take
+                        let root = take
                             .track(Effector::Root)
                             .map_or((from.hips, DQuat::IDENTITY), |r| r.sample(k.t));
-                        let f = qa * DVec3::Z;
-                        let yaw = if f.x == 0.0 && f.z == 0.0 {
-                            0.0
-                        } else {
-                            f.x.atan2(f.z)
-                        };
-                        let rb = (ra - floor(from)) * kl + floor(to);
-                        let (ma, mb) = (placed(from, ra, yaw), placed(to, rb, yaw));
-                        let p = k.pos;
-                        match e {
-                            Effector::Root => rb,
-                            Effector::Head => rb + (p - ra) * kt,
-                            Effector::LeftHand | Effector::RightHand => {
-                                let i = usize::from(e == Effector::RightHand);
-                                mb.transform_point3(to.shoulders[i])
-                                    + (p - ma.transform_point3(from.shoulders[i])) * ka
-                            }
-                            _ => {
-                                let i = usize::from(e == Effector::RightFoot);
-                                let q = mb.transform_point3(to.hip_joints[i])
-                                    + (p - ma.transform_point3(from.hip_joints[i])) * kl;
-                                DVec3::new(
-                                    q.x,
-                                    to.hips.y - to.leg + (p.y - (from.hips.y - from.leg)) * kl,
-                                    q.z,
-                                )
-                            }
-                        }
+                        formula(e, k.pos, root, from, to)
                     })
                     .collect();
                 (e, keys)
             })
             .collect()
+    }
+
+    #[test]
+    fn layers_are_retargeted_so_the_composition_maps_as_the_base_does() {
+        use crate::core::layer::{Layer, LayerMode};
+        let (a, b) = (body("a", 1.0), other());
+        // Every track keyed at the same times, so the composition is exact at each of them.
+        let at = |f: &dyn Fn(f64) -> ([f64; 3], f64), n: usize, t0: f64| {
+            Track::new(
+                (0..n)
+                    .map(|i| {
+                        let t = t0 + i as f64 * 0.1;
+                        let (p, yaw) = f(t);
+                        Key::new(t, DVec3::from(p), DQuat::from_rotation_y(yaw))
+                    })
+                    .collect(),
+            )
+            .unwrap()
+        };
+        let mut take = Take::new("layered");
+        take.set_track(
+            Effector::Root,
+            at(&|t| ([0.3 * t, 0.95, 0.5 * t], 0.4 * t), 21, 0.0),
+        );
+        take.set_track(
+            Effector::LeftHand,
+            at(&|t| ([0.5 + 0.1 * t, 1.2, 0.3 * t], 0.0), 21, 0.0),
+        );
+        take.set_track(
+            Effector::RightFoot,
+            at(&|t| ([-0.1, 0.08 + 0.05 * t, 0.2 * t], 0.0), 21, 0.0),
+        );
+        let mut add = Layer::new("reach", LayerMode::Additive);
+        add.weight = 0.7;
+        add.set_track(
+            Effector::LeftHand,
+            at(&|t| ([0.0, 0.1 * t, 0.05], 0.2), 8, 0.5),
+        );
+        add.set_track(
+            Effector::Root,
+            at(&|t| ([0.02 * t, 0.0, 0.1], 0.3), 10, 0.3),
+        );
+        let mut over = Layer::new("fix", LayerMode::Override);
+        over.fade = 0.3;
+        over.set_track(
+            Effector::RightFoot,
+            at(&|t| ([0.0, 0.08, 0.4 * t], 0.0), 9, 1.0),
+        );
+        over.set_track(Effector::LeftHand, at(&|t| ([0.7, 1.4, 0.6], t), 6, 1.2));
+        take.insert_layer(0, add).unwrap();
+        take.insert_layer(1, over).unwrap();
+        let got = retarget(&take, &a, &b).unwrap();
+        assert_eq!(got.layers().len(), 2);
+        for i in 0..=20 {
+            let t = i as f64 * 0.1;
+            let root = take.sample_effector(Effector::Root, t).unwrap();
+            for e in [Effector::Root, Effector::LeftHand, Effector::RightFoot] {
+                let (p, q) = take.sample_effector(e, t).unwrap();
+                let (pb, qb) = got.sample_effector(e, t).unwrap();
+                let want = formula(e, p, root, &a, &b);
+                assert!(pb.distance(want) < 1e-9, "{e} at {t}: {pb} vs {want}");
+                assert!(qb.dot(q).abs() > 1.0 - 1e-12, "{e} at {t}: rotation");
+            }
+        }
+        let back = retarget(&got, &b, &a).unwrap();
+        for (l, lb) in take.layers().iter().zip(back.layers()) {
+            for (e, track) in l.tracks() {
+                for (k, kb) in track.keys().iter().zip(lb.track(e).unwrap().keys()) {
+                    assert!(k.pos.distance(kb.pos) < 1e-9, "{} {e}", l.name);
+                }
+            }
+        }
     }
 
     fn arb_track() -> impl Strategy<Value = Track> {
