@@ -391,6 +391,26 @@ fn bad_rigs_and_maps_are_refused_naming_the_file_and_writing_nothing() {
             }
         }
     }
+    // A take that the rescaling would carry beyond the scene's bounds (10 km): onto a rig a
+    // hundred times the size, a root 150 m away lands 15 km away.
+    let far = p("far.take.json");
+    std::fs::write(
+        &far,
+        r#"{"format": "airpuppet.take", "version": 2, "name": "far", "tracks": {"root": {"keys": [[0, 0, 0.95, 0, 0, 0, 0, 1], [60, 0, 0.95, 150, 0, 0, 0, 1]]}}}"#,
+    )
+    .unwrap();
+    let mut g = Gltf::builtin();
+    g.scale_about(100.0, Vec3::ZERO);
+    let giant = g.write(tmp.path(), "giant");
+    let out = p("far_out.take.json");
+    let (code, err) = retarget(&far, builtin, &giant, &out, &[]);
+    assert_eq!(code, 2, "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains("far.take.json") && err.contains("root"),
+        "{err}"
+    );
+    assert!(!out.exists());
     // A valid override is taken.
     let out = p("ok.take.json");
     let (code, err) = retarget(

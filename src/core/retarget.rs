@@ -14,7 +14,7 @@ use super::humanoid::Bone;
 use super::layer::LayerMode;
 use super::rig::Rig;
 use super::take::{Take, TakeCursor};
-use super::track::{Key, Track};
+use super::track::{Key, Track, TrackCursor};
 
 /// Lengths under this (metres) count as zero: a ratio against one is 1.
 pub const MIN_LENGTH: f64 = 1e-6;
@@ -229,6 +229,32 @@ impl Scaling {
     }
 }
 
+/// Forward playback of the root as it plays: its base track alone when the take has no layers,
+/// else the composition.
+enum RootCursor<'a> {
+    None,
+    Base(&'a Track, TrackCursor),
+    Composed(TakeCursor),
+}
+
+impl<'a> RootCursor<'a> {
+    fn new(take: &'a Take) -> RootCursor<'a> {
+        match take.track(Effector::Root) {
+            None => RootCursor::None,
+            Some(r) if take.layers().is_empty() => RootCursor::Base(r, r.cursor()),
+            Some(_) => RootCursor::Composed(TakeCursor::new()),
+        }
+    }
+
+    fn sample(&mut self, take: &Take, t: f64) -> Option<(DVec3, DQuat)> {
+        match self {
+            RootCursor::None => None,
+            RootCursor::Base(r, c) => Some(c.sample(r, t)),
+            RootCursor::Composed(c) => c.sample_effector(take, Effector::Root, t),
+        }
+    }
+}
+
 /// Rescales `take`, acted on `from`, for `to` (DESIGN §3.12). With `k` the ratio of `to`'s
 /// length to `from`'s, and A's rest points moved with A's root effector (position and yaw) at
 /// each key's time, B's with the retargeted root:
@@ -256,7 +282,6 @@ pub fn retarget(take: &Take, from: &Body, to: &Body) -> Result<Take, RetargetErr
     let (floor_a, floor_b) = (from.floor_below_hips(), to.floor_below_hips());
     let (ground_a, ground_b) = (from.ground(), to.ground());
     let map_root = |p: DVec3| (p - floor_a) * k.leg + floor_b;
-    let has_root = take.track(Effector::Root).is_some();
     let mut out = take.clone();
     out.body = Some(to.clone());
     let layers = take.layers();
@@ -290,15 +315,12 @@ pub fn retarget(take: &Take, from: &Body, to: &Body) -> Result<Take, RetargetErr
                     })
                     .collect()
             } else {
-                let mut cursor = TakeCursor::new();
+                let mut cursor = RootCursor::new(take);
                 track
                     .keys()
                     .iter()
                     .map(|key| {
-                        let (root_a, facing) = match has_root
-                            .then(|| cursor.sample_effector(take, Effector::Root, key.t))
-                            .flatten()
-                        {
+                        let (root_a, facing) = match cursor.sample(take, key.t) {
                             Some((p, q)) => (p, Facing::of(q)),
                             None => (from.hips, Facing::NONE),
                         };
