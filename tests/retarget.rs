@@ -104,7 +104,29 @@ fn onto_the_same_rig_nothing_moves() {
     let (a, b) = (load(Path::new(DEMO)), load(&out));
     assert!(worst(&a, &b, |p| p) < 1e-9);
     assert_eq!(b.body.as_ref().map(|b| b.name.as_str()), Some("humanoid"));
-    let (code, text, _) = airpuppet(&["take", "info", &out.display().to_string()]);
+    // Edits keep the body the take remembers.
+    let edited = tmp.path().join("edited.take.json").display().to_string();
+    let o = out.display().to_string();
+    for args in [
+        vec![
+            "take",
+            "transform",
+            &o,
+            "--effector",
+            "all",
+            "--translate",
+            "0.1,0,0",
+            "--out",
+            &edited,
+        ],
+        vec![
+            "take", "layer", "add", &edited, "--name", "x", "--out", &edited,
+        ],
+    ] {
+        let (code, _, err) = airpuppet(&args);
+        assert_eq!(code, 0, "{err}");
+    }
+    let (code, text, _) = airpuppet(&["take", "info", &edited]);
     assert_eq!(code, 0);
     assert!(text.contains("acted on humanoid"), "{text}");
 }
