@@ -8,42 +8,13 @@ use std::time::Duration;
 use airpuppet::core::edit::{self, Segment, Smoothing};
 use airpuppet::core::layer::{self, Layer, LayerMode};
 use airpuppet::core::take::TakeCursor;
-use airpuppet::core::{Effector, Key, Take, Track};
+use airpuppet::core::{Effector, Take};
 use airpuppet::io::take_file;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use glam::{DQuat, DVec3};
 
-const RATE: f64 = 120.0;
-const HOUR_KEYS: usize = 432_000;
+mod common;
 
-/// A hand-like wandering motion, `n` keys at 120 Hz.
-fn track(n: usize, seed: f64) -> Track {
-    track_from(n, seed, 0.0, 1.0)
-}
-
-/// The same motion from `t0`, scaled by `amp` (offsets of a layer are small).
-fn track_from(n: usize, seed: f64, t0: f64, amp: f64) -> Track {
-    let keys = (0..n)
-        .map(|i| {
-            let t = t0 + i as f64 / RATE;
-            let p = DVec3::new(
-                (t * 0.7 + seed).sin() * 0.3,
-                1.2 + (t * 1.3).cos() * 0.2,
-                (t * 0.4 + seed).sin() * 0.25,
-            ) * amp;
-            Key::new(t, p, DQuat::from_rotation_y((t * 0.5).sin() * amp))
-        })
-        .collect();
-    Track::new(keys).unwrap()
-}
-
-fn take(n: usize) -> Take {
-    let mut take = Take::new("bench");
-    for (i, e) in Effector::ALL.into_iter().enumerate() {
-        take.set_track(e, track(n, i as f64));
-    }
-    take
-}
+use common::{take, track, track_from, HOUR_KEYS, RATE};
 
 fn evaluation(c: &mut Criterion) {
     let take = take(HOUR_KEYS);

@@ -9,6 +9,7 @@ mod layer;
 mod motion;
 mod record;
 mod render;
+mod retarget;
 mod rig;
 mod stream;
 mod take;

@@ -8,6 +8,7 @@ use std::sync::Arc;
 use glam::{DQuat, DVec3, Quat, Vec3};
 
 use super::layer::{envelope, Layer, LayerError};
+use super::retarget::Body;
 use super::{Effector, Track, TrackCursor};
 
 /// The unit of work. Tracks are shared (`Arc`) so that undo snapshots of a take
@@ -22,6 +23,9 @@ pub struct Take {
     /// Free-form name shown in the editor (the file stem by default).
     pub name: String,
     tracks: BTreeMap<Effector, Arc<Track>>,
+    /// The body the take was acted on, when known (`core::retarget`); `None` for takes that do
+    /// not say.
+    pub body: Option<Body>,
     /// Bottom to top.
     layers: Vec<Layer>,
 }
