@@ -6,12 +6,12 @@ use std::time::Duration;
 
 use airpuppet::core::camera::OrbitCamera;
 use airpuppet::core::{Effector, Key, Take, Track};
-use airpuppet::gpu::instance::{InstanceOptions, Validation};
 use airpuppet::gpu::offscreen::Headless;
 use airpuppet::gpu::scene::{
     CharacterPose, EffectorCube, EffectorState, FrameInput, Trajectories, TrajectoryView,
 };
 use airpuppet::gpu::take_scene::{upload_character, Posing, RigPosing};
+use airpuppet::gpu::{RenderOptions, Validation};
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{DQuat, DVec3, Mat4};
 
@@ -45,9 +45,11 @@ fn big_take() -> Take {
 }
 
 fn bench(c: &mut Criterion) {
-    let opts = InstanceOptions {
+    // The renderer's switches of the environment (AIRPUPPET_GPU, AIRPUPPET_MSAA, ...), as
+    // the binary reads them, with validation off.
+    let opts = RenderOptions {
         validation: Validation::Off,
-        display: None,
+        ..airpuppet::app::switches::render_options()
     };
     let mut h = match Headless::new(&opts, W, H) {
         Ok(h) => h,

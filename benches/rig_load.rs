@@ -7,9 +7,9 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
-use airpuppet::gpu::instance::{InstanceOptions, Validation};
 use airpuppet::gpu::offscreen::Headless;
 use airpuppet::gpu::take_scene::{upload_character, RigPosing};
+use airpuppet::gpu::{RenderOptions, Validation};
 use airpuppet::io::gltf_rig::load_rig;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 
@@ -55,9 +55,11 @@ fn bench(c: &mut Criterion) {
     group.bench_function("load_file_with_textures", |b| {
         b.iter(|| load_rig(&path, None).map(|f| f.rig.appearance().images.len()))
     });
-    let opts = InstanceOptions {
+    // The renderer's switches of the environment (AIRPUPPET_GPU, AIRPUPPET_MSAA, ...), as
+    // the binary reads them, with validation off.
+    let opts = RenderOptions {
         validation: Validation::Off,
-        display: None,
+        ..airpuppet::app::switches::render_options()
     };
     let posing = RigPosing::new(file.rig.clone());
     group.bench_function("upload_to_gpu", |b| {

@@ -10,10 +10,10 @@ use std::process::Command;
 use airpuppet::core::camera::OrbitCamera;
 use airpuppet::core::material::Appearance;
 use airpuppet::core::take::EffectorTargets;
-use airpuppet::gpu::instance::{InstanceOptions, Validation};
 use airpuppet::gpu::offscreen::{Headless, RgbaImage};
 use airpuppet::gpu::scene::{CharacterPose, FrameInput, BACKGROUND};
 use airpuppet::gpu::take_scene::{upload_character, Posing, RigPosing};
+use airpuppet::gpu::{RenderOptions, Validation};
 use airpuppet::io::gltf_rig::{builtin_rig, load_rig};
 use glam::{Mat4, Vec3};
 use serde_json::json;
@@ -451,9 +451,11 @@ fn edited_figure(dir: &Path, edit: impl FnOnce(&mut serde_json::Value)) -> PathB
 }
 
 fn headless() -> Headless {
-    let opts = InstanceOptions {
+    // The renderer's switches of the environment (AIRPUPPET_GPU, AIRPUPPET_MSAA, ...), as
+    // the binary reads them, with validation required.
+    let opts = RenderOptions {
         validation: Validation::Required,
-        display: None,
+        ..airpuppet::app::switches::render_options()
     };
     match Headless::new(&opts, W, H) {
         Ok(h) => h,

@@ -5,20 +5,22 @@ use std::process::Command;
 
 use airpuppet::core::camera::{project, OrbitCamera};
 use airpuppet::core::{Effector, Key, Take, Track};
-use airpuppet::gpu::instance::{InstanceOptions, Validation};
 use airpuppet::gpu::offscreen::{Headless, RgbaImage};
 use airpuppet::gpu::renderer::PATH_HALF_WIDTH;
 use airpuppet::gpu::scene::{path_colour, CharacterPose, FrameInput, Trajectories, BACKGROUND};
 use airpuppet::gpu::take_scene::{ShowOptions, StandIn, TakeScene};
+use airpuppet::gpu::{RenderOptions, Validation};
 use glam::{DQuat, Mat4, Vec2, Vec3};
 
 const W: u32 = 320;
 const H: u32 = 240;
 
 fn headless(w: u32, h: u32) -> Headless {
-    let opts = InstanceOptions {
+    // The renderer's switches of the environment (AIRPUPPET_GPU, AIRPUPPET_MSAA, ...), as
+    // the binary reads them, with validation required.
+    let opts = RenderOptions {
         validation: Validation::Required,
-        display: None,
+        ..airpuppet::app::switches::render_options()
     };
     match Headless::new(&opts, w, h) {
         Ok(h) => h,

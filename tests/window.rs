@@ -6,10 +6,10 @@ use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
 use airpuppet::core::camera::OrbitCamera;
-use airpuppet::gpu::instance::Validation;
 use airpuppet::gpu::scene::FrameInput;
 use airpuppet::gpu::ui::{Backdrop, UiFrame, UiStats};
 use airpuppet::gpu::window::{FrameStatus, WindowRenderer};
+use airpuppet::gpu::{RenderOptions, Validation};
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
@@ -149,7 +149,10 @@ impl ApplicationHandler for App {
         // SAFETY: the window outlives the renderer (dropped first, see `App`).
         match unsafe {
             WindowRenderer::new(
-                Validation::Required,
+                &RenderOptions {
+                    validation: Validation::Required,
+                    ..airpuppet::app::switches::render_options()
+                },
                 display,
                 handle,
                 size.width,

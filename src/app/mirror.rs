@@ -27,7 +27,7 @@ use crate::gpu::surface::Surface;
 use crate::gpu::take_scene::Posing;
 use crate::gpu::ui::UiFrame;
 use crate::gpu::window::WindowRenderer;
-use crate::gpu::EyeView;
+use crate::gpu::{EyeView, RenderOptions};
 
 /// Collects the window's events between two pumps.
 struct Handler {
@@ -125,14 +125,16 @@ impl MirrorWindow {
         device: Arc<Device>,
         surface: Surface,
         posing: &dyn Posing,
+        options: &RenderOptions,
     ) -> Result<Mirror, String> {
         let size = self
             .handler
             .window
             .as_ref()
             .map_or(PhysicalSize::new(960, 540), |w| w.inner_size());
-        let mut renderer = WindowRenderer::with_device(device, surface, size.width, size.height)
-            .map_err(|e| e.to_string())?;
+        let mut renderer =
+            WindowRenderer::with_device(device, surface, size.width, size.height, options)
+                .map_err(|e| e.to_string())?;
         let meshes = crate::gpu::take_scene::upload_character(&mut renderer.renderer, posing)
             .map_err(|e| e.to_string())?;
         Ok(Mirror {

@@ -9,6 +9,7 @@ pub mod keymap;
 pub mod mirror;
 pub mod scene;
 pub mod script;
+pub mod switches;
 pub mod ui;
 pub mod vr;
 pub mod window;
@@ -25,6 +26,7 @@ use crate::core::Take;
 use crate::editor::document::Document;
 use crate::editor::{Input, Session, SessionOptions};
 use crate::gpu::take_scene::{take_centre, Posing, RigPosing};
+use crate::gpu::{RenderOptions, Validation};
 use crate::input::pipeline::HandPipeline;
 use crate::input::source::{LiveSource, SourceSpec};
 use crate::io::gltf_rig::RigSummary;
@@ -44,6 +46,8 @@ pub struct EditOptions {
     pub frame_log: Option<PathBuf>,
     /// Key reduction precision of recordings, metres (default 5 mm).
     pub precision: Option<f64>,
+    /// The renderer's switches ([`switches::render_options`]).
+    pub render: RenderOptions,
 }
 
 /// The key reduction of recordings at `precision` metres (the default when `None`).
@@ -207,6 +211,7 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
     app.exit_after = opts.exit_after;
     app.screenshot_at_exit = opts.screenshot.clone();
     app.log_frames = opts.frame_log.is_some();
+    app.render = opts.render.clone();
     run_window(
         app,
         event_loop,
@@ -216,7 +221,7 @@ pub fn run(opts: EditOptions) -> Result<(), AppError> {
 }
 
 /// Runs the window app until it closes, then saves (`--save-on-exit`), writes the frame log
-/// and reports the loop's failure or any validation message (`AIRPUPPET_VALIDATION=1`).
+/// and reports the loop's failure or any validation message (when validation is required).
 fn run_window(
     mut app: window::WindowApp,
     event_loop: EventLoop<()>,
@@ -241,7 +246,7 @@ fn run_window(
     }
     run.map_err(|e| AppError::Other(format!("event loop: {e}")))?;
     let messages = app.validation_messages();
-    if !messages.is_empty() && std::env::var("AIRPUPPET_VALIDATION").as_deref() == Ok("1") {
+    if !messages.is_empty() && app.render.validation == Validation::Required {
         return Err(AppError::Other(format!(
             "{} Vulkan validation message(s), first: {}",
             messages.len(),
@@ -260,6 +265,7 @@ fn continue_on_desktop(
     window: winit::window::Window,
     exit_after: Option<f64>,
     save_on_exit: Option<&Path>,
+    render: &RenderOptions,
 ) -> Result<(), AppError> {
     ed.source = LiveSource::Mouse;
     ed.session.options.input = Input::Pointer;
@@ -273,6 +279,7 @@ fn continue_on_desktop(
     let mut app = window::WindowApp::new(ed, posing, script::Script::default(), title);
     app.adopt_window(window);
     app.exit_after = exit_after;
+    app.render = render.clone();
     run_window(app, event_loop, save_on_exit, None)
 }
 

@@ -242,6 +242,8 @@ pub struct VrOptions {
     pub precision: Option<f64>,
     /// Set (by Ctrl+C) to end the session cleanly, as `exit_after` does.
     pub interrupted: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
+    /// The renderer's switches ([`super::switches::render_options`]).
+    pub render: crate::gpu::RenderOptions,
 }
 
 /// How the session went: the summary line printed at the end.
@@ -270,30 +272,27 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
             .ok()
     };
     let instance = sys
-        .create_vulkan_instance(
-            Validation::from_env(),
-            window.as_ref().and_then(|w| w.display()),
-        )
+        .create_vulkan_instance(&opts.render, window.as_ref().and_then(|w| w.display()))
         .map_err(xr_failure)?;
     let mut surface = window.as_ref().and_then(|w| {
         w.surface(&instance)
             .map_err(|why| tracing::warn!("no mirror window: {why}"))
             .ok()
     });
-    let device = match sys.create_vulkan_device(&instance, surface.as_ref()) {
+    let device = match sys.create_vulkan_device(&instance, surface.as_ref(), &opts.render) {
         Ok(d) => d,
         Err(e) if surface.is_some() => {
             tracing::warn!("no mirror window: the headset's device cannot show it ({e})");
             surface = None;
-            sys.create_vulkan_device(&instance, None)
+            sys.create_vulkan_device(&instance, None, &opts.render)
                 .map_err(xr_failure)?
         }
         Err(e) => return Err(xr_failure(e)),
     };
-    let mut session = XrSession::new(&sys, &device).map_err(xr_failure)?;
+    let mut session = XrSession::new(&sys, &device, &opts.render).map_err(xr_failure)?;
     let mut mirror = match (window, surface) {
         (Some(w), Some(s)) => w
-            .into_mirror(device.clone(), s, posing.as_ref())
+            .into_mirror(device.clone(), s, posing.as_ref(), &opts.render)
             .map_err(|why| tracing::warn!("no mirror window: {why}"))
             .ok(),
         _ => None,
@@ -500,6 +499,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
             window,
             remaining,
             opts.save_on_exit.as_deref(),
+            &opts.render,
         )?;
         summary.push_str("; continued in the desktop editor after the session was lost");
         return Ok(VrReport { summary, frames });
@@ -516,7 +516,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
             "the OpenXR session was lost (headset or runtime gone); {summary}"
         )));
     }
-    if !validation.is_empty() && std::env::var("AIRPUPPET_VALIDATION").as_deref() == Ok("1") {
+    if !validation.is_empty() && opts.render.validation == Validation::Required {
         return Err(AppError::Other(format!(
             "{} Vulkan validation message(s), first: {}",
             validation.len(),

@@ -19,11 +19,11 @@ use super::events::{self, AppEvent};
 use super::scene::SceneBuilder;
 use super::script::Script;
 use super::ui;
-use crate::gpu::instance::Validation;
 use crate::gpu::scene::MeshId;
 use crate::gpu::take_scene::Posing;
 use crate::gpu::ui::UiFrame;
 use crate::gpu::window::{FrameStatus, WindowRenderer};
+use crate::gpu::RenderOptions;
 
 /// How long leaving waits for pending screenshots.
 const SCREENSHOT_TIMEOUT: Duration = Duration::from_secs(5);
@@ -63,6 +63,8 @@ pub struct WindowApp {
     input_at: Option<Instant>,
     pub log_frames: bool,
     title: String,
+    /// What the renderer is made with (validation, device, caches).
+    pub render: RenderOptions,
 }
 
 impl WindowApp {
@@ -102,6 +104,7 @@ impl WindowApp {
             input_at: None,
             log_frames: false,
             title,
+            render: RenderOptions::default(),
         }
     }
 
@@ -165,16 +168,9 @@ impl WindowApp {
         let size = window.inner_size();
         // SAFETY: the window outlives the renderer: `renderer` is declared (and dropped) before
         // `window` in `WindowApp`, and `Drop` below drops it explicitly first.
-        let mut renderer = unsafe {
-            WindowRenderer::new(
-                Validation::from_env(),
-                display,
-                handle,
-                size.width,
-                size.height,
-            )
-        }
-        .map_err(|e| LoopError::Other(format!("renderer: {e}")))?;
+        let mut renderer =
+            unsafe { WindowRenderer::new(&self.render, display, handle, size.width, size.height) }
+                .map_err(|e| LoopError::Other(format!("renderer: {e}")))?;
         let meshes =
             crate::gpu::take_scene::upload_character(&mut renderer.renderer, self.posing.as_ref())
                 .map_err(|e| LoopError::Other(format!("uploading the character: {e}")))?;

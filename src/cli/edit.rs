@@ -88,6 +88,7 @@ pub fn run_edit(a: EditArgs) -> CmdResult {
         exit_after: a.exit_after,
         save_on_exit: a.save_on_exit,
         frame_log: std::env::var_os("AIRPUPPET_FRAME_LOG").map(PathBuf::from),
+        render: app::switches::render_options(),
     };
     app::run(opts).map_err(|e| match e {
         AppError::BadInput(m) => Failure::bad(m),

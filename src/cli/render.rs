@@ -10,7 +10,6 @@ use super::{CmdResult, Failure};
 use crate::core::camera::OrbitCamera;
 use crate::core::demo::{demo_take, RestTargets};
 use crate::core::Effector;
-use crate::gpu::instance::InstanceOptions;
 use crate::gpu::offscreen::{Headless, MAX_EDGE};
 use crate::gpu::take_scene::{take_centre, RigPosing, ShowOptions, TakeScene};
 use crate::gpu::GpuError;
@@ -122,8 +121,8 @@ pub fn run(args: RenderArgs) -> CmdResult {
     camera.distance *= size / 1.7;
     camera.near = (0.05 * size / 1.7).max(1e-4);
     camera.far = 200.0 * size.max(1.0);
-    let mut headless =
-        Headless::new(&InstanceOptions::default(), width, height).map_err(gpu_failure)?;
+    let mut headless = Headless::new(&crate::app::switches::render_options(), width, height)
+        .map_err(gpu_failure)?;
     let selected = take
         .effectors()
         .first()

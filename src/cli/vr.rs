@@ -54,6 +54,7 @@ pub fn run(a: VrArgs) -> CmdResult {
         save_on_exit: a.save_on_exit,
         precision,
         interrupted: Some(interrupted),
+        render: crate::app::switches::render_options(),
     })
     .map_err(|e| match e {
         AppError::BadInput(m) => Failure::bad(m),

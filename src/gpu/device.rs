@@ -10,6 +10,7 @@ use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 
 use super::error::{vk_err, GpuError, GpuResult};
 use super::instance::Instance;
+use super::options::RenderOptions;
 use super::physical::{self, PhysicalDevice};
 use super::surface::Surface;
 
@@ -33,11 +34,15 @@ pub struct Device {
 }
 
 impl Device {
-    /// Chooses a physical device (see [`physical::choose`]; `AIRPUPPET_GPU` filters by name)
-    /// and creates the device with one graphics queue; `surface` adds presentation.
-    pub fn new(instance: Arc<Instance>, surface: Option<&Surface>) -> GpuResult<Arc<Device>> {
-        let filter = std::env::var("AIRPUPPET_GPU").ok();
-        let physical = physical::choose(&instance, surface, filter.as_deref())?;
+    /// Chooses a physical device (see [`physical::choose`]: `options` filter by name and say
+    /// the samples per pixel) and creates the device with one graphics queue; `surface` adds
+    /// presentation.
+    pub fn new(
+        instance: Arc<Instance>,
+        surface: Option<&Surface>,
+        options: &RenderOptions,
+    ) -> GpuResult<Arc<Device>> {
+        let physical = physical::choose(&instance, surface, options)?;
         Self::new_via(instance, surface, physical, None)
     }
 

@@ -22,34 +22,23 @@ pub enum Validation {
     Required,
 }
 
-impl Validation {
-    /// From `AIRPUPPET_VALIDATION` (`1`: required, `0`: off); unset: on when available in debug
-    /// builds, off in release builds.
-    pub fn from_env() -> Validation {
-        match std::env::var("AIRPUPPET_VALIDATION").ok().as_deref() {
-            Some("1") | Some("true") | Some("on") => Validation::Required,
-            Some("0") | Some("false") | Some("off") => Validation::Off,
-            _ if cfg!(debug_assertions) => Validation::IfAvailable,
-            _ => Validation::Off,
+impl Default for Validation {
+    /// On when available in debug builds, off in release builds.
+    fn default() -> Validation {
+        if cfg!(debug_assertions) {
+            Validation::IfAvailable
+        } else {
+            Validation::Off
         }
     }
 }
 
 /// What the instance is created for.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct InstanceOptions {
     pub validation: Validation,
     /// The display a window surface will be created on (enables the surface extensions).
     pub display: Option<RawDisplayHandle>,
-}
-
-impl Default for InstanceOptions {
-    fn default() -> Self {
-        InstanceOptions {
-            validation: Validation::from_env(),
-            display: None,
-        }
-    }
 }
 
 /// Validation warnings and errors reported through the debug messenger.

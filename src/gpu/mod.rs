@@ -18,6 +18,7 @@ pub mod image;
 pub mod instance;
 pub mod lod;
 pub mod offscreen;
+pub mod options;
 pub mod physical;
 pub mod pipeline;
 pub mod renderer;
@@ -32,7 +33,9 @@ pub mod ui;
 pub mod window;
 
 pub use error::GpuError;
+pub use instance::Validation;
 pub use offscreen::{Offscreen, RgbaImage};
+pub use options::RenderOptions;
 pub use renderer::{MaterialId, MeshData, Renderer};
 pub use scene::{
     EffectorCube, EffectorState, EyeView, FrameInput, HandCursor, MeshId, Trajectories,

@@ -13,6 +13,7 @@ use super::error::{vk_err, GpuError, GpuResult};
 use super::frame::{begin_commands, prepare_attachments, Readback};
 use super::image::Image;
 use super::instance::{Instance, InstanceOptions};
+use super::options::RenderOptions;
 use super::renderer::{Attachments, Renderer};
 use super::scene::FrameInput;
 
@@ -215,11 +216,16 @@ pub struct Headless {
 }
 
 impl Headless {
-    pub fn new(options: &InstanceOptions, width: u32, height: u32) -> GpuResult<Headless> {
-        let instance = Instance::new(options)?;
-        let device = Device::new(instance.clone(), None)?;
+    /// A device chosen and a renderer made as `options` say, drawing into a `width` x
+    /// `height` target.
+    pub fn new(options: &RenderOptions, width: u32, height: u32) -> GpuResult<Headless> {
+        let instance = Instance::new(&InstanceOptions {
+            validation: options.validation,
+            display: None,
+        })?;
+        let device = Device::new(instance.clone(), None, options)?;
         let samples = device.physical().samples;
-        let renderer = Renderer::new(&device, FORMAT, samples, 1)?;
+        let renderer = Renderer::new(&device, FORMAT, samples, 1, options)?;
         let offscreen = Offscreen::new(&device, width, height, samples)?;
         Ok(Headless {
             offscreen,

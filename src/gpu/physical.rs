@@ -1,11 +1,12 @@
-//! Physical device choice: discrete > integrated > virtual > CPU, filtered by
-//! `AIRPUPPET_GPU=<substring of the device name>`; needs Vulkan 1.3, dynamic rendering and a
+//! Physical device choice: discrete > integrated > virtual > CPU, filtered by a substring of
+//! the device name (`RenderOptions::device_filter`); needs Vulkan 1.3, dynamic rendering and a
 //! graphics queue (that can present, when a surface is given). Must not create anything.
 
 use ash::vk;
 
 use super::error::{vk_err, GpuError, GpuResult};
 use super::instance::Instance;
+use super::options::RenderOptions;
 use super::surface::Surface;
 
 /// The chosen device and what the renderer needs to know about it.
@@ -30,22 +31,18 @@ fn rank(kind: vk::PhysicalDeviceType) -> u32 {
     }
 }
 
-/// Samples per pixel: `AIRPUPPET_MSAA=1|2|4` when supported, else 4 (or 2) on GPUs and 1 on CPU
-/// devices, where multisampling costs the most and paths are anti-aliased analytically anyway.
+/// Samples per pixel: `wanted` (1, 2 or 4) or fewer as supported; `None`: 4 (or 2) on GPUs and
+/// 1 on CPU devices, where multisampling costs the most and paths are anti-aliased analytically
+/// anyway.
 fn msaa_samples(
     supported: vk::SampleCountFlags,
     kind: vk::PhysicalDeviceType,
+    wanted: Option<u32>,
 ) -> vk::SampleCountFlags {
-    let wanted = match std::env::var("AIRPUPPET_MSAA")
-        .ok()
-        .as_deref()
-        .map(str::trim)
-    {
-        Some("1") => 1,
-        Some("2") => 2,
-        Some("4") => 4,
-        _ if kind == vk::PhysicalDeviceType::CPU => 1,
-        _ => 4,
+    let wanted = match wanted {
+        Some(n) => n,
+        None if kind == vk::PhysicalDeviceType::CPU => 1,
+        None => 4,
     };
     [
         (4, vk::SampleCountFlags::TYPE_4),
@@ -56,12 +53,12 @@ fn msaa_samples(
     .map_or(vk::SampleCountFlags::TYPE_1, |(_, s)| s)
 }
 
-/// Picks the best device; `filter` (e.g. from `AIRPUPPET_GPU`) keeps only names containing it
-/// (case-insensitive).
+/// Picks the best device; `options.device_filter` keeps only names containing it
+/// (case-insensitive); `options.msaa` is the sample count wanted.
 pub fn choose(
     instance: &Instance,
     surface: Option<&Surface>,
-    filter: Option<&str>,
+    options: &RenderOptions,
 ) -> GpuResult<PhysicalDevice> {
     // SAFETY: a valid instance.
     let devices = unsafe { instance.raw.enumerate_physical_devices() }.map_err(|r| match r {
@@ -75,7 +72,11 @@ pub fn choose(
             "the Vulkan loader lists no physical device".into(),
         ));
     }
-    let filter = filter.map(str::to_lowercase).filter(|f| !f.is_empty());
+    let filter = options
+        .device_filter
+        .as_deref()
+        .map(str::to_lowercase)
+        .filter(|f| !f.is_empty());
     let mut rejected: Vec<String> = Vec::new();
     let mut best: Option<(u32, PhysicalDevice)> = None;
     let mut queue_missing = false;
@@ -87,7 +88,7 @@ pub fn choose(
                 continue;
             }
         }
-        match describe(instance, pd, surface)? {
+        match describe(instance, pd, surface, options.msaa)? {
             Ok(candidate) => {
                 let score = rank(candidate.kind);
                 if best.as_ref().is_none_or(|(s, _)| score > *s) {
@@ -128,12 +129,14 @@ fn device_name(instance: &Instance, pd: vk::PhysicalDevice) -> String {
 }
 
 /// What the renderer needs to know about `pd`, or why it cannot be used (Vulkan 1.3, dynamic
-/// rendering, a graphics queue that can present to `surface` when given). Also used for the
-/// device an OpenXR runtime names.
+/// rendering, a graphics queue that can present to `surface` when given), with `msaa` samples
+/// per pixel wanted (see [`RenderOptions::msaa`]). Also used for the device an OpenXR runtime
+/// names.
 pub fn describe(
     instance: &Instance,
     pd: vk::PhysicalDevice,
     surface: Option<&Surface>,
+    msaa: Option<u32>,
 ) -> GpuResult<Result<PhysicalDevice, Unsuitable>> {
     let unsuitable = |why: String| {
         Ok(Err(Unsuitable {
@@ -201,7 +204,7 @@ pub fn describe(
         name,
         kind: props.device_type,
         queue_family,
-        samples: msaa_samples(both, props.device_type),
+        samples: msaa_samples(both, props.device_type, msaa),
         limits: props.limits,
     }))
 }

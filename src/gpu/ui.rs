@@ -11,6 +11,7 @@ use super::command::CommandPool;
 use super::device::Device;
 use super::error::{GpuError, GpuResult};
 use super::image::{colour_copy, transition, Image};
+use super::options::RenderOptions;
 
 /// One frame of UI from `egui::Context::run_ui` + `tessellate`. The texture changes are
 /// applied (and cleared) by the pass, even when the frame itself is skipped.
@@ -78,17 +79,19 @@ pub struct UiStats {
 }
 
 impl UiPass {
+    /// The pass for targets of `colour_format`; panels are reused as `options.ui_cache` says.
     pub fn new(
         device: &Arc<Device>,
         colour_format: vk::Format,
         frames_in_flight: usize,
+        options: &RenderOptions,
     ) -> GpuResult<UiPass> {
         let mode = RenderMode::DynamicRendering(DynamicRendering {
             color_attachment_format: colour_format,
             depth_attachment_format: None,
             stencil_attachment_format: None,
         });
-        let options = Options {
+        let egui_options = Options {
             in_flight_frames: frames_in_flight.max(1),
             ..Options::default()
         };
@@ -96,7 +99,7 @@ impl UiPass {
             device.shared_allocator(),
             device.raw.clone(),
             mode,
-            options,
+            egui_options,
         )
         .map_err(ui_err("creating the renderer"))?;
         let pool = CommandPool::new(device.clone(), "egui textures")?;
@@ -108,7 +111,7 @@ impl UiPass {
             colour_format,
             panels: None,
             textures_changed: true,
-            cache_enabled: std::env::var_os("AIRPUPPET_UI_CACHE").is_none_or(|v| v != "0"),
+            cache_enabled: options.ui_cache,
             stats: UiStats::default(),
         })
     }
@@ -136,7 +139,8 @@ impl UiPass {
         Ok(())
     }
 
-    /// Whether panels may be reused from earlier frames (on unless `AIRPUPPET_UI_CACHE=0`).
+    /// Whether panels may be reused from earlier frames (as [`RenderOptions::ui_cache`] said
+    /// at creation until changed here).
     pub fn set_cache(&mut self, enabled: bool) {
         self.cache_enabled = enabled;
         if let Some(p) = self.panels.as_mut() {

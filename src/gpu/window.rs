@@ -15,6 +15,7 @@ use super::frames::{FramesInFlight, FRAMES_IN_FLIGHT};
 use super::image::transition;
 use super::instance::{Instance, InstanceOptions};
 use super::offscreen::RgbaImage;
+use super::options::RenderOptions;
 use super::renderer::{Attachments, Renderer};
 use super::scene::FrameInput;
 use super::surface::Surface;
@@ -35,6 +36,8 @@ pub enum FrameStatus {
 pub struct WindowRenderer {
     // Dropped top to bottom after `Drop::drop` waited for the device.
     ui: Option<UiPass>,
+    /// Whether the UI pass, once made, reuses unchanged panels.
+    ui_cache: bool,
     frames: FramesInFlight,
     swapchain: Option<Swapchain>,
     pub renderer: Renderer,
@@ -54,38 +57,40 @@ impl WindowRenderer {
     /// # Safety
     /// The handles must describe a live window that outlives the returned renderer.
     pub unsafe fn new(
-        validation: super::instance::Validation,
+        options: &RenderOptions,
         display: RawDisplayHandle,
         window: RawWindowHandle,
         width: u32,
         height: u32,
     ) -> GpuResult<WindowRenderer> {
         let instance = Instance::new(&InstanceOptions {
-            validation,
+            validation: options.validation,
             display: Some(display),
         })?;
         // SAFETY: forwarded from the caller.
         let surface = unsafe { Surface::new(instance.clone(), display, window)? };
-        let device = Device::new(instance.clone(), Some(&surface))?;
-        Self::with_device(device, surface, width, height)
+        let device = Device::new(instance.clone(), Some(&surface), options)?;
+        Self::with_device(device, surface, width, height, options)
     }
 
     /// A window renderer on an existing device that can present to `surface` (the VR mirror
-    /// window, on the device the OpenXR runtime chose).
+    /// window, on the device the OpenXR runtime chose); `options` say which caches are on.
     pub fn with_device(
         device: Arc<Device>,
         surface: Surface,
         width: u32,
         height: u32,
+        options: &RenderOptions,
     ) -> GpuResult<WindowRenderer> {
         let instance = device.instance().clone();
         let format = choose_format(&device, &surface)?;
         let samples = device.physical().samples;
-        let renderer = Renderer::new(&device, format.format, samples, FRAMES_IN_FLIGHT)?;
+        let renderer = Renderer::new(&device, format.format, samples, FRAMES_IN_FLIGHT, options)?;
         let frames = FramesInFlight::new(&device, FRAMES_IN_FLIGHT)?;
         let swapchain = Swapchain::new(&device, &surface, format, samples, width, height, None)?;
         Ok(WindowRenderer {
             ui: None,
+            ui_cache: options.ui_cache,
             frames,
             swapchain,
             renderer,
@@ -129,6 +134,7 @@ impl WindowRenderer {
 
     /// Whether the UI pass may reuse panels from earlier frames.
     pub fn set_ui_cache(&mut self, enabled: bool) -> GpuResult<()> {
+        self.ui_cache = enabled;
         self.ui_pass()?.set_cache(enabled);
         Ok(())
     }
@@ -136,10 +142,15 @@ impl WindowRenderer {
     /// The UI pass, made on first use.
     fn ui_pass(&mut self) -> GpuResult<&mut UiPass> {
         if self.ui.is_none() {
+            let options = RenderOptions {
+                ui_cache: self.ui_cache,
+                ..RenderOptions::default()
+            };
             self.ui = Some(UiPass::new(
                 &self.device,
                 self.format.format,
                 FRAMES_IN_FLIGHT,
+                &options,
             )?);
         }
         self.ui

@@ -23,7 +23,7 @@ use crate::gpu::device::Device;
 use crate::gpu::external::{drawing_format, ExternalTarget, FrameRecorder};
 use crate::gpu::renderer::Renderer;
 use crate::gpu::ui::{UiFrame, UiPass};
-use crate::gpu::{EyeView, FrameInput};
+use crate::gpu::{EyeView, FrameInput, RenderOptions};
 
 /// Swapchain formats in order of preference (the runtime's list decides).
 const FORMATS: [vk::Format; 4] = [
@@ -135,6 +135,8 @@ pub struct XrSession {
     blend_mode: xr::EnvironmentBlendMode,
     extents: Vec<vk::Extent2D>,
     format: vk::Format,
+    /// What the panel's UI pass is made with, when first needed.
+    options: RenderOptions,
     /// The in-headset timeline panel's place and size.
     pub panel: Panel,
     /// Frames ended with `xrEndFrame` (with or without layers).
@@ -148,7 +150,13 @@ pub struct XrSession {
 }
 
 impl XrSession {
-    pub fn new(sys: &XrSystem, device: &Arc<Device>) -> XrResult<XrSession> {
+    /// The session on `device` (made through [`XrSystem::create_vulkan_device`]), its eye and
+    /// panel targets and the renderer, with the caches `options` turn on.
+    pub fn new(
+        sys: &XrSystem,
+        device: &Arc<Device>,
+        options: &RenderOptions,
+    ) -> XrResult<XrSession> {
         let instance = device.instance();
         let info = xr::vulkan::SessionCreateInfo {
             instance: vk_handle(instance.raw().handle()),
@@ -228,7 +236,7 @@ impl XrSession {
             "panel",
         )?;
         let drawn = drawing_format(format);
-        let renderer = Renderer::new(device, drawn, samples, FRAMES_IN_FLIGHT * 2)?;
+        let renderer = Renderer::new(device, drawn, samples, FRAMES_IN_FLIGHT * 2, options)?;
         let recorder = FrameRecorder::new(device, FRAMES_IN_FLIGHT)?;
         let input = XrInput::new(&sys.instance, &session, sys.hand_tracking)?;
         let profiles = input.profiles.clone();
@@ -252,6 +260,7 @@ impl XrSession {
             blend_mode: sys.blend_mode,
             extents,
             format,
+            options: options.clone(),
             panel,
             frames_submitted: 0,
             panel_frames: 0,
@@ -400,6 +409,7 @@ impl XrSession {
                     &self.device,
                     drawing_format(self.format),
                     FRAMES_IN_FLIGHT,
+                    &self.options,
                 )?);
             }
             if let Some(pass) = self.ui.as_mut() {

@@ -13,10 +13,10 @@ use raw_window_handle::RawDisplayHandle;
 
 use super::error::{XrError, XrResult};
 use crate::gpu::device::Device;
-use crate::gpu::instance::{Instance, InstanceOptions, Validation};
+use crate::gpu::instance::{Instance, InstanceOptions};
 use crate::gpu::physical;
 use crate::gpu::surface::Surface;
-use crate::gpu::GpuError;
+use crate::gpu::{GpuError, RenderOptions};
 
 /// The Vulkan loader's `vkGetInstanceProcAddr` as the OpenXR binding types it.
 type XrGetInstanceProcAddr = openxr::sys::platform::VkGetInstanceProcAddr;
@@ -165,14 +165,15 @@ impl XrSystem {
     }
 
     /// The Vulkan instance, created by the runtime from the renderer's create info (with the
-    /// surface extensions of `display` when a mirror window is wanted).
+    /// surface extensions of `display` when a mirror window is wanted, validation as `options`
+    /// say).
     pub fn create_vulkan_instance(
         &self,
-        validation: Validation,
+        options: &RenderOptions,
         display: Option<RawDisplayHandle>,
     ) -> XrResult<Arc<Instance>> {
         let options = InstanceOptions {
-            validation,
+            validation: options.validation,
             display,
         };
         let mut failure: Option<XrError> = None;
@@ -209,10 +210,13 @@ impl XrSystem {
     /// The physical device the runtime drives the headset with, and the device created on it
     /// through the runtime. `surface` (the mirror window) adds presentation; when the headset's
     /// device cannot present to it, `Err(Some(reason))` says so and the caller retries without.
+    /// `options.msaa` is the samples per pixel wanted (the device filter does not apply: the
+    /// runtime names the device).
     pub fn create_vulkan_device(
         &self,
         instance: &Arc<Instance>,
         surface: Option<&Surface>,
+        options: &RenderOptions,
     ) -> XrResult<Arc<Device>> {
         // SAFETY: `instance` was created through this runtime for this system.
         let pd = unsafe {
@@ -221,7 +225,7 @@ impl XrSystem {
         }
         .map_err(XrError::call("xrGetVulkanGraphicsDevice2KHR"))?;
         let pd = vk::PhysicalDevice::from_raw(pd as u64);
-        let physical = match physical::describe(instance, pd, surface)? {
+        let physical = match physical::describe(instance, pd, surface, options.msaa)? {
             Ok(p) => p,
             Err(u) => {
                 return Err(if u.no_queue {

@@ -20,6 +20,7 @@ use gpu_allocator::MemoryLocation;
 use super::buffer::Buffer;
 use super::device::Device;
 use super::error::{vk_err, GpuError, GpuResult};
+use super::options::RenderOptions;
 use super::pipeline::Pipelines;
 use super::scene::{FrameInput, MeshId};
 use layer::{LayerState, LayerUse};
@@ -121,12 +122,13 @@ const INITIAL_JOINTS: usize = 256;
 
 impl Renderer {
     /// Pipelines for `colour_format` at `samples` samples per pixel, with `frames_in_flight`
-    /// sets of per-frame buffers.
+    /// sets of per-frame buffers; the cached layers as `options.layer_cache` says.
     pub fn new(
         device: &Arc<Device>,
         colour_format: vk::Format,
         samples: vk::SampleCountFlags,
         frames_in_flight: usize,
+        options: &RenderOptions,
     ) -> GpuResult<Renderer> {
         let frames_in_flight = frames_in_flight.max(1);
         let pipelines = Pipelines::new(device, colour_format, DEPTH_FORMAT, samples)?;
@@ -159,7 +161,7 @@ impl Renderer {
             device,
             descriptor_pool,
             pipelines.layer_set_layout,
-            std::env::var_os("AIRPUPPET_LAYER_CACHE").is_none_or(|v| v != "0"),
+            options.layer_cache,
         );
         let layer = match layer {
             Ok(l) => l,
@@ -233,8 +235,8 @@ impl Renderer {
         self.frames.len()
     }
 
-    /// Whether frames may start from a cached layer of the grid and paths (on unless
-    /// `AIRPUPPET_LAYER_CACHE=0`); the pixels are the same either way (within rounding where a
+    /// Whether frames may start from a cached layer of the grid and paths (as
+    /// [`RenderOptions::layer_cache`] said at creation until changed here); the pixels are the same either way (within rounding where a
     /// path crosses the character).
     pub fn set_layer_cache(&mut self, enabled: bool) {
         self.layer.set_enabled(enabled);
