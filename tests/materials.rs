@@ -800,7 +800,11 @@ fn textured_exports_keep_their_materials_images_and_motion() {
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        std::fs::read_to_string(out).unwrap()
+        let mut take: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+        // The body a take remembers is named after the file it was read from.
+        take["rig"].as_object_mut().unwrap().remove("name");
+        take
     };
     assert_eq!(
         import(&glb, &dir.path().join("a.take.json")),
