@@ -575,7 +575,7 @@ fn the_panel_is_pressed_by_pointing_and_pulling_the_trigger() {
     use airpuppet::xr::panel::Panel;
     use glam::Vec3;
     // The panel's Record button (first button row, egui's default fonts), in panel pixels.
-    let (u, v) = (90.0 / 640.0, 23.0 / 200.0);
+    let (u, v) = (90.0 / 640.0, 23.0 / 260.0);
     let panel = Panel::beside_user();
     let local = Vec3::new((u - 0.5) * panel.size.x, (0.5 - v) * panel.size.y, 0.0);
     let target = panel.pose.position + panel.pose.orientation * local;

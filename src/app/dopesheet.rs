@@ -198,13 +198,27 @@ impl Dopesheet {
     }
 }
 
-/// The lanes drawn: each effector with a track, in Tab order.
-pub fn lanes(ed: &Editor) -> Vec<LaneId> {
-    Effector::ALL
-        .iter()
-        .filter(|e| ed.take().track(**e).is_some())
-        .map(|e| LaneId::base(*e))
-        .collect()
+/// The lanes drawn: each effector with a track, in Tab order, and under it (unless
+/// `compact`) one lane per layer track of that effector, bottom layer first.
+pub fn lanes(ed: &Editor, compact: bool) -> Vec<LaneId> {
+    let take = ed.take();
+    let mut out = Vec::new();
+    for e in Effector::ALL {
+        let layered = (0..take.layers().len()).filter(|&i| take.layers()[i].track(e).is_some());
+        let layered: Vec<usize> = if compact {
+            Vec::new()
+        } else {
+            layered.collect()
+        };
+        if take.track(e).is_some() || !layered.is_empty() {
+            out.push(LaneId::base(e));
+        }
+        out.extend(layered.into_iter().map(|i| LaneId {
+            effector: e,
+            layer: Some(i),
+        }));
+    }
+    out
 }
 
 /// Height of the dopesheet (ruler and lanes) for `lanes` lanes, points.
@@ -224,7 +238,7 @@ pub fn show(
     compact: bool,
 ) {
     ds.follow_version(ed.take_version());
-    let lanes = lanes(ed);
+    let lanes = lanes(ed, compact);
     let duration = ed.take().duration().max(0.0);
     let width = ui.available_width().max(NAME_W + 50.0);
     let (rect, resp) = ui.allocate_exact_size(
@@ -246,7 +260,19 @@ pub fn show(
             Vec2::new(rect.width(), LANE_H),
         )
     };
-    let selected_lane = ed.doc().selected.map(LaneId::base);
+    // The selected effector's lane on the selected layer (its base lane when that layer has
+    // no track for it).
+    let selected_lane = ed.doc().selected.map(|effector| {
+        let on_layer = LaneId {
+            effector,
+            layer: ed.doc().target(),
+        };
+        if lanes.contains(&on_layer) {
+            on_layer
+        } else {
+            LaneId::base(effector)
+        }
+    });
     let mut fill = |r: Rect, c: Color32| match backdrops.as_deref_mut() {
         Some(b) => b.push(Backdrop { rect: r, colour: c }),
         None => {
@@ -301,18 +327,41 @@ pub fn show(
     };
     for (i, lane) in lanes.iter().enumerate() {
         let r = lane_rect(i);
+        let bright = Some(*lane) == selected_lane;
+        let (name, colour) = match lane
+            .layer
+            .and_then(|l| ed.take().layers().get(l).map(|x| (l, x)))
+        {
+            None => (
+                lane.effector.name().to_string(),
+                Color32::from_gray(if bright { 240 } else { 170 }),
+            ),
+            Some((l, layer)) => {
+                let c = super::layer_ui::layer_colour(l);
+                let c = if layer.muted {
+                    c.gamma_multiply(0.35)
+                } else {
+                    c
+                };
+                (format!("  {}", layer.name), c)
+            }
+        };
+        if let Some(l) = lane.layer {
+            // The layer's colour as a bar at the lane's left edge.
+            painter.rect_filled(
+                Rect::from_min_size(r.min, Vec2::new(3.0, r.height())),
+                0.0,
+                super::layer_ui::layer_colour(l),
+            );
+        }
         painter.text(
             Pos2::new(r.left() + 6.0, r.center().y),
             egui::Align2::LEFT_CENTER,
-            lane.effector.name(),
+            name,
             egui::FontId::proportional(11.0),
-            Color32::from_gray(if Some(*lane) == selected_lane {
-                240
-            } else {
-                170
-            }),
+            colour,
         );
-        let Some(track) = ed.take().track(lane.effector) else {
+        let Some(track) = ed.take().track_in(lane.layer, lane.effector) else {
             continue;
         };
         let sel = ds.selection.get(lane);
@@ -418,7 +467,7 @@ fn draw_ruler(painter: &egui::Painter, axis: &TimeAxis, ruler: Rect, frames: boo
 
 /// The nearest key of `lane` to `x` within [`PICK`] points.
 fn key_at(ed: &Editor, lane: LaneId, axis: &TimeAxis, x: f32) -> Option<usize> {
-    let track = ed.take().track(lane.effector)?;
+    let track = ed.take().track_in(lane.layer, lane.effector)?;
     let keys = track.keys();
     let t = axis.t_of(x);
     let i = keys.partition_point(|k| k.t < t);
@@ -557,9 +606,10 @@ fn interact(
                 ds.selection.clear();
             }
             if r.width() < 2.0 && r.height() < 2.0 {
-                // A click on a lane selects its effector.
+                // A click on a lane selects its effector and its layer.
                 if let Some(lane) = lane_of(from.y) {
                     out.push(Action::Edit(Command::Select(lane.effector)));
+                    out.push(Action::Edit(Command::SelectLayer(lane.layer)));
                 }
             } else {
                 let (ta, tb) = (axis.t_of(r.left()), axis.t_of(r.right()));
@@ -568,7 +618,7 @@ fn interact(
                     if top + LANE_H < r.top() || top > r.bottom() {
                         continue;
                     }
-                    if let Some(track) = ed.take().track(lane.effector) {
+                    if let Some(track) = ed.take().track_in(lane.layer, lane.effector) {
                         let keys = track.keys();
                         let a = keys.partition_point(|k| k.t < ta);
                         let b = keys.partition_point(|k| k.t <= tb);

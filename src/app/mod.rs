@@ -6,6 +6,7 @@ pub mod dopesheet;
 pub mod editor;
 pub mod events;
 pub mod keymap;
+pub mod layer_ui;
 pub mod mirror;
 pub mod scene;
 pub mod script;

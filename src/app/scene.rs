@@ -97,13 +97,27 @@ impl SceneBuilder {
                     self.live_base = Some(generation);
                 }
             }
-        } else if self
-            .trajectories
-            .as_ref()
-            .is_none_or(|t| t.generation != generation)
-        {
-            self.live_path_at = None;
-            self.trajectories = Some(Trajectories::from_take(ed.take(), generation));
+        } else {
+            // The faint path below the selected layer, of the selected effector.
+            let below = ed
+                .doc()
+                .target()
+                .zip(ed.doc().selected)
+                .map(|(l, e)| (e, l));
+            match self.trajectories.take() {
+                Some(t) if t.generation == generation && t.below_of() == below => {
+                    self.trajectories = Some(t)
+                }
+                Some(t) if t.generation == generation => {
+                    self.trajectories = Some(t.with_below(ed.take(), below))
+                }
+                _ => {
+                    self.live_path_at = None;
+                    self.trajectories = Some(
+                        Trajectories::from_take(ed.take(), generation).with_below(ed.take(), below),
+                    );
+                }
+            }
         }
         let targets = ed.session.targets();
         let (skinning, places) = posing.pose(&targets);

@@ -223,6 +223,8 @@ fn timeline(
             keys.map_or(0, |k| k.1)
         ));
         ui.separator();
+        ui.label(format!("layer: {}", ed.doc().layer_name()));
+        ui.separator();
         ui.label(format!("source: {}", ed.source_status()));
         if ed.session.hand_lost() {
             ui.separator();
@@ -327,6 +329,8 @@ fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
             }
         }
         ui.separator();
+        super::layer_ui::layers(ui, ed, out);
+        ui.separator();
         ui.heading("Smoothing");
         let s = &mut ed.smoothing;
         egui::ComboBox::from_label("method")
@@ -383,8 +387,9 @@ fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
 }
 
 /// The in-headset panel: play, record, segment markers, smoothing, undo and save in large
-/// buttons for pointing at arm's length, over the timeline's lanes of every effector (point
-/// at a lane to select it; point and pull to scrub).
+/// buttons for pointing at arm's length, a row for the layers (pick, mute, flatten, new),
+/// over the timeline's lanes of every effector (point at a lane to select it; point and pull
+/// to scrub).
 pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor, ds: &mut Dopesheet) -> Vec<Action> {
     let mut actions = Vec::new();
     egui::CentralPanel::default()
@@ -439,7 +444,9 @@ pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor, ds: &mut Dopesheet) -> Vec<Actio
                     actions.push(Action::Save);
                 }
             });
-            ui.add_space(6.0);
+            ui.add_space(4.0);
+            super::layer_ui::vr_layers(ui, ed, &mut actions);
+            ui.add_space(4.0);
             timeline(ui, ed, ds, &mut actions, None, true);
         });
     actions

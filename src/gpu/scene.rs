@@ -23,6 +23,9 @@ pub const MAX_SUBDIVISIONS: usize = 16;
 /// Path points are dropped where the polyline stays within this distance of them, metres
 /// (0.5 mm: a tenth of a pixel at 4 m and 720 lines; dense recordings shrink many times over).
 pub const PATH_TOLERANCE: f32 = 0.0005;
+/// How far either side of a layer track's end its envelope's step is drawn (a layer without
+/// fades starts and stops at once), seconds.
+const STEP_EPS: f64 = 1e-4;
 
 /// The point strictly between `a` and `b` farthest from the segment `a`-`b` (its squared
 /// distance and index; `(0, a)` when there is none): Douglas-Peucker's split point.
@@ -216,6 +219,70 @@ pub struct TrajectoryPath {
 }
 
 impl TrajectoryPath {
+    /// `effector`'s path as `take` plays it: the base track composed with the active layers
+    /// (DESIGN §3.8). Without an active layer track on `effector`, exactly [`Self::of`] its
+    /// base track; `None` without a base track.
+    pub fn composed(effector: Effector, take: &Take) -> Option<TrajectoryPath> {
+        TrajectoryPath::below(effector, take, take.layers().len())
+    }
+
+    /// `effector`'s path of the base and the active layers strictly below `layer` (the motion
+    /// an additive layer adds to); `layer >= layers().len()` is the whole composition.
+    pub fn below(effector: Effector, take: &Take, layer: usize) -> Option<TrajectoryPath> {
+        let base = take.track(effector)?;
+        let playing: Vec<(&crate::core::Track, f64)> = (0..take.layers().len().min(layer))
+            .filter(|&i| take.is_active(i))
+            .filter_map(|i| {
+                let l = &take.layers()[i];
+                let track = l.track(effector)?;
+                (l.effective_weight() > 0.0).then_some((track, l.effective_fade()))
+            })
+            .collect();
+        if playing.is_empty() {
+            return Some(TrajectoryPath::of(effector, base));
+        }
+        // The composition is smooth between these times: every key of every track involved,
+        // and the ends of each layer track's fades (its envelope steps there when it has no
+        // fade, so the path gets a point on either side).
+        let mut keys: Vec<f64> = base.keys().iter().map(|k| k.t).collect();
+        let mut breaks = Vec::new();
+        for (track, fade) in &playing {
+            keys.extend(track.keys().iter().map(|k| k.t));
+            let (a, b) = (track.start_time(), track.end_time());
+            breaks.extend([a, b, a + fade, b - fade, a - STEP_EPS, b + STEP_EPS]);
+        }
+        let sorted = |mut v: Vec<f64>| {
+            v.retain(|t| t.is_finite());
+            v.sort_by(f64::total_cmp);
+            v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+            v
+        };
+        let keys = sorted(keys);
+        let mut times = keys.clone();
+        times.extend(breaks);
+        let times = sorted(times);
+        let at = |t: f64| {
+            let p = take
+                .sample_below(effector, layer, t)
+                .map_or(glam::DVec3::ZERO, |s| s.0);
+            [p.x as f32, p.y as f32, p.z as f32, t as f32]
+        };
+        let mut points = Vec::with_capacity(times.len());
+        for (i, &t) in times.iter().enumerate() {
+            points.push(at(t));
+            if let Some(&next) = times.get(i + 1) {
+                let dt = next - t;
+                let n = ((dt * SAMPLES_PER_SECOND).ceil() as usize).clamp(1, MAX_SUBDIVISIONS);
+                points.extend((1..n).map(|j| at(t + dt * j as f64 / n as f64)));
+            }
+        }
+        Some(TrajectoryPath {
+            effector,
+            points: simplify(&points, PATH_TOLERANCE),
+            keys: keys.into_iter().map(at).collect(),
+        })
+    }
+
     /// `track` evaluated along its whole length (forward, amortised O(1) per point): each
     /// key, plus up to [`MAX_SUBDIVISIONS`] points per key interval, simplified within
     /// [`PATH_TOLERANCE`].
@@ -251,20 +318,37 @@ pub struct Trajectories {
     /// The take's duration, seconds (colours are normalised by it).
     pub duration: f64,
     pub paths: Vec<TrajectoryPath>,
+    /// The path of the motion below the selected layer (drawn faint), and which effector and
+    /// layer it is of.
+    pub below: Option<(Effector, usize, TrajectoryPath)>,
 }
 
 impl Trajectories {
-    /// Evaluates every track of `take` along its whole length (forward, amortised O(1) per
-    /// point): each key, plus up to [`MAX_SUBDIVISIONS`] points per key interval.
+    /// Every effector's path as the take plays it (its base track composed with the active
+    /// layers; [`TrajectoryPath::composed`]).
     pub fn from_take(take: &Take, generation: u64) -> Trajectories {
         Trajectories {
             generation,
             duration: take.duration(),
             paths: take
                 .tracks()
-                .map(|(effector, track)| TrajectoryPath::of(effector, track))
+                .filter_map(|(effector, _)| TrajectoryPath::composed(effector, take))
                 .collect(),
+            below: None,
         }
+    }
+
+    /// These paths with `below` = (effector, layer): the faint path of the motion below that
+    /// layer ([`TrajectoryPath::below`]), or none.
+    pub fn with_below(mut self, take: &Take, below: Option<(Effector, usize)>) -> Trajectories {
+        self.below = below
+            .and_then(|(e, layer)| TrajectoryPath::below(e, take, layer).map(|p| (e, layer, p)));
+        self
+    }
+
+    /// Which effector and layer the faint path below is of.
+    pub fn below_of(&self) -> Option<(Effector, usize)> {
+        self.below.as_ref().map(|(e, l, _)| (*e, *l))
     }
 
     /// The paths of `take`, which differs from the take `previous` was built from only in
@@ -278,20 +362,22 @@ impl Trajectories {
     ) -> Trajectories {
         let paths = take
             .tracks()
-            .map(|(effector, track)| {
+            .filter_map(|(effector, _)| {
                 let kept = (effector != changed)
                     .then(|| previous.paths.iter().position(|p| p.effector == effector))
                     .flatten();
                 match kept {
-                    Some(i) => previous.paths.swap_remove(i),
-                    None => TrajectoryPath::of(effector, track),
+                    Some(i) => Some(previous.paths.swap_remove(i)),
+                    None => TrajectoryPath::composed(effector, take),
                 }
             })
             .collect();
+        // The motion below the selected layer is not what a recording changes.
         Trajectories {
             generation,
             duration: take.duration(),
             paths,
+            below: previous.below,
         }
     }
 

@@ -29,8 +29,8 @@ impl Panel {
                 orientation: turn * tilt,
                 position: Vec3::new(-0.35, 1.05, -0.45),
             },
-            size: Vec2::new(0.56, 0.175),
-            pixels: (640, 200),
+            size: Vec2::new(0.56, 0.2275),
+            pixels: (640, 260),
         }
     }
 

@@ -30,8 +30,9 @@ pub(super) struct LayerKey {
     eye: [f32; 4],
     background: [f32; 3],
     grid: bool,
-    /// The generation of the trajectory points drawn (none: no paths).
-    points: Option<u64>,
+    /// The generation of the trajectory points drawn and the effector and layer of the path
+    /// below (none: no paths).
+    points: Option<(u64, Option<(crate::core::Effector, usize)>)>,
     selected: Option<crate::core::Effector>,
     segment: Option<(f64, f64)>,
     inspect: bool,
@@ -144,7 +145,7 @@ impl Renderer {
         let view = &input.view;
         let points = input
             .trajectories
-            .map(|t| t.generation)
+            .map(|t| (t.generation, t.below_of()))
             .filter(|&g| self.paths.generation == Some(g));
         // Ghosts are blended over the character but under the paths, which a layer drawn
         // before the character cannot give.

@@ -34,6 +34,8 @@ struct PathRange {
     bounds: Option<lod::Bounds>,
     keys_first: u32,
     keys_count: u32,
+    /// The faint path of the motion below the selected layer.
+    below: bool,
 }
 
 /// The points buffer and where each path lies in it.
@@ -42,8 +44,8 @@ pub(super) struct PathBuffer {
     ranges: Vec<PathRange>,
     /// Per path of the last upload: its points and their levels of detail.
     levels: Vec<(crate::core::Effector, Vec<[f32; 4]>, Vec<lod::Level>)>,
-    /// The take generation uploaded.
-    pub(super) generation: Option<u64>,
+    /// The take generation uploaded, and the effector and layer of its path below.
+    pub(super) generation: Option<(u64, Option<(crate::core::Effector, usize)>)>,
     /// Incremented on every points upload (descriptor sets compare with it).
     pub(super) version: u64,
     pub(super) uploads: u64,
@@ -69,7 +71,7 @@ impl PathBuffer {
 
     /// Whether `trajectories` are the ones uploaded.
     pub(super) fn holds(&self, trajectories: &Trajectories) -> bool {
-        self.generation == Some(trajectories.generation)
+        self.generation == Some((trajectories.generation, trajectories.below_of()))
     }
 }
 
@@ -100,7 +102,13 @@ impl Renderer {
         // A path equal to one of the last upload (a recording in progress changes one) keeps
         // its levels of detail.
         let mut previous = std::mem::take(&mut self.paths.levels);
-        for p in &tr.paths {
+        let below = tr.below.as_ref().map(|(_, _, p)| p);
+        for (p, is_below) in tr
+            .paths
+            .iter()
+            .map(|p| (p, false))
+            .chain(below.map(|p| (p, true)))
+        {
             let levels_of_p = match previous
                 .iter()
                 .position(|(e, points, _)| *e == p.effector && *points == p.points)
@@ -129,6 +137,7 @@ impl Renderer {
                 bounds: lod::Bounds::of(&p.points),
                 keys_first,
                 keys_count: p.keys.len() as u32,
+                below: is_below,
             });
         }
         data.extend_from_slice(&PAD);
@@ -144,14 +153,15 @@ impl Renderer {
         self.device.wait_idle()?;
         self.paths.points = buffer;
         self.paths.ranges = paths;
-        self.paths.generation = Some(tr.generation);
+        self.paths.generation = Some((tr.generation, tr.below_of()));
         self.paths.version += 1;
         self.paths.uploads += 1;
         Ok(())
     }
 
     /// Records the path strips. Full paths: every path
-    /// in inspection mode, else only the selected one; the others are drawn faded underneath.
+    /// in inspection mode, else only the selected one; the others, and the path of the motion
+    /// below the selected layer, are drawn faded underneath.
     /// Each path is drawn at the coarsest level of detail that stays within
     /// [`lod::MAX_ERROR_PX`] of the full path through this frame's `clip_from_world`.
     ///
@@ -231,10 +241,20 @@ impl Renderer {
             }
         };
         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.path);
-        for r in self.paths.ranges.iter().filter(|r| !full(r.effector)) {
+        for r in self
+            .paths
+            .ranges
+            .iter()
+            .filter(|r| r.below || !full(r.effector))
+        {
             push_path(r, true);
         }
-        for r in self.paths.ranges.iter().filter(|r| full(r.effector)) {
+        for r in self
+            .paths
+            .ranges
+            .iter()
+            .filter(|r| !r.below && full(r.effector))
+        {
             push_path(r, false);
         }
     }
@@ -252,7 +272,12 @@ impl Renderer {
         let (layout, stages) = (self.pipelines.layout, PUSH_STAGES);
         let view = &input.view;
         let full = |e| view.inspect || view.selected == Some(e);
-        for r in self.paths.ranges.iter().filter(|r| full(r.effector)) {
+        for r in self
+            .paths
+            .ranges
+            .iter()
+            .filter(|r| !r.below && full(r.effector))
+        {
             if view.key_dots && view.inspect && r.keys_count <= 5000 {
                 let push = LinePush {
                     colour: [0.92, 0.92, 0.95, 1.0],
