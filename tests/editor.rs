@@ -486,3 +486,115 @@ fn a_hand_lost_mid_recording_holds_and_continues_without_a_jump() {
         "continues with the hand: {moved} m in 0.5 s"
     );
 }
+
+#[test]
+fn recording_into_an_additive_layer_keeps_the_base_and_adds_the_hand_as_offsets() {
+    let d = need_display!();
+    let s = Session::new();
+    let cap = write_capture(s.dir.path(), 12.0);
+    let src = format!("replay:{}", cap.display());
+    let out_take = s.path("out.take.json");
+    let out = s.run(
+        &d,
+        &[
+            "--source",
+            &src,
+            "--save-on-exit",
+            out_take.to_str().expect("utf-8"),
+        ],
+        "0.3 key tab\n0.5 key tab\n0.7 key l\n1.0 key r\n3.0 key f\n3.3 quit\n",
+    );
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("new additive layer layer 1"), "{stderr}");
+    let saved = take_file::load(&out_take).expect("saved take");
+    let base = demo();
+    for e in Effector::ALL {
+        assert!(
+            same_keys(track(&saved, e), track(&base, e)),
+            "the base of {e} is untouched"
+        );
+    }
+    let layers = saved.layers();
+    assert_eq!(layers.len(), 1, "one layer");
+    assert_eq!(layers[0].mode, airpuppet::core::layer::LayerMode::Additive);
+    let offsets = layers[0]
+        .track(Effector::RightHand)
+        .expect("the layer has the recording");
+    let keys = offsets.keys();
+    // The effector continued from where the motion below had it: offsets start near zero.
+    assert!(
+        keys[0].pos.length() < 0.03,
+        "first offset {:?}",
+        keys[0].pos
+    );
+    let (slope, _) = line_fit(keys);
+    assert!(
+        (slope - SPEED_SCENE).abs() < 0.15 * SPEED_SCENE,
+        "the offsets follow the hand: {slope} m/s, expected {SPEED_SCENE}"
+    );
+    // What plays is the base plus the offsets, past the layer's fades.
+    let (a, b) = (offsets.start_time(), offsets.end_time());
+    let fade = layers[0].effective_fade();
+    let base_rh = track(&base, Effector::RightHand);
+    for i in 0..=10 {
+        let t = a + fade + (b - a - 2.0 * fade) * i as f64 / 10.0;
+        let composed = saved.sample_effector(Effector::RightHand, t).expect("rh").0;
+        let want = base_rh.sample(t).0 + offsets.sample(t).0;
+        assert!(
+            (composed - want).length() < 1e-9,
+            "at {t}: {composed:?} != base + offset {want:?}"
+        );
+    }
+}
+
+#[test]
+fn layer_keys_mute_select_and_flatten_a_layer_into_the_base() {
+    let d = need_display!();
+    let s = Session::new();
+    let cap = write_capture(s.dir.path(), 12.0);
+    let src = format!("replay:{}", cap.display());
+    let first = s.path("first.take.json");
+    let first_arg = first.to_str().expect("utf-8");
+    // An override layer recorded on the right hand, then muted with H.
+    s.run(
+        &d,
+        &["--source", &src, "--save-on-exit", first_arg],
+        "0.3 key tab\n0.5 key tab\n0.7 key shift+l\n1.0 key r\n2.5 key f\n2.7 key h\n3.0 quit\n",
+    );
+    let layered = take_file::load(&first).expect("saved take");
+    let layer = &layered.layers()[0];
+    assert_eq!(layer.mode, airpuppet::core::layer::LayerMode::Override);
+    assert!(layer.muted, "H muted the selected layer");
+    let base = demo();
+    let rh = |t: &Take, at: f64| t.sample_effector(Effector::RightHand, at).expect("rh").0;
+    let mid = {
+        let l = layer.track(Effector::RightHand).expect("recorded");
+        (l.start_time() + l.end_time()) / 2.0
+    };
+    assert!(
+        (rh(&layered, mid) - rh(&base, mid)).length() < 1e-12,
+        "a muted layer plays nothing"
+    );
+    // Opened again: ] selects the layer, H unmutes it, Ctrl+B bakes it into the base.
+    let second = s.path("second.take.json");
+    s.run(
+        &d,
+        &[first_arg, "--save-on-exit", second.to_str().expect("utf-8")],
+        "0.3 key tab\n0.5 key tab\n0.7 key ]\n0.9 key h\n1.1 key ctrl+b\n1.4 quit\n",
+    );
+    let flat = take_file::load(&second).expect("saved take");
+    assert!(flat.layers().is_empty(), "the layer was flattened");
+    let mut unmuted = layered.clone();
+    unmuted.layer_mut(0).expect("layer").muted = false;
+    for i in 0..=20 {
+        let t = mid * i as f64 / 10.0;
+        assert!(
+            (rh(&flat, t) - rh(&unmuted, t)).length() < 0.002,
+            "at {t}: the flattened base plays what the layer composed"
+        );
+    }
+    assert!(
+        (rh(&flat, mid) - rh(&base, mid)).length() > 0.01,
+        "the base now carries the override"
+    );
+}

@@ -41,10 +41,7 @@ fn lifted_take() -> Take {
     take.set_track(Effector::RightHand, track(base_line));
     let mut layer = Layer::new("lift", LayerMode::Additive);
     layer.set_fade(0.0).expect("fade");
-    layer.set_track(
-        Effector::RightHand,
-        track(|_| DVec3::new(0.0, LIFT, 0.0)),
-    );
+    layer.set_track(Effector::RightHand, track(|_| DVec3::new(0.0, LIFT, 0.0)));
     take.insert_layer(0, layer).expect("layer");
     take
 }
@@ -102,7 +99,10 @@ fn a_layer_lifting_a_hand_draws_its_path_higher_and_the_motion_below_faintly() {
     let take = lifted_take();
     let lifted = projected(|s| base_line(s) + DVec3::new(0.0, LIFT, 0.0));
     let base = projected(base_line);
-    assert!(lifted.len() > 60 && base.len() > 60, "the paths are in view");
+    assert!(
+        lifted.len() > 60 && base.len() > 60,
+        "the paths are in view"
+    );
     assert!(
         (lifted[0].y - base[0].y).abs() > 10.0,
         "the lift is visible on screen"
@@ -155,7 +155,10 @@ fn composed_paths_follow_the_composition_and_unlayered_paths_are_unchanged() {
     use airpuppet::gpu::scene::TrajectoryPath;
     let mut take = lifted_take();
     // A fading layer on the left hand only over part of the take.
-    take.set_track(Effector::LeftHand, track(|s| DVec3::new(0.3, 1.0 + 0.3 * s, 0.2)));
+    take.set_track(
+        Effector::LeftHand,
+        track(|s| DVec3::new(0.3, 1.0 + 0.3 * s, 0.2)),
+    );
     let mut fade = Layer::new("wave", LayerMode::Additive);
     fade.set_fade(0.3).expect("fade");
     fade.set_track(
