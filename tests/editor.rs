@@ -4,7 +4,7 @@
 //! screenshots, the crash journal and the exit codes.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use airpuppet::core::edit::{self, Segment, Smoothing};
@@ -91,6 +91,26 @@ fn dense_take() -> Take {
     take
 }
 
+/// Runs the editor with `capture` replayed as the hand source and `script`, saving the take on
+/// exit; returns the run's output and the saved take.
+fn run_replayed(s: &Session, display: &str, capture: &Path, script: &str) -> (Output, Take) {
+    let src = format!("replay:{}", capture.display());
+    let out_take = s.path("out.take.json");
+    let out = s.run(
+        display,
+        &[
+            "--source",
+            &src,
+            "--save-on-exit",
+            out_take.to_str().expect("utf-8"),
+        ],
+        script,
+    );
+    let saved = take_file::load(&out_take)
+        .unwrap_or_else(|e| panic!("saved take: {e}\n{}", String::from_utf8_lossy(&out.stderr)));
+    (out, saved)
+}
+
 fn same_keys(a: &Track, b: &Track) -> bool {
     a.keys() == b.keys()
 }
@@ -100,22 +120,15 @@ fn records_right_hand_from_a_replay_while_the_others_play() {
     let d = need_display!();
     let s = Session::new();
     let cap = write_capture(s.dir.path(), 12.0);
-    let src = format!("replay:{}", cap.display());
-    let out_take = s.path("out.take.json");
-    let out = s.run(
+    let (out, saved) = run_replayed(
+        &s,
         &d,
-        &[
-            "--source",
-            &src,
-            "--save-on-exit",
-            out_take.to_str().expect("utf-8"),
-        ],
+        &cap,
         "0.3 key tab\n0.5 key tab\n1.0 key r\n3.0 key f\n3.3 quit\n",
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("selected right_hand"), "{stderr}");
     assert!(stderr.contains("recorded right_hand"), "{stderr}");
-    let saved = take_file::load(&out_take).expect("saved take");
     let base = demo();
     let rh = track(&saved, Effector::RightHand);
     let keys = rh.keys();
@@ -436,22 +449,15 @@ fn a_hand_lost_mid_recording_holds_and_continues_without_a_jump() {
         .collect();
     let cap = s.path("lost.jsonl");
     input_common::write_hands_capture(&cap, &frames);
-    let src = format!("replay:{}", cap.display());
-    let out_take = s.path("out.take.json");
-    let out = s.run(
+    let (out, saved) = run_replayed(
+        &s,
         &d,
-        &[
-            "--source",
-            &src,
-            "--save-on-exit",
-            out_take.to_str().expect("utf-8"),
-        ],
+        &cap,
         "0.3 key tab\n0.5 key tab\n1.0 key r\n8.0 key f\n8.3 quit\n",
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("hand lost"), "{stderr}");
     assert!(stderr.contains("hand back"), "{stderr}");
-    let saved = take_file::load(&out_take).expect("saved take");
     let keys = track(&saved, Effector::RightHand).keys();
     // The hold: the longest run of keys at one position.
     let mut best = (0.0, 0usize, 0usize);
@@ -492,21 +498,14 @@ fn recording_into_an_additive_layer_keeps_the_base_and_adds_the_hand_as_offsets(
     let d = need_display!();
     let s = Session::new();
     let cap = write_capture(s.dir.path(), 12.0);
-    let src = format!("replay:{}", cap.display());
-    let out_take = s.path("out.take.json");
-    let out = s.run(
+    let (out, saved) = run_replayed(
+        &s,
         &d,
-        &[
-            "--source",
-            &src,
-            "--save-on-exit",
-            out_take.to_str().expect("utf-8"),
-        ],
+        &cap,
         "0.3 key tab\n0.5 key tab\n0.7 key l\n1.0 key r\n3.0 key f\n3.3 quit\n",
     );
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(stderr.contains("new additive layer layer 1"), "{stderr}");
-    let saved = take_file::load(&out_take).expect("saved take");
     let base = demo();
     for e in Effector::ALL {
         assert!(
@@ -552,16 +551,15 @@ fn layer_keys_mute_select_and_flatten_a_layer_into_the_base() {
     let d = need_display!();
     let s = Session::new();
     let cap = write_capture(s.dir.path(), 12.0);
-    let src = format!("replay:{}", cap.display());
-    let first = s.path("first.take.json");
-    let first_arg = first.to_str().expect("utf-8");
     // An override layer recorded on the right hand, then muted with H.
-    s.run(
+    let (_, layered) = run_replayed(
+        &s,
         &d,
-        &["--source", &src, "--save-on-exit", first_arg],
+        &cap,
         "0.3 key tab\n0.5 key tab\n0.7 key shift+l\n1.0 key r\n2.5 key f\n2.7 key h\n3.0 quit\n",
     );
-    let layered = take_file::load(&first).expect("saved take");
+    let first = s.path("out.take.json");
+    let first_arg = first.to_str().expect("utf-8");
     let layer = &layered.layers()[0];
     assert_eq!(layer.mode, airpuppet::core::layer::LayerMode::Override);
     assert!(layer.muted, "H muted the selected layer");

@@ -59,12 +59,7 @@ impl Document {
     /// One layer's setting changed as an undoable edit. A weight or fade dragged over many
     /// frames is one undo step.
     pub fn set_layer(&mut self, i: usize, change: LayerChange) -> Result<(), DocError> {
-        let name = self
-            .take()
-            .layers()
-            .get(i)
-            .map(|l| l.name.clone())
-            .ok_or(DocError::NoLayer(i))?;
+        let name = self.layer_name_at(i)?;
         let label = match &change {
             LayerChange::Weight(_) => format!("weight of {name}"),
             LayerChange::Fade(_) => format!("fade of {name}"),
@@ -96,14 +91,18 @@ impl Document {
         }
     }
 
-    /// Deletes layer `i`; the selection moves to the layer below it (or the base).
-    pub fn remove_layer(&mut self, i: usize) -> Result<String, DocError> {
-        let name = self
-            .take()
+    /// The name of layer `i`, or the error that it does not exist.
+    fn layer_name_at(&self, i: usize) -> Result<String, DocError> {
+        self.take()
             .layers()
             .get(i)
             .map(|l| l.name.clone())
-            .ok_or(DocError::NoLayer(i))?;
+            .ok_or(DocError::NoLayer(i))
+    }
+
+    /// Deletes layer `i`; the selection moves to the layer below it (or the base).
+    pub fn remove_layer(&mut self, i: usize) -> Result<String, DocError> {
+        let name = self.layer_name_at(i)?;
         self.edit::<DocError>(&format!("delete layer {name}"), |take| {
             take.remove_layer(i);
             Ok(None)
@@ -119,12 +118,7 @@ impl Document {
     /// Ctrl+B: bakes layer `i` into the base (the composition with the layers not chosen
     /// absent, `core::layer::flatten`) and removes it; the selection moves to the base.
     pub fn flatten_layer(&mut self, i: usize) -> Result<String, DocError> {
-        let name = self
-            .take()
-            .layers()
-            .get(i)
-            .map(|l| l.name.clone())
-            .ok_or(DocError::NoLayer(i))?;
+        let name = self.layer_name_at(i)?;
         let flat = layer::flatten(self.take(), &[i])?;
         self.edit::<DocError>(&format!("flatten {name}"), |take| {
             *take = flat;
