@@ -1,6 +1,7 @@
 //! Build script: compiles every GLSL shader in `shaders/` (`*.vert`, `*.frag`) to SPIR-V in
-//! `OUT_DIR` with naga (no system shader compiler). A shader error fails the build with the
-//! shader's file name and line. Must not touch anything outside `shaders/` and `OUT_DIR`.
+//! `OUT_DIR` with naga (no system shader compiler); a shader with a line `// variant: NAME`
+//! is compiled a second time with `NAME` defined, to `FILE.NAME.spv`. A shader error fails the
+//! build with the shader's file name and line. Must not touch anything outside `shaders/` and `OUT_DIR`.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -32,10 +33,24 @@ fn main() -> ExitCode {
             _ => continue,
         };
         println!("cargo:rerun-if-changed={}", path.display());
-        if let Err(msg) = compile(&path, stage, &out_dir) {
-            // Cargo shows a build script's stderr when it fails; one block per shader.
-            eprintln!("{msg}");
-            failed = true;
+        let source = match fs::read_to_string(&path) {
+            Ok(s) => s,
+            Err(e) => {
+                eprintln!("error: {}: {e}", path.display());
+                failed = true;
+                continue;
+            }
+        };
+        let variants = source
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix("// variant:"))
+            .map(|v| Some(v.trim().to_string()));
+        for variant in std::iter::once(None).chain(variants) {
+            if let Err(msg) = compile(&path, &source, stage, variant.as_deref(), &out_dir) {
+                // Cargo shows a build script's stderr when it fails; one block per shader.
+                eprintln!("{msg}");
+                failed = true;
+            }
         }
     }
     if failed {
@@ -45,15 +60,27 @@ fn main() -> ExitCode {
     }
 }
 
-fn compile(path: &Path, stage: naga::ShaderStage, out_dir: &Path) -> Result<(), String> {
-    let shown = path.display().to_string();
-    let source = fs::read_to_string(path).map_err(|e| format!("error: {shown}: {e}"))?;
+fn compile(
+    path: &Path,
+    source: &str,
+    stage: naga::ShaderStage,
+    variant: Option<&str>,
+    out_dir: &Path,
+) -> Result<(), String> {
+    let shown = match variant {
+        Some(v) => format!("{} ({v})", path.display()),
+        None => path.display().to_string(),
+    };
+    let mut glsl = naga::front::glsl::Options::from(stage);
+    if let Some(v) = variant {
+        glsl.defines.insert(v.to_string(), "1".to_string());
+    }
     let module = naga::front::glsl::Frontend::default()
-        .parse(&naga::front::glsl::Options::from(stage), &source)
+        .parse(&glsl, source)
         .map_err(|e| {
             format!(
                 "error: shader {shown} does not compile:\n{}",
-                e.emit_to_string_with_path(&source, &shown)
+                e.emit_to_string_with_path(source, &shown)
             )
         })?;
     let info = naga::valid::Validator::new(
@@ -64,7 +91,7 @@ fn compile(path: &Path, stage: naga::ShaderStage, out_dir: &Path) -> Result<(), 
     .map_err(|e| {
         format!(
             "error: shader {shown} is invalid:\n{}",
-            e.emit_to_string_with_path(&source, &shown)
+            e.emit_to_string_with_path(source, &shown)
         )
     })?;
     let mut options = naga::back::spv::Options {
@@ -86,6 +113,9 @@ fn compile(path: &Path, stage: naga::ShaderStage, out_dir: &Path) -> Result<(), 
         .and_then(|n| n.to_str())
         .ok_or_else(|| format!("error: {shown}: bad file name"))?;
     let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
-    let out = out_dir.join(format!("{name}.spv"));
+    let out = match variant {
+        Some(v) => out_dir.join(format!("{name}.{v}.spv")),
+        None => out_dir.join(format!("{name}.spv")),
+    };
     fs::write(&out, bytes).map_err(|e| format!("error: {}: {e}", out.display()))
 }

@@ -3,6 +3,9 @@
 // light, hemisphere ambient and a soft rim (none for unlit materials). The renderer writes
 // display-referred values, so a texture sample (decoded from sRGB, filtered in linear light)
 // is encoded back to sRGB before it multiplies: a texture shows its own colours at full light.
+// MASKED (alpha-tested materials) discards below the cutoff; the plain variant never discards,
+// so depth can be tested before shading (software rasterisers shade far fewer fragments).
+// variant: MASKED
 
 layout(set = 0, binding = 0) uniform Frame {
     mat4 clip_from_world;
@@ -45,9 +48,11 @@ void main() {
             base *= vec4(srgb_encode(t.rgb), t.a);
         }
     }
+#ifdef MASKED
     if ((flags & 2u) != 0u && base.a < uintBitsToFloat(pc.params.w)) {
         discard;
     }
+#endif
     float alpha = (flags & 8u) != 0u ? base.a : 1.0;
     if ((flags & 1u) != 0u) {
         out_colour = vec4(base.rgb, alpha);

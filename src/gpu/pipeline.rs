@@ -71,6 +71,8 @@ pub struct Pipelines {
     pub(crate) set_layout: vk::DescriptorSetLayout,
     pub(crate) layout: vk::PipelineLayout,
     pub(crate) mesh: vk::Pipeline,
+    /// Opaque meshes with alpha-tested (MASK) materials: the only mesh shader that discards.
+    pub(crate) mesh_masked: vk::Pipeline,
     pub(crate) ghost: vk::Pipeline,
     pub(crate) grid: vk::Pipeline,
     /// Markers (discs, rings, key dots).
@@ -143,6 +145,7 @@ impl Pipelines {
             layer_set_layout,
             layout: vk::PipelineLayout::null(),
             mesh: vk::Pipeline::null(),
+            mesh_masked: vk::Pipeline::null(),
             ghost: vk::Pipeline::null(),
             grid: vk::Pipeline::null(),
             line: vk::Pipeline::null(),
@@ -164,6 +167,7 @@ impl Pipelines {
 
         let mesh_vs = ShaderModule::new(device, shader::MESH_VERT, "mesh.vert")?;
         let mesh_fs = ShaderModule::new(device, shader::MESH_FRAG, "mesh.frag")?;
+        let masked_fs = ShaderModule::new(device, shader::MESH_MASKED_FRAG, "mesh.frag MASKED")?;
         let grid_vs = ShaderModule::new(device, shader::GRID_VERT, "grid.vert")?;
         let grid_fs = ShaderModule::new(device, shader::GRID_FRAG, "grid.frag")?;
         let line_vs = ShaderModule::new(device, shader::LINE_VERT, "line.vert")?;
@@ -185,6 +189,7 @@ impl Pipelines {
             dynamic_cull: true,
         };
         p.mesh = p.build(&mesh_vs, &mesh_fs, opaque, formats, "mesh")?;
+        p.mesh_masked = p.build(&mesh_vs, &masked_fs, opaque, formats, "mesh (masked)")?;
         p.ghost = p.build(
             &mesh_vs,
             &mesh_fs,
@@ -410,6 +415,7 @@ impl Drop for Pipelines {
         unsafe {
             for p in [
                 self.mesh,
+                self.mesh_masked,
                 self.ghost,
                 self.grid,
                 self.line,

@@ -17,6 +17,8 @@ macro_rules! spirv {
 
 pub const MESH_VERT: &[u8] = spirv!("mesh.vert");
 pub const MESH_FRAG: &[u8] = spirv!("mesh.frag");
+/// `mesh.frag` with alpha testing (MASK materials).
+pub const MESH_MASKED_FRAG: &[u8] = spirv!("mesh.frag.MASKED");
 pub const GRID_VERT: &[u8] = spirv!("grid.vert");
 pub const GRID_FRAG: &[u8] = spirv!("grid.frag");
 pub const LINE_VERT: &[u8] = spirv!("line.vert");

@@ -10,7 +10,7 @@ use super::super::cover::{self, PixelRect};
 use super::super::pipeline::PUSH_STAGES;
 use super::super::scene::{EffectorCube, EffectorState, FrameInput, MeshId};
 use super::layer::LayerUse;
-use super::material::{GpuMaterial, FLAG_BLEND, FLAG_FLAT};
+use super::material::{GpuMaterial, FLAG_BLEND, FLAG_FLAT, FLAG_MASK};
 use super::{Attachments, FrameUniforms, Renderer, CUBE_SIZE};
 
 #[repr(C)]
@@ -103,9 +103,11 @@ impl Renderer {
                 self.draw_grid(cmd, input);
             }
 
-            // Opaque: character, then the effector cubes; blended materials after them.
+            // Opaque: character, then the effector cubes; alpha-tested materials after them
+            // (their shader discards, which keeps depth from being tested before shading), then
+            // blended ones.
             d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.mesh);
-            let mut blended = Vec::new();
+            let (mut masked, mut blended) = (Vec::new(), Vec::new());
             if let Some((meshes, offset, world)) = character {
                 for &id in meshes {
                     let Some((push, material)) = self.character_push(id, world, offset) else {
@@ -113,6 +115,8 @@ impl Renderer {
                     };
                     if material.blend {
                         blended.push((id, push, material));
+                    } else if material.flags & FLAG_MASK != 0 {
+                        masked.push((id, push, material));
                     } else {
                         self.draw_mesh(cmd, id, &push, material);
                     }
@@ -129,6 +133,13 @@ impl Renderer {
                     let push = MeshPush::new(world, colour, [0, 0, 0, 0], plain);
                     self.draw_mesh(cmd, self.cube, &push, plain);
                 }
+            }
+
+            if !masked.is_empty() {
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, p.mesh_masked);
+            }
+            for (id, push, material) in masked {
+                self.draw_mesh(cmd, id, &push, material);
             }
 
             // Blended materials, then ghosts (both blended, depth-tested, no depth writes).
