@@ -319,6 +319,8 @@ pub fn show(
         let ticks = tick_mesh(track.keys(), &axis, r, sel, dragging_keys);
         painter.add(egui::Shape::mesh(ticks));
     }
+    let effectors: Vec<Effector> = lanes.iter().map(|l| l.effector).collect();
+    super::motion_ui::dopesheet_marks(&painter, ed, &axis, &effectors, &lane_rect, ruler);
     // The playhead across the ruler and the lanes.
     let px = axis.x_of(ed.session.time());
     if (axis.left..=rect.right()).contains(&px) {

@@ -63,6 +63,8 @@ pub enum Action {
     NewTake,
     /// Delete: the keys selected in the dopesheet.
     DeleteKeys,
+    /// The cycle dialog and the flatten offer (`super::motion_ui`).
+    Motion(super::motion_ui::MotionAction),
 }
 
 /// The smoothing panel.
@@ -201,6 +203,8 @@ pub struct Editor {
     clock: Instant,
     /// The loaded rig, as the side panel names it.
     pub rig: Option<crate::io::gltf_rig::RigSummary>,
+    /// The cycle dialog (Y) and the flatten offer, when open.
+    pub motion: super::motion_ui::MotionDialogs,
 }
 
 impl Editor {
@@ -248,6 +252,7 @@ impl Editor {
             file_field: String::new(),
             clock: Instant::now(),
             rig: None,
+            motion: Default::default(),
         }
     }
 
@@ -358,6 +363,9 @@ impl Editor {
                     return;
                 }
                 if !*pressed || (self.ui_wants_keyboard && key.0 != "escape") {
+                    return;
+                }
+                if self.dialog_key(&key.0) {
                     return;
                 }
                 if let Some(a) = shortcut(&key.0, mods) {
@@ -572,6 +580,7 @@ impl Editor {
                 let keys = self.dopesheet.selection();
                 self.command(Command::DeleteKeys { keys });
             }
+            Action::Motion(m) => self.motion_action(m),
         }
     }
 
@@ -665,6 +674,7 @@ impl Editor {
                 Effect::AutosaveDue => {
                     let _ = self.autosave();
                 }
+                Effect::OfferFlatten { layers, then } => self.motion.offer = Some((layers, then)),
             }
         }
     }

@@ -3,6 +3,7 @@
 
 use super::editor::Action;
 use super::events::Mods;
+use super::motion_ui::MotionAction;
 use crate::core::camera::ViewPreset;
 use crate::core::layer::LayerMode;
 use crate::editor::Command;
@@ -42,6 +43,8 @@ pub fn shortcut(key: &str, m: Mods) -> Option<Action> {
         ("]", false, _) => edit(Command::LayerStep(1)),
         ("h", false, _) => edit(Command::ToggleMute),
         ("b", true, _) => edit(Command::FlattenLayer),
+        ("k", false, false) => edit(Command::CleanFeet { flatten: false }),
+        ("y", false, false) => Action::Motion(MotionAction::OpenCycle),
         _ => return None,
     })
 }
@@ -105,6 +108,15 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
     ("[ / ]", "select the layer below / above (the base is the bottom)"),
     ("H", "mute / unmute the selected layer"),
     ("Ctrl+B", "flatten (bake) the selected layer into the base"),
+    (
+        "K",
+        "clean foot contacts (pinned, never below the ground) over the segment, or the whole take",
+    ),
+    (
+        "Y",
+        "make the segment a cycle: dialog for the repeat count and in place (Up / Down, I, Enter)",
+    ),
+    ("Loop (toolbar)", "playback wraps at the end of the take (on after Y)"),
     (
         "timeline: Ctrl+wheel / wheel / middle-drag",
         "zoom around the pointer / pan / pan (Fit shows the whole take)",

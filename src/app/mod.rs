@@ -7,6 +7,7 @@ pub mod editor;
 pub mod events;
 pub mod keymap;
 pub mod mirror;
+pub mod motion_ui;
 pub mod scene;
 pub mod script;
 pub mod switches;
@@ -119,6 +120,12 @@ fn load_posing(rig: Option<&Path>) -> Result<(Box<dyn Posing>, RestTargets, RigS
 fn show_rig(ed: &mut editor::Editor, summary: RigSummary) {
     for w in &summary.warnings {
         ed.info(format!("warning: {w}"));
+    }
+    ed.session.set_rig_body(Some(summary.body.clone()));
+    if let Some(o) = ed.session.retarget_offer() {
+        ed.info(format!(
+            "this take was {o} (Retarget to this rig, in the side panel)"
+        ));
     }
     ed.rig = Some(summary);
 }

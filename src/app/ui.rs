@@ -99,6 +99,7 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
             actions.push(Action::ToggleHelp);
         }
     }
+    super::motion_ui::dialogs(&ctx, ed, &mut actions);
     if ed.confirm_close {
         egui::Modal::new(egui::Id::new("unsaved")).show(&ctx, |ui| {
             ui.heading("Unsaved changes");
@@ -138,6 +139,12 @@ fn toolbar(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
             "▶ Play (Space)"
         };
         b(ui, play, Action::Edit(Command::TogglePlay), !rec);
+        b(
+            ui,
+            super::motion_ui::loop_label(ed),
+            Action::Edit(Command::ToggleLoop),
+            true,
+        );
         b(ui, "⏮ Start (Home)", Action::Edit(Command::Rewind), !rec);
         ui.separator();
         b(
@@ -244,6 +251,7 @@ fn timeline(
             ui.separator();
             ui.label("modified");
         }
+        super::motion_ui::status_note(ui, ed);
         if !compact {
             ui.separator();
             if ui.button("Fit").clicked() {
@@ -300,6 +308,7 @@ fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
                 if r.materials == 1 { "" } else { "s" }
             ));
         }
+        super::motion_ui::file_section(ui, ed, out);
         ui.text_edit_singleline(&mut ed.file_field);
         ui.horizontal(|ui| {
             let path = std::path::PathBuf::from(ed.file_field.trim());
@@ -326,6 +335,7 @@ fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
                 out.push(Action::Edit(Command::Select(e)));
             }
         }
+        super::motion_ui::side_section(ui, ed, out);
         ui.separator();
         ui.heading("Smoothing");
         let s = &mut ed.smoothing;
@@ -439,6 +449,7 @@ pub fn vr_panel(ui: &mut egui::Ui, ed: &Editor, ds: &mut Dopesheet) -> Vec<Actio
                     actions.push(Action::Save);
                 }
             });
+            super::motion_ui::vr_buttons(ui, ed, &mut actions);
             ui.add_space(6.0);
             timeline(ui, ed, ds, &mut actions, None, true);
         });

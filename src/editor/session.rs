@@ -99,6 +99,22 @@ pub enum Command {
     GrabPress,
     /// D released, the hand opened, the pinch or trigger let go.
     GrabRelease,
+    /// K: pin the foot contacts (DESIGN §3.10) over the segment, or the whole take; with
+    /// `flatten`, the layers in the way are baked into the base first (one undo step).
+    CleanFeet {
+        flatten: bool,
+    },
+    /// Y: the closed segment made a loop clip (§3.11), `repeat` times, root motion kept unless
+    /// `in_place`; `flatten` as for [`Command::CleanFeet`].
+    MakeCycle {
+        repeat: u32,
+        in_place: bool,
+        flatten: bool,
+    },
+    /// The take rescaled from the body it remembers to the loaded rig's (§3.12).
+    Retarget,
+    /// Playback wraps to the start at the end of the take (a loop) or stops there.
+    ToggleLoop,
 }
 
 /// What the caller must carry out after a call.
@@ -124,6 +140,9 @@ pub enum Effect {
     RecordingEnded { keep: bool },
     /// The take has unsaved changes and the autosave period passed.
     AutosaveDue,
+    /// A command that acts on the base tracks met layers that play over them: ask whether to
+    /// flatten `layers` (their names) first, and if so run `then`.
+    OfferFlatten { layers: Vec<String>, then: Command },
 }
 
 /// Where recordings take their samples from.
@@ -278,11 +297,11 @@ pub struct HandSeen {
 pub struct Session {
     pub doc: Document,
     pub options: SessionOptions,
-    time: f64,
-    playing: bool,
+    pub(super) time: f64,
+    pub(super) playing: bool,
     now: f64,
     last_tick: Option<f64>,
-    recording: Option<Recording>,
+    pub(super) recording: Option<Recording>,
     grab: Option<Grab>,
     gesture_grab: bool,
     hand: Option<HandSeen>,
@@ -292,8 +311,10 @@ pub struct Session {
     pointer: Option<(Effector, Vec3)>,
     /// Where each effector is drawn (the last frame's pose), for grabs and recording starts.
     pub places: [(Vec3, Quat); 6],
-    effects: Vec<Effect>,
+    pub(super) effects: Vec<Effect>,
     last_autosave: f64,
+    /// Foot contacts, cycle range, loop and the rig's body (`super::motion`).
+    pub(super) motion: super::motion::Motion,
 }
 
 impl Session {
@@ -318,6 +339,7 @@ impl Session {
             places,
             effects: Vec::new(),
             last_autosave: 0.0,
+            motion: super::motion::Motion::default(),
         }
     }
 
@@ -367,14 +389,14 @@ impl Session {
         std::mem::take(&mut self.effects)
     }
 
-    fn info(&mut self, text: impl Into<String>) {
+    pub(super) fn info(&mut self, text: impl Into<String>) {
         self.effects.push(Effect::Message {
             text: text.into(),
             error: false,
         });
     }
 
-    fn error(&mut self, text: impl Into<String>) {
+    pub(super) fn error(&mut self, text: impl Into<String>) {
         self.effects.push(Effect::Message {
             text: text.into(),
             error: true,
@@ -401,6 +423,7 @@ impl Session {
             return Err("finish the recording first (F)".into());
         }
         self.doc = doc;
+        self.motion.forget();
         self.time = 0.0;
         self.playing = false;
         self.grab = None;
@@ -634,6 +657,10 @@ impl Session {
             },
             Command::GrabPress => self.try_grab(),
             Command::GrabRelease => self.grab = None,
+            Command::CleanFeet { .. }
+            | Command::MakeCycle { .. }
+            | Command::Retarget
+            | Command::ToggleLoop => self.motion_command(c),
         }
     }
 
@@ -957,8 +984,12 @@ impl Session {
             self.time += dt;
             let d = self.take().duration();
             if self.time >= d {
-                self.time = d.max(0.0);
-                self.playing = false;
+                if self.motion.looping && d > 0.0 {
+                    self.time = (self.time - d).rem_euclid(d);
+                } else {
+                    self.time = d.max(0.0);
+                    self.playing = false;
+                }
             }
         }
         if let Some(every) = self.options.autosave_every {

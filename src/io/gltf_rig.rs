@@ -102,13 +102,15 @@ pub struct RigFile {
 }
 
 /// What the editor shows of a loaded rig.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RigSummary {
     pub name: String,
     pub joints: usize,
     pub materials: usize,
     /// The load's warnings ([`RigFile::warnings`]).
     pub warnings: Vec<String>,
+    /// Its proportions, for retargeting (DESIGN §3.12).
+    pub body: crate::core::retarget::Body,
 }
 
 impl RigFile {
@@ -118,6 +120,7 @@ impl RigFile {
             joints: self.rig.skeleton().len(),
             materials: self.rig.appearance().materials.len(),
             warnings: self.warnings.clone(),
+            body: crate::core::retarget::body_of(&self.rig),
         }
     }
 }
