@@ -15,6 +15,8 @@ use crate::editor::Command;
 pub const CONTACT_BAR: Color32 = Color32::from_rgb(70, 210, 110);
 /// The cycle range on the ruler, and the wraps between its repetitions.
 pub const CYCLE_MARK: Color32 = Color32::from_rgb(90, 200, 255);
+/// The retarget offer's note (tests look for it).
+pub const OFFER_NOTE: Color32 = Color32::from_rgb(255, 200, 90);
 /// Height of a contact bar, points.
 const CONTACT_BAR_H: f32 = 3.0;
 /// Most repetitions the dialog offers.
@@ -186,7 +188,7 @@ pub fn loop_label(ed: &Editor) -> &'static str {
 /// remembers another body than the loaded rig's.
 pub fn file_section(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
     if let Some(o) = ed.session.retarget_offer() {
-        ui.colored_label(Color32::from_rgb(255, 200, 90), format!("take {o}"));
+        ui.colored_label(OFFER_NOTE, format!("take {o}"));
         let enabled = ed.recording().is_none();
         if ui
             .add_enabled(enabled, egui::Button::new("Retarget to this rig"))
@@ -235,7 +237,7 @@ pub fn status_note(ui: &mut egui::Ui, ed: &Editor) {
     if let Some(o) = ed.session.retarget_offer() {
         ui.separator();
         ui.colored_label(
-            Color32::from_rgb(255, 200, 90),
+            OFFER_NOTE,
             format!(
                 "acted on {}, shown on {}: retarget?",
                 o.from.name, o.to.name
