@@ -798,3 +798,86 @@ fn a_still_pinch_with_tracking_noise_records_a_steady_path() {
     );
     h.assert_xr_valid(&out);
 }
+
+/// Points the right controller at panel pixel `(x, y)` (of 640 × 200) and pulls the trigger
+/// from 0.6 s to 0.8 s.
+fn press_panel_at(h: Headless, x: f32, y: f32) -> Headless {
+    use airpuppet::xr::panel::Panel;
+    use glam::Vec3;
+    let (u, v) = (x / 640.0, y / 200.0);
+    let panel = Panel::beside_user();
+    let local = Vec3::new((u - 0.5) * panel.size.x, (0.5 - v) * panel.size.y, 0.0);
+    let target = panel.pose.position + panel.pose.orientation * local;
+    let hand = target + panel.pose.orientation * Vec3::new(0.0, 0.0, 0.3);
+    let q = panel.pose.orientation;
+    let key = |t: f64, trigger: f32| {
+        serde_json::json!({"t": t, "pos": [hand.x, hand.y, hand.z],
+            "rot": [q.x, q.y, q.z, q.w], "trigger": trigger})
+    };
+    let h = h.set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
+        "AIRPUPPET_XR_HEADLESS_PROFILE",
+        "/interaction_profiles/oculus/touch_controller",
+    );
+    let motion = h.path("motion.json");
+    std::fs::write(
+        &motion,
+        serde_json::json!({"left": [], "right": [key(0.0, 0.0), key(0.5, 0.0),
+            key(0.6, 1.0), key(0.8, 1.0), key(0.9, 0.0)]})
+        .to_string(),
+    )
+    .expect("motion file");
+    h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string())
+}
+
+#[test]
+fn the_panels_clean_feet_button_cleans_as_take_cleanup_does() {
+    need_runtime!();
+    // The demo take, whose feet step on the floor, cleaned by the panel's "Clean feet" (second
+    // button row) and by `take cleanup`.
+    let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json");
+    let (x, y) = CLEAN_FEET_BUTTON;
+    let h = press_panel_at(Headless::new(), x, y);
+    let saved = h.path("saved.take.json");
+    let out = h.run(&[
+        demo.to_str().expect("utf-8 path"),
+        "--exit-after",
+        "1.6",
+        "--save-on-exit",
+        saved.to_str().expect("utf-8 path"),
+    ]);
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout {stdout}\nstderr {stderr}"
+    );
+    assert!(
+        stderr.contains("airpuppet: cleaned feet over the take"),
+        "{stderr}"
+    );
+    let cli = h.path("cli.take.json");
+    let done = h
+        .command(&[
+            "take",
+            "cleanup",
+            demo.to_str().expect("utf-8 path"),
+            "--feet",
+            "--out",
+            cli.to_str().expect("utf-8 path"),
+        ])
+        .output()
+        .expect("take cleanup");
+    assert!(done.status.success(), "{}", text(&done.stderr));
+    let (ours, theirs) = (
+        take_file::load(&saved).expect("saved take"),
+        take_file::load(&cli).expect("cli take"),
+    );
+    for e in [Effector::LeftFoot, Effector::RightFoot] {
+        let keys = |t: &Take| t.track(e).expect("foot").keys().to_vec();
+        assert_eq!(keys(&ours), keys(&theirs), "{e}");
+    }
+    h.assert_xr_valid(&out);
+}
+
+/// The panel's "Clean feet" button (second button row, egui's default fonts), panel pixels.
+const CLEAN_FEET_BUTTON: (f32, f32) = (55.0, 63.0);
