@@ -8,6 +8,7 @@ pub mod events;
 pub mod keymap;
 pub mod layer_ui;
 pub mod mirror;
+pub mod motion_ui;
 pub mod scene;
 pub mod script;
 pub mod switches;
@@ -120,6 +121,12 @@ fn load_posing(rig: Option<&Path>) -> Result<(Box<dyn Posing>, RestTargets, RigS
 fn show_rig(ed: &mut editor::Editor, summary: RigSummary) {
     for w in &summary.warnings {
         ed.info(format!("warning: {w}"));
+    }
+    ed.session.set_rig_body(Some(summary.body.clone()));
+    if let Some(o) = ed.session.retarget_offer() {
+        ed.info(format!(
+            "this take was {o} (Retarget to this rig, in the side panel)"
+        ));
     }
     ed.rig = Some(summary);
 }
