@@ -800,7 +800,7 @@ fn a_still_pinch_with_tracking_noise_records_a_steady_path() {
     h.assert_xr_valid(&out);
 }
 
-/// Points the right controller at panel pixel `(x, y)` (of 640 × 200) and pulls the trigger
+/// Points the right controller at panel pixel `(x, y)` and pulls the trigger
 /// from 0.6 s to 0.8 s.
 fn press_panel_at(h: Headless, x: f32, y: f32) -> Headless {
     use airpuppet::xr::panel::Panel;
