@@ -805,8 +805,8 @@ fn a_still_pinch_with_tracking_noise_records_a_steady_path() {
 fn press_panel_at(h: Headless, x: f32, y: f32) -> Headless {
     use airpuppet::xr::panel::Panel;
     use glam::Vec3;
-    let (w, h) = airpuppet::xr::panel::Panel::beside_user().pixels;
-    let (u, v) = (x / w as f32, y / h as f32);
+    let (pw, ph) = airpuppet::xr::panel::Panel::beside_user().pixels;
+    let (u, v) = (x / pw as f32, y / ph as f32);
     let panel = Panel::beside_user();
     let local = Vec3::new((u - 0.5) * panel.size.x, (0.5 - v) * panel.size.y, 0.0);
     let target = panel.pose.position + panel.pose.orientation * local;
