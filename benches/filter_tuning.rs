@@ -1,7 +1,8 @@
 //! Tuning benchmark of the jitter filter: synthetic hand streams with the noise reported for
 //! optical hand trackers, residual jitter at rest and lag in motion for the 1€ filter against
 //! an exponential moving average tuned to the same rest jitter.
-//! Run: `cargo bench --bench filter_tuning` (prints markdown tables).
+//! Run: `cargo bench --bench filter_tuning` (prints markdown tables); `-- --csv FILE` also writes
+//! every row as CSV (`docs/data/filter_tuning.csv`, the input of `tools/plots`).
 
 use airpuppet::core::filter::{FilterMode, FilterParams, OneEuro};
 use glam::{DVec3, Vec3};
@@ -161,14 +162,19 @@ fn scenes() -> Scenes {
 #[derive(Clone)]
 struct Row {
     name: String,
+    /// `raw`, `grid`, `chosen`, `axis` or `ema`, and the parameters (none for `raw`).
+    kind: &'static str,
+    params: Option<FilterParams>,
     jitter: f64,
     lags: Vec<f64>,
     reach: (f64, f64),
 }
 
-fn evaluate(name: String, p: FilterParams, sc: &Scenes) -> Row {
+fn evaluate(name: String, kind: &'static str, p: FilterParams, sc: &Scenes) -> Row {
     Row {
         name,
+        kind,
+        params: Some(p),
         jitter: rest_jitter(p, &sc.rest),
         lags: SPEEDS
             .iter()
@@ -214,12 +220,45 @@ fn print_rows(rows: &[Row]) {
     }
 }
 
+/// Every row as CSV, one line each, for the tuning plot.
+fn write_csv(path: &str, rows: &[Row]) -> std::io::Result<()> {
+    let mut out = String::from(
+        "kind,mode,min_cutoff,beta,d_cutoff,rest_jitter_mm,lag_0.25_ms,lag_0.5_ms,lag_1_ms,reach_rms_mm,reach_max_mm\n",
+    );
+    for r in rows {
+        let (mode, mc, beta, dc) = match r.params {
+            Some(p) => (
+                match p.mode {
+                    FilterMode::Vector => "vector",
+                    FilterMode::Axis => "axis",
+                },
+                p.min_cutoff.to_string(),
+                p.beta.to_string(),
+                p.d_cutoff.to_string(),
+            ),
+            None => ("", String::new(), String::new(), String::new()),
+        };
+        out += &format!(
+            "{},{mode},{mc},{beta},{dc},{:.4},{:.2},{:.2},{:.2},{:.3},{:.3}\n",
+            r.kind, r.jitter, r.lags[0], r.lags[1], r.lags[2], r.reach.0, r.reach.1
+        );
+    }
+    std::fs::write(path, out)
+}
+
 fn main() {
     // `cargo test --benches` runs bench targets with `--bench` absent; keep that quick.
-    let quick = !std::env::args().any(|a| a == "--bench");
+    let args: Vec<String> = std::env::args().collect();
+    let quick = !args.iter().any(|a| a == "--bench");
+    let csv = args
+        .iter()
+        .position(|a| a == "--csv")
+        .and_then(|i| args.get(i + 1).cloned());
     let sc = scenes();
     let raw = Row {
         name: "none (raw)".into(),
+        kind: "raw",
+        params: None,
         jitter: {
             let sum: f64 = sc
                 .rest
@@ -255,7 +294,7 @@ fn main() {
                     mode: FilterMode::Vector,
                 };
                 let name = format!("1€ vector min_cutoff {mc} beta {beta} d_cutoff {dc}");
-                grid.push((p, evaluate(name, p, &sc)));
+                grid.push((p, evaluate(name, "grid", p, &sc)));
             }
         }
     }
@@ -277,11 +316,13 @@ fn main() {
             "**1€ default** (vector, min_cutoff {}, beta {}, d_cutoff {})",
             d.min_cutoff, d.beta, d.d_cutoff
         ),
+        "chosen",
         d,
         &sc,
     );
     let axis = evaluate(
         "1€ axis mode, same parameters".into(),
+        "axis",
         FilterParams {
             mode: FilterMode::Axis,
             ..d
@@ -291,9 +332,23 @@ fn main() {
     let fc = ema_matching(chosen.jitter, &sc.rest);
     let ema_row = evaluate(
         format!("EMA, cutoff {fc:.2} Hz (same rest jitter)"),
+        "ema",
         ema(fc),
         &sc,
     );
     println!("\nDefaults against an EMA with the same rest jitter:\n");
-    print_rows(&[raw, chosen, axis, ema_row]);
+    let summary = [raw, chosen, axis, ema_row];
+    print_rows(&summary);
+    if let Some(path) = csv {
+        let rows: Vec<Row> = summary
+            .iter()
+            .cloned()
+            .chain(grid.into_iter().map(|(_, r)| r))
+            .collect();
+        if let Err(e) = write_csv(&path, &rows) {
+            eprintln!("{path}: cannot write the CSV: {e}");
+            std::process::exit(1);
+        }
+        println!("\nWrote {path} ({} rows)", rows.len());
+    }
 }
