@@ -11,7 +11,7 @@ RUN_PKGS  := libvulkan1 mesa-vulkan-drivers libxkbcommon-x11-0 libx11-xcb1 libop
 # benchmark.
 TEST_PKGS := $(RUN_PKGS) vulkan-validationlayers openxr-layer-corevalidation vulkan-tools xvfb xauth
 
-.PHONY: run test deps-run deps-test build check fmt clippy unit demo bench fuzz
+.PHONY: run test deps-run deps-test build check fmt clippy unit demo bench fuzz screenshots screenshots-check
 
 # Installs the Debian packages in $(1) that are missing, when we may (root or sudo).
 define apt_install
@@ -55,7 +55,17 @@ clippy:
 unit:
 	AIRPUPPET_VALIDATION=1 xvfb-run -a -s "-screen 0 1920x1080x24" $(CARGO) test --locked --workspace
 
-test: deps-test fmt clippy unit
+test: deps-test fmt clippy unit screenshots-check
+
+# The user guide's pictures (docs/guide.md): the real editor driven by tools/screenshots/*.script,
+# `render`, and the plots of docs/data/*.csv, into docs/images/. Uses the test build's binaries.
+screenshots:
+	$(CARGO) test --locked --workspace --no-run
+	tools/screenshots.sh
+
+# The same into a temporary folder: fails only when a scripted step fails (pixels may differ).
+screenshots-check:
+	@dir=$$(mktemp -d) && SCREENSHOTS_OUT=$$dir tools/screenshots.sh; rc=$$?; rm -rf "$$dir"; exit $$rc
 
 # Regenerates the committed demo take.
 demo:

@@ -1,0 +1,81 @@
+#!/bin/sh
+# Regenerates the user guide's pictures (docs/guide.md, "How the pictures are made"):
+#   1. one run of the real editor per tools/screenshots/NAME.script (`airpuppet edit` on the
+#      demo take with the mouse as the hand, driven by the script, which takes the screenshots);
+#   2. `airpuppet render` for each line of tools/screenshots/render.list;
+#   3. `airpuppet-plots`: the callouts of the labelled screen and the plots of docs/data/*.csv.
+# SCREENSHOTS_OUT=DIR writes there instead of docs/images (the check mode of `make test`).
+# Uses target/debug/airpuppet and target/debug/airpuppet-plots (AIRPUPPET_BIN, PLOTS_BIN to
+# override), the binaries `cargo test --workspace` builds. Without a display it runs itself
+# under xvfb-run. Fails (exit 1, naming the step) when a step fails or a picture is missing.
+set -eu
+
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+BIN=${AIRPUPPET_BIN:-$ROOT/target/debug/airpuppet}
+PLOTS=${PLOTS_BIN:-$ROOT/target/debug/airpuppet-plots}
+OUT=${SCREENSHOTS_OUT:-$ROOT/docs/images}
+SCRIPTS=$ROOT/tools/screenshots
+TAKE=$ROOT/recordings/demo.take.json
+
+if [ -z "${DISPLAY:-}" ] && [ -z "${WAYLAND_DISPLAY:-}" ]; then
+  if [ -z "${SCREENSHOTS_UNDER_XVFB:-}" ] && command -v xvfb-run >/dev/null 2>&1; then
+    SCREENSHOTS_UNDER_XVFB=1 exec xvfb-run -a -s "-screen 0 1920x1080x24" "$0" "$@"
+  fi
+  echo "screenshots: no display and no xvfb-run (install xvfb)" >&2
+  exit 1
+fi
+for b in "$BIN" "$PLOTS"; do
+  if [ ! -x "$b" ]; then
+    echo "screenshots: $b is missing: build it first (cargo test --workspace --no-run)" >&2
+    exit 1
+  fi
+done
+
+mkdir -p "$OUT"
+OUT=$(cd "$OUT" && pwd)
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT INT TERM
+# Journals and autosaves of these runs stay in the scratch folder, never in the user's state.
+export XDG_STATE_HOME="$WORK/state"
+fail() {
+  echo "screenshots: $*" >&2
+  exit 1
+}
+
+# 1. The editor, one run per script. A script's screenshots are named relative to the output
+#    folder (the editor runs there); `# edit: ARGS` lines add arguments to `airpuppet edit`.
+for script in "$SCRIPTS"/*.script; do
+  name=$(basename "$script" .script)
+  args=$(sed -n 's/^# edit: //p' "$script" | tr '\n' ' ')
+  shots=$(sed -n 's/^[0-9.]* *screenshot *\([^ #]*\).*/\1/p' "$script")
+  for s in $shots; do rm -f "$OUT/$s"; done
+  cp "$TAKE" "$WORK/demo.take.json"
+  # shellcheck disable=SC2086 # ARGS are words
+  if ! (cd "$OUT" && timeout 120 "$BIN" edit "$WORK/demo.take.json" --source mouse \
+        --script "$script" --exit-after 60 $args >"$WORK/$name.log" 2>&1); then
+    cat "$WORK/$name.log" >&2
+    fail "tools/screenshots/$name.script: the editor failed"
+  fi
+  for s in $shots; do
+    [ -s "$OUT/$s" ] || { cat "$WORK/$name.log" >&2; fail "tools/screenshots/$name.script: $s was not written"; }
+  done
+  echo "screenshots: $name: $shots"
+done
+
+# 2. Offscreen renders: `PNG ARGS...` per line of render.list.
+grep -v '^#' "$SCRIPTS/render.list" | grep -v '^ *$' | while read -r png args; do
+  rm -f "$OUT/$png"
+  # shellcheck disable=SC2086
+  "$BIN" render "$TAKE" --out "$OUT/$png" $args >"$WORK/render.log" 2>&1 ||
+    { cat "$WORK/render.log" >&2; fail "tools/screenshots/render.list: $png: render failed"; }
+  echo "screenshots: render: $png"
+done
+
+# 3. Callouts and plots.
+"$PLOTS" label "$OUT/editor.png" "$SCRIPTS/editor.labels" --out "$OUT/editor-labelled.png" ||
+  fail "tools/screenshots/editor.labels: labelling failed"
+"$PLOTS" filter-tuning "$ROOT/docs/data/filter_tuning.csv" --out "$OUT/plot-filter-tuning.png" ||
+  fail "docs/data/filter_tuning.csv: the plot failed"
+"$PLOTS" frame-times "$ROOT/docs/data/editor_frames.csv" --out "$OUT/plot-frame-times.png" ||
+  fail "docs/data/editor_frames.csv: the plot failed"
+echo "screenshots: pictures in $OUT"
