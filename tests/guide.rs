@@ -158,7 +158,9 @@ fn problems(text: &str, name: &str) -> Vec<String> {
         }
         for s in spans {
             if !f1_entries.contains(s.as_str()) {
-                out.push(format!("{name}:{line}: `{s}` is not an entry of the F1 help"));
+                out.push(format!(
+                    "{name}:{line}: `{s}` is not an entry of the F1 help"
+                ));
             }
         }
     }
@@ -173,7 +175,11 @@ fn every_key_and_gesture_in_the_guide_exists() {
     assert!(keys.len() >= 20, "the key table is there: {keys:?}");
     assert!(mouse.len() >= 4, "the mouse table is there: {mouse:?}");
     let p = problems(&text, "docs/guide.md");
-    assert!(p.is_empty(), "the guide names keys that are not so:\n{}", p.join("\n"));
+    assert!(
+        p.is_empty(),
+        "the guide names keys that are not so:\n{}",
+        p.join("\n")
+    );
 }
 
 #[test]
@@ -189,13 +195,18 @@ fn every_keyboard_shortcut_of_the_f1_help_is_in_the_guide() {
         .filter(|c| !guide.contains(c))
         .collect();
     missing.sort();
-    assert!(missing.is_empty(), "F1 keys the guide's table lacks: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "F1 keys the guide's table lacks: {missing:?}"
+    );
 }
 
 #[test]
 fn bogus_renamed_and_unlisted_keys_are_refused() {
-    let table = |rows: &str| format!("intro\n\n| keys | what it does |\n|---|---|\n{rows}\nafter\n");
-    let good = table("| `R` | record |\n| `Shift+Left` / `Numpad7` | step, top |\n| `D` (hold) | grab |");
+    let table =
+        |rows: &str| format!("intro\n\n| keys | what it does |\n|---|---|\n{rows}\nafter\n");
+    let good =
+        table("| `R` | record |\n| `Shift+Left` / `Numpad7` | step, top |\n| `D` (hold) | grab |");
     assert_eq!(problems(&good, "t.md"), Vec::<String>::new());
     for (row, why) in [
         ("| `Q` | quit |", "does nothing"),
@@ -212,8 +223,12 @@ fn bogus_renamed_and_unlisted_keys_are_refused() {
         assert!(p.iter().all(|l| l.starts_with("t.md:5: ")), "{row}: {p:?}");
         assert!(p.iter().any(|l| l.contains(why)), "{row}: {p:?}");
     }
-    let mouse = "| mouse | what it does |\n|---|---|\n| `wheel` | zoom |\n| `left-triple-click` | ? |\n";
+    let mouse =
+        "| mouse | what it does |\n|---|---|\n| `wheel` | zoom |\n| `left-triple-click` | ? |\n";
     let p = problems(mouse, "m.md");
     assert_eq!(p.len(), 1, "{p:?}");
-    assert!(p[0].starts_with("m.md:4: ") && p[0].contains("left-triple-click"), "{p:?}");
+    assert!(
+        p[0].starts_with("m.md:4: ") && p[0].contains("left-triple-click"),
+        "{p:?}"
+    );
 }

@@ -42,18 +42,37 @@ fail() {
   exit 1
 }
 
-# 1. The editor, one run per script. A script's screenshots are named relative to the output
-#    folder (the editor runs there); `# edit: ARGS` lines add arguments to `airpuppet edit`.
+# A hand for the recordings: a 120 Hz Leap capture (protocol v6, as the tracking service sends
+# it) of a right palm drawing two loops in 8 s, replayed in real time by `--source replay:`.
+awk 'BEGIN {
+  for (i = 0; i < 960; i++) {
+    t = i / 120; a = 6.2831853 * t / 4;
+    us = 1000000 + int(t * 1000000);
+    printf "{\"currentFrameRate\":120.0,\"id\":%d,\"timestamp\":%d,\"devices\":[],\"gestures\":[],", int(us / 8333), us;
+    printf "\"hands\":[{\"id\":3,\"type\":\"right\",\"palmPosition\":[%.3f,%.3f,-10.0],", -60 + 60 * cos(a), 250 + 45 * sin(2 * a);
+    printf "\"palmNormal\":[0.0,-1.0,0.0],\"direction\":[0.0,0.0,-1.0],\"grabStrength\":0.0,\"pinchStrength\":0.1,";
+    printf "\"confidence\":1.0,\"timeVisible\":1.5}],\"pointables\":[],\"interactionBox\":{\"center\":[0,200,0],\"size\":[235,235,147]}}\n";
+  }
+}' >"$WORK/hand.jsonl"
+
+# 1. The editor, one run per script, in a scratch folder holding a copy of the demo take as
+#    `recordings/demo.take.json` (so the side panel shows that path). A script's screenshots are
+#    named relative to the output folder; `# edit: ARGS` lines add arguments to `airpuppet edit`
+#    (`@HAND@` is the capture above); without a `--source` there, the hand is the mouse.
+case "$OUT" in *[[:space:]]*) fail "SCREENSHOTS_OUT must not contain spaces (script paths are words)" ;; esac
+mkdir -p "$WORK/run/recordings"
 for script in "$SCRIPTS"/*.script; do
   name=$(basename "$script" .script)
-  args=$(sed -n 's/^# edit: //p' "$script" | tr '\n' ' ')
-  shots=$(sed -n 's/^[0-9.]* *screenshot *\([^ #]*\).*/\1/p' "$script")
+  args=$(sed -n 's/^# edit: //p' "$script" | tr '\n' ' ' | sed "s|@HAND@|$WORK/hand.jsonl|g")
+  case "$args" in *--source*) ;; *) args="--source mouse $args" ;; esac
+  shots=$(sed -n 's/^[0-9.]* *screenshot *\([^ #]*\).*/\1/p' "$script" | tr '\n' ' ')
   for s in $shots; do rm -f "$OUT/$s"; done
-  cp "$TAKE" "$WORK/demo.take.json"
+  sed "s|^\([0-9.]* *screenshot *\)\([^ #]*\)|\1$OUT/\2|" "$script" >"$WORK/$name.script"
+  cp "$TAKE" "$WORK/run/recordings/demo.take.json"
   # shellcheck disable=SC2086 # ARGS are words
-  if ! (cd "$OUT" && timeout 120 "$BIN" edit "$WORK/demo.take.json" --source mouse \
-        --script "$script" --exit-after 60 $args >"$WORK/$name.log" 2>&1); then
-    cat "$WORK/$name.log" >&2
+  if ! (cd "$WORK/run" && timeout 120 "$BIN" edit recordings/demo.take.json \
+        --script "$WORK/$name.script" --exit-after 60 $args >"$WORK/$name.log" 2>&1); then
+    sed "s|$WORK/$name.script|tools/screenshots/$name.script|" "$WORK/$name.log" >&2
     fail "tools/screenshots/$name.script: the editor failed"
   fi
   for s in $shots; do

@@ -5,12 +5,14 @@
 use plotters::prelude::*;
 
 use crate::picture::Picture;
-use crate::table::{FrameRow, FrameSource, TuningKind, TuningRow, LAG_COLUMN};
+use crate::table::{FrameRow, FrameSource, TuningKind, TuningRow, LAG_COLUMN, REACH_COLUMN};
 use crate::Failure;
 
 /// The charts' size, pixels.
 pub const WIDTH: u32 = 1000;
 pub const HEIGHT: u32 = 620;
+/// The tuning plot has two panels side by side.
+pub const TUNING_WIDTH: u32 = 1400;
 /// The rest jitter the defaults must not exceed (mm RMS): `JITTER_TARGET` of
 /// `benches/filter_tuning.rs`, whose rule chose them.
 pub const JITTER_BUDGET_MM: f64 = 0.2;
@@ -23,12 +25,8 @@ pub const FONT: &str = "sans-serif";
 pub fn font() -> Result<(), Failure> {
     static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let ok = *ONCE.get_or_init(|| {
-        plotters::style::register_font(
-            FONT,
-            FontStyle::Normal,
-            epaint_default_fonts::UBUNTU_LIGHT,
-        )
-        .is_ok()
+        plotters::style::register_font(FONT, FontStyle::Normal, epaint_default_fonts::UBUNTU_LIGHT)
+            .is_ok()
     });
     if ok {
         Ok(())
@@ -47,14 +45,56 @@ const ORANGE: RGBColor = RGBColor(230, 140, 20);
 const GREEN: RGBColor = RGBColor(40, 150, 70);
 const GREY: RGBColor = RGBColor(150, 150, 150);
 
-/// Rest jitter (x) against the steady lag of a 0.5 m/s sweep (y, log scale): every setting of
-/// the sweep, the axis mode and the EMA of the same rest jitter, the raw noise and the jitter
-/// budget as vertical lines, the defaults circled and named.
+/// Two panels over rest jitter (x): the steady lag of a 0.5 m/s sweep, and the reach error
+/// that chose the defaults (y, log scales). Every setting of the sweep, the axis mode and the
+/// EMA of the same rest jitter; the raw noise and the jitter budget as vertical lines; the
+/// defaults circled and named.
 pub fn filter_tuning(rows: &[TuningRow]) -> Result<Picture, Failure> {
     font()?;
+    let mut pic = Picture::blank(TUNING_WIDTH, HEIGHT);
+    {
+        let root =
+            BitMapBackend::with_buffer(&mut pic.rgb, (TUNING_WIDTH, HEIGHT)).into_drawing_area();
+        root.fill(&WHITE).map_err(drawing)?;
+        let root = root
+            .titled(
+                "1€ filter tuning over the sweep (synthetic 120 Hz hand streams, benches/filter_tuning.rs)",
+                (FONT, 22),
+            )
+            .map_err(drawing)?;
+        let (left, right) = root.split_horizontally(TUNING_WIDTH / 2);
+        tuning_panel(
+            &left,
+            rows,
+            |r| r.lag_ms,
+            format!("lag at 0.5 m/s, ms ({LAG_COLUMN}, log scale)"),
+            "ms",
+            false,
+        )?;
+        tuning_panel(
+            &right,
+            rows,
+            |r| r.reach_rms_mm,
+            format!("reach error RMS, mm ({REACH_COLUMN}, log scale)"),
+            "mm",
+            true,
+        )?;
+        root.present().map_err(drawing)?;
+    }
+    Ok(pic)
+}
+
+fn tuning_panel(
+    area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    rows: &[TuningRow],
+    y_of: fn(&TuningRow) -> f64,
+    y_desc: String,
+    unit: &str,
+    legend: bool,
+) -> Result<(), Failure> {
     let plotted: Vec<&TuningRow> = rows
         .iter()
-        .filter(|r| r.kind != TuningKind::Raw && r.lag_ms > 0.0)
+        .filter(|r| r.kind != TuningKind::Raw && y_of(r) > 0.0)
         .collect();
     let raw = rows.iter().find(|r| r.kind == TuningKind::Raw);
     let xmax = rows
@@ -62,101 +102,98 @@ pub fn filter_tuning(rows: &[TuningRow]) -> Result<Picture, Failure> {
         .map(|r| r.jitter_mm)
         .fold(JITTER_BUDGET_MM, f64::max)
         * 1.08;
-    let lags = plotted.iter().map(|r| r.lag_ms);
-    let ymin = lags.clone().fold(f64::INFINITY, f64::min).min(1.0) * 0.8;
-    let ymax = lags.fold(0.0, f64::max).max(ymin * 10.0) * 1.5;
-    let mut pic = Picture::blank(WIDTH, HEIGHT);
-    {
-        let root = BitMapBackend::with_buffer(&mut pic.rgb, (WIDTH, HEIGHT)).into_drawing_area();
-        root.fill(&WHITE).map_err(drawing)?;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                "1€ filter tuning: rest jitter against lag (synthetic 120 Hz hand streams)",
-                (FONT, 22),
-            )
-            .margin(18)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..xmax, (ymin..ymax).log_scale())
+    let ys = plotted.iter().map(|r| y_of(r));
+    let ymin = ys.clone().fold(f64::INFINITY, f64::min).min(1.0) * 0.8;
+    let ymax = ys.fold(0.0, f64::max).max(ymin * 10.0) * 3.0;
+    let mut chart = ChartBuilder::on(area)
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(64)
+        .build_cartesian_2d(0.0..xmax, (ymin..ymax).log_scale())
+        .map_err(drawing)?;
+    chart
+        .configure_mesh()
+        .x_desc("rest jitter RMS, mm (lower is steadier)")
+        .y_desc(y_desc)
+        .label_style((FONT, 15))
+        .axis_desc_style((FONT, 16))
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(drawing)?;
+    let vline = |x: f64| vec![(x, ymin), (x, ymax)];
+    chart
+        .draw_series(LineSeries::new(
+            vline(JITTER_BUDGET_MM),
+            BLACK.stroke_width(2),
+        ))
+        .map_err(drawing)?
+        .label(format!("rest jitter budget {JITTER_BUDGET_MM} mm"))
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
+    if let Some(r) = raw {
+        chart
+            .draw_series(LineSeries::new(vline(r.jitter_mm), GREY.stroke_width(2)))
+            .map_err(drawing)?
+            .label(format!("unfiltered stream {:.2} mm", r.jitter_mm))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREY.stroke_width(2)));
+    }
+    let of = |k: TuningKind| plotted.iter().filter(move |r| r.kind == k);
+    chart
+        .draw_series(
+            of(TuningKind::Grid)
+                .map(|r| Circle::new((r.jitter_mm, y_of(r)), 4, BLUE_SWEEP.mix(0.7).filled())),
+        )
+        .map_err(drawing)?
+        .label("1€ vector mode, the sweep")
+        .legend(|(x, y)| Circle::new((x + 10, y), 4, BLUE_SWEEP.filled()));
+    chart
+        .draw_series(
+            of(TuningKind::Axis)
+                .map(|r| TriangleMarker::new((r.jitter_mm, y_of(r)), 7, ORANGE.filled())),
+        )
+        .map_err(drawing)?
+        .label("1€ axis mode, default parameters")
+        .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, ORANGE.filled()));
+    chart
+        .draw_series(
+            of(TuningKind::Ema)
+                .map(|r| Cross::new((r.jitter_mm, y_of(r)), 7, GREEN.stroke_width(3))),
+        )
+        .map_err(drawing)?
+        .label("EMA with the defaults' rest jitter")
+        .legend(|(x, y)| Cross::new((x + 10, y), 7, GREEN.stroke_width(3)));
+    for r in of(TuningKind::Chosen) {
+        let at = (r.jitter_mm, y_of(r));
+        chart
+            .draw_series([
+                Circle::new(at, 11, RED_CHOSEN.stroke_width(3)),
+                Circle::new(at, 4, RED_CHOSEN.filled()),
+            ])
             .map_err(drawing)?;
         chart
-            .configure_mesh()
-            .x_desc("rest jitter RMS (mm), lower is steadier")
-            .y_desc(format!("lag at 0.5 m/s ({LAG_COLUMN}, log scale)"))
-            .label_style((FONT, 16))
-            .axis_desc_style((FONT, 17))
-            .light_line_style(WHITE.mix(0.0))
-            .draw()
+            .draw_series([EmptyElement::at(at)
+                + Text::new(
+                    format!(
+                        "default ({}): {:.3} mm, {:.1} {unit}",
+                        r.params,
+                        r.jitter_mm,
+                        y_of(r)
+                    ),
+                    (14, 8),
+                    (FONT, 16).into_font().color(&RED_CHOSEN),
+                )])
             .map_err(drawing)?;
-        let vline = |x: f64| vec![(x, ymin), (x, ymax)];
-        chart
-            .draw_series(LineSeries::new(vline(JITTER_BUDGET_MM), BLACK.stroke_width(2)))
-            .map_err(drawing)?
-            .label(format!("rest jitter budget {JITTER_BUDGET_MM} mm"))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-        if let Some(r) = raw {
-            chart
-                .draw_series(LineSeries::new(vline(r.jitter_mm), GREY.stroke_width(2)))
-                .map_err(drawing)?
-                .label(format!("unfiltered stream {:.2} mm", r.jitter_mm))
-                .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], GREY.stroke_width(2)));
-        }
-        let of = |k: TuningKind| plotted.iter().filter(move |r| r.kind == k);
-        chart
-            .draw_series(
-                of(TuningKind::Grid)
-                    .map(|r| Circle::new((r.jitter_mm, r.lag_ms), 4, BLUE_SWEEP.mix(0.7).filled())),
-            )
-            .map_err(drawing)?
-            .label("1€ vector mode: the sweep (min_cutoff, beta, d_cutoff)")
-            .legend(|(x, y)| Circle::new((x + 10, y), 4, BLUE_SWEEP.filled()));
-        chart
-            .draw_series(
-                of(TuningKind::Axis)
-                    .map(|r| TriangleMarker::new((r.jitter_mm, r.lag_ms), 7, ORANGE.filled())),
-            )
-            .map_err(drawing)?
-            .label("1€ axis mode, default parameters")
-            .legend(|(x, y)| TriangleMarker::new((x + 10, y), 7, ORANGE.filled()));
-        chart
-            .draw_series(
-                of(TuningKind::Ema)
-                    .map(|r| Cross::new((r.jitter_mm, r.lag_ms), 7, GREEN.stroke_width(3))),
-            )
-            .map_err(drawing)?
-            .label("EMA (constant cutoff) with the defaults' rest jitter")
-            .legend(|(x, y)| Cross::new((x + 10, y), 7, GREEN.stroke_width(3)));
-        for r in of(TuningKind::Chosen) {
-            let at = (r.jitter_mm, r.lag_ms);
-            chart
-                .draw_series([
-                    Circle::new(at, 11, RED_CHOSEN.stroke_width(3)),
-                    Circle::new(at, 4, RED_CHOSEN.filled()),
-                ])
-                .map_err(drawing)?;
-            chart
-                .draw_series([EmptyElement::at(at)
-                    + Text::new(
-                        format!(
-                            "default ({}): {:.3} mm, {:.1} ms",
-                            r.params, r.jitter_mm, r.lag_ms
-                        ),
-                        (14, -26),
-                        (FONT, 17).into_font().color(&RED_CHOSEN),
-                    )])
-                .map_err(drawing)?;
-        }
+    }
+    if legend {
         chart
             .configure_series_labels()
-            .label_font((FONT, 15))
+            .label_font((FONT, 14))
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
             .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(drawing)?;
-        root.present().map_err(drawing)?;
     }
-    Ok(pic)
+    Ok(())
 }
 
 /// Horizontal bars, one per case: the range of the medians over the runs (the bar, its lighter
@@ -221,7 +258,10 @@ pub fn frame_times(rows: &[FrameRow]) -> Result<Picture, Failure> {
                     [(r.median_max_ms, y - 0.03), (p, y + 0.03)],
                     BLACK.filled(),
                 ));
-                shapes.push(Rectangle::new([(p - 0.08, y - 0.2), (p + 0.08, y + 0.2)], BLACK.filled()));
+                shapes.push(Rectangle::new(
+                    [(p - 0.08, y - 0.2), (p + 0.08, y + 0.2)],
+                    BLACK.filled(),
+                ));
             }
             chart.draw_series(shapes).map_err(drawing)?;
             let median = if r.median_min_ms == r.median_max_ms {
@@ -245,11 +285,21 @@ pub fn frame_times(rows: &[FrameRow]) -> Result<Picture, Failure> {
                 RED_CHOSEN.stroke_width(2),
             ))
             .map_err(drawing)?
-            .label(format!("budget: {VKCUBE_FACTOR} x vkcube = {budget:.1} ms (DESIGN §10)"))
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED_CHOSEN.stroke_width(2)));
+            .label(format!(
+                "budget: {VKCUBE_FACTOR} x vkcube = {budget:.1} ms (DESIGN §10)"
+            ))
+            .legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], RED_CHOSEN.stroke_width(2))
+            });
         for (s, what) in [
-            (FrameSource::Window, "the editor window with its UI (AIRPUPPET_FRAME_LOG)"),
-            (FrameSource::Offscreen, "the scene offscreen (cargo bench --bench render)"),
+            (
+                FrameSource::Window,
+                "the editor window with its UI (AIRPUPPET_FRAME_LOG)",
+            ),
+            (
+                FrameSource::Offscreen,
+                "the scene offscreen (cargo bench --bench render)",
+            ),
             (FrameSource::Vkcube, "vkcube, the reference"),
         ] {
             if rows.iter().any(|r| r.source == s) {
@@ -257,7 +307,9 @@ pub fn frame_times(rows: &[FrameRow]) -> Result<Picture, Failure> {
                     .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
                     .map_err(drawing)?
                     .label(what)
-                    .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], color(s).filled()));
+                    .legend(move |(x, y)| {
+                        Rectangle::new([(x, y - 6), (x + 20, y + 6)], color(s).filled())
+                    });
             }
         }
         chart
@@ -265,7 +317,7 @@ pub fn frame_times(rows: &[FrameRow]) -> Result<Picture, Failure> {
             .label_font((FONT, 15))
             .background_style(WHITE.mix(0.9))
             .border_style(BLACK)
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperRight)
             .draw()
             .map_err(drawing)?;
         root.present().map_err(drawing)?;

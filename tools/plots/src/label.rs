@@ -29,14 +29,23 @@ pub fn draw(mut pic: Picture, labels: &[Label]) -> Result<Picture, Failure> {
             };
             let by = (l.y - th / 2).clamp(0, (h as i32 - th).max(0));
             let (cx, cy) = (bx + if bx > l.x { 0 } else { tw }, by + th / 2);
-            root.draw(&PathElement::new(vec![(l.x, l.y), (cx, cy)], INK.stroke_width(3)))
-                .map_err(drawing)?;
+            root.draw(&PathElement::new(
+                vec![(l.x, l.y), (cx, cy)],
+                INK.stroke_width(3),
+            ))
+            .map_err(drawing)?;
             root.draw(&Circle::new((l.x, l.y), 12, INK.stroke_width(4)))
                 .map_err(drawing)?;
-            root.draw(&Rectangle::new([(bx, by), (bx + tw, by + th)], BOX.mix(0.85).filled()))
-                .map_err(drawing)?;
-            root.draw(&Rectangle::new([(bx, by), (bx + tw, by + th)], INK.stroke_width(2)))
-                .map_err(drawing)?;
+            root.draw(&Rectangle::new(
+                [(bx, by), (bx + tw, by + th)],
+                BOX.mix(0.85).filled(),
+            ))
+            .map_err(drawing)?;
+            root.draw(&Rectangle::new(
+                [(bx, by), (bx + tw, by + th)],
+                INK.stroke_width(2),
+            ))
+            .map_err(drawing)?;
             root.draw(&Text::new(text, (bx + 8, by + 5), style.clone()))
                 .map_err(drawing)?;
         }

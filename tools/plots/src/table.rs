@@ -30,7 +30,9 @@ impl Csv {
     fn read(path: &Path, required: &[&str]) -> Result<Csv, Failure> {
         let (name, mut lines) = lines(path)?;
         if lines.is_empty() {
-            return Err(Failure::bad(format!("{name}: empty, expected a header line")));
+            return Err(Failure::bad(format!(
+                "{name}: empty, expected a header line"
+            )));
         }
         let (hl, header) = lines.remove(0);
         let header: Vec<String> = header.split(',').map(|h| h.trim().to_string()).collect();
@@ -107,15 +109,27 @@ pub struct TuningRow {
     pub params: String,
     pub jitter_mm: f64,
     pub lag_ms: f64,
+    /// RMS distance from the true path over the minimum-jerk reaches: what chose the defaults.
+    pub reach_rms_mm: f64,
 }
 
 /// The lag column the plot shows: a 0.5 m/s sweep.
 pub const LAG_COLUMN: &str = "lag_0.5_ms";
+/// The reach error column.
+pub const REACH_COLUMN: &str = "reach_rms_mm";
 
 pub fn filter_tuning(path: &Path) -> Result<Vec<TuningRow>, Failure> {
     let csv = Csv::read(
         path,
-        &["kind", "min_cutoff", "beta", "d_cutoff", "rest_jitter_mm", LAG_COLUMN],
+        &[
+            "kind",
+            "min_cutoff",
+            "beta",
+            "d_cutoff",
+            "rest_jitter_mm",
+            LAG_COLUMN,
+            REACH_COLUMN,
+        ],
     )?;
     let mut out = Vec::new();
     for (n, row) in &csv.rows {
@@ -134,9 +148,10 @@ pub fn filter_tuning(path: &Path) -> Result<Vec<TuningRow>, Failure> {
         };
         let jitter_mm = csv.num(*n, row, "rest_jitter_mm")?;
         let lag_ms = csv.num(*n, row, LAG_COLUMN)?;
-        if jitter_mm < 0.0 || lag_ms < 0.0 {
+        let reach_rms_mm = csv.num(*n, row, REACH_COLUMN)?;
+        if jitter_mm < 0.0 || lag_ms < 0.0 || reach_rms_mm < 0.0 {
             return Err(Failure::bad(format!(
-                "{}:{n}: rest_jitter_mm and {LAG_COLUMN} must be >= 0",
+                "{}:{n}: rest_jitter_mm, {LAG_COLUMN} and {REACH_COLUMN} must be >= 0",
                 csv.name
             )));
         }
@@ -151,6 +166,7 @@ pub fn filter_tuning(path: &Path) -> Result<Vec<TuningRow>, Failure> {
             params,
             jitter_mm,
             lag_ms,
+            reach_rms_mm,
         });
     }
     if !out.iter().any(|r| r.kind == TuningKind::Chosen) {
@@ -183,7 +199,13 @@ pub struct FrameRow {
 pub fn frame_times(path: &Path) -> Result<Vec<FrameRow>, Failure> {
     let csv = Csv::read(
         path,
-        &["case", "source", "median_min_ms", "median_max_ms", "p95_max_ms"],
+        &[
+            "case",
+            "source",
+            "median_min_ms",
+            "median_max_ms",
+            "p95_max_ms",
+        ],
     )?;
     let mut out = Vec::new();
     for (n, row) in &csv.rows {
@@ -221,7 +243,12 @@ pub fn frame_times(path: &Path) -> Result<Vec<FrameRow>, Failure> {
             p95_max_ms: p95,
         });
     }
-    if out.iter().filter(|r| r.source == FrameSource::Vkcube).count() != 1 {
+    if out
+        .iter()
+        .filter(|r| r.source == FrameSource::Vkcube)
+        .count()
+        != 1
+    {
         return Err(Failure::bad(format!(
             "{}: expected exactly one row with source vkcube (the budget is twice it)",
             csv.name

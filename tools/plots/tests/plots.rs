@@ -8,12 +8,16 @@ use std::process::Command;
 const BIN: &str = env!("CARGO_BIN_EXE_airpuppet-plots");
 
 fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../docs/data")
+        .join(name)
 }
 
 /// Width, height and RGB bytes of a PNG written by the tool.
 fn load(p: &Path) -> (u32, u32, Vec<u8>) {
-    let d = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(p).expect("png")));
+    let d = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(p).expect("png"),
+    ));
     let mut r = d.read_info().expect("png header");
     let mut buf = vec![0; r.output_buffer_size().expect("size")];
     let f = r.next_frame(&mut buf).expect("png frame");
@@ -29,7 +33,10 @@ fn count(rgb: &[u8], pred: impl Fn([u8; 3]) -> bool) -> usize {
 }
 
 fn run(args: &[&str]) -> std::process::Output {
-    Command::new(BIN).args(args).output().expect("run airpuppet-plots")
+    Command::new(BIN)
+        .args(args)
+        .output()
+        .expect("run airpuppet-plots")
 }
 
 #[test]
@@ -37,13 +44,21 @@ fn filter_tuning_plot_marks_the_chosen_setting() {
     let dir = tempfile::tempdir().expect("tmp");
     let out = dir.path().join("tuning.png");
     let csv = data("filter_tuning.csv");
-    let o = run(&["filter-tuning", csv.to_str().expect("utf-8"), "--out", out.to_str().expect("utf-8")]);
+    let o = run(&[
+        "filter-tuning",
+        csv.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (w, h, rgb) = load(&out);
-    assert_eq!((w, h), (1000, 620));
+    assert_eq!((w, h), (1400, 620));
     let red = count(&rgb, |p| p[0] > 180 && p[1] < 80 && p[2] < 80);
     let blue = count(&rgb, |p| p[2] > 150 && p[0] < 120 && p[1] < 150);
-    assert!(red > 200, "the chosen point is circled in red: {red} pixels");
+    assert!(
+        red > 200,
+        "the chosen point is circled in red: {red} pixels"
+    );
     assert!(blue > 1000, "the sweep's points are drawn: {blue} pixels");
     // Without the chosen row the plot has nothing to mark: refused.
     let text = std::fs::read_to_string(&csv).expect("csv");
@@ -55,7 +70,12 @@ fn filter_tuning_plot_marks_the_chosen_setting() {
     let bad = dir.path().join("bad.csv");
     std::fs::write(&bad, without).expect("write");
     let out2 = dir.path().join("none.png");
-    let o = run(&["filter-tuning", bad.to_str().expect("utf-8"), "--out", out2.to_str().expect("utf-8")]);
+    let o = run(&[
+        "filter-tuning",
+        bad.to_str().expect("utf-8"),
+        "--out",
+        out2.to_str().expect("utf-8"),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no row of kind chosen"));
     assert!(!out2.exists());
@@ -66,7 +86,12 @@ fn frame_time_plot_draws_every_case_and_the_budget() {
     let dir = tempfile::tempdir().expect("tmp");
     let out = dir.path().join("frames.png");
     let csv = data("editor_frames.csv");
-    let o = run(&["frame-times", csv.to_str().expect("utf-8"), "--out", out.to_str().expect("utf-8")]);
+    let o = run(&[
+        "frame-times",
+        csv.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (w, h, rgb) = load(&out);
     assert_eq!((w, h), (1000, 620));
@@ -83,20 +108,41 @@ fn bad_input_names_file_line_and_field_and_writes_nothing() {
     std::fs::write(&out, b"keep").expect("write");
     let header = "case,source,median_min_ms,median_max_ms,p95_max_ms\n";
     for (body, want) in [
-        ("vkcube,vkcube,4.9,4.9,\nx,window,NaN,8,9\n", "f.csv:3: field median_min_ms"),
-        ("vkcube,vkcube,4.9,4.9,\nx,gpu,8,8,9\n", "f.csv:3: field source"),
-        ("vkcube,vkcube,4.9,4.9,\nx,window,8,8\n", "f.csv:3: 4 fields"),
+        (
+            "vkcube,vkcube,4.9,4.9,\nx,window,NaN,8,9\n",
+            "f.csv:3: field median_min_ms",
+        ),
+        (
+            "vkcube,vkcube,4.9,4.9,\nx,gpu,8,8,9\n",
+            "f.csv:3: field source",
+        ),
+        (
+            "vkcube,vkcube,4.9,4.9,\nx,window,8,8\n",
+            "f.csv:3: 4 fields",
+        ),
         ("x,window,8,8,9\n", "exactly one row with source vkcube"),
-        ("vkcube,vkcube,4.9,4.9,\nx,window,8,8,7\n", "f.csv:3: field p95_max_ms"),
+        (
+            "vkcube,vkcube,4.9,4.9,\nx,window,8,8,7\n",
+            "f.csv:3: field p95_max_ms",
+        ),
     ] {
         let csv = dir.path().join("f.csv");
         std::fs::write(&csv, format!("{header}{body}")).expect("write");
-        let o = run(&["frame-times", csv.to_str().expect("utf-8"), "--out", out.to_str().expect("utf-8")]);
+        let o = run(&[
+            "frame-times",
+            csv.to_str().expect("utf-8"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ]);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{body}: {err}");
         assert!(err.contains(want), "{body}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{err}");
-        assert_eq!(std::fs::read(&out).expect("out"), b"keep", "--out untouched");
+        assert_eq!(
+            std::fs::read(&out).expect("out"),
+            b"keep",
+            "--out untouched"
+        );
     }
     let o = run(&["frame-times", "--out", out.to_str().expect("utf-8")]);
     assert_eq!(o.status.code(), Some(2));
@@ -116,7 +162,11 @@ fn labels_are_drawn_over_the_picture_at_their_points() {
         w.write_image_data(&vec![30; 640 * 360 * 3]).expect("data");
     }
     let labels = dir.path().join("l.labels");
-    std::fs::write(&labels, "# callouts\n100 100 viewport\n600 300 status line\n").expect("write");
+    std::fs::write(
+        &labels,
+        "# callouts\n100 100 viewport\n600 300 status line\n",
+    )
+    .expect("write");
     let out = dir.path().join("out.png");
     let s = |p: &Path| p.to_str().expect("utf-8").to_string();
     let o = run(&["label", &s(&shot), &s(&labels), "--out", &s(&out)]);
@@ -135,7 +185,13 @@ fn labels_are_drawn_over_the_picture_at_their_points() {
     assert!(ink(100, 100) && ink(600, 300), "a ring at each point");
     assert!(!ink(300, 40), "the rest of the picture is left alone");
     std::fs::write(&labels, "100 400 below the picture\n").expect("write");
-    let o = run(&["label", &s(&shot), &s(&labels), "--out", &s(&dir.path().join("x.png"))]);
+    let o = run(&[
+        "label",
+        &s(&shot),
+        &s(&labels),
+        "--out",
+        &s(&dir.path().join("x.png")),
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("l.labels:1: field Y"));
 }
