@@ -31,10 +31,14 @@ for b in "$BIN" "$PLOTS"; do
   fi
 done
 
+case "$OUT" in
+  *[[:space:]]*) echo "screenshots: SCREENSHOTS_OUT must not contain spaces (script paths are words)" >&2; exit 1 ;;
+esac
 mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
 WORK=$(mktemp -d)
-trap 'rm -rf "$WORK"' EXIT INT TERM
+trap 'rm -rf "$WORK"' EXIT
+trap 'exit 130' INT TERM
 # Journals and autosaves of these runs stay in the scratch folder, never in the user's state.
 export XDG_STATE_HOME="$WORK/state"
 fail() {
@@ -59,7 +63,6 @@ awk 'BEGIN {
 #    `recordings/demo.take.json` (so the side panel shows that path). A script's screenshots are
 #    named relative to the output folder; `# edit: ARGS` lines add arguments to `airpuppet edit`
 #    (`@HAND@` is the capture above); without a `--source` there, the hand is the mouse.
-case "$OUT" in *[[:space:]]*) fail "SCREENSHOTS_OUT must not contain spaces (script paths are words)" ;; esac
 mkdir -p "$WORK/run/recordings"
 for script in "$SCRIPTS"/*.script; do
   name=$(basename "$script" .script)
