@@ -31,9 +31,6 @@ for b in "$BIN" "$PLOTS"; do
   fi
 done
 
-case "$OUT" in
-  *[[:space:]]*) echo "screenshots: SCREENSHOTS_OUT must not contain spaces (script paths are words)" >&2; exit 1 ;;
-esac
 mkdir -p "$OUT"
 OUT=$(cd "$OUT" && pwd)
 WORK=$(mktemp -d)
@@ -60,17 +57,18 @@ awk 'BEGIN {
 }' >"$WORK/hand.jsonl"
 
 # 1. The editor, one run per script, in a scratch folder holding a copy of the demo take as
-#    `recordings/demo.take.json` (so the side panel shows that path). A script's screenshots are
-#    named relative to the output folder; `# edit: ARGS` lines add arguments to `airpuppet edit`
+#    `recordings/demo.take.json` and writing its screenshots to `docs/images/` there (so the
+#    pictures show those paths, as in a checkout), then moved to the output folder. A script
+#    names its screenshots by file name; `# edit: ARGS` lines add arguments to `airpuppet edit`
 #    (`@HAND@` is the capture above); without a `--source` there, the hand is the mouse.
-mkdir -p "$WORK/run/recordings"
+mkdir -p "$WORK/run/recordings" "$WORK/run/docs/images"
 for script in "$SCRIPTS"/*.script; do
   name=$(basename "$script" .script)
   args=$(sed -n 's/^# edit: //p' "$script" | tr '\n' ' ' | sed "s|@HAND@|$WORK/hand.jsonl|g")
   case "$args" in *--source*) ;; *) args="--source mouse $args" ;; esac
   shots=$(sed -n 's/^[0-9.]* *screenshot *\([^ #]*\).*/\1/p' "$script" | tr '\n' ' ')
   for s in $shots; do rm -f "$OUT/$s"; done
-  sed "s|^\([0-9.]* *screenshot *\)\([^ #]*\)|\1$OUT/\2|" "$script" >"$WORK/$name.script"
+  sed "s|^\([0-9.]* *screenshot *\)|\1docs/images/|" "$script" >"$WORK/$name.script"
   cp "$TAKE" "$WORK/run/recordings/demo.take.json"
   # shellcheck disable=SC2086 # ARGS are words
   if ! (cd "$WORK/run" && timeout 120 "$BIN" edit recordings/demo.take.json \
@@ -79,7 +77,8 @@ for script in "$SCRIPTS"/*.script; do
     fail "tools/screenshots/$name.script: the editor failed"
   fi
   for s in $shots; do
-    [ -s "$OUT/$s" ] || { cat "$WORK/$name.log" >&2; fail "tools/screenshots/$name.script: $s was not written"; }
+    [ -s "$WORK/run/docs/images/$s" ] || { cat "$WORK/$name.log" >&2; fail "tools/screenshots/$name.script: $s was not written"; }
+    mv "$WORK/run/docs/images/$s" "$OUT/$s"
   done
   echo "screenshots: $name: $shots"
 done
