@@ -1,6 +1,7 @@
 //! Keeps the user guide true: every key chord in `docs/guide.md`'s key table is one the editor's
-//! keymap maps to an action and one the F1 help names, and every row of its mouse table is an
-//! entry of the F1 help. Must not edit the guide or the keymap.
+//! keymap maps to an action and one the F1 help names, every row of its mouse table is an entry
+//! of the F1 help, and every picture it shows is committed and made by `make screenshots`.
+//! Must not edit the guide, the keymap or the pictures.
 
 use std::collections::HashSet;
 
@@ -231,4 +232,76 @@ fn bogus_renamed_and_unlisted_keys_are_refused() {
         p[0].starts_with("m.md:4: ") && p[0].contains("left-triple-click"),
         "{p:?}"
     );
+}
+
+/// The file names `make screenshots` writes: every script's `screenshot` lines, the first word
+/// of each `render.list` line, and the `--out "$OUT/NAME"` outputs of `tools/screenshots.sh`.
+fn made_by_the_target() -> HashSet<String> {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = root.join("tools/screenshots");
+    let mut made = HashSet::new();
+    for entry in std::fs::read_dir(&dir).expect("tools/screenshots") {
+        let p = entry.expect("entry").path();
+        let text = std::fs::read_to_string(&p).unwrap_or_default();
+        match p.extension().and_then(|e| e.to_str()) {
+            Some("script") => {
+                for line in text.lines().map(|l| l.split('#').next().unwrap_or("")) {
+                    let w: Vec<&str> = line.split_whitespace().collect();
+                    if let [_, "screenshot", name] = w[..] {
+                        made.insert(name.to_string());
+                    }
+                }
+            }
+            Some("list") => {
+                for line in text.lines().filter(|l| !l.starts_with('#')) {
+                    if let Some(name) = line.split_whitespace().next() {
+                        made.insert(name.to_string());
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    let sh = std::fs::read_to_string(root.join("tools/screenshots.sh")).expect("screenshots.sh");
+    for part in sh.split("--out \"$OUT/").skip(1) {
+        if let Some(name) = part.split('"').next() {
+            made.insert(name.to_string());
+        }
+    }
+    made
+}
+
+#[test]
+fn every_picture_of_the_guide_is_committed_and_made_by_make_screenshots() {
+    let text = std::fs::read_to_string(GUIDE).expect("docs/guide.md");
+    let shown: Vec<String> = text
+        .split("](images/")
+        .skip(1)
+        .filter_map(|s| s.split(')').next())
+        .map(str::to_string)
+        .collect();
+    assert!(shown.len() >= 10, "the guide shows its pictures: {shown:?}");
+    let made = made_by_the_target();
+    let images = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/images");
+    for name in &shown {
+        assert!(
+            made.contains(name),
+            "docs/guide.md shows {name}, which make screenshots does not make"
+        );
+        assert!(
+            images.join(name).is_file(),
+            "docs/images/{name} is not committed"
+        );
+    }
+    for entry in std::fs::read_dir(&images).expect("docs/images") {
+        let name = entry
+            .expect("entry")
+            .file_name()
+            .to_string_lossy()
+            .into_owned();
+        assert!(
+            made.contains(&name),
+            "docs/images/{name} is not made by make screenshots (stale?)"
+        );
+    }
 }
