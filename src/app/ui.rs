@@ -81,19 +81,32 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
         let mut open = true;
         // Wide enough for the descriptions, never wider than the window; long ones wrap.
         let room = (ctx.content_rect().width() - 40.0).max(200.0);
+        let width = room.min(760.0);
+        // The keys in a column of their own (long ones wrap), the descriptions beside them.
+        let key_width = (width * 0.36).min(260.0);
+        let height = (ctx.content_rect().height() - 90.0).max(120.0);
         egui::Window::new("Shortcuts (F1)")
             .open(&mut open)
             .collapsible(false)
-            .default_width(room.min(640.0))
-            .max_width(room)
+            .min_width(width)
+            .max_width(width)
             .show(&ctx, |ui| {
-                egui::Grid::new("help").striped(true).show(ui, |ui| {
-                    for (k, what) in SHORTCUTS {
-                        ui.strong(*k);
-                        ui.add(egui::Label::new(*what).wrap());
-                        ui.end_row();
-                    }
-                });
+                egui::ScrollArea::vertical()
+                    .max_height(height)
+                    .show(ui, |ui| {
+                        for (k, what) in SHORTCUTS {
+                            ui.horizontal_top(|ui| {
+                                ui.allocate_ui(Vec2::new(key_width, 0.0), |ui| {
+                                    ui.set_width(key_width);
+                                    ui.add(
+                                        egui::Label::new(egui::RichText::new(*k).strong()).wrap(),
+                                    );
+                                });
+                                ui.add(egui::Label::new(*what).wrap());
+                            });
+                            ui.separator();
+                        }
+                    });
             });
         if !open {
             actions.push(Action::ToggleHelp);
