@@ -74,6 +74,13 @@ pub(super) struct State {
     pub(super) last_splice: Option<LastSplice>,
 }
 
+/// A live preview's starting point ([`Document::begin_preview`]).
+#[derive(Clone, Debug)]
+pub(super) struct Preview {
+    before: Take,
+    clean: bool,
+}
+
 /// The document. Saving does not clear the history.
 #[derive(Debug, Default)]
 pub struct Document {
@@ -213,6 +220,44 @@ impl Document {
         };
         self.generation += 1;
         Ok(())
+    }
+
+    /// Starts a live preview (a path drag in progress): what [`Document::preview`] changes
+    /// until [`Document::commit_preview`] or [`Document::cancel_preview`].
+    pub(super) fn begin_preview(&self) -> Preview {
+        Preview {
+            before: self.state.take.clone(),
+            clean: !self.is_dirty(),
+        }
+    }
+
+    /// Changes the take in place without a history entry (the preview's frames); the
+    /// generation moves so that caches redraw.
+    pub(super) fn preview<R>(&mut self, f: impl FnOnce(&mut Take) -> R) -> R {
+        self.generation += 1;
+        f(&mut self.state.take)
+    }
+
+    /// The previewed take becomes one undoable edit named `label` (undo gives back the take
+    /// as it was at [`Document::begin_preview`]).
+    pub(super) fn commit_preview(&mut self, label: &str, p: Preview) {
+        self.merging = None;
+        let before = State {
+            take: p.before,
+            last_splice: self.state.last_splice.take(),
+        };
+        self.history.record(label, before);
+        self.generation += 1;
+    }
+
+    /// Puts the take back as it was at [`Document::begin_preview`], bit for bit; a document
+    /// that was saved then is saved again.
+    pub(super) fn cancel_preview(&mut self, p: Preview) {
+        self.state.take = p.before;
+        self.generation += 1;
+        if p.clean {
+            self.saved_generation = self.generation;
+        }
     }
 
     pub fn undo(&mut self) -> Result<String, DocError> {

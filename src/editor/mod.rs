@@ -6,6 +6,7 @@
 pub mod document;
 pub mod follow;
 pub mod layers;
+pub mod path_drag;
 pub mod recording;
 pub mod session;
 

@@ -294,6 +294,10 @@ pub struct Session {
     pub places: [(Vec3, Quat); 6],
     effects: Vec<Effect>,
     last_autosave: f64,
+    /// The path drag in progress (`path_drag`).
+    pub(super) path_drag: Option<super::path_drag::PathDrag>,
+    /// The falloff of path drags, seconds (kept from one drag to the next).
+    pub(super) path_falloff: f64,
 }
 
 impl Session {
@@ -318,6 +322,8 @@ impl Session {
             places,
             effects: Vec::new(),
             last_autosave: 0.0,
+            path_drag: None,
+            path_falloff: crate::core::drag::DEFAULT_FALLOFF,
         }
     }
 
@@ -359,7 +365,7 @@ impl Session {
 
     /// Whether frames must be drawn continuously.
     pub fn animating(&self) -> bool {
-        self.playing || self.recording.is_some() || self.grab.is_some()
+        self.playing || self.recording.is_some() || self.grab.is_some() || self.path_drag.is_some()
     }
 
     /// The effects of the calls so far, oldest first (the queue is emptied).
@@ -367,14 +373,14 @@ impl Session {
         std::mem::take(&mut self.effects)
     }
 
-    fn info(&mut self, text: impl Into<String>) {
+    pub(super) fn info(&mut self, text: impl Into<String>) {
         self.effects.push(Effect::Message {
             text: text.into(),
             error: false,
         });
     }
 
-    fn error(&mut self, text: impl Into<String>) {
+    pub(super) fn error(&mut self, text: impl Into<String>) {
         self.effects.push(Effect::Message {
             text: text.into(),
             error: true,
@@ -400,6 +406,7 @@ impl Session {
         if self.recording.is_some() {
             return Err("finish the recording first (F)".into());
         }
+        self.drop_path_drag();
         self.doc = doc;
         self.time = 0.0;
         self.playing = false;
@@ -467,6 +474,14 @@ impl Session {
     /// Carries out a command at caller time `now`.
     pub fn command(&mut self, c: Command, now: f64) {
         self.clock(now);
+        // A command that edits or records acts on the dragged path as released.
+        let keeps_drag = matches!(
+            c,
+            Command::SetTime(_) | Command::Step(_) | Command::Rewind | Command::Select(_)
+        );
+        if !keeps_drag {
+            self.commit_path_drag();
+        }
         match c {
             Command::Record => self.start_recording(),
             Command::Finish => self.finish_recording(),
