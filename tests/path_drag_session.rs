@@ -53,7 +53,11 @@ fn drag_previews_live_commits_once_and_undo_gives_back_the_keys() {
         let by = d * (step as f64 / 5.0);
         s.move_path_drag(by);
         let live = track(&s, None);
-        assert_eq!(live.position(t), at_t + by, "the picked point follows at once");
+        assert_eq!(
+            live.position(t),
+            at_t + by,
+            "the picked point follows at once"
+        );
         assert!(!s.doc.can_undo(), "no history entry before the release");
     }
     // With the playhead at T, the rig's target is the dragged point (the take shows it).
@@ -63,10 +67,17 @@ fn drag_previews_live_commits_once_and_undo_gives_back_the_keys() {
     s.commit_path_drag();
     let after = track(&s, None);
     let expected = drag(&before, t, d, DEFAULT_FALLOFF, Profile::Smooth).expect("drag");
-    assert_eq!(after, expected, "the session's drag is the command line's drag");
+    assert_eq!(
+        after, expected,
+        "the session's drag is the command line's drag"
+    );
     // Keys beyond W are bit-identical; the key at T was inserted.
     assert_eq!(after.len(), before.len() + 1);
-    for k in before.keys().iter().filter(|k| (k.t - t).abs() >= DEFAULT_FALLOFF) {
+    for k in before
+        .keys()
+        .iter()
+        .filter(|k| (k.t - t).abs() >= DEFAULT_FALLOFF)
+    {
         assert!(after.keys().contains(k), "a key outside W changed: {k:?}");
     }
     assert!(s.doc.is_dirty());
@@ -90,7 +101,10 @@ fn cancel_leaves_the_take_untouched_and_saved() {
     s.cancel_path_drag();
     assert_eq!(s.take(), &take, "cancel restores bit for bit");
     assert!(s.path_drag().is_none());
-    assert!(!s.doc.is_dirty(), "a cancelled drag leaves a saved take saved");
+    assert!(
+        !s.doc.is_dirty(),
+        "a cancelled drag leaves a saved take saved"
+    );
     assert!(!s.doc.can_undo());
     // A press and release without moving is no edit either.
     assert!(s.begin_path_drag(E, t));

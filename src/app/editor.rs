@@ -201,6 +201,8 @@ pub struct Editor {
     clock: Instant,
     /// The loaded rig, as the side panel names it.
     pub rig: Option<crate::io::gltf_rig::RigSummary>,
+    /// The path under the pointer and a path drag's press (`path_pick`).
+    pub paths: super::path_pick::PathPointer,
 }
 
 impl Editor {
@@ -248,6 +250,7 @@ impl Editor {
             file_field: String::new(),
             clock: Instant::now(),
             rig: None,
+            paths: Default::default(),
         }
     }
 
@@ -360,6 +363,9 @@ impl Editor {
                 if !*pressed || (self.ui_wants_keyboard && key.0 != "escape") {
                     return;
                 }
+                if key.0 == "escape" && self.path_escape() {
+                    return;
+                }
                 if let Some(a) = shortcut(&key.0, mods) {
                     self.apply(a);
                 }
@@ -385,6 +391,7 @@ impl Editor {
                         self.carry_out();
                     }
                 }
+                self.path_pointer_moved(self.pressed[0]);
             }
             AppEvent::MouseButton { button, pressed } => {
                 let i = match button {
@@ -402,11 +409,15 @@ impl Editor {
                     } else {
                         self.mouse_drag = None;
                         self.session.end_drag();
+                        self.path_release();
                     }
                 }
             }
             AppEvent::Scroll { dy } => {
                 if self.ui_wants_pointer {
+                    return;
+                }
+                if self.path_wheel(*dy) {
                     return;
                 }
                 if let Some((e, mut drag)) = self.mouse_drag {
@@ -460,34 +471,8 @@ impl Editor {
             }
             return;
         }
-        // A click near a trajectory point jumps the playhead to its time.
-        if let Some(t) = self.path_time_at(self.pointer) {
-            self.command(Command::SetTime(t));
-        }
-    }
-
-    fn path_time_at(&self, p: Vec2) -> Option<f64> {
-        let (w, h) = self.size;
-        let clip = self.camera.clip_from_world(w, h);
-        let tr = crate::gpu::Trajectories::from_take(self.take(), 0);
-        let selected = self.doc().selected;
-        let mut best: Option<(f32, f64)> = None;
-        for path in &tr.paths {
-            if !self.inspect && Some(path.effector) != selected {
-                continue;
-            }
-            for q in &path.points {
-                if let Some(s) =
-                    crate::core::camera::project(clip, glam::Vec3::new(q[0], q[1], q[2]), w, h)
-                {
-                    let d = s.distance(p);
-                    if d < 8.0 && best.is_none_or(|b| d < b.0) {
-                        best = Some((d, q[3] as f64));
-                    }
-                }
-            }
-        }
-        best.map(|b| b.1)
+        // A press on a path jumps the playhead to its time and arms a path drag.
+        self.path_press();
     }
 
     /// Applies an action.
@@ -602,7 +587,12 @@ impl Editor {
 
     /// Changes whenever the take changes, across documents (for GPU caches).
     pub fn take_version(&self) -> u64 {
-        (self.doc_epoch << 40) ^ self.doc().generation()
+        self.take_version_of(self.doc().generation())
+    }
+
+    /// [`Editor::take_version`] for another generation of this document.
+    pub fn take_version_of(&self, generation: u64) -> u64 {
+        (self.doc_epoch << 40) ^ generation
     }
 
     /// Shift+S: atomic save to the take's file (a new take goes to `NAME.take.json` here).

@@ -7,6 +7,7 @@ pub mod editor;
 pub mod events;
 pub mod keymap;
 pub mod mirror;
+pub mod path_pick;
 pub mod scene;
 pub mod script;
 pub mod switches;

@@ -103,7 +103,21 @@ impl SceneBuilder {
             .is_none_or(|t| t.generation != generation)
         {
             self.live_path_at = None;
-            self.trajectories = Some(Trajectories::from_take(ed.take(), generation));
+            // A path drag changes only its track since it began: the other paths are kept.
+            let dragged = ed
+                .session
+                .path_drag()
+                .map(|d| (d.effector(), ed.take_version_of(d.began_at())));
+            self.trajectories = Some(match (self.trajectories.take(), dragged) {
+                (Some(previous), Some((e, from)))
+                    if previous.generation & LIVE_GENERATION == 0
+                        && previous.generation >= from
+                        && previous.generation < generation =>
+                {
+                    Trajectories::rebuilt(ed.take(), generation, e, previous)
+                }
+                _ => Trajectories::from_take(ed.take(), generation),
+            });
         }
         let targets = ed.session.targets();
         let (skinning, places) = posing.pose(&targets);
@@ -157,6 +171,7 @@ impl SceneBuilder {
                 .map(|s| (s, session.doc.segment_end.unwrap_or(-1.0))),
             inspect: ed.inspect,
             key_dots: ed.inspect,
+            drag_span: ed.path_highlight(),
         };
         SceneFrame {
             skinning,

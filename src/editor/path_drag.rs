@@ -62,6 +62,8 @@ pub struct PathDrag {
     preview: Preview,
     /// Stands in the take for a moment while the track is edited in place.
     stand_in: Arc<Track>,
+    /// The document's generation at the press, before the preview.
+    began_at: u64,
 }
 
 impl PathDrag {
@@ -104,6 +106,12 @@ impl PathDrag {
         (t - w, t + w)
     }
 
+    /// The document's generation at the press: the take differs from that one only in the
+    /// dragged track while the drag lasts.
+    pub fn began_at(&self) -> u64 {
+        self.began_at
+    }
+
     /// How many keys move.
     pub fn moved_keys(&self) -> usize {
         self.live.span().len()
@@ -115,7 +123,8 @@ impl PathDrag {
         let (layer, e) = (self.layer, self.effector);
         doc.preview(|take| {
             let mut track = take.track_arc_in(layer, e)?.clone();
-            take.set_track_arc_in(layer, e, self.stand_in.clone()).ok()?;
+            take.set_track_arc_in(layer, e, self.stand_in.clone())
+                .ok()?;
             let r = f(Arc::make_mut(&mut track));
             take.set_track_arc_in(layer, e, track).ok()?;
             Some(r)
@@ -156,8 +165,7 @@ impl Session {
             self.error(format!("path drag: no {e} track{into} to drag"));
             return false;
         };
-        let (live, begun) = match LiveDrag::begin(track, time, self.path_falloff, Profile::Smooth)
-        {
+        let (live, begun) = match LiveDrag::begin(track, time, self.path_falloff, Profile::Smooth) {
             Ok(x) => x,
             Err(err) => {
                 self.error(format!("path drag {e}: {err}"));
@@ -172,6 +180,7 @@ impl Session {
                 return false;
             }
         };
+        let began_at = self.doc.generation();
         let preview = self.doc.begin_preview();
         let placed = self
             .doc
@@ -189,6 +198,7 @@ impl Session {
             origin,
             preview,
             stand_in,
+            began_at,
         };
         self.info(format!(
             "dragging {e}{} at {time:.3} s, falloff {:.2} s (wheel: falloff, Esc: cancel)",

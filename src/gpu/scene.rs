@@ -13,6 +13,10 @@ pub const PATH_START: [f32; 3] = [0.0, 0.85, 1.0];
 pub const PATH_END: [f32; 3] = [1.0, 0.1, 0.85];
 /// Colour of the selected segment `[start, end]` of a path.
 pub const SEGMENT_HIGHLIGHT: [f32; 3] = [1.0, 0.72, 0.1];
+/// Colour of the span a path drag moves (or would move, under the pointer).
+pub const DRAG_HIGHLIGHT: [f32; 3] = [1.0, 0.95, 0.55];
+/// Time ticks on the selected path: one every [`TICK_EVERY`] seconds, larger on whole seconds.
+pub const TICK_EVERY: f64 = 0.1;
 /// Background clear colour.
 pub const BACKGROUND: [f32; 3] = [0.11, 0.12, 0.14];
 /// How far faded paths are mixed towards the background (0: not at all, 1: invisible).
@@ -154,8 +158,12 @@ pub struct TrajectoryView {
     pub segment: Option<(f64, f64)>,
     /// Inspection mode: every path in full (else only the selected one, the rest faded).
     pub inspect: bool,
-    /// Draw a dot at every key (inspection mode).
+    /// Draw a dot at every key of every full path (inspection mode); the selected path
+    /// always shows its key dots and time ticks.
     pub key_dots: bool,
+    /// The span of a path drag `(effector, start, end)`, seconds: highlighted on that path
+    /// (over the segment's highlight).
+    pub drag_span: Option<(Effector, f64, f64)>,
 }
 
 /// A view given by its matrices instead of the orbit camera (a headset eye).
@@ -213,6 +221,10 @@ pub struct TrajectoryPath {
     pub points: Vec<[f32; 4]>,
     /// `[x, y, z, t]` of every key.
     pub keys: Vec<[f32; 4]>,
+    /// `[x, y, z, t]` at every whole second within the track's keys.
+    pub seconds: Vec<[f32; 4]>,
+    /// `[x, y, z, t]` every [`TICK_EVERY`] seconds between the whole seconds.
+    pub tenths: Vec<[f32; 4]>,
 }
 
 impl TrajectoryPath {
@@ -235,10 +247,26 @@ impl TrajectoryPath {
                 }
             }
         }
+        // Ticks on the tenths of the take's clock (forward, one sample each).
+        let (mut seconds, mut tenths) = (Vec::new(), Vec::new());
+        let mut cursor = track.cursor();
+        let first = (track.start_time() / TICK_EVERY - 1e-6).ceil() as i64;
+        let last = (track.end_time() / TICK_EVERY + 1e-6).floor() as i64;
+        for i in first..=last.max(first - 1) {
+            let t = i as f64 * TICK_EVERY;
+            let p = at(cursor.sample(track, t).0, t);
+            if i.rem_euclid(10) == 0 {
+                seconds.push(p);
+            } else {
+                tenths.push(p);
+            }
+        }
         TrajectoryPath {
             effector,
             points: simplify(&points, PATH_TOLERANCE),
             keys: keys.iter().map(|k| at(k.pos, k.t)).collect(),
+            seconds,
+            tenths,
         }
     }
 }

@@ -244,6 +244,7 @@ impl<P: Posing> TakeScene<P> {
                 segment: opts.segment,
                 inspect: opts.inspect,
                 key_dots: opts.inspect,
+                drag_span: None,
             },
             ..FrameInput::empty(opts.camera)
         };

@@ -34,6 +34,7 @@ pub(super) struct LayerKey {
     points: Option<u64>,
     selected: Option<crate::core::Effector>,
     segment: Option<(f64, f64)>,
+    drag_span: Option<(crate::core::Effector, f64, f64)>,
     inspect: bool,
 }
 
@@ -163,6 +164,7 @@ impl Renderer {
             points,
             selected: view.selected,
             segment: view.segment,
+            drag_span: view.drag_span,
             inspect: view.inspect,
         });
         let previous = std::mem::replace(&mut self.layer.last_key, key);

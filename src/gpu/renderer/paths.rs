@@ -15,6 +15,13 @@ use super::super::scene::{self, FrameInput, Trajectories};
 use super::draw::{LinePush, PathPush, MODE_DISC, MODE_DOTS};
 use super::{FrameUniforms, Renderer, FADED_HALF_WIDTH, PATH_HALF_WIDTH};
 
+/// Marker lists longer than this are not drawn as dots (a long dense recording would cover its
+/// path with them).
+const MAX_DOTS: u32 = 5000;
+/// Key dots and time ticks (linear RGB, opacity).
+const KEY_DOT_COLOUR: [f32; 4] = [0.92, 0.92, 0.95, 1.0];
+const TICK_COLOUR: [f32; 4] = [0.35, 0.35, 0.4, 1.0];
+
 /// One level of detail of a path in the points buffer.
 #[derive(Clone, Copy, Debug)]
 struct LevelRange {
@@ -34,6 +41,11 @@ struct PathRange {
     bounds: Option<lod::Bounds>,
     keys_first: u32,
     keys_count: u32,
+    /// The whole-second ticks, then the tenths (see `TrajectoryPath`).
+    seconds_first: u32,
+    seconds_count: u32,
+    tenths_first: u32,
+    tenths_count: u32,
 }
 
 /// The points buffer and where each path lies in it.
@@ -122,6 +134,10 @@ impl Renderer {
                 .push((p.effector, p.points.clone(), levels_of_p));
             let keys_first = data.len() as u32;
             data.extend_from_slice(&p.keys);
+            let seconds_first = data.len() as u32;
+            data.extend_from_slice(&p.seconds);
+            let tenths_first = data.len() as u32;
+            data.extend_from_slice(&p.tenths);
             paths.push(PathRange {
                 effector: p.effector,
                 tolerances: levels.iter().map(|l| l.tolerance).collect(),
@@ -129,6 +145,10 @@ impl Renderer {
                 bounds: lod::Bounds::of(&p.points),
                 keys_first,
                 keys_count: p.keys.len() as u32,
+                seconds_first,
+                seconds_count: p.seconds.len() as u32,
+                tenths_first,
+                tenths_count: p.tenths.len() as u32,
             });
         }
         data.extend_from_slice(&PAD);
@@ -190,6 +210,19 @@ impl Renderer {
                 return;
             }
             let highlighted = !faded && (view.inspect || view.selected == Some(r.effector));
+            // A path drag's span replaces the segment's highlight on its path.
+            let dragged = view
+                .drag_span
+                .filter(|d| !faded && d.0 == r.effector)
+                .map(|(_, a, b)| (a as f32, b as f32));
+            let (colour, on, times) = match dragged {
+                Some((a, b)) => (scene::DRAG_HIGHLIGHT, 1.0, (a, b)),
+                None => (
+                    scene::SEGMENT_HIGHLIGHT,
+                    if highlighted { seg_on } else { 0.0 },
+                    (seg_start, seg_end),
+                ),
+            };
             // Faded paths are mixed towards the background rather than made transparent, so
             // that overlapping segments do not darken; the mix is linear in the colour, so the
             // gradient's ends and the highlight are mixed here.
@@ -201,11 +234,8 @@ impl Renderer {
             let push = PathPush {
                 colour0: mixed(scene::PATH_START, 1.0),
                 colour1: mixed(scene::PATH_END, 0.0),
-                highlight: mixed(
-                    scene::SEGMENT_HIGHLIGHT,
-                    if highlighted { seg_on } else { 0.0 },
-                ),
-                times: [1.0 / duration, seg_start, seg_end, 0.0],
+                highlight: mixed(colour, on),
+                times: [1.0 / duration, times.0, times.1, 0.0],
                 shape: [
                     if faded {
                         FADED_HALF_WIDTH
@@ -240,7 +270,8 @@ impl Renderer {
     }
 
     /// The markers of the full paths (line pipeline bound): a dot per key in inspection mode
-    /// (when asked) and the playhead's point.
+    /// (when asked) and on the selected path, the selected path's time ticks (every 0.1 s,
+    /// larger on whole seconds), and the playhead's point.
     ///
     /// # Safety
     /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`].
@@ -253,15 +284,29 @@ impl Renderer {
         let view = &input.view;
         let full = |e| view.inspect || view.selected == Some(e);
         for r in self.paths.ranges.iter().filter(|r| full(r.effector)) {
-            if view.key_dots && view.inspect && r.keys_count <= 5000 {
+            let selected = view.selected == Some(r.effector);
+            let dots = |first: u32, count: u32, colour: [f32; 4], radius: f32| {
+                if count == 0 || count > MAX_DOTS {
+                    return;
+                }
                 let push = LinePush {
-                    colour: [0.92, 0.92, 0.95, 1.0],
-                    shape: [1.2, 0.0, 0.0, 0.0],
-                    params: [r.keys_first, MODE_DOTS, r.keys_count, 0],
+                    colour,
+                    shape: [radius, 0.0, 0.0, 0.0],
+                    params: [first, MODE_DOTS, count, 0],
                     ..LinePush::default()
                 };
-                d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
-                d.cmd_draw(cmd, 6 * r.keys_count, 1, 0, 0);
+                // SAFETY: recording inside the pass (caller); the dots lie in the points buffer.
+                unsafe {
+                    d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
+                    d.cmd_draw(cmd, 6 * count, 1, 0, 0);
+                }
+            };
+            if selected {
+                dots(r.tenths_first, r.tenths_count, TICK_COLOUR, 1.0);
+                dots(r.seconds_first, r.seconds_count, TICK_COLOUR, 2.6);
+            }
+            if (view.key_dots && view.inspect) || selected {
+                dots(r.keys_first, r.keys_count, KEY_DOT_COLOUR, 1.2);
             }
             if let Some(p) = tr.point_at(r.effector, view.time) {
                 let push = LinePush {
