@@ -301,12 +301,13 @@ impl Renderer {
                     d.cmd_draw(cmd, 6 * count, 1, 0, 0);
                 }
             };
+            if (view.key_dots && view.inspect) || selected {
+                dots(r.keys_first, r.keys_count, KEY_DOT_COLOUR, 1.2);
+            }
+            // The ticks over the key dots: the timing is what a drag is judged by.
             if selected {
                 dots(r.tenths_first, r.tenths_count, TICK_COLOUR, 1.0);
                 dots(r.seconds_first, r.seconds_count, TICK_COLOUR, 2.6);
-            }
-            if (view.key_dots && view.inspect) || selected {
-                dots(r.keys_first, r.keys_count, KEY_DOT_COLOUR, 1.2);
             }
             if let Some(p) = tr.point_at(r.effector, view.time) {
                 let push = LinePush {
