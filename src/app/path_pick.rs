@@ -28,8 +28,9 @@ pub struct PathHit {
     pub time: f64,
     /// The path's point there, scene space.
     pub point: Vec3,
-    /// Distance from the pointer to the projected path, pixels.
-    pub distance_px: f32,
+    /// Distance from the pointer to the projected path, pixels (from the hand, metres, for
+    /// [`nearest_in_space`]).
+    pub distance: f32,
 }
 
 /// The point of `path` nearest pixel `p` on its projection through `clip_from_world` (a
@@ -50,12 +51,12 @@ pub fn nearest_on_path(
         .collect();
     let mut best: Option<PathHit> = None;
     let mut consider = |d: f32, time: f64, point: Vec3| {
-        if d.is_finite() && best.is_none_or(|b| d < b.distance_px) {
+        if d.is_finite() && best.is_none_or(|b| d < b.distance) {
             best = Some(PathHit {
                 effector: path.effector,
                 time,
                 point,
-                distance_px: d,
+                distance: d,
             });
         }
     };
@@ -93,8 +94,46 @@ pub fn pick(
         .iter()
         .filter(|path| which(path.effector))
         .filter_map(|path| nearest_on_path(clip_from_world, width, height, path, p))
-        .filter(|h| h.distance_px <= PICK_RADIUS_PX)
-        .min_by(|a, b| a.distance_px.total_cmp(&b.distance_px))
+        .filter(|h| h.distance <= PICK_RADIUS_PX)
+        .min_by(|a, b| a.distance.total_cmp(&b.distance))
+}
+
+/// How close (metres) a VR hand must be to a path for a pinch or trigger to grab it.
+pub const VR_GRAB_RADIUS: f32 = 0.03;
+
+/// The point of any path of `trajectories` nearest `p` in space (segment by segment, the time
+/// interpolated along the nearest segment), when it lies within `radius` metres.
+pub fn nearest_in_space(trajectories: &Trajectories, p: Vec3, radius: f32) -> Option<PathHit> {
+    let v = |q: &[f32; 4]| Vec3::new(q[0], q[1], q[2]);
+    let mut best: Option<PathHit> = None;
+    for path in &trajectories.paths {
+        for (i, q) in path.points.iter().enumerate() {
+            let (a, ta) = (v(q), q[3] as f64);
+            let (point, time) = match path.points.get(i + 1) {
+                Some(r) => {
+                    let ab = v(r) - a;
+                    let len2 = ab.length_squared();
+                    let h = if len2 > 0.0 {
+                        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    (a + ab * h, ta + (r[3] as f64 - ta) * h as f64)
+                }
+                None => (a, ta),
+            };
+            let d = point.distance(p);
+            if d.is_finite() && d <= radius && best.is_none_or(|b| d < b.distance) {
+                best = Some(PathHit {
+                    effector: path.effector,
+                    time,
+                    point,
+                    distance: d,
+                });
+            }
+        }
+    }
+    best
 }
 
 /// A left press on a path, until the release.
@@ -290,7 +329,7 @@ mod tests {
         let across = Vec2::new(-along.y, along.x).normalize();
         let off = px + across * 5.0;
         let hit = nearest_on_path(clip, w, h, &path, off).expect("hit");
-        assert!((hit.distance_px - 5.0).abs() < 0.05, "{}", hit.distance_px);
+        assert!((hit.distance - 5.0).abs() < 0.05, "{}", hit.distance);
         assert!((hit.time - 0.53).abs() < 1e-3, "{}", hit.time);
         assert!((hit.point - on).length() < 1e-3, "{}", hit.point);
         // Farther than the radius: nothing to pick.
@@ -429,5 +468,20 @@ mod tests {
         left(&mut ed, false);
         assert_eq!(ed.take(), &before, "the release after Esc commits nothing");
         assert!(!ed.doc().can_undo());
+    }
+
+    #[test]
+    fn a_hand_within_3_cm_of_a_path_finds_its_nearest_point() {
+        let tr = Trajectories {
+            generation: 0,
+            duration: 1.0,
+            paths: vec![line()],
+        };
+        let hand = Vec3::new(0.07, 1.02, 0.01);
+        let hit = nearest_in_space(&tr, hand, VR_GRAB_RADIUS).expect("near the line");
+        assert_eq!(hit.effector, Effector::LeftHand);
+        assert!((hit.time - 0.57).abs() < 1e-5, "{}", hit.time);
+        assert!((hit.point - Vec3::new(0.07, 1.0, 0.0)).length() < 1e-5);
+        assert!(nearest_in_space(&tr, Vec3::new(0.07, 1.05, 0.0), VR_GRAB_RADIUS).is_none());
     }
 }

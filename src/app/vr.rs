@@ -7,9 +7,12 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+use glam::Vec3;
+
 use super::dopesheet::Dopesheet;
 use super::editor::{Action, Editor};
 use super::mirror::MirrorWindow;
+use super::path_pick::{nearest_in_space, PathHit, VR_GRAB_RADIUS};
 use super::scene::{cursor, SceneBuilder};
 use super::ui;
 use super::AppError;
@@ -253,6 +256,27 @@ pub struct VrReport {
     pub frames: u64,
 }
 
+/// Where hand `h` is in scene space this frame (palm or grip).
+fn hand_position(hands: &[HandState; 2], placement: &Placement, h: Handedness) -> Option<Vec3> {
+    let pose = hands[hand_index(h)].pose.as_ref()?;
+    Some(placement.pose_to_scene(pose).position)
+}
+
+/// The path point a pinch or trigger at `p` grabs: the nearest of any path within
+/// [`VR_GRAB_RADIUS`], unless the hand is on an effector cube (the effector grab keeps
+/// priority there).
+fn path_grab_at(ed: &Editor, builder: &SceneBuilder, p: Vec3) -> Option<(PathHit, Vec3)> {
+    let on_cube = ed
+        .session
+        .places
+        .iter()
+        .any(|(c, _)| c.distance(p) <= crate::gpu::renderer::CUBE_SIZE);
+    if on_cube {
+        return None;
+    }
+    nearest_in_space(builder.trajectories()?, p, VR_GRAB_RADIUS).map(|hit| (hit, p))
+}
+
 fn xr_failure(e: XrError) -> AppError {
     AppError::Other(e.to_string())
 }
@@ -328,6 +352,8 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     let mut exit_at: Option<Instant> = None;
     let mut panel_ui = PanelUi::new();
     let mut outcome: Result<(), XrError> = Ok(());
+    // A path grabbed by a pinch or trigger: the hand and where it was at the grab.
+    let mut path_grab: Option<(Handedness, Vec3)> = None;
     loop {
         if let Some(m) = mirror.as_mut() {
             m.pump(&mut ed);
@@ -388,14 +414,38 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
                         hands.active = h;
                     }
                     if h == hands.active {
-                        grabs.push(Command::GrabPress);
+                        let at = hand_position(&frame.hands, &placement, h);
+                        match at.and_then(|p| path_grab_at(&ed, &builder, p)) {
+                            Some((hit, p)) if ed.recording().is_none() => {
+                                ed.command(Command::Select(hit.effector));
+                                if ed.session.begin_path_drag(hit.effector, hit.time) {
+                                    path_grab = Some((h, p));
+                                }
+                                ed.carry_out();
+                            }
+                            _ => grabs.push(Command::GrabPress),
+                        }
                     }
+                }
+                VrEvent::Release(h) if path_grab.is_some_and(|g| g.0 == h) => {
+                    path_grab = None;
+                    ed.session.commit_path_drag();
+                    ed.carry_out();
                 }
                 VrEvent::Release(h) if h == hands.active => grabs.push(Command::GrabRelease),
                 VrEvent::Record if ed.recording().is_some() => ed.command(Command::Finish),
                 VrEvent::Record => ed.command(Command::Record),
                 VrEvent::TogglePlay => ed.command(Command::TogglePlay),
                 _ => {}
+            }
+        }
+        // The grabbed path point follows the hand's displacement since the grab, in 3D.
+        if let Some((h, start)) = path_grab {
+            if ed.session.path_drag().is_none() {
+                path_grab = None;
+            } else if let Some(p) = hand_position(&frame.hands, &placement, h) {
+                ed.session.move_path_drag((p - start).as_dvec3());
+                ed.carry_out();
             }
         }
         let located = VrHands::frame(frame.time, &frame.hands, &placement);
