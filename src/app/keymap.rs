@@ -93,6 +93,14 @@ pub const SHORTCUTS: &[(&str, &str)] = &[
         "select and drag an effector (mouse); on a path: jump to its time",
     ),
     (
+        "left-drag on a path",
+        "drag that point of the path in the camera plane (the falloff follows; Esc cancels)",
+    ),
+    (
+        "wheel while dragging a path",
+        "widen / narrow the falloff (shown in the status line and the highlight)",
+    ),
+    (
         "timeline: click / Shift+click / drag a box",
         "select keys (a click on an empty lane selects its effector)",
     ),
