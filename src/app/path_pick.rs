@@ -484,4 +484,26 @@ mod tests {
         assert!((hit.point - Vec3::new(0.07, 1.0, 0.0)).length() < 1e-5);
         assert!(nearest_in_space(&tr, Vec3::new(0.07, 1.05, 0.0), VR_GRAB_RADIUS).is_none());
     }
+
+    #[test]
+    fn inspection_mode_drags_any_path_and_selects_its_effector() {
+        let mut ed = editor();
+        let px = path_pixel(&mut ed, 2.0);
+        ed.command(Command::Select(Effector::Head));
+        // Outside inspection mode only the selected (head) path can be taken.
+        move_to(&mut ed, px);
+        assert!(ed
+            .paths
+            .hover()
+            .is_none_or(|h| h.effector == Effector::Head));
+        ed.inspect = true;
+        move_to(&mut ed, px + Vec2::new(0.5, 0.0));
+        left(&mut ed, true);
+        move_to(&mut ed, px + Vec2::new(30.0, 10.0));
+        let drag = ed.session.path_drag().expect("dragging");
+        assert_eq!(drag.effector(), Effector::RightHand);
+        assert_eq!(ed.doc().selected, Some(Effector::RightHand));
+        left(&mut ed, false);
+        assert!(ed.doc().can_undo());
+    }
 }
