@@ -170,7 +170,7 @@ impl SceneBuilder {
                 .segment_start
                 .map(|s| (s, session.doc.segment_end.unwrap_or(-1.0))),
             inspect: ed.inspect,
-            key_dots: ed.inspect,
+            key_dots: true,
             drag_span: ed.path_highlight(),
         };
         SceneFrame {

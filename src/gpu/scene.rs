@@ -158,8 +158,8 @@ pub struct TrajectoryView {
     pub segment: Option<(f64, f64)>,
     /// Inspection mode: every path in full (else only the selected one, the rest faded).
     pub inspect: bool,
-    /// Draw a dot at every key of every full path (inspection mode); the selected path
-    /// always shows its key dots and time ticks.
+    /// Draw the selected path's key dots and time ticks, and in inspection mode a dot at every
+    /// key of every path (the editor always; `render` in inspection mode).
     pub key_dots: bool,
     /// The span of a path drag `(effector, start, end)`, seconds: highlighted on that path
     /// (over the segment's highlight).

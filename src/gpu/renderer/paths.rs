@@ -284,7 +284,7 @@ impl Renderer {
         let view = &input.view;
         let full = |e| view.inspect || view.selected == Some(e);
         for r in self.paths.ranges.iter().filter(|r| full(r.effector)) {
-            let selected = view.selected == Some(r.effector);
+            let selected = view.key_dots && view.selected == Some(r.effector);
             let dots = |first: u32, count: u32, colour: [f32; 4], radius: f32| {
                 if count == 0 || count > MAX_DOTS {
                     return;
