@@ -205,6 +205,8 @@ pub struct Editor {
     pub rig: Option<crate::io::gltf_rig::RigSummary>,
     /// The cycle dialog (Y) and the flatten offer, when open.
     pub motion: super::motion_ui::MotionDialogs,
+    /// The path under the pointer and a path drag's press (`path_pick`).
+    pub paths: super::path_pick::PathPointer,
 }
 
 impl Editor {
@@ -253,6 +255,7 @@ impl Editor {
             clock: Instant::now(),
             rig: None,
             motion: Default::default(),
+            paths: Default::default(),
         }
     }
 
@@ -365,7 +368,7 @@ impl Editor {
                 if !*pressed || (self.ui_wants_keyboard && key.0 != "escape") {
                     return;
                 }
-                if self.dialog_key(&key.0) {
+                if self.dialog_key(&key.0) || (key.0 == "escape" && self.path_escape()) {
                     return;
                 }
                 if let Some(a) = shortcut(&key.0, mods) {
@@ -393,6 +396,7 @@ impl Editor {
                         self.carry_out();
                     }
                 }
+                self.path_pointer_moved(self.pressed[0]);
             }
             AppEvent::MouseButton { button, pressed } => {
                 let i = match button {
@@ -410,11 +414,15 @@ impl Editor {
                     } else {
                         self.mouse_drag = None;
                         self.session.end_drag();
+                        self.path_release();
                     }
                 }
             }
             AppEvent::Scroll { dy } => {
                 if self.ui_wants_pointer {
+                    return;
+                }
+                if self.path_wheel(*dy) {
                     return;
                 }
                 if let Some((e, mut drag)) = self.mouse_drag {
@@ -468,34 +476,8 @@ impl Editor {
             }
             return;
         }
-        // A click near a trajectory point jumps the playhead to its time.
-        if let Some(t) = self.path_time_at(self.pointer) {
-            self.command(Command::SetTime(t));
-        }
-    }
-
-    fn path_time_at(&self, p: Vec2) -> Option<f64> {
-        let (w, h) = self.size;
-        let clip = self.camera.clip_from_world(w, h);
-        let tr = crate::gpu::Trajectories::from_take(self.take(), 0);
-        let selected = self.doc().selected;
-        let mut best: Option<(f32, f64)> = None;
-        for path in &tr.paths {
-            if !self.inspect && Some(path.effector) != selected {
-                continue;
-            }
-            for q in &path.points {
-                if let Some(s) =
-                    crate::core::camera::project(clip, glam::Vec3::new(q[0], q[1], q[2]), w, h)
-                {
-                    let d = s.distance(p);
-                    if d < 8.0 && best.is_none_or(|b| d < b.0) {
-                        best = Some((d, q[3] as f64));
-                    }
-                }
-            }
-        }
-        best.map(|b| b.1)
+        // A press on a path jumps the playhead to its time and arms a path drag.
+        self.path_press();
     }
 
     /// Applies an action.
@@ -611,7 +593,12 @@ impl Editor {
 
     /// Changes whenever the take changes, across documents (for GPU caches).
     pub fn take_version(&self) -> u64 {
-        (self.doc_epoch << 40) ^ self.doc().generation()
+        self.take_version_of(self.doc().generation())
+    }
+
+    /// [`Editor::take_version`] for another generation of this document.
+    pub fn take_version_of(&self, generation: u64) -> u64 {
+        (self.doc_epoch << 40) ^ generation
     }
 
     /// Shift+S: atomic save to the take's file (a new take goes to `NAME.take.json` here).

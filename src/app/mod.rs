@@ -9,6 +9,7 @@ pub mod keymap;
 pub mod layer_ui;
 pub mod mirror;
 pub mod motion_ui;
+pub mod path_pick;
 pub mod scene;
 pub mod script;
 pub mod switches;

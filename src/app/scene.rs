@@ -104,20 +104,33 @@ impl SceneBuilder {
                 .target()
                 .zip(ed.doc().selected)
                 .map(|(l, e)| (e, l));
-            match self.trajectories.take() {
-                Some(t) if t.generation == generation && t.below_of() == below => {
-                    self.trajectories = Some(t)
-                }
-                Some(t) if t.generation == generation => {
-                    self.trajectories = Some(t.with_below(ed.take(), below))
-                }
-                _ => {
+            // A path drag changes only its track since it began: the other paths are kept.
+            let dragged = ed
+                .session
+                .path_drag()
+                .map(|d| (d.effector(), ed.take_version_of(d.began_at())));
+            self.trajectories = Some(match self.trajectories.take() {
+                Some(t) if t.generation == generation && t.below_of() == below => t,
+                Some(t) if t.generation == generation => t.with_below(ed.take(), below),
+                previous => {
                     self.live_path_at = None;
-                    self.trajectories = Some(
-                        Trajectories::from_take(ed.take(), generation).with_below(ed.take(), below),
-                    );
+                    let rebuilt = match (previous, dragged) {
+                        (Some(previous), Some((e, from)))
+                            if previous.generation & LIVE_GENERATION == 0
+                                && previous.generation >= from
+                                && previous.generation < generation =>
+                        {
+                            Trajectories::rebuilt(ed.take(), generation, e, previous)
+                        }
+                        _ => Trajectories::from_take(ed.take(), generation),
+                    };
+                    if rebuilt.below_of() == below {
+                        rebuilt
+                    } else {
+                        rebuilt.with_below(ed.take(), below)
+                    }
                 }
-            }
+            });
         }
         let targets = ed.session.targets();
         let (skinning, places) = posing.pose(&targets);
@@ -170,7 +183,8 @@ impl SceneBuilder {
                 .segment_start
                 .map(|s| (s, session.doc.segment_end.unwrap_or(-1.0))),
             inspect: ed.inspect,
-            key_dots: ed.inspect,
+            key_dots: true,
+            drag_span: ed.path_highlight(),
         };
         SceneFrame {
             skinning,

@@ -7,6 +7,7 @@ pub mod document;
 pub mod follow;
 pub mod layers;
 pub mod motion;
+pub mod path_drag;
 pub mod recording;
 pub mod session;
 

@@ -315,6 +315,10 @@ pub struct Session {
     last_autosave: f64,
     /// Foot contacts, cycle range, loop and the rig's body (`super::motion`).
     pub(super) motion: super::motion::Motion,
+    /// The path drag in progress (`path_drag`).
+    pub(super) path_drag: Option<super::path_drag::PathDrag>,
+    /// The falloff of path drags, seconds (kept from one drag to the next).
+    pub(super) path_falloff: f64,
 }
 
 impl Session {
@@ -340,6 +344,8 @@ impl Session {
             effects: Vec::new(),
             last_autosave: 0.0,
             motion: super::motion::Motion::default(),
+            path_drag: None,
+            path_falloff: crate::core::drag::DEFAULT_FALLOFF,
         }
     }
 
@@ -381,7 +387,7 @@ impl Session {
 
     /// Whether frames must be drawn continuously.
     pub fn animating(&self) -> bool {
-        self.playing || self.recording.is_some() || self.grab.is_some()
+        self.playing || self.recording.is_some() || self.grab.is_some() || self.path_drag.is_some()
     }
 
     /// The effects of the calls so far, oldest first (the queue is emptied).
@@ -422,6 +428,7 @@ impl Session {
         if self.recording.is_some() {
             return Err("finish the recording first (F)".into());
         }
+        self.drop_path_drag();
         self.doc = doc;
         self.motion.forget();
         self.time = 0.0;
@@ -490,6 +497,14 @@ impl Session {
     /// Carries out a command at caller time `now`.
     pub fn command(&mut self, c: Command, now: f64) {
         self.clock(now);
+        // A command that edits or records acts on the dragged path as released.
+        let keeps_drag = matches!(
+            c,
+            Command::SetTime(_) | Command::Step(_) | Command::Rewind | Command::Select(_)
+        );
+        if !keeps_drag {
+            self.commit_path_drag();
+        }
         match c {
             Command::Record => self.start_recording(),
             Command::Finish => self.finish_recording(),

@@ -13,6 +13,10 @@ pub const PATH_START: [f32; 3] = [0.0, 0.85, 1.0];
 pub const PATH_END: [f32; 3] = [1.0, 0.1, 0.85];
 /// Colour of the selected segment `[start, end]` of a path.
 pub const SEGMENT_HIGHLIGHT: [f32; 3] = [1.0, 0.72, 0.1];
+/// Colour of the span a path drag moves (or would move, under the pointer).
+pub const DRAG_HIGHLIGHT: [f32; 3] = [1.0, 0.95, 0.55];
+/// Time ticks on the selected path: one every [`TICK_EVERY`] seconds, larger on whole seconds.
+pub const TICK_EVERY: f64 = 0.1;
 /// Background clear colour.
 pub const BACKGROUND: [f32; 3] = [0.11, 0.12, 0.14];
 /// How far faded paths are mixed towards the background (0: not at all, 1: invisible).
@@ -157,8 +161,12 @@ pub struct TrajectoryView {
     pub segment: Option<(f64, f64)>,
     /// Inspection mode: every path in full (else only the selected one, the rest faded).
     pub inspect: bool,
-    /// Draw a dot at every key (inspection mode).
+    /// Draw the selected path's key dots and time ticks, and in inspection mode a dot at every
+    /// key of every path (the editor always; `render` in inspection mode).
     pub key_dots: bool,
+    /// The span of a path drag `(effector, start, end)`, seconds: highlighted on that path
+    /// (over the segment's highlight).
+    pub drag_span: Option<(Effector, f64, f64)>,
 }
 
 /// A view given by its matrices instead of the orbit camera (a headset eye).
@@ -216,6 +224,10 @@ pub struct TrajectoryPath {
     pub points: Vec<[f32; 4]>,
     /// `[x, y, z, t]` of every key.
     pub keys: Vec<[f32; 4]>,
+    /// `[x, y, z, t]` at every whole second within the track's keys.
+    pub seconds: Vec<[f32; 4]>,
+    /// `[x, y, z, t]` every [`TICK_EVERY`] seconds between the whole seconds.
+    pub tenths: Vec<[f32; 4]>,
 }
 
 impl TrajectoryPath {
@@ -276,10 +288,14 @@ impl TrajectoryPath {
                 points.extend((1..n).map(|j| at(t + dt * j as f64 / n as f64)));
             }
         }
+        let (first, last) = (times[0], times[times.len() - 1]);
+        let (seconds, tenths) = ticks(first, last, at);
         Some(TrajectoryPath {
             effector,
             points: simplify(&points, PATH_TOLERANCE),
             keys: keys.into_iter().map(at).collect(),
+            seconds,
+            tenths,
         })
     }
 
@@ -302,13 +318,39 @@ impl TrajectoryPath {
                 }
             }
         }
+        let mut cursor = track.cursor();
+        let (seconds, tenths) = ticks(track.start_time(), track.end_time(), |t| {
+            at(cursor.sample(track, t).0, t)
+        });
         TrajectoryPath {
             effector,
             points: simplify(&points, PATH_TOLERANCE),
             keys: keys.iter().map(|k| at(k.pos, k.t)).collect(),
+            seconds,
+            tenths,
         }
     }
 }
+
+/// Ticks on the tenths of the take's clock within `[start, end]` (`at` gives the point at a
+/// time; called in increasing time): the whole seconds, then the other tenths.
+fn ticks(start: f64, end: f64, mut at: impl FnMut(f64) -> [f32; 4]) -> TickPoints {
+    let (mut seconds, mut tenths) = (Vec::new(), Vec::new());
+    let first = (start / TICK_EVERY - 1e-6).ceil() as i64;
+    let last = (end / TICK_EVERY + 1e-6).floor() as i64;
+    for i in first..=last.max(first - 1) {
+        let t = i as f64 * TICK_EVERY;
+        let p = at(t);
+        if i.rem_euclid(10) == 0 {
+            seconds.push(p);
+        } else {
+            tenths.push(p);
+        }
+    }
+    (seconds, tenths)
+}
+
+type TickPoints = (Vec<[f32; 4]>, Vec<[f32; 4]>);
 
 /// The paths of every track of a take, tagged with the take's generation.
 #[derive(Clone, Debug, PartialEq)]
