@@ -3,8 +3,10 @@
 //! caller carries out. Must not touch: the GPU, windows, files or a clock (callers pass loaded
 //! takes in, save them out, and give every call its time).
 
+pub mod capture;
 pub mod document;
 pub mod follow;
+pub mod hands;
 pub mod layers;
 pub mod motion;
 pub mod path_drag;

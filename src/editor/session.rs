@@ -2,19 +2,21 @@
 //! the playhead and playback, the recording in progress (recorder, effector, segment, live
 //! pose), grabs, the mouse-dragged effector, copy/paste, smoothing and transforms. It is fed
 //! time-stamped hand samples and commands and returns [`Effect`]s for the caller to carry
-//! out (journal lines, autosave, status messages). Must not touch: windows, the GPU, files
-//! or a clock — every entry point takes `now`, seconds on the caller's clock.
+//! out (journal lines, autosave, status messages). The recording in progress lives in
+//! `capture`, hand and pointer input in `hands`, path drags in `path_drag`, cleanup and cycles
+//! in `motion`. Must not touch: windows, the GPU, files or a clock — every entry point takes
+//! `now`, seconds on the caller's clock.
 
 use glam::{Quat, Vec3};
 
+pub use super::capture::Recording;
+pub use super::hands::{Grab, HandSeen};
+
 use super::document::{Document, KeySelection};
-use super::follow::{Follow, Offset, Step, GIVE_UP_AFTER};
+use super::follow::Offset;
 use super::layers::LayerChange;
-use super::recording;
 use crate::core::edit::Smoothing;
-use crate::core::hand::HandSample;
 use crate::core::layer::LayerMode;
-use crate::core::recorder::Recorder;
 use crate::core::reduce::Reduction;
 use crate::core::take::EffectorTargets;
 use crate::core::transform::Plan;
@@ -181,117 +183,6 @@ impl Default for SessionOptions {
     }
 }
 
-/// A recording in progress.
-#[derive(Clone, Debug)]
-pub struct Recording {
-    effector: Effector,
-    recorder: Recorder,
-    /// Playhead at the start, seconds.
-    start: f64,
-    end: Option<f64>,
-    segment: bool,
-    /// The effector's place when recording began.
-    base: (Vec3, Quat),
-    follow: Follow,
-    pointer: bool,
-    current: Option<(Vec3, Quat)>,
-    /// A sample arrived past the segment's end.
-    full: bool,
-    last_flush: f64,
-    /// Caller time at which the recording began: samples taken before are not part of it.
-    began: f64,
-    /// Source time up to which the effector held after its hand was lost for good.
-    hold_until: Option<f64>,
-    /// The layer recorded into (`None`: the base).
-    layer: Option<usize>,
-    /// That layer is additive: the samples are offsets from the motion below (§3.8).
-    additive: bool,
-}
-
-impl Recording {
-    pub fn effector(&self) -> Effector {
-        self.effector
-    }
-
-    /// Playhead at the start of the recording, seconds.
-    pub fn start(&self) -> f64 {
-        self.start
-    }
-
-    /// End of the segment being overwritten (`None`: open).
-    pub fn end(&self) -> Option<f64> {
-        self.end
-    }
-
-    /// Whether a segment was set when recording began.
-    pub fn segment(&self) -> bool {
-        self.segment
-    }
-
-    /// The layer recorded into (`None`: the base).
-    pub fn layer(&self) -> Option<usize> {
-        self.layer
-    }
-
-    /// The samples so far (times from the first one).
-    pub fn samples(&self) -> &[Key] {
-        self.recorder.samples()
-    }
-
-    /// Seconds recorded so far, including a hold while the hand is away.
-    pub fn duration(&self) -> f64 {
-        let held = match (self.hold_until, self.recorder.origin()) {
-            (Some(t), Some(origin)) => t - origin,
-            _ => 0.0,
-        };
-        let d = self.recorder.duration().max(held);
-        match self.end {
-            Some(e) => d.min(e - self.start),
-            None => d,
-        }
-    }
-
-    /// The newest recorded value: where the effector is, or for an additive layer its
-    /// offset from the motion below.
-    pub fn pose(&self) -> (Vec3, Quat) {
-        self.current.unwrap_or(self.base)
-    }
-
-    /// Take time of a sample at source time `t` (or caller time, for the mouse).
-    fn take_time(&self, t: f64) -> f64 {
-        self.start + self.recorder.origin().map_or(0.0, |o| t - o)
-    }
-
-    /// A closed segment is full: the recording has lasted `end - start` on its own clock.
-    fn reached_end(&self) -> bool {
-        self.full
-            || self
-                .end
-                .is_some_and(|e| self.recorder.duration() >= e - self.start - 1e-9)
-    }
-}
-
-/// A grab: the effector follows the hand with the offset fixed at the grab.
-#[derive(Clone, Copy, Debug)]
-pub struct Grab {
-    pub effector: Effector,
-    follow: Follow,
-}
-
-impl Grab {
-    /// Where the grabbed effector is now.
-    pub fn position(&self) -> Vec3 {
-        self.follow.pose().0
-    }
-}
-
-/// The newest hand sample, and when it arrived on the caller's clock.
-#[derive(Clone, Copy, Debug)]
-pub struct HandSeen {
-    pub sample: HandSample,
-    pub at: f64,
-}
-
 /// The editing session. See the module documentation.
 #[derive(Debug)]
 pub struct Session {
@@ -299,20 +190,20 @@ pub struct Session {
     pub options: SessionOptions,
     pub(super) time: f64,
     pub(super) playing: bool,
-    now: f64,
-    last_tick: Option<f64>,
+    pub(super) now: f64,
+    pub(super) last_tick: Option<f64>,
     pub(super) recording: Option<Recording>,
-    grab: Option<Grab>,
-    gesture_grab: bool,
-    hand: Option<HandSeen>,
+    pub(super) grab: Option<Grab>,
+    pub(super) gesture_grab: bool,
+    pub(super) hand: Option<HandSeen>,
     /// Caller time at which the followed hand was noticed lost.
-    lost: Option<f64>,
+    pub(super) lost: Option<f64>,
     /// The effector the mouse drags, and where.
-    pointer: Option<(Effector, Vec3)>,
+    pub(super) pointer: Option<(Effector, Vec3)>,
     /// Where each effector is drawn (the last frame's pose), for grabs and recording starts.
     pub places: [(Vec3, Quat); 6],
     pub(super) effects: Vec<Effect>,
-    last_autosave: f64,
+    pub(super) last_autosave: f64,
     /// Foot contacts, cycle range, loop and the rig's body (`super::motion`).
     pub(super) motion: super::motion::Motion,
     /// The path drag in progress (`path_drag`).
@@ -409,7 +300,7 @@ impl Session {
         });
     }
 
-    fn clock(&mut self, now: f64) {
+    pub(super) fn clock(&mut self, now: f64) {
         if now.is_finite() && now > self.now {
             self.now = now;
         }
@@ -455,29 +346,6 @@ impl Session {
             t[rec.effector.index()] = Some(self.shown(rec, self.time));
         }
         t
-    }
-
-    /// Where a recording's effector is shown at take time `t`: its value, or for an
-    /// additive layer the motion below plus the offset recorded.
-    fn shown(&self, rec: &Recording, t: f64) -> (Vec3, Quat) {
-        let (p, q) = rec.pose();
-        match rec.layer.filter(|_| rec.additive) {
-            Some(layer) => match self.take().sample_below(rec.effector, layer, t) {
-                Some((bp, bq)) => (bp.as_vec3() + p, (q * bq.as_quat()).normalize()),
-                None => (p, q),
-            },
-            None => (p, q),
-        }
-    }
-
-    /// The motion below an additive recording at take time `t` (identity otherwise).
-    fn below(&self, rec: &Recording, t: f64) -> (Vec3, Quat) {
-        rec.layer
-            .filter(|_| rec.additive)
-            .and_then(|layer| self.take().sample_below(rec.effector, layer, t))
-            .map_or((Vec3::ZERO, Quat::IDENTITY), |(p, q)| {
-                (p.as_vec3(), q.as_quat())
-            })
     }
 
     pub fn set_time(&mut self, t: f64) {
@@ -694,288 +562,6 @@ impl Session {
         }
     }
 
-    fn try_grab(&mut self) {
-        let Some(hand) = self.hand.map(|h| h.sample) else {
-            return self.error("grab: no hand is tracked (the grab needs a hand cursor)");
-        };
-        let p = hand.palm_scene;
-        let nearest = Effector::ALL
-            .iter()
-            .map(|&e| (e, self.places[e.index()].0.distance(p)))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        match nearest {
-            Some((e, d)) if d <= GRAB_RADIUS => {
-                self.doc.selected = Some(e);
-                let mut follow = Follow::new(self.places[e.index()], Offset::Keep);
-                // The offset is the one at the moment of grabbing.
-                follow.sample(&hand, false);
-                self.grab = Some(Grab {
-                    effector: e,
-                    follow,
-                });
-                self.info(format!("grabbed {e}"));
-            }
-            _ => self.info("grab: the hand cursor touches no effector"),
-        }
-    }
-
-    fn start_recording(&mut self) {
-        if self.recording.is_some() {
-            return self.error("already recording: press F to finish");
-        }
-        let Some(e) = self.doc.selected else {
-            // R without a selection: replay from the start.
-            self.time = 0.0;
-            self.playing = true;
-            return self.info("replay");
-        };
-        let segment = self.doc.segment_start.is_some() || self.doc.segment_end.is_some();
-        let start = if segment {
-            self.doc.segment_start.unwrap_or(0.0)
-        } else {
-            self.time
-        };
-        let end = if segment { self.doc.segment_end } else { None };
-        self.time = start;
-        self.playing = false;
-        let i = e.index();
-        let shown = match (self.grab, self.pointer) {
-            (Some(g), _) if g.effector == e => (g.position(), self.places[i].1),
-            (_, Some((d, p))) if d == e => (p, self.places[i].1),
-            _ => self.places[i],
-        };
-        let layer = self.doc.target();
-        let into = layer.and_then(|l| self.take().layers().get(l));
-        if into.is_some() && self.take().track(e).is_none() {
-            return self.error(format!(
-                "a layer adds to the base: record {e} on the base first ([ selects it)"
-            ));
-        }
-        let additive = into.is_some_and(|l| l.mode == LayerMode::Additive);
-        // An additive recording follows the hand in offsets, from the layer's own offset at
-        // the start (none on a new layer).
-        let base = match into.filter(|_| additive) {
-            Some(l) => l
-                .track(e)
-                .map(|t| t.sample(start))
-                .map_or((Vec3::ZERO, Quat::IDENTITY), |(p, q)| {
-                    (p.as_vec3(), q.as_quat())
-                }),
-            None => shown,
-        };
-        let layer_info = into.map(|l| (l.name.clone(), l.mode));
-        self.effects.push(Effect::RecordingStarted {
-            effector: e,
-            start,
-            end,
-            segment,
-            layer: layer_info.clone(),
-        });
-        self.recording = Some(Recording {
-            effector: e,
-            recorder: Recorder::new(),
-            start,
-            end,
-            segment,
-            base,
-            follow: Follow::new(base, self.options.offset),
-            pointer: self.options.input == Input::Pointer,
-            current: None,
-            full: false,
-            last_flush: self.now,
-            began: self.now,
-            hold_until: None,
-            layer,
-            additive,
-        });
-        let until = match end {
-            Some(t) => format!(" until {t:.3} s"),
-            None => String::new(),
-        };
-        let into = match layer_info {
-            Some((name, mode)) => format!(" into {} layer {name}", mode.name()),
-            None => String::new(),
-        };
-        self.info(format!(
-            "recording {e}{into} from {start:.3} s{until} (F finishes)"
-        ));
-    }
-
-    fn finish_recording(&mut self) {
-        let Some(mut rec) = self.recording.take() else {
-            return self.error("F: not recording (R starts)");
-        };
-        let e = rec.effector;
-        // A hand that is away held the effector until now: the track holds too (up to the
-        // segment's end at most).
-        if let Some(origin) = rec.recorder.origin() {
-            let held = rec.duration();
-            if held > rec.recorder.duration() {
-                let (p, q) = rec.pose();
-                rec.full = false;
-                push_sample(&mut rec, &mut self.effects, origin + held, p, q);
-            }
-        }
-        let samples = rec.recorder.samples().len();
-        let (start, end, segment) = (rec.start, rec.end, rec.segment);
-        let Some(track) = rec.recorder.finish(self.options.reduction) else {
-            self.error(format!(
-                "recording {e}: no hand sample arrived; nothing recorded"
-            ));
-            self.effects.push(Effect::RecordingEnded { keep: false });
-            return;
-        };
-        let placed = recording::place(
-            self.take().track_in(rec.layer, e),
-            track,
-            start,
-            end,
-            segment,
-        );
-        // The document's target is the layer recorded into (layer commands wait for F).
-        self.doc.selected_layer = rec.layer;
-        let result = match placed {
-            Ok(p) => recording::apply_to_document(&mut self.doc, e, p).map_err(|x| x.to_string()),
-            Err(x) => Err(x.to_string()),
-        };
-        match result {
-            Ok(()) => {
-                let keys = self.take().track(e).map_or(0, |t| t.len());
-                self.info(format!(
-                    "recorded {e}: {samples} samples, track has {keys} keys"
-                ));
-                self.effects.push(Effect::RecordingEnded { keep: false });
-            }
-            Err(x) => {
-                self.error(format!("recording {e}: {x} (the journal is kept)"));
-                self.effects.push(Effect::RecordingEnded { keep: true });
-            }
-        }
-        self.time = start;
-    }
-
-    // ----- input -----
-
-    /// One sample of the followed hand (from the input pipeline), taken at caller time `now`:
-    /// moves the cursor, grabs or lets go by its grab strength (when enabled), moves a
-    /// grabbed effector and feeds a recording in progress. `returned`: the pipeline saw
-    /// the hand come back after a loss.
-    pub fn hand_sample(&mut self, s: HandSample, returned: bool, now: f64) {
-        self.clock(now);
-        if let Some(since) = self.lost.take() {
-            if self.grab.is_some() || self.recording.is_some() {
-                self.info(format!(
-                    "hand back after {:.2} s: the effector continues from where it held",
-                    (now - since).max(0.0) + SHOW_LOST_AFTER
-                ));
-            }
-        }
-        self.hand = Some(HandSeen {
-            sample: s,
-            at: self.now,
-        });
-        if self.options.grab_by_strength {
-            self.gesture(&s);
-        }
-        if let Some(g) = self.grab.as_mut() {
-            if let Step::Ended { lost_at, gap, .. } = g.follow.sample(&s, returned) {
-                let e = g.effector;
-                self.grab = None;
-                self.info(format!(
-                    "{e}: the hand was lost for {gap:.1} s (source time {lost_at:.2} s); the grab ended"
-                ));
-            }
-        }
-        if let Some(rec) = self.recording.as_mut().filter(|r| now >= r.began) {
-            if !rec.pointer {
-                let held = rec.follow.ended();
-                match rec.follow.sample(&s, returned) {
-                    Step::Moved((p, q)) | Step::Resumed { pose: (p, q), .. } => {
-                        push_sample(rec, &mut self.effects, s.t, p, q)
-                    }
-                    Step::Ended { pose: (p, q), .. } => {
-                        push_sample(rec, &mut self.effects, s.t, p, q);
-                        self.effects.push(Effect::Message {
-                            text: format!(
-                                "{}: the hand was lost for over {GIVE_UP_AFTER:.0} s; the effector holds (F finishes)",
-                                rec.effector
-                            ),
-                            error: true,
-                        });
-                    }
-                    Step::Ignored if held => rec.hold_until = Some(s.t),
-                    Step::Ignored => {}
-                }
-            }
-        }
-        self.finish_if_full();
-    }
-
-    /// The mouse drags effector `e` to `pos` (scene space) at caller time `now`.
-    pub fn drag(&mut self, e: Effector, pos: Vec3, now: f64) {
-        self.clock(now);
-        self.pointer = Some((e, pos));
-        self.push_pointer(Some((e, pos)));
-        self.finish_if_full();
-    }
-
-    /// A mouse recording's sample now: the effector where the mouse drags it (`moved`), or
-    /// held where it was; for an additive layer, as the offset from the motion below.
-    fn push_pointer(&mut self, moved: Option<(Effector, Vec3)>) {
-        let Some(rec) = self.recording.as_ref().filter(|r| r.pointer) else {
-            return;
-        };
-        let e = rec.effector;
-        if moved.is_some_and(|(m, _)| m != e) {
-            return;
-        }
-        let t = rec.take_time(self.now);
-        let shown = match self.pointer {
-            Some((d, p)) if d == e => Some(p),
-            _ => None,
-        };
-        let (bp, _) = self.below(rec, t);
-        let (p, q) = match shown {
-            Some(p) if rec.additive => (p - bp, rec.base.1),
-            Some(p) => (p, rec.base.1),
-            None => rec.pose(),
-        };
-        let now = self.now;
-        if let Some(rec) = self.recording.as_mut() {
-            push_sample(rec, &mut self.effects, now, p, q);
-        }
-    }
-
-    /// The mouse let go of the dragged effector.
-    pub fn end_drag(&mut self) {
-        self.pointer = None;
-    }
-
-    /// A closing hand (grab strength over [`GESTURE_GRAB`]) grabs like D; opening it
-    /// (under [`GESTURE_RELEASE`]) lets go.
-    fn gesture(&mut self, s: &HandSample) {
-        if !self.gesture_grab && s.grab >= GESTURE_GRAB {
-            self.gesture_grab = true;
-            if self.grab.is_none() {
-                self.try_grab();
-            }
-        } else if self.gesture_grab && s.grab < GESTURE_RELEASE {
-            self.gesture_grab = false;
-            self.grab = None;
-        }
-    }
-
-    fn finish_if_full(&mut self) {
-        // The segment end is reached on the recording's clock, sample by sample, so a slow
-        // frame never records past it.
-        if self.recording.as_ref().is_some_and(Recording::reached_end) {
-            self.info("segment end reached");
-            self.finish_recording();
-        }
-    }
-
-    // ----- per frame -----
-
     /// Advances the session to caller time `now`: playback, a mouse recording's held
     /// samples, journal flushes, lost hands, the segment end, autosave.
     pub fn tick(&mut self, now: f64) {
@@ -1012,99 +598,6 @@ impl Session {
                 self.last_autosave = now;
                 self.effects.push(Effect::AutosaveDue);
             }
-        }
-    }
-
-    /// Notices, on the caller's clock, that the hand driving a grab or recording is gone,
-    /// and ends the following after [`GIVE_UP_AFTER`].
-    fn watch_hand(&mut self) {
-        let following = self.grab.is_some()
-            || self
-                .recording
-                .as_ref()
-                .is_some_and(|r| !r.pointer && r.recorder.origin().is_some());
-        let Some(seen) = self.hand.filter(|_| following) else {
-            return;
-        };
-        let quiet = self.now - seen.at;
-        if quiet <= SHOW_LOST_AFTER {
-            return;
-        }
-        if self.lost.is_none() {
-            self.lost = Some(self.now);
-            self.error(format!(
-                "hand lost at {:.2} s: the effector holds until it returns",
-                self.time
-            ));
-        }
-        if quiet > GIVE_UP_AFTER {
-            if let Some(g) = self.grab.take() {
-                self.info(format!(
-                    "{}: the hand was lost for over {GIVE_UP_AFTER:.0} s; the grab ended",
-                    g.effector
-                ));
-            }
-            let mut ended = None;
-            if let Some(rec) = self.recording.as_mut() {
-                if !rec.follow.ended() {
-                    rec.follow.end();
-                    ended = Some(rec.effector);
-                }
-            }
-            if let Some(e) = ended {
-                self.error(format!(
-                    "{e}: the hand was lost for over {GIVE_UP_AFTER:.0} s; the effector holds (F finishes)"
-                ));
-            }
-        }
-    }
-
-    /// A frame of the source without the followed hand, at source time `t` (caller time
-    /// `now`): a recording's effector holds up to `t`, so its track holds through the gap and
-    /// the playhead keeps moving under it.
-    pub fn hand_missing(&mut self, t: f64, now: f64) {
-        self.clock(now);
-        if let Some(rec) = self.recording.as_mut() {
-            let after_last = rec.follow.last_time().is_some_and(|last| t > last);
-            if !rec.pointer && after_last && rec.hold_until.is_none_or(|h| t > h) {
-                rec.hold_until = Some(t);
-                let origin = rec.recorder.origin().unwrap_or(t);
-                if rec.end.is_some_and(|e| t - origin >= e - rec.start) {
-                    rec.full = true;
-                }
-            }
-        }
-        self.finish_if_full();
-    }
-}
-
-/// Records one sample (a sample past a closed segment's end fills the segment instead).
-fn push_sample(
-    rec: &mut Recording,
-    effects: &mut Vec<Effect>,
-    t_source: f64,
-    pos: Vec3,
-    rot: Quat,
-) {
-    if let (Some(e), Some(origin)) = (rec.end, rec.recorder.origin()) {
-        let end = origin + (e - rec.start);
-        if t_source > end + 1e-9 {
-            // The segment is full: the effector reaches its end where this sample puts it,
-            // so the overwrite covers the segment exactly.
-            if !rec.full && rec.recorder.push(end, pos, rot) {
-                rec.current = Some((pos, rot));
-                if let Some(k) = rec.recorder.samples().last() {
-                    effects.push(Effect::Recorded(*k));
-                }
-            }
-            rec.full = true;
-            return;
-        }
-    }
-    if rec.recorder.push(t_source, pos, rot) {
-        rec.current = Some((pos, rot));
-        if let Some(k) = rec.recorder.samples().last() {
-            effects.push(Effect::Recorded(*k));
         }
     }
 }
