@@ -40,7 +40,7 @@ pub fn layers(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
     for (i, layer) in take.layers().iter().enumerate().rev() {
         let set = |change| edit(Command::SetLayer { index: i, change });
         ui.horizontal(|ui| {
-            let mut name = RichText::new(format!("▌{}", layer.name)).color(layer_colour(i));
+            let mut name = RichText::new(&layer.name).color(layer_colour(i));
             if layer.muted {
                 name = name.strikethrough().weak();
             }
@@ -59,6 +59,7 @@ pub fn layers(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
         });
         ui.horizontal(|ui| {
             ui.add_space(12.0);
+            ui.spacing_mut().slider_width = 80.0;
             let mut weight = layer.weight;
             let slider = egui::Slider::new(&mut weight, 0.0..=1.0).text("weight");
             if ui.add(slider).changed() {
@@ -92,7 +93,7 @@ fn selected_tools(ui: &mut egui::Ui, i: usize, name: &str, out: &mut Vec<Action>
         .unwrap_or_else(|| name.to_string());
     ui.horizontal(|ui| {
         ui.add_space(12.0);
-        let field = ui.add(egui::TextEdit::singleline(&mut text).desired_width(110.0));
+        let field = ui.add(egui::TextEdit::singleline(&mut text).desired_width(80.0));
         let enter = field.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
         let clicked = ui.button("Rename").clicked();
         if (enter || clicked) && !text.trim().is_empty() && text.trim() != name {
@@ -101,7 +102,7 @@ fn selected_tools(ui: &mut egui::Ui, i: usize, name: &str, out: &mut Vec<Action>
                 change: LayerChange::Rename(text.trim().to_string()),
             }));
         }
-        if ui.button("Flatten (Ctrl+B)").clicked() {
+        if ui.button("Flatten").on_hover_text("Ctrl+B").clicked() {
             out.push(Action::Edit(Command::FlattenLayer));
         }
         if ui

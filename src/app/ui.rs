@@ -255,7 +255,7 @@ fn timeline(
             ui.colored_label(
                 Color32::from_rgb(255, 80, 80),
                 format!(
-                    "● REC {} {:.2} s ({} samples)",
+                    "⏺ REC {} {:.2} s ({} samples)",
                     r.effector(),
                     r.duration(),
                     r.samples().len()
