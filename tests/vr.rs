@@ -884,3 +884,105 @@ fn the_panels_clean_feet_button_cleans_as_take_cleanup_does() {
 
 /// The panel's "Clean feet" button (second button row, egui's default fonts), panel pixels.
 const CLEAN_FEET_BUTTON: (f32, f32) = (55.0, 63.0);
+
+/// The panel's "+ Layer" button (third row), in panel pixels.
+const NEW_LAYER_BUTTON: (f32, f32) = (202.0, 96.0);
+
+#[test]
+fn a_recording_after_the_panels_new_layer_goes_into_an_additive_layer() {
+    need_runtime!();
+    use airpuppet::xr::panel::Panel;
+    use glam::Vec3;
+    // Point at "+ Layer" and pull the trigger, then grab the right hand, record a 0.3 m pull
+    // along +X (A starts and finishes) and let go: the same pull as the grab-and-record tests.
+    let panel = Panel::beside_user();
+    let (pw, ph) = panel.pixels;
+    let (u, v) = (
+        NEW_LAYER_BUTTON.0 / pw as f32,
+        NEW_LAYER_BUTTON.1 / ph as f32,
+    );
+    let local = Vec3::new((u - 0.5) * panel.size.x, (0.5 - v) * panel.size.y, 0.0);
+    let aim = panel.pose.position
+        + panel.pose.orientation * local
+        + panel.pose.orientation * Vec3::new(0.0, 0.0, 0.3);
+    let q = panel.pose.orientation;
+    let at_panel = |t: f64, trigger: f32| {
+        serde_json::json!({"t": t, "pos": [aim.x, aim.y, aim.z],
+            "rot": [q.x, q.y, q.z, q.w], "trigger": trigger})
+    };
+    let [x, y, z] = right_hand_in_stage();
+    let at_hand = |t: f64, dx: f32, trigger: f32, a: bool| {
+        serde_json::json!({"t": t, "pos": [x + dx, y, z], "rot": [0.0, 0.0, 0.0, 1.0],
+            "trigger": trigger, "a": a})
+    };
+    let right = vec![
+        at_panel(0.0, 0.0),
+        at_panel(0.5, 0.0),
+        at_panel(0.6, 1.0),
+        at_panel(0.8, 1.0),
+        at_panel(0.9, 0.0),
+        at_hand(1.2, 0.0, 0.0, false),
+        at_hand(1.5, 0.0, 0.0, false),
+        at_hand(1.7, 0.0, 1.0, false),
+        at_hand(1.9, 0.0, 1.0, true),
+        at_hand(2.0, 0.0, 1.0, false),
+        at_hand(3.0, 0.3, 1.0, false),
+        at_hand(3.2, 0.3, 1.0, true),
+        at_hand(3.3, 0.3, 1.0, false),
+        at_hand(3.5, 0.3, 0.0, false),
+    ];
+    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
+        "AIRPUPPET_XR_HEADLESS_PROFILE",
+        "/interaction_profiles/oculus/touch_controller",
+    );
+    let motion = h.path("motion.json");
+    std::fs::write(
+        &motion,
+        serde_json::json!({"left": [], "right": right}).to_string(),
+    )
+    .expect("motion file");
+    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
+    let saved = h.path("out.take.json");
+    let out = h.run(&[
+        "--exit-after",
+        "4",
+        "--save-on-exit",
+        saved.to_str().expect("utf-8 path"),
+    ]);
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout {stdout}\nstderr {stderr}"
+    );
+    assert!(stderr.contains("new additive layer layer 1"), "{stderr}");
+    assert!(stderr.contains("recorded right_hand"), "{stderr}");
+    let take = take_file::load(&saved).expect("saved take");
+    let demo: Take =
+        take_file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json"))
+            .expect("demo take");
+    for e in Effector::ALL {
+        assert_eq!(
+            take.track(e).map(|t| t.keys().to_vec()),
+            demo.track(e).map(|t| t.keys().to_vec()),
+            "the base of {e} is untouched"
+        );
+    }
+    assert_eq!(take.layers().len(), 1);
+    let offsets = take.layers()[0]
+        .track(Effector::RightHand)
+        .expect("the layer holds the recording");
+    let keys = offsets.keys();
+    assert!(
+        keys[0].pos.length() < 0.03,
+        "first offset {:?}",
+        keys[0].pos
+    );
+    let reach = keys.iter().map(|k| k.pos.x).fold(f64::MIN, f64::max) - keys[0].pos.x;
+    assert!(
+        (0.2..0.4).contains(&reach),
+        "the offsets follow the 0.3 m pull: {reach} m"
+    );
+    assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+    h.assert_xr_valid(&out);
+}
