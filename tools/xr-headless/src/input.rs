@@ -50,6 +50,8 @@ pub struct InputState {
     pub active: bool,
     pub b: bool,
     pub f: f32,
+    /// A vector action's value (thumbstick x, y).
+    pub xy: [f32; 2],
     pub changed: bool,
     pub last_change: i64,
 }
@@ -586,7 +588,22 @@ fn read(src: Src, h: &HandSample) -> (bool, f32) {
         Src::A => b(h.a),
         Src::B => b(h.b),
         Src::Menu => b(h.menu),
-        Src::Zero | Src::Pose | Src::Haptic => (false, 0.0),
+        // An axis read as a boolean is pressed past half way.
+        Src::ThumbstickX => (h.thumbstick[0] >= 0.5, h.thumbstick[0]),
+        Src::ThumbstickY => (h.thumbstick[1] >= 0.5, h.thumbstick[1]),
+        Src::Thumbstick | Src::Zero | Src::Pose | Src::Haptic => (false, 0.0),
+    }
+}
+
+fn length(v: [f32; 2]) -> f32 {
+    v[0].hypot(v[1])
+}
+
+/// The value a vector component reports for a sampled hand.
+fn read_xy(src: Src, h: &HandSample) -> [f32; 2] {
+    match src {
+        Src::Thumbstick => h.thumbstick,
+        _ => [0.0, 0.0],
     }
 }
 
@@ -690,6 +707,10 @@ pub unsafe extern "system" fn sync_actions(
                         if fv.abs() > st.f.abs() {
                             st.f = fv;
                         }
+                        let xy = read_xy(b.comp.2, &hands[hi]);
+                        if length(xy) > length(st.xy) {
+                            st.xy = xy;
+                        }
                     }
                     if kind == Kind::Bool {
                         st.f = if st.b { 1.0 } else { 0.0 };
@@ -704,12 +725,15 @@ pub unsafe extern "system" fn sync_actions(
                         if h.f.abs() > all.f.abs() {
                             all.f = h.f;
                         }
+                        if length(h.xy) > length(all.xy) {
+                            all.xy = h.xy;
+                        }
                     }
                 }
                 for (slot, mut st) in [(0u8, all), (1, per_hand[0]), (2, per_hand[1])] {
                     let prev = s_prev(&rt, sh, ah, slot);
                     if st.active {
-                        let differs = prev.b != st.b || prev.f != st.f;
+                        let differs = prev.b != st.b || prev.f != st.f || prev.xy != st.xy;
                         st.changed = prev.active && differs;
                         st.last_change = if !prev.active || differs {
                             now
@@ -828,8 +852,9 @@ pub unsafe extern "system" fn get_action_state_vector2f(
         let o = unsafe { &mut *state };
         check_type(o.ty, xr::StructureType::ACTION_STATE_VECTOR2F, "state")?;
         o.is_active = st.active.into();
-        o.current_state = xr::Vector2f { x: 0.0, y: 0.0 };
-        o.changed_since_last_sync = false.into();
+        let [x, y] = if st.active { st.xy } else { [0.0, 0.0] };
+        o.current_state = xr::Vector2f { x, y };
+        o.changed_since_last_sync = st.changed.into();
         o.last_change_time = xr::Time::from_nanos(if st.active { st.last_change } else { 0 });
         Ok(xr::Result::SUCCESS)
     })

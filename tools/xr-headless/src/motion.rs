@@ -25,6 +25,8 @@ struct KeyIn {
     b: bool,
     #[serde(default)]
     menu: bool,
+    #[serde(default)]
+    thumbstick: [f32; 2],
 }
 
 #[derive(Deserialize)]
@@ -45,6 +47,7 @@ struct Key {
     a: bool,
     b: bool,
     menu: bool,
+    thumbstick: [f32; 2],
 }
 
 /// One hand at one moment.
@@ -57,6 +60,8 @@ pub struct HandSample {
     pub a: bool,
     pub b: bool,
     pub menu: bool,
+    /// The thumbstick's deflection `[x, y]`, each -1..1 (up and right are positive).
+    pub thumbstick: [f32; 2],
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -81,6 +86,7 @@ pub fn rest(hand: Hand) -> HandSample {
         a: false,
         b: false,
         menu: false,
+        thumbstick: [0.0, 0.0],
     }
 }
 
@@ -114,6 +120,13 @@ fn convert(keys: Vec<KeyIn>, side: &str) -> Result<Vec<Key>, String> {
                 return Err(format!("{side}[{i}].{name} must be between 0 and 1"));
             }
         }
+        for (axis, v) in ["x", "y"].into_iter().zip(k.thumbstick) {
+            if !(-1.0..=1.0).contains(&v) {
+                return Err(format!(
+                    "{side}[{i}].thumbstick {axis} must be between -1 and 1"
+                ));
+            }
+        }
         out.push(Key {
             t: k.t,
             pose: xr::Posef {
@@ -130,6 +143,7 @@ fn convert(keys: Vec<KeyIn>, side: &str) -> Result<Vec<Key>, String> {
             a: k.a,
             b: k.b,
             menu: k.menu,
+            thumbstick: k.thumbstick,
         });
     }
     Ok(out)
@@ -182,6 +196,7 @@ impl Motion {
             a: k.a,
             b: k.b,
             menu: k.menu,
+            thumbstick: k.thumbstick,
         };
         if t <= first.t {
             return from_key(first);
@@ -213,6 +228,10 @@ impl Motion {
             a: k0.a,
             b: k0.b,
             menu: k0.menu,
+            thumbstick: [
+                lerp(k0.thumbstick[0], k1.thumbstick[0], u),
+                lerp(k0.thumbstick[1], k1.thumbstick[1], u),
+            ],
         }
     }
 }
@@ -224,7 +243,7 @@ mod tests {
     const FILE: &str = r#"{"left": [
         {"t": 0.0, "pos": [0, 1, 0], "trigger": 0.0},
         {"t": 1.0, "pos": [1, 1, 0], "trigger": 1.0, "a": true},
-        {"t": 2.0, "pos": [1, 2, 0], "rot": [0, 1, 0, 0], "menu": true}
+        {"t": 2.0, "pos": [1, 2, 0], "rot": [0, 1, 0, 0], "menu": true, "thumbstick": [-1, 0.5]}
     ]}"#;
 
     #[test]
@@ -234,7 +253,9 @@ mod tests {
         assert!((s.pose.position.x - 0.5).abs() < 1e-6);
         assert!((s.trigger - 0.5).abs() < 1e-6);
         assert!(!s.a);
+        assert_eq!(s.thumbstick, [0.0, 0.0]);
         let s = m.sample(Hand::Left, 1.5);
+        assert!((s.thumbstick[0] + 0.5).abs() < 1e-6 && (s.thumbstick[1] - 0.25).abs() < 1e-6);
         assert!(s.a);
         assert!(!s.menu);
         assert!((s.pose.position.y - 1.5).abs() < 1e-6);
@@ -256,5 +277,12 @@ mod tests {
         assert!(Motion::parse(r#"{"left": [{"t": 0, "pos": [0,0,0], "trigger": 2}]}"#).is_err());
         assert!(Motion::parse(r#"{"left": [{"t": 0, "pos": [0,0,0], "grip": 1}]}"#).is_err());
         assert!(Motion::parse(r#"{"middle": []}"#).is_err());
+        assert!(
+            Motion::parse(r#"{"left": [{"t": 0, "pos": [0,0,0], "thumbstick": [0, 1.5]}]}"#)
+                .is_err()
+        );
+        assert!(
+            Motion::parse(r#"{"left": [{"t": 0, "pos": [0,0,0], "thumbstick": [0]}]}"#).is_err()
+        );
     }
 }

@@ -468,3 +468,97 @@ fn hand_joints_follow_the_motion_file() {
     assert_eq!(json["hand_tracking"], true);
     assert_eq!(json["violations"].as_array().unwrap().len(), 0, "{json}");
 }
+
+#[test]
+fn thumbsticks_follow_the_motion_file() {
+    let Some(h) = harness(&[]) else { return };
+    let motion = h.path("motion.json");
+    // The left stick held down and left; the right one pushed from rest to full up over 4 s.
+    std::fs::write(
+        &motion,
+        r#"{"left": [{"t": 0.0, "pos": [-0.2, 1.0, 0.0], "thumbstick": [-0.5, -0.75]}],
+            "right": [{"t": 0.0, "pos": [0.2, 1.0, 0.0]},
+                      {"t": 4.0, "pos": [0.2, 1.0, 0.0], "thumbstick": [0.25, 1.0]}]}"#,
+    )
+    .unwrap();
+    std::env::set_var("AIRPUPPET_XR_HEADLESS_MOTION", &motion);
+    let mut live = Live::new(&h.entry, false);
+    let inst = live.instance.clone();
+    let left = inst.string_to_path("/user/hand/left").unwrap();
+    let right = inst.string_to_path("/user/hand/right").unwrap();
+    let set = inst.create_action_set("sticks", "Sticks", 0).unwrap();
+    let stick = set
+        .create_action::<xr::Vector2f>("stick", "Stick", &[left, right])
+        .unwrap();
+    let up = set
+        .create_action::<f32>("up", "Stick up", &[left, right])
+        .unwrap();
+    let pushed = set
+        .create_action::<bool>("pushed", "Stick pushed up", &[left, right])
+        .unwrap();
+    let p = |s: &str| inst.string_to_path(s).unwrap();
+    let mut bindings = Vec::new();
+    for hand in ["left", "right"] {
+        bindings.push(xr::Binding::new(
+            &stick,
+            p(&format!("/user/hand/{hand}/input/thumbstick")),
+        ));
+        bindings.push(xr::Binding::new(
+            &up,
+            p(&format!("/user/hand/{hand}/input/thumbstick/y")),
+        ));
+        bindings.push(xr::Binding::new(
+            &pushed,
+            p(&format!("/user/hand/{hand}/input/thumbstick/y")),
+        ));
+    }
+    inst.suggest_interaction_profile_bindings(p(INDEX), &bindings)
+        .unwrap();
+    live.session().attach_action_sets(&[&set]).unwrap();
+    let before = xr_now(&inst);
+    live.begin();
+    let after = xr_now(&inst);
+    let begin_ns = (before.as_nanos() + after.as_nanos()) / 2;
+    live.until_focused();
+    let active = [xr::ActiveActionSet::new(&set)];
+    let start = std::time::Instant::now();
+    let mut samples = 0;
+    let mut changes = 0;
+    while start.elapsed() < std::time::Duration::from_millis(300) {
+        live.empty_frame();
+        let t0 = (xr_now(&inst).as_nanos() - begin_ns) as f32 / 1e9;
+        live.session().sync_actions(&active).unwrap();
+        let t1 = (xr_now(&inst).as_nanos() - begin_ns) as f32 / 1e9;
+        let l = stick.state(live.session(), left).unwrap();
+        assert!(l.is_active);
+        assert_eq!(
+            (l.current_state.x, l.current_state.y),
+            (-0.5, -0.75),
+            "left stick"
+        );
+        assert_eq!(up.state(live.session(), left).unwrap().current_state, -0.75);
+        let r = stick.state(live.session(), right).unwrap();
+        let ry = up.state(live.session(), right).unwrap().current_state;
+        changes += usize::from(r.changed_since_last_sync);
+        // Sampled at xrSyncActions, between t0 and t1 on the 4 s ramp.
+        let (lo, hi) = (t0 / 4.0 - 0.01, t1 / 4.0 + 0.01);
+        assert!(
+            (lo..=hi).contains(&r.current_state.y) && (lo..=hi).contains(&ry),
+            "right stick y {} / {ry} at {t0}..{t1} s",
+            r.current_state.y
+        );
+        assert!((r.current_state.x - r.current_state.y / 4.0).abs() < 1e-5);
+        // Without a subaction path, the hand pushed the furthest.
+        let any = stick.state(live.session(), xr::Path::NULL).unwrap();
+        assert_eq!((any.current_state.x, any.current_state.y), (-0.5, -0.75));
+        assert!(
+            !pushed.state(live.session(), right).unwrap().current_state,
+            "under half way"
+        );
+        samples += 1;
+    }
+    assert!(samples > 3 && changes > 0, "{samples} samples, {changes} changes");
+    live.exit();
+    drop((stick, up, pushed, set));
+    drop(live.close());
+}
