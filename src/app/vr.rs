@@ -39,6 +39,51 @@ const EXIT_TIMEOUT: Duration = Duration::from_secs(5);
 /// The mirror window is redrawn at most this often.
 const MIRROR_EVERY: Duration = Duration::from_millis(33);
 
+/// Falloff notches ([`crate::editor::path_drag::step_falloff`]) per second with the thumbstick
+/// of the hand holding a path fully up: W × 1.25 every 0.25 s, from 0.5 s to 5 s in 2.6 s.
+const STICK_NOTCHES_PER_SECOND: f64 = 4.0;
+/// A thumbstick deflection under which the falloff stays (a stick at rest drifts).
+const STICK_DEADZONE: f32 = 0.2;
+/// The falloff changes in steps of this many notches (W × 1.057, 16 a second at full
+/// deflection): smooth to the eye, one status message per step rather than per frame.
+const STICK_STEP: f64 = 0.25;
+/// A frame gap longer than this (a stall) counts as this long for the thumbstick.
+const STICK_MAX_DT: f64 = 0.1;
+
+/// The thumbstick of the hand holding a path, turned into falloff steps over time.
+#[derive(Debug, Default)]
+struct FalloffStick {
+    /// Notches accumulated but not applied yet (under one step).
+    pending: f64,
+    /// The previous frame's time, seconds.
+    last: Option<f64>,
+}
+
+impl FalloffStick {
+    /// The stick at `y` (-1..1, up widens) at frame time `t` (seconds): the notches to step
+    /// the falloff by now, in whole [`STICK_STEP`]s, or `None`.
+    fn update(&mut self, y: f32, t: f64) -> Option<f64> {
+        let dt = match self.last.replace(t) {
+            Some(last) if t.is_finite() && last.is_finite() => (t - last).clamp(0.0, STICK_MAX_DT),
+            _ => 0.0,
+        };
+        let y = if y.is_finite() { y.clamp(-1.0, 1.0) } else { 0.0 };
+        let beyond = (y.abs() - STICK_DEADZONE).max(0.0) / (1.0 - STICK_DEADZONE);
+        if beyond == 0.0 {
+            // Let go of the stick: what was not a whole step yet is forgotten.
+            self.pending = 0.0;
+            return None;
+        }
+        self.pending += f64::from(beyond.copysign(y)) * STICK_NOTCHES_PER_SECOND * dt;
+        let steps = (self.pending / STICK_STEP).trunc();
+        if steps == 0.0 {
+            return None;
+        }
+        self.pending -= steps * STICK_STEP;
+        Some(steps * STICK_STEP)
+    }
+}
+
 /// The left eye's view for a `width` x `height` window: the eye's pose, its vertical field of
 /// view, and the window's aspect.
 fn mirror_view(placement: &Placement, eye: &Eye, width: u32, height: u32) -> EyeView {
@@ -176,7 +221,12 @@ impl PanelUi {
         self.ctx.set_pixels_per_point(1.0);
         let mut actions = Vec::new();
         let ds = &mut self.dopesheet;
-        self.output = Some(self.ctx.run_ui(raw, |u| actions = ui::vr_panel(u, ed, ds)));
+        self.output = Some(self.ctx.run_ui(raw, |u| {
+            actions = ui::vr_panel(u, ed, ds);
+            if let Some(drag) = ed.session.path_drag() {
+                drag_badge(u.ctx(), drag);
+            }
+        }));
         actions
     }
 
@@ -189,6 +239,26 @@ impl PanelUi {
             textures: out.textures_delta,
         })
     }
+}
+
+/// The falloff of the path drag in progress, in the panel's corner (the thumbstick changes it).
+fn drag_badge(ctx: &egui::Context, drag: &crate::editor::path_drag::PathDrag) {
+    egui::Area::new(egui::Id::new("path-drag-falloff"))
+        .anchor(egui::Align2::RIGHT_BOTTOM, egui::vec2(-10.0, -10.0))
+        .interactable(false)
+        .show(ctx, |ui| {
+            egui::Frame::popup(ui.style()).show(ui, |ui| {
+                ui.label(
+                    egui::RichText::new(format!(
+                        "{} path: falloff {:.2} s, {} keys (thumbstick: wider / narrower)",
+                        drag.effector(),
+                        drag.falloff(),
+                        drag.moved_keys()
+                    ))
+                    .size(16.0),
+                );
+            });
+        });
 }
 
 /// The headset's hands on their way to the session: one input pipeline per side (hand
@@ -354,6 +424,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
     let mut outcome: Result<(), XrError> = Ok(());
     // A path grabbed by a pinch or trigger: the hand and where it was at the grab.
     let mut path_grab: Option<(Handedness, Vec3)> = None;
+    let mut stick = FalloffStick::default();
     loop {
         if let Some(m) = mirror.as_mut() {
             m.pump(&mut ed);
@@ -420,6 +491,7 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
                                 ed.command(Command::Select(hit.effector));
                                 if ed.session.begin_path_drag(hit.effector, hit.time) {
                                     path_grab = Some((h, p));
+                                    stick = FalloffStick::default();
                                 }
                                 ed.carry_out();
                             }
@@ -439,12 +511,19 @@ pub fn run(opts: VrOptions) -> Result<VrReport, AppError> {
                 _ => {}
             }
         }
-        // The grabbed path point follows the hand's displacement since the grab, in 3D.
+        // The grabbed path point follows the hand's displacement since the grab, in 3D; that
+        // hand's thumbstick widens (up) or narrows (down) the falloff.
         if let Some((h, start)) = path_grab {
             if ed.session.path_drag().is_none() {
                 path_grab = None;
-            } else if let Some(p) = hand_position(&frame.hands, &placement, h) {
-                ed.session.move_path_drag((p - start).as_dvec3());
+            } else {
+                let y = frame.hands[hand_index(h)].thumbstick_y;
+                if let Some(notches) = stick.update(y, frame.time) {
+                    ed.session.step_path_falloff(notches);
+                }
+                if let Some(p) = hand_position(&frame.hands, &placement, h) {
+                    ed.session.move_path_drag((p - start).as_dvec3());
+                }
                 ed.carry_out();
             }
         }
@@ -624,6 +703,51 @@ mod tests {
             c.x.abs() < 1.0 && c.y.abs() < 1.0 && (0.0..1.0).contains(&c.z),
             "{c}"
         );
+    }
+
+    /// The stick held at `y` for `secs` at 90 Hz: the notches stepped, summed.
+    fn held(stick: &mut FalloffStick, y: f32, from: f64, secs: f64) -> f64 {
+        let frames = (secs * 90.0).round() as usize;
+        (0..=frames)
+            .filter_map(|i| stick.update(y, from + i as f64 / 90.0))
+            .sum()
+    }
+
+    #[test]
+    fn the_thumbstick_steps_the_falloff_at_its_rate_past_the_deadzone() {
+        let mut stick = FalloffStick::default();
+        // Full up for 1 s: STICK_NOTCHES_PER_SECOND notches, in whole steps.
+        let up = held(&mut stick, 1.0, 10.0, 1.0);
+        assert!((up - STICK_NOTCHES_PER_SECOND).abs() <= STICK_STEP, "{up}");
+        assert_eq!((up / STICK_STEP).fract(), 0.0);
+        // Half way down (past the deadzone) for 2 s: the rescaled deflection's share.
+        let share = (0.5 - STICK_DEADZONE) / (1.0 - STICK_DEADZONE);
+        let mut stick = FalloffStick::default();
+        let down = held(&mut stick, -0.5, 0.0, 2.0);
+        let want = -f64::from(share) * STICK_NOTCHES_PER_SECOND * 2.0;
+        assert!(down < 0.0 && (down - want).abs() <= STICK_STEP, "{down} {want}");
+        // Inside the deadzone, nothing at all, however long.
+        let mut stick = FalloffStick::default();
+        assert_eq!(held(&mut stick, STICK_DEADZONE * 0.9, 0.0, 5.0), 0.0);
+        assert_eq!(held(&mut stick, -STICK_DEADZONE * 0.9, 5.0, 5.0), 0.0);
+    }
+
+    #[test]
+    fn a_stall_or_a_bad_reading_does_not_jump_the_falloff() {
+        let mut stick = FalloffStick::default();
+        assert_eq!(stick.update(1.0, 0.0), None, "the first frame has no duration");
+        // A 10 s stall counts as STICK_MAX_DT.
+        let n = stick.update(1.0, 10.0).unwrap_or(0.0);
+        assert!(n <= STICK_MAX_DT * STICK_NOTCHES_PER_SECOND, "{n}");
+        for (y, t) in [(f32::NAN, 10.1), (1.0, f64::NAN), (f32::INFINITY, 10.2)] {
+            if let Some(n) = stick.update(y, t) {
+                assert!(n.is_finite() && n.abs() <= 1.0, "{n}");
+            }
+        }
+        // Time going backwards counts as no time.
+        let mut stick = FalloffStick::default();
+        stick.update(1.0, 5.0);
+        assert_eq!(stick.update(1.0, 4.0), None);
     }
 
     #[test]

@@ -1,5 +1,5 @@
 //! Hands in VR: XR_EXT_hand_tracking (palm pose, thumb/index pinch) when enabled, else
-//! controller grip poses, triggers and buttons through one action set with suggested bindings
+//! controller grip poses, triggers, thumbsticks and buttons through one action set with suggested bindings
 //! for the common interaction profiles. Everything is located at the frame's predicted display
 //! time and turned into [`HandState`]s and [`VrEvent`]s by the pure mappers of `grab`. Must
 //! not touch the editor or the GPU.
@@ -26,6 +26,8 @@ pub struct HandState {
     pub pinch: f32,
     /// The pose comes from XR_EXT_hand_tracking.
     pub tracked_hand: bool,
+    /// The controller's thumbstick, up positive, -1..1 (0 without one, and for tracked hands).
+    pub thumbstick_y: f32,
 }
 
 impl HandState {
@@ -37,6 +39,7 @@ impl HandState {
             grabbing: false,
             pinch: 0.0,
             tracked_hand: false,
+            thumbstick_y: 0.0,
         }
     }
 }
@@ -61,6 +64,8 @@ const BINDINGS: &[(&str, &[(&str, &str)])] = &[
             ("grab", "/user/hand/right/input/trigger/value"),
             ("grip", "/user/hand/left/input/grip/pose"),
             ("grip", "/user/hand/right/input/grip/pose"),
+            ("stick", "/user/hand/left/input/thumbstick/y"),
+            ("stick", "/user/hand/right/input/thumbstick/y"),
             ("record", "/user/hand/left/input/x/click"),
             ("record", "/user/hand/right/input/a/click"),
             ("play", "/user/hand/left/input/y/click"),
@@ -75,6 +80,8 @@ const BINDINGS: &[(&str, &[(&str, &str)])] = &[
             ("grab", "/user/hand/right/input/trigger/value"),
             ("grip", "/user/hand/left/input/grip/pose"),
             ("grip", "/user/hand/right/input/grip/pose"),
+            ("stick", "/user/hand/left/input/thumbstick/y"),
+            ("stick", "/user/hand/right/input/thumbstick/y"),
             ("record", "/user/hand/left/input/a/click"),
             ("record", "/user/hand/right/input/a/click"),
             ("play", "/user/hand/left/input/b/click"),
@@ -96,12 +103,23 @@ const BINDINGS: &[(&str, &[(&str, &str)])] = &[
     ),
 ];
 
+/// A thumbstick's reading as the editor takes it: 0 when inactive or not a number, else
+/// within -1..1.
+fn thumbstick_value(active: bool, v: f32) -> f32 {
+    if active && v.is_finite() {
+        v.clamp(-1.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
 pub struct XrInput {
     // Spaces and trackers are dropped before the actions and the set they come from.
     trackers: Option<[xr::HandTracker; 2]>,
     grip_spaces: [xr::Space; 2],
     grab: xr::Action<f32>,
     grip: xr::Action<xr::Posef>,
+    stick: xr::Action<f32>,
     record: xr::Action<bool>,
     play: xr::Action<bool>,
     panel: xr::Action<bool>,
@@ -151,6 +169,9 @@ impl XrInput {
         let grip = set
             .create_action::<xr::Posef>("grip", "Hand pose", &paths)
             .map_err(XrError::call("xrCreateAction(grip)"))?;
+        let stick = set
+            .create_action::<f32>("stick", "Thumbstick up / down", &paths)
+            .map_err(XrError::call("xrCreateAction(stick)"))?;
         let record = set
             .create_action::<bool>("record", "Record / finish", &paths)
             .map_err(XrError::call("xrCreateAction(record)"))?;
@@ -168,6 +189,7 @@ impl XrInput {
                 bindings.push(match *action {
                     "grab" => xr::Binding::new(&grab, p),
                     "grip" => xr::Binding::new(&grip, p),
+                    "stick" => xr::Binding::new(&stick, p),
                     "record" => xr::Binding::new(&record, p),
                     "play" => xr::Binding::new(&play, p),
                     _ => xr::Binding::new(&panel, p),
@@ -205,6 +227,7 @@ impl XrInput {
             grip_spaces,
             grab,
             grip,
+            stick,
             record,
             play,
             panel,
@@ -300,6 +323,11 @@ impl XrInput {
                     f32::NAN
                 };
                 states[i].pinch = grab.current_state.clamp(0.0, 1.0);
+                let stick = self
+                    .stick
+                    .state(session, sub)
+                    .map_err(XrError::call("xrGetActionStateFloat(stick)"))?;
+                states[i].thumbstick_y = thumbstick_value(stick.is_active, stick.current_state);
             }
             snapshot.primary[i] = button(&self.record, "record")?;
             snapshot.secondary[i] = button(&self.play, "play")?;
@@ -318,5 +346,42 @@ impl XrInput {
             }
         }
         Ok((states, events))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thumbstick_readings_stay_finite_and_within_one() {
+        assert_eq!(thumbstick_value(true, 0.4), 0.4);
+        assert_eq!(thumbstick_value(true, -1.7), -1.0);
+        assert_eq!(thumbstick_value(false, 0.9), 0.0);
+        assert_eq!(thumbstick_value(true, f32::NAN), 0.0);
+    }
+
+    #[test]
+    fn the_thumbstick_is_bound_where_a_profile_has_one() {
+        for (profile, list) in BINDINGS {
+            let sticks: Vec<&str> = list
+                .iter()
+                .filter(|(a, _)| *a == "stick")
+                .map(|(_, p)| *p)
+                .collect();
+            let has_one = profile.contains("touch_controller") || profile.contains("index");
+            if has_one {
+                assert_eq!(
+                    sticks,
+                    [
+                        "/user/hand/left/input/thumbstick/y",
+                        "/user/hand/right/input/thumbstick/y"
+                    ],
+                    "{profile}"
+                );
+            } else {
+                assert!(sticks.is_empty(), "{profile}");
+            }
+        }
     }
 }
