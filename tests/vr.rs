@@ -6,191 +6,15 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use airpuppet::core::{Effector, Take};
 use airpuppet::io::take_file;
 
-const BIN: &str = env!("CARGO_BIN_EXE_airpuppet");
+#[macro_use]
+mod vr_common;
 
-fn xr_validation_layer() -> bool {
-    std::fs::read_dir("/usr/share/openxr/1/api_layers/explicit.d")
-        .map(|d| {
-            d.flatten()
-                .any(|e| e.file_name().to_string_lossy().contains("core_validation"))
-        })
-        .unwrap_or(false)
-}
-
-fn loader_present() -> bool {
-    [
-        "/usr/lib/x86_64-linux-gnu",
-        "/usr/lib/aarch64-linux-gnu",
-        "/usr/lib",
-        "/usr/local/lib",
-    ]
-    .iter()
-    .any(|d| Path::new(d).join("libopenxr_loader.so.1").exists())
-}
-
-/// The headless runtime's library, built once (same profile and target dir as this test).
-fn runtime_library() -> Option<PathBuf> {
-    static LIB: OnceLock<Option<PathBuf>> = OnceLock::new();
-    LIB.get_or_init(|| {
-        let exe = std::env::current_exe().ok()?;
-        // target/<profile>/deps/vr-HASH -> target/<profile>
-        let profile_dir = exe.parent()?.parent()?.to_path_buf();
-        let release = profile_dir.file_name().is_some_and(|n| n == "release");
-        let target_dir = profile_dir.parent()?.to_path_buf();
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let mut cmd = Command::new(cargo);
-        cmd.args(["build", "--locked", "-p", "airpuppet-xr-headless"])
-            .env("CARGO_TARGET_DIR", &target_dir)
-            .current_dir(env!("CARGO_MANIFEST_DIR"));
-        if release {
-            cmd.arg("--release");
-        }
-        let status = cmd.status().ok()?;
-        assert!(
-            status.success(),
-            "building the headless OpenXR runtime failed"
-        );
-        let lib = profile_dir.join("libairpuppet_xr_headless.so");
-        assert!(lib.is_file(), "{} was not built", lib.display());
-        Some(lib)
-    })
-    .clone()
-}
-
-macro_rules! need_runtime {
-    () => {
-        if !loader_present() {
-            eprintln!("skipped: no OpenXR loader (apt-get install libopenxr-loader1)");
-            return;
-        }
-    };
-}
-
-/// A session against the headless runtime: a temp dir holding the manifest, the dump and
-/// whatever the test writes.
-struct Headless {
-    dir: tempfile::TempDir,
-    env: Vec<(String, String)>,
-}
-
-impl Headless {
-    fn new() -> Headless {
-        let lib = runtime_library().expect("the headless runtime library");
-        let dir = tempfile::tempdir().expect("temp dir");
-        let manifest = dir.path().join("runtime.json");
-        std::fs::write(
-            &manifest,
-            serde_json::json!({
-                "file_format_version": "1.0.0",
-                "runtime": {"name": "airpuppet headless", "library_path": lib}
-            })
-            .to_string(),
-        )
-        .expect("manifest");
-        let dump = dir.path().join("dump");
-        std::fs::create_dir_all(&dump).expect("dump dir");
-        let state = dir.path().join("state");
-        let mut env: Vec<(String, String)> = Vec::new();
-        // The Khronos API validation layer checks every call airpuppet makes, when installed
-        // (Debian `openxr-layer-corevalidation`, installed by `make test`).
-        if xr_validation_layer() {
-            env.push((
-                "XR_ENABLE_API_LAYERS".into(),
-                "XR_APILAYER_LUNARG_core_validation".into(),
-            ));
-            env.push(("XR_CORE_VALIDATION_EXPORT_TYPE".into(), "text".into()));
-            env.push((
-                "XR_CORE_VALIDATION_FILE_NAME".into(),
-                dir.path().join("xr-validation.txt").display().to_string(),
-            ));
-        }
-        env.extend([
-            ("XR_RUNTIME_JSON".into(), manifest.display().to_string()),
-            (
-                "AIRPUPPET_XR_HEADLESS_DUMP".into(),
-                dump.display().to_string(),
-            ),
-            ("AIRPUPPET_VALIDATION".into(), "1".into()),
-            ("AIRPUPPET_VR_MIRROR".into(), "0".into()),
-            ("XDG_STATE_HOME".into(), state.display().to_string()),
-        ]);
-        Headless { env, dir }
-    }
-
-    fn set(mut self, k: &str, v: impl Into<String>) -> Headless {
-        self.env.retain(|(key, _)| key != k);
-        self.env.push((k.into(), v.into()));
-        self
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.dir.path().join(name)
-    }
-
-    /// `airpuppet ARGS` in the crate's directory with this runtime's environment.
-    fn command(&self, args: &[&str]) -> Command {
-        let mut cmd = Command::new(BIN);
-        cmd.args(args)
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .stdin(Stdio::null())
-            .env_remove("XR_ENABLE_API_LAYERS")
-            .env_remove("XR_LOADER_DEBUG");
-        for (k, v) in &self.env {
-            cmd.env(k, v);
-        }
-        cmd
-    }
-
-    fn run(&self, args: &[&str]) -> Output {
-        let mut cmd = self.command(&["vr"]);
-        cmd.args(args);
-        cmd.output().expect("running airpuppet vr")
-    }
-
-    /// The API validation layer reported nothing (on stdout, stderr or in its file).
-    fn assert_xr_valid(&self, out: &Output) {
-        let file = std::fs::read_to_string(self.path("xr-validation.txt")).unwrap_or_default();
-        for (what, t) in [
-            ("stdout", text(&out.stdout)),
-            ("stderr", text(&out.stderr)),
-            ("the validation file", file),
-        ] {
-            for bad in [
-                "VALID_ERROR",
-                "VALID_WARNING",
-                "Error Message",
-                "Warning Message",
-            ] {
-                assert!(!t.contains(bad), "OpenXR validation in {what}: {t}");
-            }
-        }
-    }
-
-    fn session(&self) -> serde_json::Value {
-        let text = std::fs::read_to_string(self.path("dump/session.json"))
-            .expect("the runtime wrote session.json");
-        serde_json::from_str(&text).expect("session.json parses")
-    }
-}
-
-fn text(b: &[u8]) -> String {
-    String::from_utf8_lossy(b).into_owned()
-}
-
-/// What airpuppet itself wrote on stderr (the headless runtime adds its own `xr-headless:`
-/// lines, the API validation layer a banner).
-fn ours(stderr: &str) -> Vec<&str> {
-    stderr
-        .lines()
-        .filter(|l| !l.starts_with("xr-headless:") && !l.starts_with("Core Validation output"))
-        .collect()
-}
+use vr_common::*;
 
 /// `vr: N frames submitted; states A B C …`
 fn parse_summary(stdout: &str) -> (u64, Vec<String>) {
@@ -432,17 +256,6 @@ fn no_headset_is_one_line_and_exit_1() {
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert_eq!(ours(&err).len(), 1, "{err}");
     assert!(err.contains("no headset"), "{err}");
-}
-
-/// Where the demo take's right hand is at t = 0, in the headless runtime's stage space (the
-/// default placement: the user 1.6 m in front of the character).
-fn right_hand_in_stage() -> [f32; 3] {
-    let take: Take =
-        take_file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json"))
-            .expect("demo take");
-    let (p, _) = take.sample(0.0)[Effector::RightHand.index()].expect("a right-hand track");
-    let stage = airpuppet::xr::view::Placement::default().stage_from_scene() * p.extend(1.0);
-    [stage.x, stage.y, stage.z]
 }
 
 /// Grab the right-hand cube, press A (record), pull the hand 0.3 m along +X, press A again
