@@ -27,11 +27,7 @@ fn first_cycle(dir: &Path) -> (PathBuf, Take) {
     let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json");
     let text = std::fs::read_to_string(demo).expect("demo take");
     let mut json: serde_json::Value = serde_json::from_str(&text).expect("demo take parses");
-    for track in json["tracks"]
-        .as_object_mut()
-        .expect("tracks")
-        .values_mut()
-    {
+    for track in json["tracks"].as_object_mut().expect("tracks").values_mut() {
         let keys = track["keys"].as_array_mut().expect("keys");
         keys.retain(|k| k[0].as_f64().is_some_and(|t| t < 2.05));
     }
@@ -182,7 +178,12 @@ fn a_trigger_on_a_path_grabs_it_and_the_controller_drags_the_key() {
         .iter()
         .min_by(|a, b| (a.t - k.t).abs().total_cmp(&(b.t - k.t).abs()))
         .expect("keys");
-    assert!((near.t - k.t).abs() < 0.01, "grabbed at {} s, not {}", near.t, k.t);
+    assert!(
+        (near.t - k.t).abs() < 0.01,
+        "grabbed at {} s, not {}",
+        near.t,
+        k.t
+    );
     let want = before.sample(near.t).0 + by_scene();
     let off = near.pos.distance(want);
     assert!(
@@ -202,7 +203,10 @@ fn a_trigger_on_a_path_grabs_it_and_the_controller_drags_the_key() {
         );
     }
     assert!(after.keys().len() <= before.keys().len() + 1);
-    for e in Effector::ALL.into_iter().filter(|e| *e != Effector::RightHand) {
+    for e in Effector::ALL
+        .into_iter()
+        .filter(|e| *e != Effector::RightHand)
+    {
         let keys = |t: &Take| t.track(e).map(|t| t.keys().to_vec());
         assert_eq!(keys(&take), keys(&saved), "{e}");
     }
@@ -215,9 +219,15 @@ fn the_thumbstick_up_during_a_drag_widens_the_moved_span() {
     let (file, take) = first_cycle(dir.path());
     let k = grab_key(&take);
     let (saved, stderr) = drag_in_vr(&file, stage(k.pos), 1.0);
-    assert!(stderr.contains("keys move)"), "the falloff changed: {stderr}");
+    assert!(
+        stderr.contains("keys move)"),
+        "the falloff changed: {stderr}"
+    );
     let before = take.track(Effector::RightHand).expect("track");
-    let moved = moved(before, saved.track(Effector::RightHand).expect("saved track"));
+    let moved = moved(
+        before,
+        saved.track(Effector::RightHand).expect("saved track"),
+    );
     // Without the thumbstick the keys within W of the grab move (the test above); held up
     // for about a second, more keys move, some of them farther than W from it.
     let within_w = before

@@ -67,7 +67,11 @@ impl FalloffStick {
             Some(last) if t.is_finite() && last.is_finite() => (t - last).clamp(0.0, STICK_MAX_DT),
             _ => 0.0,
         };
-        let y = if y.is_finite() { y.clamp(-1.0, 1.0) } else { 0.0 };
+        let y = if y.is_finite() {
+            y.clamp(-1.0, 1.0)
+        } else {
+            0.0
+        };
         let beyond = (y.abs() - STICK_DEADZONE).max(0.0) / (1.0 - STICK_DEADZONE);
         if beyond == 0.0 {
             // Let go of the stick: what was not a whole step yet is forgotten.
@@ -725,7 +729,10 @@ mod tests {
         let mut stick = FalloffStick::default();
         let down = held(&mut stick, -0.5, 0.0, 2.0);
         let want = -f64::from(share) * STICK_NOTCHES_PER_SECOND * 2.0;
-        assert!(down < 0.0 && (down - want).abs() <= STICK_STEP, "{down} {want}");
+        assert!(
+            down < 0.0 && (down - want).abs() <= STICK_STEP,
+            "{down} {want}"
+        );
         // Inside the deadzone, nothing at all, however long.
         let mut stick = FalloffStick::default();
         assert_eq!(held(&mut stick, STICK_DEADZONE * 0.9, 0.0, 5.0), 0.0);
@@ -735,7 +742,11 @@ mod tests {
     #[test]
     fn a_stall_or_a_bad_reading_does_not_jump_the_falloff() {
         let mut stick = FalloffStick::default();
-        assert_eq!(stick.update(1.0, 0.0), None, "the first frame has no duration");
+        assert_eq!(
+            stick.update(1.0, 0.0),
+            None,
+            "the first frame has no duration"
+        );
         // A 10 s stall counts as STICK_MAX_DT.
         let n = stick.update(1.0, 10.0).unwrap_or(0.0);
         assert!(n <= STICK_MAX_DT * STICK_NOTCHES_PER_SECOND, "{n}");

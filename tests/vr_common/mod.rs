@@ -201,4 +201,3 @@ pub fn right_hand_in_stage() -> [f32; 3] {
     let stage = airpuppet::xr::view::Placement::default().stage_from_scene() * p.extend(1.0);
     [stage.x, stage.y, stage.z]
 }
-

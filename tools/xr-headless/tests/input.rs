@@ -557,7 +557,10 @@ fn thumbsticks_follow_the_motion_file() {
         );
         samples += 1;
     }
-    assert!(samples > 3 && changes > 0, "{samples} samples, {changes} changes");
+    assert!(
+        samples > 3 && changes > 0,
+        "{samples} samples, {changes} changes"
+    );
     live.exit();
     drop((stick, up, pushed, set));
     drop(live.close());
