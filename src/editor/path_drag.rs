@@ -20,7 +20,7 @@ use super::session::Session;
 use crate::core::drag::{DragSpan, LiveDrag, Profile};
 use crate::core::{Effector, Track};
 
-/// How much one wheel notch (or one second of full thumbstick) scales the falloff.
+/// How much one wheel notch (or a quarter second of full thumbstick in VR) scales the falloff.
 pub const FALLOFF_STEP: f64 = 1.25;
 /// Below this falloff (seconds) a step down reaches 0, and a step up from 0 starts here.
 pub const MIN_FALLOFF: f64 = 0.02;
