@@ -1,7 +1,7 @@
 //! The editor's scene for one frame, shared by the desktop window and the VR session: the
 //! trajectories (rebuilt when the take changes, and a few times a second from a recording in
-//! progress), the posed rig, the effector cubes, the hand cursors and the ghosts. Must not
-//! touch windows, swapchains or OpenXR.
+//! progress), the posed rig, the effector cubes, the hand cursors, the ghosts and the marks of
+//! the last cleanup's foot contacts. Must not touch windows, swapchains or OpenXR.
 
 use std::time::{Duration, Instant};
 
@@ -11,7 +11,7 @@ use super::editor::Editor;
 use crate::core::Effector;
 use crate::editor::session::Recording;
 use crate::gpu::scene::MeshId;
-use crate::gpu::scene::{CharacterPose, HandCursor, TrajectoryView};
+use crate::gpu::scene::{CharacterPose, ContactMark, HandCursor, TrajectoryView};
 use crate::gpu::take_scene::{self, Posing};
 use crate::gpu::{EffectorCube, EffectorState, FrameInput, Trajectories};
 
@@ -60,6 +60,7 @@ pub struct SceneFrame {
     cursors: Vec<HandCursor>,
     ghost_poses: Vec<Vec<Mat4>>,
     view: TrajectoryView,
+    contacts: Vec<ContactMark>,
 }
 
 impl SceneBuilder {
@@ -192,6 +193,7 @@ impl SceneBuilder {
             cursors,
             ghost_poses,
             view,
+            contacts: session.contacts().iter().map(ContactMark::from).collect(),
         }
     }
 
@@ -222,6 +224,7 @@ impl SceneFrame {
             cursors: &self.cursors,
             trajectories: builder.trajectories(),
             view: self.view,
+            contacts: &self.contacts,
             ..FrameInput::empty(camera)
         };
         f(&input)

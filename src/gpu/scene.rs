@@ -15,6 +15,10 @@ pub const PATH_END: [f32; 3] = [1.0, 0.1, 0.85];
 pub const SEGMENT_HIGHLIGHT: [f32; 3] = [1.0, 0.72, 0.1];
 /// Colour of the span a path drag moves (or would move, under the pointer).
 pub const DRAG_HIGHLIGHT: [f32; 3] = [1.0, 0.95, 0.55];
+/// Colour of a foot contact's mark on its path (the disc at the pinned position and the span of
+/// the path within the contact): the bytes of the timeline's contact bars (`CONTACT_BAR`), as
+/// the targets hold display values.
+pub const CONTACT_MARK: [f32; 3] = [70.0 / 255.0, 210.0 / 255.0, 110.0 / 255.0];
 /// Time ticks on the selected path: one every [`TICK_EVERY`] seconds, larger on whole seconds.
 pub const TICK_EVERY: f64 = 0.1;
 /// Background clear colour.
@@ -169,6 +173,30 @@ pub struct TrajectoryView {
     pub drag_span: Option<(Effector, f64, f64)>,
 }
 
+/// A foot contact marked on its effector's path (DESIGN §3.10): a disc at the pinned position
+/// and the path within `[start, end]` in [`CONTACT_MARK`], on full and faded paths alike.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactMark {
+    /// The foot; no mark is drawn when the trajectories have no path of it.
+    pub effector: Effector,
+    /// Where the foot is pinned, world space, metres (not finite: no disc).
+    pub position: Vec3,
+    /// The contact's first and last instants, seconds (`end < start`: no span).
+    pub start: f64,
+    pub end: f64,
+}
+
+impl From<&crate::core::cleanup::Contact> for ContactMark {
+    fn from(c: &crate::core::cleanup::Contact) -> ContactMark {
+        ContactMark {
+            effector: c.foot,
+            position: c.position.as_vec3(),
+            start: c.start,
+            end: c.end,
+        }
+    }
+}
+
 /// A view given by its matrices instead of the orbit camera (a headset eye).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct EyeView {
@@ -196,6 +224,8 @@ pub struct FrameInput<'a> {
     /// Uploaded to the GPU only when its generation differs from the last one drawn.
     pub trajectories: Option<&'a Trajectories>,
     pub view: TrajectoryView,
+    /// Foot contacts marked on the paths (drawn with the markers: not part of the cached layer).
+    pub contacts: &'a [ContactMark],
 }
 
 impl<'a> FrameInput<'a> {
@@ -212,6 +242,7 @@ impl<'a> FrameInput<'a> {
             cursors: &[],
             trajectories: None,
             view: TrajectoryView::default(),
+            contacts: &[],
         }
     }
 }

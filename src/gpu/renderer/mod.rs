@@ -1,10 +1,11 @@
 //! The scene renderer: pipelines, per-frame uniform and joint buffers and the recording of one
 //! frame into a command buffer, split by concept into [`mesh`] (meshes), [`material`] (textures
-//! and materials), [`paths`] (path upload
-//! and levels of detail), [`layer`] (the cached layers of grid and paths) and [`draw`] (the
+//! and materials), [`paths`] (path upload and levels of detail), [`layer`] (the cached layers
+//! of grid and paths), [`contacts`] (foot contacts marked on the paths) and [`draw`] (the
 //! pass's draws). Knows nothing about where the image goes (offscreen target, swapchain or an
 //! external image) and never touches windows or the editor.
 
+mod contacts;
 mod draw;
 mod layer;
 mod material;

@@ -1,6 +1,7 @@
 //! Trajectory paths on the GPU: the points buffer with every path at each level of detail
 //! (re-uploaded only when the take's generation changes, unchanged paths keep their levels),
-//! and the recording of the path strips and their markers. Must not know the layer cache.
+//! and the recording of the path strips and their markers (the contact marks in `contacts`).
+//! Must not know the layer cache.
 
 use ash::vk;
 use glam::Mat4;
@@ -84,6 +85,35 @@ impl PathBuffer {
     /// Whether `trajectories` are the ones uploaded.
     pub(super) fn holds(&self, trajectories: &Trajectories) -> bool {
         self.generation == Some((trajectories.generation, trajectories.below_of()))
+    }
+
+    /// The full-detail points of `effector`'s path (not the path below) whose time lies in
+    /// `[start, end]`: their first index in the points buffer and their count (none under 2).
+    pub(super) fn span(
+        &self,
+        effector: crate::core::Effector,
+        start: f64,
+        end: f64,
+    ) -> Option<(u32, u32)> {
+        if !(start.is_finite() && end.is_finite()) || end < start {
+            return None;
+        }
+        // `ranges` and `levels` are pushed together, one entry per path.
+        let i = self
+            .ranges
+            .iter()
+            .position(|r| !r.below && r.effector == effector)?;
+        let (points, full) = (&self.levels.get(i)?.1, self.ranges[i].levels.first()?);
+        let a = points.partition_point(|p| (p[3] as f64) < start);
+        let b = points.partition_point(|p| (p[3] as f64) <= end);
+        (b >= a + 2).then_some((full.first + a as u32, (b - a) as u32))
+    }
+
+    /// Whether `effector` has a path (not the path below) in the points buffer.
+    pub(super) fn has_path(&self, effector: crate::core::Effector) -> bool {
+        self.ranges
+            .iter()
+            .any(|r| !r.below && r.effector == effector)
     }
 }
 
@@ -289,9 +319,10 @@ impl Renderer {
         }
     }
 
-    /// The markers of the full paths (line pipeline bound): a dot per key in inspection mode
-    /// (when asked) and on the selected path, the selected path's time ticks (every 0.1 s,
-    /// larger on whole seconds), and the playhead's point.
+    /// The markers of the full paths (line pipeline bound): the foot contacts' spans (on faded
+    /// paths too), a dot per key in inspection mode (when asked) and on the selected path, the
+    /// selected path's time ticks (every 0.1 s, larger on whole seconds), the contacts' discs,
+    /// and the playhead's point over them all.
     ///
     /// # Safety
     /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`].
@@ -303,6 +334,7 @@ impl Renderer {
         let (layout, stages) = (self.pipelines.layout, PUSH_STAGES);
         let view = &input.view;
         let full = |e| view.inspect || view.selected == Some(e);
+        self.draw_contact_spans(cmd, input);
         for r in self
             .paths
             .ranges
@@ -334,6 +366,14 @@ impl Renderer {
                 dots(r.tenths_first, r.tenths_count, TICK_COLOUR, 1.0);
                 dots(r.seconds_first, r.seconds_count, TICK_COLOUR, 2.6);
             }
+        }
+        self.draw_contact_discs(cmd, input);
+        for r in self
+            .paths
+            .ranges
+            .iter()
+            .filter(|r| !r.below && full(r.effector))
+        {
             if let Some(p) = tr.point_at(r.effector, view.time) {
                 let push = LinePush {
                     colour: [1.0, 1.0, 1.0, 1.0],

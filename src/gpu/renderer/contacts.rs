@@ -1,0 +1,113 @@
+//! Foot contacts marked on the paths (DESIGN §3.10): the span of a foot's path within each
+//! contact redrawn in the contact colour and a disc at the pinned position, on full and faded
+//! paths alike. Recorded in the markers pass, so never part of the cached layer; must not
+//! upload anything.
+
+use ash::vk;
+
+use super::super::pipeline::{PATH_BINDINGS, PATH_POINT_BYTES, PUSH_STAGES};
+use super::super::scene::{self, FrameInput};
+use super::draw::{LinePush, PathPush, MODE_DISC};
+use super::{Renderer, FADED_HALF_WIDTH, PATH_HALF_WIDTH};
+
+/// Radius and dark outline of a contact's disc, pixels (the playhead's is 4 and 1.5: the
+/// contact's stays visible around it when they meet).
+const DISC_RADIUS: f32 = 4.5;
+const DISC_OUTLINE: f32 = 1.5;
+
+impl Renderer {
+    /// Each contact's span of its foot's path in [`scene::CONTACT_MARK`], at the width of the
+    /// path beneath (full or faded). Binds the path pipeline, and leaves the line pipeline bound.
+    ///
+    /// # Safety
+    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`], and the frame's
+    /// trajectories are the ones in the points buffer.
+    pub(super) unsafe fn draw_contact_spans(&self, cmd: vk::CommandBuffer, input: &FrameInput<'_>) {
+        let d = &self.device.raw;
+        let view = &input.view;
+        let spans: Vec<(u32, u32, bool)> = input
+            .contacts
+            .iter()
+            .filter_map(|c| {
+                let (first, count) = self.paths.span(c.effector, c.start, c.end)?;
+                let full = view.inspect || view.selected == Some(c.effector);
+                Some((first, count, full))
+            })
+            .collect();
+        if spans.is_empty() {
+            return;
+        }
+        let [r, g, b] = scene::CONTACT_MARK;
+        let colour = [r, g, b, 1.0];
+        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.path);
+        let buffers = [self.paths.points.raw; PATH_BINDINGS as usize];
+        for (first, count, full) in spans {
+            let push = PathPush {
+                colour0: colour,
+                colour1: colour,
+                shape: [
+                    if full {
+                        PATH_HALF_WIDTH
+                    } else {
+                        FADED_HALF_WIDTH
+                    },
+                    0.0,
+                    0.0,
+                    0.0,
+                ],
+                params: [first, count, 0, 0],
+                ..PathPush::default()
+            };
+            let at = first as u64 * PATH_POINT_BYTES;
+            let offsets: [u64; PATH_BINDINGS as usize] =
+                std::array::from_fn(|b| at + b as u64 * PATH_POINT_BYTES / 2 - 3 * 8);
+            // SAFETY: recording (caller); the span lies inside a path's full level, which has
+            // at least two points of padding or other data on each side in the points buffer,
+            // so every binding's reads stay inside it.
+            unsafe {
+                d.cmd_bind_vertex_buffers(cmd, 0, &buffers, &offsets);
+                d.cmd_push_constants(
+                    cmd,
+                    self.pipelines.layout,
+                    PUSH_STAGES,
+                    0,
+                    bytemuck::bytes_of(&push),
+                );
+                d.cmd_draw(cmd, 2 * count, 1, 0, 0);
+            }
+        }
+        d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.line);
+    }
+
+    /// A disc in [`scene::CONTACT_MARK`] at each contact's pinned position, for the feet whose
+    /// path is drawn (line pipeline bound).
+    ///
+    /// # Safety
+    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`].
+    pub(super) unsafe fn draw_contact_discs(&self, cmd: vk::CommandBuffer, input: &FrameInput<'_>) {
+        let d = &self.device.raw;
+        let [r, g, b] = scene::CONTACT_MARK;
+        for c in input.contacts {
+            if !c.position.is_finite() || !self.paths.has_path(c.effector) {
+                continue;
+            }
+            let push = LinePush {
+                colour: [r, g, b, 1.0],
+                point: c.position.extend(1.0).to_array(),
+                shape: [DISC_RADIUS, DISC_OUTLINE, 0.0, 0.0],
+                params: [0, MODE_DISC, 1, 0],
+            };
+            // SAFETY: recording inside the pass (caller); a disc reads only its push constants.
+            unsafe {
+                d.cmd_push_constants(
+                    cmd,
+                    self.pipelines.layout,
+                    PUSH_STAGES,
+                    0,
+                    bytemuck::bytes_of(&push),
+                );
+                d.cmd_draw(cmd, 6, 1, 0, 0);
+            }
+        }
+    }
+}
