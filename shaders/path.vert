@@ -26,7 +26,7 @@ layout(push_constant) uniform Push {
     vec4 highlight; // rgb of the selected segment (likewise), a: 1 when highlighted
     vec4 times;     // x: 1 / take duration, y: segment start, z: segment end (< 0: open)
     vec4 shape;     // x: half width in pixels
-    uvec4 params;   // y: point count
+    uvec4 params;   // y: point count, z: 1 draws only the highlighted span (path.frag)
 } pc;
 
 // x: distance across the line (pixels, signed), y: time (seconds).

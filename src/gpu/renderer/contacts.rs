@@ -14,10 +14,14 @@ use super::{Renderer, FADED_HALF_WIDTH, PATH_HALF_WIDTH};
 /// contact's stays visible around it when they meet).
 const DISC_RADIUS: f32 = 4.5;
 const DISC_OUTLINE: f32 = 1.5;
+/// `PathPush::params[2]`: the path shader draws only the highlighted span (`path.frag`).
+const SPAN_ONLY: u32 = 1;
 
 impl Renderer {
     /// Each contact's span of its foot's path in [`scene::CONTACT_MARK`], at the width of the
-    /// path beneath (full or faded). Binds the path pipeline, and leaves the line pipeline bound.
+    /// path beneath (full or faded): the full-detail points around the span drawn as a strip
+    /// whose pixels outside `[start, end]` are discarded, so the span ends where the contact
+    /// does between points. Binds the path pipeline, and leaves the line pipeline bound.
     ///
     /// # Safety
     /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`], and the frame's
@@ -25,13 +29,13 @@ impl Renderer {
     pub(super) unsafe fn draw_contact_spans(&self, cmd: vk::CommandBuffer, input: &FrameInput<'_>) {
         let d = &self.device.raw;
         let view = &input.view;
-        let spans: Vec<(u32, u32, bool)> = input
+        let spans: Vec<(u32, u32, bool, [f32; 4])> = input
             .contacts
             .iter()
             .filter_map(|c| {
                 let (first, count) = self.paths.span(c.effector, c.start, c.end)?;
                 let full = view.inspect || view.selected == Some(c.effector);
-                Some((first, count, full))
+                Some((first, count, full, [0.0, c.start as f32, c.end as f32, 0.0]))
             })
             .collect();
         if spans.is_empty() {
@@ -41,10 +45,12 @@ impl Renderer {
         let colour = [r, g, b, 1.0];
         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.path);
         let buffers = [self.paths.points.raw; PATH_BINDINGS as usize];
-        for (first, count, full) in spans {
+        for (first, count, full, times) in spans {
             let push = PathPush {
                 colour0: colour,
                 colour1: colour,
+                highlight: colour,
+                times,
                 shape: [
                     if full {
                         PATH_HALF_WIDTH
@@ -55,8 +61,7 @@ impl Renderer {
                     0.0,
                     0.0,
                 ],
-                params: [first, count, 0, 0],
-                ..PathPush::default()
+                params: [first, count, SPAN_ONLY, 0],
             };
             let at = first as u64 * PATH_POINT_BYTES;
             let offsets: [u64; PATH_BINDINGS as usize] =

@@ -87,8 +87,10 @@ impl PathBuffer {
         self.generation == Some((trajectories.generation, trajectories.below_of()))
     }
 
-    /// The full-detail points of `effector`'s path (not the path below) whose time lies in
-    /// `[start, end]`: their first index in the points buffer and their count (none under 2).
+    /// The full-detail points of `effector`'s path (not the path below) that cover
+    /// `[start, end]`: from the last at or before `start` to the first at or after `end`, as
+    /// their first index in the points buffer and their count (none when the path does not
+    /// reach the span).
     pub(super) fn span(
         &self,
         effector: crate::core::Effector,
@@ -104,9 +106,13 @@ impl PathBuffer {
             .iter()
             .position(|r| !r.below && r.effector == effector)?;
         let (points, full) = (&self.levels.get(i)?.1, self.ranges[i].levels.first()?);
-        let a = points.partition_point(|p| (p[3] as f64) < start);
-        let b = points.partition_point(|p| (p[3] as f64) <= end);
-        (b >= a + 2).then_some((full.first + a as u32, (b - a) as u32))
+        let t = |p: &[f32; 4]| p[3] as f64;
+        if points.len() < 2 || t(points.last()?) < start || t(&points[0]) > end {
+            return None;
+        }
+        let a = points.partition_point(|p| t(p) <= start).saturating_sub(1);
+        let b = points.partition_point(|p| t(p) < end).min(points.len() - 1);
+        (b > a).then_some((full.first + a as u32, (b - a + 1) as u32))
     }
 
     /// Whether `effector` has a path (not the path below) in the points buffer.
