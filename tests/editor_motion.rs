@@ -1,13 +1,13 @@
 //! Foot cleanup (K), cycles (Y and its dialog) and the retarget offer in the real editor window
 //! (under `Xvfb`, lavapipe), driven by `--script`: the saved takes are compared with what
 //! `take cleanup`, `take cycle` and `take retarget` make of the same take, and the contact
-//! marks are found in a screenshot of the timeline.
+//! marks are found in screenshots of the timeline and of the foot paths.
 
 use std::path::{Path, PathBuf};
 
 use airpuppet::core::{Effector, Key, Take, Track};
 use airpuppet::io::take_file;
-use glam::{DQuat, DVec3, Vec3};
+use glam::{DQuat, DVec3, Vec2, Vec3};
 
 mod window_common;
 use window_common::{Session, Shot};
@@ -133,6 +133,71 @@ fn k_then_save_pins_the_feet_as_take_cleanup_does_and_marks_the_contacts() {
         .filter(|&(x, y)| img.is(x, y, bar))
         .count();
     assert!(marked > 100, "contact bars in the timeline: {marked} px");
+}
+
+/// The window's size (the editor opens at 1280 x 720).
+const W: u32 = 1280;
+const H: u32 = 720;
+
+/// The editor's camera on `take`: the default orbit around the take's centre (at least 0.5 m
+/// up).
+fn camera(take: &Take) -> airpuppet::core::camera::OrbitCamera {
+    let c = airpuppet::gpu::take_scene::take_centre(take).expect("centre");
+    airpuppet::core::camera::OrbitCamera {
+        target: Vec3::new(c.x, c.y.max(0.5), c.z),
+        ..Default::default()
+    }
+}
+
+#[test]
+fn k_marks_the_contacts_on_the_foot_paths() {
+    let d = need_display!();
+    let s = Session::new();
+    let take = walk_file(&s);
+    let (before, after) = (s.path("before.png"), s.path("after.png"));
+    s.run(
+        &d,
+        &[p(&take), "--source", "mouse"],
+        &format!(
+            "0.4 screenshot {}\n0.6 key k\n1.1 screenshot {}\n1.5 quit\n",
+            before.display(),
+            after.display()
+        ),
+    );
+    // The contacts K finds (as `take cleanup` does), projected where they are in the open 3D
+    // view (clear of the side panel and the timeline), apart from each other.
+    let cleaned = airpuppet::core::cleanup::cleanup(&walk(), &Default::default()).expect("cleanup");
+    let cam = camera(&walk());
+    let mut seen: Vec<Vec2> = Vec::new();
+    for c in &cleaned.contacts {
+        let Some(px) = cam.world_to_pixel(c.position.as_vec3(), W, H) else {
+            continue;
+        };
+        let open = px.x > 20.0 && px.x < W as f32 * 0.78 && px.y > 60.0 && px.y < H as f32 * 0.69;
+        if open && seen.iter().all(|q| q.distance(px) > 12.0) {
+            seen.push(px);
+        }
+    }
+    assert!(seen.len() >= 3, "contacts on screen: {seen:?}");
+    // The foot paths' marks are the timeline bars' green.
+    let bar = airpuppet::app::motion_ui::CONTACT_BAR;
+    let mark = airpuppet::gpu::scene::CONTACT_MARK.map(|c| (c * 255.0).round() as u8);
+    assert_eq!(mark, [bar.r(), bar.g(), bar.b()]);
+    let (before, after) = (Shot::load(&before), Shot::load(&after));
+    let marked = |shot: &Shot, px: Vec2| {
+        let (x, y) = (px.x as i64, px.y as i64);
+        (-2..=2).any(|dy| (-2..=2).any(|dx| shot.is((x + dx) as usize, (y + dy) as usize, bar)))
+    };
+    let on = seen.iter().filter(|&&px| marked(&after, px)).count();
+    assert!(
+        on * 10 >= seen.len() * 8,
+        "marks at {on} of {} contacts: {seen:?}",
+        seen.len()
+    );
+    assert!(
+        seen.iter().all(|&px| !marked(&before, px)),
+        "no marks before K"
+    );
 }
 
 /// `n` presses of Right (0.1 s each) from 0, as the session adds them.
