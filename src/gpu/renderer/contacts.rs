@@ -5,7 +5,7 @@
 
 use ash::vk;
 
-use super::super::pipeline::{PATH_BINDINGS, PATH_POINT_BYTES, PUSH_STAGES};
+use super::super::pipeline::PUSH_STAGES;
 use super::super::scene::{self, FrameInput};
 use super::draw::{LinePush, PathPush, MODE_DISC};
 use super::{Renderer, FADED_HALF_WIDTH, PATH_HALF_WIDTH};
@@ -44,7 +44,6 @@ impl Renderer {
         let [r, g, b] = scene::CONTACT_MARK;
         let colour = [r, g, b, 1.0];
         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.path);
-        let buffers = [self.paths.points.raw; PATH_BINDINGS as usize];
         for (first, count, full, times) in spans {
             let push = PathPush {
                 colour0: colour,
@@ -63,23 +62,8 @@ impl Renderer {
                 ],
                 params: [first, count, SPAN_ONLY, 0],
             };
-            let at = first as u64 * PATH_POINT_BYTES;
-            let offsets: [u64; PATH_BINDINGS as usize] =
-                std::array::from_fn(|b| at + b as u64 * PATH_POINT_BYTES / 2 - 3 * 8);
-            // SAFETY: recording (caller); the span lies inside a path's full level, which has
-            // at least two points of padding or other data on each side in the points buffer,
-            // so every binding's reads stay inside it.
-            unsafe {
-                d.cmd_bind_vertex_buffers(cmd, 0, &buffers, &offsets);
-                d.cmd_push_constants(
-                    cmd,
-                    self.pipelines.layout,
-                    PUSH_STAGES,
-                    0,
-                    bytemuck::bytes_of(&push),
-                );
-                d.cmd_draw(cmd, 2 * count, 1, 0, 0);
-            }
+            // SAFETY: recording (caller); the span lies within a path's full level.
+            unsafe { self.draw_strip(cmd, &push, first, count) };
         }
         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.line);
     }

@@ -233,8 +233,6 @@ impl Renderer {
             return;
         };
         let d = &self.device.raw;
-        let layout = self.pipelines.layout;
-        let stages = PUSH_STAGES;
         let view = &input.view;
         let duration = tr.duration.max(1e-6) as f32;
         let (seg_on, seg_start, seg_end) = match view.segment {
@@ -294,17 +292,8 @@ impl Renderer {
                 ],
                 params: [level.first, level.count, 0, 0],
             };
-            let first = level.first as u64 * PATH_POINT_BYTES;
-            let offsets: [u64; PATH_BINDINGS as usize] =
-                std::array::from_fn(|b| first + b as u64 * PATH_POINT_BYTES / 2 - 3 * 8);
-            let buffers = [self.paths.points.raw; PATH_BINDINGS as usize];
-            // SAFETY: recording; the level lies inside the points buffer with two points of
-            // padding on each side, so every binding's reads stay inside it.
-            unsafe {
-                d.cmd_bind_vertex_buffers(cmd, 0, &buffers, &offsets);
-                d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
-                d.cmd_draw(cmd, 2 * level.count, 1, 0, 0);
-            }
+            // SAFETY: recording (caller); the level lies in the points buffer.
+            unsafe { self.draw_strip(cmd, &push, level.first, level.count) };
         };
         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.path);
         for r in self
@@ -323,6 +312,36 @@ impl Renderer {
         {
             push_path(r, false);
         }
+    }
+
+    /// Records the strip of the `count` points from `first` in the points buffer with `push`
+    /// (path pipeline bound).
+    ///
+    /// # Safety
+    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`]; the points lie within
+    /// one path's level, which has two points of padding or other points on each side in the
+    /// buffer, so every binding's reads stay inside it.
+    pub(super) unsafe fn draw_strip(
+        &self,
+        cmd: vk::CommandBuffer,
+        push: &PathPush,
+        first: u32,
+        count: u32,
+    ) {
+        let d = &self.device.raw;
+        let at = first as u64 * PATH_POINT_BYTES;
+        let offsets: [u64; PATH_BINDINGS as usize] =
+            std::array::from_fn(|b| at + b as u64 * PATH_POINT_BYTES / 2 - 3 * 8);
+        let buffers = [self.paths.points.raw; PATH_BINDINGS as usize];
+        d.cmd_bind_vertex_buffers(cmd, 0, &buffers, &offsets);
+        d.cmd_push_constants(
+            cmd,
+            self.pipelines.layout,
+            PUSH_STAGES,
+            0,
+            bytemuck::bytes_of(push),
+        );
+        d.cmd_draw(cmd, 2 * count, 1, 0, 0);
     }
 
     /// The markers of the full paths (line pipeline bound): the foot contacts' spans (on faded
