@@ -1,6 +1,7 @@
 //! Trajectory paths on the GPU: the points buffer with every path at each level of detail
 //! (re-uploaded only when the take's generation changes, unchanged paths keep their levels),
-//! and the recording of the path strips and their markers. Must not know the layer cache.
+//! and the recording of the path strips and their markers (the contact marks in `contacts`).
+//! Must not know the layer cache.
 
 use ash::vk;
 use glam::Mat4;
@@ -84,6 +85,41 @@ impl PathBuffer {
     /// Whether `trajectories` are the ones uploaded.
     pub(super) fn holds(&self, trajectories: &Trajectories) -> bool {
         self.generation == Some((trajectories.generation, trajectories.below_of()))
+    }
+
+    /// The full-detail points of `effector`'s path (not the path below) that cover
+    /// `[start, end]`: from the last at or before `start` to the first at or after `end`, as
+    /// their first index in the points buffer and their count (none when the path does not
+    /// reach the span).
+    pub(super) fn span(
+        &self,
+        effector: crate::core::Effector,
+        start: f64,
+        end: f64,
+    ) -> Option<(u32, u32)> {
+        if !(start.is_finite() && end.is_finite()) || end < start {
+            return None;
+        }
+        // `ranges` and `levels` are pushed together, one entry per path.
+        let i = self
+            .ranges
+            .iter()
+            .position(|r| !r.below && r.effector == effector)?;
+        let (points, full) = (&self.levels.get(i)?.1, self.ranges[i].levels.first()?);
+        let t = |p: &[f32; 4]| p[3] as f64;
+        if points.len() < 2 || t(points.last()?) < start || t(&points[0]) > end {
+            return None;
+        }
+        let a = points.partition_point(|p| t(p) <= start).saturating_sub(1);
+        let b = points.partition_point(|p| t(p) < end).min(points.len() - 1);
+        (b > a).then_some((full.first + a as u32, (b - a + 1) as u32))
+    }
+
+    /// Whether `effector` has a path (not the path below) in the points buffer.
+    pub(super) fn has_path(&self, effector: crate::core::Effector) -> bool {
+        self.ranges
+            .iter()
+            .any(|r| !r.below && r.effector == effector)
     }
 }
 
@@ -197,8 +233,6 @@ impl Renderer {
             return;
         };
         let d = &self.device.raw;
-        let layout = self.pipelines.layout;
-        let stages = PUSH_STAGES;
         let view = &input.view;
         let duration = tr.duration.max(1e-6) as f32;
         let (seg_on, seg_start, seg_end) = match view.segment {
@@ -258,17 +292,8 @@ impl Renderer {
                 ],
                 params: [level.first, level.count, 0, 0],
             };
-            let first = level.first as u64 * PATH_POINT_BYTES;
-            let offsets: [u64; PATH_BINDINGS as usize] =
-                std::array::from_fn(|b| first + b as u64 * PATH_POINT_BYTES / 2 - 3 * 8);
-            let buffers = [self.paths.points.raw; PATH_BINDINGS as usize];
-            // SAFETY: recording; the level lies inside the points buffer with two points of
-            // padding on each side, so every binding's reads stay inside it.
-            unsafe {
-                d.cmd_bind_vertex_buffers(cmd, 0, &buffers, &offsets);
-                d.cmd_push_constants(cmd, layout, stages, 0, bytemuck::bytes_of(&push));
-                d.cmd_draw(cmd, 2 * level.count, 1, 0, 0);
-            }
+            // SAFETY: recording (caller); the level lies in the points buffer.
+            unsafe { self.draw_strip(cmd, &push, level.first, level.count) };
         };
         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.path);
         for r in self
@@ -289,9 +314,40 @@ impl Renderer {
         }
     }
 
-    /// The markers of the full paths (line pipeline bound): a dot per key in inspection mode
-    /// (when asked) and on the selected path, the selected path's time ticks (every 0.1 s,
-    /// larger on whole seconds), and the playhead's point.
+    /// Records the strip of the `count` points from `first` in the points buffer with `push`
+    /// (path pipeline bound).
+    ///
+    /// # Safety
+    /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`]; the points lie within
+    /// one path's level, which has two points of padding or other points on each side in the
+    /// buffer, so every binding's reads stay inside it.
+    pub(super) unsafe fn draw_strip(
+        &self,
+        cmd: vk::CommandBuffer,
+        push: &PathPush,
+        first: u32,
+        count: u32,
+    ) {
+        let d = &self.device.raw;
+        let at = first as u64 * PATH_POINT_BYTES;
+        let offsets: [u64; PATH_BINDINGS as usize] =
+            std::array::from_fn(|b| at + b as u64 * PATH_POINT_BYTES / 2 - 3 * 8);
+        let buffers = [self.paths.points.raw; PATH_BINDINGS as usize];
+        d.cmd_bind_vertex_buffers(cmd, 0, &buffers, &offsets);
+        d.cmd_push_constants(
+            cmd,
+            self.pipelines.layout,
+            PUSH_STAGES,
+            0,
+            bytemuck::bytes_of(push),
+        );
+        d.cmd_draw(cmd, 2 * count, 1, 0, 0);
+    }
+
+    /// The markers of the full paths (line pipeline bound): the foot contacts' spans (on faded
+    /// paths too), a dot per key in inspection mode (when asked) and on the selected path, the
+    /// selected path's time ticks (every 0.1 s, larger on whole seconds), the contacts' discs,
+    /// and the playhead's point over them all.
     ///
     /// # Safety
     /// `cmd` is recording inside a pass begun by [`Renderer::begin_pass`].
@@ -303,6 +359,7 @@ impl Renderer {
         let (layout, stages) = (self.pipelines.layout, PUSH_STAGES);
         let view = &input.view;
         let full = |e| view.inspect || view.selected == Some(e);
+        self.draw_contact_spans(cmd, input);
         for r in self
             .paths
             .ranges
@@ -334,6 +391,14 @@ impl Renderer {
                 dots(r.tenths_first, r.tenths_count, TICK_COLOUR, 1.0);
                 dots(r.seconds_first, r.seconds_count, TICK_COLOUR, 2.6);
             }
+        }
+        self.draw_contact_discs(cmd, input);
+        for r in self
+            .paths
+            .ranges
+            .iter()
+            .filter(|r| !r.below && full(r.effector))
+        {
             if let Some(p) = tr.point_at(r.effector, view.time) {
                 let push = LinePush {
                     colour: [1.0, 1.0, 1.0, 1.0],
