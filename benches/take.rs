@@ -129,21 +129,29 @@ fn layered_take() -> Take {
 }
 
 fn layers(c: &mut Criterion) {
-    let take = layered_take();
+    let mut take = layered_take();
     let duration = take.duration();
     let mut g = c.benchmark_group("layers");
-    // One step of forward playback at 144 fps: 6 effectors, each through 4 layers.
-    g.bench_function("forward_6_effectors_4_layers", |b| {
-        let mut cursor = TakeCursor::new();
-        let mut t = 0.0;
-        b.iter(|| {
-            t += 1.0 / 144.0;
-            if t > duration {
-                t = 0.0;
-            }
-            black_box(cursor.sample(&take, t))
-        })
-    });
+    // One step of forward playback at 144 fps: 6 effectors, each through 4 layers; the top
+    // override at weight 1 replaces what is below it, and then at 0.9, so that every layer
+    // and the base are evaluated and composed.
+    for (name, top_weight) in [
+        ("forward_6_effectors_4_layers", 1.0),
+        ("forward_6_effectors_4_layers_all_blended", 0.9),
+    ] {
+        take.layer_mut(3).unwrap().set_weight(top_weight).unwrap();
+        g.bench_function(name, |b| {
+            let mut cursor = TakeCursor::new();
+            let mut t = 0.0;
+            b.iter(|| {
+                t += 1.0 / 144.0;
+                if t > duration {
+                    t = 0.0;
+                }
+                black_box(cursor.sample(&take, t))
+            })
+        });
+    }
     drop(take);
     // One effector's 1-hour base and a 1-hour 120 Hz additive layer track over it, its keys
     // half a frame off the base's (so the flattened span holds twice the keys), and the same

@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use glam::{DQuat, DVec3, Quat, Vec3};
 
-use super::layer::{envelope, Layer, LayerError};
+use super::layer::{envelope, Layer, LayerError, LayerMode};
 use super::retarget::Body;
 use super::{Effector, Track, TrackCursor};
 
@@ -360,19 +360,40 @@ impl TakeCursor {
         t: f64,
     ) -> (DVec3, DQuat) {
         let i = e.index();
-        let mut pose = self.cursors[i].sample(base, t);
         if take.layers.is_empty() {
-            return pose;
+            return self.cursors[i].sample(base, t);
         }
         if self.layers.len() < take.layers.len() {
             self.layers.resize(take.layers.len(), Default::default());
         }
-        for (l, cursors) in take.layers.iter().zip(&mut self.layers) {
-            let Some(track) = l.track(e) else { continue };
-            if !layer_plays(l, solo) {
+        // Each playing layer's track on `e` and its strength at `t`.
+        fn strength(l: &Layer, e: Effector, solo: bool, t: f64) -> Option<(&Track, f64)> {
+            let track = l.track(e).filter(|_| layer_plays(l, solo))?;
+            Some((
+                track,
+                envelope(track, l.effective_weight(), l.effective_fade(), t),
+            ))
+        }
+        // An override at full strength replaces everything below it: start from the topmost.
+        let top =
+            take.layers
+                .iter()
+                .enumerate()
+                .rev()
+                .find_map(|(j, l)| match strength(l, e, solo, t) {
+                    Some((track, k)) if l.mode == LayerMode::Override && k >= 1.0 => {
+                        Some((j, track))
+                    }
+                    _ => None,
+                });
+        let (mut pose, above) = match top {
+            Some((j, track)) => (self.layers[j][i].sample(track, t), j + 1),
+            None => (self.cursors[i].sample(base, t), 0),
+        };
+        for (l, cursors) in take.layers.iter().zip(&mut self.layers).skip(above) {
+            let Some((track, k)) = strength(l, e, solo, t) else {
                 continue;
-            }
-            let k = envelope(track, l.effective_weight(), l.effective_fade(), t);
+            };
             if k > 0.0 {
                 pose = l.mode.apply(pose, cursors[i].sample(track, t), k);
             }

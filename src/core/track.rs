@@ -384,6 +384,7 @@ impl Track {
     /// Evaluates within interval `i`, which must be [`Self::interval`]`(t)`: for a caller that
     /// already knows the interval (it walks the keys), the same result as [`Self::sample`]
     /// without the search.
+    #[inline]
     pub fn sample_in(&self, i: usize, t: f64) -> (DVec3, DQuat) {
         match self.local(i, t) {
             None => (self.keys[i].pos, self.keys[i].rot),
@@ -404,7 +405,7 @@ impl Track {
 
     /// The local parameter `s` in `[0, 1]` and the gap `h` of interval `i` at `t`; `None`
     /// where the track holds key `i` (at or before it, or after the last key).
-    #[inline]
+    #[inline(always)]
     fn local(&self, i: usize, t: f64) -> Option<(f64, f64)> {
         let k0 = &self.keys[i];
         // A NaN time holds the first key too.
@@ -416,7 +417,7 @@ impl Track {
     }
 
     /// PCHIP position on interval `i` at local parameter `s`.
-    #[inline]
+    #[inline(always)]
     fn hermite(&self, i: usize, s: f64, h: f64) -> DVec3 {
         let (k0, k1) = (&self.keys[i], &self.keys[i + 1]);
         let [w00, w10, w01, w11] = pchip::hermite_weights(s);
@@ -595,12 +596,14 @@ impl TrackCursor {
     const LINEAR_STEPS: usize = 4;
 
     /// Same result as [`Track::sample`].
+    #[inline]
     pub fn sample(&mut self, track: &Track, t: f64) -> (DVec3, DQuat) {
         self.seek(track, t);
         track.sample_in(self.index, t)
     }
 
     /// Moves the cursor to the interval containing `t` and returns its first key index.
+    #[inline]
     pub fn seek(&mut self, track: &Track, t: f64) -> usize {
         let keys = track.keys();
         let n = keys.len();
