@@ -403,24 +403,36 @@ fn tick_mesh(
 ) -> egui::Mesh {
     let mut mesh = egui::Mesh::default();
     let (top, bottom) = (lane.top() + 3.0, lane.bottom() - 3.0);
+    let first = keys.partition_point(|k| k.t < axis.t0);
+    let end = keys.partition_point(|k| k.t <= axis.t1);
+    let per_px = axis.per_point();
+    // Ticks that touch (one point apart: keys denser than the points across) are drawn as one
+    // rectangle: the same pixels in far fewer triangles, which software rasterisers pay for
+    // one by one.
+    let mut run: Option<(f32, f32)> = None;
+    let mut i = first;
+    while i < end {
+        let x = axis.x_of(keys[i].t);
+        run = match run {
+            Some((a, b)) if x - b <= 1.0 + 1e-3 => Some((a, x)),
+            Some((a, b)) => {
+                tick_run(&mut mesh, a, b, top, bottom);
+                Some((x, x))
+            }
+            None => Some((x, x)),
+        };
+        // The next key at least one point to the right.
+        i = first_at_or_after(keys, i + 1, end, keys[i].t + per_px);
+    }
+    if let Some((a, b)) = run {
+        tick_run(&mut mesh, a, b, top, bottom);
+    }
     let mut tick = |x: f32, colour: Color32, half: f32| {
         mesh.add_colored_rect(
             Rect::from_min_max(Pos2::new(x - half, top), Pos2::new(x + half, bottom)),
             colour,
         );
     };
-    let first = keys.partition_point(|k| k.t < axis.t0);
-    let end = keys.partition_point(|k| k.t <= axis.t1);
-    let per_px = axis.per_point();
-    let mut i = first;
-    while i < end {
-        let x = axis.x_of(keys[i].t);
-        tick(x, KEY_TICK, 0.5);
-        // The next key at least one point to the right.
-        let next_t = keys[i].t + per_px;
-        let j = i + 1 + keys[i + 1..end].partition_point(|k| k.t < next_t);
-        i = j;
-    }
     if let Some(sel) = selected {
         let dt = drag.unwrap_or(0.0);
         for &k in sel {
@@ -433,6 +445,27 @@ fn tick_mesh(
         }
     }
     mesh
+}
+
+/// Key ticks at `a` to `b` (points), one point wide each, as one rectangle.
+fn tick_run(mesh: &mut egui::Mesh, a: f32, b: f32, top: f32, bottom: f32) {
+    mesh.add_colored_rect(
+        Rect::from_min_max(Pos2::new(a - 0.5, top), Pos2::new(b + 0.5, bottom)),
+        KEY_TICK,
+    );
+}
+
+/// The first index in `from..end` whose key is at or after `t` (`end` if none): a galloping
+/// search from `from`, since the next tick's key is usually a few keys on (a binary search over
+/// the whole rest would touch a far cache line at every step, for every tick).
+fn first_at_or_after(keys: &[crate::core::Key], from: usize, end: usize, t: f64) -> usize {
+    let (mut lo, mut hi, mut step) = (from, from.min(end), 1);
+    while hi < end && keys[hi].t < t {
+        lo = hi + 1;
+        hi = (hi + step).min(end);
+        step *= 2;
+    }
+    lo + keys[lo..hi.max(lo)].partition_point(|k| k.t < t)
 }
 
 fn draw_ruler(painter: &egui::Painter, axis: &TimeAxis, ruler: Rect, frames: bool) {
@@ -690,6 +723,24 @@ fn press(
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_galloping_search_finds_what_a_binary_search_finds() {
+        let keys: Vec<crate::core::Key> = (0..300)
+            .map(|i| {
+                let t = (i as f64 * 0.37).sin().abs() * 0.04 + i as f64 * 0.05;
+                crate::core::Key::new(t, glam::DVec3::ZERO, glam::DQuat::IDENTITY)
+            })
+            .collect();
+        for from in [0, 1, 7, 150, 299, 300] {
+            for end in [from, (from + 5).min(300), 300] {
+                for t in [-1.0, 0.0, 0.31, 2.5, 7.77, 14.9, 20.0] {
+                    let want = from + keys[from..end].partition_point(|k| k.t < t);
+                    assert_eq!(super::first_at_or_after(&keys, from, end, t), want);
+                }
+            }
+        }
+    }
+
     use super::*;
 
     #[test]
