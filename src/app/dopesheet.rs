@@ -406,15 +406,15 @@ fn tick_mesh(
     let first = keys.partition_point(|k| k.t < axis.t0);
     let end = keys.partition_point(|k| k.t <= axis.t1);
     let per_px = axis.per_point();
-    // Ticks that touch (one point apart: keys denser than the points across) are drawn as one
-    // rectangle: the same pixels in far fewer triangles, which software rasterisers pay for
-    // one by one.
+    // Ticks less than a point apart (keys denser than the points across) are drawn as one
+    // rectangle: no gap narrower than a point is lost, and far fewer triangles are drawn,
+    // which software rasterisers pay for one by one.
     let mut run: Option<(f32, f32)> = None;
     let mut i = first;
     while i < end {
         let x = axis.x_of(keys[i].t);
         run = match run {
-            Some((a, b)) if x - b <= 1.0 + 1e-3 => Some((a, x)),
+            Some((a, b)) if x - b < 2.0 => Some((a, x)),
             Some((a, b)) => {
                 tick_run(&mut mesh, a, b, top, bottom);
                 Some((x, x))
