@@ -246,6 +246,12 @@ fn run_window(
     if let Some(p) = frame_log {
         write_frame_log(p, &app.editor.timings)
             .map_err(|e| AppError::Other(format!("{}: {e}", p.display())))?;
+        if let Some(s) = app.ui_stats() {
+            eprintln!(
+                "airpuppet: UI panels: {} drawn, {} copied from the cache; {} frames without it",
+                s.panels_drawn, s.panels_copied, s.live_frames
+            );
+        }
     }
     if let Some(e) = app.error.take() {
         return Err(match e {

@@ -307,106 +307,111 @@ fn timeline(
 const MESSAGE_LINES: usize = 3;
 
 fn side(ui: &mut egui::Ui, ed: &mut Editor, out: &mut Vec<Action>) {
-    egui::ScrollArea::vertical().show(ui, |ui| {
-        ui.heading("File");
-        ui.label(
-            ed.take_path
-                .as_ref()
-                .map_or("(not saved yet)".to_string(), |p| p.display().to_string()),
-        );
-        if let Some(r) = &ed.rig {
-            ui.label(format!(
-                "rig: {} ({} joints, {} material{})",
-                r.name,
-                r.joints,
-                r.materials,
-                if r.materials == 1 { "" } else { "s" }
-            ));
-        }
-        super::motion_ui::file_section(ui, ed, out);
-        ui.text_edit_singleline(&mut ed.file_field);
-        ui.horizontal(|ui| {
-            let path = std::path::PathBuf::from(ed.file_field.trim());
-            if ui.button("Open").clicked() {
-                out.push(Action::Open(path.clone()));
+    // The scroll bar always shown: a bar that comes and goes changes the width the text wraps
+    // in, which can change the height that decides the bar, frame after frame (and the panel,
+    // drawn anew each time, is the most costly one to draw).
+    egui::ScrollArea::vertical()
+        .scroll_bar_visibility(egui::scroll_area::ScrollBarVisibility::AlwaysVisible)
+        .show(ui, |ui| {
+            ui.heading("File");
+            ui.label(
+                ed.take_path
+                    .as_ref()
+                    .map_or("(not saved yet)".to_string(), |p| p.display().to_string()),
+            );
+            if let Some(r) = &ed.rig {
+                ui.label(format!(
+                    "rig: {} ({} joints, {} material{})",
+                    r.name,
+                    r.joints,
+                    r.materials,
+                    if r.materials == 1 { "" } else { "s" }
+                ));
             }
-            if ui.button("Save as").clicked() {
-                out.push(Action::SaveAs(path));
-            }
-            if ui.button("New take").clicked() {
-                out.push(Action::NewTake);
-            }
-        });
-        ui.separator();
-        ui.heading("Effector");
-        for e in Effector::ALL {
-            let n = ed.take().track(e).map_or(0, |t| t.len());
-            let label = format!("{e} ({n} keys)");
-            if ui
-                .selectable_label(ed.doc().selected == Some(e), label)
-                .clicked()
-                && ed.recording().is_none()
-            {
-                out.push(Action::Edit(Command::Select(e)));
-            }
-        }
-        super::motion_ui::side_section(ui, ed, out);
-        ui.separator();
-        super::layer_ui::layers(ui, ed, out);
-        ui.separator();
-        ui.heading("Smoothing");
-        let s = &mut ed.smoothing;
-        egui::ComboBox::from_label("method")
-            .selected_text(s.method.name())
-            .show_ui(ui, |ui| {
-                for m in SmoothingMethod::ALL {
-                    ui.selectable_value(&mut s.method, m, m.name());
+            super::motion_ui::file_section(ui, ed, out);
+            ui.text_edit_singleline(&mut ed.file_field);
+            ui.horizontal(|ui| {
+                let path = std::path::PathBuf::from(ed.file_field.trim());
+                if ui.button("Open").clicked() {
+                    out.push(Action::Open(path.clone()));
+                }
+                if ui.button("Save as").clicked() {
+                    out.push(Action::SaveAs(path));
+                }
+                if ui.button("New take").clicked() {
+                    out.push(Action::NewTake);
                 }
             });
-        ui.add(egui::Slider::new(&mut s.window, 0.05..=3.0).text("window s"));
-        ui.add(egui::Slider::new(&mut s.factor, 1.0..=50.0).text("factor"));
-        if ui.button("Smooth last overwrite (O)").clicked() {
-            out.push(Action::Smooth);
-        }
-        ui.separator();
-        ui.heading("Transform");
-        let t = &mut ed.transform;
-        ui.checkbox(&mut t.all, "all tracks (else the selected)");
-        ui.checkbox(&mut t.in_segment, "only the segment range");
-        ui.add(
-            egui::Slider::new(&mut t.speed, 0.1..=10.0)
-                .logarithmic(true)
-                .text("speed"),
-        );
-        ui.horizontal(|ui| {
-            ui.label("translate");
-            for v in t.translate.iter_mut() {
-                ui.add(egui::DragValue::new(v).speed(0.01));
+            ui.separator();
+            ui.heading("Effector");
+            for e in Effector::ALL {
+                let n = ed.take().track(e).map_or(0, |t| t.len());
+                let label = format!("{e} ({n} keys)");
+                if ui
+                    .selectable_label(ed.doc().selected == Some(e), label)
+                    .clicked()
+                    && ed.recording().is_none()
+                {
+                    out.push(Action::Edit(Command::Select(e)));
+                }
             }
-        });
-        ui.add(egui::Slider::new(&mut t.rotate_xoy, -180.0..=180.0).text("rotate-xoy °"));
-        ui.add(
-            egui::Slider::new(&mut t.scale, 0.1..=10.0)
-                .logarithmic(true)
-                .text("scale"),
-        );
-        ui.checkbox(&mut t.use_pivot, "pivot (else the mean position)");
-        if t.use_pivot {
+            super::motion_ui::side_section(ui, ed, out);
+            ui.separator();
+            super::layer_ui::layers(ui, ed, out);
+            ui.separator();
+            ui.heading("Smoothing");
+            let s = &mut ed.smoothing;
+            egui::ComboBox::from_label("method")
+                .selected_text(s.method.name())
+                .show_ui(ui, |ui| {
+                    for m in SmoothingMethod::ALL {
+                        ui.selectable_value(&mut s.method, m, m.name());
+                    }
+                });
+            ui.add(egui::Slider::new(&mut s.window, 0.05..=3.0).text("window s"));
+            ui.add(egui::Slider::new(&mut s.factor, 1.0..=50.0).text("factor"));
+            if ui.button("Smooth last overwrite (O)").clicked() {
+                out.push(Action::Smooth);
+            }
+            ui.separator();
+            ui.heading("Transform");
+            let t = &mut ed.transform;
+            ui.checkbox(&mut t.all, "all tracks (else the selected)");
+            ui.checkbox(&mut t.in_segment, "only the segment range");
+            ui.add(
+                egui::Slider::new(&mut t.speed, 0.1..=10.0)
+                    .logarithmic(true)
+                    .text("speed"),
+            );
             ui.horizontal(|ui| {
-                for v in t.pivot.iter_mut() {
+                ui.label("translate");
+                for v in t.translate.iter_mut() {
                     ui.add(egui::DragValue::new(v).speed(0.01));
                 }
             });
-        }
-        ui.horizontal(|ui| {
-            if ui.button("Apply transform").clicked() {
-                out.push(Action::ApplyTransform);
+            ui.add(egui::Slider::new(&mut t.rotate_xoy, -180.0..=180.0).text("rotate-xoy °"));
+            ui.add(
+                egui::Slider::new(&mut t.scale, 0.1..=10.0)
+                    .logarithmic(true)
+                    .text("scale"),
+            );
+            ui.checkbox(&mut t.use_pivot, "pivot (else the mean position)");
+            if t.use_pivot {
+                ui.horizontal(|ui| {
+                    for v in t.pivot.iter_mut() {
+                        ui.add(egui::DragValue::new(v).speed(0.01));
+                    }
+                });
             }
-            if ui.button("Reset").clicked() {
-                *t = Default::default();
-            }
+            ui.horizontal(|ui| {
+                if ui.button("Apply transform").clicked() {
+                    out.push(Action::ApplyTransform);
+                }
+                if ui.button("Reset").clicked() {
+                    *t = Default::default();
+                }
+            });
         });
-    });
 }
 
 /// The in-headset panel: play, record, segment markers, smoothing, undo and save in large

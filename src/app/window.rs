@@ -69,6 +69,11 @@ pub struct WindowApp {
 
 impl WindowApp {
     /// Validation messages reported by the Vulkan layers so far.
+    /// The UI panel cache's counts (`None` before the window's renderer exists).
+    pub fn ui_stats(&self) -> Option<crate::gpu::ui::UiStats> {
+        self.renderer.as_ref().and_then(|r| r.ui_stats())
+    }
+
     pub fn validation_messages(&self) -> Vec<String> {
         self.renderer
             .as_ref()
