@@ -11,8 +11,9 @@ use airpuppet::gpu::offscreen::{Headless, RgbaImage};
 use airpuppet::gpu::scene::{
     path_colour, ContactMark, FrameInput, Trajectories, TrajectoryView, BACKGROUND, CONTACT_MARK,
 };
-use airpuppet::gpu::{RenderOptions, Validation};
 use glam::{DQuat, DVec3, Vec2, Vec3};
+
+mod render_common;
 
 const W: u32 = 320;
 const H: u32 = 240;
@@ -21,11 +22,7 @@ const SWING: f64 = 0.6;
 const SLIDE: f64 = 0.02;
 
 fn headless() -> Headless {
-    let opts = RenderOptions {
-        validation: Validation::Required,
-        ..airpuppet::app::switches::render_options()
-    };
-    Headless::new(&opts, W, H).unwrap_or_else(|e| panic!("no Vulkan device: {e}"))
+    render_common::headless(W, H)
 }
 
 /// A foot moving along +x at `z`, planted (sliding slowly, 4 mm below 0) over `[a, b]` from

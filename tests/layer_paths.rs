@@ -6,19 +6,16 @@ use airpuppet::core::layer::{Layer, LayerMode};
 use airpuppet::core::{Effector, Key, Take, Track};
 use airpuppet::gpu::offscreen::{Headless, RgbaImage};
 use airpuppet::gpu::scene::{path_colour, FrameInput, Trajectories, TrajectoryView, BACKGROUND};
-use airpuppet::gpu::{RenderOptions, Validation};
 use glam::{DQuat, DVec3, Vec2, Vec3};
+
+mod render_common;
 
 const W: u32 = 320;
 const H: u32 = 240;
 const LIFT: f64 = 0.2;
 
 fn headless() -> Headless {
-    let opts = RenderOptions {
-        validation: Validation::Required,
-        ..airpuppet::app::switches::render_options()
-    };
-    Headless::new(&opts, W, H).unwrap_or_else(|e| panic!("no Vulkan device: {e}"))
+    render_common::headless(W, H)
 }
 
 /// 11 keys over 2 s at `at(s)`, s in [0, 1].

@@ -13,10 +13,11 @@ use airpuppet::core::take::EffectorTargets;
 use airpuppet::gpu::offscreen::{Headless, RgbaImage};
 use airpuppet::gpu::scene::{CharacterPose, FrameInput, BACKGROUND};
 use airpuppet::gpu::take_scene::{upload_character, Posing, RigPosing};
-use airpuppet::gpu::{RenderOptions, Validation};
 use airpuppet::io::gltf_rig::{builtin_rig, load_rig};
 use glam::{Mat4, Vec3};
 use serde_json::json;
+
+mod render_common;
 
 const W: u32 = 320;
 const H: u32 = 320;
@@ -451,16 +452,7 @@ fn edited_figure(dir: &Path, edit: impl FnOnce(&mut serde_json::Value)) -> PathB
 }
 
 fn headless() -> Headless {
-    // The renderer's switches of the environment (AIRPUPPET_GPU, AIRPUPPET_MSAA, ...), as
-    // the binary reads them, with validation required.
-    let opts = RenderOptions {
-        validation: Validation::Required,
-        ..airpuppet::app::switches::render_options()
-    };
-    match Headless::new(&opts, W, H) {
-        Ok(h) => h,
-        Err(e) => panic!("no Vulkan device for the rendering tests: {e}"),
-    }
+    render_common::headless(W, H)
 }
 
 /// The camera of the figure tests: straight in front of the torso.

@@ -9,24 +9,13 @@ use airpuppet::gpu::offscreen::{Headless, RgbaImage};
 use airpuppet::gpu::renderer::PATH_HALF_WIDTH;
 use airpuppet::gpu::scene::{path_colour, CharacterPose, FrameInput, Trajectories, BACKGROUND};
 use airpuppet::gpu::take_scene::{ShowOptions, StandIn, TakeScene};
-use airpuppet::gpu::{RenderOptions, Validation};
 use glam::{DQuat, Mat4, Vec2, Vec3};
+
+mod render_common;
+use render_common::headless;
 
 const W: u32 = 320;
 const H: u32 = 240;
-
-fn headless(w: u32, h: u32) -> Headless {
-    // The renderer's switches of the environment (AIRPUPPET_GPU, AIRPUPPET_MSAA, ...), as
-    // the binary reads them, with validation required.
-    let opts = RenderOptions {
-        validation: Validation::Required,
-        ..airpuppet::app::switches::render_options()
-    };
-    match Headless::new(&opts, w, h) {
-        Ok(h) => h,
-        Err(e) => panic!("no Vulkan device for the rendering tests: {e}"),
-    }
-}
 
 fn assert_no_validation(h: &Headless) {
     let log = h.instance.validation_log();

@@ -385,34 +385,8 @@ fn the_mirror_window_shows_the_session_on_the_desktop() {
 #[test]
 fn the_panel_is_pressed_by_pointing_and_pulling_the_trigger() {
     need_runtime!();
-    use airpuppet::xr::panel::Panel;
-    use glam::Vec3;
     // The panel's Record button (first button row, egui's default fonts), in panel pixels.
-    let (w, h) = Panel::beside_user().pixels;
-    let (u, v) = (90.0 / w as f32, 23.0 / h as f32);
-    let panel = Panel::beside_user();
-    let local = Vec3::new((u - 0.5) * panel.size.x, (0.5 - v) * panel.size.y, 0.0);
-    let target = panel.pose.position + panel.pose.orientation * local;
-    // The controller 30 cm in front of the button, pointing at it (its -Z into the panel).
-    let hand = target + panel.pose.orientation * Vec3::new(0.0, 0.0, 0.3);
-    let q = panel.pose.orientation;
-    let key = |t: f64, trigger: f32| {
-        serde_json::json!({"t": t, "pos": [hand.x, hand.y, hand.z],
-            "rot": [q.x, q.y, q.z, q.w], "trigger": trigger})
-    };
-    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
-        "AIRPUPPET_XR_HEADLESS_PROFILE",
-        "/interaction_profiles/oculus/touch_controller",
-    );
-    let motion = h.path("motion.json");
-    std::fs::write(
-        &motion,
-        serde_json::json!({"left": [], "right": [key(0.0, 0.0), key(0.5, 0.0),
-            key(0.6, 1.0), key(0.8, 1.0), key(0.9, 0.0)]})
-        .to_string(),
-    )
-    .expect("motion file");
-    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
+    let h = press_panel_at(Headless::new(), 90.0, 23.0);
     let out = h.run(&["--exit-after", "1.6"]);
     let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
     assert_eq!(
@@ -614,22 +588,26 @@ fn a_still_pinch_with_tracking_noise_records_a_steady_path() {
     h.assert_xr_valid(&out);
 }
 
-/// Points the right controller at panel pixel `(x, y)` and pulls the trigger
-/// from 0.6 s to 0.8 s.
-fn press_panel_at(h: Headless, x: f32, y: f32) -> Headless {
+/// A key of the right controller 30 cm in front of panel pixel `(x, y)`, pointing at it (its
+/// -Z into the panel), at time `t` with the trigger at `trigger`.
+fn at_panel(x: f32, y: f32) -> impl Fn(f64, f32) -> serde_json::Value {
     use airpuppet::xr::panel::Panel;
     use glam::Vec3;
-    let (pw, ph) = airpuppet::xr::panel::Panel::beside_user().pixels;
-    let (u, v) = (x / pw as f32, y / ph as f32);
     let panel = Panel::beside_user();
+    let (pw, ph) = panel.pixels;
+    let (u, v) = (x / pw as f32, y / ph as f32);
     let local = Vec3::new((u - 0.5) * panel.size.x, (0.5 - v) * panel.size.y, 0.0);
     let target = panel.pose.position + panel.pose.orientation * local;
     let hand = target + panel.pose.orientation * Vec3::new(0.0, 0.0, 0.3);
     let q = panel.pose.orientation;
-    let key = |t: f64, trigger: f32| {
+    move |t, trigger| {
         serde_json::json!({"t": t, "pos": [hand.x, hand.y, hand.z],
             "rot": [q.x, q.y, q.z, q.w], "trigger": trigger})
-    };
+    }
+}
+
+/// `h` with Touch controllers (no hand tracking) moving the right controller along `right`.
+fn with_controller_motion(h: Headless, right: Vec<serde_json::Value>) -> Headless {
     let h = h.set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
         "AIRPUPPET_XR_HEADLESS_PROFILE",
         "/interaction_profiles/oculus/touch_controller",
@@ -637,12 +615,24 @@ fn press_panel_at(h: Headless, x: f32, y: f32) -> Headless {
     let motion = h.path("motion.json");
     std::fs::write(
         &motion,
-        serde_json::json!({"left": [], "right": [key(0.0, 0.0), key(0.5, 0.0),
-            key(0.6, 1.0), key(0.8, 1.0), key(0.9, 0.0)]})
-        .to_string(),
+        serde_json::json!({"left": [], "right": right}).to_string(),
     )
     .expect("motion file");
     h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string())
+}
+
+/// Points the right controller at panel pixel `(x, y)` and pulls the trigger
+/// from 0.6 s to 0.8 s.
+fn press_panel_at(h: Headless, x: f32, y: f32) -> Headless {
+    let key = at_panel(x, y);
+    let right = vec![
+        key(0.0, 0.0),
+        key(0.5, 0.0),
+        key(0.6, 1.0),
+        key(0.8, 1.0),
+        key(0.9, 0.0),
+    ];
+    with_controller_motion(h, right)
 }
 
 #[test]
@@ -704,25 +694,9 @@ const NEW_LAYER_BUTTON: (f32, f32) = (202.0, 96.0);
 #[test]
 fn a_recording_after_the_panels_new_layer_goes_into_an_additive_layer() {
     need_runtime!();
-    use airpuppet::xr::panel::Panel;
-    use glam::Vec3;
     // Point at "+ Layer" and pull the trigger, then grab the right hand, record a 0.3 m pull
     // along +X (A starts and finishes) and let go: the same pull as the grab-and-record tests.
-    let panel = Panel::beside_user();
-    let (pw, ph) = panel.pixels;
-    let (u, v) = (
-        NEW_LAYER_BUTTON.0 / pw as f32,
-        NEW_LAYER_BUTTON.1 / ph as f32,
-    );
-    let local = Vec3::new((u - 0.5) * panel.size.x, (0.5 - v) * panel.size.y, 0.0);
-    let aim = panel.pose.position
-        + panel.pose.orientation * local
-        + panel.pose.orientation * Vec3::new(0.0, 0.0, 0.3);
-    let q = panel.pose.orientation;
-    let at_panel = |t: f64, trigger: f32| {
-        serde_json::json!({"t": t, "pos": [aim.x, aim.y, aim.z],
-            "rot": [q.x, q.y, q.z, q.w], "trigger": trigger})
-    };
+    let at_panel = at_panel(NEW_LAYER_BUTTON.0, NEW_LAYER_BUTTON.1);
     let [x, y, z] = right_hand_in_stage();
     let at_hand = |t: f64, dx: f32, trigger: f32, a: bool| {
         serde_json::json!({"t": t, "pos": [x + dx, y, z], "rot": [0.0, 0.0, 0.0, 1.0],
@@ -744,17 +718,7 @@ fn a_recording_after_the_panels_new_layer_goes_into_an_additive_layer() {
         at_hand(3.3, 0.3, 1.0, false),
         at_hand(3.5, 0.3, 0.0, false),
     ];
-    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
-        "AIRPUPPET_XR_HEADLESS_PROFILE",
-        "/interaction_profiles/oculus/touch_controller",
-    );
-    let motion = h.path("motion.json");
-    std::fs::write(
-        &motion,
-        serde_json::json!({"left": [], "right": right}).to_string(),
-    )
-    .expect("motion file");
-    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
+    let h = with_controller_motion(Headless::new(), right);
     let saved = h.path("out.take.json");
     let out = h.run(&[
         "--exit-after",
