@@ -81,8 +81,15 @@ const PANEL_FILL: egui::Color32 = egui::Color32::from_rgb(40, 44, 60);
 const INNER_FILL: egui::Color32 = egui::Color32::from_rgb(20, 22, 30);
 
 /// A top panel showing `label` and a right panel with a box inside showing `label` too, their
-/// fills (the box's as well) left to the renderer as backdrops, as the editor's UI does.
-fn panels(ui: &mut egui::Ui, label: &str) -> Vec<Backdrop> {
+/// fills (the box's as well) left to the renderer as backdrops, as the editor's UI does. With
+/// a `phase` (steady frames), the box also shows a digit of it and a line of the side panel
+/// crosses the box (so the box is drawn alone while the panel around it is copied), and a line
+/// over everything moves with it: the overlay, returned with the backdrops.
+fn panels(
+    ui: &mut egui::Ui,
+    label: &str,
+    phase: Option<u32>,
+) -> (Vec<Backdrop>, Vec<egui::epaint::ClippedShape>) {
     let frame = egui::Frame::new()
         .fill(egui::Color32::TRANSPARENT)
         .inner_margin(4.0);
@@ -107,6 +114,26 @@ fn panels(ui: &mut egui::Ui, label: &str) -> Vec<Backdrop> {
                 egui::FontId::proportional(12.0),
                 egui::Color32::WHITE,
             );
+            if let Some(phase) = phase {
+                // Two digits in turn (each new glyph is a texture change, which draws every
+                // panel): once both are in the font texture, the box alone is drawn.
+                let digit = ["1", "2"][phase.min(4) as usize % 2];
+                ui.painter_at(rect).text(
+                    rect.right_center(),
+                    egui::Align2::RIGHT_CENTER,
+                    digit,
+                    egui::FontId::proportional(12.0),
+                    egui::Color32::WHITE,
+                );
+                let across = ui.max_rect();
+                ui.painter().line_segment(
+                    [
+                        egui::pos2(across.left(), rect.center().y),
+                        egui::pos2(across.right(), rect.center().y),
+                    ],
+                    egui::Stroke::new(3.0, egui::Color32::YELLOW),
+                );
+            }
             rect
         });
     let mut backdrops: Vec<Backdrop> = [top.response.rect, side.response.rect]
@@ -119,7 +146,18 @@ fn panels(ui: &mut egui::Ui, label: &str) -> Vec<Backdrop> {
         rect: side.inner,
         colour: INNER_FILL,
     });
-    backdrops
+    let overlay = phase.map(|phase| {
+        let x = side.response.rect.left() + 10.0 + 7.0 * phase.min(4) as f32;
+        let screen = ui.max_rect();
+        egui::epaint::ClippedShape {
+            clip_rect: screen,
+            shape: egui::Shape::line_segment(
+                [egui::pos2(x, screen.top()), egui::pos2(x, screen.bottom())],
+                egui::Stroke::new(2.0, egui::Color32::from_rgb(255, 0, 255)),
+            ),
+        }
+    });
+    (backdrops, overlay.into_iter().collect())
 }
 
 impl App {
@@ -232,11 +270,15 @@ impl ApplicationHandler for App {
             // glyphs are in the font texture (a texture change redraws every panel).
             format!("playing {}", 1 + self.presented % 4 / 2)
         };
-        let mut backdrops = Vec::new();
-        let mut out = self.egui.run_ui(raw, |ui| backdrops = panels(ui, &label));
+        let (mut backdrops, mut overlay) = (Vec::new(), Vec::new());
+        let phase = steady.then_some(self.steady);
+        let mut out = self
+            .egui
+            .run_ui(raw, |ui| (backdrops, overlay) = panels(ui, &label, phase));
         let primitives = self
             .egui
             .tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
+        let overlay = self.egui.tessellate(overlay, out.pixels_per_point);
         let with_ui = steady || self.presented % 2 == 0 || !out.textures_delta.is_empty();
         let pixels_per_point = out.pixels_per_point;
         let mut ui = UiFrame {
@@ -244,6 +286,7 @@ impl ApplicationHandler for App {
             textures: &mut out.textures_delta,
             pixels_per_point,
             backdrops: &backdrops,
+            overlay: &overlay,
         };
         if steady {
             if self.steady == 0 {
@@ -353,15 +396,16 @@ fn swapchain_presents_resizes_and_skips_when_minimised() {
     // the swapchain image (the screenshot above is one of them).
     let stats = r.renderer.layer_stats();
     assert!(stats.hits >= 6 && stats.builds >= 2, "{stats:?}");
-    // UI frames drew the top panel (its label changed) and copied the side panel; the steady
-    // frames copied both; and a frame with copied panels equals the same frame drawn in full.
+    // UI frames drew the top panel (its label changed) and copied the side panel; the last
+    // steady frames drew the box alone (its digit changed) and copied the panels around it;
+    // and a frame with copied panels equals the same frame drawn in full.
     let before = app.stats_before_steady.expect("UI stats");
     assert!(
         before.panels_drawn >= 5 && before.panels_copied >= 3,
         "{before:?}"
     );
     let ui = r.ui_stats().expect("UI stats");
-    assert!(ui.panels_copied >= before.panels_copied + 6, "{ui:?}");
+    assert!(ui.panels_copied >= before.panels_copied + 4, "{ui:?}");
     let cached = app
         .cached_shot
         .as_ref()
@@ -376,6 +420,14 @@ fn swapchain_presents_resizes_and_skips_when_minimised() {
         .filter(|(a, b)| a != b)
         .count();
     assert_eq!(differing, 0, "cached panels differ from drawn ones");
+    let coloured = |rgb: [u8; 3]| {
+        live.pixels
+            .chunks_exact(4)
+            .filter(|p| p[..3] == rgb)
+            .count()
+    };
+    assert!(coloured([255, 0, 255]) >= 200, "the overlay's line");
+    assert!(coloured([255, 255, 0]) >= 60, "the side panel's line");
     let fill = PANEL_FILL.to_array();
     let panel_pixels = live
         .pixels

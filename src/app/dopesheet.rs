@@ -234,7 +234,7 @@ pub fn show(
     ed: &Editor,
     ds: &mut Dopesheet,
     out: &mut Vec<Action>,
-    mut backdrops: Option<&mut Vec<Backdrop>>,
+    mut deferred: Option<&mut super::ui::Deferred>,
     compact: bool,
 ) {
     ds.follow_version(ed.take_version());
@@ -273,8 +273,8 @@ pub fn show(
             LaneId::base(effector)
         }
     });
-    let mut fill = |r: Rect, c: Color32| match backdrops.as_deref_mut() {
-        Some(b) => b.push(Backdrop { rect: r, colour: c }),
+    let mut fill = |r: Rect, c: Color32| match deferred.as_deref_mut() {
+        Some(d) => d.backdrops.push(Backdrop { rect: r, colour: c }),
         None => {
             painter.rect_filled(r, 0.0, c);
         }
@@ -294,7 +294,9 @@ pub fn show(
         Pos2::new(axis.left, ruler.bottom()),
         Pos2::new(rect.right(), rect.bottom()),
     );
-    draw_ruler(&painter, &axis, ruler, ds.frames);
+    // The ruler and each lane clipped to themselves, so each is a panel of its own for the
+    // renderer's cache (a lane's ticks are drawn again only when they change).
+    draw_ruler(&painter.with_clip_rect(ruler), &axis, ruler, ds.frames);
     // The segment band across every lane.
     let (seg_start, seg_end) = (ed.doc().segment_start, ed.doc().segment_end);
     let marker_t = |which: Drag, t: f64| if ds.drag == Some(which) { ds.drag_t } else { t };
@@ -327,6 +329,7 @@ pub fn show(
     };
     for (i, lane) in lanes.iter().enumerate() {
         let r = lane_rect(i);
+        let painter = painter.with_clip_rect(r);
         let bright = Some(*lane) == selected_lane;
         let (name, colour) = match lane
             .layer
@@ -370,22 +373,32 @@ pub fn show(
     }
     let effectors: Vec<Effector> = lanes.iter().map(|l| l.effector).collect();
     super::motion_ui::dopesheet_marks(&painter, ed, &axis, &effectors, &lane_rect, ruler);
-    // The playhead across the ruler and the lanes.
+    // The playhead across the ruler and the lanes, and the box being dragged: they move every
+    // frame, so they go over the (then cached) lanes when the renderer takes them.
+    let mut over = Vec::new();
     let px = axis.x_of(ed.session.time());
     if (axis.left..=rect.right()).contains(&px) {
-        painter.line_segment(
+        over.push(egui::Shape::line_segment(
             [Pos2::new(px, rect.top()), Pos2::new(px, rect.bottom())],
             Stroke::new(2.0, Color32::WHITE),
-        );
+        ));
     }
     if let Some(Drag::Box { from, .. }) = ds.drag {
-        let r = Rect::from_two_pos(from, ds.drag_box_to);
-        painter.rect_stroke(
-            r,
+        over.push(egui::Shape::rect_stroke(
+            Rect::from_two_pos(from, ds.drag_box_to),
             0.0,
             Stroke::new(1.0, Color32::from_gray(230)),
             egui::StrokeKind::Inside,
-        );
+        ));
+    }
+    match deferred {
+        Some(d) => d
+            .overlay
+            .extend(over.into_iter().map(|shape| egui::epaint::ClippedShape {
+                clip_rect: rect,
+                shape,
+            })),
+        None => painter.extend(over),
     }
     interact(
         ui, ed, ds, out, &resp, &axis, ruler, lanes_area, &lanes, duration, compact,

@@ -226,9 +226,7 @@ impl Mirror {
         for a in std::mem::take(&mut built.actions) {
             ed.apply(a);
         }
-        let primitives = self
-            .egui
-            .tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
+        let (primitives, overlay) = ui::tessellate(&self.egui, &mut out, &mut built);
         let Some(renderer) = self.renderer.as_mut() else {
             return Ok(());
         };
@@ -237,7 +235,8 @@ impl Mirror {
             primitives: &primitives,
             textures: &mut out.textures_delta,
             pixels_per_point: out.pixels_per_point,
-            backdrops: &built.backdrops,
+            backdrops: &built.deferred.backdrops,
+            overlay: &overlay,
         };
         let eye = view_for(size.width.max(1), size.height.max(1));
         scene

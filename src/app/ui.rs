@@ -4,7 +4,7 @@
 //! returns [`Action`]s and the panels' opaque fills as backdrops for the renderer; must not
 //! edit the document itself.
 
-use egui::{Color32, Pos2, Sense, Vec2};
+use egui::{Color32, Pos2, Rect, Sense, Vec2};
 
 use super::dopesheet::{self, Dopesheet};
 use super::editor::{Action, Editor};
@@ -19,11 +19,34 @@ use crate::gpu::ui::Backdrop;
 /// Fill of the bottom timeline panel (tests look for it in screenshots).
 pub const TIMELINE_FILL: Color32 = Color32::from_rgb(34, 40, 58);
 
-/// What the UI of one frame asked for, and the panel backgrounds it left to the renderer.
+/// What the UI of one frame asked for, and what it left to the renderer.
 #[derive(Default)]
 pub struct Built {
     pub actions: Vec<Action>,
+    pub deferred: Deferred,
+}
+
+/// What the panels leave to the renderer instead of painting it through egui: their opaque
+/// fills ([`Backdrop`]), and the shapes that move every frame over panels that otherwise stay
+/// the same (the playhead), drawn over everything and never cached (`UiFrame::overlay`).
+#[derive(Default)]
+pub struct Deferred {
     pub backdrops: Vec<Backdrop>,
+    pub overlay: Vec<egui::epaint::ClippedShape>,
+}
+
+/// This frame's egui shapes and the overlay `built` left, tessellated (primitives, overlay).
+pub fn tessellate(
+    ctx: &egui::Context,
+    out: &mut egui::FullOutput,
+    built: &mut Built,
+) -> (Vec<egui::ClippedPrimitive>, Vec<egui::ClippedPrimitive>) {
+    let ppp = out.pixels_per_point;
+    let overlay = std::mem::take(&mut built.deferred.overlay);
+    (
+        ctx.tessellate(std::mem::take(&mut out.shapes), ppp),
+        ctx.tessellate(overlay, ppp),
+    )
 }
 
 /// Shows `panel` in `frame`; an opaque fill is left to the renderer (a cleared rectangle,
@@ -52,13 +75,13 @@ fn panel_over_backdrop(
 /// Builds the whole UI for this frame.
 pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
     let mut actions = Vec::new();
-    let mut backdrops = Vec::new();
+    let mut deferred = Deferred::default();
     let panel_frame = egui::Frame::side_top_panel(ui.style());
     let toolbar = panel_over_backdrop(egui::Panel::top("toolbar"), panel_frame, ui, |ui| {
         toolbar(ui, ed, &mut actions)
     });
-    backdrops.extend(toolbar);
-    let mut inner = Vec::new();
+    deferred.backdrops.extend(toolbar);
+    let mut inner = Deferred::default();
     let mut ds = std::mem::take(&mut ed.dopesheet);
     let timeline = panel_over_backdrop(
         egui::Panel::bottom("timeline").resizable(false),
@@ -67,15 +90,16 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
         |ui| timeline(ui, ed, &mut ds, &mut actions, Some(&mut inner), false),
     );
     ed.dopesheet = ds;
-    backdrops.extend(timeline);
-    backdrops.extend(inner);
+    deferred.backdrops.extend(timeline);
+    deferred.backdrops.extend(inner.backdrops);
+    deferred.overlay.extend(inner.overlay);
     let side = panel_over_backdrop(
         egui::Panel::right("panels").default_size(230.0),
         panel_frame,
         ui,
         |ui| side(ui, ed, &mut actions),
     );
-    backdrops.extend(side);
+    deferred.backdrops.extend(side);
     let ctx = ui.ctx().clone();
     if ed.show_help {
         let mut open = true;
@@ -133,7 +157,7 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
             });
         });
     }
-    Built { actions, backdrops }
+    Built { actions, deferred }
 }
 
 fn toolbar(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
@@ -210,19 +234,23 @@ fn toolbar(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {
     });
 }
 
-/// The status line, the dopesheet and the newest messages. With `backdrops`, the lane and
-/// ruler backgrounds are left to the renderer (pushed there), else painted. The messages
-/// have a fixed room, so the panel's height does not change when they come and go.
+/// The status line, the dopesheet and the newest messages. With `deferred`, the backgrounds
+/// (status line, ruler, lanes, messages) and the playhead are left to the renderer, else
+/// painted; the status line changing every frame then leaves the lanes' pixels cached. The
+/// messages have a fixed room, so the panel's height does not change when they come and go.
 fn timeline(
     ui: &mut egui::Ui,
     ed: &Editor,
     ds: &mut Dopesheet,
     out: &mut Vec<Action>,
-    backdrops: Option<&mut Vec<Backdrop>>,
+    mut deferred: Option<&mut Deferred>,
     compact: bool,
 ) {
     let duration = ed.take().duration().max(0.0);
-    ui.horizontal(|ui| {
+    let full_width = |r: Rect, ui: &egui::Ui| {
+        Rect::from_min_max(r.min, Pos2::new(ui.max_rect().right(), r.max.y))
+    };
+    let status = ui.horizontal(|ui| {
         let sel = ed
             .doc()
             .selected
@@ -275,7 +303,15 @@ fn timeline(
             ui.checkbox(&mut ds.frames, "frames (30 fps)");
         }
     });
-    dopesheet::show(ui, ed, ds, out, backdrops, compact);
+    if let Some(d) = deferred.as_deref_mut() {
+        // Half the spacing above and below: the glyphs reach a little past the row.
+        let half = ui.spacing().item_spacing.y / 2.0;
+        d.backdrops.push(Backdrop {
+            rect: full_width(status.response.rect.expand2(Vec2::new(0.0, half)), ui),
+            colour: TIMELINE_FILL,
+        });
+    }
+    dopesheet::show(ui, ed, ds, out, deferred.as_deref_mut(), compact);
     if compact {
         return;
     }
@@ -285,6 +321,12 @@ fn timeline(
         Vec2::new(ui.available_width(), line * MESSAGE_LINES as f32),
         Sense::hover(),
     );
+    if let Some(d) = deferred {
+        d.backdrops.push(Backdrop {
+            rect: full_width(rect, ui),
+            colour: TIMELINE_FILL,
+        });
+    }
     let painter = ui.painter_at(rect);
     let shown: Vec<_> = ed.messages.iter().rev().take(MESSAGE_LINES).rev().collect();
     for (i, m) in shown.iter().enumerate() {

@@ -130,6 +130,7 @@ impl PanelFrame {
             textures: &mut self.textures,
             pixels_per_point: 1.0,
             backdrops: &[],
+            overlay: &[],
         }
     }
 }

@@ -218,9 +218,7 @@ impl WindowApp {
         for a in std::mem::take(&mut built.actions) {
             self.editor.apply(a);
         }
-        let primitives = self
-            .egui
-            .tessellate(std::mem::take(&mut out.shapes), out.pixels_per_point);
+        let (primitives, overlay) = ui::tessellate(&self.egui, &mut out, &mut built);
         let ui_done = Instant::now();
         // Scene
         let frame = self
@@ -239,7 +237,8 @@ impl WindowApp {
             primitives: &primitives,
             textures: &mut out.textures_delta,
             pixels_per_point,
-            backdrops: &built.backdrops,
+            backdrops: &built.deferred.backdrops,
+            overlay: &overlay,
         };
         let camera = self.editor.camera;
         let rendered = frame.with_input(&self.scene, &self.meshes, camera, |input| {

@@ -21,6 +21,9 @@ pub struct UiFrame<'a> {
     pub pixels_per_point: f32,
     /// Opaque rectangles (panel backgrounds) cleared before egui draws over them.
     pub backdrops: &'a [Backdrop],
+    /// Drawn last, over everything and never cached: what moves every frame across panels
+    /// that otherwise stay the same (the playhead over the dopesheet).
+    pub overlay: &'a [egui::ClippedPrimitive],
 }
 
 /// A panel background the UI leaves to this pass: its rectangle is cleared to its colour
@@ -92,7 +95,9 @@ impl UiPass {
             stencil_attachment_format: None,
         });
         let egui_options = Options {
-            in_flight_frames: frames_in_flight.max(1),
+            // Its vertex buffers turn over at each draw, and a frame draws twice at most (the
+            // panels, then the overlay).
+            in_flight_frames: 2 * frames_in_flight.max(1),
             ..Options::default()
         };
         let renderer = EguiRenderer::with_gpu_allocator(
@@ -161,7 +166,21 @@ impl UiPass {
         ui: &UiFrame<'_>,
     ) -> GpuResult<()> {
         let all: Vec<usize> = (0..ui.backdrops.len()).collect();
-        self.draw(cmd, view, extent, ui, &all, ui.primitives)
+        self.draw(cmd, view, extent, ui, &all, ui.primitives)?;
+        self.draw_overlay(cmd, view, extent, ui)
+    }
+
+    fn draw_overlay(
+        &mut self,
+        cmd: vk::CommandBuffer,
+        view: vk::ImageView,
+        extent: vk::Extent2D,
+        ui: &UiFrame<'_>,
+    ) -> GpuResult<()> {
+        if ui.overlay.is_empty() {
+            return Ok(());
+        }
+        self.draw(cmd, view, extent, ui, &[], ui.overlay)
     }
 
     /// Records the UI over `image` / `view` (colour attachment layout, left in it; the image
@@ -176,7 +195,8 @@ impl UiPass {
         extent: vk::Extent2D,
         ui: &UiFrame<'_>,
     ) -> GpuResult<()> {
-        let owners = panel_of_each(ui);
+        let extents: Vec<egui::Rect> = ui.primitives.iter().map(extent_of).collect();
+        let owners = panel_of_each(ui, &extents);
         let textures_changed = std::mem::replace(&mut self.textures_changed, false);
         let Some(owners) = owners.filter(|_| self.cache_enabled && !textures_changed) else {
             if let Some(p) = self.panels.as_mut() {
@@ -297,13 +317,26 @@ impl UiPass {
             unsafe { d.cmd_copy_image(cmd, cache_image, src, image, dst, &regions(&copy)) };
             transition(d, cmd, image, colour, dst, attach, write, drawing);
         }
-        let primitives: Vec<egui::ClippedPrimitive> = ui
-            .primitives
+        let drawn_points: Vec<egui::Rect> = draw
             .iter()
-            .zip(&owners)
-            .filter(|(_, o)| draw.contains(o))
-            .map(|(p, _)| p.clone())
+            .filter_map(|&i| ui.backdrops.get(i).map(|b| b.rect))
             .collect();
+        let mut primitives = Vec::new();
+        for ((p, o), e) in ui.primitives.iter().zip(&owners).zip(&extents) {
+            if draw.contains(o) {
+                primitives.push(p.clone());
+                continue;
+            }
+            // A kept panel's primitive reaching into a panel drawn now (one inside it): that
+            // panel's clear covered it there, so it is drawn again, clipped to that panel.
+            for r in &drawn_points {
+                if e.intersect(*r).is_positive() {
+                    let mut again = p.clone();
+                    again.clip_rect = p.clip_rect.intersect(*r);
+                    primitives.push(again);
+                }
+            }
+        }
         self.draw(cmd, view, extent, ui, &draw, &primitives)?;
         if !drawn_rects.is_empty() {
             let rects: Vec<vk::Rect2D> = drawn_rects.iter().map(|(r, _)| *r).collect();
@@ -317,19 +350,19 @@ impl UiPass {
             transition(d, cmd, image, colour, src, attach, read, drawing);
             if let Some(p) = self.panels.as_mut() {
                 p.layout = src;
-                // A rectangle holding a redrawn one stays valid: whatever is inside it is
-                // copied or drawn after it.
+                // A rectangle holding a redrawn one stays valid (whatever is inside it is
+                // copied or drawn after it); one redrawn now holds only its new pixels.
                 p.held.retain(|(r, _)| {
                     !drawn_rects
                         .iter()
-                        .any(|(w, _)| overlap(r, w) && !contains(r, w))
+                        .any(|(w, _)| overlap(r, w) && (!contains(r, w) || r == w))
                 });
                 p.held.extend(drawn_rects);
             }
         }
         self.stats.panels_drawn += draw.len() as u64;
         self.stats.panels_copied += (rects.iter().flatten().count() - draw.len()) as u64;
-        Ok(())
+        self.draw_overlay(cmd, view, extent, ui)
     }
 
     /// One pass over `view`: the backdrops `backdrops` cleared, then `primitives` drawn.
@@ -407,16 +440,23 @@ impl UiPass {
     }
 }
 
-/// For every primitive, the innermost backdrop whose rectangle holds its clip rectangle (so
-/// it draws nowhere else); `None` when one lies in none (a floating window, a tooltip): then the
-/// panels cannot be cached apart from the rest.
-fn panel_of_each(ui: &UiFrame<'_>) -> Option<Vec<usize>> {
+/// Where a primitive can draw: its clip rectangle, and for a mesh only where its vertices are.
+fn extent_of(p: &egui::ClippedPrimitive) -> egui::Rect {
+    match &p.primitive {
+        egui::epaint::Primitive::Mesh(m) => m.calc_bounds().intersect(p.clip_rect),
+        egui::epaint::Primitive::Callback(_) => p.clip_rect,
+    }
+}
+
+/// For every primitive (drawing within `extents`), the innermost backdrop whose rectangle holds
+/// its extent (so it draws nowhere else); `None` when one lies in none (a floating window, a
+/// tooltip): then the panels cannot be cached apart from the rest.
+fn panel_of_each(ui: &UiFrame<'_>, extents: &[egui::Rect]) -> Option<Vec<usize>> {
     let eps = 1e-3;
-    ui.primitives
+    extents
         .iter()
-        .map(|p| {
-            // The innermost backdrop holding the clip rectangle (the smallest).
-            let c = p.clip_rect;
+        .map(|&c| {
+            // The innermost backdrop holding the extent (the smallest).
             ui.backdrops
                 .iter()
                 .enumerate()
