@@ -149,6 +149,44 @@ fn the_wheel_widens_the_moved_span_during_the_drag() {
     assert_eq!(changed.len(), 1, "{changed:?}");
 }
 
+/// The window the renderer evaluates again during a drag holds every time where the curve
+/// differs from the one at the press, whatever the falloff did meanwhile (and W = 0 too).
+#[test]
+fn the_drag_window_holds_every_change_of_the_curve() {
+    let mut s = session(demo_take(&RestTargets::default()));
+    let before = track(&s, None);
+    let t = between_keys(&before);
+    assert!(s.begin_path_drag(E, t));
+    let (start, end) = (before.start_time(), before.end_time());
+    for (w, by) in [
+        (0.3, DVec3::new(0.05, 0.1, 0.0)),
+        (0.8, DVec3::new(-0.02, 0.04, 0.1)),
+        (0.0, DVec3::new(0.1, 0.0, 0.0)),
+    ] {
+        s.set_path_falloff(w);
+        s.move_path_drag(by);
+        let (e, (from, to)) = s.path_drag_window().expect("dragging");
+        assert_eq!(e, E);
+        assert!(from < t && t < to, "{from} {t} {to}");
+        let live = track(&s, None);
+        let n = 4000;
+        let outside = (0..=n)
+            .map(|i| start + (end - start) * i as f64 / n as f64)
+            .filter(|&x| (x < from || x > to) && live.sample(x) != before.sample(x))
+            .collect::<Vec<f64>>();
+        assert!(
+            outside.is_empty(),
+            "W {w}: the curve changed outside [{from}, {to}] at {outside:?}"
+        );
+        let inside = (0..=n)
+            .map(|i| from + (to - from) * i as f64 / n as f64)
+            .any(|x| live.sample(x) != before.sample(x));
+        assert!(inside, "W {w}: the drag moved the curve");
+    }
+    s.cancel_path_drag();
+    assert!(s.path_drag_window().is_none());
+}
+
 #[test]
 fn a_drag_on_an_additive_layer_moves_its_offsets_only() {
     let mut s = session(demo_take(&RestTargets::default()));

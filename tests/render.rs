@@ -639,33 +639,87 @@ fn frames_from_the_cached_layer_match_frames_drawn_in_full() {
         }
         let a = scene_c.render(&mut cached, opts).expect("cached frame");
         let b = scene_d.render(&mut direct, opts).expect("direct frame");
-        let mut worst = 0;
-        let mut unequal = 0;
-        for (pa, pb) in a.pixels.chunks_exact(4).zip(b.pixels.chunks_exact(4)) {
-            let d = (0..4).map(|k| pa[k].abs_diff(pb[k])).max().unwrap_or(0);
-            worst = worst.max(d);
-            unequal += usize::from(d > 0);
-        }
-        assert!(worst <= 3, "frame {n}: a channel differs by {worst}");
-        assert!(
-            unequal < (W * H / 100) as usize,
-            "frame {n}: {unequal} pixels differ"
+        assert_alike(n, &a, &b);
+        images.push(a);
+    }
+    // A path drag of the left hand, selected: its path changes every frame and is drawn live
+    // over the cached layer of the others, which (after one frame in full for the new
+    // selection) is built once, the live path left out, and reused.
+    let built = cached.renderer.layer_stats();
+    let mut take = scene_c.take.clone();
+    for k in 0..5 {
+        let lowered = track(
+            left_hand_arc()
+                .keys()
+                .iter()
+                .map(|key| (key.t, key.pos.as_vec3() - Vec3::Y * (0.04 * k as f32))),
         );
-        if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
-            let _ = a.write_png(&std::path::Path::new(&dir).join(format!("cached_{n}.png")));
+        let window = (lowered.start_time(), lowered.end_time());
+        take.set_track(Effector::LeftHand, lowered);
+        let live =
+            scene_c
+                .trajectories
+                .clone()
+                .respliced(&take, 3 + k as u64, Effector::LeftHand, window);
+        for (scene, tr) in [(&mut scene_c, live.clone()), (&mut scene_d, live)] {
+            scene.take = take.clone();
+            scene.trajectories = tr;
+        }
+        let opts = ShowOptions {
+            time: 1.0,
+            selected: Some(Effector::LeftHand),
+            ..turned
+        };
+        let a = scene_c.render(&mut cached, &opts).expect("cached frame");
+        let b = scene_d.render(&mut direct, &opts).expect("direct frame");
+        assert_alike(11 + k, &a, &b);
+        if k > 0 {
+            assert!(
+                differing_pixels(&a, &images[images.len() - 1]) > 50,
+                "the path moved"
+            );
         }
         images.push(a);
     }
+    let live = cached.renderer.layer_stats();
+    assert_eq!(
+        (
+            live.direct - built.direct,
+            live.builds - built.builds,
+            live.hits - built.hits
+        ),
+        (1, 1, 3),
+        "{live:?}"
+    );
     // The sequence means something: the character moved between frames, and most frames came
     // from the cache (after each change of view: one frame in full, one building it; after a
     // change of take alone: one building it).
     assert!(differing_pixels(&images[0], &images[1]) > 100);
-    let stats = cached.renderer.layer_stats();
-    assert_eq!(stats.builds, 3, "{stats:?}");
-    assert_eq!(stats.hits, 2 + 1 + 2, "{stats:?}");
+    assert_eq!(built.builds, 3, "{built:?}");
+    assert_eq!(built.hits, 2 + 1 + 2, "{built:?}");
     assert_eq!(direct.renderer.layer_stats().hits, 0);
     assert_no_validation(&cached);
     assert_no_validation(&direct);
+}
+
+/// Frame `n` from the cached layer against the same frame drawn in full: pixels away from the
+/// character equal, where the paths are composited over it within rounding.
+fn assert_alike(n: usize, a: &RgbaImage, b: &RgbaImage) {
+    let mut worst = 0;
+    let mut unequal = 0;
+    for (pa, pb) in a.pixels.chunks_exact(4).zip(b.pixels.chunks_exact(4)) {
+        let d = (0..4).map(|k| pa[k].abs_diff(pb[k])).max().unwrap_or(0);
+        worst = worst.max(d);
+        unequal += usize::from(d > 0);
+    }
+    assert!(worst <= 3, "frame {n}: a channel differs by {worst}");
+    assert!(
+        unequal < (W * H / 100) as usize,
+        "frame {n}: {unequal} pixels differ"
+    );
+    if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
+        let _ = a.write_png(&std::path::Path::new(&dir).join(format!("cached_{n}.png")));
+    }
 }
 
 /// The left hand's arc, 20 cm lower.

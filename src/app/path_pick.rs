@@ -338,6 +338,7 @@ mod tests {
             duration: 1.0,
             paths: vec![path],
             below: None,
+            live: None,
         };
         let far = px + across * (PICK_RADIUS_PX + 2.0);
         assert!(pick(clip, w, h, &tr, |_| true, far).is_none());
@@ -478,6 +479,7 @@ mod tests {
             duration: 1.0,
             paths: vec![line()],
             below: None,
+            live: None,
         };
         let hand = Vec3::new(0.07, 1.02, 0.01);
         let hit = nearest_in_space(&tr, hand, VR_GRAB_RADIUS).expect("near the line");

@@ -51,6 +51,8 @@ pub struct SceneBuilder {
     live_paths: u64,
     /// The document generation the live paths were built from.
     live_base: Option<u64>,
+    /// The times of the dragged path evaluated again in the last frame of a path drag.
+    drag_window: Option<(f64, f64)>,
 }
 
 /// One frame's scene data, owned; [`SceneFrame::with_input`] lends it as a `FrameInput`.
@@ -105,23 +107,39 @@ impl SceneBuilder {
                 .target()
                 .zip(ed.doc().selected)
                 .map(|(l, e)| (e, l));
-            // A path drag changes only its track since it began: the other paths are kept.
+            // A path drag changes only its track since it began, and that within a window of
+            // time: the other paths, and the dragged one outside the window, are kept. (The
+            // window of the last frame is evaluated too: W may have shrunk since.)
             let dragged = ed
                 .session
                 .path_drag()
-                .map(|d| (d.effector(), ed.take_version_of(d.began_at())));
+                .map(|d| ed.take_version_of(d.began_at()));
+            let now = ed.session.path_drag_window();
+            let window = now.map(|(e, (a, b))| {
+                let (a, b) = self
+                    .drag_window
+                    .map_or((a, b), |(pa, pb)| (a.min(pa), b.max(pb)));
+                (e, (a, b))
+            });
+            if self
+                .trajectories
+                .as_ref()
+                .is_none_or(|t| t.generation != generation)
+            {
+                self.drag_window = now.map(|(_, w)| w);
+            }
             self.trajectories = Some(match self.trajectories.take() {
                 Some(t) if t.generation == generation && t.below_of() == below => t,
                 Some(t) if t.generation == generation => t.with_below(ed.take(), below),
                 previous => {
                     self.live_path_at = None;
-                    let rebuilt = match (previous, dragged) {
-                        (Some(previous), Some((e, from)))
+                    let rebuilt = match (previous, dragged, window) {
+                        (Some(previous), Some(from), Some((e, window)))
                             if previous.generation & LIVE_GENERATION == 0
                                 && previous.generation >= from
                                 && previous.generation < generation =>
                         {
-                            Trajectories::rebuilt(ed.take(), generation, e, previous)
+                            previous.respliced(ed.take(), generation, e, window)
                         }
                         _ => Trajectories::from_take(ed.take(), generation),
                     };

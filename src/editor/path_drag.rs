@@ -150,6 +150,20 @@ impl Session {
         DragSpan::of(track, time, self.path_falloff).ok()
     }
 
+    /// The drag in progress: its effector, and the times between which its curve can differ
+    /// from the one at the press (the moved keys and two keys either side, whose slopes and
+    /// intervals follow them).
+    pub fn path_drag_window(&self) -> Option<(Effector, (f64, f64))> {
+        let d = self.path_drag.as_ref()?;
+        let keys = self.take().track_in(d.layer, d.effector)?.keys();
+        let span = d.live.span();
+        let first = keys.get(span.start.saturating_sub(2))?.t;
+        let last = keys
+            .get((span.end + 1).min(keys.len().saturating_sub(1)))?
+            .t;
+        Some((d.effector, (first, last)))
+    }
+
     /// Grabs `e`'s path at `time` (seconds, within its keys) on the target track. Refused
     /// while recording, and where the target has no track of `e`. A drag still in progress
     /// is committed first. Returns whether the drag began.

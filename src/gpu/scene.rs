@@ -272,6 +272,17 @@ impl TrajectoryPath {
     /// `effector`'s path of the base and the active layers strictly below `layer` (the motion
     /// an additive layer adds to); `layer >= layers().len()` is the whole composition.
     pub fn below(effector: Effector, take: &Take, layer: usize) -> Option<TrajectoryPath> {
+        TrajectoryPath::below_within(effector, take, layer, ALL_TIME)
+    }
+
+    /// [`Self::below`] within the times `window` only (its ends included): points, keys and
+    /// ticks there.
+    fn below_within(
+        effector: Effector,
+        take: &Take,
+        layer: usize,
+        window: (f64, f64),
+    ) -> Option<TrajectoryPath> {
         let base = take.track(effector)?;
         let playing: Vec<(&crate::core::Track, f64)> = (0..take.layers().len().min(layer))
             .filter(|&i| take.is_active(i))
@@ -282,20 +293,20 @@ impl TrajectoryPath {
             })
             .collect();
         if playing.is_empty() {
-            return Some(TrajectoryPath::of(effector, base));
+            return Some(TrajectoryPath::of_within(effector, base, window));
         }
         // The composition is smooth between these times: every key of every track involved,
         // and the ends of each layer track's fades (its envelope steps there when it has no
         // fade, so the path gets a point on either side).
         let mut keys: Vec<f64> = base.keys().iter().map(|k| k.t).collect();
-        let mut breaks = Vec::new();
+        let mut breaks = vec![window.0, window.1];
         for (track, fade) in &playing {
             keys.extend(track.keys().iter().map(|k| k.t));
             let (a, b) = (track.start_time(), track.end_time());
             breaks.extend([a, b, a + fade, b - fade, a - STEP_EPS, b + STEP_EPS]);
         }
         let sorted = |mut v: Vec<f64>| {
-            v.retain(|t| t.is_finite());
+            v.retain(|t| t.is_finite() && (window.0..=window.1).contains(t));
             v.sort_by(f64::total_cmp);
             v.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
             v
@@ -319,8 +330,10 @@ impl TrajectoryPath {
                 points.extend((1..n).map(|j| at(t + dt * j as f64 / n as f64)));
             }
         }
-        let (first, last) = (times[0], times[times.len() - 1]);
-        let (seconds, tenths) = ticks(first, last, at);
+        let (seconds, tenths) = match (times.first(), times.last()) {
+            (Some(&first), Some(&last)) => ticks(first, last, at),
+            _ => (Vec::new(), Vec::new()),
+        };
         Some(TrajectoryPath {
             effector,
             points: simplify(&points, PATH_TOLERANCE),
@@ -334,7 +347,19 @@ impl TrajectoryPath {
     /// key, plus up to [`MAX_SUBDIVISIONS`] points per key interval, simplified within
     /// [`PATH_TOLERANCE`].
     pub fn of(effector: Effector, track: &crate::core::Track) -> TrajectoryPath {
-        let keys = track.keys();
+        TrajectoryPath::of_within(effector, track, ALL_TIME)
+    }
+
+    /// [`Self::of`] for the keys within the times `window` and the intervals between them.
+    fn of_within(
+        effector: Effector,
+        track: &crate::core::Track,
+        window: (f64, f64),
+    ) -> TrajectoryPath {
+        let all = track.keys();
+        let lo = all.partition_point(|k| k.t < window.0);
+        let hi = all.partition_point(|k| k.t <= window.1);
+        let keys = &all[lo..hi.max(lo)];
         let mut cursor = track.cursor();
         let mut points = Vec::with_capacity(keys.len());
         let at = |p: glam::DVec3, t: f64| [p.x as f32, p.y as f32, p.z as f32, t as f32];
@@ -350,9 +375,11 @@ impl TrajectoryPath {
             }
         }
         let mut cursor = track.cursor();
-        let (seconds, tenths) = ticks(track.start_time(), track.end_time(), |t| {
-            at(cursor.sample(track, t).0, t)
-        });
+        let (from, to) = (
+            keys.first().map_or(f64::INFINITY, |k| k.t),
+            keys.last().map_or(f64::NEG_INFINITY, |k| k.t),
+        );
+        let (seconds, tenths) = ticks(from, to, |t| at(cursor.sample(track, t).0, t));
         TrajectoryPath {
             effector,
             points: simplify(&points, PATH_TOLERANCE),
@@ -361,7 +388,35 @@ impl TrajectoryPath {
             tenths,
         }
     }
+
+    /// This path (of an earlier version of `take`) after `take` changed only within the
+    /// times `[from, to]` of this effector's curve: that part evaluated again, the rest kept.
+    /// Within tolerance of the path built in full (the parts are simplified apart).
+    pub fn respliced(self, take: &Take, from: f64, to: f64) -> Option<TrajectoryPath> {
+        let piece =
+            TrajectoryPath::below_within(self.effector, take, take.layers().len(), (from, to))?;
+        let (a, b) = (from as f32, to as f32);
+        let splice = |kept: Vec<[f32; 4]>, new: Vec<[f32; 4]>| {
+            let before = kept.partition_point(|p| p[3] < a);
+            let after = kept.partition_point(|p| p[3] <= b);
+            let mut out = Vec::with_capacity(kept.len() - (after - before) + new.len());
+            out.extend_from_slice(&kept[..before]);
+            out.extend(new);
+            out.extend_from_slice(&kept[after.max(before)..]);
+            out
+        };
+        Some(TrajectoryPath {
+            effector: self.effector,
+            points: splice(self.points, piece.points),
+            keys: splice(self.keys, piece.keys),
+            seconds: splice(self.seconds, piece.seconds),
+            tenths: splice(self.tenths, piece.tenths),
+        })
+    }
 }
+
+/// Every time: the window of a whole path.
+const ALL_TIME: (f64, f64) = (f64::NEG_INFINITY, f64::INFINITY);
 
 /// Ticks on the tenths of the take's clock within `[start, end]` (`at` gives the point at a
 /// time; called in increasing time): the whole seconds, then the other tenths.
@@ -394,6 +449,9 @@ pub struct Trajectories {
     /// The path of the motion below the selected layer (drawn faint), and which effector and
     /// layer it is of.
     pub below: Option<(Effector, usize, TrajectoryPath)>,
+    /// The effector whose path changes from frame to frame (a path drag or a recording in
+    /// progress): the renderer draws it apart from its cached layer of the others.
+    pub live: Option<Effector>,
 }
 
 impl Trajectories {
@@ -408,6 +466,7 @@ impl Trajectories {
                 .filter_map(|(effector, _)| TrajectoryPath::composed(effector, take))
                 .collect(),
             below: None,
+            live: None,
         }
     }
 
@@ -451,6 +510,31 @@ impl Trajectories {
             duration: take.duration(),
             paths,
             below: previous.below,
+            live: Some(changed),
+        }
+    }
+
+    /// The paths of `take`, which differs from the take these were built from only in
+    /// `changed`'s curve within the times `window` (a path drag in progress): that part of its
+    /// path is evaluated again ([`TrajectoryPath::respliced`]), everything else kept.
+    pub fn respliced(
+        mut self,
+        take: &Take,
+        generation: u64,
+        changed: Effector,
+        window: (f64, f64),
+    ) -> Trajectories {
+        if let Some(i) = self.paths.iter().position(|p| p.effector == changed) {
+            let old = self.paths.remove(i);
+            if let Some(new) = old.respliced(take, window.0, window.1) {
+                self.paths.insert(i, new);
+            }
+        }
+        Trajectories {
+            generation,
+            duration: take.duration(),
+            live: Some(changed),
+            ..self
         }
     }
 
@@ -516,7 +600,14 @@ mod tests {
         take.set_track(Effector::RightHand, track(5.0));
         let full = Trajectories::from_take(&take, 2);
         let rebuilt = Trajectories::rebuilt(&take, 2, Effector::RightHand, before.clone());
-        assert_eq!(rebuilt, full);
+        assert_eq!(rebuilt.live, Some(Effector::RightHand));
+        assert_eq!(
+            rebuilt,
+            Trajectories {
+                live: Some(Effector::RightHand),
+                ..full.clone()
+            }
+        );
         assert_ne!(
             before.path(Effector::RightHand),
             full.path(Effector::RightHand)
@@ -552,6 +643,90 @@ mod tests {
         );
         assert_eq!(tr.point_at(Effector::Head, 0.0), None);
         assert_eq!(path_colour(0.0), PATH_START);
+    }
+
+    /// Evaluating again only the window where a drag changed the curve gives the path built
+    /// in full (keys and ticks exactly, points within the simplification's tolerance) and
+    /// keeps the old path's points outside the window bit for bit; under a layer too.
+    #[test]
+    fn a_respliced_path_matches_the_path_built_in_full() {
+        use crate::core::drag::{LiveDrag, Profile};
+        use crate::core::layer::{Layer, LayerMode};
+        let e = Effector::RightHand;
+        let wavy = |n: usize, from: f64, scale: f64| {
+            let keys = (0..n)
+                .map(|i| {
+                    let t = from + i as f64 * 0.01;
+                    let p = glam::DVec3::new((t * 2.0).cos(), 1.0 + 0.3 * (t * 3.0).sin(), 0.2 * t);
+                    Key::new(t, p * scale, glam::DQuat::IDENTITY)
+                })
+                .collect();
+            Track::new(keys).expect("keys")
+        };
+        for layered in [false, true] {
+            let mut take = Take::new("t");
+            take.set_track(e, wavy(400, 0.0, 1.0));
+            if layered {
+                take.insert_layer(0, Layer::new("up", LayerMode::Additive))
+                    .expect("layer");
+                take.set_track_in(Some(0), e, wavy(150, 1.2, 0.05))
+                    .expect("layer track");
+            }
+            let old = Trajectories::from_take(&take, 1);
+            let before = take.track(e).expect("track").clone();
+            let (live, mut dragged) =
+                LiveDrag::begin(&before, 2.005, 0.3, Profile::Smooth).expect("drag");
+            live.apply(&mut dragged, glam::DVec3::new(0.05, 0.1, -0.02))
+                .expect("apply");
+            // The keys that moved, found by comparison, and two keys either side.
+            let keys = dragged.keys();
+            let moved: Vec<usize> = (0..keys.len())
+                .filter(|&i| keys[i].pos != before.sample(keys[i].t).0)
+                .collect();
+            let (first, last) = (moved[0], moved[moved.len() - 1]);
+            let window = (keys[first - 2].t, keys[last + 2].t);
+            take.set_track(e, dragged);
+            let full = Trajectories::from_take(&take, 2);
+            let re = old.clone().respliced(&take, 2, e, window);
+            assert_eq!(re.generation, 2);
+            let (r, f, o) = (
+                re.path(e).expect("path"),
+                full.path(e).expect("path"),
+                old.path(e).expect("path"),
+            );
+            assert_eq!(
+                (&r.keys, &r.seconds, &r.tenths),
+                (&f.keys, &f.seconds, &f.tenths),
+                "layered {layered}"
+            );
+            assert_ne!(r.keys, o.keys, "the drag moved keys");
+            let (a, b) = (window.0 as f32, window.1 as f32);
+            let outside = |p: &TrajectoryPath| -> Vec<[f32; 4]> {
+                p.points
+                    .iter()
+                    .filter(|q| q[3] < a || q[3] > b)
+                    .copied()
+                    .collect()
+            };
+            assert_eq!(outside(r), outside(o), "layered {layered}");
+            let v = |p: &[f32; 4]| Vec3::new(p[0], p[1], p[2]);
+            for k in &f.keys {
+                let i = r.points.partition_point(|q| q[3] <= k[3]);
+                let d = r.points[i.saturating_sub(3)..(i + 3).min(r.points.len())]
+                    .windows(2)
+                    .map(|w| {
+                        let (p, q) = (v(&w[0]), v(&w[1]));
+                        let h = ((v(k) - p).dot(q - p) / (q - p).length_squared()).clamp(0.0, 1.0);
+                        (v(k) - p - (q - p) * h).length()
+                    })
+                    .fold(f32::INFINITY, f32::min);
+                assert!(
+                    d <= 2.0 * PATH_TOLERANCE + 1e-6,
+                    "layered {layered}: key at {}: {d}",
+                    k[3]
+                );
+            }
+        }
     }
 
     #[test]

@@ -11,6 +11,7 @@ use super::super::pipeline::PUSH_STAGES;
 use super::super::scene::{EffectorCube, EffectorState, FrameInput, MeshId};
 use super::layer::LayerUse;
 use super::material::{GpuMaterial, FLAG_BLEND, FLAG_FLAT, FLAG_MASK};
+use super::paths::PathsDrawn;
 use super::{Attachments, FrameUniforms, Renderer, CUBE_SIZE};
 
 #[repr(C)]
@@ -165,7 +166,7 @@ impl Renderer {
             // Trajectories, on top of everything. The cached layer holds them already except
             // over what was drawn since: there they are composited from the paths layer.
             if layer == LayerUse::Direct {
-                self.draw_paths(cmd, input, uniforms);
+                self.draw_paths(cmd, input, uniforms, PathsDrawn::All);
             } else if character.is_some() || !input.cubes.is_empty() {
                 // The cached paths over the pixels the character and cubes cover (those inside
                 // a rectangle around them, when they can be bounded).
@@ -202,6 +203,11 @@ impl Renderer {
                     d.cmd_draw(cmd, 3, 1, 0, 0);
                     d.cmd_set_scissor(cmd, 0, &[full]);
                 }
+            }
+
+            // The live path (not in the cached layer) over the others.
+            if layer != LayerUse::Direct {
+                self.draw_paths(cmd, input, uniforms, PathsDrawn::Live);
             }
 
             // Markers, on top.

@@ -8,6 +8,7 @@ use super::super::device::Device;
 use super::super::error::{vk_err, GpuError, GpuResult};
 use super::super::image::{copy_into_attachment, transition, Image};
 use super::super::scene::FrameInput;
+use super::paths::PathsDrawn;
 use super::{Attachments, FrameUniforms, Renderer};
 
 /// How a frame uses the cached layer.
@@ -30,9 +31,9 @@ pub(super) struct LayerKey {
     eye: [f32; 4],
     background: [f32; 3],
     grid: bool,
-    /// The generation of the trajectory points drawn and the effector and layer of the path
-    /// below (none: no paths).
-    points: Option<(u64, Option<(crate::core::Effector, usize)>)>,
+    /// The version of the trajectory points drawn, the live path left out (none: no paths),
+    /// and which effector's path is live.
+    points: Option<(u64, Option<crate::core::Effector>)>,
     selected: Option<crate::core::Effector>,
     segment: Option<(f64, f64)>,
     drag_span: Option<(crate::core::Effector, f64, f64)>,
@@ -146,8 +147,8 @@ impl Renderer {
         let view = &input.view;
         let points = input
             .trajectories
-            .map(|t| (t.generation, t.below_of()))
-            .filter(|&g| self.paths.generation == Some(g));
+            .filter(|t| self.paths.holds(t))
+            .map(|_| (self.paths.rest_version, self.paths.live));
         // Ghosts are blended over the character but under the paths, which a layer drawn
         // before the character cannot give.
         // Single-sample targets only: the composite reads the paths pixel for pixel.
@@ -325,7 +326,7 @@ impl Renderer {
                 if grid {
                     self.draw_grid(cmd, input);
                 }
-                self.draw_paths(cmd, input, uniforms);
+                self.draw_paths(cmd, input, uniforms, PathsDrawn::Cached);
                 d.cmd_end_rendering(cmd);
             }
             transition(

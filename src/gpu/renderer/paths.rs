@@ -23,6 +23,16 @@ const MAX_DOTS: u32 = 5000;
 const KEY_DOT_COLOUR: [f32; 4] = [0.92, 0.92, 0.95, 1.0];
 const TICK_COLOUR: [f32; 4] = [0.35, 0.35, 0.4, 1.0];
 
+/// Which paths [`Renderer::draw_paths`] draws.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum PathsDrawn {
+    All,
+    /// All but the live one ([`PathBuffer::live`]): the cached layer's.
+    Cached,
+    /// The live one only, drawn over the cached layer each frame.
+    Live,
+}
+
 /// One level of detail of a path in the points buffer.
 #[derive(Clone, Copy, Debug)]
 struct LevelRange {
@@ -59,6 +69,11 @@ pub(super) struct PathBuffer {
     levels: Vec<(crate::core::Effector, Vec<[f32; 4]>, Vec<lod::Level>)>,
     /// The take generation uploaded, and the effector and layer of its path below.
     pub(super) generation: Option<(u64, Option<(crate::core::Effector, usize)>)>,
+    /// The path uploaded as changing from frame to frame ([`Trajectories::live`]).
+    pub(super) live: Option<crate::core::Effector>,
+    /// Incremented on every upload that changed a path other than the live one (or which one
+    /// is live): the cached layer, which holds the others, depends on it.
+    pub(super) rest_version: u64,
     /// Incremented on every points upload (descriptor sets compare with it).
     pub(super) version: u64,
     pub(super) uploads: u64,
@@ -77,6 +92,8 @@ impl PathBuffer {
             ranges: Vec::new(),
             levels: Vec::new(),
             generation: None,
+            live: None,
+            rest_version: 0,
             version: 1,
             uploads: 0,
         })
@@ -151,6 +168,8 @@ impl Renderer {
         // its levels of detail.
         let mut previous = std::mem::take(&mut self.paths.levels);
         let below = tr.below.as_ref().map(|(_, _, p)| p);
+        let mut rest_changed = tr.live != self.paths.live
+            || previous.len() != tr.paths.len() + usize::from(below.is_some());
         for (p, is_below) in tr
             .paths
             .iter()
@@ -162,7 +181,10 @@ impl Renderer {
                 .position(|(e, points, _)| *e == p.effector && *points == p.points)
             {
                 Some(i) => previous.swap_remove(i).2,
-                None => lod::levels(&p.points),
+                None => {
+                    rest_changed |= is_below || tr.live != Some(p.effector);
+                    lod::levels(&p.points)
+                }
             };
             let mut levels = Vec::new();
             for level in &levels_of_p {
@@ -210,6 +232,10 @@ impl Renderer {
         self.paths.points = buffer;
         self.paths.ranges = paths;
         self.paths.generation = Some((tr.generation, tr.below_of()));
+        self.paths.live = tr.live;
+        if rest_changed {
+            self.paths.rest_version += 1;
+        }
         self.paths.version += 1;
         self.paths.uploads += 1;
         Ok(())
@@ -228,10 +254,27 @@ impl Renderer {
         cmd: vk::CommandBuffer,
         input: &FrameInput<'_>,
         frame: &FrameUniforms,
+        which: PathsDrawn,
     ) {
         let Some(tr) = self.uploaded(input) else {
             return;
         };
+        let is_live = |r: &PathRange| !r.below && self.paths.live == Some(r.effector);
+        // The others first, then the live path over them (so that a frame drawn directly and
+        // one drawn from the cached layer of the others look the same).
+        let parts: &[bool] = match which {
+            PathsDrawn::All => &[false, true],
+            PathsDrawn::Cached => &[false],
+            PathsDrawn::Live => &[true],
+        };
+        if !self
+            .paths
+            .ranges
+            .iter()
+            .any(|r| parts.contains(&is_live(r)))
+        {
+            return;
+        }
         let d = &self.device.raw;
         let view = &input.view;
         let duration = tr.duration.max(1e-6) as f32;
@@ -296,21 +339,19 @@ impl Renderer {
             unsafe { self.draw_strip(cmd, &push, level.first, level.count) };
         };
         d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines.path);
-        for r in self
-            .paths
-            .ranges
-            .iter()
-            .filter(|r| r.below || !full(r.effector))
-        {
-            push_path(r, true);
-        }
-        for r in self
-            .paths
-            .ranges
-            .iter()
-            .filter(|r| !r.below && full(r.effector))
-        {
-            push_path(r, false);
+        // Faded paths under full ones.
+        let faded = |r: &PathRange| r.below || !full(r.effector);
+        for &live in parts {
+            for fade in [true, false] {
+                for r in self
+                    .paths
+                    .ranges
+                    .iter()
+                    .filter(|r| is_live(r) == live && faded(r) == fade)
+                {
+                    push_path(r, fade);
+                }
+            }
         }
     }
 
