@@ -64,7 +64,8 @@ impl LayerMode {
 }
 
 /// `slerp(identity, q, k)` along the shorter arc: the rotation `q` with its angle scaled by
-/// `k`, in one `atan2` and one `sin_cos` (the same function as glam's slerp, to rounding).
+/// `k`, in one `atan2` and one `sin_cos` (series for small angles, [`super::trig`]; the same
+/// function as glam's slerp, to rounding).
 #[inline]
 fn scaled(q: DQuat, k: f64) -> DQuat {
     let q = if q.w < 0.0 { -q } else { q };
@@ -73,7 +74,7 @@ fn scaled(q: DQuat, k: f64) -> DQuat {
     if len < 1e-12 {
         return DQuat::IDENTITY.lerp(q, k);
     }
-    let (sin, cos) = (len.atan2(q.w) * k).sin_cos();
+    let (sin, cos) = super::trig::sin_cos(super::trig::atan2(len, q.w) * k);
     let a = v * (sin / len);
     DQuat::from_xyzw(a.x, a.y, a.z, cos)
 }

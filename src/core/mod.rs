@@ -28,6 +28,7 @@ pub mod skeleton;
 pub mod take;
 pub mod track;
 pub mod transform;
+pub mod trig;
 
 pub use effector::Effector;
 pub use layer::{Layer, LayerMode};

@@ -366,36 +366,45 @@ impl TakeCursor {
         if self.layers.len() < take.layers.len() {
             self.layers.resize(take.layers.len(), Default::default());
         }
-        // Each playing layer's track on `e` and its strength at `t`.
-        fn strength(l: &Layer, e: Effector, solo: bool, t: f64) -> Option<(&Track, f64)> {
-            let track = l.track(e).filter(|_| layer_plays(l, solo))?;
-            Some((
-                track,
-                envelope(track, l.effective_weight(), l.effective_fade(), t),
-            ))
-        }
-        // An override at full strength replaces everything below it: start from the topmost.
-        let top =
-            take.layers
-                .iter()
-                .enumerate()
-                .rev()
-                .find_map(|(j, l)| match strength(l, e, solo, t) {
-                    Some((track, k)) if l.mode == LayerMode::Override && k >= 1.0 => {
-                        Some((j, track))
-                    }
-                    _ => None,
-                });
-        let (mut pose, above) = match top {
-            Some((j, track)) => (self.layers[j][i].sample(track, t), j + 1),
-            None => (self.cursors[i].sample(base, t), 0),
+        // Each layer's strength on `e` at `t` (0 where it does not play or has no track).
+        let strength = |l: &Layer| match l.track(e).filter(|_| layer_plays(l, solo)) {
+            Some(track) => envelope(track, l.effective_weight(), l.effective_fade(), t),
+            None => 0.0,
         };
-        for (l, cursors) in take.layers.iter().zip(&mut self.layers).skip(above) {
-            let Some((track, k)) = strength(l, e, solo, t) else {
-                continue;
-            };
+        // An override at full strength replaces everything below it: start from the topmost.
+        // The strengths found on the way down are those of the layers composed above it.
+        const KEPT: usize = 16;
+        let mut strengths = [0.0; KEPT];
+        let mut above = 0;
+        for (j, l) in take.layers.iter().enumerate().rev() {
+            let k = strength(l);
+            if let Some(s) = strengths.get_mut(j) {
+                *s = k;
+            }
+            if l.mode == LayerMode::Override && k >= 1.0 {
+                above = j + 1;
+                break;
+            }
+        }
+        let mut pose = match above.checked_sub(1) {
+            Some(j) => match take.layers[j].track(e) {
+                Some(track) => self.layers[j][i].sample(track, t),
+                None => self.cursors[i].sample(base, t),
+            },
+            None => self.cursors[i].sample(base, t),
+        };
+        for (j, (l, cursors)) in take
+            .layers
+            .iter()
+            .zip(&mut self.layers)
+            .enumerate()
+            .skip(above)
+        {
+            let k = strengths.get(j).copied().unwrap_or_else(|| strength(l));
             if k > 0.0 {
-                pose = l.mode.apply(pose, cursors[i].sample(track, t), k);
+                if let Some(track) = l.track(e) {
+                    pose = l.mode.apply(pose, cursors[i].sample(track, t), k);
+                }
             }
         }
         pose

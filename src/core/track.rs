@@ -131,7 +131,7 @@ impl RotArc {
         if self.theta == 0.0 {
             return a.lerp(b, s);
         }
-        let (sin, cos) = (s * self.theta).sin_cos();
+        let (sin, cos) = super::trig::sin_cos(s * self.theta);
         let kb = sin * self.inv_sin;
         a * (cos - d * kb) + b * kb
     }
