@@ -4,11 +4,11 @@
 //! session (`session.json`), the eye images it read back, the saved takes and exit codes.
 //! Without the OpenXR loader (`libopenxr-loader1`), the runtime tests skip with a notice.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use airpuppet::core::{Effector, Take};
+use airpuppet::core::{Effector, Key, Take};
 use airpuppet::io::take_file;
 
 #[macro_use]
@@ -131,12 +131,7 @@ fn a_session_submits_stereo_frames_and_ends_cleanly_on_exit_after() {
     need_runtime!();
     let h = Headless::new();
     let out = h.run(&["--exit-after", "2"]);
-    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stdout {stdout}\nstderr {stderr}"
-    );
+    let (stdout, _) = succeeded(&out);
     let (frames, states) = parse_summary(&stdout);
     assert!(frames >= 5, "only {frames} frames: {stdout}");
     // The whole lifecycle, in order, from the app's side.
@@ -218,20 +213,11 @@ fn the_runtime_ending_the_session_ends_vr_cleanly() {
     need_runtime!();
     let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_EXIT_AFTER_FRAMES", "8");
     let out = h.run(&[]);
-    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stdout {stdout}\nstderr {stderr}"
-    );
-    let (frames, states) = parse_summary(&stdout);
+    let (stdout, _) = succeeded(&out);
+    let frames = ended_cleanly(&stdout);
     assert!(frames >= 8, "{stdout}");
     assert_eq!(h.session()["frames_submitted"].as_u64(), Some(frames));
-    assert!(
-        states.ends_with(&["STOPPING".into(), "IDLE".into(), "EXITING".into()]),
-        "{stdout}"
-    );
-    assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+    h.assert_no_violations();
     h.assert_xr_valid(&out);
 }
 
@@ -258,75 +244,75 @@ fn no_headset_is_one_line_and_exit_1() {
     assert!(err.contains("no headset"), "{err}");
 }
 
-/// Grab the right-hand cube, press A (record), pull the hand 0.3 m along +X, press A again
-/// (finish), let go.
-fn grab_and_record_motion(dir: &Path) -> PathBuf {
-    let [x, y, z] = right_hand_in_stage();
-    let key = |t: f64, dx: f32, trigger: f32, a: bool| serde_json::json!({"t": t, "pos": [x + dx, y, z], "trigger": trigger, "a": a});
-    let right = vec![
-        key(0.0, 0.0, 0.0, false),
-        key(0.3, 0.0, 0.0, false),
-        key(0.5, 0.0, 1.0, false),
-        key(0.7, 0.0, 1.0, true),
-        key(0.8, 0.0, 1.0, false),
-        key(1.8, 0.3, 1.0, false),
-        key(2.0, 0.3, 1.0, true),
-        key(2.1, 0.3, 1.0, false),
-        key(2.3, 0.3, 0.0, false),
-    ];
-    let file = dir.join("motion.json");
-    std::fs::write(
-        &file,
-        serde_json::json!({"left": [], "right": right}).to_string(),
-    )
-    .expect("motion file");
-    file
+/// The summary's frame count, after asserting that the session stepped down to its end:
+/// the states close with STOPPING, IDLE, EXITING.
+fn ended_cleanly(stdout: &str) -> u64 {
+    let (frames, states) = parse_summary(stdout);
+    assert!(
+        states.ends_with(&["STOPPING".into(), "IDLE".into(), "EXITING".into()]),
+        "{stdout}"
+    );
+    frames
 }
 
-fn assert_recorded_pull(h: &Headless, out: &Output, saved: &Path) {
-    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stdout {stdout}\nstderr {stderr}"
-    );
+/// From `t0` on: grab the right-hand cube (trigger at +0.5 s), press A (record) at +0.7 s,
+/// pull the hand 0.3 m along +X until +1.8 s, press A again (finish) at +2.0 s, let go at
+/// +2.3 s. `key(t, dx, trigger, a)` is the motion key at time `t`, `dx` m along +X from the
+/// cube, with the trigger at `trigger` and button A down or up.
+fn pull(t0: f64, key: impl Fn(f64, f32, f32, bool) -> serde_json::Value) -> Vec<serde_json::Value> {
+    [
+        (0.0, 0.0, 0.0, false),
+        (0.3, 0.0, 0.0, false),
+        (0.5, 0.0, 1.0, false),
+        (0.7, 0.0, 1.0, true),
+        (0.8, 0.0, 1.0, false),
+        (1.8, 0.3, 1.0, false),
+        (2.0, 0.3, 1.0, true),
+        (2.1, 0.3, 1.0, false),
+        (2.3, 0.3, 0.0, false),
+    ]
+    .into_iter()
+    .map(|(t, dx, trigger, a)| key(t0 + t, dx, trigger, a))
+    .collect()
+}
+
+/// The pull from t = 0, the right controller at the demo take's right hand (no rotation).
+fn grab_and_record_motion() -> Vec<serde_json::Value> {
+    let [x, y, z] = right_hand_in_stage();
+    pull(
+        0.0,
+        |t, dx, trigger, a| serde_json::json!({"t": t, "pos": [x + dx, y, z], "trigger": trigger, "a": a}),
+    )
+}
+
+/// How far the keys reach along +X beyond the first one, metres.
+fn reach_x(keys: &[Key]) -> f64 {
+    keys.iter().map(|k| k.pos.x).fold(f64::MIN, f64::max) - keys[0].pos.x
+}
+
+fn assert_recorded_pull(h: &Headless, run: &Saved) {
+    let stderr = &run.stderr;
     assert!(stderr.contains("grabbed right_hand"), "{stderr}");
     assert!(stderr.contains("recorded right_hand"), "{stderr}");
-    let take = take_file::load(saved).expect("saved take");
-    let track = take.track(Effector::RightHand).expect("right-hand track");
-    let xs: Vec<f64> = track.keys().iter().map(|k| k.pos.x).collect();
-    let first = xs[0];
-    let reach = xs.iter().fold(f64::MIN, |m, &x| m.max(x)) - first;
+    let track = run
+        .take
+        .track(Effector::RightHand)
+        .expect("right-hand track");
+    let reach = reach_x(track.keys());
     assert!(
         (0.2..0.4).contains(&reach),
         "the recorded hand moved {reach} m along x, expected about 0.3"
     );
-    assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
-    h.assert_xr_valid(out);
+    h.assert_no_violations();
+    h.assert_xr_valid(&run.out);
 }
 
 /// Runs the grab-and-record motion with hand tracking on or off (Touch controllers' buttons
 /// either way) and checks the saved take.
 fn grab_and_record(hand_tracking: bool) -> Headless {
-    let h = Headless::new()
-        .set(
-            "AIRPUPPET_XR_HEADLESS_HANDS",
-            if hand_tracking { "1" } else { "0" },
-        )
-        .set(
-            "AIRPUPPET_XR_HEADLESS_PROFILE",
-            "/interaction_profiles/oculus/touch_controller",
-        );
-    let motion = grab_and_record_motion(h.dir.path());
-    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
-    let saved = h.path("out.take.json");
-    let out = h.run(&[
-        "--exit-after",
-        "3",
-        "--save-on-exit",
-        saved.to_str().expect("utf-8 path"),
-    ]);
-    assert_recorded_pull(&h, &out, &saved);
+    let h = Headless::new().with_right_motion(hand_tracking, grab_and_record_motion());
+    let run = h.run_saving(&["--exit-after", "3"]);
+    assert_recorded_pull(&h, &run);
     h
 }
 
@@ -348,29 +334,29 @@ fn tracked_hands_pinch_grab_and_record() {
     assert_eq!(h.session()["hand_tracking"].as_bool(), Some(true));
 }
 
-/// An X display for the mirror window: `DISPLAY`, or none (the test then skips).
-fn display() -> Option<String> {
-    std::env::var("DISPLAY").ok().filter(|d| !d.is_empty())
+/// A session with the mirror window on `DISPLAY`; none (after a notice: the test then skips)
+/// without one.
+fn mirrored() -> Option<Headless> {
+    let Some(display) = std::env::var("DISPLAY").ok().filter(|d| !d.is_empty()) else {
+        eprintln!("skipped: no DISPLAY for the mirror window (make test runs under xvfb-run)");
+        return None;
+    };
+    Some(
+        Headless::new()
+            .set("AIRPUPPET_VR_MIRROR", "1")
+            .set("DISPLAY", display),
+    )
 }
 
 #[test]
 fn the_mirror_window_shows_the_session_on_the_desktop() {
     need_runtime!();
-    let Some(display) = display() else {
-        eprintln!("skipped: no DISPLAY for the mirror window (make test runs under xvfb-run)");
+    let Some(h) = mirrored() else {
         return;
     };
-    let h = Headless::new()
-        .set("AIRPUPPET_VR_MIRROR", "1")
-        .set("DISPLAY", display);
     let out = h.run(&["--exit-after", "2"]);
-    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
     // Exit 0 with AIRPUPPET_VALIDATION=1: no validation message from either swapchain.
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stdout {stdout}\nstderr {stderr}"
-    );
+    let (stdout, stderr) = succeeded(&out);
     let mirrored: u64 = stdout
         .split("mirror window ")
         .nth(1)
@@ -378,7 +364,7 @@ fn the_mirror_window_shows_the_session_on_the_desktop() {
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("no mirror frames in {stdout:?} ({stderr})"));
     assert!(mirrored > 0);
-    assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+    h.assert_no_violations();
     h.assert_xr_valid(&out);
 }
 
@@ -388,12 +374,7 @@ fn the_panel_is_pressed_by_pointing_and_pulling_the_trigger() {
     // The panel's Record button (first button row, egui's default fonts), in panel pixels.
     let h = press_panel_at(Headless::new(), 90.0, 23.0);
     let out = h.run(&["--exit-after", "1.6"]);
-    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stdout {stdout}\nstderr {stderr}"
-    );
+    let (_, stderr) = succeeded(&out);
     // Record with nothing selected replays the take from the start; the press grabbed nothing.
     assert!(stderr.contains("airpuppet: replay"), "{stderr}");
     assert!(!stderr.contains("grabbed"), "{stderr}");
@@ -403,39 +384,20 @@ fn the_panel_is_pressed_by_pointing_and_pulling_the_trigger() {
 #[test]
 fn a_lost_session_continues_in_the_desktop_editor_when_there_is_a_display() {
     need_runtime!();
-    let Some(display) = display() else {
-        eprintln!("skipped: no DISPLAY (make test runs under xvfb-run)");
+    let Some(h) = mirrored() else {
         return;
     };
-    let h = Headless::new()
-        .set("AIRPUPPET_VR_MIRROR", "1")
-        .set("DISPLAY", display)
-        .set("AIRPUPPET_XR_HEADLESS_LOSE_AFTER_FRAMES", "5");
-    let saved = h.path("after-loss.take.json");
-    let out = h.run(&[
-        "--exit-after",
-        "3",
-        "--save-on-exit",
-        saved.to_str().expect("utf-8 path"),
-    ]);
-    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    let h = h.set("AIRPUPPET_XR_HEADLESS_LOSE_AFTER_FRAMES", "5");
     // The desktop editor ran in the mirror's window until --exit-after, validation clean.
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stdout {stdout}\nstderr {stderr}"
-    );
+    let run = h.run_saving(&["--exit-after", "3"]);
+    let (stdout, stderr) = (&run.stdout, &run.stderr);
     assert!(
         stderr.contains("session was lost") && stderr.contains("continuing in the desktop editor"),
         "{stderr}"
     );
     assert!(stdout.contains("LOSS_PENDING"), "{stdout}");
     // The document survived the loss: the take is saved whole.
-    let take = take_file::load(&saved).expect("saved take");
-    let demo =
-        take_file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json"))
-            .expect("demo take");
-    assert_eq!(take.tracks().count(), demo.tracks().count());
+    assert_eq!(run.take.tracks().count(), demo().tracks().count());
 }
 
 #[test]
@@ -460,16 +422,10 @@ fn devices_names_the_runtime_and_its_headset() {
 #[test]
 fn unsaved_work_is_kept_when_the_session_ends() {
     need_runtime!();
-    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
-        "AIRPUPPET_XR_HEADLESS_PROFILE",
-        "/interaction_profiles/oculus/touch_controller",
-    );
-    let motion = grab_and_record_motion(h.dir.path());
-    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
+    let h = Headless::new().with_right_motion(false, grab_and_record_motion());
     // No --save-on-exit: the recording is only in memory when the session ends.
     let out = h.run(&["--exit-after", "3"]);
-    let stderr = text(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    let (_, stderr) = succeeded(&out);
     let line = ours(&stderr)
         .into_iter()
         .find(|l| l.contains("unsaved changes written to"))
@@ -485,8 +441,7 @@ fn unsaved_work_is_kept_when_the_session_ends() {
     );
     let kept = take_file::load(Path::new(path)).expect("the autosave loads");
     let track = kept.track(Effector::RightHand).expect("right-hand track");
-    let xs: Vec<f64> = track.keys().iter().map(|k| k.pos.x).collect();
-    let reach = xs.iter().fold(f64::MIN, |m, &x| m.max(x)) - xs[0];
+    let reach = reach_x(track.keys());
     assert!((0.2..0.4).contains(&reach), "{reach}");
 }
 
@@ -508,19 +463,10 @@ fn ctrl_c_ends_the_session_cleanly() {
         .expect("kill");
     assert!(status.success());
     let out = child.wait_with_output().expect("output");
-    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stdout {stdout}\nstderr {stderr}"
-    );
-    let (frames, states) = parse_summary(&stdout);
+    let (stdout, _) = succeeded(&out);
+    let frames = ended_cleanly(&stdout);
     assert!(frames > 0, "{stdout}");
-    assert!(
-        states.ends_with(&["STOPPING".into(), "IDLE".into(), "EXITING".into()]),
-        "{stdout}"
-    );
-    assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+    h.assert_no_violations();
 }
 
 /// A pinch held still with ±1 mm of hand-tracking noise records a path at least 3 times
@@ -543,34 +489,12 @@ fn a_still_pinch_with_tracking_noise_records_a_steady_path() {
         key(3.4, 0.0, false),
     ];
     let h = Headless::new()
-        .set("AIRPUPPET_XR_HEADLESS_HANDS", "1")
-        .set(
-            "AIRPUPPET_XR_HEADLESS_PROFILE",
-            "/interaction_profiles/oculus/touch_controller",
-        )
-        .set("AIRPUPPET_XR_HEADLESS_HAND_NOISE_MM", NOISE_MM.to_string());
-    let file = h.path("still.json");
-    std::fs::write(
-        &file,
-        serde_json::json!({"left": [], "right": right}).to_string(),
-    )
-    .expect("motion file");
-    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", file.display().to_string());
-    let saved = h.path("still.take.json");
+        .set("AIRPUPPET_XR_HEADLESS_HAND_NOISE_MM", NOISE_MM.to_string())
+        .with_right_motion(true, right);
     // A precision far under the noise keeps every sample as a key.
-    let out = h.run(&[
-        "--exit-after",
-        "4",
-        "--precision",
-        "0.00001",
-        "--save-on-exit",
-        saved.to_str().expect("utf-8 path"),
-    ]);
-    let stderr = text(&out.stderr);
-    assert_eq!(out.status.code(), Some(0), "{stderr}");
-    assert!(stderr.contains("recorded right_hand"), "{stderr}");
-    let take = take_file::load(&saved).expect("saved take");
-    let keys = take.track(Effector::RightHand).expect("track").keys();
+    let run = h.run_saving(&["--exit-after", "4", "--precision", "0.00001"]);
+    assert!(run.stderr.contains("recorded right_hand"), "{}", run.stderr);
+    let keys = run.take.track(Effector::RightHand).expect("track").keys();
     // The hold after the filter settled (0.3 s in): RMS distance from the mean position.
     let rest: Vec<glam::DVec3> = keys.iter().filter(|k| k.t > 0.3).map(|k| k.pos).collect();
     // The headset runs at the rate the machine allows (fewer frames under load).
@@ -585,7 +509,7 @@ fn a_still_pinch_with_tracking_noise_records_a_steady_path() {
         rms < raw / 3.0,
         "rest jitter {rms:.3} mm RMS, raw {raw:.3} mm: the hands are not filtered"
     );
-    h.assert_xr_valid(&out);
+    h.assert_xr_valid(&run.out);
 }
 
 /// A key of the right controller 30 cm in front of panel pixel `(x, y)`, pointing at it (its
@@ -606,33 +530,22 @@ fn at_panel(x: f32, y: f32) -> impl Fn(f64, f32) -> serde_json::Value {
     }
 }
 
-/// `h` with Touch controllers (no hand tracking) moving the right controller along `right`.
-fn with_controller_motion(h: Headless, right: Vec<serde_json::Value>) -> Headless {
-    let h = h.set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
-        "AIRPUPPET_XR_HEADLESS_PROFILE",
-        "/interaction_profiles/oculus/touch_controller",
-    );
-    let motion = h.path("motion.json");
-    std::fs::write(
-        &motion,
-        serde_json::json!({"left": [], "right": right}).to_string(),
-    )
-    .expect("motion file");
-    h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string())
-}
-
-/// Points the right controller at panel pixel `(x, y)` and pulls the trigger
-/// from 0.6 s to 0.8 s.
-fn press_panel_at(h: Headless, x: f32, y: f32) -> Headless {
+/// The right controller pointing at panel pixel `(x, y)`, the trigger pulled from 0.6 s to
+/// 0.8 s and let go at 0.9 s.
+fn panel_press(x: f32, y: f32) -> Vec<serde_json::Value> {
     let key = at_panel(x, y);
-    let right = vec![
+    vec![
         key(0.0, 0.0),
         key(0.5, 0.0),
         key(0.6, 1.0),
         key(0.8, 1.0),
         key(0.9, 0.0),
-    ];
-    with_controller_motion(h, right)
+    ]
+}
+
+/// `h` with Touch controllers (no hand tracking) pressing panel pixel `(x, y)`.
+fn press_panel_at(h: Headless, x: f32, y: f32) -> Headless {
+    h.with_right_motion(false, panel_press(x, y))
 }
 
 #[test]
@@ -640,26 +553,14 @@ fn the_panels_clean_feet_button_cleans_as_take_cleanup_does() {
     need_runtime!();
     // The demo take, whose feet step on the floor, cleaned by the panel's "Clean feet" (second
     // button row) and by `take cleanup`.
-    let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json");
+    let demo = demo_path();
     let (x, y) = CLEAN_FEET_BUTTON;
     let h = press_panel_at(Headless::new(), x, y);
-    let saved = h.path("saved.take.json");
-    let out = h.run(&[
-        demo.to_str().expect("utf-8 path"),
-        "--exit-after",
-        "1.6",
-        "--save-on-exit",
-        saved.to_str().expect("utf-8 path"),
-    ]);
-    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stdout {stdout}\nstderr {stderr}"
-    );
+    let run = h.run_saving(&[demo.to_str().expect("utf-8 path"), "--exit-after", "1.6"]);
     assert!(
-        stderr.contains("airpuppet: cleaned feet over the take"),
-        "{stderr}"
+        run.stderr.contains("airpuppet: cleaned feet over the take"),
+        "{}",
+        run.stderr
     );
     let cli = h.path("cli.take.json");
     let done = h
@@ -674,15 +575,12 @@ fn the_panels_clean_feet_button_cleans_as_take_cleanup_does() {
         .output()
         .expect("take cleanup");
     assert!(done.status.success(), "{}", text(&done.stderr));
-    let (ours, theirs) = (
-        take_file::load(&saved).expect("saved take"),
-        take_file::load(&cli).expect("cli take"),
-    );
+    let theirs = take_file::load(&cli).expect("cli take");
     for e in [Effector::LeftFoot, Effector::RightFoot] {
         let keys = |t: &Take| t.track(e).expect("foot").keys().to_vec();
-        assert_eq!(keys(&ours), keys(&theirs), "{e}");
+        assert_eq!(keys(&run.take), keys(&theirs), "{e}");
     }
-    h.assert_xr_valid(&out);
+    h.assert_xr_valid(&run.out);
 }
 
 /// The panel's "Clean feet" button (second button row, egui's default fonts), panel pixels.
@@ -696,48 +594,19 @@ fn a_recording_after_the_panels_new_layer_goes_into_an_additive_layer() {
     need_runtime!();
     // Point at "+ Layer" and pull the trigger, then grab the right hand, record a 0.3 m pull
     // along +X (A starts and finishes) and let go: the same pull as the grab-and-record tests.
-    let at_panel = at_panel(NEW_LAYER_BUTTON.0, NEW_LAYER_BUTTON.1);
     let [x, y, z] = right_hand_in_stage();
-    let at_hand = |t: f64, dx: f32, trigger: f32, a: bool| {
+    let mut right = panel_press(NEW_LAYER_BUTTON.0, NEW_LAYER_BUTTON.1);
+    right.extend(pull(1.2, |t, dx, trigger, a| {
         serde_json::json!({"t": t, "pos": [x + dx, y, z], "rot": [0.0, 0.0, 0.0, 1.0],
             "trigger": trigger, "a": a})
-    };
-    let right = vec![
-        at_panel(0.0, 0.0),
-        at_panel(0.5, 0.0),
-        at_panel(0.6, 1.0),
-        at_panel(0.8, 1.0),
-        at_panel(0.9, 0.0),
-        at_hand(1.2, 0.0, 0.0, false),
-        at_hand(1.5, 0.0, 0.0, false),
-        at_hand(1.7, 0.0, 1.0, false),
-        at_hand(1.9, 0.0, 1.0, true),
-        at_hand(2.0, 0.0, 1.0, false),
-        at_hand(3.0, 0.3, 1.0, false),
-        at_hand(3.2, 0.3, 1.0, true),
-        at_hand(3.3, 0.3, 1.0, false),
-        at_hand(3.5, 0.3, 0.0, false),
-    ];
-    let h = with_controller_motion(Headless::new(), right);
-    let saved = h.path("out.take.json");
-    let out = h.run(&[
-        "--exit-after",
-        "4",
-        "--save-on-exit",
-        saved.to_str().expect("utf-8 path"),
-    ]);
-    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stdout {stdout}\nstderr {stderr}"
-    );
+    }));
+    let h = Headless::new().with_right_motion(false, right);
+    let Saved {
+        out, stderr, take, ..
+    } = h.run_saving(&["--exit-after", "4"]);
     assert!(stderr.contains("new additive layer layer 1"), "{stderr}");
     assert!(stderr.contains("recorded right_hand"), "{stderr}");
-    let take = take_file::load(&saved).expect("saved take");
-    let demo: Take =
-        take_file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json"))
-            .expect("demo take");
+    let demo = demo();
     for e in Effector::ALL {
         assert_eq!(
             take.track(e).map(|t| t.keys().to_vec()),
@@ -755,11 +624,11 @@ fn a_recording_after_the_panels_new_layer_goes_into_an_additive_layer() {
         "first offset {:?}",
         keys[0].pos
     );
-    let reach = keys.iter().map(|k| k.pos.x).fold(f64::MIN, f64::max) - keys[0].pos.x;
+    let reach = reach_x(keys);
     assert!(
         (0.2..0.4).contains(&reach),
         "the offsets follow the 0.3 m pull: {reach} m"
     );
-    assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+    h.assert_no_violations();
     h.assert_xr_valid(&out);
 }

@@ -24,8 +24,7 @@ const BY_STAGE: Vec3 = Vec3::new(0.06, 0.08, -0.04);
 /// The demo take's first two seconds, written to `dir`: the demo loops every 2 s, so over
 /// the whole take each point of a path lies on it once a cycle; in one cycle, once.
 fn first_cycle(dir: &Path) -> (PathBuf, Take) {
-    let demo = Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json");
-    let text = std::fs::read_to_string(demo).expect("demo take");
+    let text = std::fs::read_to_string(demo_path()).expect("demo take");
     let mut json: serde_json::Value = serde_json::from_str(&text).expect("demo take parses");
     for track in json["tracks"].as_object_mut().expect("tracks").values_mut() {
         let keys = track["keys"].as_array_mut().expect("keys");
@@ -98,39 +97,18 @@ fn drag_in_vr(take: &Path, at: Vec3, stick_y: f32) -> (Take, String) {
         key(2.1, to, 1.0, 0.0),
         key(2.2, to, 0.0, 0.0),
     ];
-    let h = Headless::new().set("AIRPUPPET_XR_HEADLESS_HANDS", "0").set(
-        "AIRPUPPET_XR_HEADLESS_PROFILE",
-        "/interaction_profiles/oculus/touch_controller",
-    );
-    let motion = h.path("drag.json");
-    std::fs::write(
-        &motion,
-        serde_json::json!({"left": [], "right": right}).to_string(),
-    )
-    .expect("motion file");
-    let h = h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string());
-    let saved = h.path("dragged.take.json");
-    let out = h.run(&[
-        take.to_str().expect("utf-8 path"),
-        "--exit-after",
-        "3",
-        "--save-on-exit",
-        saved.to_str().expect("utf-8 path"),
-    ]);
-    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
-    assert_eq!(
-        out.status.code(),
-        Some(0),
-        "stdout {stdout}\nstderr {stderr}"
-    );
+    let h = Headless::new().with_right_motion(false, right);
+    let Saved {
+        out, stderr, take, ..
+    } = h.run_saving(&[take.to_str().expect("utf-8 path"), "--exit-after", "3"]);
     assert!(
         stderr.contains("dragged right_hand"),
         "the drag committed: {stderr}"
     );
     assert!(!stderr.contains("grabbed"), "no cube was grabbed: {stderr}");
-    assert_eq!(h.session()["violations"].as_array().map(Vec::len), Some(0));
+    h.assert_no_violations();
     h.assert_xr_valid(&out);
-    (take_file::load(&saved).expect("saved take"), stderr)
+    (take, stderr)
 }
 
 fn stage(p: DVec3) -> Vec3 {
@@ -163,13 +141,20 @@ fn moved(before: &Track, after: &Track) -> Vec<Key> {
         .collect()
 }
 
-#[test]
-fn a_trigger_on_a_path_grabs_it_and_the_controller_drags_the_key() {
-    need_runtime!();
+/// The demo's first cycle dragged in VR from its [`grab_key`] with the thumbstick at
+/// `stick_y`: the take before, the grabbed key, the saved take and stderr.
+fn drag_first_cycle(stick_y: f32) -> (Take, Key, Take, String) {
     let dir = tempfile::tempdir().expect("temp dir");
     let (file, take) = first_cycle(dir.path());
     let k = grab_key(&take);
-    let (saved, _) = drag_in_vr(&file, stage(k.pos), 0.0);
+    let (saved, stderr) = drag_in_vr(&file, stage(k.pos), stick_y);
+    (take, k, saved, stderr)
+}
+
+#[test]
+fn a_trigger_on_a_path_grabs_it_and_the_controller_drags_the_key() {
+    need_runtime!();
+    let (take, k, saved, _) = drag_first_cycle(0.0);
     let before = take.track(Effector::RightHand).expect("track");
     let after = saved.track(Effector::RightHand).expect("saved track");
     // The key nearest the grabbed time moved by the controller's displacement, in scene space.
@@ -215,10 +200,7 @@ fn a_trigger_on_a_path_grabs_it_and_the_controller_drags_the_key() {
 #[test]
 fn the_thumbstick_up_during_a_drag_widens_the_moved_span() {
     need_runtime!();
-    let dir = tempfile::tempdir().expect("temp dir");
-    let (file, take) = first_cycle(dir.path());
-    let k = grab_key(&take);
-    let (saved, stderr) = drag_in_vr(&file, stage(k.pos), 1.0);
+    let (take, k, saved, stderr) = drag_first_cycle(1.0);
     assert!(
         stderr.contains("keys move)"),
         "the falloff changed: {stderr}"

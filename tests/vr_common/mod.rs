@@ -176,6 +176,74 @@ impl Headless {
             .expect("the runtime wrote session.json");
         serde_json::from_str(&text).expect("session.json parses")
     }
+
+    /// The runtime's record of the session holds no violation of the specification.
+    pub fn assert_no_violations(&self) {
+        let s = self.session();
+        assert_eq!(s["violations"].as_array().map(Vec::len), Some(0), "{s}");
+    }
+
+    /// `airpuppet vr ARGS --save-on-exit FILE` (a file of this session's), asserted to exit 0.
+    pub fn run_saving(&self, args: &[&str]) -> Saved {
+        let file = self.path("saved.take.json");
+        let out = self.run(
+            &[
+                args,
+                &["--save-on-exit", file.to_str().expect("utf-8 path")],
+            ]
+            .concat(),
+        );
+        let (stdout, stderr) = succeeded(&out);
+        let take = take_file::load(&file)
+            .unwrap_or_else(|e| panic!("the take saved at exit: {e}\nstderr {stderr}"));
+        Saved {
+            out,
+            stdout,
+            stderr,
+            take,
+        }
+    }
+
+    /// Touch controllers, with hand tracking on or off, the right one moving along the motion
+    /// keys `right` (`{"t", "pos", …}`, stage space) and the left one still.
+    pub fn with_right_motion(self, hand_tracking: bool, right: Vec<serde_json::Value>) -> Headless {
+        let h = self
+            .set(
+                "AIRPUPPET_XR_HEADLESS_HANDS",
+                if hand_tracking { "1" } else { "0" },
+            )
+            .set(
+                "AIRPUPPET_XR_HEADLESS_PROFILE",
+                "/interaction_profiles/oculus/touch_controller",
+            );
+        let motion = h.path("motion.json");
+        std::fs::write(
+            &motion,
+            serde_json::json!({"left": [], "right": right}).to_string(),
+        )
+        .expect("motion file");
+        h.set("AIRPUPPET_XR_HEADLESS_MOTION", motion.display().to_string())
+    }
+}
+
+/// A run of [`Headless::run_saving`]: the process's output, its stdout and stderr as text,
+/// and the take it saved at exit.
+pub struct Saved {
+    pub out: Output,
+    pub stdout: String,
+    pub stderr: String,
+    pub take: Take,
+}
+
+/// Asserts that `out` exited with code 0; its stdout and stderr.
+pub fn succeeded(out: &Output) -> (String, String) {
+    let (stdout, stderr) = (text(&out.stdout), text(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "stdout {stdout}\nstderr {stderr}"
+    );
+    (stdout, stderr)
 }
 
 pub fn text(b: &[u8]) -> String {
@@ -194,10 +262,16 @@ pub fn ours(stderr: &str) -> Vec<&str> {
 /// Where the demo take's right hand is at t = 0, in the headless runtime's stage space (the
 /// default placement: the user 1.6 m in front of the character).
 pub fn right_hand_in_stage() -> [f32; 3] {
-    let take: Take =
-        take_file::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json"))
-            .expect("demo take");
-    let (p, _) = take.sample(0.0)[Effector::RightHand.index()].expect("a right-hand track");
+    let (p, _) = demo().sample(0.0)[Effector::RightHand.index()].expect("a right-hand track");
     let stage = airpuppet::xr::view::Placement::default().stage_from_scene() * p.extend(1.0);
     [stage.x, stage.y, stage.z]
+}
+
+/// The project's demo take (`recordings/demo.take.json`).
+pub fn demo_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("recordings/demo.take.json")
+}
+
+pub fn demo() -> Take {
+    take_file::load(&demo_path()).expect("demo take")
 }
