@@ -2,22 +2,23 @@
 //! real WebSocket service on loopback.
 
 mod input_common;
-use input_common as common;
+use input_common::{self as common, airpuppet, csv_rows, stream_filter, succeeded};
 
+use std::path::Path;
 use std::process::{Command, Output};
 use std::time::{Duration, Instant};
 
 use common::End;
 
-fn airpuppet(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// `airpuppet stream capture --source SOURCE --out OUT MORE` (`MORE` as for `record`).
+fn capture(source: &str, out: &Path, more: &str) -> Output {
+    let head = ["stream", "capture", "--source", source, "--out"];
+    let more: Vec<&str> = more.split_whitespace().collect();
+    airpuppet(&[&head[..], &[out.to_str().unwrap()], &more].concat())
 }
 
 #[test]
@@ -29,18 +30,9 @@ fn capture_survives_a_service_restart_and_keeps_every_message_in_order() {
     let (_server, seen) = common::serve(l, script);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cap.jsonl");
-    let src = format!("leap:ws://127.0.0.1:{port}/v6.json");
-    let o = airpuppet(&[
-        "stream",
-        "capture",
-        "--source",
-        &src,
-        "--out",
-        out.to_str().unwrap(),
-        "--duration",
-        "2",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let src = format!("leap:{}", common::leap_url(port));
+    let o = capture(&src, &out, "--duration 2");
+    succeeded(&o);
     let text = std::fs::read_to_string(&out).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     let mut want: Vec<&str> = first.iter().map(String::as_str).collect();
@@ -57,22 +49,10 @@ fn capture_survives_a_service_restart_and_keeps_every_message_in_order() {
 
     // The capture filters into the CSV of its well-formed frames.
     let csv = dir.path().join("f.csv");
-    let o = airpuppet(&[
-        "stream",
-        "filter",
-        out.to_str().unwrap(),
-        "--out",
-        csv.to_str().unwrap(),
-        "--hand",
-        "right",
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let o = stream_filter(&out, &csv, "--hand right");
+    succeeded(&o);
     let csv = std::fs::read_to_string(&csv).unwrap();
-    let rows: Vec<Vec<f64>> = csv
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
+    let rows = csv_rows(&csv);
     assert_eq!(csv.lines().next(), Some("t,x,y,z,fx,fy,fz"));
     assert_eq!(rows.len(), 60);
     assert_eq!(
@@ -96,33 +76,15 @@ fn capture_survives_a_service_restart_and_keeps_every_message_in_order() {
 
 #[test]
 fn capture_without_a_service_fails_after_its_duration() {
-    let (l, port) = common::listener();
-    drop(l);
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cap.jsonl");
-    let src = format!("leap:ws://127.0.0.1:{port}/v6.json");
+    let src = format!("leap:{}", common::unanswered_url());
     let start = Instant::now();
-    let o = airpuppet(&[
-        "stream",
-        "capture",
-        "--source",
-        &src,
-        "--out",
-        out.to_str().unwrap(),
-        "--duration",
-        "0.5",
-    ]);
+    let o = capture(&src, &out, "--duration 0.5");
     assert!(start.elapsed() < Duration::from_secs(5));
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("never answered"));
-    let o = airpuppet(&[
-        "stream",
-        "capture",
-        "--source",
-        "spacemouse",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = capture("spacemouse", &out, "");
     assert_eq!(o.status.code(), Some(2));
 }
 
@@ -136,11 +98,7 @@ fn splitmix(x: u64) -> u64 {
 
 /// Jitter of a still hand, filtered: RMS distance from the true position.
 fn rms_of_filtered(csv: &str, truth: [f64; 3], raw: bool) -> f64 {
-    let rows: Vec<Vec<f64>> = csv
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
+    let rows = csv_rows(csv);
     let c = if raw { 1 } else { 4 };
     let sum: f64 = rows[60..]
         .iter()
@@ -166,32 +124,14 @@ fn filter_reduces_jitter_at_rest_and_takes_its_parameters() {
     std::fs::write(&cap, lines.join("\n")).unwrap();
     let csv = dir.path().join("f.csv");
     for mode in ["axis", "vector"] {
-        let o = airpuppet(&[
-            "stream",
-            "filter",
-            cap.to_str().unwrap(),
-            "--out",
-            csv.to_str().unwrap(),
-            "--mode",
-            mode,
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
+        succeeded(&stream_filter(&cap, &csv, &format!("--mode {mode}")));
         let text = std::fs::read_to_string(&csv).unwrap();
         let raw = rms_of_filtered(&text, [20.0, 250.0, -10.0], true);
         let filtered = rms_of_filtered(&text, [20.0, 250.0, -10.0], false);
         assert!(filtered < raw / 3.0, "{mode}: {filtered} vs raw {raw}");
     }
     // A higher cutoff at rest smooths less.
-    let o = airpuppet(&[
-        "stream",
-        "filter",
-        cap.to_str().unwrap(),
-        "--out",
-        csv.to_str().unwrap(),
-        "--min-cutoff",
-        "20",
-    ]);
-    assert!(o.status.success());
+    succeeded(&stream_filter(&cap, &csv, "--min-cutoff 20"));
     let text = std::fs::read_to_string(&csv).unwrap();
     assert!(
         rms_of_filtered(&text, [20.0, 250.0, -10.0], false)
@@ -241,7 +181,7 @@ fn filter_refuses_bad_input_with_exit_2() {
 fn devices_reports_the_service_and_never_hangs() {
     let (l, port) = common::listener();
     let (_server, _seen) = common::serve(l, vec![(vec![common::GREETING.to_owned()], End::Hold)]);
-    let url = format!("ws://127.0.0.1:{port}/v6.json");
+    let url = common::leap_url(port);
     let o = airpuppet(&["devices", "--leap-url", &url]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);

@@ -2,10 +2,9 @@
 //! throttled consumer gives the same keys, and the same keys as the headless command.
 
 mod input_common;
-use input_common as common;
+use input_common::{self as common, record, succeeded};
 
-use std::path::Path;
-use std::process::Command;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use airpuppet::core::filter::FilterParams;
@@ -100,39 +99,24 @@ fn fast_and_throttled_consumers_record_identical_keys() {
     );
 }
 
-fn airpuppet(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+/// Flags that keep every sample of a raw recording as a key.
+const EVERY_SAMPLE: &str = "--no-filter --reduce threshold --precision 1e-9";
 
-fn ok(out: &std::process::Output) {
-    assert!(
-        out.status.success(),
-        "{:?}\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
-    );
+/// A temporary folder holding a sweep capture of `n` frames (see [`write_capture`]) and its
+/// `replay:` source.
+fn sweep(n: usize) -> (tempfile::TempDir, PathBuf, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("sweep.jsonl");
+    write_capture(&cap, n);
+    let replay = common::replay(&cap);
+    (dir, cap, replay)
 }
 
 #[test]
 fn record_command_writes_the_keys_of_the_pipeline() {
-    let dir = tempfile::tempdir().unwrap();
-    let cap = dir.path().join("sweep.jsonl");
-    write_capture(&cap, 120);
+    let (dir, cap, replay) = sweep(120);
     let take = dir.path().join("t.take.json");
-    let replay = format!("replay:{}", cap.display());
-    let out = airpuppet(&[
-        "record",
-        "--source",
-        &replay,
-        "--effector",
-        "right_hand",
-        "--out",
-        take.to_str().unwrap(),
-    ]);
-    ok(&out);
+    succeeded(&record(&replay, "right_hand", &take, ""));
     let t = airpuppet::io::take_file::load(&take).unwrap();
     let keys = t.track(Effector::RightHand).unwrap().keys().to_vec();
     let want = record_headless(&cap);
@@ -144,25 +128,8 @@ fn record_command_writes_the_keys_of_the_pipeline() {
         );
     }
     // Raw, every sample kept, another mapping: keys are exactly offset + gain * mm / 1000.
-    let out = airpuppet(&[
-        "record",
-        "--source",
-        &replay,
-        "--effector",
-        "left_hand",
-        "--out",
-        take.to_str().unwrap(),
-        "--no-filter",
-        "--reduce",
-        "threshold",
-        "--precision",
-        "1e-9",
-        "--leap-gain",
-        "2",
-        "--leap-offset",
-        "1,-0.5,0.25",
-    ]);
-    ok(&out);
+    let mapped = format!("{EVERY_SAMPLE} --leap-gain 2 --leap-offset 1,-0.5,0.25");
+    succeeded(&record(&replay, "left_hand", &take, &mapped));
     let t = airpuppet::io::take_file::load(&take).unwrap();
     let keys = t.track(Effector::LeftHand).unwrap().keys();
     assert_eq!(keys.len(), 120);
@@ -179,23 +146,8 @@ fn record_command_writes_the_keys_of_the_pipeline() {
     );
     assert!((keys[119].t - 119.0 * 8333e-6).abs() < 1e-9);
     // --duration counts the capture's own seconds.
-    let out = airpuppet(&[
-        "record",
-        "--source",
-        &replay,
-        "--effector",
-        "head",
-        "--out",
-        take.to_str().unwrap(),
-        "--no-filter",
-        "--reduce",
-        "threshold",
-        "--precision",
-        "1e-9",
-        "--duration",
-        "0.5",
-    ]);
-    ok(&out);
+    let more = format!("{EVERY_SAMPLE} --duration 0.5");
+    succeeded(&record(&replay, "head", &take, &more));
     let t = airpuppet::io::take_file::load(&take).unwrap();
     let end = t.track(Effector::Head).unwrap().end_time();
     assert!(end <= 0.5 && end > 0.49, "{end}");
@@ -203,49 +155,13 @@ fn record_command_writes_the_keys_of_the_pipeline() {
 
 #[test]
 fn record_into_a_base_take_overwrites_the_segment() {
-    let dir = tempfile::tempdir().unwrap();
-    let cap = dir.path().join("sweep.jsonl");
-    write_capture(&cap, 120);
-    let replay = format!("replay:{}", cap.display());
+    let (dir, _, replay) = sweep(120);
     let base = dir.path().join("base.take.json");
-    let flags = [
-        "--no-filter",
-        "--reduce",
-        "threshold",
-        "--precision",
-        "1e-9",
-    ];
-    let mut args = vec![
-        "record",
-        "--source",
-        &replay,
-        "--effector",
-        "left_hand",
-        "--out",
-        base.to_str().unwrap(),
-    ];
-    args.extend(flags);
-    ok(&airpuppet(&args));
+    succeeded(&record(&replay, "left_hand", &base, &EVERY_SAMPLE));
     let out_path = dir.path().join("out.take.json");
-    let mut args = vec![
-        "record",
-        "--source",
-        &replay,
-        "--effector",
-        "left_hand",
-        "--out",
-        out_path.to_str().unwrap(),
-        "--base",
-        base.to_str().unwrap(),
-        "--start",
-        "0.25",
-        "--end",
-        "0.5",
-        "--duration",
-        "0.1",
-    ];
-    args.extend(flags);
-    ok(&airpuppet(&args));
+    let b = base.display();
+    let segment = format!("--base {b} --start 0.25 --end 0.5 --duration 0.1 {EVERY_SAMPLE}");
+    succeeded(&record(&replay, "left_hand", &out_path, &segment));
     let old = airpuppet::io::take_file::load(&base).unwrap();
     let new = airpuppet::io::take_file::load(&out_path).unwrap();
     let (old, new) = (
@@ -270,23 +186,8 @@ fn record_into_a_base_take_overwrites_the_segment() {
     assert!((first_new.pos - old.keys()[0].pos).length() < 1e-9);
     assert_eq!(new.len(), before.len() + 13 + after.len());
     // A new effector in the base: its track starts at the segment start.
-    let mut args = vec![
-        "record",
-        "--source",
-        &replay,
-        "--effector",
-        "root",
-        "--out",
-        out_path.to_str().unwrap(),
-        "--base",
-        base.to_str().unwrap(),
-        "--start",
-        "2",
-        "--end",
-        "-1",
-    ];
-    args.extend(flags);
-    ok(&airpuppet(&args));
+    let segment = format!("--base {b} --start 2 --end -1 {EVERY_SAMPLE}");
+    succeeded(&record(&replay, "root", &out_path, &segment));
     let t = airpuppet::io::take_file::load(&out_path).unwrap();
     assert_eq!(t.track(Effector::Root).unwrap().start_time(), 2.0);
     assert!(
@@ -297,126 +198,27 @@ fn record_into_a_base_take_overwrites_the_segment() {
 
 #[test]
 fn record_refuses_bad_input_with_exit_2() {
-    let dir = tempfile::tempdir().unwrap();
-    let cap = dir.path().join("sweep.jsonl");
-    write_capture(&cap, 20);
-    let replay = format!("replay:{}", cap.display());
+    let (dir, _, replay) = sweep(20);
     let out = dir.path().join("o.take.json");
-    let o = out.to_str().unwrap();
-    let missing = format!("replay:{}", dir.path().join("nope.jsonl").display());
-    let cases: Vec<(Vec<&str>, &str)> = vec![
-        (
-            vec!["--source", &replay, "--effector", "left_elbow", "--out", o],
-            "left_elbow",
-        ),
-        (
-            vec!["--source", "kinect", "--effector", "head", "--out", o],
-            "kinect",
-        ),
-        (
-            vec!["--source", &missing, "--effector", "head", "--out", o],
-            "nope.jsonl",
-        ),
-        (
-            vec![
-                "--source",
-                &replay,
-                "--effector",
-                "head",
-                "--out",
-                o,
-                "--hand",
-                "left",
-            ],
-            "left",
-        ),
-        (
-            vec![
-                "--source",
-                &replay,
-                "--effector",
-                "head",
-                "--out",
-                o,
-                "--start",
-                "1",
-            ],
-            "--base",
-        ),
-        (
-            vec![
-                "--source",
-                &replay,
-                "--effector",
-                "head",
-                "--out",
-                o,
-                "--base",
-                o,
-            ],
-            "--start",
-        ),
-        (
-            vec![
-                "--source",
-                &replay,
-                "--effector",
-                "head",
-                "--out",
-                o,
-                "--precision",
-                "0",
-            ],
-            "--precision",
-        ),
-        (
-            vec![
-                "--source",
-                &replay,
-                "--effector",
-                "head",
-                "--out",
-                o,
-                "--min-cutoff",
-                "-1",
-            ],
-            "--min-cutoff",
-        ),
-        (
-            vec![
-                "--source",
-                &replay,
-                "--effector",
-                "head",
-                "--out",
-                o,
-                "--leap-offset",
-                "1,2",
-            ],
-            "--leap-offset",
-        ),
-        (
-            vec![
-                "--source",
-                &replay,
-                "--effector",
-                "head",
-                "--out",
-                o,
-                "--duration",
-                "nan",
-            ],
-            "--duration",
-        ),
-        (
-            vec!["--source", "mouse", "--effector", "head", "--out", o],
-            "mouse",
-        ),
+    let base_is_out = format!("--base {}", out.display());
+    let missing = common::replay(&dir.path().join("nope.jsonl"));
+    // (source, effector, further arguments, what the message names)
+    let cases = [
+        (&*replay, "left_elbow", "", "left_elbow"),
+        ("kinect", "head", "", "kinect"),
+        (&missing, "head", "", "nope.jsonl"),
+        (&replay, "head", "--hand left", "left"),
+        (&replay, "head", "--start 1", "--base"),
+        (&replay, "head", &base_is_out, "--start"),
+        (&replay, "head", "--precision 0", "--precision"),
+        (&replay, "head", "--min-cutoff -1", "--min-cutoff"),
+        (&replay, "head", "--leap-offset 1,2", "--leap-offset"),
+        (&replay, "head", "--duration nan", "--duration"),
+        ("mouse", "head", "", "mouse"),
     ];
-    for (args, needle) in cases {
-        let mut full = vec!["record"];
-        full.extend(args.iter());
-        let r = airpuppet(&full);
+    for (source, effector, more, needle) in cases {
+        let args = (source, effector, more);
+        let r = record(source, effector, &out, more);
         let err = String::from_utf8_lossy(&r.stderr);
         assert_eq!(r.status.code(), Some(2), "{args:?}: {err}");
         let last = err.trim().lines().last().unwrap_or("");
@@ -436,24 +238,9 @@ fn live_recording_keeps_the_service_timestamps() {
     let (_server, _seen) = common::serve(l, vec![(common::with_noise(&frames), common::End::Hold)]);
     let dir = tempfile::tempdir().unwrap();
     let take = dir.path().join("live.take.json");
-    let url = format!("leap:ws://127.0.0.1:{port}/v6.json");
-    let r = airpuppet(&[
-        "record",
-        "--source",
-        &url,
-        "--effector",
-        "right_hand",
-        "--out",
-        take.to_str().unwrap(),
-        "--duration",
-        "1.5",
-        "--no-filter",
-        "--reduce",
-        "threshold",
-        "--precision",
-        "1e-9",
-    ]);
-    ok(&r);
+    let url = format!("leap:{}", common::leap_url(port));
+    let more = format!("--duration 1.5 {EVERY_SAMPLE}");
+    succeeded(&record(&url, "right_hand", &take, &more));
     let t = airpuppet::io::take_file::load(&take).unwrap();
     let keys = t.track(Effector::RightHand).unwrap().keys();
     assert_eq!(keys.len(), 60);
@@ -466,22 +253,10 @@ fn live_recording_keeps_the_service_timestamps() {
 
 #[test]
 fn live_recording_without_a_service_fails_with_exit_1() {
-    let (l, port) = common::listener();
-    drop(l);
     let dir = tempfile::tempdir().unwrap();
     let take = dir.path().join("none.take.json");
-    let url = format!("leap:ws://127.0.0.1:{port}/v6.json");
-    let r = airpuppet(&[
-        "record",
-        "--source",
-        &url,
-        "--effector",
-        "head",
-        "--out",
-        take.to_str().unwrap(),
-        "--duration",
-        "0.5",
-    ]);
+    let url = format!("leap:{}", common::unanswered_url());
+    let r = record(&url, "head", &take, "--duration 0.5");
     assert_eq!(
         r.status.code(),
         Some(1),

@@ -4,10 +4,9 @@
 //! `record`).
 
 mod input_common;
-use input_common::{self as common, CapturedHand};
+use input_common::{self as common, csv_rows, record, stream_filter, succeeded, CapturedHand};
 
 use std::path::Path;
-use std::process::Command;
 
 use airpuppet::core::filter::FilterParams;
 use airpuppet::core::hand::{Handedness, SceneMapping};
@@ -52,9 +51,7 @@ fn write_two_losses(path: &Path) {
 
 #[test]
 fn the_followed_hand_is_held_to_its_side_through_two_losses_in_a_capture() {
-    let dir = tempfile::tempdir().unwrap();
-    let cap = dir.path().join("two_losses.jsonl");
-    write_two_losses(&cap);
+    let (_dir, cap) = two_losses();
     let mapping = SceneMapping::default();
     let mut reader = CaptureReader::open(&cap, mapping).unwrap();
     let mut p = HandPipeline::new(None, Some(FilterParams::default()), mapping);
@@ -101,34 +98,31 @@ fn the_followed_hand_is_held_to_its_side_through_two_losses_in_a_capture() {
     }
 }
 
-fn airpuppet(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-        .args(args)
-        .output()
-        .unwrap()
+/// A temporary folder holding the capture of [`write_two_losses`].
+fn two_losses() -> (tempfile::TempDir, std::path::PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let cap = dir.path().join("two_losses.jsonl");
+    write_two_losses(&cap);
+    (dir, cap)
+}
+
+/// `record` of the right hand from the capture of [`write_two_losses`], asserted to
+/// succeed: the recorded track and stderr.
+fn record_right_hand() -> (airpuppet::core::Track, String) {
+    let (dir, cap) = two_losses();
+    let take = dir.path().join("t.take.json");
+    let err = succeeded(&record(&common::replay(&cap), "right_hand", &take, ""));
+    let t = airpuppet::io::take_file::load(&take).unwrap();
+    (t.track(Effector::RightHand).unwrap().clone(), err)
 }
 
 #[test]
 fn stream_filter_follows_the_side_and_reports_the_losses() {
-    let dir = tempfile::tempdir().unwrap();
-    let cap = dir.path().join("two_losses.jsonl");
-    write_two_losses(&cap);
+    let (dir, cap) = two_losses();
     let csv = dir.path().join("f.csv");
-    let o = airpuppet(&[
-        "stream",
-        "filter",
-        cap.to_str().unwrap(),
-        "--out",
-        csv.to_str().unwrap(),
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
+    let err = succeeded(&stream_filter(&cap, &csv, ""));
     let text = std::fs::read_to_string(&csv).unwrap();
-    let rows: Vec<Vec<f64>> = text
-        .lines()
-        .skip(1)
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
+    let rows = csv_rows(&text);
     assert!(rows.len() > 400, "{} rows", rows.len());
     for r in &rows {
         let in_loss = LOSSES.iter().any(|(a, b)| r[0] >= *a && r[0] < *b);
@@ -157,23 +151,7 @@ fn stream_filter_follows_the_side_and_reports_the_losses() {
 
 #[test]
 fn record_without_a_side_never_follows_the_other_hand() {
-    let dir = tempfile::tempdir().unwrap();
-    let cap = dir.path().join("two_losses.jsonl");
-    write_two_losses(&cap);
-    let take = dir.path().join("t.take.json");
-    let replay = format!("replay:{}", cap.display());
-    let o = airpuppet(&[
-        "record",
-        "--source",
-        &replay,
-        "--effector",
-        "right_hand",
-        "--out",
-        take.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let t = airpuppet::io::take_file::load(&take).unwrap();
-    let track = t.track(Effector::RightHand).unwrap();
+    let (track, _) = record_right_hand();
     // The right hand is at x = 0.36..1.08 m in the scene, the left at -1.8 m.
     for k in track.keys() {
         assert!(
@@ -190,25 +168,8 @@ fn record_without_a_side_never_follows_the_other_hand() {
 /// comes back), and continues from there with the returning hand's motion, without a jump.
 #[test]
 fn record_holds_through_a_loss_and_continues_without_a_jump() {
-    let dir = tempfile::tempdir().unwrap();
-    let cap = dir.path().join("two_losses.jsonl");
-    write_two_losses(&cap);
-    let take = dir.path().join("t.take.json");
-    let replay = format!("replay:{}", cap.display());
-    let o = airpuppet(&[
-        "record",
-        "--source",
-        &replay,
-        "--effector",
-        "right_hand",
-        "--out",
-        take.to_str().unwrap(),
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{err}");
+    let (track, err) = record_right_hand();
     assert!(err.contains("hand lost"), "record says when: {err}");
-    let t = airpuppet::io::take_file::load(&take).unwrap();
-    let track = t.track(Effector::RightHand).unwrap();
     // Times of the recording start at the first frame (source time 10 s).
     for (a, b) in LOSSES {
         let held = track.sample(a - 0.02).0;

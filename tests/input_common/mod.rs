@@ -1,7 +1,10 @@
-//! Test helpers: a real WebSocket tracking service on loopback and protocol v6 frames.
+//! Test helpers: a real WebSocket tracking service on loopback, protocol v6 frames and
+//! captures, and the real binary's input commands (`record`, `stream filter`) run on them.
 #![allow(dead_code)]
 
 use std::net::{TcpListener, TcpStream};
+use std::path::Path;
+use std::process::{Command, Output};
 use std::sync::mpsc;
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -222,4 +225,67 @@ pub fn tracker_times(t0: f64, secs: f64) -> Vec<f64> {
         t += 1.0 / (74.0 + 39.0 * u);
     }
     out
+}
+
+/// `airpuppet ARGS`: the real binary's output.
+pub fn airpuppet(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_airpuppet"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// Asserts that `out` exited successfully (its status and stderr in the message); its stderr.
+pub fn succeeded(out: &Output) -> String {
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{:?}\n{err}", out.status);
+    err
+}
+
+/// The `replay:` source of the capture at `path`.
+pub fn replay(path: &Path) -> String {
+    format!("replay:{}", path.display())
+}
+
+/// The URL of the test service listening on `port`.
+pub fn leap_url(port: u16) -> String {
+    format!("ws://127.0.0.1:{port}/v6.json")
+}
+
+/// The URL of a loopback port that no service listens on (bound, then let go).
+pub fn unanswered_url() -> String {
+    let (l, port) = listener();
+    drop(l);
+    leap_url(port)
+}
+
+/// `airpuppet record --source SOURCE --effector EFFECTOR --out OUT MORE`, `MORE` the words of
+/// further arguments (the temporary paths of these tests hold no spaces).
+pub fn record(source: &str, effector: &str, out: &Path, more: &str) -> Output {
+    let out = out.to_str().unwrap();
+    let head = [
+        "record",
+        "--source",
+        source,
+        "--effector",
+        effector,
+        "--out",
+        out,
+    ];
+    airpuppet(&[&head[..], &more.split_whitespace().collect::<Vec<_>>()].concat())
+}
+
+/// `airpuppet stream filter CAPTURE --out CSV MORE` (`MORE` as for [`record`]).
+pub fn stream_filter(capture: &Path, csv: &Path, more: &str) -> Output {
+    let (capture, csv) = (capture.to_str().unwrap(), csv.to_str().unwrap());
+    let head = ["stream", "filter", capture, "--out", csv];
+    airpuppet(&[&head[..], &more.split_whitespace().collect::<Vec<_>>()].concat())
+}
+
+/// The rows of `stream filter`'s CSV after its header, as numbers.
+pub fn csv_rows(text: &str) -> Vec<Vec<f64>> {
+    text.lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect()
 }
