@@ -4,7 +4,7 @@
 //! screenshots, the crash journal and the exit codes.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use airpuppet::core::edit::{self, Segment, Smoothing};
@@ -13,23 +13,8 @@ use airpuppet::io::take_file;
 
 mod input_common;
 mod window_common;
-use input_common::CapturedHand;
+use input_common::{frame, CapturedHand};
 use window_common::{demo, track, Session, Shot, BIN};
-
-/// A v6 frame with a right hand at `x` mm (y 250, z -10), as the tracking service sends it.
-fn frame(us: u64, x: f64) -> String {
-    format!(
-        concat!(
-            r#"{{"currentFrameRate":120.0,"id":{},"timestamp":{},"devices":[],"gestures":[],"#,
-            r#""hands":[{{"id":3,"type":"right","palmPosition":[{:.3},250.0,-10.0],"palmNormal":[0.0,-1.0,0.0],"#,
-            r#""direction":[0.0,0.0,-1.0],"grabStrength":0.0,"pinchStrength":0.1,"confidence":1.0,"timeVisible":1.5}}],"#,
-            r#""pointables":[],"interactionBox":{{"center":[0,200,0],"size":[235,235,147]}}}}"#
-        ),
-        us / 8333,
-        us,
-        x
-    )
-}
 
 /// Hand speed of the capture along x, mm/s.
 const SPEED_MM: f64 = 100.0;
@@ -91,24 +76,38 @@ fn dense_take() -> Take {
     take
 }
 
-/// Runs the editor with `capture` replayed as the hand source and `script`, saving the take on
-/// exit; returns the run's output and the saved take.
-fn run_replayed(s: &Session, display: &str, capture: &Path, script: &str) -> (Output, Take) {
-    let src = format!("replay:{}", capture.display());
+/// The `replay:` source of a capture of [`write_capture`] written into the session.
+fn sweep_source(s: &Session, secs: f64) -> String {
+    input_common::replay(&write_capture(s.dir.path(), secs))
+}
+
+/// Runs the editor on `args` (a take to open, or none) with `source` as the hand source and
+/// `script`, saving the take on exit to `out.take.json`; returns stderr and the saved take.
+fn run_with_source(
+    s: &Session,
+    display: &str,
+    args: &[&str],
+    source: &str,
+    script: &str,
+) -> (String, Take) {
     let out_take = s.path("out.take.json");
-    let out = s.run(
-        display,
-        &[
-            "--source",
-            &src,
-            "--save-on-exit",
-            out_take.to_str().expect("utf-8"),
-        ],
-        script,
-    );
-    let saved = take_file::load(&out_take)
-        .unwrap_or_else(|e| panic!("saved take: {e}\n{}", String::from_utf8_lossy(&out.stderr)));
-    (out, saved)
+    let saving = [
+        "--source",
+        source,
+        "--save-on-exit",
+        out_take.to_str().expect("utf-8"),
+    ];
+    let out = s.run(display, &[args, &saving].concat(), script);
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let saved = take_file::load(&out_take).unwrap_or_else(|e| panic!("saved take: {e}\n{stderr}"));
+    (stderr, saved)
+}
+
+/// [`run_with_source`] in a session of its own, a 12 s capture of [`write_capture`] as the
+/// source and no take opened.
+fn record_sweep(display: &str, script: &str) -> (String, Take) {
+    let s = Session::new();
+    run_with_source(&s, display, &[], &sweep_source(&s, 12.0), script)
 }
 
 fn same_keys(a: &Track, b: &Track) -> bool {
@@ -118,15 +117,8 @@ fn same_keys(a: &Track, b: &Track) -> bool {
 #[test]
 fn records_right_hand_from_a_replay_while_the_others_play() {
     let d = need_display!();
-    let s = Session::new();
-    let cap = write_capture(s.dir.path(), 12.0);
-    let (out, saved) = run_replayed(
-        &s,
-        &d,
-        &cap,
-        "0.3 key tab\n0.5 key tab\n1.0 key r\n3.0 key f\n3.3 quit\n",
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let script = "0.3 key tab\n0.5 key tab\n1.0 key r\n3.0 key f\n3.3 quit\n";
+    let (stderr, saved) = record_sweep(&d, script);
     assert!(stderr.contains("selected right_hand"), "{stderr}");
     assert!(stderr.contains("recorded right_hand"), "{stderr}");
     let base = demo();
@@ -162,12 +154,9 @@ fn records_right_hand_from_a_replay_while_the_others_play() {
 fn segment_rerecord_smoothing_methods_undo_redo() {
     let d = need_display!();
     let s = Session::new();
-    let cap = write_capture(s.dir.path(), 14.0);
-    let src = format!("replay:{}", cap.display());
     let take = s.path("work.take.json");
     let base = dense_take();
     take_file::save(&take, &base).expect("base take");
-    let fin = s.path("final.take.json");
     let script = "\
 0.3 key tab
 0.4 key tab
@@ -191,18 +180,8 @@ fn segment_rerecord_smoothing_methods_undo_redo() {
 6.4 key ctrl+shift+z
 6.7 quit
 ";
-    let out = s.run(
-        &d,
-        &[
-            take.to_str().expect("utf-8"),
-            "--source",
-            &src,
-            "--save-on-exit",
-            fin.to_str().expect("utf-8"),
-        ],
-        script,
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let open = [take.to_str().expect("utf-8")];
+    let (stderr, final_take) = run_with_source(&s, &d, &open, &sweep_source(&s, 14.0), script);
     for m in [
         "segment start 2.000 s",
         "segment end 4.000 s",
@@ -244,7 +223,6 @@ fn segment_rerecord_smoothing_methods_undo_redo() {
     let (slope, _) = line_fit(&inside);
     assert!((slope - SPEED_SCENE).abs() < 0.12 * SPEED_SCENE, "{slope}");
     // Final state: retime-local applied (undone, then redone) to the overwrite.
-    let final_take = take_file::load(&fin).expect("final take");
     let splice = edit::splice_from_segment(over, seg).expect("splice");
     let expected = edit::smooth(
         over.clone(),
@@ -271,18 +249,8 @@ fn segment_rerecord_smoothing_methods_undo_redo() {
 fn copy_left_hand_paste_mirrored_on_right() {
     let d = need_display!();
     let s = Session::new();
-    let fin = s.path("mirror.take.json");
-    s.run(
-        &d,
-        &[
-            "--source",
-            "mouse",
-            "--save-on-exit",
-            fin.to_str().expect("utf-8"),
-        ],
-        "0.3 key tab\n0.4 key c\n0.5 key tab\n0.6 key v\n0.9 quit\n",
-    );
-    let saved = take_file::load(&fin).expect("saved");
+    let script = "0.3 key tab\n0.4 key c\n0.5 key tab\n0.6 key v\n0.9 quit\n";
+    let (_, saved) = run_with_source(&s, &d, &[], "mouse", script);
     let l = track(&saved, Effector::LeftHand);
     let r = track(&saved, Effector::RightHand);
     assert_eq!(l.len(), r.len());
@@ -332,8 +300,7 @@ fn screenshot_shows_the_timeline_and_the_trajectory() {
 fn sigkill_while_recording_loses_at_most_half_a_second() {
     let d = need_display!();
     let s = Session::new();
-    let cap = write_capture(s.dir.path(), 20.0);
-    let src = format!("replay:{}", cap.display());
+    let src = sweep_source(&s, 20.0);
     let script = s.path("script.txt");
     std::fs::write(&script, "0.3 key tab\n0.5 key r\n").expect("script");
     let mut child = s
@@ -449,13 +416,8 @@ fn a_hand_lost_mid_recording_holds_and_continues_without_a_jump() {
         .collect();
     let cap = s.path("lost.jsonl");
     input_common::write_hands_capture(&cap, &frames);
-    let (out, saved) = run_replayed(
-        &s,
-        &d,
-        &cap,
-        "0.3 key tab\n0.5 key tab\n1.0 key r\n8.0 key f\n8.3 quit\n",
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let script = "0.3 key tab\n0.5 key tab\n1.0 key r\n8.0 key f\n8.3 quit\n";
+    let (stderr, saved) = run_with_source(&s, &d, &[], &input_common::replay(&cap), script);
     assert!(stderr.contains("hand lost"), "{stderr}");
     assert!(stderr.contains("hand back"), "{stderr}");
     let keys = track(&saved, Effector::RightHand).keys();
@@ -496,15 +458,8 @@ fn a_hand_lost_mid_recording_holds_and_continues_without_a_jump() {
 #[test]
 fn recording_into_an_additive_layer_keeps_the_base_and_adds_the_hand_as_offsets() {
     let d = need_display!();
-    let s = Session::new();
-    let cap = write_capture(s.dir.path(), 12.0);
-    let (out, saved) = run_replayed(
-        &s,
-        &d,
-        &cap,
-        "0.3 key tab\n0.5 key tab\n0.7 key l\n1.0 key r\n3.0 key f\n3.3 quit\n",
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let script = "0.3 key tab\n0.5 key tab\n0.7 key l\n1.0 key r\n3.0 key f\n3.3 quit\n";
+    let (stderr, saved) = record_sweep(&d, script);
     assert!(stderr.contains("new additive layer layer 1"), "{stderr}");
     let base = demo();
     for e in Effector::ALL {
@@ -550,14 +505,10 @@ fn recording_into_an_additive_layer_keeps_the_base_and_adds_the_hand_as_offsets(
 fn layer_keys_mute_select_and_flatten_a_layer_into_the_base() {
     let d = need_display!();
     let s = Session::new();
-    let cap = write_capture(s.dir.path(), 12.0);
     // An override layer recorded on the right hand, then muted with H.
-    let (_, layered) = run_replayed(
-        &s,
-        &d,
-        &cap,
-        "0.3 key tab\n0.5 key tab\n0.7 key shift+l\n1.0 key r\n2.5 key f\n2.7 key h\n3.0 quit\n",
-    );
+    let script =
+        "0.3 key tab\n0.5 key tab\n0.7 key shift+l\n1.0 key r\n2.5 key f\n2.7 key h\n3.0 quit\n";
+    let (_, layered) = run_with_source(&s, &d, &[], &sweep_source(&s, 12.0), script);
     let first = s.path("out.take.json");
     let first_arg = first.to_str().expect("utf-8");
     let layer = &layered.layers()[0];
