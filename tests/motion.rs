@@ -3,7 +3,7 @@
 //! sliding, sinking feet, and the exports of a cycle (glTF and BVH) closing on the wrap.
 
 mod cli_common;
-use cli_common::{ok, refused, s};
+use cli_common::{ok_line, refused, s, words};
 
 use std::path::{Path, PathBuf};
 
@@ -186,6 +186,15 @@ fn loaded(p: &Path) -> Take {
     take_file::load(p).unwrap()
 }
 
+/// A temporary folder holding the [`walk`] of `seconds` around [`plain_rest`] saved as
+/// `walk.take.json`: the folder, the walk and its file.
+fn walk_file(seconds: f64) -> (tempfile::TempDir, Take, PathBuf) {
+    let dir = tempfile::tempdir().unwrap();
+    let take = walk(seconds, plain_rest());
+    let input = saved(dir.path(), "walk.take.json", &take);
+    (dir, take, input)
+}
+
 // ---------- a synthetic walk ----------
 
 /// Stride period (s) of each foot: stance then swing.
@@ -298,24 +307,22 @@ fn contacts(csv: &str) -> Vec<(Effector, f64, f64)> {
         .collect()
 }
 
+/// `take cleanup --feet --ground 0 MORE` of the 6 s [`walk_file`]: the walk, the contacts
+/// printed and the cleaned take.
+fn cleaned_walk(more: &str) -> (Take, Vec<(Effector, f64, f64)>, Take) {
+    let (dir, take, input) = walk_file(6.0);
+    let out = dir.path().join("clean.take.json");
+    let csv = ok_line(&format!(
+        "take cleanup {} --feet --ground 0 {more} --out {}",
+        s(&input),
+        s(&out)
+    ));
+    (take, contacts(&csv), loaded(&out))
+}
+
 #[test]
 fn cleanup_pins_sliding_sinking_feet_and_leaves_the_rest_alone() {
-    let dir = tempfile::tempdir().unwrap();
-    let take = walk(6.0, plain_rest());
-    let input = saved(dir.path(), "walk.take.json", &take);
-    let out = dir.path().join("clean.take.json");
-    let csv = ok(&[
-        "take",
-        "cleanup",
-        s(&input),
-        "--feet",
-        "--ground",
-        "0",
-        "--out",
-        s(&out),
-    ]);
-    let found = contacts(&csv);
-    let clean = loaded(&out);
+    let (take, found, clean) = cleaned_walk("");
     let blend = airpuppet::core::cleanup::DEFAULT_BLEND;
 
     for (e, offset) in [
@@ -394,46 +401,24 @@ fn cleanup_pins_sliding_sinking_feet_and_leaves_the_rest_alone() {
 
 #[test]
 fn cleanup_over_a_range_cleans_only_the_contacts_found_there() {
-    let dir = tempfile::tempdir().unwrap();
-    let take = walk(6.0, plain_rest());
-    let input = saved(dir.path(), "walk.take.json", &take);
-    let out = dir.path().join("part.take.json");
-    let csv = ok(&[
-        "take",
-        "cleanup",
-        s(&input),
-        "--feet",
-        "--ground",
-        "0",
-        "--range",
-        "2:4",
-        "--out",
-        s(&out),
-    ]);
-    let found = contacts(&csv);
+    let (take, found, clean) = cleaned_walk("--range 2:4");
     assert!(!found.is_empty());
     assert!(
         found.iter().all(|c| c.1 >= 2.0 - 1e-9 && c.2 <= 4.0 + 1e-9),
         "{found:?}"
     );
-    let clean = loaded(&out);
     for e in [Effector::LeftFoot, Effector::RightFoot] {
-        let outside = |k: &&Key| k.t < 2.0 - 0.2 || k.t > 4.0 + 0.2;
-        let a: Vec<&Key> = take
-            .track(e)
-            .unwrap()
-            .keys()
-            .iter()
-            .filter(outside)
-            .collect();
-        let b: Vec<&Key> = clean
-            .track(e)
-            .unwrap()
-            .keys()
-            .iter()
-            .filter(outside)
-            .collect();
-        assert_eq!(a, b, "{e}: keys outside the range and its fades");
+        let outside = |t: &Take| -> Vec<Key> {
+            let keys = t.track(e).unwrap().keys().iter();
+            keys.filter(|k| k.t < 2.0 - 0.2 || k.t > 4.0 + 0.2)
+                .copied()
+                .collect()
+        };
+        assert_eq!(
+            outside(&take),
+            outside(&clean),
+            "{e}: keys outside the range and its fades"
+        );
     }
 }
 
@@ -444,24 +429,11 @@ fn velocity(track: &Track, t: f64, h: f64) -> DVec3 {
 
 #[test]
 fn a_cycle_wraps_continuously_with_the_root_motion_per_repetition() {
-    let dir = tempfile::tempdir().unwrap();
-    let take = walk(6.0, plain_rest());
-    let input = saved(dir.path(), "walk.take.json", &take);
+    let (dir, take, input) = walk_file(6.0);
     let (start, end, n) = (1.0, 3.1, 3);
+    let cycle = format!("take cycle {} --start 1 --end 3.1 --repeat 3", s(&input));
     let out = dir.path().join("cycle.take.json");
-    ok(&[
-        "take",
-        "cycle",
-        s(&input),
-        "--start",
-        "1",
-        "--end",
-        "3.1",
-        "--repeat",
-        "3",
-        "--out",
-        s(&out),
-    ]);
+    ok_line(&format!("{cycle} --out {}", s(&out)));
     let cyc = loaded(&out);
     let period = end - start;
     assert!(
@@ -501,21 +473,7 @@ fn a_cycle_wraps_continuously_with_the_root_motion_per_repetition() {
     }
     // Without the blend the feet jump at the wrap: the correction is what closes it.
     let raw = dir.path().join("raw.take.json");
-    ok(&[
-        "take",
-        "cycle",
-        s(&input),
-        "--start",
-        "1",
-        "--end",
-        "3.1",
-        "--repeat",
-        "3",
-        "--blend",
-        "0",
-        "--out",
-        s(&raw),
-    ]);
+    ok_line(&format!("{cycle} --blend 0 --out {}", s(&raw)));
     let raw = loaded(&raw);
     let lf = raw.track(Effector::LeftFoot).unwrap();
     let before = lf
@@ -530,24 +488,13 @@ fn a_cycle_wraps_continuously_with_the_root_motion_per_repetition() {
 
 #[test]
 fn an_in_place_cycle_loops_the_root() {
-    let dir = tempfile::tempdir().unwrap();
-    let take = walk(6.0, plain_rest());
-    let input = saved(dir.path(), "walk.take.json", &take);
+    let (dir, _, input) = walk_file(6.0);
     let out = dir.path().join("in_place.take.json");
-    ok(&[
-        "take",
-        "cycle",
+    ok_line(&format!(
+        "take cycle {} --start 1 --end 2.9 --repeat 2 --in-place --out {}",
         s(&input),
-        "--start",
-        "1",
-        "--end",
-        "2.9",
-        "--repeat",
-        "2",
-        "--in-place",
-        "--out",
-        s(&out),
-    ]);
+        s(&out)
+    ));
     let cyc = loaded(&out);
     let root = cyc.track(Effector::Root).unwrap();
     let home = root.position(0.0);
@@ -574,8 +521,7 @@ fn an_in_place_cycle_loops_the_root() {
 
 #[test]
 fn bad_motion_arguments_are_refused_with_one_line_and_nothing_written() {
-    let dir = tempfile::tempdir().unwrap();
-    let input = saved(dir.path(), "walk.take.json", &walk(3.0, plain_rest()));
+    let (dir, _, input) = walk_file(3.0);
     let i = s(&input);
     let out = dir.path().join("never.take.json");
     let o = s(&out);
@@ -603,40 +549,11 @@ fn bad_motion_arguments_are_refused_with_one_line_and_nothing_written() {
         &["--profile", "cubic"],
         &out,
     );
-    refused(
-        &[
-            "take",
-            "drag",
-            i,
-            "--effector",
-            "left_hand",
-            "--time",
-            "7",
-            "--by",
-            "0,0,1",
-            "--out",
-            o,
-        ],
-        &["--time"],
-        Some(&out),
-    );
-    refused(
-        &[
-            "take",
-            "drag",
-            i,
-            "--effector",
-            "tail",
-            "--time",
-            "1",
-            "--by",
-            "0,0,1",
-            "--out",
-            o,
-        ],
-        &["tail"],
-        Some(&out),
-    );
+    for (effector, time, needle) in [("left_hand", "7", "--time"), ("tail", "1", "tail")] {
+        let line =
+            format!("take drag {i} --effector {effector} --time {time} --by 0,0,1 --out {o}");
+        refused(&words(&line), &[needle], Some(&out));
+    }
 
     let cycle = |extra: &[&str]| {
         let mut a = vec!["take", "cycle", i];
@@ -693,27 +610,14 @@ fn bad_motion_arguments_are_refused_with_one_line_and_nothing_written() {
 
 #[test]
 fn a_drag_through_the_binary_moves_the_point_and_nothing_far() {
-    let dir = tempfile::tempdir().unwrap();
-    let take = walk(3.0, plain_rest());
-    let input = saved(dir.path(), "walk.take.json", &take);
+    let (dir, take, input) = walk_file(3.0);
     let out = dir.path().join("dragged.take.json");
-    ok(&[
-        "take",
-        "drag",
+    ok_line(&format!(
+        "take drag {} --effector right_hand --time 1.2345 --by 0.1,-0.05,0.02 --falloff 0.3 \
+         --profile linear --out {}",
         s(&input),
-        "--effector",
-        "right_hand",
-        "--time",
-        "1.2345",
-        "--by",
-        "0.1,-0.05,0.02",
-        "--falloff",
-        "0.3",
-        "--profile",
-        "linear",
-        "--out",
-        s(&out),
-    ]);
+        s(&out)
+    ));
     let dragged = loaded(&out);
     let (before, after) = (
         take.track(Effector::RightHand).unwrap(),
@@ -752,36 +656,25 @@ fn a_cycle_exports_to_gltf_and_bvh_with_the_last_frame_on_the_wrap() {
     let input = saved(dir.path(), "walk.take.json", &take);
     // 3 × 1.2 s is 3.5999999999999996 s: still 109 frames at 30 fps, the last on the wrap.
     let cycle = dir.path().join("cycle.take.json");
-    ok(&[
-        "take",
-        "cycle",
+    ok_line(&format!(
+        "take cycle {} --start 0.5 --end 1.7 --repeat 3 --out {}",
         s(&input),
-        "--start",
-        "0.5",
-        "--end",
-        "1.7",
-        "--repeat",
-        "3",
-        "--out",
-        s(&cycle),
-    ]);
+        s(&cycle)
+    ));
     let root = take.track(Effector::Root).unwrap();
     let travel = root.position(1.7) - root.position(0.5);
     let total = DVec3::new(travel.x, 0.0, travel.z) * 3.0;
     assert!(total.length() > 3.0, "the walk travels ({total})");
 
+    let export = |format: &str, out: &Path| {
+        ok_line(&format!(
+            "take export {} --format {format} --fps 30 --out {}",
+            s(&cycle),
+            s(out)
+        ))
+    };
     let glb = dir.path().join("cycle.glb");
-    ok(&[
-        "take",
-        "export",
-        s(&cycle),
-        "--format",
-        "gltf",
-        "--fps",
-        "30",
-        "--out",
-        s(&glb),
-    ]);
+    export("gltf", &glb);
     let (doc, buffers, _) = gltf::import(&glb).expect("gltf crate loads the export");
     let anim = doc.animations().next().expect("an animation");
     let (mut moved, mut turned) = (0, 0);
@@ -824,17 +717,7 @@ fn a_cycle_exports_to_gltf_and_bvh_with_the_last_frame_on_the_wrap() {
     );
 
     let bvh = dir.path().join("cycle.bvh");
-    ok(&[
-        "take",
-        "export",
-        s(&cycle),
-        "--format",
-        "bvh",
-        "--fps",
-        "30",
-        "--out",
-        s(&bvh),
-    ]);
+    export("bvh", &bvh);
     let text = std::fs::read_to_string(&bvh).unwrap();
     let motion = text.split("MOTION").nth(1).expect("a MOTION section");
     let mut lines = motion.lines().filter(|l| !l.trim().is_empty());
@@ -894,23 +777,17 @@ fn a_drag_on_an_additive_layer_moves_its_offsets_and_not_the_base() {
     );
     let input = saved(dir.path(), "layered.take.json", &take);
     let out = dir.path().join("dragged.take.json");
-    ok(&[
-        "take",
-        "drag",
-        s(&input),
-        "--layer",
-        "fix",
-        "--effector",
-        "right_hand",
-        "--time",
-        "1.5",
-        "--by",
-        "0.1,0,-0.02",
-        "--falloff",
-        "0.3",
-        "--out",
-        s(&out),
-    ]);
+    let drag = |layer: &str, by: &str| {
+        format!(
+            "take drag {} --layer {layer} --effector right_hand --time 1.5 --by {by}",
+            s(&input)
+        )
+    };
+    ok_line(&format!(
+        "{} --falloff 0.3 --out {}",
+        drag("fix", "0.1,0,-0.02"),
+        s(&out)
+    ));
     let dragged = loaded(&out);
     let d = DVec3::new(0.1, 0.0, -0.02);
     let (layer, before) = (
@@ -927,25 +804,9 @@ fn a_drag_on_an_additive_layer_moves_its_offsets_and_not_the_base() {
     let (p0, _) = take.sample_effector(Effector::RightHand, 1.5).unwrap();
     let (p1, _) = dragged.sample_effector(Effector::RightHand, 1.5).unwrap();
     assert!((p1 - p0 - d).length() < 1e-12, "{}", p1 - p0);
-    refused(
-        &[
-            "take",
-            "drag",
-            s(&input),
-            "--layer",
-            "nope",
-            "--effector",
-            "right_hand",
-            "--time",
-            "1.5",
-            "--by",
-            "0.1,0,0",
-            "--out",
-            s(&out.with_extension("x")),
-        ],
-        &["nope"],
-        Some(&out.with_extension("x")),
-    );
+    let never = out.with_extension("x");
+    let line = format!("{} --out {}", drag("nope", "0.1,0,0"), s(&never));
+    refused(&words(&line), &["nope"], Some(&never));
 }
 
 #[test]
@@ -992,49 +853,28 @@ fn cleanup_and_cycle_refuse_layers_that_play_over_their_tracks_unless_flattened(
     let mut muted = feet.clone();
     muted.layer_mut(0).unwrap().muted = true;
     let quiet = saved(dir.path(), "muted.take.json", &muted);
-    ok(&[
-        "take",
-        "cleanup",
-        s(&quiet),
-        "--feet",
-        "--ground",
-        "0",
-        "--out",
-        o,
-    ]);
+    ok_line(&format!(
+        "take cleanup {} --feet --ground 0 --out {o}",
+        s(&quiet)
+    ));
     assert_eq!(loaded(&out).layers().len(), 1, "the muted layer is kept");
 
     // --flatten bakes the layers in the way into the base, then cleans the base.
     let flat = dir.path().join("flat.take.json");
-    ok(&[
-        "take",
-        "cleanup",
-        i,
-        "--feet",
-        "--ground",
-        "0",
-        "--flatten",
-        "--out",
-        s(&flat),
-    ]);
+    ok_line(&format!(
+        "take cleanup {i} --feet --ground 0 --flatten --out {}",
+        s(&flat)
+    ));
     let cleaned = loaded(&flat);
     let names: Vec<&str> = cleaned.layers().iter().map(|l| l.name.as_str()).collect();
     assert_eq!(names, ["reach"], "only the layer on a foot was baked");
     let lf = cleaned.track(Effector::LeftFoot).unwrap();
     assert!((0..=3000).all(|k| lf.position(k as f64 / 1000.0).y >= 0.0));
     let cyc = dir.path().join("cyc.take.json");
-    ok(&[
-        "take",
-        "cycle",
-        i,
-        "--start",
-        "0.5",
-        "--end",
-        "2.5",
-        "--flatten",
-        "--out",
-        s(&cyc),
-    ]);
+    ok_line(&format!(
+        "take cycle {i} --start 0.5 --end 2.5 --flatten --out {}",
+        s(&cyc)
+    ));
     let cycled = loaded(&cyc);
     assert!(cycled.layers().is_empty());
     // The baked lift is in the cycle: 1 cm up at 1.5 s of the take, 1.0 s into the loop.
