@@ -6,6 +6,16 @@ use cli_common::*;
 
 use std::path::Path;
 
+/// `take keys TAKE --effector EFFECTOR`: the rows of its CSV.
+fn keys_of(take: &str, effector: &str) -> Vec<[f64; 8]> {
+    csv(&ok(&["take", "keys", take, "--effector", effector]))
+}
+
+/// `take info TAKE --json`, parsed.
+fn info(take: &str) -> serde_json::Value {
+    serde_json::from_str(&ok(&["take", "info", take, "--json"])).unwrap()
+}
+
 #[test]
 fn frozen_version_1_file_still_loads() {
     let out = ok(&["take", "info", &fixture("take_v1.take.json"), "--json"]);
@@ -16,13 +26,7 @@ fn frozen_version_1_file_still_loads() {
     assert_eq!(tracks.len(), 2);
     assert_eq!(tracks[0]["effector"], "left_hand");
     assert_eq!(tracks[0]["keys"], 4);
-    let keys = csv(&ok(&[
-        "take",
-        "keys",
-        &fixture("take_v1.take.json"),
-        "--effector",
-        "left_hand",
-    ]));
+    let keys = keys_of(&fixture("take_v1.take.json"), "left_hand");
     assert_eq!(keys.len(), 4);
     let want = [
         1.0,
@@ -42,18 +46,9 @@ fn frozen_version_1_file_still_loads() {
 #[test]
 fn sample_evaluates_at_times_and_every_dt() {
     let f = fixture("take_v1.take.json");
-    let rows = csv(&ok(&[
-        "take",
-        "sample",
-        &f,
-        "--effector",
-        "head",
-        "--time",
-        "0.5",
-        "1",
-        "-1",
-        "9",
-    ]));
+    let rows = csv(&ok_line(&format!(
+        "take sample {f} --effector head --time 0.5 1 -1 9"
+    )));
     assert_eq!(rows.len(), 4);
     assert!(
         (rows[0][1] - 0.1).abs() < 1e-12,
@@ -63,15 +58,9 @@ fn sample_evaluates_at_times_and_every_dt() {
     assert!((rows[1][1] - 0.2).abs() < 1e-12);
     assert_eq!(rows[2][1], 0.0, "held before the first key");
     assert_eq!(rows[3][1], 0.4, "held after the last key");
-    let rows = csv(&ok(&[
-        "take",
-        "sample",
-        &f,
-        "--effector",
-        "left_hand",
-        "--every",
-        "0.25",
-    ]));
+    let rows = csv(&ok_line(&format!(
+        "take sample {f} --effector left_hand --every 0.25"
+    )));
     assert_eq!(rows.len(), 9, "0, 0.25, ..., 2.0");
     assert_eq!(rows[2][0], 0.5);
     assert_eq!(&rows[2][1..4], &[0.35, 1.1, 0.15], "a key is hit exactly");
@@ -91,20 +80,13 @@ fn import_export_log_round_trips_within_1e_6() {
         "0.5, 0, 1.6, 1, 0, 0, 0\n0.5, 0.2, 1.6, 1, 0, 45, 0\n",
     );
     let take = d.path().join("a.take.json");
-    ok(&[
-        "take",
-        "import-log",
-        "--effector",
-        "left_hand",
+    ok_line(&format!(
+        "take import-log --effector left_hand {} --effector head {} --out {}",
         s(&log),
-        "--effector",
-        "head",
         s(&head),
-        "--out",
-        s(&take),
-    ]);
-    let info: serde_json::Value =
-        serde_json::from_str(&ok(&["take", "info", s(&take), "--json"])).unwrap();
+        s(&take)
+    ));
+    let info = info(s(&take));
     assert_eq!(info["tracks"][0]["effector"], "left_hand");
     assert_eq!(
         info["tracks"][1]["start"], 0.5,
@@ -128,7 +110,7 @@ fn import_export_log_round_trips_within_1e_6() {
         }
     }
     // Rotation = Ry * Rx * Rz: a pure ry = 45 turns +Z towards +X.
-    let rows = csv(&ok(&["take", "keys", s(&take), "--effector", "head"]));
+    let rows = keys_of(s(&take), "head");
     let q = glam::DQuat::from_xyzw(rows[1][4], rows[1][5], rows[1][6], rows[1][7]);
     let v = q * glam::DVec3::Z;
     assert!((v - glam::DVec3::new(0.5f64.sqrt(), 0.0, 0.5f64.sqrt())).length() < 1e-9);
@@ -170,15 +152,11 @@ fn bad_logs_name_the_file_and_line_and_write_nothing() {
     for (name, text, needle) in cases {
         let p = write(d.path(), name, text);
         refused(
-            &[
-                "take",
-                "import-log",
-                "--effector",
-                "left_hand",
+            &words(&format!(
+                "take import-log --effector left_hand {} --out {}",
                 s(&p),
-                "--out",
-                s(&out),
-            ],
+                s(&out)
+            )),
             &[name, needle],
             Some(&out),
         );
@@ -186,15 +164,11 @@ fn bad_logs_name_the_file_and_line_and_write_nothing() {
     let bin = d.path().join("bin.log");
     std::fs::write(&bin, [0xff, 0xfe, 0x00, 0x41]).unwrap();
     refused(
-        &[
-            "take",
-            "import-log",
-            "--effector",
-            "left_hand",
+        &words(&format!(
+            "take import-log --effector left_hand {} --out {}",
             s(&bin),
-            "--out",
-            s(&out),
-        ],
+            s(&out)
+        )),
         &["bin.log"],
         Some(&out),
     );
@@ -204,94 +178,79 @@ fn bad_logs_name_the_file_and_line_and_write_nothing() {
 fn bad_takes_name_the_field_and_leave_out_untouched() {
     let d = tmp();
     let out = write(d.path(), "keep.take.json", "precious");
+    // A version 1 take file with `tracks` (JSON) as its tracks.
+    let v1 =
+        |tracks: &str| format!(r#"{{"format":"airpuppet.take","version":1,"tracks":{tracks}}}"#);
     let unordered = write(
         d.path(),
         "unordered.take.json",
-        r#"{"format":"airpuppet.take","version":1,"tracks":{"head":{"keys":[[0,0,0,0,0,0,0,1],[1,0,0,0,0,0,0,1],[0.5,0,0,0,0,0,0,1]]}}}"#,
+        &v1(r#"{"head":{"keys":[[0,0,0,0,0,0,0,1],[1,0,0,0,0,0,0,1],[0.5,0,0,0,0,0,0,1]]}}"#),
     );
-    let args = [
-        "take",
-        "mirror",
+    let line = format!(
+        "take mirror {} --from head --to head --out {}",
         s(&unordered),
-        "--from",
-        "head",
-        "--to",
-        "head",
-        "--out",
-        s(&out),
-    ];
-    refused(&args, &["unordered.take.json", "tracks.head.keys[2]"], None);
+        s(&out)
+    );
+    refused(
+        &words(&line),
+        &["unordered.take.json", "tracks.head.keys[2]"],
+        None,
+    );
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "precious");
-    let cases = [
+    // Each file is refused, naming it and `needle`.
+    let refuses = |stem: &str, text: &str, needle: &str| {
+        let name = format!("{stem}.take.json");
+        let p = write(d.path(), &name, text);
+        refused(&["take", "info", s(&p)], &[&name, needle], None);
+    };
+    // (file stem, text, what the message names)
+    for (stem, text, needle) in [
         (
-            "syntax.take.json",
+            "syntax",
             r#"{"format": "airpuppet.take", "version": 1, "tracks": {"#,
             ":1:",
         ),
+        ("other", r#"{"format":"something","version":1}"#, "format"),
         (
-            "other.take.json",
-            r#"{"format":"something","version":1}"#,
-            "format",
-        ),
-        (
-            "future.take.json",
+            "future",
             r#"{"format":"airpuppet.take","version":99}"#,
             "version",
         ),
+    ] {
+        refuses(stem, text, needle);
+    }
+    // (file stem, the tracks of a version 1 take, what the message names)
+    for (stem, tracks, needle) in [
+        ("elbow", r#"{"elbow":{"keys":[]}}"#, "tracks.elbow"),
+        ("short", r#"{"head":{"keys":[[0,1,2]]}}"#, ":1:"),
         (
-            "elbow.take.json",
-            r#"{"format":"airpuppet.take","version":1,"tracks":{"elbow":{"keys":[]}}}"#,
-            "tracks.elbow",
-        ),
-        (
-            "short.take.json",
-            r#"{"format":"airpuppet.take","version":1,"tracks":{"head":{"keys":[[0,1,2]]}}}"#,
-            ":1:",
-        ),
-        (
-            "quat.take.json",
-            r#"{"format":"airpuppet.take","version":1,"tracks":{"head":{"keys":[[0,1,2,3,0,0,0,3]]}}}"#,
+            "quat",
+            r#"{"head":{"keys":[[0,1,2,3,0,0,0,3]]}}"#,
             "keys[0]",
         ),
-        (
-            "empty.take.json",
-            r#"{"format":"airpuppet.take","version":1,"tracks":{"head":{"keys":[]}}}"#,
-            "tracks.head",
-        ),
-    ];
-    for (name, text, needle) in cases {
-        let p = write(d.path(), name, text);
-        refused(&["take", "info", s(&p)], &[name, needle], None);
+        ("empty", r#"{"head":{"keys":[]}}"#, "tracks.head"),
+    ] {
+        refuses(stem, &v1(tracks), needle);
     }
 }
 
 #[test]
 fn missing_effector_lists_the_ones_that_exist() {
     let f = fixture("take_v1.take.json");
-    refused(
-        &["take", "keys", &f, "--effector", "right_foot"],
-        &["right_foot", "left_hand, head"],
-        None,
-    );
-    refused(
-        &["take", "keys", &f, "--effector", "elbow"],
-        &["elbow", "left_hand, head"],
-        None,
-    );
+    for effector in ["right_foot", "elbow"] {
+        refused(
+            &["take", "keys", &f, "--effector", effector],
+            &[effector, "left_hand, head"],
+            None,
+        );
+    }
     let d = tmp();
     let out = d.path().join("o.take.json");
     refused(
-        &[
-            "take",
-            "mirror",
-            &f,
-            "--from",
-            "left_hand",
-            "--to",
-            "knee",
-            "--out",
-            s(&out),
-        ],
+        &words(&format!(
+            "take mirror {f} --from left_hand --to knee --out {}",
+            s(&out)
+        )),
         &["knee", "left_hand, right_hand"],
         Some(&out),
     );
@@ -306,76 +265,34 @@ fn overwrite_optimize_transform_and_mirror_write_what_they_say() {
         "new.log",
         "0, 1, 1, 1, 0, 0, 0\n0.2, 1.1, 1, 1, 0, 0, 0\n",
     );
+    // `take overwrite` of the left hand over `span` with the new log and `more`, to `name`:
+    // the keys written.
+    let overwrite = |span: &str, more: &str, name: &str| {
+        let out = d.path().join(name);
+        ok_line(&format!(
+            "take overwrite {f} --effector left_hand {span} --with {} {more} --out {}",
+            s(&new),
+            s(&out)
+        ));
+        keys_of(s(&out), "left_hand")
+    };
     let out = d.path().join("o.take.json");
-    ok(&[
-        "take",
-        "overwrite",
-        &f,
-        "--effector",
-        "left_hand",
-        "--start",
-        "0.4",
-        "--end",
-        "1.2",
-        "--with",
-        s(&new),
-        "--out",
-        s(&out),
-    ]);
-    let keys = csv(&ok(&["take", "keys", s(&out), "--effector", "left_hand"]));
+    let keys = overwrite("--start 0.4 --end 1.2", "", "o.take.json");
     let times: Vec<f64> = keys.iter().map(|k| k[0]).collect();
     assert_eq!(times, vec![0.0, 0.4, 0.6000000000000001, 1.5]);
     // Open end: the track ends where the new recording ends.
-    let ext = d.path().join("ext.take.json");
-    ok(&[
-        "take",
-        "overwrite",
-        &f,
-        "--effector",
-        "left_hand",
-        "--start",
-        "0.75",
-        "--end",
-        "-1",
-        "--with",
-        s(&new),
-        "--out",
-        s(&ext),
-    ]);
-    let keys = csv(&ok(&["take", "keys", s(&ext), "--effector", "left_hand"]));
+    let keys = overwrite("--start 0.75 --end -1", "", "ext.take.json");
     assert_eq!(keys.len(), 4);
     assert!((keys[3][0] - 0.95).abs() < 1e-12);
     // Blend: the seam meets the old motion; keys before it are untouched.
-    let bl = d.path().join("bl.take.json");
-    ok(&[
-        "take",
-        "overwrite",
-        &f,
-        "--effector",
-        "left_hand",
-        "--start",
-        "0.4",
-        "--end",
-        "1.2",
-        "--with",
-        s(&new),
-        "--smooth",
-        "blend",
-        "--window",
-        "0.1",
-        "--out",
-        s(&bl),
-    ]);
-    let old_at = csv(&ok(&[
-        "take",
-        "sample",
-        &f,
-        "--effector",
-        "left_hand",
-        "--time",
-        "0.4",
-    ]));
-    let keys = csv(&ok(&["take", "keys", s(&bl), "--effector", "left_hand"]));
+    let keys = overwrite(
+        "--start 0.4 --end 1.2",
+        "--smooth blend --window 0.1",
+        "bl.take.json",
+    );
+    let old_at = csv(&ok_line(&format!(
+        "take sample {f} --effector left_hand --time 0.4"
+    )));
     assert!((keys[1][1] - old_at[0][1]).abs() < 1e-9);
     assert_eq!(keys[0][1], 0.3);
     // Optimize: eleven keys 0.1 s apart, splice keys at 0.4 and 0.6.
@@ -388,34 +305,27 @@ fn overwrite_optimize_transform_and_mirror_write_what_they_say() {
             )
         })
         .collect();
-    let even = write(d.path(), "even.log", &even);
-    let ev = d.path().join("ev.take.json");
-    ok(&[
-        "take",
-        "import-log",
-        "--effector",
-        "right_hand",
-        s(&even),
-        "--out",
-        s(&ev),
-    ]);
+    let (even, ev_file) = (
+        write(d.path(), "even.log", &even),
+        d.path().join("ev.take.json"),
+    );
+    let ev = s(&ev_file);
+    ok_line(&format!(
+        "take import-log --effector right_hand {} --out {ev}",
+        s(&even)
+    ));
+    // `take optimize` of the right hand over [0.35, 0.65] with `more`, to `name`: the keys.
+    let optimize = |more: &str, name: &str| {
+        let out = d.path().join(name);
+        ok_line(&format!(
+            "take optimize {ev} --effector right_hand --start 0.35 --end 0.65 --factor 2 {more} \
+             --out {}",
+            s(&out)
+        ));
+        keys_of(s(&out), "right_hand")
+    };
     let op = d.path().join("op.take.json");
-    ok(&[
-        "take",
-        "optimize",
-        s(&ev),
-        "--effector",
-        "right_hand",
-        "--start",
-        "0.35",
-        "--end",
-        "0.65",
-        "--factor",
-        "2",
-        "--out",
-        s(&op),
-    ]);
-    let keys = csv(&ok(&["take", "keys", s(&op), "--effector", "right_hand"]));
+    let keys = optimize("", "op.take.json");
     let gaps: Vec<f64> = keys.windows(2).map(|w| w[1][0] - w[0][0]).collect();
     for (i, g) in gaps.iter().enumerate() {
         // The splice gaps (before key 4, after key 6) double; the other 8 share the rest.
@@ -426,98 +336,44 @@ fn overwrite_optimize_transform_and_mirror_write_what_they_say() {
         (keys.last().unwrap()[0] - 1.0).abs() < 1e-12,
         "duration kept"
     );
-    let lo = d.path().join("lo.take.json");
-    ok(&[
-        "take",
-        "optimize",
-        s(&ev),
-        "--effector",
-        "right_hand",
-        "--start",
-        "0.35",
-        "--end",
-        "0.65",
-        "--factor",
-        "2",
-        "--method",
-        "retime-local",
-        "--window",
-        "0.25",
-        "--out",
-        s(&lo),
-    ]);
-    let keys = csv(&ok(&["take", "keys", s(&lo), "--effector", "right_hand"]));
-    let base = csv(&ok(&["take", "keys", s(&ev), "--effector", "right_hand"]));
+    let keys = optimize("--method retime-local --window 0.25", "lo.take.json");
+    let base = keys_of(ev, "right_hand");
     assert_eq!(keys[0][0], base[0][0]);
     assert_eq!(keys[10][0], base[10][0]);
     assert!((keys[4][0] - keys[3][0] - 0.2).abs() < 1e-9);
-    let o = run(&[
-        "take",
-        "optimize",
+    let o = run(&words(&format!(
+        "take optimize {} --effector left_hand --start 0.4 --end 1.2 --factor 10 --out {}",
         s(&out),
-        "--effector",
-        "left_hand",
-        "--start",
-        "0.4",
-        "--end",
-        "1.2",
-        "--factor",
-        "10",
-        "--out",
-        s(&op),
-    ]);
+        s(&op)
+    )));
     assert_eq!(o.status.code(), Some(2), "impossible retime is refused");
     assert!(String::from_utf8_lossy(&o.stderr).contains("cannot retime"));
     // Transform: translate one track over a range.
     let tr = d.path().join("tr.take.json");
-    ok(&[
-        "take",
-        "transform",
-        &f,
-        "--effector",
-        "left_hand",
-        "--range",
-        "0.4:1.2",
-        "--translate",
-        "0,-1,0.5",
-        "--out",
-        s(&tr),
-    ]);
-    let keys = csv(&ok(&["take", "keys", s(&tr), "--effector", "left_hand"]));
+    ok_line(&format!(
+        "take transform {f} --effector left_hand --range 0.4:1.2 --translate 0,-1,0.5 --out {}",
+        s(&tr)
+    ));
+    let keys = keys_of(s(&tr), "left_hand");
     assert_eq!(keys[0][2], 1.0);
     assert!((keys[1][2] - 0.1).abs() < 1e-12 && (keys[2][3] - 0.7).abs() < 1e-12);
     assert_eq!(keys[3][2], 1.25);
     // Speed on all tracks doubles the pace.
     let sp = d.path().join("sp.take.json");
-    ok(&[
-        "take",
-        "transform",
-        &f,
-        "--effector",
-        "all",
-        "--speed",
-        "2",
-        "--out",
-        s(&sp),
-    ]);
-    let info: serde_json::Value =
-        serde_json::from_str(&ok(&["take", "info", s(&sp), "--json"])).unwrap();
+    ok_line(&format!(
+        "take transform {f} --effector all --speed 2 --out {}",
+        s(&sp)
+    ));
+    let info = info(s(&sp));
     assert_eq!(info["duration"], 1.0);
     // Mirror: left hand to right hand.
     let mi = d.path().join("mi.take.json");
-    ok(&[
-        "take",
-        "mirror",
-        &f,
-        "--from",
-        "left_hand",
-        "--to",
-        "right_hand",
-        "--out",
-        s(&mi),
-    ]);
-    let l = csv(&ok(&["take", "keys", &f, "--effector", "left_hand"]));
-    let r = csv(&ok(&["take", "keys", s(&mi), "--effector", "right_hand"]));
+    ok_line(&format!(
+        "take mirror {f} --from left_hand --to right_hand --out {}",
+        s(&mi)
+    ));
+    let l = keys_of(&f, "left_hand");
+    let r = keys_of(s(&mi), "right_hand");
     for (a, b) in l.iter().zip(&r) {
         assert_eq!(
             [b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]],
@@ -531,53 +387,14 @@ fn bad_arguments_are_usage_errors() {
     let f = fixture("take_v1.take.json");
     let d = tmp();
     let out = d.path().join("o.take.json");
-    refused(
-        &[
-            "take",
-            "transform",
-            &f,
-            "--effector",
-            "all",
-            "--translate",
-            "1,2",
-            "--out",
-            s(&out),
-        ],
-        &["--translate"],
-        Some(&out),
-    );
-    refused(
-        &[
-            "take",
-            "transform",
-            &f,
-            "--effector",
-            "all",
-            "--range",
-            "3:1",
-            "--speed",
-            "2",
-            "--out",
-            s(&out),
-        ],
-        &["--range"],
-        Some(&out),
-    );
-    refused(
-        &[
-            "take",
-            "transform",
-            &f,
-            "--effector",
-            "all",
-            "--speed",
-            "0",
-            "--out",
-            s(&out),
-        ],
-        &["speed"],
-        Some(&out),
-    );
+    for (more, needle) in [
+        ("--translate 1,2", "--translate"),
+        ("--range 3:1 --speed 2", "--range"),
+        ("--speed 0", "speed"),
+    ] {
+        let line = format!("take transform {f} --effector all {more} --out {}", s(&out));
+        refused(&words(&line), &[needle], Some(&out));
+    }
     refused(
         &["take", "sample", &f, "--effector", "head", "--every", "0"],
         &["--every"],
@@ -605,7 +422,6 @@ fn demo_take_regenerates_identically() {
         committed,
         "recordings/demo.take.json is stale: run `make demo`"
     );
-    let info: serde_json::Value =
-        serde_json::from_str(&ok(&["take", "info", s(&out), "--json"])).unwrap();
+    let info = info(s(&out));
     assert_eq!(info["tracks"].as_array().unwrap().len(), 6);
 }
