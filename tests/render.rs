@@ -23,6 +23,13 @@ fn assert_no_validation(h: &Headless) {
     assert_eq!(log.count(), 0, "validation messages: {:#?}", log.messages());
 }
 
+/// Writes `img` as `name` into `AIRPUPPET_TEST_PNG_DIR` when that is set, to look at.
+fn keep_png(img: &RgbaImage, name: &str) {
+    if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
+        let _ = img.write_png(&std::path::Path::new(&dir).join(name));
+    }
+}
+
 fn track(keys: impl Iterator<Item = (f64, Vec3)>) -> Track {
     Track::new(
         keys.map(|(t, p)| Key::new(t, p.as_dvec3(), DQuat::IDENTITY))
@@ -152,30 +159,34 @@ fn scene_renders_more_than_the_background_without_validation_messages() {
         img.pixels.chunks_exact(4).all(|p| p[3] == 255),
         "opaque output"
     );
-    if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
-        let _ = img.write_png(&std::path::Path::new(&dir).join("scene.png"));
-    }
+    keep_png(&img, "scene.png");
     assert_no_validation(&h);
 }
 
-#[test]
-fn trajectory_colour_is_at_the_projected_keys_and_nowhere_else() {
+/// A take of the [`left_hand_arc`] alone, rendered from [`camera`] with the left hand
+/// selected, at `time` with `segment`: the renderer, the arc and the image.
+fn render_arc(time: f64, segment: Option<(f64, f64)>) -> (Headless, Track, RgbaImage) {
     let mut h = headless(W, H);
     let mut take = Take::new("arc");
     let arc = left_hand_arc();
     take.set_track(Effector::LeftHand, arc.clone());
     let mut scene = TakeScene::new(&mut h, take, StandIn, 1).expect("scene");
-    let cam = camera();
     let opts = ShowOptions {
-        camera: cam,
-        time: 0.0,
+        camera: camera(),
+        time,
         selected: Some(Effector::LeftHand),
+        segment,
         ..ShowOptions::default()
     };
     let img = scene.render(&mut h, &opts).expect("render");
-    if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
-        let _ = img.write_png(&std::path::Path::new(&dir).join("trajectory.png"));
-    }
+    (h, arc, img)
+}
+
+#[test]
+fn trajectory_colour_is_at_the_projected_keys_and_nowhere_else() {
+    let (h, arc, img) = render_arc(0.0, None);
+    keep_png(&img, "trajectory.png");
+    let cam = camera();
     let m = cam.clip_from_world(W, H);
     let marker = project(m, arc.first().pos.as_vec3(), W, H).expect("first key visible");
     let duration = arc.end_time() as f32;
@@ -247,9 +258,7 @@ fn inspection_shows_every_path_and_other_modes_only_the_selected_one() {
         ..ShowOptions::default()
     };
     let img = scene.render(&mut h, &inspect).expect("render");
-    if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
-        let _ = img.write_png(&std::path::Path::new(&dir).join("inspect.png"));
-    }
+    keep_png(&img, "inspect.png");
     for e in Effector::ALL {
         let f = visible_fraction(&img, e);
         assert!(
@@ -273,21 +282,8 @@ fn inspection_shows_every_path_and_other_modes_only_the_selected_one() {
 
 #[test]
 fn segment_is_highlighted() {
-    let mut h = headless(W, H);
-    let mut take = Take::new("arc");
-    let arc = left_hand_arc();
-    take.set_track(Effector::LeftHand, arc.clone());
-    let mut scene = TakeScene::new(&mut h, take, StandIn, 1).expect("scene");
-    let cam = camera();
-    let opts = ShowOptions {
-        camera: cam,
-        time: 2.0,
-        selected: Some(Effector::LeftHand),
-        segment: Some((0.5, 1.0)),
-        ..ShowOptions::default()
-    };
-    let img = scene.render(&mut h, &opts).expect("render");
-    let m = cam.clip_from_world(W, H);
+    let (h, arc, img) = render_arc(2.0, Some((0.5, 1.0)));
+    let m = camera().clip_from_world(W, H);
     let hl = airpuppet::gpu::scene::SEGMENT_HIGHLIGHT;
     let is_hl = |px: [u8; 4]| (0..3).all(|i| (px[i] as f32 - hl[i] * 255.0).abs() <= 40.0);
     let at = |t: f64| project(m, arc.position(t).as_vec3(), W, H).expect("visible");
@@ -348,33 +344,60 @@ fn trajectories_upload_only_when_the_take_changes() {
     let mut h = headless(64, 48);
     let take = full_take();
     let cam = camera();
-    let tr1 = Trajectories::from_take(&take, 1);
-    for _ in 0..3 {
-        let input = FrameInput {
-            trajectories: Some(&tr1),
-            ..FrameInput::empty(cam)
-        };
-        h.render(&input).expect("render");
+    // (the take's generation, frames drawn with it, uploads so far)
+    for (generation, frames, uploads) in [(1, 3, 1), (2, 2, 2)] {
+        let tr = Trajectories::from_take(&take, generation);
+        for _ in 0..frames {
+            let input = FrameInput {
+                trajectories: Some(&tr),
+                ..FrameInput::empty(cam)
+            };
+            h.render(&input).expect("render");
+        }
+        assert_eq!(
+            h.renderer.trajectory_uploads(),
+            uploads,
+            "after {frames} frames of generation {generation}"
+        );
     }
-    assert_eq!(h.renderer.trajectory_uploads(), 1);
-    let tr2 = Trajectories::from_take(&take, 2);
-    for _ in 0..2 {
-        let input = FrameInput {
-            trajectories: Some(&tr2),
-            ..FrameInput::empty(cam)
-        };
-        h.render(&input).expect("render");
-    }
-    assert_eq!(h.renderer.trajectory_uploads(), 2);
     assert_no_validation(&h);
+}
+
+/// `airpuppet render`, its arguments to add.
+fn render() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_airpuppet"));
+    c.arg("render");
+    c
+}
+
+/// Runs `cmd` with the validation layer on, asserting exit 0 and no validation output (`what`
+/// names the run in the messages).
+fn assert_renders(what: &str, cmd: &mut Command) {
+    let r = cmd
+        .env("AIRPUPPET_VALIDATION", "1")
+        .output()
+        .expect("run airpuppet");
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(0), "{what}: {stderr}");
+    assert!(
+        !stderr.contains("vulkan"),
+        "{what}: validation output: {stderr}"
+    );
+}
+
+/// Runs `cmd`, asserting that it is refused as bad input: exit code 2.
+fn assert_refused(what: &str, cmd: &mut Command) {
+    let r = cmd.output().expect("run airpuppet");
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{what}: {stderr}");
 }
 
 #[test]
 fn render_without_a_vulkan_driver_exits_1_with_one_line() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = dir.path().join("x.png");
-    let result = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-        .args(["render", "--out"])
+    let result = render()
+        .arg("--out")
         .arg(&out)
         .env("VK_ICD_FILENAMES", dir.path().join("missing_icd.json"))
         .env("VK_DRIVER_FILES", dir.path().join("missing_icd.json"))
@@ -397,32 +420,21 @@ fn render_without_a_vulkan_driver_exits_1_with_one_line() {
 fn render_command_writes_a_png() {
     let dir = tempfile::tempdir().expect("temp dir");
     let out = dir.path().join("rest.png");
-    let result = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-        .args(["render", "--size", "96x64", "--camera", "10,5,3", "--out"])
-        .arg(&out)
-        .env("AIRPUPPET_VALIDATION", "1")
-        .output()
-        .expect("run airpuppet");
-    let stderr = String::from_utf8_lossy(&result.stderr);
-    assert_eq!(result.status.code(), Some(0), "stderr: {stderr}");
-    assert!(!stderr.contains("vulkan"), "validation output: {stderr}");
+    assert_renders(
+        "the rest pose",
+        render()
+            .args(["--size", "96x64", "--camera", "10,5,3", "--out"])
+            .arg(&out),
+    );
     let decoder = png::Decoder::new(std::io::BufReader::new(
         std::fs::File::open(&out).expect("png written"),
     ));
     let reader = decoder.read_info().expect("png header");
     assert_eq!((reader.info().width, reader.info().height), (96, 64));
     for bad in [["--size", "0x10"], ["--camera", "1,2"], ["--time", "nan"]] {
-        let r = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-            .args(["render", "--out"])
-            .arg(&out)
-            .args(bad)
-            .output()
-            .expect("run airpuppet");
-        assert_eq!(
-            r.status.code(),
-            Some(2),
-            "{bad:?}: {}",
-            String::from_utf8_lossy(&r.stderr)
+        assert_refused(
+            &format!("{bad:?}"),
+            render().arg("--out").arg(&out).args(bad),
         );
     }
 }
@@ -455,25 +467,21 @@ fn render_command_draws_a_take_file_at_two_times_and_in_inspection_mode() {
     let dir = tempfile::tempdir().expect("temp dir");
     let take_path = dir.path().join("full.take.json");
     airpuppet::io::take_file::save(&take_path, &full_take()).expect("save take");
-    let render = |name: &str, extra: &[&str]| {
+    let render_at = |name: &str, extra: &[&str]| {
         let out = dir.path().join(name);
-        let r = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-            .arg("render")
-            .arg(&take_path)
-            .args(["--size", "200x150", "--camera", "20,10,3.5", "--out"])
-            .arg(&out)
-            .args(extra)
-            .env("AIRPUPPET_VALIDATION", "1")
-            .output()
-            .expect("run airpuppet");
-        let stderr = String::from_utf8_lossy(&r.stderr);
-        assert_eq!(r.status.code(), Some(0), "{stderr}");
-        assert!(!stderr.contains("vulkan"), "validation output: {stderr}");
+        assert_renders(
+            name,
+            render()
+                .arg(&take_path)
+                .args(["--size", "200x150", "--camera", "20,10,3.5", "--out"])
+                .arg(&out)
+                .args(extra),
+        );
         read_png(&out)
     };
-    let a = render("a.png", &["--time", "0"]);
-    let b = render("b.png", &["--time", "2"]);
-    let inspect = render("i.png", &["--time", "0", "--inspect"]);
+    let a = render_at("a.png", &["--time", "0"]);
+    let b = render_at("b.png", &["--time", "2"]);
+    let inspect = render_at("i.png", &["--time", "0", "--inspect"]);
     assert_eq!((a.width, a.height), (200, 150));
     assert!(
         differing_pixels(&a, &b) > 300,
@@ -491,18 +499,12 @@ fn render_command_draws_a_take_file_at_two_times_and_in_inspection_mode() {
     );
 
     std::fs::write(dir.path().join("bad.take.json"), b"{ not json").expect("write");
-    let r = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-        .arg("render")
-        .arg(dir.path().join("bad.take.json"))
-        .arg("--out")
-        .arg(dir.path().join("bad.png"))
-        .output()
-        .expect("run airpuppet");
-    assert_eq!(
-        r.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&r.stderr)
+    assert_refused(
+        "bad.take.json",
+        render()
+            .arg(dir.path().join("bad.take.json"))
+            .arg("--out")
+            .arg(dir.path().join("bad.png")),
     );
 }
 
@@ -530,20 +532,13 @@ fn shared_third_party_models_render() {
         let mut images = Vec::new();
         for time in ["0", "2"] {
             let out = out_dir.path().join(format!("{model}-{time}.png"));
-            let r = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-                .arg("render")
-                .arg("--rig")
-                .arg(&path)
-                .args(["--size", "240x180", "--time", time, "--out"])
-                .arg(&out)
-                .env("AIRPUPPET_VALIDATION", "1")
-                .output()
-                .expect("run airpuppet");
-            let stderr = String::from_utf8_lossy(&r.stderr);
-            assert_eq!(r.status.code(), Some(0), "{model}: {stderr}");
-            assert!(
-                !stderr.contains("vulkan"),
-                "{model}: validation output: {stderr}"
+            assert_renders(
+                model,
+                render()
+                    .arg("--rig")
+                    .arg(&path)
+                    .args(["--size", "240x180", "--time", time, "--out"])
+                    .arg(&out),
             );
             images.push(read_png(&out));
         }
@@ -560,18 +555,13 @@ fn shared_third_party_models_render() {
     }
     let fox = dir.join("Fox.glb");
     if fox.is_file() {
-        let r = Command::new(env!("CARGO_BIN_EXE_airpuppet"))
-            .arg("render")
-            .arg("--rig")
-            .arg(&fox)
-            .arg("--out")
-            .arg(out_dir.path().join("fox.png"))
-            .output()
-            .expect("run airpuppet");
-        assert_eq!(
-            r.status.code(),
-            Some(2),
-            "a four-legged model is no humanoid rig"
+        assert_refused(
+            "a four-legged model is no humanoid rig",
+            render()
+                .arg("--rig")
+                .arg(&fox)
+                .arg("--out")
+                .arg(out_dir.path().join("fox.png")),
         );
     }
 }
@@ -651,9 +641,7 @@ fn frames_from_the_cached_layer_match_frames_drawn_in_full() {
             unequal < (W * H / 100) as usize,
             "frame {n}: {unequal} pixels differ"
         );
-        if let Ok(dir) = std::env::var("AIRPUPPET_TEST_PNG_DIR") {
-            let _ = a.write_png(&std::path::Path::new(&dir).join(format!("cached_{n}.png")));
-        }
+        keep_png(&a, &format!("cached_{n}.png"));
         images.push(a);
     }
     // The sequence means something: the character moved between frames, and most frames came
