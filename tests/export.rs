@@ -2,8 +2,8 @@
 //! installed), checked against the pose `core::pose` solves for the same take and rig.
 
 use std::collections::HashMap;
-use std::path::Path;
-use std::process::Command;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
 
 use glam::{DMat4, DQuat, DVec3};
 
@@ -164,23 +164,42 @@ fn bvh_positions(bvh: &Bvh, frame: usize) -> Vec<DVec3> {
     world.iter().map(|m| m.w_axis.truncate() / 100.0).collect()
 }
 
-fn export_demo_bvh(dir: &Path, fps: &str) -> (String, std::path::PathBuf) {
+/// The demo take saved as `demo.take.json` in `dir`.
+fn demo_take_file(dir: &Path) -> PathBuf {
     let (_, take) = demo();
     let take_path = dir.join("demo.take.json");
     take_file::save(&take_path, &take).expect("save take");
-    let out = dir.join("demo.bvh");
-    let o = bin()
-        .args(["take", "export"])
-        .arg(&take_path)
-        .args(["--format", "bvh", "--fps", fps, "--out"])
-        .arg(&out)
-        .output()
-        .expect("run airpuppet");
-    assert!(
-        o.status.success(),
-        "export failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    take_path
+}
+
+/// `airpuppet take export TAKE --format FORMAT --fps FPS [--rig RIG] --out OUT`.
+fn export(take: &Path, format: &str, fps: &str, rig: Option<&Path>, out: &Path) -> Output {
+    let mut cmd = bin();
+    cmd.args(["take", "export"])
+        .arg(take)
+        .args(["--format", format, "--fps", fps]);
+    if let Some(rig) = rig {
+        cmd.arg("--rig").arg(rig);
+    }
+    cmd.arg("--out").arg(out).output().expect("run airpuppet")
+}
+
+/// Asserts that `o` exited successfully, `what` and its stderr in the message.
+fn assert_success(o: &Output, what: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{what}: {err}");
+}
+
+/// The demo take exported as `format` at `fps` to `name` in `dir`, asserted to succeed.
+fn export_demo(dir: &Path, name: &str, format: &str, fps: &str) -> PathBuf {
+    let out = dir.join(name);
+    let o = export(&demo_take_file(dir), format, fps, None, &out);
+    assert_success(&o, "export failed");
+    out
+}
+
+fn export_demo_bvh(dir: &Path, fps: &str) -> (String, PathBuf) {
+    let out = export_demo(dir, "demo.bvh", "bvh", fps);
     let text = std::fs::read_to_string(&out).expect("read bvh");
     (text, out)
 }
@@ -275,18 +294,10 @@ fn bvh_rest_frame_offsets_are_rest_positions_in_centimetres() {
 #[test]
 fn bad_fps_is_bad_input_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let (_, take) = demo();
-    let take_path = dir.path().join("demo.take.json");
-    take_file::save(&take_path, &take).unwrap();
+    let take_path = demo_take_file(dir.path());
     for fps in ["0", "-5", "NaN", "inf"] {
         let out = dir.path().join("x.bvh");
-        let o = bin()
-            .args(["take", "export"])
-            .arg(&take_path)
-            .args(["--format", "bvh", "--fps", fps, "--out"])
-            .arg(&out)
-            .output()
-            .unwrap();
+        let o = export(&take_path, "bvh", fps, None, &out);
         assert_eq!(o.status.code(), Some(2), "fps {fps}");
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
@@ -341,11 +352,7 @@ print(m.frame_joint_channel(m.nframes - 1, names[-1], "Yrotation"))
         .arg(&out)
         .output()
         .unwrap();
-    assert!(
-        o.status.success(),
-        "python bvh failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert_success(&o, "python bvh failed");
     let stdout = String::from_utf8(o.stdout).unwrap();
     let mut lines = stdout.lines();
     let first: Vec<&str> = lines.next().unwrap().split_whitespace().collect();
@@ -362,24 +369,8 @@ print(m.frame_joint_channel(m.nframes - 1, names[-1], "Yrotation"))
     assert!((py - y).abs() < 1e-9, "python {py} vs {y}");
 }
 
-fn export_demo_gltf(dir: &Path, name: &str, fps: &str) -> std::path::PathBuf {
-    let (_, take) = demo();
-    let take_path = dir.join("demo.take.json");
-    take_file::save(&take_path, &take).expect("save take");
-    let out = dir.join(name);
-    let o = bin()
-        .args(["take", "export"])
-        .arg(&take_path)
-        .args(["--format", "gltf", "--fps", fps, "--out"])
-        .arg(&out)
-        .output()
-        .expect("run airpuppet");
-    assert!(
-        o.status.success(),
-        "export failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    out
+fn export_demo_gltf(dir: &Path, name: &str, fps: &str) -> PathBuf {
+    export_demo(dir, name, "gltf", fps)
 }
 
 /// Reloads an exported glTF, evaluates its animation at sampled frames by forward kinematics of
@@ -527,38 +518,49 @@ fn gltf_text_export_embeds_its_buffer_and_replays_the_solved_pose() {
 }
 
 /// The Khronos glTF validator (npm `gltf-validator`, installed under `target/npm` by
-/// `make deps-test`) reports zero errors and zero warnings on both export forms.
-#[test]
-fn exports_pass_the_khronos_gltf_validator() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let validator = root.join("target/npm/node_modules/gltf-validator");
+/// `make deps-test`), where it and node are installed.
+fn gltf_validator() -> Option<PathBuf> {
+    let validator =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("target/npm/node_modules/gltf-validator");
     let node_ok = Command::new("node")
         .arg("--version")
         .output()
         .is_ok_and(|o| o.status.success());
-    if !node_ok || !validator.join("package.json").exists() {
+    (node_ok && validator.join("package.json").exists()).then_some(validator)
+}
+
+/// The validator's report on `file`, asserted to have run (`what` names the file in the
+/// messages): the parsed report and its text.
+fn validation_report(validator: &Path, file: &Path, what: &str) -> (serde_json::Value, String) {
+    let o = Command::new("node")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/support/validate_gltf.js"))
+        .arg(validator)
+        .arg(file)
+        .output()
+        .unwrap();
+    let report = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        o.status.success(),
+        "{what}: {report} {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    (serde_json::from_str(report.trim()).unwrap(), report)
+}
+
+/// The validator reports zero errors and zero warnings on both export forms.
+#[test]
+fn exports_pass_the_khronos_gltf_validator() {
+    let Some(validator) = gltf_validator() else {
         eprintln!(
-            "note: skipping: node or {} missing (make deps-test installs it)",
-            validator.display()
+            "note: skipping: node or target/npm/node_modules/gltf-validator missing \
+             (make deps-test installs it)"
         );
         return;
-    }
+    };
     let dir = tempfile::tempdir().unwrap();
     for name in ["demo.glb", "demo.gltf"] {
         let out = export_demo_gltf(dir.path(), name, "30");
-        let o = Command::new("node")
-            .arg(root.join("tests/support/validate_gltf.js"))
-            .arg(&validator)
-            .arg(&out)
-            .output()
-            .unwrap();
-        let report = String::from_utf8_lossy(&o.stdout);
-        assert!(
-            o.status.success(),
-            "{name}: {report} {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        let issues: serde_json::Value = serde_json::from_str(report.trim()).unwrap();
+        let (issues, report) = validation_report(&validator, &out, name);
         assert_eq!(issues["numErrors"], 0, "{name}: {report}");
         assert_eq!(issues["numWarnings"], 0, "{name}: {report}");
     }
@@ -603,6 +605,18 @@ fn cancelled_exports_leave_no_file_and_keep_the_old_one() {
     );
 }
 
+/// `airpuppet take import-gltf INPUT MORE… --out OUT`.
+fn import_gltf(input: &Path, more: &[&str], out: &Path) -> Output {
+    bin()
+        .args(["take", "import-gltf"])
+        .arg(input)
+        .args(more)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 /// Export to glTF, import the file back as a take: the hands, feet and root agree with the
 /// original solved pose within 1 mm at every exported frame, and the head target points the
 /// same way from the head.
@@ -612,18 +626,7 @@ fn gltf_round_trip_through_import_gltf_keeps_the_effectors() {
     let fps = 30.0;
     let glb = export_demo_gltf(dir.path(), "rt.glb", "30");
     let back = dir.path().join("back.take.json");
-    let o = bin()
-        .args(["take", "import-gltf"])
-        .arg(&glb)
-        .arg("--out")
-        .arg(&back)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "import failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert_success(&import_gltf(&glb, &[], &back), "import failed");
     let imported = take_file::load(&back).expect("imported take loads");
     let (rf, take) = demo();
     let rig = &rf.rig;
@@ -660,13 +663,11 @@ fn gltf_round_trip_through_import_gltf_keeps_the_effectors() {
     }
     assert!(worst < 1e-3);
 
-    let o = bin()
-        .args(["take", "import-gltf"])
-        .arg(&glb)
-        .args(["--animation", "nope", "--out"])
-        .arg(dir.path().join("x.take.json"))
-        .output()
-        .unwrap();
+    let o = import_gltf(
+        &glb,
+        &["--animation", "nope"],
+        &dir.path().join("x.take.json"),
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no animation named"));
     assert!(!dir.path().join("x.take.json").exists());
@@ -678,13 +679,7 @@ fn gltf_round_trip_through_import_gltf_keeps_the_effectors() {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/humanoid.glb"),
         garbage,
     ] {
-        let o = bin()
-            .args(["take", "import-gltf"])
-            .arg(&input)
-            .arg("--out")
-            .arg(dir.path().join("y.take.json"))
-            .output()
-            .unwrap();
+        let o = import_gltf(&input, &[], &dir.path().join("y.take.json"));
         assert_eq!(o.status.code(), Some(2), "{}", input.display());
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
@@ -702,14 +697,8 @@ fn third_party_rigs_export_to_bvh_and_valid_glb() {
         eprintln!("note: skipping: ../shared/testdata/models not present");
         return;
     }
-    let validator =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("target/npm/node_modules/gltf-validator");
-    let have_validator = validator.join("package.json").exists()
-        && Command::new("node")
-            .arg("--version")
-            .output()
-            .is_ok_and(|o| o.status.success());
-    if !have_validator {
+    let validator = gltf_validator();
+    if validator.is_none() {
         eprintln!("note: glTF validator not installed; checking reload only");
     }
     let dir = tempfile::tempdir().unwrap();
@@ -725,24 +714,12 @@ fn third_party_rigs_export_to_bvh_and_valid_glb() {
         let take = demo_take(&RestTargets(rest));
         let take_path = dir.path().join(format!("{model}.take.json"));
         take_file::save(&take_path, &take).unwrap();
-        let export = |format: &str, out: &Path| {
-            let o = bin()
-                .args(["take", "export"])
-                .arg(&take_path)
-                .args(["--format", format, "--fps", "20", "--rig"])
-                .arg(&rig_path)
-                .arg("--out")
-                .arg(out)
-                .output()
-                .unwrap();
-            assert!(
-                o.status.success(),
-                "{model} {format}: {}",
-                String::from_utf8_lossy(&o.stderr)
-            );
+        let export_to = |format: &str, out: &Path| {
+            let o = export(&take_path, format, "20", Some(&rig_path), out);
+            assert_success(&o, &format!("{model} {format}"));
         };
         let bvh_path = dir.path().join(format!("{model}.bvh"));
-        export("bvh", &bvh_path);
+        export_to("bvh", &bvh_path);
         let parsed = parse_bvh(&std::fs::read_to_string(&bvh_path).unwrap()).expect("parse");
         let mut pose = Pose::new(rig);
         let last = parsed.frames.len() - 1;
@@ -768,19 +745,11 @@ fn third_party_rigs_export_to_bvh_and_valid_glb() {
             }
         }
         let glb = dir.path().join(format!("{model}.out.glb"));
-        export("gltf", &glb);
+        export_to("gltf", &glb);
         let back = airpuppet::io::gltf_rig::load_rig(&glb, None).expect("export loads as a rig");
         assert_eq!(back.rig.skeleton().len(), rig.skeleton().len(), "{model}");
-        if have_validator {
-            let o = Command::new("node")
-                .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/support/validate_gltf.js"))
-                .arg(&validator)
-                .arg(&glb)
-                .output()
-                .unwrap();
-            let report = String::from_utf8_lossy(&o.stdout);
-            assert!(o.status.success(), "{model}: {report}");
-            let issues: serde_json::Value = serde_json::from_str(report.trim()).unwrap();
+        if let Some(validator) = &validator {
+            let (issues, report) = validation_report(validator, &glb, model);
             assert_eq!(issues["numWarnings"], 0, "{model}: {report}");
         }
     }
