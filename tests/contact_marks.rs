@@ -8,12 +8,11 @@ use airpuppet::core::camera::{project, OrbitCamera};
 use airpuppet::core::cleanup::{cleanup, CleanupParams};
 use airpuppet::core::{Effector, Key, Take, Track};
 use airpuppet::gpu::offscreen::{Headless, RgbaImage};
-use airpuppet::gpu::scene::{
-    path_colour, ContactMark, FrameInput, Trajectories, TrajectoryView, BACKGROUND, CONTACT_MARK,
-};
+use airpuppet::gpu::scene::{ContactMark, Trajectories, CONTACT_MARK};
 use glam::{DQuat, DVec3, Vec2, Vec3};
 
 mod render_common;
+use render_common::{hits, is_background, is_full_path_colour, near, render_paths};
 
 const W: u32 = 320;
 const H: u32 = 240;
@@ -75,40 +74,13 @@ fn pixel(p: DVec3) -> Option<Vec2> {
 
 /// The left foot's path in full (selected), the right one's faded; the playhead at the start.
 fn render(h: &mut Headless, tr: &Trajectories, contacts: &[ContactMark]) -> RgbaImage {
-    let input = FrameInput {
-        trajectories: Some(tr),
-        view: TrajectoryView {
-            time: 0.0,
-            selected: Some(Effector::LeftFoot),
-            ..TrajectoryView::default()
-        },
-        contacts,
-        ..FrameInput::empty(camera())
-    };
-    let img = h.render(&input).expect("render");
+    let img = render_paths(h, camera(), tr, (0.0, Effector::LeftFoot), contacts);
     assert_eq!(h.validation_messages(), 0, "validation messages");
     img
 }
 
 fn is_mark(p: [u8; 4]) -> bool {
     (0..3).all(|k| (p[k] as f32 - CONTACT_MARK[k] * 255.0).abs() <= 8.0)
-}
-
-fn is_background(p: [u8; 4]) -> bool {
-    (0..3).all(|k| (p[k] as f32 - BACKGROUND[k] * 255.0).abs() <= 6.0)
-}
-
-fn is_full_path_colour(p: [u8; 4]) -> bool {
-    (0..=100).any(|i| {
-        let c = path_colour(i as f32 / 100.0);
-        (0..3).all(|k| (p[k] as f32 - c[k] * 255.0).abs() <= 30.0)
-    })
-}
-
-/// Whether a pixel within 1 px of `at` is accepted by `f`.
-fn near(img: &RgbaImage, at: Vec2, f: impl Fn([u8; 4]) -> bool) -> bool {
-    let (x, y) = (at.x.floor() as i64, at.y.floor() as i64);
-    (-1..=1).any(|dy| (-1..=1).any(|dx| img.pixel(x + dx, y + dy).is_some_and(&f)))
 }
 
 fn count(img: &RgbaImage, f: impl Fn([u8; 4]) -> bool) -> usize {
@@ -128,12 +100,18 @@ fn along(f: fn(f64) -> DVec3, (a, b): (f64, f64), avoid: &[Vec2], away: f32) -> 
         .collect()
 }
 
-#[test]
-fn contacts_a_cleanup_finds_are_discs_at_their_pinned_positions_on_both_feet() {
+/// The [`walk`] cleaned with the default parameters, and the marks of the contacts found.
+fn cleaned_walk() -> (Take, Vec<ContactMark>) {
     let mut take = walk();
     let cleaned = cleanup(&take, &CleanupParams::default()).expect("cleanup");
     cleaned.apply_to(&mut take);
-    let contacts: Vec<ContactMark> = cleaned.contacts.iter().map(ContactMark::from).collect();
+    let contacts = cleaned.contacts.iter().map(ContactMark::from).collect();
+    (take, contacts)
+}
+
+#[test]
+fn contacts_a_cleanup_finds_are_discs_at_their_pinned_positions_on_both_feet() {
+    let (take, contacts) = cleaned_walk();
     for e in [Effector::LeftFoot, Effector::RightFoot] {
         assert_eq!(
             contacts.iter().filter(|c| c.effector == e).count(),
@@ -155,13 +133,13 @@ fn contacts_a_cleanup_finds_are_discs_at_their_pinned_positions_on_both_feet() {
             "{at}"
         );
         assert!(
-            near(&marked, at, is_mark),
+            near(&marked, at, 1, is_mark),
             "{} contact marked at {at}",
             c.effector
         );
-        assert!(!near(&plain, at, is_mark), "no mark without contacts");
+        assert!(!near(&plain, at, 1, is_mark), "no mark without contacts");
         assert!(
-            near(&plain, at, |p| !is_background(p)),
+            near(&plain, at, 1, |p| !is_background(p)),
             "the path passes there"
         );
     }
@@ -201,10 +179,10 @@ fn a_contacts_span_of_the_path_is_drawn_in_the_mark_colour_and_only_there() {
         // Inside the span, away from its ends and the discs.
         let inside = along(f, (a + 0.05, b - 0.05), &discs, 10.0);
         assert!(inside.len() > 30, "{e}: the span is on screen");
-        let hits = inside.iter().filter(|p| near(&img, **p, is_mark)).count();
+        let on_mark = hits(&img, &inside, is_mark);
         assert!(
-            hits * 10 >= inside.len() * 9,
-            "{e}: {hits} of {} span points in the mark colour",
+            on_mark * 10 >= inside.len() * 9,
+            "{e}: {on_mark} of {} span points in the mark colour",
             inside.len()
         );
     }
@@ -216,7 +194,7 @@ fn a_contacts_span_of_the_path_is_drawn_in_the_mark_colour_and_only_there() {
         "the faded path after the span is on screen"
     );
     assert!(
-        beyond.iter().all(|p| !near(&img, *p, is_mark)),
+        beyond.iter().all(|p| !near(&img, *p, 1, is_mark)),
         "the span stops at the contact's end"
     );
     // The selected foot's path after its span is in the path's colours, not the mark's.
@@ -228,21 +206,15 @@ fn a_contacts_span_of_the_path_is_drawn_in_the_mark_colour_and_only_there() {
         10.0,
     );
     assert!(after.len() > 30, "the path after the span is on screen");
-    let marked = after.iter().filter(|p| near(&img, **p, is_mark)).count();
-    let path = after
-        .iter()
-        .filter(|p| near(&img, **p, is_full_path_colour))
-        .count();
+    let marked = hits(&img, &after, is_mark);
+    let path = hits(&img, &after, is_full_path_colour);
     assert_eq!(marked, 0, "no mark colour outside the span");
     assert!(path * 10 >= after.len() * 9, "{path} of {}", after.len());
 }
 
 #[test]
 fn frames_from_the_cached_layer_show_the_marks_of_a_frame_drawn_in_full() {
-    let mut take = walk();
-    let cleaned = cleanup(&take, &CleanupParams::default()).expect("cleanup");
-    cleaned.apply_to(&mut take);
-    let contacts: Vec<ContactMark> = cleaned.contacts.iter().map(ContactMark::from).collect();
+    let (take, contacts) = cleaned_walk();
     let tr = Trajectories::from_take(&take, 1);
     let mut cached = headless();
     let mut direct = headless();

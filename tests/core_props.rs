@@ -477,30 +477,13 @@ fn smoothing_dispatch_uses_each_method() {
         &new,
     )
     .unwrap();
-    let r = edit::smooth(
-        track.clone(),
-        splice,
-        Smoothing::Retime { factor: 3.0 },
-        &old,
-    )
-    .unwrap();
-    let l = edit::smooth(
-        track.clone(),
-        splice,
-        Smoothing::RetimeLocal {
-            factor: 3.0,
-            window: 0.5,
-        },
-        &old,
-    )
-    .unwrap();
-    let b = edit::smooth(
-        track.clone(),
-        splice,
-        Smoothing::Blend { window: 0.5 },
-        &old,
-    )
-    .unwrap();
+    let smoothed = |how: Smoothing| edit::smooth(track.clone(), splice, how, &old).unwrap();
+    let r = smoothed(Smoothing::Retime { factor: 3.0 });
+    let l = smoothed(Smoothing::RetimeLocal {
+        factor: 3.0,
+        window: 0.5,
+    });
+    let b = smoothed(Smoothing::Blend { window: 0.5 });
     assert_ne!(r, l);
     assert_eq!(b.keys()[splice.first].pos.x, old.position(1.0).x);
     assert_eq!(l.keys()[0].t, 0.0);

@@ -5,10 +5,11 @@ use airpuppet::core::camera::{project, OrbitCamera};
 use airpuppet::core::layer::{Layer, LayerMode};
 use airpuppet::core::{Effector, Key, Take, Track};
 use airpuppet::gpu::offscreen::{Headless, RgbaImage};
-use airpuppet::gpu::scene::{path_colour, FrameInput, Trajectories, TrajectoryView, BACKGROUND};
+use airpuppet::gpu::scene::Trajectories;
 use glam::{DQuat, DVec3, Vec2, Vec3};
 
 mod render_common;
+use render_common::{hits, is_background, is_full_path_colour, render_paths};
 
 const W: u32 = 320;
 const H: u32 = 240;
@@ -47,17 +48,9 @@ fn camera() -> OrbitCamera {
     OrbitCamera::from_degrees(0.0, 5.0, 2.5)
 }
 
+/// The right hand's path selected, the playhead at 2 s.
 fn render(h: &mut Headless, tr: &Trajectories) -> RgbaImage {
-    let input = FrameInput {
-        trajectories: Some(tr),
-        view: TrajectoryView {
-            time: 2.0,
-            selected: Some(Effector::RightHand),
-            ..TrajectoryView::default()
-        },
-        ..FrameInput::empty(camera())
-    };
-    h.render(&input).expect("render")
+    render_paths(h, camera(), tr, (2.0, Effector::RightHand), &[])
 }
 
 /// Points of `at(s)` projected to pixels, away from both ends (the playhead's disc).
@@ -66,28 +59,6 @@ fn projected(at: impl Fn(f64) -> DVec3) -> Vec<Vec2> {
     (10..=80)
         .filter_map(|i| project(m, at(i as f64 / 100.0).as_vec3(), W, H))
         .collect()
-}
-
-fn is_background(p: [u8; 4]) -> bool {
-    (0..3).all(|k| (p[k] as f32 - BACKGROUND[k] * 255.0).abs() <= 6.0)
-}
-
-fn is_full_path_colour(p: [u8; 4]) -> bool {
-    (0..=100).any(|i| {
-        let c = path_colour(i as f32 / 100.0);
-        (0..3).all(|k| (p[k] as f32 - c[k] * 255.0).abs() <= 30.0)
-    })
-}
-
-/// How many of `points` have a pixel within 1 px that `f` accepts.
-fn hits(img: &RgbaImage, points: &[Vec2], f: impl Fn([u8; 4]) -> bool) -> usize {
-    points
-        .iter()
-        .filter(|p| {
-            let (x, y) = (p.x.floor() as i64, p.y.floor() as i64);
-            (-1..=1).any(|dy| (-1..=1).any(|dx| img.pixel(x + dx, y + dy).is_some_and(&f)))
-        })
-        .count()
 }
 
 #[test]

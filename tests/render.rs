@@ -12,7 +12,7 @@ use airpuppet::gpu::take_scene::{ShowOptions, StandIn, TakeScene};
 use glam::{DQuat, Mat4, Vec2, Vec3};
 
 mod render_common;
-use render_common::headless;
+use render_common::{headless, near};
 
 const W: u32 = 320;
 const H: u32 = 240;
@@ -89,12 +89,6 @@ fn is_path_colour(p: [u8; 4], tol: f32) -> bool {
         let c = path_colour(i as f32 / 200.0);
         (0..3).all(|k| (p[k] as f32 - c[k] * 255.0).abs() <= tol)
     })
-}
-
-fn near(img: &RgbaImage, at: Vec2, radius: i64, f: impl Fn([u8; 4]) -> bool) -> bool {
-    let (cx, cy) = (at.x.floor() as i64, at.y.floor() as i64);
-    (-radius..=radius)
-        .any(|dy| (-radius..=radius).any(|dx| img.pixel(cx + dx, cy + dy).is_some_and(&f)))
 }
 
 fn segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f32 {

@@ -376,22 +376,20 @@ fn swapchain_presents_resizes_and_skips_when_minimised() {
         .filter(|(a, b)| a != b)
         .count();
     assert_eq!(differing, 0, "cached panels differ from drawn ones");
-    let fill = PANEL_FILL.to_array();
-    let panel_pixels = live
-        .pixels
-        .chunks_exact(4)
-        .filter(|p| p[..3] == fill[..3])
-        .count();
+    // Pixels of exactly the colour `c` in the drawn frame.
+    let of_colour = |c: egui::Color32| {
+        let c = c.to_array();
+        live.pixels
+            .chunks_exact(4)
+            .filter(|p| p[..3] == c[..3])
+            .count()
+    };
+    let panel_pixels = of_colour(PANEL_FILL);
     assert!(
         panel_pixels > 480 * 10,
         "the panels' backdrops: {panel_pixels} pixels"
     );
-    let inner = INNER_FILL.to_array();
-    let box_pixels = live
-        .pixels
-        .chunks_exact(4)
-        .filter(|p| p[..3] == inner[..3])
-        .count();
+    let box_pixels = of_colour(INNER_FILL);
     assert!(
         box_pixels > 40 * 10,
         "the box inside a panel: {box_pixels} pixels"
