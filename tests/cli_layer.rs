@@ -14,6 +14,17 @@ fn json(line: &str) -> serde_json::Value {
     serde_json::from_str(&ok_line(line)).unwrap()
 }
 
+/// Asserts that `layer` (one of `take layer list --json`) has each field of `want` as given
+/// (numbers compared as `f64`).
+fn assert_fields(layer: &serde_json::Value, want: serde_json::Value) {
+    for (field, v) in want.as_object().expect("fields") {
+        match v.as_f64() {
+            Some(n) => assert_eq!(layer[field].as_f64(), Some(n), "{field} of {layer}"),
+            None => assert_eq!(&layer[field], v, "{field} of {layer}"),
+        }
+    }
+}
+
 fn smoothstep(r: f64) -> f64 {
     r * r * (3.0 - 2.0 * r)
 }
@@ -139,13 +150,15 @@ fn add_set_remove_and_import_a_log_into_a_layer() {
         "take layer add {a} --name swap --mode override --weight 0.4 --out {b}"
     ));
     let list = json(&format!("take layer list {b} --json"));
-    assert_eq!(list[0]["name"], "lift");
-    assert_eq!(list[0]["weight"], 1.0);
-    assert_eq!(list[0]["fade"], 0.0);
-    assert_eq!(list[1]["name"], "swap", "added on top");
-    assert_eq!(list[1]["mode"], "override");
-    assert_eq!(list[1]["weight"], 0.4);
-    assert_eq!(list[1]["fade"], 0.2, "the default fade");
+    assert_fields(
+        &list[0],
+        serde_json::json!({"name": "lift", "weight": 1.0, "fade": 0.0}),
+    );
+    // Added on top, with the default fade.
+    assert_fields(
+        &list[1],
+        serde_json::json!({"name": "swap", "mode": "override", "weight": 0.4, "fade": 0.2}),
+    );
     // An offset of +0.1 m in y from t = 0.5 to 1.5, imported at --at 0.5.
     let up = write(
         d.path(),
@@ -172,11 +185,11 @@ fn add_set_remove_and_import_a_log_into_a_layer() {
         "take layer set {c} --layer lift --weight 0.5 --fade 0.1 --mute --rename raise --out {e}"
     ));
     let list = json(&format!("take layer list {e} --json"));
-    assert_eq!(list[0]["name"], "raise");
-    assert_eq!(list[0]["weight"], 0.5);
-    assert_eq!(list[0]["fade"], 0.1);
-    assert_eq!(list[0]["muted"], true);
-    assert_eq!(list[0]["active"], false);
+    assert_fields(
+        &list[0],
+        serde_json::json!({"name": "raise", "weight": 0.5, "fade": 0.1, "muted": true,
+            "active": false}),
+    );
     assert_eq!(
         sample(e, "left_hand", &[1.0], false)[0],
         bs[2],

@@ -5,6 +5,22 @@ mod cli_common;
 use cli_common::layers::layered_take;
 use cli_common::*;
 
+use std::path::Path;
+
+/// `COMMAND LOG --out OUT` for a log of `text` written as `name` in `dir`: refused, naming
+/// each of `needles`, with nothing written to `out`.
+fn refused_log(
+    dir: &Path,
+    (name, text): (&str, &str),
+    command: &str,
+    needles: &[&str],
+    out: &Path,
+) {
+    let log = write(dir, name, text);
+    let line = format!("{command} {} --out {}", s(&log), s(out));
+    refused(&words(&line), needles, Some(out));
+}
+
 #[test]
 fn bad_layer_input_is_refused_with_one_line() {
     let d = tmp();
@@ -135,13 +151,8 @@ fn bad_layer_input_is_refused_with_one_line() {
             "bad.log:1: field 3 (y) is beyond ±10 000 m",
         ),
     ] {
-        let bad = write(d.path(), "bad.log", text);
-        let line = format!(
-            "take layer import-log {t} --layer lift --effector left_hand {} --out {}",
-            s(&bad),
-            s(&out)
-        );
-        refused(&words(&line), &[needle], o);
+        let import = format!("take layer import-log {t} --layer lift --effector left_hand");
+        refused_log(d.path(), ("bad.log", text), &import, &[needle], &out);
     }
     // A file whose layers break the rules names the field.
     let base_row = r#""tracks":{"head":{"keys":[[0,0,1.6,1,0,0,0,1]]}}"#;
@@ -180,18 +191,17 @@ fn bad_layer_input_is_refused_with_one_line() {
 fn positions_beyond_the_scene_bounds_are_bad_input() {
     let d = tmp();
     let out = d.path().join("o.take.json");
-    let o = Some(out.as_path());
-    let log = write(
+    let import = "take import-log --effector head";
+    refused_log(
         d.path(),
-        "far.log",
-        "0, 0, 1, 0, 0, 0, 0\n0.1, 1e308, 1e308, 1e308, 0, 0, 0\n",
+        (
+            "far.log",
+            "0, 0, 1, 0, 0, 0, 0\n0.1, 1e308, 1e308, 1e308, 0, 0, 0\n",
+        ),
+        import,
+        &["far.log:2", "beyond ±10 000 m"],
+        &out,
     );
-    let line = format!(
-        "take import-log --effector head {} --out {}",
-        s(&log),
-        s(&out)
-    );
-    refused(&words(&line), &["far.log:2", "beyond ±10 000 m"], o);
     let far = write(
         d.path(),
         "far.take.json",
@@ -216,13 +226,7 @@ fn positions_beyond_the_scene_bounds_are_bad_input() {
             "far.log:2: key 1: 1e-300 s after",
         ),
     ] {
-        let log = write(d.path(), "far.log", text);
-        let line = format!(
-            "take import-log --effector head {} --out {}",
-            s(&log),
-            s(&out)
-        );
-        refused(&words(&line), &[needle], o);
+        refused_log(d.path(), ("far.log", text), import, &[needle], &out);
     }
     // Just inside the bounds: accepted, and sampling anywhere gives finite numbers within them.
     let edge = write(

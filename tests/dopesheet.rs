@@ -4,8 +4,6 @@
 //! next overwrite, box selection, dragging keys in time, Delete and undo, checked on the
 //! saved takes.
 
-use std::path::{Path, PathBuf};
-
 use airpuppet::app::dopesheet::{self, TimeAxis, LANE_EVEN, LANE_ODD, LANE_SELECTED, RULER_BG};
 use airpuppet::core::keys::MIN_GAP;
 use airpuppet::core::{Effector, Take, Track};
@@ -96,39 +94,13 @@ fn layout(shot: &Shot, duration: f64) -> Layout {
     }
 }
 
-/// A session with the demo take in `NAME.take.json` (saved there by Shift+S).
-fn with_take(s: &Session, name: &str) -> PathBuf {
-    let p = s.path(&format!("{name}.take.json"));
-    take_file::save(&p, &demo()).expect("copy of the demo take");
-    p
-}
-
-fn run_script(d: &str, s: &Session, take: &Path, end: &Path, script: &str) {
-    s.run(
-        d,
-        &[
-            take.to_str().expect("utf-8"),
-            "--source",
-            "mouse",
-            "--save-on-exit",
-            end.to_str().expect("utf-8"),
-        ],
-        script,
-    );
-}
-
 /// The geometry of the dopesheet of a fresh window, from a screenshot.
 fn geometry(d: &str, s: &Session) -> (Layout, Shot) {
-    let take = with_take(s, "look");
+    let take = s.demo_copy("look");
     let shot = s.path("look.png");
     let end = s.path("look-end.take.json");
-    run_script(
-        d,
-        s,
-        &take,
-        &end,
-        &format!("0.8 screenshot {}\n1.2 quit\n", shot.display()),
-    );
+    let script = format!("0.8 screenshot {}\n1.2 quit\n", shot.display());
+    s.edit_saving(d, (&take, &[]), &end, &script);
     let img = Shot::load(&shot);
     (layout(&img, demo().duration()), img)
 }
@@ -142,8 +114,7 @@ fn key_tick(shot: &Shot, x: usize, y: usize) -> bool {
 
 #[test]
 fn every_lane_shows_its_key_ticks_where_the_time_axis_puts_them() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let (lay, shot) = geometry(&d, &s);
     let take = demo();
     let effectors: Vec<Effector> = Effector::ALL
@@ -188,16 +159,14 @@ fn every_lane_shows_its_key_ticks_where_the_time_axis_puts_them() {
 
 #[test]
 fn ctrl_wheel_over_the_timeline_zooms_the_time_axis() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let (lay, _) = geometry(&d, &s);
-    let take = with_take(&s, "zoom");
+    let take = s.demo_copy("zoom");
     let (a, b) = (s.path("a.png"), s.path("b.png"));
     let (x, y) = (lay.axis.x_of(4.0), lay.mid(1));
-    run_script(
+    s.edit_saving(
         &d,
-        &s,
-        &take,
+        (&take, &[]),
         &s.path("zoom-end.take.json"),
         &format!(
             "0.5 mouse-move {x} {y}\n0.8 screenshot {}\n1.0 keydown ctrl\n1.1 scroll 3\n1.2 keyup ctrl\n1.6 screenshot {}\n1.9 quit\n",
@@ -230,10 +199,9 @@ fn ctrl_wheel_over_the_timeline_zooms_the_time_axis() {
 
 #[test]
 fn a_dragged_segment_marker_sets_the_segment_of_the_next_overwrite() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let (lay, _) = geometry(&d, &s);
-    let take = with_take(&s, "seg");
+    let take = s.demo_copy("seg");
     let end = s.path("seg-end.take.json");
     let x = |t: f64| lay.axis.x_of(t);
     let y = lay.mid(3);
@@ -253,7 +221,7 @@ fn a_dragged_segment_marker_sets_the_segment_of_the_next_overwrite() {
         x(2.5)
     );
     script += "1.6 key tab\n1.65 key tab\n1.8 key r\n4.0 key f\n4.3 quit\n";
-    run_script(&d, &s, &take, &end, &script);
+    s.edit_saving(&d, (&take, &[]), &end, &script);
     let base = demo();
     let before = track(&base, Effector::RightHand);
     let saved = take_file::load(&end).expect("saved");
@@ -313,8 +281,7 @@ fn box_around(keys: &Track, axis: &TimeAxis, t_a: f64, t_b: f64) -> (f32, f32, V
 
 #[test]
 fn box_selected_keys_move_by_the_drag_delete_and_undo() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let (lay, _) = geometry(&d, &s);
     let base = demo();
     let rh = track(&base, Effector::RightHand);
@@ -335,12 +302,11 @@ fn box_selected_keys_move_by_the_drag_delete_and_undo() {
     let grab = lay.axis.x_of(rh.keys()[idx[idx.len() / 2]].t);
     // The box, then an edit, Shift+S (the edited take), Ctrl+Z (saved on exit).
     let edit = |name: &str, then: &str| -> (Take, Take) {
-        let at = with_take(&s, name);
+        let at = s.demo_copy(name);
         let undone = s.path(&format!("{name}-undone.take.json"));
-        run_script(
+        s.edit_saving(
             &d,
-            &s,
-            &at,
+            (&at, &[]),
             &undone,
             &format!("{box_script}{then}1.7 key shift+s\n2.0 key ctrl+z\n2.3 quit\n"),
         );

@@ -152,8 +152,7 @@ fn records_right_hand_from_a_replay_while_the_others_play() {
 
 #[test]
 fn segment_rerecord_smoothing_methods_undo_redo() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let take = s.path("work.take.json");
     let base = dense_take();
     take_file::save(&take, &base).expect("base take");
@@ -247,8 +246,7 @@ fn segment_rerecord_smoothing_methods_undo_redo() {
 
 #[test]
 fn copy_left_hand_paste_mirrored_on_right() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let script = "0.3 key tab\n0.4 key c\n0.5 key tab\n0.6 key v\n0.9 quit\n";
     let (_, saved) = run_with_source(&s, &d, &[], "mouse", script);
     let l = track(&saved, Effector::LeftHand);
@@ -265,8 +263,7 @@ fn copy_left_hand_paste_mirrored_on_right() {
 
 #[test]
 fn screenshot_shows_the_timeline_and_the_trajectory() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let shot = s.path("shot.png");
     s.run(
         &d,
@@ -298,8 +295,7 @@ fn screenshot_shows_the_timeline_and_the_trajectory() {
 
 #[test]
 fn sigkill_while_recording_loses_at_most_half_a_second() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let src = sweep_source(&s, 20.0);
     let script = s.path("script.txt");
     std::fs::write(&script, "0.3 key tab\n0.5 key r\n").expect("script");
@@ -395,8 +391,7 @@ fn malformed_script_is_bad_input_naming_the_line() {
 /// under a new id: the saved track holds through the loss and continues without a jump.
 #[test]
 fn a_hand_lost_mid_recording_holds_and_continues_without_a_jump() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let (lost, back) = (5.0, 5.9);
     let frames: Vec<(f64, Vec<CapturedHand>)> = input_common::tracker_times(0.0, 12.0)
         .into_iter()
@@ -503,8 +498,7 @@ fn recording_into_an_additive_layer_keeps_the_base_and_adds_the_hand_as_offsets(
 
 #[test]
 fn layer_keys_mute_select_and_flatten_a_layer_into_the_base() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     // An override layer recorded on the right hand, then muted with H.
     let script =
         "0.3 key tab\n0.5 key tab\n0.7 key shift+l\n1.0 key r\n2.5 key f\n2.7 key h\n3.0 quit\n";

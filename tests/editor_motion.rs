@@ -97,26 +97,32 @@ fn walk_file(s: &Session) -> PathBuf {
     path
 }
 
+/// The editor on the walk (saved in the session's folder) with the mouse as the hand source,
+/// running `script`: the walk's file, the take saved on exit and stderr.
+fn edit_the_walk(d: &str, s: &Session, script: &str) -> (PathBuf, Take, String) {
+    let take = walk_file(s);
+    let saved = s.path("saved.take.json");
+    let stderr = s.edit_saving(d, (&take, &[]), &saved, script);
+    let ours = take_file::load(&saved).unwrap_or_else(|e| panic!("saved take: {e}\n{stderr}"));
+    (take, ours, stderr)
+}
+
+/// `airpuppet ARGS --out FILE` (a file of the session's), asserted to succeed: the take it
+/// wrote.
+fn cli_take(s: &Session, args: &[&str]) -> Take {
+    let cli = s.path("cli.take.json");
+    run_cli(&[args, &["--out", p(&cli)]].concat());
+    take_file::load(&cli).expect("cli take")
+}
+
 #[test]
 fn k_then_save_pins_the_feet_as_take_cleanup_does_and_marks_the_contacts() {
-    let d = need_display!();
-    let s = Session::new();
-    let take = walk_file(&s);
-    let saved = s.path("saved.take.json");
+    let (d, s) = need_session!();
     let shot = s.path("shot.png");
-    let out = s.run(
-        &d,
-        &[p(&take), "--source", "mouse", "--save-on-exit", p(&saved)],
-        &format!("0.5 key k\n1.0 screenshot {}\n1.5 quit\n", shot.display()),
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let script = format!("0.5 key k\n1.0 screenshot {}\n1.5 quit\n", shot.display());
+    let (take, ours, stderr) = edit_the_walk(&d, &s, &script);
     assert!(stderr.contains("cleaned feet over the take"), "{stderr}");
-    let cli = s.path("cli.take.json");
-    run_cli(&["take", "cleanup", p(&take), "--feet", "--out", p(&cli)]);
-    let (ours, theirs) = (
-        take_file::load(&saved).expect("saved take"),
-        take_file::load(&cli).expect("cli take"),
-    );
+    let theirs = cli_take(&s, &["take", "cleanup", p(&take), "--feet"]);
     let original = walk();
     for e in [Effector::LeftFoot, Effector::RightFoot] {
         assert_eq!(keys(&ours, e), keys(&theirs, e), "{e}");
@@ -151,8 +157,7 @@ fn camera(take: &Take) -> airpuppet::core::camera::OrbitCamera {
 
 #[test]
 fn k_marks_the_contacts_on_the_foot_paths() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let take = walk_file(&s);
     let (before, after) = (s.path("before.png"), s.path("after.png"));
     s.run(
@@ -207,42 +212,27 @@ fn stepped(n: usize, from: f64, by: f64) -> f64 {
 
 #[test]
 fn y_with_a_segment_and_the_dialogs_ok_saves_the_cycle_take_cycle_makes() {
-    let d = need_display!();
-    let s = Session::new();
-    let take = walk_file(&s);
-    let saved = s.path("saved.take.json");
+    let (d, s) = need_session!();
     // Segment from 0.5 s (five Right) to 2.7 s (two Shift+Right, two Right); Y, repeat 2
     // (Up), OK (Enter).
     let script = "0.3 key right\n0.32 key right\n0.34 key right\n0.36 key right\n0.38 key right\n\
                   0.45 key 1\n0.5 key shift+right\n0.52 key shift+right\n0.54 key right\n\
                   0.56 key right\n0.6 key 2\n0.7 key y\n0.8 key up\n0.9 key enter\n1.4 quit\n";
-    let out = s.run(
-        &d,
-        &[p(&take), "--source", "mouse", "--save-on-exit", p(&saved)],
-        script,
-    );
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let (take, ours, stderr) = edit_the_walk(&d, &s, script);
     assert!(stderr.contains("loop on"), "{stderr}");
     let start = stepped(5, 0.0, 0.1);
     let end = stepped(2, stepped(2, start, 1.0), 0.1);
-    let cli = s.path("cli.take.json");
-    run_cli(&[
+    let (start_s, end_s) = (start.to_string(), end.to_string());
+    let cycle = [
         "take",
         "cycle",
         p(&take),
         "--start",
-        &start.to_string(),
+        &start_s,
         "--end",
-        &end.to_string(),
-        "--repeat",
-        "2",
-        "--out",
-        p(&cli),
-    ]);
-    let (ours, theirs) = (
-        take_file::load(&saved).expect("saved take"),
-        take_file::load(&cli).expect("cli take"),
-    );
+        &end_s,
+    ];
+    let theirs = cli_take(&s, &[&cycle[..], &["--repeat", "2"]].concat());
     assert!((ours.duration() - 2.0 * (end - start)).abs() < 1e-9);
     for e in Effector::ALL {
         assert_eq!(keys(&ours, e), keys(&theirs, e), "{e}");
@@ -256,8 +246,7 @@ fn y_with_a_segment_and_the_dialogs_ok_saves_the_cycle_take_cycle_makes() {
 
 #[test]
 fn the_retarget_button_saves_what_take_retarget_makes() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let humanoid = Gltf::builtin().write(s.dir.path(), "humanoid");
     let mut tall = Gltf::builtin();
     tall.scale_about(1.25, Vec3::ZERO);
@@ -279,23 +268,15 @@ fn the_retarget_button_saves_what_take_retarget_makes() {
     let saved = s.path("saved.take.json");
     let shot = s.path("shot.png");
     let (x, y) = RETARGET_BUTTON;
-    let out = s.run(
+    let stderr = s.edit_saving(
         &d,
-        &[
-            p(&acted),
-            "--rig",
-            p(&tall),
-            "--source",
-            "mouse",
-            "--save-on-exit",
-            p(&saved),
-        ],
+        (&acted, &["--rig", p(&tall)]),
+        &saved,
         &format!(
             "0.6 screenshot {}\n0.8 mouse-move {x} {y}\n0.9 mouse-down left\n1.0 mouse-up left\n1.5 quit\n",
             shot.display()
         ),
     );
-    let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
         stderr.contains("this take was acted on humanoid"),
         "{stderr}"
@@ -311,22 +292,19 @@ fn the_retarget_button_saves_what_take_retarget_makes() {
         stderr.contains("retargeted from humanoid to tall"),
         "{stderr}"
     );
-    let cli = s.path("cli.take.json");
-    run_cli(&[
-        "take",
-        "retarget",
-        p(&acted),
-        "--from",
-        p(&humanoid),
-        "--to",
-        p(&tall),
-        "--out",
-        p(&cli),
-    ]);
-    let (ours, theirs) = (
-        take_file::load(&saved).expect("saved take"),
-        take_file::load(&cli).expect("cli take"),
+    let theirs = cli_take(
+        &s,
+        &[
+            "take",
+            "retarget",
+            p(&acted),
+            "--from",
+            p(&humanoid),
+            "--to",
+            p(&tall),
+        ],
     );
+    let ours = take_file::load(&saved).expect("saved take");
     for e in Effector::ALL {
         assert_eq!(keys(&ours, e), keys(&theirs, e), "{e}");
     }

@@ -4,8 +4,6 @@
 //! the falloff stay bit-identical, Ctrl+Z gives the take back, the wheel during the drag widens
 //! the span that moves, Esc cancels; and the selected path's time ticks in a screenshot.
 
-use std::path::{Path, PathBuf};
-
 use airpuppet::core::camera::OrbitCamera;
 use airpuppet::core::drag::DEFAULT_FALLOFF;
 use airpuppet::core::{Effector, Take, Track};
@@ -14,7 +12,7 @@ use airpuppet::io::take_file;
 use glam::{Vec2, Vec3};
 
 mod window_common;
-use window_common::{demo, track, Session, Shot};
+use window_common::{demo, track, Shot};
 
 /// The window's size (the editor opens at 1280 x 720) and the effector the first Tab selects.
 const W: u32 = 1280;
@@ -74,27 +72,6 @@ fn clear_points(t: &Track, take: &Take) -> Vec<(f64, Vec2)> {
         .collect()
 }
 
-fn with_take(s: &Session, name: &str) -> PathBuf {
-    let p = s.path(&format!("{name}.take.json"));
-    take_file::save(&p, &demo()).expect("copy of the demo take");
-    p
-}
-
-fn run(d: &str, s: &Session, take: &Path, end: &Path, script: &str) -> String {
-    let out = s.run(
-        d,
-        &[
-            take.to_str().expect("utf-8"),
-            "--source",
-            "mouse",
-            "--save-on-exit",
-            end.to_str().expect("utf-8"),
-        ],
-        script,
-    );
-    String::from_utf8_lossy(&out.stderr).into_owned()
-}
-
 /// The drag times the editor reported (`dragging left_hand at T s`).
 fn drag_times(stderr: &str) -> Vec<f64> {
     stderr
@@ -102,6 +79,14 @@ fn drag_times(stderr: &str) -> Vec<f64> {
         .filter_map(|l| l.split("dragging left_hand at ").nth(1))
         .filter_map(|r| r.split(' ').next()?.parse().ok())
         .collect()
+}
+
+/// The demo take, its selected path ([`E`]'s track) and that path's [`clear_points`].
+fn demo_points() -> (Take, Track, Vec<(f64, Vec2)>) {
+    let original = demo();
+    let before = track(&original, E).clone();
+    let points = clear_points(&before, &original);
+    (original, before, points)
 }
 
 /// A scripted left-drag from `from` through `to` (in steps), starting at script time `t0`;
@@ -141,14 +126,11 @@ fn key_near(after: &Track, t: f64) -> airpuppet::core::Key {
 
 #[test]
 fn dragging_the_selected_path_moves_its_point_in_the_camera_plane_and_undo_restores() {
-    let d = need_display!();
-    let s = Session::new();
-    let original = demo();
-    let before = track(&original, E).clone();
-    let points = clear_points(&before, &original);
+    let (d, s) = need_session!();
+    let (original, before, points) = demo_points();
     let &(_, from) = points.first().expect("a clear point of the path on screen");
     let to = from + Vec2::new(40.0, -30.0);
-    let take = with_take(&s, "drag");
+    let take = s.demo_copy("drag");
     let end = s.path("drag-end.take.json");
     let (script, t) = drag_script(1.0, from, to, "", true);
     let script = format!(
@@ -156,7 +138,7 @@ fn dragging_the_selected_path_moves_its_point_in_the_camera_plane_and_undo_resto
         t + 0.3,
         t + 0.6
     );
-    let stderr = run(&d, &s, &take, &end, &script);
+    let stderr = s.edit_saving(&d, (&take, &[]), &end, &script);
     let times = drag_times(&stderr);
     let &[t_drag] = times.as_slice() else {
         panic!("one drag expected ({times:?}):\n{stderr}");
@@ -211,18 +193,15 @@ fn dragging_the_selected_path_moves_its_point_in_the_camera_plane_and_undo_resto
 
 #[test]
 fn the_wheel_while_dragging_widens_the_span_and_escape_cancels() {
-    let d = need_display!();
-    let s = Session::new();
-    let original = demo();
-    let before = track(&original, E).clone();
-    let points = clear_points(&before, &original);
+    let (d, s) = need_session!();
+    let (_, before, points) = demo_points();
     let &(_, from1) = points.first().expect("a clear point");
     // A second point away from the first on screen.
     let &(_, from2) = points
         .iter()
         .find(|(_, p)| p.distance(from1) > 30.0)
         .expect("a second clear point");
-    let take = with_take(&s, "wheel");
+    let take = s.demo_copy("wheel");
     let end = s.path("wheel-end.take.json");
     let (first, t) = drag_script(1.0, from1, from1 + Vec2::new(0.0, -40.0), "scroll 3", true);
     let (second, t2) = drag_script(t + 0.5, from2, from2 + Vec2::new(30.0, 0.0), "", false);
@@ -231,7 +210,7 @@ fn the_wheel_while_dragging_widens_the_span_and_escape_cancels() {
         t2 + 0.2,
         t2 + 0.5
     );
-    let stderr = run(&d, &s, &take, &end, &script);
+    let stderr = s.edit_saving(&d, (&take, &[]), &end, &script);
     let wide = DEFAULT_FALLOFF * FALLOFF_STEP.powi(3);
     assert!(
         stderr.contains(&format!("falloff {wide:.2} s")),
@@ -269,11 +248,10 @@ fn the_wheel_while_dragging_widens_the_span_and_escape_cancels() {
 
 #[test]
 fn the_selected_path_shows_its_time_ticks() {
-    let d = need_display!();
-    let s = Session::new();
+    let (d, s) = need_session!();
     let original = demo();
     let t = track(&original, E);
-    let take = with_take(&s, "ticks");
+    let take = s.demo_copy("ticks");
     let end = s.path("ticks-end.take.json");
     let plain = s.path("plain.png");
     let ticked = s.path("ticked.png");
@@ -284,7 +262,7 @@ fn the_selected_path_shows_its_time_ticks() {
         plain.display(),
         ticked.display()
     );
-    run(&d, &s, &take, &end, &script);
+    s.edit_saving(&d, (&take, &[]), &end, &script);
     let (plain, ticked) = (Shot::load(&plain), Shot::load(&ticked));
     // The 0.1 s ticks (not whole seconds) in the open view, where the shader draws them (more
     // than 6 px from the tick before) and apart from each other and from the playhead's disc.

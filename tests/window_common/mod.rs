@@ -69,6 +69,18 @@ macro_rules! need_display {
     };
 }
 
+/// The display and a fresh [`Session`] of an editor test; without a display, the test is
+/// skipped as by [`need_display`].
+#[macro_export]
+macro_rules! need_session {
+    () => {
+        (
+            $crate::need_display!(),
+            $crate::window_common::Session::new(),
+        )
+    };
+}
+
 pub struct Session {
     pub dir: tempfile::TempDir,
 }
@@ -114,6 +126,34 @@ impl Session {
             out.status.code()
         );
         out
+    }
+}
+
+impl Session {
+    /// The demo take copied into the session as `NAME.take.json`.
+    pub fn demo_copy(&self, name: &str) -> PathBuf {
+        let p = self.path(&format!("{name}.take.json"));
+        take_file::save(&p, &demo()).expect("copy of the demo take");
+        p
+    }
+
+    /// `edit TAKE MORE… --source mouse --save-on-exit SAVED` running `script`: its stderr.
+    pub fn edit_saving(
+        &self,
+        display: &str,
+        (take, more): (&Path, &[&str]),
+        saved: &Path,
+        script: &str,
+    ) -> String {
+        let take = take.to_str().expect("utf-8");
+        let saving = [
+            "--source",
+            "mouse",
+            "--save-on-exit",
+            saved.to_str().expect("utf-8"),
+        ];
+        let out = self.run(display, &[&[take], more, &saving].concat(), script);
+        String::from_utf8_lossy(&out.stderr).into_owned()
     }
 }
 
