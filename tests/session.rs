@@ -23,6 +23,21 @@ fn session(take: Take, options: SessionOptions) -> Session {
     Session::new(doc, options)
 }
 
+/// A session on `take` with the effector from the hand at zero offset (and `options`),
+/// recording [`E`] from t = 0.
+fn recording_at_zero_offset(take: Take, options: SessionOptions) -> Session {
+    let mut s = session(
+        take,
+        SessionOptions {
+            offset: Offset::Zero,
+            ..options
+        },
+    );
+    s.command(Command::Select(E), 0.0);
+    s.command(Command::Record, 0.0);
+    s
+}
+
 fn hand(t: f64, id: i64, p: Vec3, grab: f32) -> HandSample {
     HandSample {
         t,
@@ -153,16 +168,13 @@ fn record_overwrite_smooth_and_undo_through_the_session() {
 
 #[test]
 fn a_lost_hand_holds_and_the_returning_hand_continues_without_a_jump() {
-    let mut s = session(
+    let mut s = recording_at_zero_offset(
         Take::new("t"),
         SessionOptions {
-            offset: Offset::Zero,
             reduction: ALL_SAMPLES,
             ..SessionOptions::default()
         },
     );
-    s.command(Command::Select(E), 0.0);
-    s.command(Command::Record, 0.0);
     // 0.5 s moving +x, then 0.9 s of frames without the hand, then the hand back 2 m away
     // under a new id, moving +x again.
     let mut t = 0.0;
@@ -295,16 +307,13 @@ fn mouse_recordings_use_event_times_and_hold_between_drags() {
 
 #[test]
 fn headless_binding_puts_the_effector_on_the_hand_and_commands_refuse_mid_recording() {
-    let mut s = session(
+    let mut s = recording_at_zero_offset(
         demo_take(&RestTargets::default()),
         SessionOptions {
-            offset: Offset::Zero,
             grab_by_strength: false,
             ..SessionOptions::default()
         },
     );
-    s.command(Command::Select(E), 0.0);
-    s.command(Command::Record, 0.0);
     s.hand_sample(hand(5.0, 1, Vec3::new(0.1, 0.9, 0.3), 1.0), false, 5.0);
     assert!(s.grab().is_none(), "no gesture grabs when they are off");
     assert_eq!(
