@@ -18,6 +18,7 @@ use glam::{Mat4, Vec3};
 use serde_json::json;
 
 mod render_common;
+mod rig_common;
 
 const W: u32 = 320;
 const H: u32 = 320;
@@ -361,22 +362,7 @@ fn write_figure(dir: &Path, name: &str, checker: &[u8], store: Store) -> PathBuf
     });
     let path = dir.join(name);
     if store == Store::Glb {
-        let mut text = serde_json::to_vec(&root).expect("json");
-        while text.len() % 4 != 0 {
-            text.push(b' ');
-        }
-        let total = 12 + 8 + text.len() + 8 + bin.len();
-        let mut glb = Vec::with_capacity(total);
-        glb.extend_from_slice(b"glTF");
-        glb.extend_from_slice(&2u32.to_le_bytes());
-        glb.extend_from_slice(&(total as u32).to_le_bytes());
-        glb.extend_from_slice(&(text.len() as u32).to_le_bytes());
-        glb.extend_from_slice(b"JSON");
-        glb.extend_from_slice(&text);
-        glb.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-        glb.extend_from_slice(b"BIN\0");
-        glb.extend_from_slice(&bin);
-        std::fs::write(&path, glb).expect("write glb");
+        std::fs::write(&path, rig_common::glb(&root, &bin)).expect("write glb");
     } else {
         use base64::Engine as _;
         let b = base64::engine::general_purpose::STANDARD.encode(&bin);

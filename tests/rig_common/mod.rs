@@ -11,6 +11,27 @@ use std::process::Command;
 use glam::{Mat4, Quat, Vec3};
 use serde_json::{json, Value};
 
+/// A GLB file of the document `json` and the binary chunk `bin` (the JSON chunk padded with
+/// spaces to 4 bytes; `bin` as given).
+pub fn glb(json: &Value, bin: &[u8]) -> Vec<u8> {
+    let mut text = serde_json::to_vec(json).expect("json");
+    while text.len() % 4 != 0 {
+        text.push(b' ');
+    }
+    let total = 12 + 8 + text.len() + 8 + bin.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&text);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(bin);
+    out
+}
+
 /// A glTF document and its one binary buffer.
 pub struct Gltf {
     pub json: Value,
@@ -64,22 +85,7 @@ impl Gltf {
             bin.push(0);
         }
         json["buffers"][0]["byteLength"] = json!(bin.len());
-        let mut text = serde_json::to_vec(&json).unwrap();
-        while text.len() % 4 != 0 {
-            text.push(b' ');
-        }
-        let total = 12 + 8 + text.len() + 8 + bin.len();
-        let mut out = Vec::with_capacity(total);
-        out.extend_from_slice(b"glTF");
-        out.extend_from_slice(&2u32.to_le_bytes());
-        out.extend_from_slice(&(total as u32).to_le_bytes());
-        out.extend_from_slice(&(text.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"JSON");
-        out.extend_from_slice(&text);
-        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&bin);
-        out
+        glb(&json, &bin)
     }
 
     /// Writes `DIR/NAME.glb` and gives its path.
