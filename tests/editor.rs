@@ -12,8 +12,10 @@ use airpuppet::core::{Effector, Take, Track};
 use airpuppet::io::take_file;
 
 mod input_common;
+mod take_common;
 mod window_common;
 use input_common::{frame, CapturedHand};
+use take_common::right_hand_offsets_of_a_new_additive_layer;
 use window_common::{demo, track, Session, Shot, BIN};
 
 /// Hand speed of the capture along x, mm/s.
@@ -457,33 +459,15 @@ fn recording_into_an_additive_layer_keeps_the_base_and_adds_the_hand_as_offsets(
     let (stderr, saved) = record_sweep(&d, script);
     assert!(stderr.contains("new additive layer layer 1"), "{stderr}");
     let base = demo();
-    for e in Effector::ALL {
-        assert!(
-            same_keys(track(&saved, e), track(&base, e)),
-            "the base of {e} is untouched"
-        );
-    }
-    let layers = saved.layers();
-    assert_eq!(layers.len(), 1, "one layer");
-    assert_eq!(layers[0].mode, airpuppet::core::layer::LayerMode::Additive);
-    let offsets = layers[0]
-        .track(Effector::RightHand)
-        .expect("the layer has the recording");
-    let keys = offsets.keys();
-    // The effector continued from where the motion below had it: offsets start near zero.
-    assert!(
-        keys[0].pos.length() < 0.03,
-        "first offset {:?}",
-        keys[0].pos
-    );
-    let (slope, _) = line_fit(keys);
+    let offsets = right_hand_offsets_of_a_new_additive_layer(&saved, &base);
+    let (slope, _) = line_fit(offsets.keys());
     assert!(
         (slope - SPEED_SCENE).abs() < 0.15 * SPEED_SCENE,
         "the offsets follow the hand: {slope} m/s, expected {SPEED_SCENE}"
     );
     // What plays is the base plus the offsets, past the layer's fades.
     let (a, b) = (offsets.start_time(), offsets.end_time());
-    let fade = layers[0].effective_fade();
+    let fade = saved.layers()[0].effective_fade();
     let base_rh = track(&base, Effector::RightHand);
     for i in 0..=10 {
         let t = a + fade + (b - a - 2.0 * fade) * i as f64 / 10.0;

@@ -11,9 +11,11 @@ use std::time::{Duration, Instant};
 use airpuppet::core::{Effector, Key, Take};
 use airpuppet::io::take_file;
 
+mod take_common;
 #[macro_use]
 mod vr_common;
 
+use take_common::right_hand_offsets_of_a_new_additive_layer;
 use vr_common::*;
 
 /// `vr: N frames submitted; states A B C …`
@@ -606,25 +608,8 @@ fn a_recording_after_the_panels_new_layer_goes_into_an_additive_layer() {
     } = h.run_saving(&["--exit-after", "4"]);
     assert!(stderr.contains("new additive layer layer 1"), "{stderr}");
     assert!(stderr.contains("recorded right_hand"), "{stderr}");
-    let demo = demo();
-    for e in Effector::ALL {
-        assert_eq!(
-            take.track(e).map(|t| t.keys().to_vec()),
-            demo.track(e).map(|t| t.keys().to_vec()),
-            "the base of {e} is untouched"
-        );
-    }
-    assert_eq!(take.layers().len(), 1);
-    let offsets = take.layers()[0]
-        .track(Effector::RightHand)
-        .expect("the layer holds the recording");
-    let keys = offsets.keys();
-    assert!(
-        keys[0].pos.length() < 0.03,
-        "first offset {:?}",
-        keys[0].pos
-    );
-    let reach = reach_x(keys);
+    let offsets = right_hand_offsets_of_a_new_additive_layer(&take, &demo());
+    let reach = reach_x(offsets.keys());
     assert!(
         (0.2..0.4).contains(&reach),
         "the offsets follow the 0.3 m pull: {reach} m"
