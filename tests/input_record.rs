@@ -157,7 +157,7 @@ fn record_command_writes_the_keys_of_the_pipeline() {
 fn record_into_a_base_take_overwrites_the_segment() {
     let (dir, _, replay) = sweep(120);
     let base = dir.path().join("base.take.json");
-    succeeded(&record(&replay, "left_hand", &base, &EVERY_SAMPLE));
+    succeeded(&record(&replay, "left_hand", &base, EVERY_SAMPLE));
     let out_path = dir.path().join("out.take.json");
     let b = base.display();
     let segment = format!("--base {b} --start 0.25 --end 0.5 --duration 0.1 {EVERY_SAMPLE}");
