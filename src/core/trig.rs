@@ -64,7 +64,8 @@ fn poly(c: &[f64], x2: f64) -> f64 {
 /// `(sin x, cos x)`: the series for |x| <= [`SMALL`], else libm's.
 #[inline]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= SMALL) {
+    // (NaN takes libm's way.)
+    if x.is_nan() || x.abs() > SMALL {
         return x.sin_cos();
     }
     let x2 = x * x;
@@ -76,7 +77,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 #[inline]
 pub fn atan2(y: f64, x: f64) -> f64 {
     let r = y / x;
-    if !(x > 0.0 && r.abs() <= SMALL) {
+    if r.is_nan() || x <= 0.0 || r.abs() > SMALL {
         return y.atan2(x);
     }
     r * poly(&ATAN, r * r)
