@@ -395,6 +395,19 @@ impl Track {
         }
     }
 
+    /// Reads the data of the interval [`AHEAD`] keys after `i`, which forward playback reaches
+    /// soon: with a dozen tracks played at once, more streams run through memory than the
+    /// processor follows by itself, and this brings them in while the current interval is
+    /// evaluated. (A comparison that never holds keeps the reads.)
+    #[inline(always)]
+    fn touch_ahead(&self, i: usize) {
+        let j = (i + AHEAD).min(self.keys.len() - 1);
+        let seen = self.keys[j].t + self.slopes[j].x + self.arcs[j].theta;
+        if seen.is_nan() {
+            std::hint::black_box(seen);
+        }
+    }
+
     /// The position part of [`Self::sample_in`].
     pub fn position_in(&self, i: usize, t: f64) -> DVec3 {
         match self.local(i, t) {
@@ -584,6 +597,9 @@ fn slope_at(keys: &[Key], k: usize) -> DVec3 {
     )
 }
 
+/// How far ahead of the current interval [`TrackCursor::sample`] reads, keys.
+const AHEAD: usize = 8;
+
 /// Caches the current interval so that forward playback is amortised O(1);
 /// any jump falls back to a binary search. One cursor per track being played.
 #[derive(Clone, Copy, Debug, Default)]
@@ -599,6 +615,7 @@ impl TrackCursor {
     #[inline]
     pub fn sample(&mut self, track: &Track, t: f64) -> (DVec3, DQuat) {
         self.seek(track, t);
+        track.touch_ahead(self.index);
         track.sample_in(self.index, t)
     }
 
