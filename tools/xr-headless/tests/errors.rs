@@ -27,12 +27,7 @@ fn frame_end_info(
 }
 
 fn violations(path: &std::path::Path) -> Vec<String> {
-    read_json(path)["violations"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_str().unwrap().to_owned())
-        .collect()
+    strings(&read_json(path)["violations"])
 }
 
 #[test]
@@ -248,17 +243,7 @@ fn swapchain_order_and_layer_checks() {
     let Some(h) = harness(&[]) else { return };
     let mut live = Live::new(&h.entry, false);
     let session = live.session();
-    let info = |format: u32, w: u32| xr::SwapchainCreateInfo::<xr::Vulkan> {
-        create_flags: xr::SwapchainCreateFlags::EMPTY,
-        usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT,
-        format,
-        sample_count: 1,
-        width: w,
-        height: 16,
-        face_count: 1,
-        array_size: 1,
-        mip_count: 1,
-    };
+    let info = |format: u32, w: u32| swapchain_info(format, w, 16);
     assert_eq!(
         session.create_swapchain(&info(100, 16)).err(), // VK_FORMAT_BC1_RGB_UNORM_BLOCK? not offered
         Some(sys::Result::ERROR_SWAPCHAIN_FORMAT_UNSUPPORTED)

@@ -254,12 +254,7 @@ fn action_states_follow_the_motion_file() {
 
     // Type and subaction checks.
     let fp = *live.fp();
-    let get = sys::ActionStateGetInfo {
-        ty: sys::ActionStateGetInfo::TYPE,
-        next: ptr::null(),
-        action: acts.a.as_raw(),
-        subaction_path: xr::Path::NULL,
-    };
+    let get = state_of(acts.a.as_raw());
     let mut fstate = sys::ActionStateFloat {
         ty: sys::ActionStateFloat::TYPE,
         next: ptr::null_mut(),

@@ -13,8 +13,6 @@ use openxr as xr;
 const LEFT_COLOR: [f32; 4] = [1.0, 0.0, 0.0, 1.0];
 const RIGHT_COLOR: [f32; 4] = [0.0, 0.5, 1.0, 1.0];
 const QUAD_COLOR: [f32; 4] = [0.0, 1.0, 0.0, 1.0];
-const SRGB: u32 = 43; // VK_FORMAT_R8G8B8A8_SRGB
-
 struct Outcome {
     frames: u32,
     rendered: u32,
@@ -37,16 +35,10 @@ fn swapchain_of(
 ) -> (xr::Swapchain<xr::Vulkan>, Vec<u64>) {
     let sc = session
         .create_swapchain(&xr::SwapchainCreateInfo {
-            create_flags: xr::SwapchainCreateFlags::EMPTY,
+            // Cleared by transfer commands.
             usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT
                 | xr::SwapchainUsageFlags::TRANSFER_DST,
-            format,
-            sample_count: 1,
-            width: w,
-            height: h,
-            face_count: 1,
-            array_size: 1,
-            mip_count: 1,
+            ..swapchain_info(format, w, h)
         })
         .expect("xrCreateSwapchain");
     let images = sc.enumerate_images().expect("xrEnumerateSwapchainImages");
@@ -210,18 +202,13 @@ fn assert_uniform(path: &Path, w: u32, h: u32, want: [u8; 4]) {
     }
 }
 
-const NORMAL_STATES: [&str; 10] = [
-    "IDLE",
-    "READY",
-    "SYNCHRONIZED",
-    "VISIBLE",
-    "FOCUSED",
-    "VISIBLE",
-    "SYNCHRONIZED",
-    "STOPPING",
-    "IDLE",
-    "EXITING",
-];
+/// The states of a session that runs until it is FOCUSED, is asked to exit (down to
+/// STOPPING) and is ended (IDLE, then EXITING).
+fn normal_states() -> Vec<&'static str> {
+    let up = ["IDLE", "READY", "SYNCHRONIZED", "VISIBLE", "FOCUSED"];
+    let down = ["VISIBLE", "SYNCHRONIZED", "STOPPING", "IDLE", "EXITING"];
+    [up, down].concat()
+}
 
 fn check_normal_dump(dump: &Path, out: &Outcome) {
     let json = read_json(&dump.join("session.json"));
@@ -229,18 +216,12 @@ fn check_normal_dump(dump: &Path, out: &Outcome) {
     assert_eq!(json["layers"]["projection"], out.rendered);
     assert_eq!(json["layers"]["quad"], out.rendered);
     assert!(out.rendered >= 25, "rendered only {} frames", out.rendered);
-    let states: Vec<&str> = json["states"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s.as_str().unwrap())
-        .collect();
-    assert_eq!(states, NORMAL_STATES);
+    assert_eq!(strings(&json["states"]), normal_states());
     assert_eq!(json["violations"].as_array().unwrap().len(), 0, "{json}");
     assert_eq!(json["hand_tracking"], false);
     assert!(json["profile"].is_null());
     let polled: Vec<String> = out.states.iter().map(|s| format!("{s:?}")).collect();
-    assert_eq!(polled, NORMAL_STATES);
+    assert_eq!(polled, normal_states());
     assert_uniform(&dump.join("view0.png"), 320, 288, [255, 0, 0, 255]);
     assert_uniform(&dump.join("view1.png"), 320, 288, [0, 188, 255, 255]);
     assert_uniform(&dump.join("quad0.png"), 64, 32, [0, 255, 0, 255]);

@@ -524,6 +524,43 @@ impl Live {
     }
 }
 
+/// VK_FORMAT_R8G8B8A8_SRGB, the runtime's preferred swapchain format.
+pub const SRGB: u32 = 43;
+
+/// A single-sample, single-layer colour swapchain of `format` and `w` × `h`.
+pub fn swapchain_info(format: u32, w: u32, h: u32) -> xr::SwapchainCreateInfo<xr::Vulkan> {
+    xr::SwapchainCreateInfo {
+        create_flags: xr::SwapchainCreateFlags::EMPTY,
+        usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT,
+        format,
+        sample_count: 1,
+        width: w,
+        height: h,
+        face_count: 1,
+        array_size: 1,
+        mip_count: 1,
+    }
+}
+
+/// What xrGetActionState* is asked about: `action` for every hand.
+pub fn state_of(action: xr::sys::Action) -> xr::sys::ActionStateGetInfo {
+    xr::sys::ActionStateGetInfo {
+        ty: xr::sys::ActionStateGetInfo::TYPE,
+        next: std::ptr::null(),
+        action,
+        subaction_path: xr::Path::NULL,
+    }
+}
+
+/// The strings of a JSON array (`session.json`'s states or violations).
+pub fn strings(array: &serde_json::Value) -> Vec<String> {
+    let items = array.as_array().expect("a JSON array");
+    items
+        .iter()
+        .map(|v| v.as_str().expect("a string").to_owned())
+        .collect()
+}
+
 /// An XrTime for "now", through XR_KHR_convert_timespec_time.
 pub fn xr_now(instance: &xr::Instance) -> xr::Time {
     let mut ts = libc::timespec {
