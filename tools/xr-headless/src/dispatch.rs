@@ -32,268 +32,84 @@ macro_rules! fp {
     }};
 }
 
-fn lookup(name: &str) -> Option<(pfn::VoidFunction, Req)> {
-    use Req::*;
-    let e = match name {
-        "xrGetInstanceProcAddr" => (fp!(pfn::GetInstanceProcAddr, get_instance_proc_addr), Core),
-        "xrEnumerateApiLayerProperties" => (
-            fp!(
-                pfn::EnumerateApiLayerProperties,
-                instance::enumerate_api_layer_properties
-            ),
-            Global,
-        ),
-        "xrEnumerateInstanceExtensionProperties" => (
-            fp!(
-                pfn::EnumerateInstanceExtensionProperties,
-                instance::enumerate_instance_extension_properties
-            ),
-            Global,
-        ),
-        "xrCreateInstance" => (fp!(pfn::CreateInstance, instance::create_instance), Global),
-        "xrDestroyInstance" => (fp!(pfn::DestroyInstance, instance::destroy_instance), Core),
-        "xrGetInstanceProperties" => (
-            fp!(
-                pfn::GetInstanceProperties,
-                instance::get_instance_properties
-            ),
-            Core,
-        ),
-        "xrPollEvent" => (fp!(pfn::PollEvent, instance::poll_event), Core),
-        "xrResultToString" => (fp!(pfn::ResultToString, instance::result_to_string), Core),
-        "xrStructureTypeToString" => (
-            fp!(
-                pfn::StructureTypeToString,
-                instance::structure_type_to_string
-            ),
-            Core,
-        ),
-        "xrStringToPath" => (fp!(pfn::StringToPath, instance::string_to_path), Core),
-        "xrPathToString" => (fp!(pfn::PathToString, instance::path_to_string), Core),
-        "xrGetSystem" => (fp!(pfn::GetSystem, system::get_system), Core),
-        "xrGetSystemProperties" => (
-            fp!(pfn::GetSystemProperties, system::get_system_properties),
-            Core,
-        ),
-        "xrEnumerateViewConfigurations" => (
-            fp!(
-                pfn::EnumerateViewConfigurations,
-                system::enumerate_view_configurations
-            ),
-            Core,
-        ),
-        "xrGetViewConfigurationProperties" => (
-            fp!(
-                pfn::GetViewConfigurationProperties,
-                system::get_view_configuration_properties
-            ),
-            Core,
-        ),
-        "xrEnumerateViewConfigurationViews" => (
-            fp!(
-                pfn::EnumerateViewConfigurationViews,
-                system::enumerate_view_configuration_views
-            ),
-            Core,
-        ),
-        "xrEnumerateEnvironmentBlendModes" => (
-            fp!(
-                pfn::EnumerateEnvironmentBlendModes,
-                system::enumerate_environment_blend_modes
-            ),
-            Core,
-        ),
-        "xrCreateSession" => (fp!(pfn::CreateSession, session::create_session), Core),
-        "xrDestroySession" => (fp!(pfn::DestroySession, session::destroy_session), Core),
-        "xrBeginSession" => (fp!(pfn::BeginSession, session::begin_session), Core),
-        "xrEndSession" => (fp!(pfn::EndSession, session::end_session), Core),
-        "xrRequestExitSession" => (
-            fp!(pfn::RequestExitSession, session::request_exit_session),
-            Core,
-        ),
-        "xrWaitFrame" => (fp!(pfn::WaitFrame, frame::wait_frame), Core),
-        "xrBeginFrame" => (fp!(pfn::BeginFrame, frame::begin_frame), Core),
-        "xrEndFrame" => (fp!(pfn::EndFrame, frame::end_frame), Core),
-        "xrEnumerateReferenceSpaces" => (
-            fp!(
-                pfn::EnumerateReferenceSpaces,
-                space::enumerate_reference_spaces
-            ),
-            Core,
-        ),
-        "xrCreateReferenceSpace" => (
-            fp!(pfn::CreateReferenceSpace, space::create_reference_space),
-            Core,
-        ),
-        "xrGetReferenceSpaceBoundsRect" => (
-            fp!(
-                pfn::GetReferenceSpaceBoundsRect,
-                space::get_reference_space_bounds_rect
-            ),
-            Core,
-        ),
-        "xrCreateActionSpace" => (
-            fp!(pfn::CreateActionSpace, space::create_action_space),
-            Core,
-        ),
-        "xrLocateSpace" => (fp!(pfn::LocateSpace, space::locate_space), Core),
-        "xrLocateViews" => (fp!(pfn::LocateViews, space::locate_views), Core),
-        "xrDestroySpace" => (fp!(pfn::DestroySpace, space::destroy_space), Core),
-        "xrEnumerateSwapchainFormats" => (
-            fp!(
-                pfn::EnumerateSwapchainFormats,
-                swapchain::enumerate_swapchain_formats
-            ),
-            Core,
-        ),
-        "xrCreateSwapchain" => (fp!(pfn::CreateSwapchain, swapchain::create_swapchain), Core),
-        "xrDestroySwapchain" => (
-            fp!(pfn::DestroySwapchain, swapchain::destroy_swapchain),
-            Core,
-        ),
-        "xrEnumerateSwapchainImages" => (
-            fp!(
-                pfn::EnumerateSwapchainImages,
-                swapchain::enumerate_swapchain_images
-            ),
-            Core,
-        ),
-        "xrAcquireSwapchainImage" => (
-            fp!(
-                pfn::AcquireSwapchainImage,
-                swapchain::acquire_swapchain_image
-            ),
-            Core,
-        ),
-        "xrWaitSwapchainImage" => (
-            fp!(pfn::WaitSwapchainImage, swapchain::wait_swapchain_image),
-            Core,
-        ),
-        "xrReleaseSwapchainImage" => (
-            fp!(
-                pfn::ReleaseSwapchainImage,
-                swapchain::release_swapchain_image
-            ),
-            Core,
-        ),
-        "xrCreateActionSet" => (fp!(pfn::CreateActionSet, input::create_action_set), Core),
-        "xrDestroyActionSet" => (fp!(pfn::DestroyActionSet, input::destroy_action_set), Core),
-        "xrCreateAction" => (fp!(pfn::CreateAction, input::create_action), Core),
-        "xrDestroyAction" => (fp!(pfn::DestroyAction, input::destroy_action), Core),
-        "xrSuggestInteractionProfileBindings" => (
-            fp!(
-                pfn::SuggestInteractionProfileBindings,
-                input::suggest_interaction_profile_bindings
-            ),
-            Core,
-        ),
-        "xrAttachSessionActionSets" => (
-            fp!(
-                pfn::AttachSessionActionSets,
-                input::attach_session_action_sets
-            ),
-            Core,
-        ),
-        "xrGetCurrentInteractionProfile" => (
-            fp!(
-                pfn::GetCurrentInteractionProfile,
-                input::get_current_interaction_profile
-            ),
-            Core,
-        ),
-        "xrSyncActions" => (fp!(pfn::SyncActions, input::sync_actions), Core),
-        "xrGetActionStateBoolean" => (
-            fp!(pfn::GetActionStateBoolean, input::get_action_state_boolean),
-            Core,
-        ),
-        "xrGetActionStateFloat" => (
-            fp!(pfn::GetActionStateFloat, input::get_action_state_float),
-            Core,
-        ),
-        "xrGetActionStateVector2f" => (
-            fp!(
-                pfn::GetActionStateVector2f,
-                input::get_action_state_vector2f
-            ),
-            Core,
-        ),
-        "xrGetActionStatePose" => (
-            fp!(pfn::GetActionStatePose, input::get_action_state_pose),
-            Core,
-        ),
-        "xrApplyHapticFeedback" => (
-            fp!(pfn::ApplyHapticFeedback, input::apply_haptic_feedback),
-            Core,
-        ),
-        "xrStopHapticFeedback" => (
-            fp!(pfn::StopHapticFeedback, input::stop_haptic_feedback),
-            Core,
-        ),
-        "xrEnumerateBoundSourcesForAction" => (
-            fp!(
-                pfn::EnumerateBoundSourcesForAction,
-                input::enumerate_bound_sources_for_action
-            ),
-            Core,
-        ),
-        "xrGetInputSourceLocalizedName" => (
-            fp!(
-                pfn::GetInputSourceLocalizedName,
-                input::get_input_source_localized_name
-            ),
-            Core,
-        ),
-        "xrGetVulkanGraphicsRequirements2KHR" => (
-            fp!(
-                pfn::GetVulkanGraphicsRequirements2KHR,
-                vulkan::get_vulkan_graphics_requirements2
-            ),
-            Vulkan2,
-        ),
-        "xrCreateVulkanInstanceKHR" => (
-            fp!(pfn::CreateVulkanInstanceKHR, vulkan::create_vulkan_instance),
-            Vulkan2,
-        ),
-        "xrGetVulkanGraphicsDevice2KHR" => (
-            fp!(
-                pfn::GetVulkanGraphicsDevice2KHR,
-                vulkan::get_vulkan_graphics_device2
-            ),
-            Vulkan2,
-        ),
-        "xrCreateVulkanDeviceKHR" => (
-            fp!(pfn::CreateVulkanDeviceKHR, vulkan::create_vulkan_device),
-            Vulkan2,
-        ),
-        "xrConvertTimespecTimeToTimeKHR" => (
-            fp!(
-                pfn::ConvertTimespecTimeToTimeKHR,
-                instance::convert_timespec_time_to_time
-            ),
-            Timespec,
-        ),
-        "xrConvertTimeToTimespecTimeKHR" => (
-            fp!(
-                pfn::ConvertTimeToTimespecTimeKHR,
-                instance::convert_time_to_timespec_time
-            ),
-            Timespec,
-        ),
-        "xrCreateHandTrackerEXT" => (
-            fp!(pfn::CreateHandTrackerEXT, hand::create_hand_tracker),
-            Hands,
-        ),
-        "xrDestroyHandTrackerEXT" => (
-            fp!(pfn::DestroyHandTrackerEXT, hand::destroy_hand_tracker),
-            Hands,
-        ),
-        "xrLocateHandJointsEXT" => (
-            fp!(pfn::LocateHandJointsEXT, hand::locate_hand_joints),
-            Hands,
-        ),
-        _ => return None,
+/// The command table: each row names a command (without its `xr` prefix, which is also
+/// the name of its `PFN_xr…` type), the function that implements it and what it needs.
+macro_rules! commands {
+    ($($command:ident => $f:path, $req:ident;)*) => {
+        fn lookup(name: &str) -> Option<(pfn::VoidFunction, Req)> {
+            match name.strip_prefix("xr")? {
+                $(stringify!($command) => Some((fp!(pfn::$command, $f), Req::$req)),)*
+                _ => None,
+            }
+        }
     };
-    Some(e)
+}
+
+commands! {
+    GetInstanceProcAddr => self::get_instance_proc_addr, Core;
+    EnumerateApiLayerProperties => instance::enumerate_api_layer_properties, Global;
+    EnumerateInstanceExtensionProperties => instance::enumerate_instance_extension_properties, Global;
+    CreateInstance => instance::create_instance, Global;
+    DestroyInstance => instance::destroy_instance, Core;
+    GetInstanceProperties => instance::get_instance_properties, Core;
+    PollEvent => instance::poll_event, Core;
+    ResultToString => instance::result_to_string, Core;
+    StructureTypeToString => instance::structure_type_to_string, Core;
+    StringToPath => instance::string_to_path, Core;
+    PathToString => instance::path_to_string, Core;
+    GetSystem => system::get_system, Core;
+    GetSystemProperties => system::get_system_properties, Core;
+    EnumerateViewConfigurations => system::enumerate_view_configurations, Core;
+    GetViewConfigurationProperties => system::get_view_configuration_properties, Core;
+    EnumerateViewConfigurationViews => system::enumerate_view_configuration_views, Core;
+    EnumerateEnvironmentBlendModes => system::enumerate_environment_blend_modes, Core;
+    CreateSession => session::create_session, Core;
+    DestroySession => session::destroy_session, Core;
+    BeginSession => session::begin_session, Core;
+    EndSession => session::end_session, Core;
+    RequestExitSession => session::request_exit_session, Core;
+    WaitFrame => frame::wait_frame, Core;
+    BeginFrame => frame::begin_frame, Core;
+    EndFrame => frame::end_frame, Core;
+    EnumerateReferenceSpaces => space::enumerate_reference_spaces, Core;
+    CreateReferenceSpace => space::create_reference_space, Core;
+    GetReferenceSpaceBoundsRect => space::get_reference_space_bounds_rect, Core;
+    CreateActionSpace => space::create_action_space, Core;
+    LocateSpace => space::locate_space, Core;
+    LocateViews => space::locate_views, Core;
+    DestroySpace => space::destroy_space, Core;
+    EnumerateSwapchainFormats => swapchain::enumerate_swapchain_formats, Core;
+    CreateSwapchain => swapchain::create_swapchain, Core;
+    DestroySwapchain => swapchain::destroy_swapchain, Core;
+    EnumerateSwapchainImages => swapchain::enumerate_swapchain_images, Core;
+    AcquireSwapchainImage => swapchain::acquire_swapchain_image, Core;
+    WaitSwapchainImage => swapchain::wait_swapchain_image, Core;
+    ReleaseSwapchainImage => swapchain::release_swapchain_image, Core;
+    CreateActionSet => input::actions::create_action_set, Core;
+    DestroyActionSet => input::actions::destroy_action_set, Core;
+    CreateAction => input::actions::create_action, Core;
+    DestroyAction => input::actions::destroy_action, Core;
+    SuggestInteractionProfileBindings => input::bindings::suggest_interaction_profile_bindings, Core;
+    AttachSessionActionSets => input::bindings::attach_session_action_sets, Core;
+    GetCurrentInteractionProfile => input::bindings::get_current_interaction_profile, Core;
+    SyncActions => input::sync::sync_actions, Core;
+    GetActionStateBoolean => input::sync::get_action_state_boolean, Core;
+    GetActionStateFloat => input::sync::get_action_state_float, Core;
+    GetActionStateVector2f => input::sync::get_action_state_vector2f, Core;
+    GetActionStatePose => input::sync::get_action_state_pose, Core;
+    ApplyHapticFeedback => input::sync::apply_haptic_feedback, Core;
+    StopHapticFeedback => input::sync::stop_haptic_feedback, Core;
+    EnumerateBoundSourcesForAction => input::bindings::enumerate_bound_sources_for_action, Core;
+    GetInputSourceLocalizedName => input::bindings::get_input_source_localized_name, Core;
+    GetVulkanGraphicsRequirements2KHR => vulkan::get_vulkan_graphics_requirements2, Vulkan2;
+    CreateVulkanInstanceKHR => vulkan::create_vulkan_instance, Vulkan2;
+    GetVulkanGraphicsDevice2KHR => vulkan::get_vulkan_graphics_device2, Vulkan2;
+    CreateVulkanDeviceKHR => vulkan::create_vulkan_device, Vulkan2;
+    ConvertTimespecTimeToTimeKHR => instance::convert_timespec_time_to_time, Timespec;
+    ConvertTimeToTimespecTimeKHR => instance::convert_time_to_timespec_time, Timespec;
+    CreateHandTrackerEXT => hand::create_hand_tracker, Hands;
+    DestroyHandTrackerEXT => hand::destroy_hand_tracker, Hands;
+    LocateHandJointsEXT => hand::locate_hand_joints, Hands;
 }
 
 fn enabled(req: Req, ext: Exts) -> bool {

@@ -7,13 +7,16 @@
 use std::collections::VecDeque;
 
 use openxr_sys as xr;
+use xr::Handle as _;
 
 use crate::dump::ViewRef;
 use crate::session::{exit_chain, lose, queue_state};
+use crate::space::check_space;
 use crate::state::{lock, Runtime};
 use crate::system::MAX_LAYERS;
 use crate::util::{
-    bail, check_type, guard, input, now_ns, output, pose_valid, structure_type_name, Res,
+    bail, check_pose, check_time, check_type, guard, locked, now_ns, optional_input,
+    structure_type_name, typed_input, typed_output, Res,
 };
 
 /// Frame timing and call-order state of a running session.
@@ -40,22 +43,10 @@ pub unsafe extern "system" fn wait_frame(
             let mut rt = lock();
             let s = rt.live_session(session)?;
             // SAFETY: optional application-provided input structure.
-            if let Some(info) = unsafe { info.as_ref() } {
-                check_type(info.ty, xr::StructureType::FRAME_WAIT_INFO, "frameWaitInfo")?;
-            }
-            let state = output(state, "frameState")?;
-            // SAFETY: checked non-null.
-            check_type(
-                unsafe { (*state).ty },
-                xr::StructureType::FRAME_STATE,
-                "frameState",
-            )?;
-            if !s.running {
-                bail!(
-                    xr::Result::ERROR_SESSION_NOT_RUNNING,
-                    "the session is not running"
-                );
-            }
+            unsafe { optional_input(info, "frameWaitInfo")? };
+            // SAFETY: the application's structure.
+            unsafe { typed_output(state, "frameState")? };
+            s.require_running()?;
             let inst_raw = s.instance;
             let doubled = s.frame.waits > 0;
             let period = rt.instances[&inst_raw].cfg.period_ns();
@@ -96,12 +87,11 @@ pub unsafe extern "system" fn wait_frame(
             s.state,
             xr::SessionState::VISIBLE | xr::SessionState::FOCUSED
         );
-        // SAFETY: checked non-null above; the application owns the structure.
-        unsafe {
-            (*state).predicted_display_time = xr::Time::from_nanos(predicted);
-            (*state).predicted_display_period = xr::Duration::from_nanos(period);
-            (*state).should_render = render.into();
-        }
+        // SAFETY: checked above; the application owns the structure.
+        let state = unsafe { &mut *state };
+        state.predicted_display_time = xr::Time::from_nanos(predicted);
+        state.predicted_display_period = xr::Duration::from_nanos(period);
+        state.should_render = render.into();
         Ok(xr::Result::SUCCESS)
     })
 }
@@ -110,23 +100,11 @@ pub unsafe extern "system" fn begin_frame(
     session: xr::Session,
     info: *const xr::FrameBeginInfo,
 ) -> xr::Result {
-    guard("xrBeginFrame", || {
-        let mut rt = lock();
+    locked("xrBeginFrame", |rt| {
         let s = rt.live_session(session)?;
         // SAFETY: optional application-provided input structure.
-        if let Some(info) = unsafe { info.as_ref() } {
-            check_type(
-                info.ty,
-                xr::StructureType::FRAME_BEGIN_INFO,
-                "frameBeginInfo",
-            )?;
-        }
-        if !s.running {
-            bail!(
-                xr::Result::ERROR_SESSION_NOT_RUNNING,
-                "the session is not running"
-            );
-        }
+        unsafe { optional_input(info, "frameBeginInfo")? };
+        s.require_running()?;
         if s.frame.waits == 0 {
             bail!(
                 xr::Result::ERROR_CALL_ORDER_INVALID,
@@ -151,17 +129,6 @@ fn check_flags(flags: xr::CompositionLayerFlags, what: &str) -> Res<()> {
         bail!(
             xr::Result::ERROR_VALIDATION_FAILURE,
             "{what}.layerFlags has unknown bits"
-        );
-    }
-    Ok(())
-}
-
-fn check_space(rt: &mut Runtime, space: xr::Space, session: u64, what: &str) -> Res<()> {
-    let sp = rt.space(space)?;
-    if sp.session != session {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "{what}.space belongs to another session"
         );
     }
     Ok(())
@@ -236,163 +203,165 @@ fn check_sub_image(
     })
 }
 
+/// What the layers of a frame submit, once every layer passed the checks.
+#[derive(Default)]
+struct Submitted {
+    /// The views of the first projection layer and the first quad layer.
+    projection: Option<Vec<ViewRef>>,
+    quad: Option<ViewRef>,
+    projection_layers: u64,
+    quad_layers: u64,
+    /// Swapchains that still hold an acquired image (violations that do not fail the call).
+    stale: Vec<String>,
+}
+
+fn check_blend_mode(mode: xr::EnvironmentBlendMode) -> Res<()> {
+    match mode {
+        xr::EnvironmentBlendMode::OPAQUE => Ok(()),
+        xr::EnvironmentBlendMode::ADDITIVE | xr::EnvironmentBlendMode::ALPHA_BLEND => bail!(
+            xr::Result::ERROR_ENVIRONMENT_BLEND_MODE_UNSUPPORTED,
+            "environmentBlendMode {mode:?} is not supported (only OPAQUE)"
+        ),
+        m => bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{} is not a valid XrEnvironmentBlendMode",
+            m.into_raw()
+        ),
+    }
+}
+
+/// Checks an XrCompositionLayerProjection (`what`: "layers[i]") and returns its two views.
+fn check_projection(
+    rt: &mut Runtime,
+    l: &xr::CompositionLayerProjection,
+    session: u64,
+    what: &str,
+    stale: &mut Vec<String>,
+) -> Res<Vec<ViewRef>> {
+    check_flags(l.layer_flags, what)?;
+    check_space(rt, l.space, session, &format!("{what}.space"))?;
+    if l.view_count != 2 {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{what}.viewCount is {}, must be 2 for PRIMARY_STEREO",
+            l.view_count
+        );
+    }
+    if l.views.is_null() {
+        bail!(xr::Result::ERROR_VALIDATION_FAILURE, "{what}.views is NULL");
+    }
+    let mut refs = Vec::with_capacity(2);
+    for v in 0..2 {
+        // SAFETY: `views` has viewCount (2) entries.
+        let view = unsafe { &*l.views.add(v) };
+        let vw = format!("{what}.views[{v}]");
+        check_type(
+            view.ty,
+            xr::StructureType::COMPOSITION_LAYER_PROJECTION_VIEW,
+            &vw,
+        )?;
+        check_pose(&view.pose, &format!("{vw}.pose"))?;
+        let sub = format!("{vw}.subImage");
+        refs.push(check_sub_image(rt, &view.sub_image, session, &sub, stale)?);
+    }
+    Ok(refs)
+}
+
+/// Checks an XrCompositionLayerQuad (`what`: "layers[i]") and returns its sub-image.
+fn check_quad(
+    rt: &mut Runtime,
+    l: &xr::CompositionLayerQuad,
+    session: u64,
+    what: &str,
+    stale: &mut Vec<String>,
+) -> Res<ViewRef> {
+    check_flags(l.layer_flags, what)?;
+    check_space(rt, l.space, session, &format!("{what}.space"))?;
+    if !matches!(
+        l.eye_visibility,
+        xr::EyeVisibility::BOTH | xr::EyeVisibility::LEFT | xr::EyeVisibility::RIGHT
+    ) {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{what}.eyeVisibility {} is not valid",
+            l.eye_visibility.into_raw()
+        );
+    }
+    check_pose(&l.pose, &format!("{what}.pose"))?;
+    let sub = format!("{what}.subImage");
+    check_sub_image(rt, &l.sub_image, session, &sub, stale)
+}
+
+/// Checks every layer of a frame, in order.
+fn check_layers(rt: &mut Runtime, info: &xr::FrameEndInfo, session: u64) -> Res<Submitted> {
+    if info.layer_count > MAX_LAYERS {
+        bail!(
+            xr::Result::ERROR_LAYER_LIMIT_EXCEEDED,
+            "{} layers exceed maxLayerCount {MAX_LAYERS}",
+            info.layer_count
+        );
+    }
+    if info.layer_count > 0 && info.layers.is_null() {
+        bail!(
+            xr::Result::ERROR_LAYER_INVALID,
+            "frameEndInfo.layers is NULL"
+        );
+    }
+    let mut out = Submitted::default();
+    for i in 0..info.layer_count as usize {
+        // SAFETY: `layers` has layerCount entries.
+        let lp = unsafe { *info.layers.add(i) };
+        // SAFETY: each entry is NULL or a valid layer structure.
+        let Some(base) = (unsafe { lp.as_ref() }) else {
+            bail!(xr::Result::ERROR_LAYER_INVALID, "layers[{i}] is NULL");
+        };
+        let what = format!("layers[{i}]");
+        match base.ty {
+            xr::StructureType::COMPOSITION_LAYER_PROJECTION => {
+                // SAFETY: the type says this is an XrCompositionLayerProjection.
+                let l = unsafe { &*(lp as *const xr::CompositionLayerProjection) };
+                let refs = check_projection(rt, l, session, &what, &mut out.stale)?;
+                out.projection_layers += 1;
+                out.projection.get_or_insert(refs);
+            }
+            xr::StructureType::COMPOSITION_LAYER_QUAD => {
+                // SAFETY: the type says this is an XrCompositionLayerQuad.
+                let l = unsafe { &*(lp as *const xr::CompositionLayerQuad) };
+                let r = check_quad(rt, l, session, &what, &mut out.stale)?;
+                out.quad_layers += 1;
+                out.quad.get_or_insert(r);
+            }
+            t => bail!(
+                xr::Result::ERROR_LAYER_INVALID,
+                "{what} has type {}, which this runtime does not composite",
+                structure_type_name(t)
+            ),
+        }
+    }
+    Ok(out)
+}
+
 pub unsafe extern "system" fn end_frame(
     session: xr::Session,
     info: *const xr::FrameEndInfo,
 ) -> xr::Result {
-    guard("xrEndFrame", || {
-        let mut rt = lock();
-        let h = xr::Handle::into_raw(session);
+    locked("xrEndFrame", |rt| {
+        let h = session.into_raw();
         let s = rt.live_session(session)?;
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "frameEndInfo")? };
-        check_type(info.ty, xr::StructureType::FRAME_END_INFO, "frameEndInfo")?;
-        if !s.running {
-            bail!(
-                xr::Result::ERROR_SESSION_NOT_RUNNING,
-                "the session is not running"
-            );
-        }
+        let info = unsafe { typed_input(info, "frameEndInfo")? };
+        s.require_running()?;
         if !s.frame.begun {
             bail!(
                 xr::Result::ERROR_CALL_ORDER_INVALID,
                 "xrEndFrame without a preceding xrBeginFrame"
             );
         }
-        let display = info.display_time.as_nanos();
-        if display <= 0 {
-            bail!(
-                xr::Result::ERROR_TIME_INVALID,
-                "displayTime {display} is not a valid XrTime"
-            );
-        }
+        let display = check_time(info.display_time, "displayTime")?;
         let predicted_ok = s.frame.predicted.contains(&display);
         let inst_raw = s.instance;
-        match info.environment_blend_mode {
-            xr::EnvironmentBlendMode::OPAQUE => {}
-            xr::EnvironmentBlendMode::ADDITIVE | xr::EnvironmentBlendMode::ALPHA_BLEND => bail!(
-                xr::Result::ERROR_ENVIRONMENT_BLEND_MODE_UNSUPPORTED,
-                "environmentBlendMode {:?} is not supported (only OPAQUE)",
-                info.environment_blend_mode
-            ),
-            m => bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "{} is not a valid XrEnvironmentBlendMode",
-                m.into_raw()
-            ),
-        }
-        if info.layer_count > MAX_LAYERS {
-            bail!(
-                xr::Result::ERROR_LAYER_LIMIT_EXCEEDED,
-                "{} layers exceed maxLayerCount {MAX_LAYERS}",
-                info.layer_count
-            );
-        }
-        if info.layer_count > 0 && info.layers.is_null() {
-            bail!(
-                xr::Result::ERROR_LAYER_INVALID,
-                "frameEndInfo.layers is NULL"
-            );
-        }
-        let mut projection: Option<Vec<ViewRef>> = None;
-        let mut quad: Option<ViewRef> = None;
-        let (mut n_proj, mut n_quad) = (0u64, 0u64);
-        let mut stale = Vec::new();
-        for i in 0..info.layer_count as usize {
-            // SAFETY: `layers` has layerCount entries.
-            let lp = unsafe { *info.layers.add(i) };
-            // SAFETY: each entry is NULL or a valid layer structure.
-            let Some(base) = (unsafe { lp.as_ref() }) else {
-                bail!(xr::Result::ERROR_LAYER_INVALID, "layers[{i}] is NULL");
-            };
-            let what = format!("layers[{i}]");
-            match base.ty {
-                xr::StructureType::COMPOSITION_LAYER_PROJECTION => {
-                    // SAFETY: the type says this is an XrCompositionLayerProjection.
-                    let l = unsafe { &*(lp as *const xr::CompositionLayerProjection) };
-                    check_flags(l.layer_flags, &what)?;
-                    check_space(&mut rt, l.space, h, &what)?;
-                    if l.view_count != 2 {
-                        bail!(
-                            xr::Result::ERROR_VALIDATION_FAILURE,
-                            "{what}.viewCount is {}, must be 2 for PRIMARY_STEREO",
-                            l.view_count
-                        );
-                    }
-                    if l.views.is_null() {
-                        bail!(xr::Result::ERROR_VALIDATION_FAILURE, "{what}.views is NULL");
-                    }
-                    let mut refs = Vec::with_capacity(2);
-                    for v in 0..2 {
-                        // SAFETY: `views` has viewCount (2) entries.
-                        let view = unsafe { &*l.views.add(v) };
-                        let vw = format!("{what}.views[{v}]");
-                        check_type(
-                            view.ty,
-                            xr::StructureType::COMPOSITION_LAYER_PROJECTION_VIEW,
-                            &vw,
-                        )?;
-                        if !pose_valid(&view.pose) {
-                            bail!(
-                                xr::Result::ERROR_POSE_INVALID,
-                                "{vw}.pose is not a valid pose"
-                            );
-                        }
-                        refs.push(check_sub_image(
-                            &mut rt,
-                            &view.sub_image,
-                            h,
-                            &format!("{vw}.subImage"),
-                            &mut stale,
-                        )?);
-                    }
-                    n_proj += 1;
-                    if projection.is_none() {
-                        projection = Some(refs);
-                    }
-                }
-                xr::StructureType::COMPOSITION_LAYER_QUAD => {
-                    // SAFETY: the type says this is an XrCompositionLayerQuad.
-                    let l = unsafe { &*(lp as *const xr::CompositionLayerQuad) };
-                    check_flags(l.layer_flags, &what)?;
-                    check_space(&mut rt, l.space, h, &what)?;
-                    if !matches!(
-                        l.eye_visibility,
-                        xr::EyeVisibility::BOTH
-                            | xr::EyeVisibility::LEFT
-                            | xr::EyeVisibility::RIGHT
-                    ) {
-                        bail!(
-                            xr::Result::ERROR_VALIDATION_FAILURE,
-                            "{what}.eyeVisibility {} is not valid",
-                            l.eye_visibility.into_raw()
-                        );
-                    }
-                    if !pose_valid(&l.pose) {
-                        bail!(
-                            xr::Result::ERROR_POSE_INVALID,
-                            "{what}.pose is not a valid pose"
-                        );
-                    }
-                    let r = check_sub_image(
-                        &mut rt,
-                        &l.sub_image,
-                        h,
-                        &format!("{what}.subImage"),
-                        &mut stale,
-                    )?;
-                    n_quad += 1;
-                    if quad.is_none() {
-                        quad = Some(r);
-                    }
-                }
-                t => bail!(
-                    xr::Result::ERROR_LAYER_INVALID,
-                    "{what} has type {}, which this runtime does not composite",
-                    structure_type_name(t)
-                ),
-            }
-        }
+        check_blend_mode(info.environment_blend_mode)?;
+        let frame = check_layers(rt, info, h)?;
         // Accepted: record the frame.
         if !predicted_ok {
             rt.violation(
@@ -400,26 +369,20 @@ pub unsafe extern "system" fn end_frame(
                 format!("xrEndFrame: displayTime {display} is not a predictedDisplayTime returned by xrWaitFrame"),
             );
         }
-        for m in stale {
+        for m in frame.stale {
             rt.violation(inst_raw, m);
         }
-        let Runtime {
-            instances,
-            sessions,
-            ..
-        } = &mut *rt;
-        let inst = instances.get_mut(&inst_raw).expect("live");
-        let s = sessions.get_mut(&h).expect("live");
+        let (inst, s) = rt.instance_and_session(h);
         s.frame.begun = false;
         s.frames_submitted += 1;
         s.frames_since_begin += 1;
         inst.frames_total += 1;
-        s.projection_layers += n_proj;
-        s.quad_layers += n_quad;
-        if let Some(p) = projection {
+        s.projection_layers += frame.projection_layers;
+        s.quad_layers += frame.quad_layers;
+        if let Some(p) = frame.projection {
             s.capture.views = p;
         }
-        if let Some(q) = quad {
+        if let Some(q) = frame.quad {
             s.capture.quad = Some(q);
         }
         if !s.exit_requested {

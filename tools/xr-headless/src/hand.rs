@@ -3,14 +3,16 @@
 //! pinch) apart, pinch being the script's trigger). It must not touch actions or frames.
 
 use openxr_sys as xr;
+use xr::Handle as _;
 
 use crate::motion::Hand;
-use crate::space::{all_location_flags, pose_in_stage};
-use crate::state::lock;
+use crate::space::{all_location_flags, check_space, pose_in_stage, NO_VELOCITY};
 use crate::util::{
-    bail, check_type, compose, find_in_out_chain, guard, input, invert, lerp, output, v3, IDENTITY,
+    add, bail, check_time, compose, find_in_out_chain, hand_out, invert, lerp, locked, output,
+    quiet, typed_input, typed_output, v3, Res, IDENTITY,
 };
 
+#[derive(Clone, Copy)]
 pub struct HandTracker {
     pub session: u64,
     pub hand: Hand,
@@ -126,17 +128,10 @@ pub unsafe extern "system" fn create_hand_tracker(
     info: *const xr::HandTrackerCreateInfoEXT,
     out: *mut xr::HandTrackerEXT,
 ) -> xr::Result {
-    guard("xrCreateHandTrackerEXT", || {
-        let mut rt = lock();
-        let sh = xr::Handle::into_raw(session);
-        rt.live_session(session)?;
+    locked("xrCreateHandTrackerEXT", |rt| {
+        let s = rt.live_session(session)?;
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "createInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::HAND_TRACKER_CREATE_INFO_EXT,
-            "createInfo",
-        )?;
+        let info = unsafe { typed_input(info, "createInfo")? };
         let out = output(out, "handTracker")?;
         let hand = match info.hand {
             xr::HandEXT::LEFT => Hand::Left,
@@ -154,26 +149,70 @@ pub unsafe extern "system" fn create_hand_tracker(
                 info.hand_joint_set.into_raw()
             );
         }
+        s.hand_trackers_created += 1;
         let h = rt.new_handle();
-        rt.hand_trackers
-            .insert(h, HandTracker { session: sh, hand });
-        rt.sessions
-            .get_mut(&sh)
-            .expect("live")
-            .hand_trackers_created += 1;
-        // SAFETY: checked non-null.
-        unsafe { *out = xr::Handle::from_raw(h) };
-        Ok(xr::Result::SUCCESS)
+        let session = session.into_raw();
+        rt.hand_trackers.insert(h, HandTracker { session, hand });
+        hand_out(out, h)
     })
 }
 
 pub unsafe extern "system" fn destroy_hand_tracker(tracker: xr::HandTrackerEXT) -> xr::Result {
-    guard("xrDestroyHandTrackerEXT", || {
-        let mut rt = lock();
+    locked("xrDestroyHandTrackerEXT", |rt| {
         rt.hand_tracker(tracker)?;
-        rt.hand_trackers.remove(&xr::Handle::into_raw(tracker));
+        rt.hand_trackers.remove(&tracker.into_raw());
         Ok(xr::Result::SUCCESS)
     })
+}
+
+/// Checks the output of xrLocateHandJointsEXT (and its chained velocities) has room for
+/// every joint; returns the chained velocities (null when there are none).
+fn check_locations(loc: &xr::HandJointLocationsEXT) -> Res<*mut xr::HandJointVelocitiesEXT> {
+    if loc.joint_count as usize != JOINTS || loc.joint_locations.is_null() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "locations.jointCount is {}, must be {JOINTS} with a jointLocations array",
+            loc.joint_count
+        );
+    }
+    // SAFETY: walking the application's output chain.
+    let vel = unsafe { find_in_out_chain(loc.next, xr::StructureType::HAND_JOINT_VELOCITIES_EXT) };
+    let vel = vel as *mut xr::HandJointVelocitiesEXT;
+    // SAFETY: the chained structure has this type, as its `type` says.
+    if let Some(v) = unsafe { vel.as_ref() } {
+        if v.joint_count as usize != JOINTS || v.joint_velocities.is_null() {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "XrHandJointVelocitiesEXT.jointCount is {}, must be {JOINTS} with an array",
+                v.joint_count
+            );
+        }
+    }
+    Ok(vel)
+}
+
+/// The located joints of `hand` (`sample`) relative to `base`, with tracking noise `jitter`.
+fn place_joints(
+    joints: &mut [xr::HandJointLocationEXT],
+    hand: Hand,
+    sample: &crate::motion::HandSample,
+    base: xr::Posef,
+    jitter: [f32; 3],
+) {
+    let to_base = invert(base);
+    let mirror = if hand == Hand::Left { -1.0 } else { 1.0 };
+    let offsets = joint_offsets(sample.trigger);
+    for (i, (j, off)) in joints.iter_mut().zip(offsets).enumerate() {
+        let local = xr::Posef {
+            orientation: IDENTITY.orientation,
+            position: v3(off.x * mirror, off.y, off.z),
+        };
+        let mut pose = compose(sample.pose, local);
+        pose.position = add(pose.position, v3(jitter[0], jitter[1], jitter[2]));
+        j.location_flags = all_location_flags();
+        j.pose = compose(to_base, pose);
+        j.radius = radius(i);
+    }
 }
 
 pub unsafe extern "system" fn locate_hand_joints(
@@ -181,75 +220,27 @@ pub unsafe extern "system" fn locate_hand_joints(
     info: *const xr::HandJointsLocateInfoEXT,
     locations: *mut xr::HandJointLocationsEXT,
 ) -> xr::Result {
-    guard("xrLocateHandJointsEXT", || {
-        let mut rt = lock();
-        let (session, hand) = {
-            let t = rt.hand_tracker(tracker)?;
-            (t.session, t.hand)
-        };
+    locked("xrLocateHandJointsEXT", |rt| {
+        let HandTracker { session, hand } = *rt.hand_tracker(tracker)?;
         if rt.sessions.get(&session).is_some_and(|s| s.lost) {
-            return Err(crate::util::quiet(xr::Result::ERROR_SESSION_LOST));
+            return Err(quiet(xr::Result::ERROR_SESSION_LOST));
         }
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "locateInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::HAND_JOINTS_LOCATE_INFO_EXT,
-            "locateInfo",
-        )?;
-        let base_session = rt.space(info.base_space)?.session;
-        if base_session != session {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "locateInfo.baseSpace belongs to another session"
-            );
-        }
-        let t = info.time.as_nanos();
-        if t <= 0 {
-            bail!(
-                xr::Result::ERROR_TIME_INVALID,
-                "time {t} is not a valid XrTime"
-            );
-        }
-        let locations = output(locations, "locations")?;
-        // SAFETY: checked non-null; the application owns the structure.
-        let loc = unsafe { &mut *locations };
-        check_type(
-            loc.ty,
-            xr::StructureType::HAND_JOINT_LOCATIONS_EXT,
-            "locations",
-        )?;
-        if loc.joint_count as usize != JOINTS || loc.joint_locations.is_null() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "locations.jointCount is {}, must be {JOINTS} with a jointLocations array",
-                loc.joint_count
-            );
-        }
-        // SAFETY: walking the application's output chain.
-        let vel =
-            unsafe { find_in_out_chain(loc.next, xr::StructureType::HAND_JOINT_VELOCITIES_EXT) }
-                as *mut xr::HandJointVelocitiesEXT;
-        // SAFETY: the chained structure has this type, as its `type` says.
-        if let Some(v) = unsafe { vel.as_ref() } {
-            if v.joint_count as usize != JOINTS || v.joint_velocities.is_null() {
-                bail!(
-                    xr::Result::ERROR_VALIDATION_FAILURE,
-                    "XrHandJointVelocitiesEXT.jointCount is {}, must be {JOINTS} with an array",
-                    v.joint_count
-                );
-            }
-        }
-        let focused = rt.sessions.get(&session).is_some_and(|s| s.focused());
-        let noise_mm = rt
-            .sessions
-            .get(&session)
+        let info = unsafe { typed_input(info, "locateInfo")? };
+        let base = check_space(rt, info.base_space, session, "locateInfo.baseSpace")?;
+        let t = check_time(info.time, "time")?;
+        // SAFETY: the application's structure.
+        let loc = unsafe { typed_output(locations, "locations")? };
+        let vel = check_locations(loc)?;
+        let s = rt.sessions.get(&session);
+        let noise_mm = s
             .and_then(|s| rt.instances.get(&s.instance))
             .map_or(0.0, |i| i.cfg.hand_noise_mm);
-        let jitter = noise(t, hand, noise_mm / 1000.0);
-        let sample = crate::space::motion_pose(&rt, session, hand, t);
-        let base = pose_in_stage(&rt, &rt.spaces[&xr::Handle::into_raw(info.base_space)], t);
-        let located = match (focused, sample, base) {
+        let located = match (
+            s.is_some_and(|s| s.focused()),
+            crate::space::motion_pose(rt, session, hand, t),
+            pose_in_stage(rt, &rt.spaces[&base], t),
+        ) {
             (true, Some(sample), Some(base)) => Some((sample, base)),
             _ => None,
         };
@@ -258,27 +249,8 @@ pub unsafe extern "system" fn locate_hand_joints(
         let joints = unsafe { std::slice::from_raw_parts_mut(loc.joint_locations, JOINTS) };
         match located {
             Some((sample, base)) => {
-                let to_base = invert(base);
-                let mirror = if hand == Hand::Left { -1.0 } else { 1.0 };
-                for (i, (j, off)) in joints
-                    .iter_mut()
-                    .zip(joint_offsets(sample.trigger))
-                    .enumerate()
-                {
-                    let local = xr::Posef {
-                        orientation: IDENTITY.orientation,
-                        position: v3(off.x * mirror, off.y, off.z),
-                    };
-                    j.location_flags = all_location_flags();
-                    let mut pose = compose(sample.pose, local);
-                    pose.position = v3(
-                        pose.position.x + jitter[0],
-                        pose.position.y + jitter[1],
-                        pose.position.z + jitter[2],
-                    );
-                    j.pose = compose(to_base, pose);
-                    j.radius = radius(i);
-                }
+                let jitter = noise(t, hand, noise_mm / 1000.0);
+                place_joints(joints, hand, &sample, base, jitter);
             }
             None => {
                 for j in joints.iter_mut() {
@@ -288,13 +260,12 @@ pub unsafe extern "system" fn locate_hand_joints(
                 }
             }
         }
-        // SAFETY: checked above that the velocity array has 26 entries.
+        // SAFETY: the chained structure checked above.
         if let Some(v) = unsafe { vel.as_mut() } {
+            // SAFETY: checked above that the velocity array has 26 entries.
             let vels = unsafe { std::slice::from_raw_parts_mut(v.joint_velocities, JOINTS) };
             for jv in vels {
-                jv.velocity_flags = xr::SpaceVelocityFlags::EMPTY;
-                jv.linear_velocity = v3(0.0, 0.0, 0.0);
-                jv.angular_velocity = v3(0.0, 0.0, 0.0);
+                (jv.velocity_flags, jv.linear_velocity, jv.angular_velocity) = NO_VELOCITY;
             }
         }
         Ok(xr::Result::SUCCESS)

@@ -7,13 +7,15 @@ use std::collections::{HashMap, VecDeque};
 use std::ffi::c_char;
 
 use openxr_sys as xr;
+use xr::Handle as _;
 
 use crate::config::Config;
 use crate::motion::Motion;
-use crate::state::{lock, Runtime};
+use crate::state::{lock, owned, Runtime};
 use crate::util::{
-    bail, check_type, fixed_str, guard, input, output, quiet, result_name, structure_type_name,
-    two_call_count, two_call_str, write_fixed,
+    bail, c_str, check_time, fixed_str, guard, hand_out, input, locked, output, quiet, result_name,
+    structure_type_name, two_call_count, two_call_str, two_call_typed, typed_input, typed_output,
+    write_fixed, Res,
 };
 
 pub const RUNTIME_NAME: &str = "airpuppet headless";
@@ -132,23 +134,55 @@ pub unsafe extern "system" fn enumerate_instance_extension_properties(
             return Err(quiet(xr::Result::ERROR_API_LAYER_NOT_PRESENT));
         }
         let exts = offered(Config::hands_from_env());
-        // SAFETY: pointers checked by the helper; elements written only up to capacity.
-        if unsafe { two_call_count(exts.len() as u32, capacity, count_out, "properties")? } {
-            let props = output(props, "properties")?;
-            for (i, (name, version)) in exts.iter().enumerate() {
-                // SAFETY: i < count <= capacity.
-                let p = unsafe { &mut *props.add(i) };
-                check_type(
-                    p.ty,
-                    xr::StructureType::EXTENSION_PROPERTIES,
-                    &format!("properties[{i}]"),
-                )?;
-                write_fixed(&mut p.extension_name, name);
-                p.extension_version = *version;
-            }
+        // SAFETY: the helper checks the pointers and writes only up to the capacity.
+        unsafe {
+            two_call_typed(
+                exts.len(),
+                capacity,
+                count_out,
+                props,
+                "properties",
+                |i, p| {
+                    write_fixed(&mut p.extension_name, exts[i].0);
+                    p.extension_version = exts[i].1;
+                },
+            )
         }
-        Ok(xr::Result::SUCCESS)
     })
+}
+
+/// The extensions of `info` (all of them offered, else XR_ERROR_EXTENSION_NOT_PRESENT).
+///
+/// # Safety
+/// `info.enabled_extension_names` must hold `enabled_extension_count` strings.
+unsafe fn enabled_extensions(info: &xr::InstanceCreateInfo, hands: bool) -> Res<Exts> {
+    if info.enabled_extension_count > 0 && info.enabled_extension_names.is_null() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "enabledExtensionNames is NULL"
+        );
+    }
+    let offer = offered(hands);
+    let mut ext = Exts::default();
+    for i in 0..info.enabled_extension_count as usize {
+        // SAFETY: the array has enabledExtensionCount entries.
+        let name = unsafe {
+            c_str(
+                *info.enabled_extension_names.add(i),
+                "enabledExtensionNames[i]",
+            )?
+        };
+        if !offer.iter().any(|(n, _)| *n == name) {
+            return Err(quiet(xr::Result::ERROR_EXTENSION_NOT_PRESENT));
+        }
+        match name.as_str() {
+            EXT_VULKAN2 => ext.vulkan2 = true,
+            EXT_TIMESPEC => ext.timespec = true,
+            EXT_HANDS => ext.hands = true,
+            _ => {}
+        }
+    }
+    Ok(ext)
 }
 
 pub unsafe extern "system" fn create_instance(
@@ -157,12 +191,7 @@ pub unsafe extern "system" fn create_instance(
 ) -> xr::Result {
     guard("xrCreateInstance", || {
         // SAFETY: the loader passes the application's create info.
-        let info = unsafe { input(info, "createInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::INSTANCE_CREATE_INFO,
-            "createInfo",
-        )?;
+        let info = unsafe { typed_input(info, "createInfo")? };
         let out = output(out, "instance")?;
         if info.create_flags != xr::InstanceCreateFlags::EMPTY {
             bail!(
@@ -188,32 +217,8 @@ pub unsafe extern "system" fn create_instance(
             return Err(quiet(xr::Result::ERROR_API_VERSION_UNSUPPORTED));
         }
         let cfg = Config::from_env();
-        let offer = offered(cfg.hands);
-        let mut ext = Exts::default();
-        if info.enabled_extension_count > 0 && info.enabled_extension_names.is_null() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "enabledExtensionNames is NULL"
-            );
-        }
-        for i in 0..info.enabled_extension_count as usize {
-            // SAFETY: the array has enabledExtensionCount entries.
-            let name = unsafe {
-                crate::util::c_str(
-                    *info.enabled_extension_names.add(i),
-                    "enabledExtensionNames[i]",
-                )?
-            };
-            if !offer.iter().any(|(n, _)| *n == name) {
-                return Err(quiet(xr::Result::ERROR_EXTENSION_NOT_PRESENT));
-            }
-            match name.as_str() {
-                EXT_VULKAN2 => ext.vulkan2 = true,
-                EXT_TIMESPEC => ext.timespec = true,
-                EXT_HANDS => ext.hands = true,
-                _ => {}
-            }
-        }
+        // SAFETY: the application's array of enabledExtensionCount names.
+        let ext = unsafe { enabled_extensions(info, cfg.hands)? };
         let motion = Motion::load(cfg.motion.as_deref());
         let mut rt = lock();
         let h = rt.new_handle();
@@ -233,56 +238,27 @@ pub unsafe extern "system" fn create_instance(
                 report: None,
             },
         );
-        // SAFETY: checked non-null.
-        unsafe { *out = xr::Handle::from_raw(h) };
-        Ok(xr::Result::SUCCESS)
+        hand_out(out, h)
     })
 }
 
 pub unsafe extern "system" fn destroy_instance(instance: xr::Instance) -> xr::Result {
-    guard("xrDestroyInstance", || {
-        let mut rt = lock();
+    locked("xrDestroyInstance", |rt| {
         rt.instance(instance)?;
-        let raw = xr::Handle::into_raw(instance);
-        destroy(&mut rt, raw);
+        destroy(rt, instance.into_raw());
         Ok(xr::Result::SUCCESS)
     })
 }
 
 fn destroy(rt: &mut Runtime, raw: u64) {
-    let sessions: Vec<u64> = rt
-        .sessions
-        .iter()
-        .filter(|(_, s)| s.instance == raw)
-        .map(|(h, _)| *h)
-        .collect();
-    if !sessions.is_empty() {
-        rt.violation(
-            raw,
-            format!(
-                "xrDestroyInstance: {} XrSession handle(s) were not destroyed",
-                sessions.len()
-            ),
-        );
-    }
+    const CALL: &str = "xrDestroyInstance";
+    let sessions = owned(&rt.sessions, |s| s.instance == raw);
+    rt.leaked(raw, CALL, "", sessions.len(), "XrSession");
     for s in sessions {
         crate::session::destroy(rt, s);
     }
-    let sets: Vec<u64> = rt
-        .action_sets
-        .iter()
-        .filter(|(_, s)| s.instance == raw)
-        .map(|(h, _)| *h)
-        .collect();
-    if !sets.is_empty() {
-        rt.violation(
-            raw,
-            format!(
-                "xrDestroyInstance: {} XrActionSet handle(s) were not destroyed",
-                sets.len()
-            ),
-        );
-    }
+    let sets = owned(&rt.action_sets, |s| s.instance == raw);
+    rt.leaked(raw, CALL, "", sets.len(), "XrActionSet");
     for s in sets {
         crate::input::destroy_set(rt, s);
     }
@@ -303,21 +279,31 @@ pub unsafe extern "system" fn get_instance_properties(
     instance: xr::Instance,
     props: *mut xr::InstanceProperties,
 ) -> xr::Result {
-    guard("xrGetInstanceProperties", || {
-        let mut rt = lock();
+    locked("xrGetInstanceProperties", |rt| {
         rt.instance(instance)?;
-        let props = output(props, "instanceProperties")?;
-        // SAFETY: checked non-null; the application owns the structure.
-        let p = unsafe { &mut *props };
-        check_type(
-            p.ty,
-            xr::StructureType::INSTANCE_PROPERTIES,
-            "instanceProperties",
-        )?;
+        // SAFETY: the application's structure.
+        let p = unsafe { typed_output(props, "instanceProperties")? };
         p.runtime_version = xr::Version::new(0, 1, 0);
         write_fixed(&mut p.runtime_name, RUNTIME_NAME);
         Ok(xr::Result::SUCCESS)
     })
+}
+
+/// Writes the name of a value into the application's fixed-size buffer of `size`
+/// characters (xrResultToString, xrStructureTypeToString).
+fn to_string(
+    rt: &mut Runtime,
+    instance: xr::Instance,
+    buffer: *mut c_char,
+    size: usize,
+    name: &str,
+) -> Res {
+    rt.instance(instance)?;
+    let buffer = output(buffer, "buffer")?;
+    // SAFETY: the buffer has `size` characters by contract.
+    let dst = unsafe { std::slice::from_raw_parts_mut(buffer, size) };
+    write_fixed(dst, name);
+    Ok(xr::Result::SUCCESS)
 }
 
 pub unsafe extern "system" fn result_to_string(
@@ -325,14 +311,9 @@ pub unsafe extern "system" fn result_to_string(
     value: xr::Result,
     buffer: *mut c_char,
 ) -> xr::Result {
-    guard("xrResultToString", || {
-        let mut rt = lock();
-        rt.instance(instance)?;
-        let buffer = output(buffer, "buffer")?;
-        // SAFETY: the buffer is XR_MAX_RESULT_STRING_SIZE characters by contract.
-        let dst = unsafe { std::slice::from_raw_parts_mut(buffer, xr::MAX_RESULT_STRING_SIZE) };
-        write_fixed(dst, &result_name(value));
-        Ok(xr::Result::SUCCESS)
+    locked("xrResultToString", |rt| {
+        let size = xr::MAX_RESULT_STRING_SIZE;
+        to_string(rt, instance, buffer, size, &result_name(value))
     })
 }
 
@@ -341,61 +322,53 @@ pub unsafe extern "system" fn structure_type_to_string(
     value: xr::StructureType,
     buffer: *mut c_char,
 ) -> xr::Result {
-    guard("xrStructureTypeToString", || {
-        let mut rt = lock();
-        rt.instance(instance)?;
-        let buffer = output(buffer, "buffer")?;
-        // SAFETY: the buffer is XR_MAX_STRUCTURE_NAME_SIZE characters by contract.
-        let dst = unsafe { std::slice::from_raw_parts_mut(buffer, xr::MAX_STRUCTURE_NAME_SIZE) };
-        write_fixed(dst, &structure_type_name(value));
-        Ok(xr::Result::SUCCESS)
+    locked("xrStructureTypeToString", |rt| {
+        let size = xr::MAX_STRUCTURE_NAME_SIZE;
+        to_string(rt, instance, buffer, size, &structure_type_name(value))
     })
+}
+
+/// Writes an event into the application's XrEventDataBuffer.
+fn write_event(data: &mut xr::EventDataBuffer, ev: &Event) {
+    let session = xr::Handle::from_raw(ev.session);
+    let data = data as *mut xr::EventDataBuffer;
+    // SAFETY: the 4016-byte buffer holds any event structure.
+    unsafe {
+        match ev.kind {
+            EventKind::State(state) => (data as *mut xr::EventDataSessionStateChanged).write(
+                xr::EventDataSessionStateChanged {
+                    ty: xr::StructureType::EVENT_DATA_SESSION_STATE_CHANGED,
+                    next: std::ptr::null(),
+                    session,
+                    state,
+                    time: xr::Time::from_nanos(ev.time),
+                },
+            ),
+            EventKind::ProfileChanged => (data as *mut xr::EventDataInteractionProfileChanged)
+                .write(xr::EventDataInteractionProfileChanged {
+                    ty: xr::StructureType::EVENT_DATA_INTERACTION_PROFILE_CHANGED,
+                    next: std::ptr::null(),
+                    session,
+                }),
+        }
+    }
 }
 
 pub unsafe extern "system" fn poll_event(
     instance: xr::Instance,
     data: *mut xr::EventDataBuffer,
 ) -> xr::Result {
-    guard("xrPollEvent", || {
-        let mut rt = lock();
-        rt.instance(instance)?;
-        let data = output(data, "eventData")?;
-        // SAFETY: checked non-null; XrEventDataBuffer is large enough for every event.
-        let ty = unsafe { (*data).ty };
-        check_type(ty, xr::StructureType::EVENT_DATA_BUFFER, "eventData")?;
-        let raw = xr::Handle::into_raw(instance);
-        let Some(ev) = rt
-            .instances
-            .get_mut(&raw)
-            .and_then(|i| i.events.pop_front())
-        else {
+    locked("xrPollEvent", |rt| {
+        let inst = rt.instance(instance)?;
+        // SAFETY: the application's buffer.
+        let data = unsafe { typed_output(data, "eventData")? };
+        let Some(ev) = inst.events.pop_front() else {
             return Ok(xr::Result::EVENT_UNAVAILABLE);
         };
-        match ev.kind {
-            EventKind::State(state) => {
-                if let Some(s) = rt.sessions.get_mut(&ev.session) {
-                    s.state = state;
-                }
-                let out = xr::EventDataSessionStateChanged {
-                    ty: xr::StructureType::EVENT_DATA_SESSION_STATE_CHANGED,
-                    next: std::ptr::null(),
-                    session: xr::Handle::from_raw(ev.session),
-                    state,
-                    time: xr::Time::from_nanos(ev.time),
-                };
-                // SAFETY: the 4016-byte buffer holds any event structure.
-                unsafe { (data as *mut xr::EventDataSessionStateChanged).write(out) };
-            }
-            EventKind::ProfileChanged => {
-                let out = xr::EventDataInteractionProfileChanged {
-                    ty: xr::StructureType::EVENT_DATA_INTERACTION_PROFILE_CHANGED,
-                    next: std::ptr::null(),
-                    session: xr::Handle::from_raw(ev.session),
-                };
-                // SAFETY: as above.
-                unsafe { (data as *mut xr::EventDataInteractionProfileChanged).write(out) };
-            }
+        if let (EventKind::State(state), Some(s)) = (&ev.kind, rt.sessions.get_mut(&ev.session)) {
+            s.state = *state;
         }
+        write_event(data, &ev);
         Ok(xr::Result::SUCCESS)
     })
 }
@@ -405,11 +378,10 @@ pub unsafe extern "system" fn string_to_path(
     s: *const c_char,
     out: *mut xr::Path,
 ) -> xr::Result {
-    guard("xrStringToPath", || {
-        let mut rt = lock();
+    locked("xrStringToPath", |rt| {
         let inst = rt.instance(instance)?;
         // SAFETY: the application passes a NUL-terminated string.
-        let s = unsafe { crate::util::c_str(s, "pathString")? };
+        let s = unsafe { c_str(s, "pathString")? };
         let out = output(out, "path")?;
         if !path_well_formed(&s) {
             bail!(
@@ -431,10 +403,9 @@ pub unsafe extern "system" fn path_to_string(
     count_out: *mut u32,
     buffer: *mut c_char,
 ) -> xr::Result {
-    guard("xrPathToString", || {
-        let mut rt = lock();
+    locked("xrPathToString", |rt| {
         let inst = rt.instance(instance)?;
-        let Some(name) = inst.paths.name(path.into_raw()).map(str::to_owned) else {
+        let Some(name) = inst.paths.name(path.into_raw()) else {
             bail!(
                 xr::Result::ERROR_PATH_INVALID,
                 "path {} is not a valid XrPath",
@@ -442,7 +413,7 @@ pub unsafe extern "system" fn path_to_string(
             );
         };
         // SAFETY: the two-call helper checks the pointers.
-        unsafe { two_call_str(&name, capacity, count_out, buffer, "buffer") }
+        unsafe { two_call_str(name, capacity, count_out, buffer, "buffer") }
     })
 }
 
@@ -453,8 +424,7 @@ pub unsafe extern "system" fn convert_timespec_time_to_time(
     ts: *const libc::timespec,
     out: *mut xr::Time,
 ) -> xr::Result {
-    guard("xrConvertTimespecTimeToTimeKHR", || {
-        let mut rt = lock();
+    locked("xrConvertTimespecTimeToTimeKHR", |rt| {
         rt.instance(instance)?;
         // SAFETY: the application passes a valid timespec.
         let ts = unsafe { input(ts, "timespecTime")? };
@@ -483,17 +453,10 @@ pub unsafe extern "system" fn convert_time_to_timespec_time(
     time: xr::Time,
     out: *mut libc::timespec,
 ) -> xr::Result {
-    guard("xrConvertTimeToTimespecTimeKHR", || {
-        let mut rt = lock();
+    locked("xrConvertTimeToTimespecTimeKHR", |rt| {
         rt.instance(instance)?;
         let out = output(out, "timespecTime")?;
-        let ns = time.as_nanos();
-        if ns <= 0 {
-            bail!(
-                xr::Result::ERROR_TIME_INVALID,
-                "time {ns} is not a valid XrTime"
-            );
-        }
+        let ns = check_time(time, "time")?;
         // SAFETY: checked non-null.
         unsafe {
             (*out).tv_sec = (ns / 1_000_000_000) as libc::time_t;

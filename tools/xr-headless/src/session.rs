@@ -8,15 +8,16 @@
 use ash::vk;
 use ash::vk::Handle as _;
 use openxr_sys as xr;
+use xr::Handle as _;
 
 use crate::dump::Capture;
 use crate::frame::FrameClock;
 use crate::input::SyncState;
 use crate::instance::{Event, EventKind, Instance};
-use crate::state::{lock, Runtime};
+use crate::state::{owned, Runtime};
 use crate::system::{check_system, check_view_config};
 use crate::util::{
-    bail, check_type, find_in_chain, guard, input, now_ns, output, quiet, state_name,
+    bail, find_in_chain, hand_out, locked, now_ns, output, quiet, state_name, typed_input, Res,
 };
 use crate::vulkan::{load_instance, SessionVk};
 
@@ -98,22 +99,137 @@ pub fn lose(inst: &mut Instance, s: &mut Session, handle: u64) {
     }
 }
 
+/// The Vulkan objects of an XrGraphicsBindingVulkan2KHR, checked against what the
+/// instance made through XR_KHR_vulkan_enable2. Bindings the runtime can use but did not
+/// make itself are violations that do not fail the call; they are added to `soft`.
+fn check_binding(
+    inst: &Instance,
+    b: &xr::GraphicsBindingVulkanKHR,
+    soft: &mut Vec<&'static str>,
+) -> Res<(ash::Instance, vk::PhysicalDevice, vk::Device)> {
+    let vk_instance = b.instance as usize as u64;
+    let physical = b.physical_device as usize as u64;
+    let device = b.device as usize as u64;
+    if vk_instance == 0 || physical == 0 || device == 0 {
+        bail!(
+            xr::Result::ERROR_GRAPHICS_DEVICE_INVALID,
+            "the graphics binding has a NULL instance, physical device or device"
+        );
+    }
+    if !inst.vk.instances.iter().any(|r| r.raw == vk_instance) {
+        soft.push("xrCreateSession: the binding's VkInstance was not created with xrCreateVulkanInstanceKHR");
+    }
+    match inst.vk.physical {
+        Some((p, _)) if p == physical => {}
+        _ => bail!(
+            xr::Result::ERROR_GRAPHICS_DEVICE_INVALID,
+            "the binding's physicalDevice is not the one returned by xrGetVulkanGraphicsDevice2KHR"
+        ),
+    }
+    let ash_instance = load_instance(&inst.vk, vk_instance)?;
+    let pd = vk::PhysicalDevice::from_raw(physical);
+    // SAFETY: the physical device belongs to the instance (checked above).
+    let families = unsafe { ash_instance.get_physical_device_queue_family_properties(pd) };
+    let Some(family) = families.get(b.queue_family_index as usize) else {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "queueFamilyIndex {} does not exist",
+            b.queue_family_index
+        );
+    };
+    if !family.queue_flags.contains(vk::QueueFlags::GRAPHICS) {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "queue family {} has no graphics capability",
+            b.queue_family_index
+        );
+    }
+    match inst.vk.devices.iter().find(|d| d.raw == device) {
+        Some(d) => {
+            let count = d
+                .queues
+                .iter()
+                .filter(|(f, _)| *f == b.queue_family_index)
+                .map(|(_, c)| *c)
+                .sum::<u32>();
+            if b.queue_index >= count {
+                bail!(
+                    xr::Result::ERROR_VALIDATION_FAILURE,
+                    "queue {} of family {} was not created with the VkDevice ({} queue(s))",
+                    b.queue_index,
+                    b.queue_family_index,
+                    count
+                );
+            }
+            if d.physical != physical || d.instance != vk_instance {
+                bail!(
+                    xr::Result::ERROR_GRAPHICS_DEVICE_INVALID,
+                    "the binding's device does not belong to its physical device/instance"
+                );
+            }
+        }
+        None => {
+            soft.push("xrCreateSession: the binding's VkDevice was not created with xrCreateVulkanDeviceKHR");
+            if b.queue_index != 0 {
+                bail!(
+                    xr::Result::ERROR_VALIDATION_FAILURE,
+                    "queueIndex {} cannot be checked for a device the runtime did not create",
+                    b.queue_index
+                );
+            }
+        }
+    }
+    Ok((ash_instance, pd, vk::Device::from_raw(device)))
+}
+
+impl Session {
+    fn new(instance: u64, vk: SessionVk) -> Session {
+        Session {
+            instance,
+            vk,
+            state: xr::SessionState::UNKNOWN,
+            queued: xr::SessionState::UNKNOWN,
+            states: Vec::new(),
+            running: false,
+            exit_requested: false,
+            lost: false,
+            begin_time: 0,
+            frame: FrameClock::default(),
+            frames_since_begin: 0,
+            frames_submitted: 0,
+            projection_layers: 0,
+            quad_layers: 0,
+            capture: Capture::default(),
+            dumped: false,
+            attached: None,
+            profile: 0,
+            hand_trackers_created: 0,
+            sync: SyncState::default(),
+        }
+    }
+
+    /// XR_ERROR_SESSION_NOT_RUNNING unless xrBeginSession began the session.
+    pub fn require_running(&self) -> Res<()> {
+        if !self.running {
+            bail!(
+                xr::Result::ERROR_SESSION_NOT_RUNNING,
+                "the session is not running"
+            );
+        }
+        Ok(())
+    }
+}
+
 pub unsafe extern "system" fn create_session(
     instance: xr::Instance,
     info: *const xr::SessionCreateInfo,
     out: *mut xr::Session,
 ) -> xr::Result {
-    guard("xrCreateSession", || {
-        let mut rt = lock();
-        let inst_raw = xr::Handle::into_raw(instance);
+    locked("xrCreateSession", |rt| {
+        let inst_raw = instance.into_raw();
         let inst = rt.instance(instance)?;
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "createInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::SESSION_CREATE_INFO,
-            "createInfo",
-        )?;
+        let info = unsafe { typed_input(info, "createInfo")? };
         let out = output(out, "session")?;
         if info.create_flags != xr::SessionCreateFlags::EMPTY {
             bail!(
@@ -139,92 +255,14 @@ pub unsafe extern "system" fn create_session(
         }
         // SAFETY: the chained structure has this type, as its `type` says.
         let b = unsafe { &*(binding as *const xr::GraphicsBindingVulkanKHR) };
-        let vk_instance = b.instance as usize as u64;
-        let physical = b.physical_device as usize as u64;
-        let device = b.device as usize as u64;
-        if vk_instance == 0 || physical == 0 || device == 0 {
-            bail!(
-                xr::Result::ERROR_GRAPHICS_DEVICE_INVALID,
-                "the graphics binding has a NULL instance, physical device or device"
-            );
-        }
         let mut soft = Vec::new();
-        if !inst.vk.instances.iter().any(|r| r.raw == vk_instance) {
-            soft.push("xrCreateSession: the binding's VkInstance was not created with xrCreateVulkanInstanceKHR");
-        }
-        match inst.vk.physical {
-            Some((p, _)) if p == physical => {}
-            _ => bail!(
-                xr::Result::ERROR_GRAPHICS_DEVICE_INVALID,
-                "the binding's physicalDevice is not the one returned by xrGetVulkanGraphicsDevice2KHR"
-            ),
-        }
-        let ash_instance = load_instance(&inst.vk, vk_instance)?;
-        let pd = vk::PhysicalDevice::from_raw(physical);
-        // SAFETY: the physical device belongs to the instance (checked above).
-        let families = unsafe { ash_instance.get_physical_device_queue_family_properties(pd) };
-        let Some(family) = families.get(b.queue_family_index as usize) else {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "queueFamilyIndex {} does not exist",
-                b.queue_family_index
-            );
-        };
-        if !family.queue_flags.contains(vk::QueueFlags::GRAPHICS) {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "queue family {} has no graphics capability",
-                b.queue_family_index
-            );
-        }
-        match inst.vk.devices.iter().find(|d| d.raw == device) {
-            Some(d) => {
-                let count = d
-                    .queues
-                    .iter()
-                    .filter(|(f, _)| *f == b.queue_family_index)
-                    .map(|(_, c)| *c)
-                    .sum::<u32>();
-                if b.queue_index >= count {
-                    bail!(
-                        xr::Result::ERROR_VALIDATION_FAILURE,
-                        "queue {} of family {} was not created with the VkDevice ({} queue(s))",
-                        b.queue_index,
-                        b.queue_family_index,
-                        count
-                    );
-                }
-                if d.physical != physical || d.instance != vk_instance {
-                    bail!(
-                        xr::Result::ERROR_GRAPHICS_DEVICE_INVALID,
-                        "the binding's device does not belong to its physical device/instance"
-                    );
-                }
-            }
-            None => {
-                soft.push("xrCreateSession: the binding's VkDevice was not created with xrCreateVulkanDeviceKHR");
-                if b.queue_index != 0 {
-                    bail!(
-                        xr::Result::ERROR_VALIDATION_FAILURE,
-                        "queueIndex {} cannot be checked for a device the runtime did not create",
-                        b.queue_index
-                    );
-                }
-            }
-        }
+        let (ash_instance, pd, device) = check_binding(inst, b, &mut soft)?;
         if rt.sessions.values().any(|s| s.instance == inst_raw) {
             return Err(quiet(xr::Result::ERROR_LIMIT_REACHED));
         }
+        let (family, queue) = (b.queue_family_index, b.queue_index);
         // SAFETY: the device and queue were validated against the records above.
-        let svk = match unsafe {
-            SessionVk::new(
-                ash_instance,
-                pd,
-                vk::Device::from_raw(device),
-                b.queue_family_index,
-                b.queue_index,
-            )
-        } {
+        let svk = match unsafe { SessionVk::new(ash_instance, pd, device, family, queue) } {
             Ok(v) => v,
             Err(e) => {
                 eprintln!("xr-headless: cannot set up Vulkan for the session: {e}");
@@ -235,35 +273,12 @@ pub unsafe extern "system" fn create_session(
             rt.violation(inst_raw, m.to_owned());
         }
         let h = rt.new_handle();
-        let mut s = Session {
-            instance: inst_raw,
-            vk: svk,
-            state: xr::SessionState::UNKNOWN,
-            queued: xr::SessionState::UNKNOWN,
-            states: Vec::new(),
-            running: false,
-            exit_requested: false,
-            lost: false,
-            begin_time: 0,
-            frame: FrameClock::default(),
-            frames_since_begin: 0,
-            frames_submitted: 0,
-            projection_layers: 0,
-            quad_layers: 0,
-            capture: Capture::default(),
-            dumped: false,
-            attached: None,
-            profile: 0,
-            hand_trackers_created: 0,
-            sync: SyncState::default(),
-        };
+        let mut s = Session::new(inst_raw, svk);
         let inst = rt.instances.get_mut(&inst_raw).expect("checked above");
         queue_state(inst, &mut s, h, xr::SessionState::IDLE);
         queue_state(inst, &mut s, h, xr::SessionState::READY);
         rt.sessions.insert(h, s);
-        // SAFETY: checked non-null.
-        unsafe { *out = xr::Handle::from_raw(h) };
-        Ok(xr::Result::SUCCESS)
+        hand_out(out, h)
     })
 }
 
@@ -279,35 +294,15 @@ pub fn destroy(rt: &mut Runtime, h: u64) {
     if dump && !rt.sessions[&h].dumped {
         crate::dump::write(rt, h);
     }
-    let swapchains: Vec<u64> = rt
-        .swapchains
-        .iter()
-        .filter(|(_, s)| s.session == h)
-        .map(|(k, _)| *k)
-        .collect();
-    let spaces: Vec<u64> = rt
-        .spaces
-        .iter()
-        .filter(|(_, s)| s.session == h)
-        .map(|(k, _)| *k)
-        .collect();
-    let trackers: Vec<u64> = rt
-        .hand_trackers
-        .iter()
-        .filter(|(_, t)| t.session == h)
-        .map(|(k, _)| *k)
-        .collect();
+    let swapchains = owned(&rt.swapchains, |s| s.session == h);
+    let spaces = owned(&rt.spaces, |s| s.session == h);
+    let trackers = owned(&rt.hand_trackers, |t| t.session == h);
     for (n, kind) in [
         (swapchains.len(), "XrSwapchain"),
         (spaces.len(), "XrSpace"),
         (trackers.len(), "XrHandTrackerEXT"),
     ] {
-        if n > 0 {
-            rt.violation(
-                inst_raw,
-                format!("xrDestroySession: {n} {kind} handle(s) of the session were not destroyed"),
-            );
-        }
+        rt.leaked(inst_raw, "xrDestroySession", " of the session", n, kind);
     }
     if let Some(s) = rt.sessions.get(&h) {
         s.vk.wait_idle();
@@ -334,10 +329,9 @@ pub fn destroy(rt: &mut Runtime, h: u64) {
 }
 
 pub unsafe extern "system" fn destroy_session(session: xr::Session) -> xr::Result {
-    guard("xrDestroySession", || {
-        let mut rt = lock();
+    locked("xrDestroySession", |rt| {
         rt.session(session)?;
-        destroy(&mut rt, xr::Handle::into_raw(session));
+        destroy(rt, session.into_raw());
         Ok(xr::Result::SUCCESS)
     })
 }
@@ -346,12 +340,10 @@ pub unsafe extern "system" fn begin_session(
     session: xr::Session,
     info: *const xr::SessionBeginInfo,
 ) -> xr::Result {
-    guard("xrBeginSession", || {
-        let mut rt = lock();
+    locked("xrBeginSession", |rt| {
         let s = rt.live_session(session)?;
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "beginInfo")? };
-        check_type(info.ty, xr::StructureType::SESSION_BEGIN_INFO, "beginInfo")?;
+        let info = unsafe { typed_input(info, "beginInfo")? };
         if s.running {
             bail!(
                 xr::Result::ERROR_SESSION_RUNNING,
@@ -375,16 +367,9 @@ pub unsafe extern "system" fn begin_session(
 }
 
 pub unsafe extern "system" fn end_session(session: xr::Session) -> xr::Result {
-    guard("xrEndSession", || {
-        let mut rt = lock();
-        let h = xr::Handle::into_raw(session);
+    locked("xrEndSession", |rt| {
         let s = rt.live_session(session)?;
-        if !s.running {
-            bail!(
-                xr::Result::ERROR_SESSION_NOT_RUNNING,
-                "the session is not running"
-            );
-        }
+        s.require_running()?;
         if s.state != xr::SessionState::STOPPING {
             bail!(
                 xr::Result::ERROR_SESSION_NOT_STOPPING,
@@ -392,53 +377,30 @@ pub unsafe extern "system" fn end_session(session: xr::Session) -> xr::Result {
                 state_name(s.state)
             );
         }
-        let inst_raw = s.instance;
-        let Runtime {
-            instances,
-            sessions,
-            ..
-        } = &mut *rt;
-        let (inst, s) = (
-            instances.get_mut(&inst_raw).expect("live"),
-            sessions.get_mut(&h).expect("live"),
-        );
+        let h = session.into_raw();
+        let (inst, s) = rt.instance_and_session(h);
         s.running = false;
         s.frame = FrameClock::default();
         queue_state(inst, s, h, xr::SessionState::IDLE);
-        if s.exit_requested {
-            queue_state(inst, s, h, xr::SessionState::EXITING);
+        let next = if s.exit_requested {
+            xr::SessionState::EXITING
         } else {
-            queue_state(inst, s, h, xr::SessionState::READY);
-        }
+            xr::SessionState::READY
+        };
+        queue_state(inst, s, h, next);
         if inst.cfg.dump.is_some() {
-            crate::dump::write(&mut rt, h);
+            crate::dump::write(rt, h);
         }
         Ok(xr::Result::SUCCESS)
     })
 }
 
 pub unsafe extern "system" fn request_exit_session(session: xr::Session) -> xr::Result {
-    guard("xrRequestExitSession", || {
-        let mut rt = lock();
-        let h = xr::Handle::into_raw(session);
-        let s = rt.live_session(session)?;
-        if !s.running {
-            bail!(
-                xr::Result::ERROR_SESSION_NOT_RUNNING,
-                "the session is not running"
-            );
-        }
-        let inst_raw = s.instance;
-        let Runtime {
-            instances,
-            sessions,
-            ..
-        } = &mut *rt;
-        exit_chain(
-            instances.get_mut(&inst_raw).expect("live"),
-            sessions.get_mut(&h).expect("live"),
-            h,
-        );
+    locked("xrRequestExitSession", |rt| {
+        rt.live_session(session)?.require_running()?;
+        let h = session.into_raw();
+        let (inst, s) = rt.instance_and_session(h);
+        exit_chain(inst, s, h);
         Ok(xr::Result::SUCCESS)
     })
 }

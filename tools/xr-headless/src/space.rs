@@ -4,13 +4,14 @@
 //! touch swapchains or frames.
 
 use openxr_sys as xr;
+use xr::Handle as _;
 
 use crate::motion::Hand;
-use crate::state::{lock, Runtime};
+use crate::state::Runtime;
 use crate::system::check_view_config;
 use crate::util::{
-    bail, check_type, compose, find_in_out_chain, guard, input, invert, output, pose_valid, quiet,
-    two_call, two_call_count, v3, Res, IDENTITY,
+    bail, check_pose, check_time, compose, fill_typed, find_in_out_chain, hand_out, invert, locked,
+    output, quiet, two_call, two_call_count, typed_input, typed_output, v3, Res, IDENTITY,
 };
 
 /// Head pose in STAGE: standing at the origin, eyes 1.6 m up, looking down -Z.
@@ -80,10 +81,8 @@ fn check_reference_type(t: xr::ReferenceSpaceType) -> Res<()> {
 
 /// The pose of a hand in STAGE at XrTime `t`, if its pose action is active and bound.
 fn hand_pose(rt: &Runtime, session: u64, action: u64, subaction: u64, t: i64) -> Option<xr::Posef> {
-    let s = rt.sessions.get(&session)?;
-    let inst = rt.instances.get(&s.instance)?;
     let hand = crate::input::pose_hand(rt, session, action, subaction)?;
-    Some(inst.motion.sample(hand, s.secs(t)).pose)
+    motion_pose(rt, session, hand, t).map(|sample| sample.pose)
 }
 
 /// The pose of a space's origin in STAGE at XrTime `t` (`None`: not locatable now).
@@ -111,14 +110,40 @@ pub fn motion_pose(
     Some(inst.motion.sample(hand, s.secs(t)))
 }
 
+/// What a located space reports for its velocity: nothing is valid.
+pub const NO_VELOCITY: (xr::SpaceVelocityFlags, xr::Vector3f, xr::Vector3f) = (
+    xr::SpaceVelocityFlags::EMPTY,
+    xr::Vector3f {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+    },
+    xr::Vector3f {
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+    },
+);
+
+/// Checks a space the application passes along with `session` belongs to it
+/// (XR_ERROR_VALIDATION_FAILURE) and returns the space's handle.
+pub fn check_space(rt: &mut Runtime, space: xr::Space, session: u64, what: &str) -> Res<u64> {
+    if rt.space(space)?.session != session {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{what} belongs to another session"
+        );
+    }
+    Ok(space.into_raw())
+}
+
 pub unsafe extern "system" fn enumerate_reference_spaces(
     session: xr::Session,
     capacity: u32,
     count_out: *mut u32,
     out: *mut xr::ReferenceSpaceType,
 ) -> xr::Result {
-    guard("xrEnumerateReferenceSpaces", || {
-        let mut rt = lock();
+    locked("xrEnumerateReferenceSpaces", |rt| {
         rt.live_session(session)?;
         // SAFETY: the helper checks pointers and capacity.
         unsafe { two_call(&REFERENCE_SPACES, capacity, count_out, out, "spaces") }
@@ -130,37 +155,24 @@ pub unsafe extern "system" fn create_reference_space(
     info: *const xr::ReferenceSpaceCreateInfo,
     out: *mut xr::Space,
 ) -> xr::Result {
-    guard("xrCreateReferenceSpace", || {
-        let mut rt = lock();
-        let sh = xr::Handle::into_raw(session);
+    locked("xrCreateReferenceSpace", |rt| {
         rt.live_session(session)?;
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "createInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::REFERENCE_SPACE_CREATE_INFO,
-            "createInfo",
-        )?;
+        let info = unsafe { typed_input(info, "createInfo")? };
         let out = output(out, "space")?;
         check_reference_type(info.reference_space_type)?;
-        if !pose_valid(&info.pose_in_reference_space) {
-            bail!(
-                xr::Result::ERROR_POSE_INVALID,
-                "createInfo.poseInReferenceSpace is not a valid pose"
-            );
-        }
+        check_pose(
+            &info.pose_in_reference_space,
+            "createInfo.poseInReferenceSpace",
+        )?;
         let h = rt.new_handle();
-        rt.spaces.insert(
-            h,
-            Space {
-                session: sh,
-                kind: SpaceKind::Reference(info.reference_space_type),
-                offset: info.pose_in_reference_space,
-            },
-        );
-        // SAFETY: checked non-null.
-        unsafe { *out = xr::Handle::from_raw(h) };
-        Ok(xr::Result::SUCCESS)
+        let space = Space {
+            session: session.into_raw(),
+            kind: SpaceKind::Reference(info.reference_space_type),
+            offset: info.pose_in_reference_space,
+        };
+        rt.spaces.insert(h, space);
+        hand_out(out, h)
     })
 }
 
@@ -169,17 +181,10 @@ pub unsafe extern "system" fn create_action_space(
     info: *const xr::ActionSpaceCreateInfo,
     out: *mut xr::Space,
 ) -> xr::Result {
-    guard("xrCreateActionSpace", || {
-        let mut rt = lock();
-        let sh = xr::Handle::into_raw(session);
+    locked("xrCreateActionSpace", |rt| {
         let inst_raw = rt.live_session(session)?.instance;
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "createInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::ACTION_SPACE_CREATE_INFO,
-            "createInfo",
-        )?;
+        let info = unsafe { typed_input(info, "createInfo")? };
         let out = output(out, "space")?;
         let action = rt.action(info.action)?;
         let set = action.set;
@@ -191,17 +196,15 @@ pub unsafe extern "system" fn create_action_space(
         }
         let sub = info.subaction_path.into_raw();
         if sub != 0 && !action.subactions.contains(&sub) {
-            let inst = &rt.instances[&inst_raw];
-            if inst.paths.name(sub).is_none() {
+            let Some(name) = rt.instances[&inst_raw].paths.name(sub) else {
                 bail!(
                     xr::Result::ERROR_PATH_INVALID,
                     "subactionPath {sub} is not a valid XrPath"
                 );
-            }
+            };
             bail!(
                 xr::Result::ERROR_PATH_UNSUPPORTED,
-                "subactionPath {} is not one of the action's subaction paths",
-                inst.paths.name(sub).unwrap_or("?")
+                "subactionPath {name} is not one of the action's subaction paths"
             );
         }
         if rt
@@ -214,35 +217,25 @@ pub unsafe extern "system" fn create_action_space(
                 "createInfo.action belongs to another instance"
             );
         }
-        if !pose_valid(&info.pose_in_action_space) {
-            bail!(
-                xr::Result::ERROR_POSE_INVALID,
-                "createInfo.poseInActionSpace is not a valid pose"
-            );
-        }
+        check_pose(&info.pose_in_action_space, "createInfo.poseInActionSpace")?;
         let h = rt.new_handle();
-        rt.spaces.insert(
-            h,
-            Space {
-                session: sh,
-                kind: SpaceKind::Action {
-                    action: xr::Handle::into_raw(info.action),
-                    subaction: sub,
-                },
-                offset: info.pose_in_action_space,
+        let space = Space {
+            session: session.into_raw(),
+            kind: SpaceKind::Action {
+                action: info.action.into_raw(),
+                subaction: sub,
             },
-        );
-        // SAFETY: checked non-null.
-        unsafe { *out = xr::Handle::from_raw(h) };
-        Ok(xr::Result::SUCCESS)
+            offset: info.pose_in_action_space,
+        };
+        rt.spaces.insert(h, space);
+        hand_out(out, h)
     })
 }
 
 pub unsafe extern "system" fn destroy_space(space: xr::Space) -> xr::Result {
-    guard("xrDestroySpace", || {
-        let mut rt = lock();
+    locked("xrDestroySpace", |rt| {
         rt.space(space)?;
-        rt.spaces.remove(&xr::Handle::into_raw(space));
+        rt.spaces.remove(&space.into_raw());
         Ok(xr::Result::SUCCESS)
     })
 }
@@ -252,19 +245,21 @@ pub unsafe extern "system" fn get_reference_space_bounds_rect(
     ty: xr::ReferenceSpaceType,
     bounds: *mut xr::Extent2Df,
 ) -> xr::Result {
-    guard("xrGetReferenceSpaceBoundsRect", || {
-        let mut rt = lock();
+    locked("xrGetReferenceSpaceBoundsRect", |rt| {
         rt.live_session(session)?;
         let bounds = output(bounds, "bounds")?;
         check_reference_type(ty)?;
-        if ty == xr::ReferenceSpaceType::STAGE {
-            // SAFETY: checked non-null.
-            unsafe { *bounds = STAGE_BOUNDS };
-            return Ok(xr::Result::SUCCESS);
-        }
+        let (extent, code) = if ty == xr::ReferenceSpaceType::STAGE {
+            (STAGE_BOUNDS, xr::Result::SUCCESS)
+        } else {
+            (
+                xr::Extent2Df::default(),
+                xr::Result::SPACE_BOUNDS_UNAVAILABLE,
+            )
+        };
         // SAFETY: checked non-null.
-        unsafe { *bounds = xr::Extent2Df::default() };
-        Ok(xr::Result::SPACE_BOUNDS_UNAVAILABLE)
+        unsafe { *bounds = extent };
+        Ok(code)
     })
 }
 
@@ -304,43 +299,36 @@ pub unsafe extern "system" fn locate_space(
     time: xr::Time,
     location: *mut xr::SpaceLocation,
 ) -> xr::Result {
-    guard("xrLocateSpace", || {
-        let mut rt = lock();
-        space_pair(&mut rt, space, base)?;
-        let location = output(location, "location")?;
-        // SAFETY: checked non-null; the application owns the structure.
-        let loc = unsafe { &mut *location };
-        check_type(loc.ty, xr::StructureType::SPACE_LOCATION, "location")?;
-        let t = time.as_nanos();
-        if t <= 0 {
-            bail!(
-                xr::Result::ERROR_TIME_INVALID,
-                "time {t} is not a valid XrTime"
-            );
-        }
-        let sp = &rt.spaces[&xr::Handle::into_raw(space)];
-        let bs = &rt.spaces[&xr::Handle::into_raw(base)];
-        match relative(&rt, sp, bs, t) {
-            Some(p) => {
-                loc.location_flags = all_location_flags();
-                loc.pose = p;
-            }
-            None => {
-                loc.location_flags = xr::SpaceLocationFlags::EMPTY;
-                loc.pose = IDENTITY;
-            }
-        }
+    locked("xrLocateSpace", |rt| {
+        space_pair(rt, space, base)?;
+        // SAFETY: the application's structure.
+        let loc = unsafe { typed_output(location, "location")? };
+        let t = check_time(time, "time")?;
+        let (sp, bs) = (&rt.spaces[&space.into_raw()], &rt.spaces[&base.into_raw()]);
+        let located = relative(rt, sp, bs, t);
+        loc.location_flags = match located {
+            Some(_) => all_location_flags(),
+            None => xr::SpaceLocationFlags::EMPTY,
+        };
+        loc.pose = located.unwrap_or(IDENTITY);
         // SAFETY: walking the application's output chain.
         let vel = unsafe { find_in_out_chain(loc.next, xr::StructureType::SPACE_VELOCITY) };
-        if !vel.is_null() {
-            // SAFETY: the chained structure has this type, as its `type` says.
-            let v = unsafe { &mut *(vel as *mut xr::SpaceVelocity) };
-            v.velocity_flags = xr::SpaceVelocityFlags::EMPTY;
-            v.linear_velocity = v3(0.0, 0.0, 0.0);
-            v.angular_velocity = v3(0.0, 0.0, 0.0);
+        // SAFETY: the chained structure has this type, as its `type` says.
+        if let Some(v) = unsafe { (vel as *mut xr::SpaceVelocity).as_mut() } {
+            (v.velocity_flags, v.linear_velocity, v.angular_velocity) = NO_VELOCITY;
         }
         Ok(xr::Result::SUCCESS)
     })
+}
+
+/// The pose of each eye in STAGE.
+fn eye_in_stage(eye: usize) -> xr::Posef {
+    let x = if eye == 0 { -IPD / 2.0 } else { IPD / 2.0 };
+    let eye = xr::Posef {
+        orientation: IDENTITY.orientation,
+        position: v3(x, 0.0, 0.0),
+    };
+    compose(HEAD, eye)
 }
 
 pub unsafe extern "system" fn locate_views(
@@ -351,70 +339,37 @@ pub unsafe extern "system" fn locate_views(
     count_out: *mut u32,
     views: *mut xr::View,
 ) -> xr::Result {
-    guard("xrLocateViews", || {
-        let mut rt = lock();
-        let sh = xr::Handle::into_raw(session);
+    locked("xrLocateViews", |rt| {
         rt.live_session(session)?;
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "viewLocateInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::VIEW_LOCATE_INFO,
-            "viewLocateInfo",
-        )?;
-        let state = output(state, "viewState")?;
-        // SAFETY: checked non-null.
-        check_type(
-            unsafe { (*state).ty },
-            xr::StructureType::VIEW_STATE,
-            "viewState",
-        )?;
+        let info = unsafe { typed_input(info, "viewLocateInfo")? };
+        // SAFETY: the application's structure.
+        let state = unsafe { typed_output(state, "viewState")? };
         check_view_config(info.view_configuration_type)?;
-        let t = info.display_time.as_nanos();
-        if t <= 0 {
-            bail!(
-                xr::Result::ERROR_TIME_INVALID,
-                "displayTime {t} is not a valid XrTime"
-            );
-        }
-        if rt.space(info.space)?.session != sh {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "viewLocateInfo.space belongs to another session"
-            );
-        }
+        let t = check_time(info.display_time, "displayTime")?;
+        let base = check_space(rt, info.space, session.into_raw(), "viewLocateInfo.space")?;
+        let base_pose = pose_in_stage(rt, &rt.spaces[&base], t);
         // SAFETY: the helper checks pointers and capacity.
         let fill = unsafe { two_call_count(2, capacity, count_out, "views")? };
-        let base = &rt.spaces[&xr::Handle::into_raw(info.space)];
-        let base_pose = pose_in_stage(&rt, base, t);
-        // SAFETY: checked non-null.
-        unsafe {
-            (*state).view_state_flags = if base_pose.is_some() {
-                xr::ViewStateFlags::ORIENTATION_VALID
-                    | xr::ViewStateFlags::POSITION_VALID
-                    | xr::ViewStateFlags::ORIENTATION_TRACKED
-                    | xr::ViewStateFlags::POSITION_TRACKED
-            } else {
-                xr::ViewStateFlags::EMPTY
-            };
-        }
+        state.view_state_flags = if base_pose.is_some() {
+            xr::ViewStateFlags::ORIENTATION_VALID
+                | xr::ViewStateFlags::POSITION_VALID
+                | xr::ViewStateFlags::ORIENTATION_TRACKED
+                | xr::ViewStateFlags::POSITION_TRACKED
+        } else {
+            xr::ViewStateFlags::EMPTY
+        };
         if fill {
-            let views = output(views, "views")?;
-            for (i, fov) in FOV.iter().enumerate() {
-                // SAFETY: i < 2 <= capacity.
-                let v = unsafe { &mut *views.add(i) };
-                check_type(v.ty, xr::StructureType::VIEW, &format!("views[{i}]"))?;
-                let eye = xr::Posef {
-                    orientation: IDENTITY.orientation,
-                    position: v3(if i == 0 { -IPD / 2.0 } else { IPD / 2.0 }, 0.0, 0.0),
-                };
-                let eye_stage = compose(HEAD, eye);
-                v.pose = match base_pose {
-                    Some(b) => compose(invert(b), eye_stage),
-                    None => IDENTITY,
-                };
-                v.fov = *fov;
-            }
+            // SAFETY: the application's array has `capacity` (at least 2) views.
+            unsafe {
+                fill_typed(2, views, "views", |i, v| {
+                    v.pose = match base_pose {
+                        Some(b) => compose(invert(b), eye_in_stage(i)),
+                        None => IDENTITY,
+                    };
+                    v.fov = FOV[i];
+                })?
+            };
         }
         Ok(xr::Result::SUCCESS)
     })

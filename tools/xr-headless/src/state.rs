@@ -6,6 +6,7 @@ use std::collections::HashMap;
 use std::sync::{LazyLock, Mutex, MutexGuard};
 
 use openxr_sys as xr;
+use xr::Handle as _;
 
 use crate::hand::HandTracker;
 use crate::input::{Action, ActionSet};
@@ -15,29 +16,45 @@ use crate::space::Space;
 use crate::swapchain::Swapchain;
 use crate::util::{viol, Res};
 
-pub struct Runtime {
-    next_handle: u64,
-    pub instances: HashMap<u64, Instance>,
-    pub sessions: HashMap<u64, Session>,
-    pub swapchains: HashMap<u64, Swapchain>,
-    pub spaces: HashMap<u64, Space>,
-    pub action_sets: HashMap<u64, ActionSet>,
-    pub actions: HashMap<u64, Action>,
-    pub hand_trackers: HashMap<u64, HandTracker>,
+/// Defines `Runtime` with one table of live objects per handle type, and the lookup that
+/// turns a handle from the application into its object (XR_ERROR_HANDLE_INVALID when it
+/// is not a live handle of that type).
+macro_rules! tables {
+    ($($table:ident: $handle:ident => $object:ty, $lookup:ident;)*) => {
+        pub struct Runtime {
+            next_handle: u64,
+            $(pub $table: HashMap<u64, $object>,)*
+        }
+
+        impl Runtime {
+            fn new() -> Runtime {
+                Runtime {
+                    next_handle: 0x1000,
+                    $($table: HashMap::new(),)*
+                }
+            }
+
+            $(pub fn $lookup(&mut self, h: xr::$handle) -> Res<&mut $object> {
+                let raw = h.into_raw();
+                self.$table
+                    .get_mut(&raw)
+                    .ok_or_else(|| invalid(concat!("Xr", stringify!($handle)), raw))
+            })*
+        }
+    };
 }
 
-static STATE: LazyLock<Mutex<Runtime>> = LazyLock::new(|| {
-    Mutex::new(Runtime {
-        next_handle: 0x1000,
-        instances: HashMap::new(),
-        sessions: HashMap::new(),
-        swapchains: HashMap::new(),
-        spaces: HashMap::new(),
-        action_sets: HashMap::new(),
-        actions: HashMap::new(),
-        hand_trackers: HashMap::new(),
-    })
-});
+tables! {
+    instances: Instance => Instance, instance;
+    sessions: Session => Session, session;
+    swapchains: Swapchain => Swapchain, swapchain;
+    spaces: Space => Space, space;
+    action_sets: ActionSet => ActionSet, action_set;
+    actions: Action => Action, action;
+    hand_trackers: HandTrackerEXT => HandTracker, hand_tracker;
+}
+
+static STATE: LazyLock<Mutex<Runtime>> = LazyLock::new(|| Mutex::new(Runtime::new()));
 
 /// Locks the global state. A panic while it was held (already reported as
 /// XR_ERROR_RUNTIME_FAILURE) does not make the runtime unusable.
@@ -53,6 +70,15 @@ pub fn report_violation(msg: &str) {
     for inst in rt.instances.values_mut() {
         inst.violations.push(msg.to_owned());
     }
+}
+
+/// The handles of the objects in `table` that `pred` picks (the children of an object).
+pub fn owned<V>(table: &HashMap<u64, V>, pred: impl Fn(&V) -> bool) -> Vec<u64> {
+    table
+        .iter()
+        .filter(|(_, v)| pred(v))
+        .map(|(h, _)| *h)
+        .collect()
 }
 
 fn invalid(kind: &str, h: u64) -> crate::util::Error {
@@ -77,18 +103,13 @@ impl Runtime {
         }
     }
 
-    pub fn instance(&mut self, h: xr::Instance) -> Res<&mut Instance> {
-        let raw = xr::Handle::into_raw(h);
-        self.instances
-            .get_mut(&raw)
-            .ok_or_else(|| invalid("XrInstance", raw))
-    }
-
-    pub fn session(&mut self, h: xr::Session) -> Res<&mut Session> {
-        let raw = xr::Handle::into_raw(h);
-        self.sessions
-            .get_mut(&raw)
-            .ok_or_else(|| invalid("XrSession", raw))
+    /// Records that `n` handles of type `kind` (`whose`: " of the session", or "") were
+    /// still alive when `call` destroyed their parent; nothing when `n` is 0.
+    pub fn leaked(&mut self, instance: u64, call: &str, whose: &str, n: usize, kind: &str) {
+        if n > 0 {
+            let msg = format!("{call}: {n} {kind} handle(s){whose} were not destroyed");
+            self.violation(instance, msg);
+        }
     }
 
     /// A session that must not be lost: XR_ERROR_SESSION_LOST after LOSS_PENDING.
@@ -100,38 +121,10 @@ impl Runtime {
         Ok(s)
     }
 
-    pub fn swapchain(&mut self, h: xr::Swapchain) -> Res<&mut Swapchain> {
-        let raw = xr::Handle::into_raw(h);
-        self.swapchains
-            .get_mut(&raw)
-            .ok_or_else(|| invalid("XrSwapchain", raw))
-    }
-
-    pub fn space(&mut self, h: xr::Space) -> Res<&mut Space> {
-        let raw = xr::Handle::into_raw(h);
-        self.spaces
-            .get_mut(&raw)
-            .ok_or_else(|| invalid("XrSpace", raw))
-    }
-
-    pub fn action_set(&mut self, h: xr::ActionSet) -> Res<&mut ActionSet> {
-        let raw = xr::Handle::into_raw(h);
-        self.action_sets
-            .get_mut(&raw)
-            .ok_or_else(|| invalid("XrActionSet", raw))
-    }
-
-    pub fn action(&mut self, h: xr::Action) -> Res<&mut Action> {
-        let raw = xr::Handle::into_raw(h);
-        self.actions
-            .get_mut(&raw)
-            .ok_or_else(|| invalid("XrAction", raw))
-    }
-
-    pub fn hand_tracker(&mut self, h: xr::HandTrackerEXT) -> Res<&mut HandTracker> {
-        let raw = xr::Handle::into_raw(h);
-        self.hand_trackers
-            .get_mut(&raw)
-            .ok_or_else(|| invalid("XrHandTrackerEXT", raw))
+    /// A session already looked up, with its instance, both to change.
+    pub fn instance_and_session(&mut self, session: u64) -> (&mut Instance, &mut Session) {
+        let s = self.sessions.get_mut(&session).expect("a live session");
+        let inst = self.instances.get_mut(&s.instance).expect("its instance");
+        (inst, s)
     }
 }

@@ -9,10 +9,14 @@ use std::collections::VecDeque;
 use ash::vk;
 use ash::vk::Handle as _;
 use openxr_sys as xr;
+use xr::Handle as _;
 
 use crate::config::MAX_IMAGE_SIZE;
-use crate::state::{lock, Runtime};
-use crate::util::{bail, check_type, guard, input, output, quiet, two_call, two_call_count};
+use crate::state::Runtime;
+use crate::util::{
+    bail, hand_out, locked, optional_input, output, quiet, two_call, two_call_typed, typed_input,
+    Res,
+};
 use crate::vulkan::{format_name, is_depth, Image, ImageSpec};
 
 pub struct Swapchain {
@@ -40,8 +44,7 @@ pub unsafe extern "system" fn enumerate_swapchain_formats(
     count_out: *mut u32,
     formats: *mut i64,
 ) -> xr::Result {
-    guard("xrEnumerateSwapchainFormats", || {
-        let mut rt = lock();
+    locked("xrEnumerateSwapchainFormats", |rt| {
         let s = rt.live_session(session)?;
         let list: Vec<i64> = s.vk.formats.iter().map(|f| f.as_raw() as i64).collect();
         // SAFETY: the helper checks pointers and capacity.
@@ -90,17 +93,10 @@ pub unsafe extern "system" fn create_swapchain(
     info: *const xr::SwapchainCreateInfo,
     out: *mut xr::Swapchain,
 ) -> xr::Result {
-    guard("xrCreateSwapchain", || {
-        let mut rt = lock();
-        let sh = xr::Handle::into_raw(session);
+    locked("xrCreateSwapchain", |rt| {
         let s = rt.live_session(session)?;
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "createInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::SWAPCHAIN_CREATE_INFO,
-            "createInfo",
-        )?;
+        let info = unsafe { typed_input(info, "createInfo")? };
         let out = output(out, "swapchain")?;
         let known_create =
             xr::SwapchainCreateFlags::PROTECTED_CONTENT | xr::SwapchainCreateFlags::STATIC_IMAGE;
@@ -204,7 +200,7 @@ pub unsafe extern "system" fn create_swapchain(
         rt.swapchains.insert(
             h,
             Swapchain {
-                session: sh,
+                session: session.into_raw(),
                 format,
                 width: info.width,
                 height: info.height,
@@ -219,29 +215,27 @@ pub unsafe extern "system" fn create_swapchain(
                 acquired_ever: false,
             },
         );
-        // SAFETY: checked non-null.
-        unsafe { *out = xr::Handle::from_raw(h) };
-        Ok(xr::Result::SUCCESS)
+        hand_out(out, h)
     })
 }
 
-/// The session of a swapchain must not be lost.
-fn check_session(rt: &mut Runtime, session: u64) -> crate::util::Res<()> {
-    match rt.sessions.get(&session) {
-        Some(s) if s.lost => Err(quiet(xr::Result::ERROR_SESSION_LOST)),
-        _ => Ok(()),
+/// A swapchain whose session is not lost (XR_ERROR_SESSION_LOST), and that session.
+fn live_swapchain(rt: &mut Runtime, swapchain: xr::Swapchain) -> Res<(&mut Swapchain, u64)> {
+    let session = rt.swapchain(swapchain)?.session;
+    if rt.sessions.get(&session).is_some_and(|s| s.lost) {
+        return Err(quiet(xr::Result::ERROR_SESSION_LOST));
     }
+    Ok((rt.swapchain(swapchain)?, session))
 }
 
 pub unsafe extern "system" fn destroy_swapchain(swapchain: xr::Swapchain) -> xr::Result {
-    guard("xrDestroySwapchain", || {
-        let mut rt = lock();
-        let h = xr::Handle::into_raw(swapchain);
+    locked("xrDestroySwapchain", |rt| {
+        let h = swapchain.into_raw();
         let session = rt.swapchain(swapchain)?.session;
         if let Some(s) = rt.sessions.get(&session) {
             s.vk.wait_idle();
         }
-        crate::dump::capture_swapchain(&mut rt, session, h, None);
+        crate::dump::capture_swapchain(rt, session, h, None);
         let sc = rt.swapchains.remove(&h).expect("checked");
         if let Some(s) = rt.sessions.get(&session) {
             s.vk.destroy_images(&sc.images);
@@ -256,25 +250,23 @@ pub unsafe extern "system" fn enumerate_swapchain_images(
     count_out: *mut u32,
     images: *mut xr::SwapchainImageBaseHeader,
 ) -> xr::Result {
-    guard("xrEnumerateSwapchainImages", || {
-        let mut rt = lock();
+    locked("xrEnumerateSwapchainImages", |rt| {
         let sc = rt.swapchain(swapchain)?;
-        let n = sc.images.len();
+        // The runtime's swapchains are Vulkan's.
+        let images = images as *mut xr::SwapchainImageVulkanKHR;
         // SAFETY: the helper checks pointers and capacity.
-        if unsafe { two_call_count(n as u32, capacity, count_out, "images")? } {
-            let images = output(images, "images")? as *mut xr::SwapchainImageVulkanKHR;
-            for i in 0..n {
-                // SAFETY: i < n <= capacity elements of the Vulkan image structure.
-                let img = unsafe { &mut *images.add(i) };
-                check_type(
-                    img.ty,
-                    xr::StructureType::SWAPCHAIN_IMAGE_VULKAN_KHR,
-                    &format!("images[{i}]"),
-                )?;
-                img.image = sc.images[i].image.as_raw();
-            }
+        unsafe {
+            two_call_typed(
+                sc.images.len(),
+                capacity,
+                count_out,
+                images,
+                "images",
+                |i, img| {
+                    img.image = sc.images[i].image.as_raw();
+                },
+            )
         }
-        Ok(xr::Result::SUCCESS)
     })
 }
 
@@ -283,19 +275,10 @@ pub unsafe extern "system" fn acquire_swapchain_image(
     info: *const xr::SwapchainImageAcquireInfo,
     index: *mut u32,
 ) -> xr::Result {
-    guard("xrAcquireSwapchainImage", || {
-        let mut rt = lock();
-        let h = xr::Handle::into_raw(swapchain);
-        let session = rt.swapchain(swapchain)?.session;
-        check_session(&mut rt, session)?;
+    locked("xrAcquireSwapchainImage", |rt| {
+        let (_, session) = live_swapchain(rt, swapchain)?;
         // SAFETY: optional application-provided input structure.
-        if let Some(info) = unsafe { info.as_ref() } {
-            check_type(
-                info.ty,
-                xr::StructureType::SWAPCHAIN_IMAGE_ACQUIRE_INFO,
-                "acquireInfo",
-            )?;
-        }
+        unsafe { optional_input(info, "acquireInfo")? };
         let index = output(index, "index")?;
         let sc = rt.swapchain(swapchain)?;
         if sc.is_static && sc.acquired_ever {
@@ -315,7 +298,7 @@ pub unsafe extern "system" fn acquire_swapchain_image(
         sc.acquired.push_back(i);
         sc.acquired_ever = true;
         // The application may now overwrite image `i`; keep what the last frame showed.
-        crate::dump::capture_swapchain(&mut rt, session, h, Some(i));
+        crate::dump::capture_swapchain(rt, session, swapchain.into_raw(), Some(i));
         // SAFETY: checked non-null.
         unsafe { *index = i as u32 };
         Ok(xr::Result::SUCCESS)
@@ -326,18 +309,10 @@ pub unsafe extern "system" fn wait_swapchain_image(
     swapchain: xr::Swapchain,
     info: *const xr::SwapchainImageWaitInfo,
 ) -> xr::Result {
-    guard("xrWaitSwapchainImage", || {
-        let mut rt = lock();
-        let session = rt.swapchain(swapchain)?.session;
-        check_session(&mut rt, session)?;
+    locked("xrWaitSwapchainImage", |rt| {
+        let (sc, _) = live_swapchain(rt, swapchain)?;
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "waitInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::SWAPCHAIN_IMAGE_WAIT_INFO,
-            "waitInfo",
-        )?;
-        let sc = rt.swapchain(swapchain)?;
+        unsafe { typed_input(info, "waitInfo")? };
         if sc.waited.is_some() {
             bail!(
                 xr::Result::ERROR_CALL_ORDER_INVALID,
@@ -359,19 +334,10 @@ pub unsafe extern "system" fn release_swapchain_image(
     swapchain: xr::Swapchain,
     info: *const xr::SwapchainImageReleaseInfo,
 ) -> xr::Result {
-    guard("xrReleaseSwapchainImage", || {
-        let mut rt = lock();
-        let session = rt.swapchain(swapchain)?.session;
-        check_session(&mut rt, session)?;
+    locked("xrReleaseSwapchainImage", |rt| {
+        let (sc, _) = live_swapchain(rt, swapchain)?;
         // SAFETY: optional application-provided input structure.
-        if let Some(info) = unsafe { info.as_ref() } {
-            check_type(
-                info.ty,
-                xr::StructureType::SWAPCHAIN_IMAGE_RELEASE_INFO,
-                "releaseInfo",
-            )?;
-        }
-        let sc = rt.swapchain(swapchain)?;
+        unsafe { optional_input(info, "releaseInfo")? };
         let Some(i) = sc.waited.take() else {
             bail!(
                 xr::Result::ERROR_CALL_ORDER_INVALID,

@@ -6,10 +6,10 @@ use openxr_sys as xr;
 
 use crate::config::MAX_IMAGE_SIZE;
 use crate::instance::Instance;
-use crate::state::lock;
+use crate::state::Runtime;
 use crate::util::{
-    bail, check_type, find_in_out_chain, guard, input, output, quiet, two_call, two_call_count,
-    write_fixed, Res,
+    bail, find_in_out_chain, locked, output, quiet, two_call, two_call_typed, typed_input,
+    typed_output, write_fixed, Res,
 };
 
 pub const SYSTEM_ID: u64 = 1;
@@ -51,12 +51,10 @@ pub unsafe extern "system" fn get_system(
     info: *const xr::SystemGetInfo,
     out: *mut xr::SystemId,
 ) -> xr::Result {
-    guard("xrGetSystem", || {
-        let mut rt = lock();
+    locked("xrGetSystem", |rt| {
         let inst = rt.instance(instance)?;
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "getInfo")? };
-        check_type(info.ty, xr::StructureType::SYSTEM_GET_INFO, "getInfo")?;
+        let info = unsafe { typed_input(info, "getInfo")? };
         let out = output(out, "systemId")?;
         match info.form_factor {
             xr::FormFactor::HEAD_MOUNTED_DISPLAY => {}
@@ -84,14 +82,11 @@ pub unsafe extern "system" fn get_system_properties(
     system: xr::SystemId,
     props: *mut xr::SystemProperties,
 ) -> xr::Result {
-    guard("xrGetSystemProperties", || {
-        let mut rt = lock();
+    locked("xrGetSystemProperties", |rt| {
         let inst = rt.instance(instance)?;
         check_system(inst, system)?;
-        let props = output(props, "properties")?;
-        // SAFETY: checked non-null; the application owns the structure.
-        let p = unsafe { &mut *props };
-        check_type(p.ty, xr::StructureType::SYSTEM_PROPERTIES, "properties")?;
+        // SAFETY: the application's structure.
+        let p = unsafe { typed_output(props, "properties")? };
         p.system_id = system;
         p.vendor_id = 0;
         write_fixed(&mut p.system_name, SYSTEM_NAME);
@@ -112,16 +107,26 @@ pub unsafe extern "system" fn get_system_properties(
                     xr::StructureType::SYSTEM_HAND_TRACKING_PROPERTIES_EXT,
                 )
             };
-            if !ht.is_null() {
-                // SAFETY: the chained structure has this type, as its `type` says.
-                unsafe {
-                    (*(ht as *mut xr::SystemHandTrackingPropertiesEXT)).supports_hand_tracking =
-                        xr::TRUE
-                };
+            // SAFETY: the chained structure has this type, as its `type` says.
+            if let Some(ht) = unsafe { (ht as *mut xr::SystemHandTrackingPropertiesEXT).as_mut() } {
+                ht.supports_hand_tracking = xr::TRUE;
             }
         }
         Ok(xr::Result::SUCCESS)
     })
+}
+
+/// The instance and system of a view configuration query, and the configuration.
+fn check_view_query(
+    rt: &mut Runtime,
+    instance: xr::Instance,
+    system: xr::SystemId,
+    ty: xr::ViewConfigurationType,
+) -> Res<&mut Instance> {
+    let inst = rt.instance(instance)?;
+    check_system(inst, system)?;
+    check_view_config(ty)?;
+    Ok(inst)
 }
 
 pub unsafe extern "system" fn enumerate_view_configurations(
@@ -131,19 +136,11 @@ pub unsafe extern "system" fn enumerate_view_configurations(
     count_out: *mut u32,
     out: *mut xr::ViewConfigurationType,
 ) -> xr::Result {
-    guard("xrEnumerateViewConfigurations", || {
-        let mut rt = lock();
+    locked("xrEnumerateViewConfigurations", |rt| {
         check_system(rt.instance(instance)?, system)?;
+        let types = [xr::ViewConfigurationType::PRIMARY_STEREO];
         // SAFETY: the helper checks pointers and capacity.
-        unsafe {
-            two_call(
-                &[xr::ViewConfigurationType::PRIMARY_STEREO],
-                capacity,
-                count_out,
-                out,
-                "viewConfigurationTypes",
-            )
-        }
+        unsafe { two_call(&types, capacity, count_out, out, "viewConfigurationTypes") }
     })
 }
 
@@ -153,18 +150,10 @@ pub unsafe extern "system" fn get_view_configuration_properties(
     ty: xr::ViewConfigurationType,
     props: *mut xr::ViewConfigurationProperties,
 ) -> xr::Result {
-    guard("xrGetViewConfigurationProperties", || {
-        let mut rt = lock();
-        check_system(rt.instance(instance)?, system)?;
-        check_view_config(ty)?;
-        let props = output(props, "configurationProperties")?;
-        // SAFETY: checked non-null.
-        let p = unsafe { &mut *props };
-        check_type(
-            p.ty,
-            xr::StructureType::VIEW_CONFIGURATION_PROPERTIES,
-            "configurationProperties",
-        )?;
+    locked("xrGetViewConfigurationProperties", |rt| {
+        check_view_query(rt, instance, system, ty)?;
+        // SAFETY: the application's structure.
+        let p = unsafe { typed_output(props, "configurationProperties")? };
         p.view_configuration_type = ty;
         p.fov_mutable = xr::TRUE;
         Ok(xr::Result::SUCCESS)
@@ -179,32 +168,19 @@ pub unsafe extern "system" fn enumerate_view_configuration_views(
     count_out: *mut u32,
     views: *mut xr::ViewConfigurationView,
 ) -> xr::Result {
-    guard("xrEnumerateViewConfigurationViews", || {
-        let mut rt = lock();
-        let inst = rt.instance(instance)?;
-        check_system(inst, system)?;
-        check_view_config(ty)?;
-        let (w, h) = (inst.cfg.width, inst.cfg.height);
+    locked("xrEnumerateViewConfigurationViews", |rt| {
+        let cfg = &check_view_query(rt, instance, system, ty)?.cfg;
         // SAFETY: the helper checks pointers and capacity.
-        if unsafe { two_call_count(2, capacity, count_out, "views")? } {
-            let views = output(views, "views")?;
-            for i in 0..2 {
-                // SAFETY: i < 2 <= capacity.
-                let v = unsafe { &mut *views.add(i) };
-                check_type(
-                    v.ty,
-                    xr::StructureType::VIEW_CONFIGURATION_VIEW,
-                    &format!("views[{i}]"),
-                )?;
-                v.recommended_image_rect_width = w;
-                v.recommended_image_rect_height = h;
+        unsafe {
+            two_call_typed(2, capacity, count_out, views, "views", |_, v| {
+                v.recommended_image_rect_width = cfg.width;
+                v.recommended_image_rect_height = cfg.height;
                 v.max_image_rect_width = MAX_IMAGE_SIZE;
                 v.max_image_rect_height = MAX_IMAGE_SIZE;
                 v.recommended_swapchain_sample_count = 1;
                 v.max_swapchain_sample_count = 1;
-            }
+            })
         }
-        Ok(xr::Result::SUCCESS)
     })
 }
 
@@ -216,19 +192,10 @@ pub unsafe extern "system" fn enumerate_environment_blend_modes(
     count_out: *mut u32,
     out: *mut xr::EnvironmentBlendMode,
 ) -> xr::Result {
-    guard("xrEnumerateEnvironmentBlendModes", || {
-        let mut rt = lock();
-        check_system(rt.instance(instance)?, system)?;
-        check_view_config(ty)?;
+    locked("xrEnumerateEnvironmentBlendModes", |rt| {
+        check_view_query(rt, instance, system, ty)?;
+        let modes = [xr::EnvironmentBlendMode::OPAQUE];
         // SAFETY: the helper checks pointers and capacity.
-        unsafe {
-            two_call(
-                &[xr::EnvironmentBlendMode::OPAQUE],
-                capacity,
-                count_out,
-                out,
-                "environmentBlendModes",
-            )
-        }
+        unsafe { two_call(&modes, capacity, count_out, out, "environmentBlendModes") }
     })
 }

@@ -1,12 +1,15 @@
 //! Shared plumbing for the exported functions: the error type, the panic guard at the FFI
-//! boundary, pointer/struct-type checks, the two-call idiom, fixed-size C strings, the clock
-//! and pose math. It owns no runtime state and must not lock the global state except to
-//! report a violation.
+//! boundary (with or without the global lock), pointer, structure-type and time checks,
+//! handing out handles, the two-call idiom, fixed-size C strings, the clock and pose math.
+//! It owns no runtime state and must not lock the global state except around a command's
+//! body (`locked`) or to report a violation.
 
 use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use openxr_sys as xr;
+
+use crate::state::{lock, Runtime};
 
 /// Why an OpenXR call failed. `msg` is `Some` when the failure is the application's fault
 /// (a spec violation), which is then printed and recorded; `None` for conditions that are
@@ -57,6 +60,12 @@ pub fn guard(name: &'static str, body: impl FnOnce() -> Res) -> xr::Result {
     }
 }
 
+/// Runs the body of an exported function with the global state locked (see [`guard`]); the
+/// lock is released before a violation is reported.
+pub fn locked(name: &'static str, body: impl FnOnce(&mut Runtime) -> Res) -> xr::Result {
+    guard(name, || body(&mut lock()))
+}
+
 /// Reads an input structure pointer: null → XR_ERROR_VALIDATION_FAILURE.
 ///
 /// # Safety
@@ -92,6 +101,137 @@ pub fn check_type(got: xr::StructureType, want: xr::StructureType, what: &str) -
     Ok(())
 }
 
+/// An OpenXR structure that starts with a `type` member, and the type it must have.
+pub trait Typed {
+    const TYPE: xr::StructureType;
+    fn ty(&self) -> xr::StructureType;
+}
+
+macro_rules! typed {
+    ($($t:ty),* $(,)?) => {
+        $(impl Typed for $t {
+            const TYPE: xr::StructureType = <$t>::TYPE;
+            fn ty(&self) -> xr::StructureType {
+                self.ty
+            }
+        })*
+    };
+}
+
+// The structures the runtime reads or fills.
+typed!(
+    xr::ActionCreateInfo,
+    xr::ActionSetCreateInfo,
+    xr::ActionSpaceCreateInfo,
+    xr::ActionStateBoolean,
+    xr::ActionStateFloat,
+    xr::ActionStateGetInfo,
+    xr::ActionStatePose,
+    xr::ActionStateVector2f,
+    xr::ActionsSyncInfo,
+    xr::BoundSourcesForActionEnumerateInfo,
+    xr::EventDataBuffer,
+    xr::ExtensionProperties,
+    xr::FrameBeginInfo,
+    xr::FrameEndInfo,
+    xr::FrameState,
+    xr::FrameWaitInfo,
+    xr::GraphicsRequirementsVulkanKHR,
+    xr::HandJointLocationsEXT,
+    xr::HandJointsLocateInfoEXT,
+    xr::HandTrackerCreateInfoEXT,
+    xr::HapticActionInfo,
+    xr::InputSourceLocalizedNameGetInfo,
+    xr::InstanceCreateInfo,
+    xr::InstanceProperties,
+    xr::InteractionProfileState,
+    xr::InteractionProfileSuggestedBinding,
+    xr::ReferenceSpaceCreateInfo,
+    xr::SessionActionSetsAttachInfo,
+    xr::SessionBeginInfo,
+    xr::SessionCreateInfo,
+    xr::SpaceLocation,
+    xr::SwapchainCreateInfo,
+    xr::SwapchainImageAcquireInfo,
+    xr::SwapchainImageReleaseInfo,
+    xr::SwapchainImageVulkanKHR,
+    xr::SwapchainImageWaitInfo,
+    xr::SystemGetInfo,
+    xr::SystemProperties,
+    xr::View,
+    xr::ViewConfigurationProperties,
+    xr::ViewConfigurationView,
+    xr::ViewLocateInfo,
+    xr::ViewState,
+    xr::VulkanDeviceCreateInfoKHR,
+    xr::VulkanGraphicsDeviceGetInfoKHR,
+    xr::VulkanInstanceCreateInfoKHR,
+);
+
+/// Reads a required input structure: XR_ERROR_VALIDATION_FAILURE when `p` is null or the
+/// structure's `type` is not `T`'s.
+///
+/// # Safety
+/// `p` must be null or point to a readable `T` for the lifetime `'a`.
+pub unsafe fn typed_input<'a, T: Typed>(p: *const T, what: &str) -> Res<&'a T> {
+    // SAFETY: forwarded from the caller.
+    let s = unsafe { input(p, what)? };
+    check_type(s.ty(), T::TYPE, what)?;
+    Ok(s)
+}
+
+/// Reads an optional input structure: `None` when `p` is null, else as [`typed_input`].
+///
+/// # Safety
+/// As [`typed_input`].
+pub unsafe fn optional_input<'a, T: Typed>(p: *const T, what: &str) -> Res<Option<&'a T>> {
+    if p.is_null() {
+        return Ok(None);
+    }
+    // SAFETY: forwarded from the caller.
+    unsafe { typed_input(p, what) }.map(Some)
+}
+
+/// An output structure the application owns: XR_ERROR_VALIDATION_FAILURE when `p` is null
+/// or the structure's `type` is not `T`'s.
+///
+/// # Safety
+/// `p` must be null or point to a readable and writable `T` for the lifetime `'a`.
+pub unsafe fn typed_output<'a, T: Typed>(p: *mut T, what: &str) -> Res<&'a mut T> {
+    let p = output(p, what)?;
+    // SAFETY: checked non-null; the caller guarantees it is valid.
+    let s = unsafe { &mut *p };
+    check_type(s.ty(), T::TYPE, what)?;
+    Ok(s)
+}
+
+/// Writes a new handle to an output the caller has checked with [`output`].
+pub fn hand_out<H: xr::Handle>(out: *mut H, raw: u64) -> Res {
+    // SAFETY: checked non-null by the caller (`output`); the application owns it.
+    unsafe { out.write(H::from_raw(raw)) };
+    Ok(xr::Result::SUCCESS)
+}
+
+/// Checks an XrTime argument is positive: XR_ERROR_TIME_INVALID otherwise.
+pub fn check_time(t: xr::Time, what: &str) -> Res<i64> {
+    let ns = t.as_nanos();
+    if ns <= 0 {
+        bail!(
+            xr::Result::ERROR_TIME_INVALID,
+            "{what} {ns} is not a valid XrTime"
+        );
+    }
+    Ok(ns)
+}
+
+/// Checks a pose the application passes: XR_ERROR_POSE_INVALID unless [`pose_valid`].
+pub fn check_pose(p: &xr::Posef, what: &str) -> Res<()> {
+    if !pose_valid(p) {
+        bail!(xr::Result::ERROR_POSE_INVALID, "{what} is not a valid pose");
+    }
+    Ok(())
+}
+
 /// Finds a structure of type `ty` in an input `next` chain.
 ///
 /// # Safety
@@ -101,16 +241,13 @@ pub unsafe fn find_in_chain(
     ty: xr::StructureType,
 ) -> *const xr::BaseInStructure {
     let mut p = next as *const xr::BaseInStructure;
-    let mut guard = 0;
-    // SAFETY: each element of a valid chain starts with a BaseInStructure header.
-    while let Some(s) = unsafe { p.as_ref() } {
-        if s.ty == ty {
-            return p;
-        }
-        p = s.next;
-        guard += 1;
-        if guard > 64 {
-            break;
+    // At most 65 elements are looked at, in case the chain loops.
+    for _ in 0..=64 {
+        // SAFETY: each element of a valid chain starts with a BaseInStructure header.
+        match unsafe { p.as_ref() } {
+            Some(s) if s.ty == ty => return p,
+            Some(s) => p = s.next,
+            None => break,
         }
     }
     std::ptr::null()
@@ -124,20 +261,8 @@ pub unsafe fn find_in_out_chain(
     next: *mut std::ffi::c_void,
     ty: xr::StructureType,
 ) -> *mut xr::BaseOutStructure {
-    let mut p = next as *mut xr::BaseOutStructure;
-    let mut guard = 0;
-    // SAFETY: each element of a valid chain starts with a BaseOutStructure header.
-    while let Some(s) = unsafe { p.as_ref() } {
-        if s.ty == ty {
-            return p;
-        }
-        p = s.next;
-        guard += 1;
-        if guard > 64 {
-            break;
-        }
-    }
-    std::ptr::null_mut()
+    // SAFETY: an output chain has the layout of an input chain (type, then next).
+    unsafe { find_in_chain(next, ty) as *mut xr::BaseOutStructure }
 }
 
 /// The two-call idiom for arrays of plain values.
@@ -152,29 +277,62 @@ pub unsafe fn two_call<T: Copy>(
     buf: *mut T,
     what: &str,
 ) -> Res {
-    let count_out = output(count_out, &format!("{what} count output"))?;
-    let n = items.len() as u32;
-    // SAFETY: checked non-null above; the caller guarantees it is writable.
-    unsafe { *count_out = n };
-    if capacity == 0 {
-        return Ok(xr::Result::SUCCESS);
-    }
-    if capacity < n {
-        bail!(
-            xr::Result::ERROR_SIZE_INSUFFICIENT,
-            "{what}: capacity {capacity} is less than the {n} elements needed"
-        );
-    }
-    let buf = output(buf, what)?;
-    for (i, item) in items.iter().enumerate() {
-        // SAFETY: i < n <= capacity elements, which the caller guarantees are writable.
-        unsafe { buf.add(i).write(*item) };
+    // SAFETY: forwarded from the caller.
+    if unsafe { two_call_count(items.len() as u32, capacity, count_out, what)? } {
+        let buf = output(buf, what)?;
+        for (i, item) in items.iter().enumerate() {
+            // SAFETY: i < n <= capacity elements, which the caller guarantees are writable.
+            unsafe { buf.add(i).write(*item) };
+        }
     }
     Ok(xr::Result::SUCCESS)
 }
 
-/// Checks the capacity of a typed-structure output array in the two-call idiom and writes
-/// the count. Returns `true` when the caller must now fill `n` elements.
+/// The two-call idiom for arrays of typed structures: writes the count and checks the
+/// capacity, then fills the elements as [`fill_typed`].
+///
+/// # Safety
+/// As [`two_call`]; the `capacity` elements must be readable too.
+pub unsafe fn two_call_typed<T: Typed>(
+    n: usize,
+    capacity: u32,
+    count_out: *mut u32,
+    buf: *mut T,
+    what: &str,
+    fill: impl FnMut(usize, &mut T),
+) -> Res {
+    // SAFETY: forwarded from the caller.
+    if unsafe { two_call_count(n as u32, capacity, count_out, what)? } {
+        // SAFETY: forwarded from the caller.
+        unsafe { fill_typed(n, buf, what, fill)? };
+    }
+    Ok(xr::Result::SUCCESS)
+}
+
+/// Fills the first `n` elements of an application's array of typed structures once
+/// [`two_call_count`] said so: checks `buf` and each element's `type` (in order), filling
+/// each with `fill(i, element)`.
+///
+/// # Safety
+/// `buf` must be null or valid for reading and writing `n` elements.
+pub unsafe fn fill_typed<T: Typed>(
+    n: usize,
+    buf: *mut T,
+    what: &str,
+    mut fill: impl FnMut(usize, &mut T),
+) -> Res<()> {
+    let buf = output(buf, what)?;
+    for i in 0..n {
+        // SAFETY: i < n elements, which the caller guarantees are valid.
+        let e = unsafe { &mut *buf.add(i) };
+        check_type(e.ty(), T::TYPE, &format!("{what}[{i}]"))?;
+        fill(i, e);
+    }
+    Ok(())
+}
+
+/// Checks the capacity of an output array in the two-call idiom and writes the count.
+/// Returns `true` when the caller must now fill `n` elements.
 ///
 /// # Safety
 /// `count_out` must be valid for writes.

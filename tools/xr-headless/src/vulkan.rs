@@ -13,10 +13,11 @@ use openxr_sys as xr;
 use openxr_sys::platform::{
     VkDevice, VkGetInstanceProcAddr, VkInstance, VkPhysicalDevice, VkResult,
 };
+use xr::Handle as _;
 
-use crate::state::lock;
+use crate::instance::Instance;
 use crate::system::check_system;
-use crate::util::{bail, check_type, guard, input, output, quiet, Res};
+use crate::util::{bail, locked, output, quiet, typed_input, typed_output, Res, Typed};
 
 /// A VkInstance made by xrCreateVulkanInstanceKHR, with the loader entry it came from.
 pub struct VkInstanceRec {
@@ -132,23 +133,134 @@ pub unsafe extern "system" fn get_vulkan_graphics_requirements2(
     system: xr::SystemId,
     req: *mut xr::GraphicsRequirementsVulkanKHR,
 ) -> xr::Result {
-    guard("xrGetVulkanGraphicsRequirements2KHR", || {
-        let mut rt = lock();
+    locked("xrGetVulkanGraphicsRequirements2KHR", |rt| {
         let inst = rt.instance(instance)?;
         check_system(inst, system)?;
-        let req = output(req, "graphicsRequirements")?;
-        // SAFETY: checked non-null.
-        let r = unsafe { &mut *req };
-        check_type(
-            r.ty,
-            xr::StructureType::GRAPHICS_REQUIREMENTS_VULKAN_KHR,
-            "graphicsRequirements",
-        )?;
+        // SAFETY: the application's structure.
+        let r = unsafe { typed_output(req, "graphicsRequirements")? };
         r.min_api_version_supported = MIN_VK;
         r.max_api_version_supported = MAX_VK;
         inst.vk.requirements_queried = true;
         Ok(xr::Result::SUCCESS)
     })
+}
+
+/// The create infos of xrCreateVulkanInstanceKHR and xrCreateVulkanDeviceKHR, which share
+/// these members.
+trait CreateInfo: Typed {
+    fn system(&self) -> xr::SystemId;
+    fn flags_empty(&self) -> bool;
+    fn gipa(&self) -> Option<VkGetInstanceProcAddr>;
+    fn vulkan_create_info(&self) -> *const c_void;
+    fn vulkan_allocator(&self) -> *const vk::AllocationCallbacks<'static>;
+}
+
+macro_rules! create_info {
+    ($($t:ty),*) => {
+        $(impl CreateInfo for $t {
+            fn system(&self) -> xr::SystemId {
+                self.system_id
+            }
+            fn flags_empty(&self) -> bool {
+                self.create_flags.into_raw() == 0
+            }
+            fn gipa(&self) -> Option<VkGetInstanceProcAddr> {
+                self.pfn_get_instance_proc_addr
+            }
+            fn vulkan_create_info(&self) -> *const c_void {
+                self.vulkan_create_info
+            }
+            fn vulkan_allocator(&self) -> *const vk::AllocationCallbacks<'static> {
+                self.vulkan_allocator as *const vk::AllocationCallbacks
+            }
+        })*
+    };
+}
+
+create_info!(
+    xr::VulkanInstanceCreateInfoKHR,
+    xr::VulkanDeviceCreateInfoKHR
+);
+
+/// A Vulkan object created for the application through its own vkGetInstanceProcAddr,
+/// and where to write it and the VkResult.
+struct Creation<'a, T: CreateInfo, O> {
+    info: &'a T,
+    gipa: VkGetInstanceProcAddr,
+    out: *mut O,
+    vk_result: *mut VkResult,
+}
+
+/// The checks xrCreateVulkanInstanceKHR and xrCreateVulkanDeviceKHR share, in order: the
+/// create info (`what_out` names the created object's output), the system, both outputs,
+/// createFlags (0), pfnGetInstanceProcAddr and vulkanCreateInfo (not NULL).
+///
+/// # Safety
+/// `info` must be null or point to a readable create info.
+unsafe fn creation<'a, T: CreateInfo, O>(
+    inst: &Instance,
+    info: *const T,
+    out: *mut O,
+    what_out: &str,
+    vk_result: *mut VkResult,
+) -> Res<Creation<'a, T, O>> {
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(info, "createInfo")? };
+    check_system(inst, info.system())?;
+    let out = output(out, what_out)?;
+    let vk_result = output(vk_result, "vulkanResult")?;
+    if !info.flags_empty() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "createInfo.createFlags must be 0"
+        );
+    }
+    let Some(gipa) = info.gipa() else {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "createInfo.pfnGetInstanceProcAddr is NULL"
+        );
+    };
+    if info.vulkan_create_info().is_null() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "createInfo.vulkanCreateInfo is NULL"
+        );
+    }
+    Ok(Creation {
+        info,
+        gipa,
+        out,
+        vk_result,
+    })
+}
+
+impl<T: CreateInfo, O> Creation<'_, T, O> {
+    /// A Vulkan command of `instance` (null for a global command), looked up through the
+    /// application's vkGetInstanceProcAddr.
+    ///
+    /// # Safety
+    /// `F` must be the command's function pointer type.
+    unsafe fn command<F: Copy>(&self, instance: VkInstance, name: &CStr) -> Res<F> {
+        // SAFETY: the application's loader entry and an instance of it (or null).
+        let f = unsafe { proc_addr(self.gipa, instance, name) };
+        if f.is_null() {
+            return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
+        }
+        assert_eq!(std::mem::size_of::<F>(), std::mem::size_of_val(&f));
+        // SAFETY: the command has type `F` (the caller's promise); the sizes match.
+        Ok(unsafe { std::mem::transmute_copy(&f) })
+    }
+
+    /// Hands the application the result and the object.
+    fn finish(&self, r: vk::Result, object: O) -> Res {
+        // SAFETY: both checked non-null; the application owns them.
+        unsafe {
+            *self.vk_result = r.as_raw();
+            self.out.write(object);
+        }
+        Ok(xr::Result::SUCCESS)
+    }
 }
 
 pub unsafe extern "system" fn create_vulkan_instance(
@@ -157,65 +269,29 @@ pub unsafe extern "system" fn create_vulkan_instance(
     out: *mut VkInstance,
     vk_result: *mut VkResult,
 ) -> xr::Result {
-    guard("xrCreateVulkanInstanceKHR", || {
-        let mut rt = lock();
+    locked("xrCreateVulkanInstanceKHR", |rt| {
         let inst = rt.instance(instance)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "createInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::VULKAN_INSTANCE_CREATE_INFO_KHR,
-            "createInfo",
-        )?;
-        check_system(inst, info.system_id)?;
-        let out = output(out, "vulkanInstance")?;
-        let vk_result = output(vk_result, "vulkanResult")?;
-        if info.create_flags != xr::VulkanInstanceCreateFlagsKHR::EMPTY {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.createFlags must be 0"
-            );
-        }
-        let Some(gipa) = info.pfn_get_instance_proc_addr else {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.pfnGetInstanceProcAddr is NULL"
-            );
-        };
-        if info.vulkan_create_info.is_null() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.vulkanCreateInfo is NULL"
-            );
-        }
-        // SAFETY: a global command looked up through the application's loader entry.
-        let f = unsafe { proc_addr(gipa, std::ptr::null(), c"vkCreateInstance") };
-        if f.is_null() {
-            return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
-        }
-        // SAFETY: vkCreateInstance has this signature.
-        let create: vk::PFN_vkCreateInstance = unsafe { std::mem::transmute(f) };
+        // SAFETY: the application's create info and outputs.
+        let c = unsafe { creation(inst, info, out, "vulkanInstance", vk_result)? };
+        // SAFETY: vkCreateInstance, a global command.
+        let create: vk::PFN_vkCreateInstance =
+            unsafe { c.command(std::ptr::null(), c"vkCreateInstance")? };
         let mut handle = vk::Instance::null();
         // SAFETY: the application's create info and allocator are passed through unchanged.
         let r = unsafe {
             create(
-                info.vulkan_create_info as *const vk::InstanceCreateInfo,
-                info.vulkan_allocator as *const vk::AllocationCallbacks,
+                c.info.vulkan_create_info() as *const vk::InstanceCreateInfo,
+                c.info.vulkan_allocator(),
                 &mut handle,
             )
         };
-        // SAFETY: both checked non-null.
-        unsafe {
-            *vk_result = r.as_raw();
-            *out = handle.as_raw() as usize as VkInstance;
-        }
         if r == vk::Result::SUCCESS {
             inst.vk.instances.push(VkInstanceRec {
                 raw: handle.as_raw(),
-                gipa,
+                gipa: c.gipa,
             });
         }
-        Ok(xr::Result::SUCCESS)
+        c.finish(r, handle.as_raw() as usize as VkInstance)
     })
 }
 
@@ -228,22 +304,34 @@ fn graphics_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option<u
         .map(|i| i as u32)
 }
 
+/// The first physical device of `instance` with a graphics queue.
+fn graphics_device(instance: &ash::Instance) -> Res<vk::PhysicalDevice> {
+    // SAFETY: a live instance.
+    let devices = match unsafe { instance.enumerate_physical_devices() } {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("xr-headless: vkEnumeratePhysicalDevices failed: {e}");
+            return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
+        }
+    };
+    let found = devices
+        .into_iter()
+        .find(|&pd| graphics_family(instance, pd).is_some());
+    found.ok_or_else(|| {
+        eprintln!("xr-headless: no Vulkan physical device with a graphics queue");
+        quiet(xr::Result::ERROR_RUNTIME_FAILURE)
+    })
+}
+
 pub unsafe extern "system" fn get_vulkan_graphics_device2(
     instance: xr::Instance,
     info: *const xr::VulkanGraphicsDeviceGetInfoKHR,
     out: *mut VkPhysicalDevice,
 ) -> xr::Result {
-    guard("xrGetVulkanGraphicsDevice2KHR", || {
-        let mut rt = lock();
-        let inst_raw = xr::Handle::into_raw(instance);
+    locked("xrGetVulkanGraphicsDevice2KHR", |rt| {
         let inst = rt.instance(instance)?;
         // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "getInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::VULKAN_GRAPHICS_DEVICE_GET_INFO_KHR,
-            "getInfo",
-        )?;
+        let info = unsafe { typed_input(info, "getInfo")? };
         check_system(inst, info.system_id)?;
         let out = output(out, "vulkanPhysicalDevice")?;
         if info.vulkan_instance.is_null() {
@@ -254,28 +342,13 @@ pub unsafe extern "system" fn get_vulkan_graphics_device2(
         }
         let raw = info.vulkan_instance as usize as u64;
         let ours = inst.vk.instances.iter().any(|r| r.raw == raw);
-        let ash_instance = load_instance(&inst.vk, raw)?;
-        // SAFETY: a live instance.
-        let devices = match unsafe { ash_instance.enumerate_physical_devices() } {
-            Ok(d) => d,
-            Err(e) => {
-                eprintln!("xr-headless: vkEnumeratePhysicalDevices failed: {e}");
-                return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
-            }
-        };
-        let Some(pd) = devices
-            .into_iter()
-            .find(|&pd| graphics_family(&ash_instance, pd).is_some())
-        else {
-            eprintln!("xr-headless: no Vulkan physical device with a graphics queue");
-            return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
-        };
+        let pd = graphics_device(&load_instance(&inst.vk, raw)?)?;
         inst.vk.physical = Some((pd.as_raw(), raw));
         // SAFETY: checked non-null.
         unsafe { *out = pd.as_raw() as usize as VkPhysicalDevice };
         if !ours {
             rt.violation(
-                inst_raw,
+                instance.into_raw(),
                 "xrGetVulkanGraphicsDevice2KHR: vulkanInstance was not created with xrCreateVulkanInstanceKHR".into(),
             );
         }
@@ -289,38 +362,11 @@ pub unsafe extern "system" fn create_vulkan_device(
     out: *mut VkDevice,
     vk_result: *mut VkResult,
 ) -> xr::Result {
-    guard("xrCreateVulkanDeviceKHR", || {
-        let mut rt = lock();
+    locked("xrCreateVulkanDeviceKHR", |rt| {
         let inst = rt.instance(instance)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "createInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::VULKAN_DEVICE_CREATE_INFO_KHR,
-            "createInfo",
-        )?;
-        check_system(inst, info.system_id)?;
-        let out = output(out, "vulkanDevice")?;
-        let vk_result = output(vk_result, "vulkanResult")?;
-        if info.create_flags != xr::VulkanDeviceCreateFlagsKHR::EMPTY {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.createFlags must be 0"
-            );
-        }
-        let Some(gipa) = info.pfn_get_instance_proc_addr else {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.pfnGetInstanceProcAddr is NULL"
-            );
-        };
-        if info.vulkan_create_info.is_null() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.vulkanCreateInfo is NULL"
-            );
-        }
-        let pd = info.vulkan_physical_device as usize as u64;
+        // SAFETY: the application's create info and outputs.
+        let c = unsafe { creation(inst, info, out, "vulkanDevice", vk_result)? };
+        let pd = c.info.vulkan_physical_device as usize as u64;
         let Some((want, vk_inst)) = inst.vk.physical else {
             bail!(
                 xr::Result::ERROR_VALIDATION_FAILURE,
@@ -333,14 +379,10 @@ pub unsafe extern "system" fn create_vulkan_device(
                 "createInfo.vulkanPhysicalDevice is not the device returned by xrGetVulkanGraphicsDevice2KHR"
             );
         }
-        // SAFETY: an instance-level command of the instance that owns the physical device.
-        let f = unsafe { proc_addr(gipa, vk_inst as usize as VkInstance, c"vkCreateDevice") };
-        if f.is_null() {
-            return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
-        }
-        // SAFETY: vkCreateDevice has this signature.
-        let create: vk::PFN_vkCreateDevice = unsafe { std::mem::transmute(f) };
-        let ci = info.vulkan_create_info as *const vk::DeviceCreateInfo;
+        // SAFETY: vkCreateDevice, an instance-level command of the device's instance.
+        let create: vk::PFN_vkCreateDevice =
+            unsafe { c.command(vk_inst as usize as VkInstance, c"vkCreateDevice")? };
+        let ci = c.info.vulkan_create_info() as *const vk::DeviceCreateInfo;
         // SAFETY: the application's VkDeviceCreateInfo; its queue array has the stated length.
         let queues: Vec<(u32, u32)> = unsafe {
             let ci = &*ci;
@@ -357,15 +399,10 @@ pub unsafe extern "system" fn create_vulkan_device(
             create(
                 vk::PhysicalDevice::from_raw(pd),
                 ci,
-                info.vulkan_allocator as *const vk::AllocationCallbacks,
+                c.info.vulkan_allocator(),
                 &mut handle,
             )
         };
-        // SAFETY: both checked non-null.
-        unsafe {
-            *vk_result = r.as_raw();
-            *out = handle.as_raw() as usize as VkDevice;
-        }
         if r == vk::Result::SUCCESS {
             inst.vk.devices.push(VkDeviceRec {
                 raw: handle.as_raw(),
@@ -374,7 +411,7 @@ pub unsafe extern "system" fn create_vulkan_device(
                 queues,
             });
         }
-        Ok(xr::Result::SUCCESS)
+        c.finish(r, handle.as_raw() as usize as VkDevice)
     })
 }
 
