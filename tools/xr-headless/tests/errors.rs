@@ -33,19 +33,13 @@ fn violations(path: &std::path::Path) -> Vec<String> {
 #[test]
 fn begin_frame_without_wait_is_call_order_invalid() {
     let Some(h) = harness(&[]) else { return };
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
+    h.dump();
     let mut live = Live::new(&h.entry, true);
     let fp = *live.fp();
     let s = live.raw();
     // SAFETY: raw calls with valid (or deliberately NULL-optional) arguments.
     unsafe {
-        let mut fs = sys::FrameState {
-            ty: sys::FrameState::TYPE,
-            next: ptr::null_mut(),
-            predicted_display_time: xr::Time::from_nanos(0),
-            predicted_display_period: xr::Duration::from_nanos(0),
-            should_render: false.into(),
-        };
+        let mut fs = frame_state();
         assert_eq!(
             (fp.wait_frame)(s, ptr::null(), &mut fs),
             sys::Result::ERROR_SESSION_NOT_RUNNING
@@ -327,13 +321,7 @@ fn swapchain_order_and_layer_checks() {
         };
         // SAFETY: raw frame calls with valid structures.
         unsafe {
-            let mut fs = sys::FrameState {
-                ty: sys::FrameState::TYPE,
-                next: ptr::null_mut(),
-                predicted_display_time: xr::Time::from_nanos(0),
-                predicted_display_period: xr::Duration::from_nanos(0),
-                should_render: false.into(),
-            };
+            let mut fs = frame_state();
             assert_eq!(
                 (fp.wait_frame)(s, ptr::null(), &mut fs),
                 sys::Result::SUCCESS
@@ -382,78 +370,44 @@ fn two_call_idiom_and_structure_types() {
         max_swapchain_sample_count: 0,
     };
     let stereo = xr::ViewConfigurationType::PRIMARY_STEREO;
-    // SAFETY: raw calls with buffers of the stated capacity.
-    unsafe {
+    // The result and the count written, the count starting at 0.
+    let views = |system, capacity, buf: *mut sys::ViewConfigurationView| {
         let mut n = 0;
-        assert_eq!(
-            (fp.enumerate_view_configuration_views)(
-                inst.as_raw(),
-                system,
-                stereo,
-                0,
-                &mut n,
-                ptr::null_mut()
-            ),
-            sys::Result::SUCCESS
-        );
-        assert_eq!(n, 2);
-        let mut buf = [view; 2];
-        n = 0;
-        assert_eq!(
-            (fp.enumerate_view_configuration_views)(
-                inst.as_raw(),
-                system,
-                stereo,
-                1,
-                &mut n,
-                buf.as_mut_ptr()
-            ),
-            sys::Result::ERROR_SIZE_INSUFFICIENT
-        );
-        assert_eq!(n, 2);
-        buf[1].ty = sys::StructureType::VIEW;
-        assert_eq!(
-            (fp.enumerate_view_configuration_views)(
-                inst.as_raw(),
-                system,
-                stereo,
-                2,
-                &mut n,
-                buf.as_mut_ptr()
-            ),
-            sys::Result::ERROR_VALIDATION_FAILURE
-        );
-        buf[1].ty = sys::ViewConfigurationView::TYPE;
-        assert_eq!(
-            (fp.enumerate_view_configuration_views)(
-                inst.as_raw(),
-                system,
-                stereo,
-                2,
-                &mut n,
-                buf.as_mut_ptr()
-            ),
-            sys::Result::SUCCESS
-        );
-        assert_eq!(
-            (
-                buf[1].recommended_image_rect_width,
-                buf[1].recommended_image_rect_height
-            ),
-            (320, 288)
-        );
-        assert_eq!(buf[1].recommended_swapchain_sample_count, 1);
-        assert_eq!(
-            (fp.enumerate_view_configuration_views)(
-                inst.as_raw(),
-                sys::SystemId::from_raw(7),
-                stereo,
-                0,
-                &mut n,
-                ptr::null_mut()
-            ),
-            sys::Result::ERROR_SYSTEM_INVALID
-        );
+        // SAFETY: a raw call with a buffer of the stated capacity.
+        let r = unsafe {
+            let i = inst.as_raw();
+            (fp.enumerate_view_configuration_views)(i, system, stereo, capacity, &mut n, buf)
+        };
+        (r, n)
+    };
+    assert_eq!(views(system, 0, ptr::null_mut()), (sys::Result::SUCCESS, 2));
+    let mut buf = [view; 2];
+    assert_eq!(
+        views(system, 1, buf.as_mut_ptr()),
+        (sys::Result::ERROR_SIZE_INSUFFICIENT, 2)
+    );
+    buf[1].ty = sys::StructureType::VIEW;
+    assert_eq!(
+        views(system, 2, buf.as_mut_ptr()).0,
+        sys::Result::ERROR_VALIDATION_FAILURE
+    );
+    buf[1].ty = sys::ViewConfigurationView::TYPE;
+    assert_eq!(views(system, 2, buf.as_mut_ptr()).0, sys::Result::SUCCESS);
+    let made_up = sys::SystemId::from_raw(7);
+    assert_eq!(
+        views(made_up, 0, ptr::null_mut()).0,
+        sys::Result::ERROR_SYSTEM_INVALID
+    );
+    assert_eq!(
+        (
+            buf[1].recommended_image_rect_width,
+            buf[1].recommended_image_rect_height
+        ),
+        (320, 288)
+    );
+    assert_eq!(buf[1].recommended_swapchain_sample_count, 1);
+    // SAFETY: a raw call with a buffer of the stated capacity.
+    unsafe {
         let mut name = [0 as std::ffi::c_char; sys::MAX_RESULT_STRING_SIZE];
         assert_eq!(
             (fp.result_to_string)(
@@ -493,7 +447,7 @@ fn exit_after_frames_stops_the_session_like_a_user() {
     let Some(h) = harness(&[("AIRPUPPET_XR_HEADLESS_EXIT_AFTER_FRAMES", "6")]) else {
         return;
     };
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
+    h.dump();
     let mut live = Live::new(&h.entry, false);
     live.begin();
     for _ in 0..6 {
@@ -568,7 +522,7 @@ fn lose_after_frames_loses_the_session() {
 #[test]
 fn leaks_and_unpredicted_display_times_are_violations() {
     let Some(h) = harness(&[]) else { return };
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
+    h.dump();
     let mut live = Live::new(&h.entry, false);
     let info = sys::SwapchainCreateInfo {
         ty: sys::SwapchainCreateInfo::TYPE,

@@ -61,8 +61,24 @@ fn actions(inst: &xr::Instance) -> Actions {
     }
 }
 
-fn suggest(inst: &xr::Instance, acts: &Actions, profile: &str, a_left: &str, a_right: &str) {
+/// A session (not begun) and the actions of its instance.
+fn with_actions(h: &Harness) -> (Live, Actions, xr::Instance) {
+    let live = Live::new(&h.entry, false);
+    let acts = actions(&live.instance);
+    let inst = live.instance.clone();
+    (live, acts, inst)
+}
+
+/// Suggests bindings for `profile` (Touch or Index): `a` is the X button on Touch's left
+/// controller and the A button otherwise.
+fn suggest(inst: &xr::Instance, acts: &Actions, profile: &str) {
     let p = |s: &str| inst.string_to_path(s).unwrap();
+    let a_left = if profile == TOUCH {
+        "/user/hand/left/input/x/click"
+    } else {
+        "/user/hand/left/input/a/click"
+    };
+    let a_right = "/user/hand/right/input/a/click";
     let bindings = [
         xr::Binding::new(&acts.trigger, p("/user/hand/left/input/trigger/value")),
         xr::Binding::new(&acts.trigger, p("/user/hand/right/input/trigger/value")),
@@ -80,27 +96,11 @@ fn suggest(inst: &xr::Instance, acts: &Actions, profile: &str, a_left: &str, a_r
 #[test]
 fn action_states_follow_the_motion_file() {
     let Some(h) = harness(&[]) else { return };
-    let motion = h.path("motion.json");
-    std::fs::write(&motion, MOTION).unwrap();
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_MOTION", &motion);
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
-    let mut live = Live::new(&h.entry, false);
-    let acts = actions(&live.instance);
-    let inst = live.instance.clone();
-    suggest(
-        &inst,
-        &acts,
-        INDEX,
-        "/user/hand/left/input/a/click",
-        "/user/hand/right/input/a/click",
-    );
-    suggest(
-        &inst,
-        &acts,
-        TOUCH,
-        "/user/hand/left/input/x/click",
-        "/user/hand/right/input/a/click",
-    );
+    h.motion(MOTION);
+    h.dump();
+    let (mut live, acts, inst) = with_actions(&h);
+    suggest(&inst, &acts, INDEX);
+    suggest(&inst, &acts, TOUCH);
     let bad = [xr::Binding::new(
         &acts.a,
         inst.string_to_path("/user/hand/left/input/q/click")
@@ -288,23 +288,9 @@ fn profile_override_and_missing_profile() {
     let Some(h) = harness(&[("AIRPUPPET_XR_HEADLESS_PROFILE", "valve/index_controller")]) else {
         return;
     };
-    let live = Live::new(&h.entry, false);
-    let acts = actions(&live.instance);
-    let inst = live.instance.clone();
-    suggest(
-        &inst,
-        &acts,
-        TOUCH,
-        "/user/hand/left/input/x/click",
-        "/user/hand/right/input/a/click",
-    );
-    suggest(
-        &inst,
-        &acts,
-        INDEX,
-        "/user/hand/left/input/a/click",
-        "/user/hand/right/input/a/click",
-    );
+    let (live, acts, inst) = with_actions(&h);
+    suggest(&inst, &acts, TOUCH);
+    suggest(&inst, &acts, INDEX);
     live.session().attach_action_sets(&[&acts.set]).unwrap();
     let p = live
         .session()
@@ -320,16 +306,8 @@ fn profile_override_and_missing_profile() {
     let Some(h) = harness(&[("AIRPUPPET_XR_HEADLESS_PROFILE", INDEX)]) else {
         return;
     };
-    let mut live = Live::new(&h.entry, false);
-    let acts = actions(&live.instance);
-    let inst = live.instance.clone();
-    suggest(
-        &inst,
-        &acts,
-        TOUCH,
-        "/user/hand/left/input/x/click",
-        "/user/hand/right/input/a/click",
-    );
+    let (mut live, acts, inst) = with_actions(&h);
+    suggest(&inst, &acts, TOUCH);
     live.session().attach_action_sets(&[&acts.set]).unwrap();
     assert_eq!(
         live.session()
@@ -356,19 +334,9 @@ fn profile_override_and_missing_profile() {
 #[test]
 fn malformed_motion_file_means_hands_at_rest() {
     let Some(h) = harness(&[]) else { return };
-    let motion = h.path("motion.json");
-    std::fs::write(&motion, "{\"left\": [{\"t\": 0, \"pos\": [1, 2]}]}").unwrap();
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_MOTION", &motion);
-    let mut live = Live::new(&h.entry, false);
-    let acts = actions(&live.instance);
-    let inst = live.instance.clone();
-    suggest(
-        &inst,
-        &acts,
-        TOUCH,
-        "/user/hand/left/input/x/click",
-        "/user/hand/right/input/a/click",
-    );
+    h.motion("{\"left\": [{\"t\": 0, \"pos\": [1, 2]}]}");
+    let (mut live, acts, inst) = with_actions(&h);
+    suggest(&inst, &acts, TOUCH);
     live.session().attach_action_sets(&[&acts.set]).unwrap();
     let space = acts
         .grip
@@ -403,17 +371,13 @@ fn malformed_motion_file_means_hands_at_rest() {
 #[test]
 fn hand_joints_follow_the_motion_file() {
     let Some(h) = harness(&[]) else { return };
-    let motion = h.path("motion.json");
-    std::fs::write(
-        &motion,
+    h.motion(
         r#"{"right": [
             {"t": 0.0, "pos": [0.2, 1.2, -0.3], "trigger": 0.0},
             {"t": 5.0, "pos": [0.2, 1.2, -0.3], "trigger": 1.0}
         ]}"#,
-    )
-    .unwrap();
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_MOTION", &motion);
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
+    );
+    h.dump();
     let mut live = Live::new(&h.entry, true);
     let tracker = live.session().create_hand_tracker(xr::Hand::RIGHT).unwrap();
     let inst = live.instance.clone();
@@ -467,16 +431,12 @@ fn hand_joints_follow_the_motion_file() {
 #[test]
 fn thumbsticks_follow_the_motion_file() {
     let Some(h) = harness(&[]) else { return };
-    let motion = h.path("motion.json");
     // The left stick held down and left; the right one pushed from rest to full up over 4 s.
-    std::fs::write(
-        &motion,
+    h.motion(
         r#"{"left": [{"t": 0.0, "pos": [-0.2, 1.0, 0.0], "thumbstick": [-0.5, -0.75]}],
             "right": [{"t": 0.0, "pos": [0.2, 1.0, 0.0]},
                       {"t": 4.0, "pos": [0.2, 1.0, 0.0], "thumbstick": [0.25, 1.0]}]}"#,
-    )
-    .unwrap();
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_MOTION", &motion);
+    );
     let mut live = Live::new(&h.entry, false);
     let inst = live.instance.clone();
     let left = inst.string_to_path("/user/hand/left").unwrap();

@@ -55,6 +55,26 @@ fn rect(w: u32, h: u32) -> xr::Rect2Di {
     }
 }
 
+/// The projection views of both eyes: as located, showing `rect` of each eye's swapchain
+/// (array index 0).
+fn eye_views<'a>(
+    located: &[xr::View],
+    eyes: &'a [(xr::Swapchain<xr::Vulkan>, Vec<u64>); 2],
+    rect: xr::Rect2Di,
+) -> [xr::CompositionLayerProjectionView<'a, xr::Vulkan>; 2] {
+    [0, 1].map(|eye| {
+        xr::CompositionLayerProjectionView::new()
+            .pose(located[eye].pose)
+            .fov(located[eye].fov)
+            .sub_image(
+                xr::SwapchainSubImage::new()
+                    .swapchain(&eyes[eye].0)
+                    .image_array_index(0)
+                    .image_rect(rect),
+            )
+    })
+}
+
 /// The whole normal path: 30 frames, request exit, end, EXITING.
 fn normal_session(h: &Harness) -> Outcome {
     let inst = instance(&h.entry, true).expect("xrCreateInstance");
@@ -134,17 +154,7 @@ fn normal_session(h: &Harness) -> Outcome {
             quad.wait_image(xr::Duration::INFINITE).expect("wait quad");
             gpu.clear(quad_images[i as usize], QUAD_COLOR);
             quad.release_image().expect("release quad");
-            let proj_views = [0, 1].map(|eye| {
-                xr::CompositionLayerProjectionView::new()
-                    .pose(located[eye].pose)
-                    .fov(located[eye].fov)
-                    .sub_image(
-                        xr::SwapchainSubImage::new()
-                            .swapchain(&eyes[eye].0)
-                            .image_array_index(0)
-                            .image_rect(rect(w, hgt)),
-                    )
-            });
+            let proj_views = eye_views(&located, &eyes, rect(w, hgt));
             let proj = xr::CompositionLayerProjection::new()
                 .space(&stage)
                 .views(&proj_views);
@@ -248,7 +258,7 @@ fn api_validation_layer_reports_nothing_on_the_normal_path() {
     }
     let Some(h) = harness(&[]) else { return };
     let report = h.path("core_validation.txt");
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
+    h.dump();
     std::env::set_var("XR_ENABLE_API_LAYERS", "XR_APILAYER_LUNARG_core_validation");
     std::env::set_var("XR_CORE_VALIDATION_EXPORT_TYPE", "text");
     std::env::set_var("XR_CORE_VALIDATION_FILE_NAME", &report);
@@ -265,7 +275,7 @@ fn unorm_and_bgra_images_are_dumped_as_a_display_shows_them() {
     let Some(h) = harness(&[("AIRPUPPET_XR_HEADLESS_SIZE", "64x48")]) else {
         return;
     };
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
+    h.dump();
     let mut live = Live::new(&h.entry, false);
     live.begin();
     live.until_focused();
@@ -298,16 +308,7 @@ fn unorm_and_bgra_images_are_dumped_as_a_display_shows_them() {
         gpu.clear(images[i as usize], RIGHT_COLOR);
         sc.release_image().unwrap();
     }
-    let views = [0, 1].map(|eye| {
-        xr::CompositionLayerProjectionView::new()
-            .pose(located[eye].pose)
-            .fov(located[eye].fov)
-            .sub_image(
-                xr::SwapchainSubImage::new()
-                    .swapchain(&eyes[eye].0)
-                    .image_rect(rect(64, 48)),
-            )
-    });
+    let views = eye_views(&located, &eyes, rect(64, 48));
     let proj = xr::CompositionLayerProjection::new()
         .space(&stage)
         .views(&views);

@@ -41,6 +41,20 @@ impl Harness {
     pub fn path(&self, name: &str) -> PathBuf {
         self.dir.path().join(name)
     }
+
+    /// Writes `text` as the motion file and points the runtime at it.
+    pub fn motion(&self, text: &str) {
+        let path = self.path("motion.json");
+        std::fs::write(&path, text).expect("motion file");
+        std::env::set_var("AIRPUPPET_XR_HEADLESS_MOTION", &path);
+    }
+
+    /// Points the runtime's evidence at `dump` in the test's folder; returns that folder.
+    pub fn dump(&self) -> PathBuf {
+        let dir = self.path("dump");
+        std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", &dir);
+        dir
+    }
 }
 
 /// Sets up a test: `None` (with a printed notice) when the OpenXR loader is not installed.
@@ -274,17 +288,17 @@ impl Gpu {
             base_array_layer: 0,
             layer_count: 1,
         };
-        let barrier = |from, to, src, dst| {
-            vk::ImageMemoryBarrier::default()
-                .old_layout(from)
-                .new_layout(to)
-                .src_access_mask(src)
-                .dst_access_mask(dst)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(image)
-                .subresource_range(range)
+        // How the image is used on one side of a barrier: layout, access and stage.
+        type Use = (vk::ImageLayout, vk::AccessFlags, vk::PipelineStageFlags);
+        let attachment = |access| -> Use {
+            let stage = vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT;
+            (vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL, access, stage)
         };
+        let transfer: Use = (
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+            vk::AccessFlags::TRANSFER_WRITE,
+            vk::PipelineStageFlags::TRANSFER,
+        );
         // SAFETY: a one-shot command buffer on the application's queue, waited for.
         unsafe {
             let cb = d
@@ -301,19 +315,21 @@ impl Gpu {
                     .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
             )
             .unwrap();
-            d.cmd_pipeline_barrier(
-                cb,
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[barrier(
-                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                )],
+            let transition = |(old, src, from): Use, (new, dst, to): Use| {
+                let b = vk::ImageMemoryBarrier::default()
+                    .old_layout(old)
+                    .new_layout(new)
+                    .src_access_mask(src)
+                    .dst_access_mask(dst)
+                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                    .image(image)
+                    .subresource_range(range);
+                d.cmd_pipeline_barrier(cb, from, to, vk::DependencyFlags::empty(), &[], &[], &[b]);
+            };
+            transition(
+                attachment(vk::AccessFlags::COLOR_ATTACHMENT_WRITE),
+                transfer,
             );
             d.cmd_clear_color_image(
                 cb,
@@ -322,21 +338,9 @@ impl Gpu {
                 &vk::ClearColorValue { float32: color },
                 &[range],
             );
-            d.cmd_pipeline_barrier(
-                cb,
-                vk::PipelineStageFlags::TRANSFER,
-                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[barrier(
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                    vk::AccessFlags::COLOR_ATTACHMENT_WRITE
-                        | vk::AccessFlags::COLOR_ATTACHMENT_READ,
-                )],
-            );
+            let read_write =
+                vk::AccessFlags::COLOR_ATTACHMENT_WRITE | vk::AccessFlags::COLOR_ATTACHMENT_READ;
+            transition(transfer, attachment(read_write));
             d.end_command_buffer(cb).unwrap();
             let fence = d
                 .create_fence(&vk::FenceCreateInfo::default(), None)
@@ -549,6 +553,17 @@ pub fn state_of(action: xr::sys::Action) -> xr::sys::ActionStateGetInfo {
         next: std::ptr::null(),
         action,
         subaction_path: xr::Path::NULL,
+    }
+}
+
+/// An XrFrameState for xrWaitFrame to fill.
+pub fn frame_state() -> xr::sys::FrameState {
+    xr::sys::FrameState {
+        ty: xr::sys::FrameState::TYPE,
+        next: std::ptr::null_mut(),
+        predicted_display_time: xr::Time::from_nanos(0),
+        predicted_display_period: xr::Duration::from_nanos(0),
+        should_render: false.into(),
     }
 }
 
