@@ -1,16 +1,20 @@
-//! xrGetInstanceProcAddr: the table from command names to the runtime's functions, and
-//! which of them need an enabled extension. Every command other than the loader
-//! negotiation is reached through here. It must not implement any command.
+//! The command table and xrGetInstanceProcAddr: every command's name, parameters,
+//! implementing function and the extension it needs, the exported entry points and
+//! argument structures made from the table, and the lookup by name. Every command other
+//! than the loader negotiation is reached through here. It must not implement any command
+//! but xrGetInstanceProcAddr.
 
 use std::ffi::c_char;
 
 use openxr_sys as xr;
 use openxr_sys::pfn;
+use openxr_sys::platform::{VkDevice, VkInstance, VkPhysicalDevice, VkResult};
 
 use crate::instance::Exts;
 use crate::state::lock;
-use crate::util::{bail, c_str, guard, output, quiet};
+use crate::util::{bail, c_str, output, quiet, Res};
 use crate::{frame, hand, input, instance, session, space, swapchain, system, vulkan};
+use args::GetInstanceProcAddr;
 
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Req {
@@ -32,84 +36,213 @@ macro_rules! fp {
     }};
 }
 
-/// The command table: each row names a command (without its `xr` prefix, which is also
-/// the name of its `PFN_xr…` type), the function that implements it and what it needs.
+/// The command table. Each row names a command (without its `xr` prefix, which is also the
+/// name of its `PFN_xr…` type), whether its function runs with the global state locked
+/// (`lock`: it takes `&mut Runtime`) or takes the lock itself (`free`), the function, what
+/// the command needs, and its parameters. For every row the macro defines the arguments as
+/// a structure of that name (in `args`), the exported function the loader calls (in
+/// `entry`, checked against the registry's `PFN_xr…` type), which runs the command under
+/// the panic guard ([`crate::util::guard`]), and the row of `lookup`.
+///
+/// A command's function is an `unsafe fn` taking its arguments structure (`a`): it may
+/// rely on what the specification asks of the application's pointers (NULL or valid).
 macro_rules! commands {
-    ($($command:ident => $f:path, $req:ident;)*) => {
+    ($($lock:ident $command:ident => $f:path, $req:ident, ($($arg:ident: $ty:ty),* $(,)?);)*) => {
+        /// The arguments of each command, as the application passed them (one field a
+        /// parameter, named as in the table).
+        pub mod args {
+            use super::*;
+            $(
+                #[derive(Clone, Copy)]
+                pub struct $command {
+                    $(pub $arg: $ty,)*
+                }
+            )*
+        }
+
+        /// The functions the loader calls.
+        pub mod entry {
+            use super::*;
+            $(
+                #[allow(non_snake_case)]
+                pub unsafe extern "system" fn $command($($arg: $ty),*) -> xr::Result {
+                    let a = args::$command { $($arg),* };
+                    run!($lock, concat!("xr", stringify!($command)), $f, a)
+                }
+            )*
+        }
+
         fn lookup(name: &str) -> Option<(pfn::VoidFunction, Req)> {
             match name.strip_prefix("xr")? {
-                $(stringify!($command) => Some((fp!(pfn::$command, $f), Req::$req)),)*
+                $(stringify!($command) => Some((fp!(pfn::$command, entry::$command), Req::$req)),)*
                 _ => None,
             }
         }
     };
 }
 
+/// Runs a command's function from its exported entry point.
+macro_rules! run {
+    (lock, $name:expr, $f:path, $args:expr) => {
+        // SAFETY: the arguments are the application's, as the loader passed them.
+        crate::util::locked($name, |rt| unsafe { $f(rt, $args) })
+    };
+    (free, $name:expr, $f:path, $args:expr) => {
+        // SAFETY: the arguments are the application's, as the loader passed them.
+        crate::util::guard($name, || unsafe { $f($args) })
+    };
+}
+
 commands! {
-    GetInstanceProcAddr => self::get_instance_proc_addr, Core;
-    EnumerateApiLayerProperties => instance::enumerate_api_layer_properties, Global;
-    EnumerateInstanceExtensionProperties => instance::enumerate_instance_extension_properties, Global;
-    CreateInstance => instance::create_instance, Global;
-    DestroyInstance => instance::destroy_instance, Core;
-    GetInstanceProperties => instance::get_instance_properties, Core;
-    PollEvent => instance::poll_event, Core;
-    ResultToString => instance::result_to_string, Core;
-    StructureTypeToString => instance::structure_type_to_string, Core;
-    StringToPath => instance::string_to_path, Core;
-    PathToString => instance::path_to_string, Core;
-    GetSystem => system::get_system, Core;
-    GetSystemProperties => system::get_system_properties, Core;
-    EnumerateViewConfigurations => system::enumerate_view_configurations, Core;
-    GetViewConfigurationProperties => system::get_view_configuration_properties, Core;
-    EnumerateViewConfigurationViews => system::enumerate_view_configuration_views, Core;
-    EnumerateEnvironmentBlendModes => system::enumerate_environment_blend_modes, Core;
-    CreateSession => session::create_session, Core;
-    DestroySession => session::destroy_session, Core;
-    BeginSession => session::begin_session, Core;
-    EndSession => session::end_session, Core;
-    RequestExitSession => session::request_exit_session, Core;
-    WaitFrame => frame::wait_frame, Core;
-    BeginFrame => frame::begin_frame, Core;
-    EndFrame => frame::end_frame, Core;
-    EnumerateReferenceSpaces => space::enumerate_reference_spaces, Core;
-    CreateReferenceSpace => space::create_reference_space, Core;
-    GetReferenceSpaceBoundsRect => space::get_reference_space_bounds_rect, Core;
-    CreateActionSpace => space::create_action_space, Core;
-    LocateSpace => space::locate_space, Core;
-    LocateViews => space::locate_views, Core;
-    DestroySpace => space::destroy_space, Core;
-    EnumerateSwapchainFormats => swapchain::enumerate_swapchain_formats, Core;
-    CreateSwapchain => swapchain::create_swapchain, Core;
-    DestroySwapchain => swapchain::destroy_swapchain, Core;
-    EnumerateSwapchainImages => swapchain::enumerate_swapchain_images, Core;
-    AcquireSwapchainImage => swapchain::acquire_swapchain_image, Core;
-    WaitSwapchainImage => swapchain::wait_swapchain_image, Core;
-    ReleaseSwapchainImage => swapchain::release_swapchain_image, Core;
-    CreateActionSet => input::actions::create_action_set, Core;
-    DestroyActionSet => input::actions::destroy_action_set, Core;
-    CreateAction => input::actions::create_action, Core;
-    DestroyAction => input::actions::destroy_action, Core;
-    SuggestInteractionProfileBindings => input::bindings::suggest_interaction_profile_bindings, Core;
-    AttachSessionActionSets => input::bindings::attach_session_action_sets, Core;
-    GetCurrentInteractionProfile => input::bindings::get_current_interaction_profile, Core;
-    SyncActions => input::sync::sync_actions, Core;
-    GetActionStateBoolean => input::sync::get_action_state_boolean, Core;
-    GetActionStateFloat => input::sync::get_action_state_float, Core;
-    GetActionStateVector2f => input::sync::get_action_state_vector2f, Core;
-    GetActionStatePose => input::sync::get_action_state_pose, Core;
-    ApplyHapticFeedback => input::sync::apply_haptic_feedback, Core;
-    StopHapticFeedback => input::sync::stop_haptic_feedback, Core;
-    EnumerateBoundSourcesForAction => input::bindings::enumerate_bound_sources_for_action, Core;
-    GetInputSourceLocalizedName => input::bindings::get_input_source_localized_name, Core;
-    GetVulkanGraphicsRequirements2KHR => vulkan::get_vulkan_graphics_requirements2, Vulkan2;
-    CreateVulkanInstanceKHR => vulkan::create_vulkan_instance, Vulkan2;
-    GetVulkanGraphicsDevice2KHR => vulkan::get_vulkan_graphics_device2, Vulkan2;
-    CreateVulkanDeviceKHR => vulkan::create_vulkan_device, Vulkan2;
-    ConvertTimespecTimeToTimeKHR => instance::convert_timespec_time_to_time, Timespec;
-    ConvertTimeToTimespecTimeKHR => instance::convert_time_to_timespec_time, Timespec;
-    CreateHandTrackerEXT => hand::create_hand_tracker, Hands;
-    DestroyHandTrackerEXT => hand::destroy_hand_tracker, Hands;
-    LocateHandJointsEXT => hand::locate_hand_joints, Hands;
+    free GetInstanceProcAddr => crate::dispatch::get_instance_proc_addr, Core,
+        (instance: xr::Instance, name: *const c_char, function: *mut Option<pfn::VoidFunction>);
+    free EnumerateApiLayerProperties => instance::enumerate_api_layer_properties, Global,
+        (capacity: u32, count_out: *mut u32, props: *mut xr::ApiLayerProperties);
+    free EnumerateInstanceExtensionProperties => instance::enumerate_instance_extension_properties, Global,
+        (layer_name: *const c_char, capacity: u32, count_out: *mut u32,
+         props: *mut xr::ExtensionProperties);
+    free CreateInstance => instance::create_instance, Global,
+        (info: *const xr::InstanceCreateInfo, out: *mut xr::Instance);
+    lock DestroyInstance => instance::destroy_instance, Core,
+        (instance: xr::Instance);
+    lock GetInstanceProperties => instance::get_instance_properties, Core,
+        (instance: xr::Instance, props: *mut xr::InstanceProperties);
+    lock PollEvent => instance::poll_event, Core,
+        (instance: xr::Instance, data: *mut xr::EventDataBuffer);
+    lock ResultToString => instance::result_to_string, Core,
+        (instance: xr::Instance, value: xr::Result, buffer: *mut c_char);
+    lock StructureTypeToString => instance::structure_type_to_string, Core,
+        (instance: xr::Instance, value: xr::StructureType, buffer: *mut c_char);
+    lock StringToPath => instance::string_to_path, Core,
+        (instance: xr::Instance, s: *const c_char, out: *mut xr::Path);
+    lock PathToString => instance::path_to_string, Core,
+        (instance: xr::Instance, path: xr::Path, capacity: u32, count_out: *mut u32,
+         buffer: *mut c_char);
+    lock GetSystem => system::get_system, Core,
+        (instance: xr::Instance, info: *const xr::SystemGetInfo, out: *mut xr::SystemId);
+    lock GetSystemProperties => system::get_system_properties, Core,
+        (instance: xr::Instance, system: xr::SystemId, props: *mut xr::SystemProperties);
+    lock EnumerateViewConfigurations => system::enumerate_view_configurations, Core,
+        (instance: xr::Instance, system: xr::SystemId, capacity: u32, count_out: *mut u32,
+         out: *mut xr::ViewConfigurationType);
+    lock GetViewConfigurationProperties => system::get_view_configuration_properties, Core,
+        (instance: xr::Instance, system: xr::SystemId, ty: xr::ViewConfigurationType,
+         props: *mut xr::ViewConfigurationProperties);
+    lock EnumerateViewConfigurationViews => system::enumerate_view_configuration_views, Core,
+        (instance: xr::Instance, system: xr::SystemId, ty: xr::ViewConfigurationType, capacity: u32,
+         count_out: *mut u32, views: *mut xr::ViewConfigurationView);
+    lock EnumerateEnvironmentBlendModes => system::enumerate_environment_blend_modes, Core,
+        (instance: xr::Instance, system: xr::SystemId, ty: xr::ViewConfigurationType, capacity: u32,
+         count_out: *mut u32, out: *mut xr::EnvironmentBlendMode);
+    lock CreateSession => session::create_session, Core,
+        (instance: xr::Instance, info: *const xr::SessionCreateInfo, out: *mut xr::Session);
+    lock DestroySession => session::destroy_session, Core,
+        (session: xr::Session);
+    lock BeginSession => session::begin_session, Core,
+        (session: xr::Session, info: *const xr::SessionBeginInfo);
+    lock EndSession => session::end_session, Core,
+        (session: xr::Session);
+    lock RequestExitSession => session::request_exit_session, Core,
+        (session: xr::Session);
+    free WaitFrame => frame::wait_frame, Core,
+        (session: xr::Session, info: *const xr::FrameWaitInfo, state: *mut xr::FrameState);
+    lock BeginFrame => frame::begin_frame, Core,
+        (session: xr::Session, info: *const xr::FrameBeginInfo);
+    lock EndFrame => frame::end_frame, Core,
+        (session: xr::Session, info: *const xr::FrameEndInfo);
+    lock EnumerateReferenceSpaces => space::enumerate_reference_spaces, Core,
+        (session: xr::Session, capacity: u32, count_out: *mut u32,
+         out: *mut xr::ReferenceSpaceType);
+    lock CreateReferenceSpace => space::create_reference_space, Core,
+        (session: xr::Session, info: *const xr::ReferenceSpaceCreateInfo, out: *mut xr::Space);
+    lock GetReferenceSpaceBoundsRect => space::get_reference_space_bounds_rect, Core,
+        (session: xr::Session, ty: xr::ReferenceSpaceType, bounds: *mut xr::Extent2Df);
+    lock CreateActionSpace => space::create_action_space, Core,
+        (session: xr::Session, info: *const xr::ActionSpaceCreateInfo, out: *mut xr::Space);
+    lock LocateSpace => space::locate_space, Core,
+        (space: xr::Space, base: xr::Space, time: xr::Time, location: *mut xr::SpaceLocation);
+    lock LocateViews => space::locate_views, Core,
+        (session: xr::Session, info: *const xr::ViewLocateInfo, state: *mut xr::ViewState,
+         capacity: u32, count_out: *mut u32, views: *mut xr::View);
+    lock DestroySpace => space::destroy_space, Core,
+        (space: xr::Space);
+    lock EnumerateSwapchainFormats => swapchain::enumerate_swapchain_formats, Core,
+        (session: xr::Session, capacity: u32, count_out: *mut u32, formats: *mut i64);
+    lock CreateSwapchain => swapchain::create_swapchain, Core,
+        (session: xr::Session, info: *const xr::SwapchainCreateInfo, out: *mut xr::Swapchain);
+    lock DestroySwapchain => swapchain::destroy_swapchain, Core,
+        (swapchain: xr::Swapchain);
+    lock EnumerateSwapchainImages => swapchain::enumerate_swapchain_images, Core,
+        (swapchain: xr::Swapchain, capacity: u32, count_out: *mut u32,
+         images: *mut xr::SwapchainImageBaseHeader);
+    lock AcquireSwapchainImage => swapchain::acquire_swapchain_image, Core,
+        (swapchain: xr::Swapchain, info: *const xr::SwapchainImageAcquireInfo, index: *mut u32);
+    lock WaitSwapchainImage => swapchain::wait_swapchain_image, Core,
+        (swapchain: xr::Swapchain, info: *const xr::SwapchainImageWaitInfo);
+    lock ReleaseSwapchainImage => swapchain::release_swapchain_image, Core,
+        (swapchain: xr::Swapchain, info: *const xr::SwapchainImageReleaseInfo);
+    lock CreateActionSet => input::actions::create_action_set, Core,
+        (instance: xr::Instance, info: *const xr::ActionSetCreateInfo, out: *mut xr::ActionSet);
+    lock DestroyActionSet => input::actions::destroy_action_set, Core,
+        (set: xr::ActionSet);
+    lock CreateAction => input::actions::create_action, Core,
+        (set: xr::ActionSet, info: *const xr::ActionCreateInfo, out: *mut xr::Action);
+    lock DestroyAction => input::actions::destroy_action, Core,
+        (action: xr::Action);
+    lock SuggestInteractionProfileBindings => input::bindings::suggest_interaction_profile_bindings, Core,
+        (instance: xr::Instance, info: *const xr::InteractionProfileSuggestedBinding);
+    lock AttachSessionActionSets => input::bindings::attach_session_action_sets, Core,
+        (session: xr::Session, info: *const xr::SessionActionSetsAttachInfo);
+    lock GetCurrentInteractionProfile => input::bindings::get_current_interaction_profile, Core,
+        (session: xr::Session, top: xr::Path, out: *mut xr::InteractionProfileState);
+    lock SyncActions => input::sync::sync_actions, Core,
+        (session: xr::Session, info: *const xr::ActionsSyncInfo);
+    lock GetActionStateBoolean => input::sync::get_action_state, Core,
+        (session: xr::Session, info: *const xr::ActionStateGetInfo,
+         state: *mut xr::ActionStateBoolean);
+    lock GetActionStateFloat => input::sync::get_action_state, Core,
+        (session: xr::Session, info: *const xr::ActionStateGetInfo,
+         state: *mut xr::ActionStateFloat);
+    lock GetActionStateVector2f => input::sync::get_action_state, Core,
+        (session: xr::Session, info: *const xr::ActionStateGetInfo,
+         state: *mut xr::ActionStateVector2f);
+    lock GetActionStatePose => input::sync::get_action_state, Core,
+        (session: xr::Session, info: *const xr::ActionStateGetInfo,
+         state: *mut xr::ActionStatePose);
+    lock ApplyHapticFeedback => input::sync::apply_haptic_feedback, Core,
+        (session: xr::Session, info: *const xr::HapticActionInfo,
+         feedback: *const xr::HapticBaseHeader);
+    lock StopHapticFeedback => input::sync::stop_haptic_feedback, Core,
+        (session: xr::Session, info: *const xr::HapticActionInfo);
+    lock EnumerateBoundSourcesForAction => input::bindings::enumerate_bound_sources_for_action, Core,
+        (session: xr::Session, info: *const xr::BoundSourcesForActionEnumerateInfo, capacity: u32,
+         count_out: *mut u32, sources: *mut xr::Path);
+    lock GetInputSourceLocalizedName => input::bindings::get_input_source_localized_name, Core,
+        (session: xr::Session, info: *const xr::InputSourceLocalizedNameGetInfo, capacity: u32,
+         count_out: *mut u32, buffer: *mut c_char);
+    lock GetVulkanGraphicsRequirements2KHR => vulkan::get_vulkan_graphics_requirements2, Vulkan2,
+        (instance: xr::Instance, system: xr::SystemId, req: *mut xr::GraphicsRequirementsVulkanKHR);
+    lock CreateVulkanInstanceKHR => vulkan::create_vulkan_instance, Vulkan2,
+        (instance: xr::Instance, info: *const xr::VulkanInstanceCreateInfoKHR, out: *mut VkInstance,
+         vk_result: *mut VkResult);
+    lock GetVulkanGraphicsDevice2KHR => vulkan::get_vulkan_graphics_device2, Vulkan2,
+        (instance: xr::Instance, info: *const xr::VulkanGraphicsDeviceGetInfoKHR,
+         out: *mut VkPhysicalDevice);
+    lock CreateVulkanDeviceKHR => vulkan::create_vulkan_device, Vulkan2,
+        (instance: xr::Instance, info: *const xr::VulkanDeviceCreateInfoKHR, out: *mut VkDevice,
+         vk_result: *mut VkResult);
+    lock ConvertTimespecTimeToTimeKHR => instance::convert_timespec_time_to_time, Timespec,
+        (instance: xr::Instance, ts: *const libc::timespec, out: *mut xr::Time);
+    lock ConvertTimeToTimespecTimeKHR => instance::convert_time_to_timespec_time, Timespec,
+        (instance: xr::Instance, time: xr::Time, out: *mut libc::timespec);
+    lock CreateHandTrackerEXT => hand::create_hand_tracker, Hands,
+        (session: xr::Session, info: *const xr::HandTrackerCreateInfoEXT,
+         out: *mut xr::HandTrackerEXT);
+    lock DestroyHandTrackerEXT => hand::destroy_hand_tracker, Hands,
+        (tracker: xr::HandTrackerEXT);
+    lock LocateHandJointsEXT => hand::locate_hand_joints, Hands,
+        (tracker: xr::HandTrackerEXT, info: *const xr::HandJointsLocateInfoEXT,
+         locations: *mut xr::HandJointLocationsEXT);
 }
 
 fn enabled(req: Req, ext: Exts) -> bool {
@@ -121,39 +254,34 @@ fn enabled(req: Req, ext: Exts) -> bool {
     }
 }
 
-pub unsafe extern "system" fn get_instance_proc_addr(
-    instance: xr::Instance,
-    name: *const c_char,
-    function: *mut Option<pfn::VoidFunction>,
-) -> xr::Result {
-    guard("xrGetInstanceProcAddr", || {
-        let function = output(function, "function")?;
-        // SAFETY: checked non-null; cleared first so that every failure leaves NULL.
-        unsafe { *function = None };
-        // SAFETY: the caller passes a NUL-terminated name.
-        let name = unsafe { c_str(name, "name")? };
-        let found = lookup(&name);
-        if xr::Handle::into_raw(instance) == 0 {
-            return match found {
-                Some((f, Req::Global)) => {
-                    // SAFETY: checked non-null.
-                    unsafe { *function = Some(f) };
-                    Ok(xr::Result::SUCCESS)
-                }
-                _ => bail!(
-                    xr::Result::ERROR_HANDLE_INVALID,
-                    "{name} cannot be looked up with a NULL instance"
-                ),
-            };
-        }
-        let ext = lock().instance(instance)?.ext;
-        match found {
-            Some((f, req)) if enabled(req, ext) => {
+/// xrGetInstanceProcAddr.
+pub unsafe fn get_instance_proc_addr(a: GetInstanceProcAddr) -> Res {
+    let function = output(a.function, "function")?;
+    // SAFETY: checked non-null; cleared first so that every failure leaves NULL.
+    unsafe { *function = None };
+    // SAFETY: the caller passes a NUL-terminated name.
+    let name = unsafe { c_str(a.name, "name")? };
+    let found = lookup(&name);
+    if xr::Handle::into_raw(a.instance) == 0 {
+        return match found {
+            Some((f, Req::Global)) => {
                 // SAFETY: checked non-null.
                 unsafe { *function = Some(f) };
                 Ok(xr::Result::SUCCESS)
             }
-            _ => Err(quiet(xr::Result::ERROR_FUNCTION_UNSUPPORTED)),
+            _ => bail!(
+                xr::Result::ERROR_HANDLE_INVALID,
+                "{name} cannot be looked up with a NULL instance"
+            ),
+        };
+    }
+    let ext = lock().instance(a.instance)?.ext;
+    match found {
+        Some((f, req)) if enabled(req, ext) => {
+            // SAFETY: checked non-null.
+            unsafe { *function = Some(f) };
+            Ok(xr::Result::SUCCESS)
         }
-    })
+        _ => Err(quiet(xr::Result::ERROR_FUNCTION_UNSUPPORTED)),
+    }
 }

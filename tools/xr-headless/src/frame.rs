@@ -9,14 +9,15 @@ use std::collections::VecDeque;
 use openxr_sys as xr;
 use xr::Handle as _;
 
+use crate::dispatch::args::{BeginFrame, EndFrame, WaitFrame};
 use crate::dump::ViewRef;
 use crate::session::{exit_chain, lose, queue_state};
 use crate::space::check_space;
 use crate::state::{lock, Runtime};
 use crate::system::MAX_LAYERS;
 use crate::util::{
-    bail, check_pose, check_time, check_type, guard, locked, now_ns, optional_input,
-    structure_type_name, typed_input, typed_output, Res,
+    bail, check_pose, check_time, check_type, now_ns, optional_input, structure_type_name,
+    typed_input, typed_output, Res,
 };
 
 /// Frame timing and call-order state of a running session.
@@ -33,92 +34,82 @@ pub struct FrameClock {
     pub predicted: VecDeque<i64>,
 }
 
-pub unsafe extern "system" fn wait_frame(
-    session: xr::Session,
-    info: *const xr::FrameWaitInfo,
-    state: *mut xr::FrameState,
-) -> xr::Result {
-    guard("xrWaitFrame", || {
-        let (wake, predicted, period) = {
-            let mut rt = lock();
-            let s = rt.live_session(session)?;
-            // SAFETY: optional application-provided input structure.
-            unsafe { optional_input(info, "frameWaitInfo")? };
-            // SAFETY: the application's structure.
-            unsafe { typed_output(state, "frameState")? };
-            s.require_running()?;
-            let inst_raw = s.instance;
-            let doubled = s.frame.waits > 0;
-            let period = rt.instances[&inst_raw].cfg.period_ns();
-            let s = rt.live_session(session)?;
-            let now = now_ns();
-            let wake = if s.frame.last_wake == 0 {
-                now
-            } else {
-                (s.frame.last_wake + period).max(now)
-            };
-            let predicted = (wake + period).max(s.frame.last_predicted + 1);
-            if doubled {
-                rt.violation(
-                    inst_raw,
-                    "xrWaitFrame: called again before xrBeginFrame for the previous xrWaitFrame"
-                        .into(),
-                );
-            }
-            (wake, predicted, period)
-        };
-        let now = now_ns();
-        if wake > now {
-            std::thread::sleep(std::time::Duration::from_nanos((wake - now) as u64));
-        }
+/// xrWaitFrame.
+pub unsafe fn wait_frame(a: WaitFrame) -> Res {
+    let (wake, predicted, period) = {
         let mut rt = lock();
-        let s = rt.live_session(session)?;
-        if !s.running {
-            return Err(crate::util::quiet(xr::Result::ERROR_SESSION_NOT_RUNNING));
-        }
-        s.frame.last_wake = wake;
-        s.frame.last_predicted = predicted;
-        s.frame.predicted.push_back(predicted);
-        if s.frame.predicted.len() > 32 {
-            s.frame.predicted.pop_front();
-        }
-        s.frame.waits += 1;
-        let render = matches!(
-            s.state,
-            xr::SessionState::VISIBLE | xr::SessionState::FOCUSED
-        );
-        // SAFETY: checked above; the application owns the structure.
-        let state = unsafe { &mut *state };
-        state.predicted_display_time = xr::Time::from_nanos(predicted);
-        state.predicted_display_period = xr::Duration::from_nanos(period);
-        state.should_render = render.into();
-        Ok(xr::Result::SUCCESS)
-    })
-}
-
-pub unsafe extern "system" fn begin_frame(
-    session: xr::Session,
-    info: *const xr::FrameBeginInfo,
-) -> xr::Result {
-    locked("xrBeginFrame", |rt| {
-        let s = rt.live_session(session)?;
+        let s = rt.live_session(a.session)?;
         // SAFETY: optional application-provided input structure.
-        unsafe { optional_input(info, "frameBeginInfo")? };
+        unsafe { optional_input(a.info, "frameWaitInfo")? };
+        // SAFETY: the application's structure.
+        unsafe { typed_output(a.state, "frameState")? };
         s.require_running()?;
-        if s.frame.waits == 0 {
-            bail!(
-                xr::Result::ERROR_CALL_ORDER_INVALID,
-                "xrBeginFrame without a preceding xrWaitFrame"
+        let inst_raw = s.instance;
+        let doubled = s.frame.waits > 0;
+        let period = rt.instances[&inst_raw].cfg.period_ns();
+        let s = rt.live_session(a.session)?;
+        let now = now_ns();
+        let wake = if s.frame.last_wake == 0 {
+            now
+        } else {
+            (s.frame.last_wake + period).max(now)
+        };
+        let predicted = (wake + period).max(s.frame.last_predicted + 1);
+        if doubled {
+            rt.violation(
+                inst_raw,
+                "xrWaitFrame: called again before xrBeginFrame for the previous xrWaitFrame".into(),
             );
         }
-        s.frame.waits -= 1;
-        if s.frame.begun {
-            // The previous frame is discarded; the new one is begun.
-            return Ok(xr::Result::FRAME_DISCARDED);
-        }
-        s.frame.begun = true;
-        Ok(xr::Result::SUCCESS)
-    })
+        (wake, predicted, period)
+    };
+    let now = now_ns();
+    if wake > now {
+        std::thread::sleep(std::time::Duration::from_nanos((wake - now) as u64));
+    }
+    let mut rt = lock();
+    let s = rt.live_session(a.session)?;
+    if !s.running {
+        return Err(crate::util::quiet(xr::Result::ERROR_SESSION_NOT_RUNNING));
+    }
+    s.frame.last_wake = wake;
+    s.frame.last_predicted = predicted;
+    s.frame.predicted.push_back(predicted);
+    if s.frame.predicted.len() > 32 {
+        s.frame.predicted.pop_front();
+    }
+    s.frame.waits += 1;
+    let render = matches!(
+        s.state,
+        xr::SessionState::VISIBLE | xr::SessionState::FOCUSED
+    );
+    // SAFETY: checked above; the application owns the structure.
+    let state = unsafe { &mut *a.state };
+    state.predicted_display_time = xr::Time::from_nanos(predicted);
+    state.predicted_display_period = xr::Duration::from_nanos(period);
+    state.should_render = render.into();
+    Ok(xr::Result::SUCCESS)
+}
+
+/// xrBeginFrame.
+pub unsafe fn begin_frame(rt: &mut Runtime, a: BeginFrame) -> Res {
+    let s = rt.live_session(a.session)?;
+    // SAFETY: optional application-provided input structure.
+    unsafe { optional_input(a.info, "frameBeginInfo")? };
+    s.require_running()?;
+    if s.frame.waits == 0 {
+        bail!(
+            xr::Result::ERROR_CALL_ORDER_INVALID,
+            "xrBeginFrame without a preceding xrWaitFrame"
+        );
+    }
+    s.frame.waits -= 1;
+    if s.frame.begun {
+        // The previous frame is discarded; the new one is begun.
+        return Ok(xr::Result::FRAME_DISCARDED);
+    }
+    s.frame.begun = true;
+    Ok(xr::Result::SUCCESS)
 }
 
 fn check_flags(flags: xr::CompositionLayerFlags, what: &str) -> Res<()> {
@@ -341,68 +332,64 @@ fn check_layers(rt: &mut Runtime, info: &xr::FrameEndInfo, session: u64) -> Res<
     Ok(out)
 }
 
-pub unsafe extern "system" fn end_frame(
-    session: xr::Session,
-    info: *const xr::FrameEndInfo,
-) -> xr::Result {
-    locked("xrEndFrame", |rt| {
-        let h = session.into_raw();
-        let s = rt.live_session(session)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "frameEndInfo")? };
-        s.require_running()?;
-        if !s.frame.begun {
-            bail!(
-                xr::Result::ERROR_CALL_ORDER_INVALID,
-                "xrEndFrame without a preceding xrBeginFrame"
-            );
+/// xrEndFrame.
+pub unsafe fn end_frame(rt: &mut Runtime, a: EndFrame) -> Res {
+    let h = a.session.into_raw();
+    let s = rt.live_session(a.session)?;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "frameEndInfo")? };
+    s.require_running()?;
+    if !s.frame.begun {
+        bail!(
+            xr::Result::ERROR_CALL_ORDER_INVALID,
+            "xrEndFrame without a preceding xrBeginFrame"
+        );
+    }
+    let display = check_time(info.display_time, "displayTime")?;
+    let predicted_ok = s.frame.predicted.contains(&display);
+    let inst_raw = s.instance;
+    check_blend_mode(info.environment_blend_mode)?;
+    let frame = check_layers(rt, info, h)?;
+    // Accepted: record the frame.
+    if !predicted_ok {
+        rt.violation(
+            inst_raw,
+            format!("xrEndFrame: displayTime {display} is not a predictedDisplayTime returned by xrWaitFrame"),
+        );
+    }
+    for m in frame.stale {
+        rt.violation(inst_raw, m);
+    }
+    let (inst, s) = rt.instance_and_session(h);
+    s.frame.begun = false;
+    s.frames_submitted += 1;
+    s.frames_since_begin += 1;
+    inst.frames_total += 1;
+    s.projection_layers += frame.projection_layers;
+    s.quad_layers += frame.quad_layers;
+    if let Some(p) = frame.projection {
+        s.capture.views = p;
+    }
+    if let Some(q) = frame.quad {
+        s.capture.quad = Some(q);
+    }
+    if !s.exit_requested {
+        let next = match s.queued {
+            xr::SessionState::READY => Some(xr::SessionState::SYNCHRONIZED),
+            xr::SessionState::SYNCHRONIZED => Some(xr::SessionState::VISIBLE),
+            xr::SessionState::VISIBLE => Some(xr::SessionState::FOCUSED),
+            _ => None,
+        };
+        if let Some(next) = next {
+            queue_state(inst, s, h, next);
         }
-        let display = check_time(info.display_time, "displayTime")?;
-        let predicted_ok = s.frame.predicted.contains(&display);
-        let inst_raw = s.instance;
-        check_blend_mode(info.environment_blend_mode)?;
-        let frame = check_layers(rt, info, h)?;
-        // Accepted: record the frame.
-        if !predicted_ok {
-            rt.violation(
-                inst_raw,
-                format!("xrEndFrame: displayTime {display} is not a predictedDisplayTime returned by xrWaitFrame"),
-            );
-        }
-        for m in frame.stale {
-            rt.violation(inst_raw, m);
-        }
-        let (inst, s) = rt.instance_and_session(h);
-        s.frame.begun = false;
-        s.frames_submitted += 1;
-        s.frames_since_begin += 1;
-        inst.frames_total += 1;
-        s.projection_layers += frame.projection_layers;
-        s.quad_layers += frame.quad_layers;
-        if let Some(p) = frame.projection {
-            s.capture.views = p;
-        }
-        if let Some(q) = frame.quad {
-            s.capture.quad = Some(q);
-        }
-        if !s.exit_requested {
-            let next = match s.queued {
-                xr::SessionState::READY => Some(xr::SessionState::SYNCHRONIZED),
-                xr::SessionState::SYNCHRONIZED => Some(xr::SessionState::VISIBLE),
-                xr::SessionState::VISIBLE => Some(xr::SessionState::FOCUSED),
-                _ => None,
-            };
-            if let Some(next) = next {
-                queue_state(inst, s, h, next);
-            }
-        }
-        if inst.cfg.exit_after_frames == Some(s.frames_submitted) && !s.exit_requested {
-            exit_chain(inst, s, h);
-        }
-        if inst.cfg.lose_after_frames == Some(s.frames_submitted) {
-            lose(inst, s, h);
-            return Ok(xr::Result::SESSION_LOSS_PENDING);
-        }
-        Ok(xr::Result::SUCCESS)
-    })
+    }
+    if inst.cfg.exit_after_frames == Some(s.frames_submitted) && !s.exit_requested {
+        exit_chain(inst, s, h);
+    }
+    if inst.cfg.lose_after_frames == Some(s.frames_submitted) {
+        lose(inst, s, h);
+        return Ok(xr::Result::SESSION_LOSS_PENDING);
+    }
+    Ok(xr::Result::SUCCESS)
 }

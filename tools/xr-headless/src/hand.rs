@@ -5,11 +5,13 @@
 use openxr_sys as xr;
 use xr::Handle as _;
 
+use crate::dispatch::args::{CreateHandTrackerEXT, DestroyHandTrackerEXT, LocateHandJointsEXT};
 use crate::motion::Hand;
 use crate::space::{all_location_flags, check_space, pose_in_stage, NO_VELOCITY};
+use crate::state::Runtime;
 use crate::util::{
-    add, bail, check_time, compose, find_in_out_chain, hand_out, invert, lerp, locked, output,
-    quiet, typed_input, typed_output, v3, Res, IDENTITY,
+    add, bail, check_time, compose, find_in_out_chain, hand_out, invert, lerp, output, quiet,
+    typed_input, typed_output, v3, Res, IDENTITY,
 };
 
 #[derive(Clone, Copy)]
@@ -123,46 +125,40 @@ fn noise(t: i64, hand: Hand, amplitude: f32) -> [f32; 3] {
     out
 }
 
-pub unsafe extern "system" fn create_hand_tracker(
-    session: xr::Session,
-    info: *const xr::HandTrackerCreateInfoEXT,
-    out: *mut xr::HandTrackerEXT,
-) -> xr::Result {
-    locked("xrCreateHandTrackerEXT", |rt| {
-        let s = rt.live_session(session)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "createInfo")? };
-        let out = output(out, "handTracker")?;
-        let hand = match info.hand {
-            xr::HandEXT::LEFT => Hand::Left,
-            xr::HandEXT::RIGHT => Hand::Right,
-            h => bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "{} is not a valid XrHandEXT",
-                h.into_raw()
-            ),
-        };
-        if info.hand_joint_set != xr::HandJointSetEXT::DEFAULT {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "handJointSet {} is not XR_HAND_JOINT_SET_DEFAULT_EXT",
-                info.hand_joint_set.into_raw()
-            );
-        }
-        s.hand_trackers_created += 1;
-        let h = rt.new_handle();
-        let session = session.into_raw();
-        rt.hand_trackers.insert(h, HandTracker { session, hand });
-        hand_out(out, h)
-    })
+/// xrCreateHandTrackerEXT.
+pub unsafe fn create_hand_tracker(rt: &mut Runtime, a: CreateHandTrackerEXT) -> Res {
+    let s = rt.live_session(a.session)?;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "createInfo")? };
+    let out = output(a.out, "handTracker")?;
+    let hand = match info.hand {
+        xr::HandEXT::LEFT => Hand::Left,
+        xr::HandEXT::RIGHT => Hand::Right,
+        h => bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{} is not a valid XrHandEXT",
+            h.into_raw()
+        ),
+    };
+    if info.hand_joint_set != xr::HandJointSetEXT::DEFAULT {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "handJointSet {} is not XR_HAND_JOINT_SET_DEFAULT_EXT",
+            info.hand_joint_set.into_raw()
+        );
+    }
+    s.hand_trackers_created += 1;
+    let h = rt.new_handle();
+    let session = a.session.into_raw();
+    rt.hand_trackers.insert(h, HandTracker { session, hand });
+    hand_out(out, h)
 }
 
-pub unsafe extern "system" fn destroy_hand_tracker(tracker: xr::HandTrackerEXT) -> xr::Result {
-    locked("xrDestroyHandTrackerEXT", |rt| {
-        rt.hand_tracker(tracker)?;
-        rt.hand_trackers.remove(&tracker.into_raw());
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrDestroyHandTrackerEXT.
+pub unsafe fn destroy_hand_tracker(rt: &mut Runtime, a: DestroyHandTrackerEXT) -> Res {
+    rt.hand_tracker(a.tracker)?;
+    rt.hand_trackers.remove(&a.tracker.into_raw());
+    Ok(xr::Result::SUCCESS)
 }
 
 /// Checks the output of xrLocateHandJointsEXT (and its chained velocities) has room for
@@ -215,61 +211,56 @@ fn place_joints(
     }
 }
 
-pub unsafe extern "system" fn locate_hand_joints(
-    tracker: xr::HandTrackerEXT,
-    info: *const xr::HandJointsLocateInfoEXT,
-    locations: *mut xr::HandJointLocationsEXT,
-) -> xr::Result {
-    locked("xrLocateHandJointsEXT", |rt| {
-        let HandTracker { session, hand } = *rt.hand_tracker(tracker)?;
-        if rt.sessions.get(&session).is_some_and(|s| s.lost) {
-            return Err(quiet(xr::Result::ERROR_SESSION_LOST));
+/// xrLocateHandJointsEXT.
+pub unsafe fn locate_hand_joints(rt: &mut Runtime, a: LocateHandJointsEXT) -> Res {
+    let HandTracker { session, hand } = *rt.hand_tracker(a.tracker)?;
+    if rt.sessions.get(&session).is_some_and(|s| s.lost) {
+        return Err(quiet(xr::Result::ERROR_SESSION_LOST));
+    }
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "locateInfo")? };
+    let base = check_space(rt, info.base_space, session, "locateInfo.baseSpace")?;
+    let t = check_time(info.time, "time")?;
+    // SAFETY: the application's structure.
+    let loc = unsafe { typed_output(a.locations, "locations")? };
+    let vel = check_locations(loc)?;
+    let s = rt.sessions.get(&session);
+    let noise_mm = s
+        .and_then(|s| rt.instances.get(&s.instance))
+        .map_or(0.0, |i| i.cfg.hand_noise_mm);
+    let located = match (
+        s.is_some_and(|s| s.focused()),
+        crate::space::motion_pose(rt, session, hand, t),
+        pose_in_stage(rt, &rt.spaces[&base], t),
+    ) {
+        (true, Some(sample), Some(base)) => Some((sample, base)),
+        _ => None,
+    };
+    loc.is_active = located.is_some().into();
+    // SAFETY: jointLocations has jointCount (26) entries.
+    let joints = unsafe { std::slice::from_raw_parts_mut(loc.joint_locations, JOINTS) };
+    match located {
+        Some((sample, base)) => {
+            let jitter = noise(t, hand, noise_mm / 1000.0);
+            place_joints(joints, hand, &sample, base, jitter);
         }
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "locateInfo")? };
-        let base = check_space(rt, info.base_space, session, "locateInfo.baseSpace")?;
-        let t = check_time(info.time, "time")?;
-        // SAFETY: the application's structure.
-        let loc = unsafe { typed_output(locations, "locations")? };
-        let vel = check_locations(loc)?;
-        let s = rt.sessions.get(&session);
-        let noise_mm = s
-            .and_then(|s| rt.instances.get(&s.instance))
-            .map_or(0.0, |i| i.cfg.hand_noise_mm);
-        let located = match (
-            s.is_some_and(|s| s.focused()),
-            crate::space::motion_pose(rt, session, hand, t),
-            pose_in_stage(rt, &rt.spaces[&base], t),
-        ) {
-            (true, Some(sample), Some(base)) => Some((sample, base)),
-            _ => None,
-        };
-        loc.is_active = located.is_some().into();
-        // SAFETY: jointLocations has jointCount (26) entries.
-        let joints = unsafe { std::slice::from_raw_parts_mut(loc.joint_locations, JOINTS) };
-        match located {
-            Some((sample, base)) => {
-                let jitter = noise(t, hand, noise_mm / 1000.0);
-                place_joints(joints, hand, &sample, base, jitter);
-            }
-            None => {
-                for j in joints.iter_mut() {
-                    j.location_flags = xr::SpaceLocationFlags::EMPTY;
-                    j.pose = IDENTITY;
-                    j.radius = 0.0;
-                }
+        None => {
+            for j in joints.iter_mut() {
+                j.location_flags = xr::SpaceLocationFlags::EMPTY;
+                j.pose = IDENTITY;
+                j.radius = 0.0;
             }
         }
-        // SAFETY: the chained structure checked above.
-        if let Some(v) = unsafe { vel.as_mut() } {
-            // SAFETY: checked above that the velocity array has 26 entries.
-            let vels = unsafe { std::slice::from_raw_parts_mut(v.joint_velocities, JOINTS) };
-            for jv in vels {
-                (jv.velocity_flags, jv.linear_velocity, jv.angular_velocity) = NO_VELOCITY;
-            }
+    }
+    // SAFETY: the chained structure checked above.
+    if let Some(v) = unsafe { vel.as_mut() } {
+        // SAFETY: checked above that the velocity array has 26 entries.
+        let vels = unsafe { std::slice::from_raw_parts_mut(v.joint_velocities, JOINTS) };
+        for jv in vels {
+            (jv.velocity_flags, jv.linear_velocity, jv.angular_velocity) = NO_VELOCITY;
         }
-        Ok(xr::Result::SUCCESS)
-    })
+    }
+    Ok(xr::Result::SUCCESS)
 }
 
 #[cfg(test)]

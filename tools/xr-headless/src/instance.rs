@@ -10,10 +10,15 @@ use openxr_sys as xr;
 use xr::Handle as _;
 
 use crate::config::Config;
+use crate::dispatch::args::{
+    ConvertTimeToTimespecTimeKHR, ConvertTimespecTimeToTimeKHR, CreateInstance, DestroyInstance,
+    EnumerateApiLayerProperties, EnumerateInstanceExtensionProperties, GetInstanceProperties,
+    PathToString, PollEvent, ResultToString, StringToPath, StructureTypeToString,
+};
 use crate::motion::Motion;
 use crate::state::{lock, owned, Runtime};
 use crate::util::{
-    bail, c_str, check_time, fixed_str, guard, hand_out, input, locked, output, quiet, result_name,
+    bail, c_str, check_time, fixed_str, hand_out, input, output, quiet, result_name,
     structure_type_name, two_call_count, two_call_str, two_call_typed, typed_input, typed_output,
     write_fixed, Res,
 };
@@ -112,43 +117,36 @@ pub struct Instance {
 
 // ---------------------------------------------------------------------------------------
 
-pub unsafe extern "system" fn enumerate_api_layer_properties(
-    capacity: u32,
-    count_out: *mut u32,
-    _props: *mut xr::ApiLayerProperties,
-) -> xr::Result {
-    guard("xrEnumerateApiLayerProperties", || {
-        // SAFETY: count_out is checked for null; a runtime has no API layers.
-        unsafe { two_call_count(0, capacity, count_out, "properties") }.map(|_| xr::Result::SUCCESS)
-    })
+/// xrEnumerateApiLayerProperties: a runtime has no API layers, so the count is 0 and the
+/// array is never written.
+pub unsafe fn enumerate_api_layer_properties(a: EnumerateApiLayerProperties) -> Res {
+    let _never_written = a.props;
+    // SAFETY: count_out is checked for null.
+    unsafe { two_call_count(0, a.capacity, a.count_out, "properties") }.map(|_| xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn enumerate_instance_extension_properties(
-    layer_name: *const c_char,
-    capacity: u32,
-    count_out: *mut u32,
-    props: *mut xr::ExtensionProperties,
-) -> xr::Result {
-    guard("xrEnumerateInstanceExtensionProperties", || {
-        if !layer_name.is_null() {
-            return Err(quiet(xr::Result::ERROR_API_LAYER_NOT_PRESENT));
-        }
-        let exts = offered(Config::hands_from_env());
-        // SAFETY: the helper checks the pointers and writes only up to the capacity.
-        unsafe {
-            two_call_typed(
-                exts.len(),
-                capacity,
-                count_out,
-                props,
-                "properties",
-                |i, p| {
-                    write_fixed(&mut p.extension_name, exts[i].0);
-                    p.extension_version = exts[i].1;
-                },
-            )
-        }
-    })
+/// xrEnumerateInstanceExtensionProperties.
+pub unsafe fn enumerate_instance_extension_properties(
+    a: EnumerateInstanceExtensionProperties,
+) -> Res {
+    if !a.layer_name.is_null() {
+        return Err(quiet(xr::Result::ERROR_API_LAYER_NOT_PRESENT));
+    }
+    let exts = offered(Config::hands_from_env());
+    // SAFETY: the helper checks the pointers and writes only up to the capacity.
+    unsafe {
+        two_call_typed(
+            exts.len(),
+            a.capacity,
+            a.count_out,
+            a.props,
+            "properties",
+            |i, p| {
+                write_fixed(&mut p.extension_name, exts[i].0);
+                p.extension_version = exts[i].1;
+            },
+        )
+    }
 }
 
 /// The extensions of `info` (all of them offered, else XR_ERROR_EXTENSION_NOT_PRESENT).
@@ -185,69 +183,64 @@ unsafe fn enabled_extensions(info: &xr::InstanceCreateInfo, hands: bool) -> Res<
     Ok(ext)
 }
 
-pub unsafe extern "system" fn create_instance(
-    info: *const xr::InstanceCreateInfo,
-    out: *mut xr::Instance,
-) -> xr::Result {
-    guard("xrCreateInstance", || {
-        // SAFETY: the loader passes the application's create info.
-        let info = unsafe { typed_input(info, "createInfo")? };
-        let out = output(out, "instance")?;
-        if info.create_flags != xr::InstanceCreateFlags::EMPTY {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createFlags must be 0"
-            );
-        }
-        let app = &info.application_info;
-        match fixed_str(&app.application_name) {
-            Some(n) if !n.is_empty() => {}
-            _ => bail!(
-                xr::Result::ERROR_NAME_INVALID,
-                "applicationInfo.applicationName is empty or not NUL-terminated"
-            ),
-        }
-        if fixed_str(&app.engine_name).is_none() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "applicationInfo.engineName is not NUL-terminated"
-            );
-        }
-        if app.api_version.major() != 1 || app.api_version.minor() != 0 {
-            return Err(quiet(xr::Result::ERROR_API_VERSION_UNSUPPORTED));
-        }
-        let cfg = Config::from_env();
-        // SAFETY: the application's array of enabledExtensionCount names.
-        let ext = unsafe { enabled_extensions(info, cfg.hands)? };
-        let motion = Motion::load(cfg.motion.as_deref());
-        let mut rt = lock();
-        let h = rt.new_handle();
-        rt.instances.insert(
-            h,
-            Instance {
-                cfg,
-                ext,
-                paths: Paths::default(),
-                events: VecDeque::new(),
-                violations: Vec::new(),
-                system_fetched: false,
-                vk: Default::default(),
-                suggestions: Default::default(),
-                motion,
-                frames_total: 0,
-                report: None,
-            },
+/// xrCreateInstance.
+pub unsafe fn create_instance(a: CreateInstance) -> Res {
+    // SAFETY: the loader passes the application's create info.
+    let info = unsafe { typed_input(a.info, "createInfo")? };
+    let out = output(a.out, "instance")?;
+    if info.create_flags != xr::InstanceCreateFlags::EMPTY {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "createFlags must be 0"
         );
-        hand_out(out, h)
-    })
+    }
+    let app = &info.application_info;
+    match fixed_str(&app.application_name) {
+        Some(n) if !n.is_empty() => {}
+        _ => bail!(
+            xr::Result::ERROR_NAME_INVALID,
+            "applicationInfo.applicationName is empty or not NUL-terminated"
+        ),
+    }
+    if fixed_str(&app.engine_name).is_none() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "applicationInfo.engineName is not NUL-terminated"
+        );
+    }
+    if app.api_version.major() != 1 || app.api_version.minor() != 0 {
+        return Err(quiet(xr::Result::ERROR_API_VERSION_UNSUPPORTED));
+    }
+    let cfg = Config::from_env();
+    // SAFETY: the application's array of enabledExtensionCount names.
+    let ext = unsafe { enabled_extensions(info, cfg.hands)? };
+    let motion = Motion::load(cfg.motion.as_deref());
+    let mut rt = lock();
+    let h = rt.new_handle();
+    rt.instances.insert(
+        h,
+        Instance {
+            cfg,
+            ext,
+            paths: Paths::default(),
+            events: VecDeque::new(),
+            violations: Vec::new(),
+            system_fetched: false,
+            vk: Default::default(),
+            suggestions: Default::default(),
+            motion,
+            frames_total: 0,
+            report: None,
+        },
+    );
+    hand_out(out, h)
 }
 
-pub unsafe extern "system" fn destroy_instance(instance: xr::Instance) -> xr::Result {
-    locked("xrDestroyInstance", |rt| {
-        rt.instance(instance)?;
-        destroy(rt, instance.into_raw());
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrDestroyInstance.
+pub unsafe fn destroy_instance(rt: &mut Runtime, a: DestroyInstance) -> Res {
+    rt.instance(a.instance)?;
+    destroy(rt, a.instance.into_raw());
+    Ok(xr::Result::SUCCESS)
 }
 
 fn destroy(rt: &mut Runtime, raw: u64) {
@@ -275,18 +268,14 @@ fn destroy(rt: &mut Runtime, raw: u64) {
     }
 }
 
-pub unsafe extern "system" fn get_instance_properties(
-    instance: xr::Instance,
-    props: *mut xr::InstanceProperties,
-) -> xr::Result {
-    locked("xrGetInstanceProperties", |rt| {
-        rt.instance(instance)?;
-        // SAFETY: the application's structure.
-        let p = unsafe { typed_output(props, "instanceProperties")? };
-        p.runtime_version = xr::Version::new(0, 1, 0);
-        write_fixed(&mut p.runtime_name, RUNTIME_NAME);
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrGetInstanceProperties.
+pub unsafe fn get_instance_properties(rt: &mut Runtime, a: GetInstanceProperties) -> Res {
+    rt.instance(a.instance)?;
+    // SAFETY: the application's structure.
+    let p = unsafe { typed_output(a.props, "instanceProperties")? };
+    p.runtime_version = xr::Version::new(0, 1, 0);
+    write_fixed(&mut p.runtime_name, RUNTIME_NAME);
+    Ok(xr::Result::SUCCESS)
 }
 
 /// Writes the name of a value into the application's fixed-size buffer of `size`
@@ -306,26 +295,22 @@ fn to_string(
     Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn result_to_string(
-    instance: xr::Instance,
-    value: xr::Result,
-    buffer: *mut c_char,
-) -> xr::Result {
-    locked("xrResultToString", |rt| {
-        let size = xr::MAX_RESULT_STRING_SIZE;
-        to_string(rt, instance, buffer, size, &result_name(value))
-    })
+/// xrResultToString.
+pub unsafe fn result_to_string(rt: &mut Runtime, a: ResultToString) -> Res {
+    let size = xr::MAX_RESULT_STRING_SIZE;
+    to_string(rt, a.instance, a.buffer, size, &result_name(a.value))
 }
 
-pub unsafe extern "system" fn structure_type_to_string(
-    instance: xr::Instance,
-    value: xr::StructureType,
-    buffer: *mut c_char,
-) -> xr::Result {
-    locked("xrStructureTypeToString", |rt| {
-        let size = xr::MAX_STRUCTURE_NAME_SIZE;
-        to_string(rt, instance, buffer, size, &structure_type_name(value))
-    })
+/// xrStructureTypeToString.
+pub unsafe fn structure_type_to_string(rt: &mut Runtime, a: StructureTypeToString) -> Res {
+    let size = xr::MAX_STRUCTURE_NAME_SIZE;
+    to_string(
+        rt,
+        a.instance,
+        a.buffer,
+        size,
+        &structure_type_name(a.value),
+    )
 }
 
 /// Writes an event into the application's XrEventDataBuffer.
@@ -354,116 +339,96 @@ fn write_event(data: &mut xr::EventDataBuffer, ev: &Event) {
     }
 }
 
-pub unsafe extern "system" fn poll_event(
-    instance: xr::Instance,
-    data: *mut xr::EventDataBuffer,
-) -> xr::Result {
-    locked("xrPollEvent", |rt| {
-        let inst = rt.instance(instance)?;
-        // SAFETY: the application's buffer.
-        let data = unsafe { typed_output(data, "eventData")? };
-        let Some(ev) = inst.events.pop_front() else {
-            return Ok(xr::Result::EVENT_UNAVAILABLE);
-        };
-        if let (EventKind::State(state), Some(s)) = (&ev.kind, rt.sessions.get_mut(&ev.session)) {
-            s.state = *state;
-        }
-        write_event(data, &ev);
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrPollEvent.
+pub unsafe fn poll_event(rt: &mut Runtime, a: PollEvent) -> Res {
+    let inst = rt.instance(a.instance)?;
+    // SAFETY: the application's buffer.
+    let data = unsafe { typed_output(a.data, "eventData")? };
+    let Some(ev) = inst.events.pop_front() else {
+        return Ok(xr::Result::EVENT_UNAVAILABLE);
+    };
+    if let (EventKind::State(state), Some(s)) = (&ev.kind, rt.sessions.get_mut(&ev.session)) {
+        s.state = *state;
+    }
+    write_event(data, &ev);
+    Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn string_to_path(
-    instance: xr::Instance,
-    s: *const c_char,
-    out: *mut xr::Path,
-) -> xr::Result {
-    locked("xrStringToPath", |rt| {
-        let inst = rt.instance(instance)?;
-        // SAFETY: the application passes a NUL-terminated string.
-        let s = unsafe { c_str(s, "pathString")? };
-        let out = output(out, "path")?;
-        if !path_well_formed(&s) {
-            bail!(
-                xr::Result::ERROR_PATH_FORMAT_INVALID,
-                "{s:?} is not a well-formed path"
-            );
-        }
-        let id = inst.paths.intern(&s);
-        // SAFETY: checked non-null.
-        unsafe { *out = xr::Path::from_raw(id) };
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrStringToPath.
+pub unsafe fn string_to_path(rt: &mut Runtime, a: StringToPath) -> Res {
+    let inst = rt.instance(a.instance)?;
+    // SAFETY: the application passes a NUL-terminated string.
+    let s = unsafe { c_str(a.s, "pathString")? };
+    let out = output(a.out, "path")?;
+    if !path_well_formed(&s) {
+        bail!(
+            xr::Result::ERROR_PATH_FORMAT_INVALID,
+            "{s:?} is not a well-formed path"
+        );
+    }
+    let id = inst.paths.intern(&s);
+    // SAFETY: checked non-null.
+    unsafe { *out = xr::Path::from_raw(id) };
+    Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn path_to_string(
-    instance: xr::Instance,
-    path: xr::Path,
-    capacity: u32,
-    count_out: *mut u32,
-    buffer: *mut c_char,
-) -> xr::Result {
-    locked("xrPathToString", |rt| {
-        let inst = rt.instance(instance)?;
-        let Some(name) = inst.paths.name(path.into_raw()) else {
-            bail!(
-                xr::Result::ERROR_PATH_INVALID,
-                "path {} is not a valid XrPath",
-                path.into_raw()
-            );
-        };
-        // SAFETY: the two-call helper checks the pointers.
-        unsafe { two_call_str(name, capacity, count_out, buffer, "buffer") }
-    })
+/// xrPathToString.
+pub unsafe fn path_to_string(rt: &mut Runtime, a: PathToString) -> Res {
+    let inst = rt.instance(a.instance)?;
+    let Some(name) = inst.paths.name(a.path.into_raw()) else {
+        bail!(
+            xr::Result::ERROR_PATH_INVALID,
+            "path {} is not a valid XrPath",
+            a.path.into_raw()
+        );
+    };
+    // SAFETY: the two-call helper checks the pointers.
+    unsafe { two_call_str(name, a.capacity, a.count_out, a.buffer, "buffer") }
 }
 
+/// xrConvertTimespecTimeToTimeKHR.
 // time_t and c_long are i64 only on 64-bit targets; the conversions keep 32-bit building.
 #[allow(clippy::useless_conversion)]
-pub unsafe extern "system" fn convert_timespec_time_to_time(
-    instance: xr::Instance,
-    ts: *const libc::timespec,
-    out: *mut xr::Time,
-) -> xr::Result {
-    locked("xrConvertTimespecTimeToTimeKHR", |rt| {
-        rt.instance(instance)?;
-        // SAFETY: the application passes a valid timespec.
-        let ts = unsafe { input(ts, "timespecTime")? };
-        let out = output(out, "time")?;
-        let ns = i64::from(ts.tv_sec)
-            .checked_mul(1_000_000_000)
-            .and_then(|v| v.checked_add(i64::from(ts.tv_nsec)));
-        match ns {
-            Some(ns) if ns > 0 && (0..1_000_000_000).contains(&i64::from(ts.tv_nsec)) => {
-                // SAFETY: checked non-null.
-                unsafe { *out = xr::Time::from_nanos(ns) };
-                Ok(xr::Result::SUCCESS)
-            }
-            _ => bail!(
-                xr::Result::ERROR_TIME_INVALID,
-                "timespec {{{}, {}}} is not a valid time",
-                ts.tv_sec,
-                ts.tv_nsec
-            ),
+pub unsafe fn convert_timespec_time_to_time(
+    rt: &mut Runtime,
+    a: ConvertTimespecTimeToTimeKHR,
+) -> Res {
+    rt.instance(a.instance)?;
+    // SAFETY: the application passes a valid timespec.
+    let ts = unsafe { input(a.ts, "timespecTime")? };
+    let out = output(a.out, "time")?;
+    let ns = i64::from(ts.tv_sec)
+        .checked_mul(1_000_000_000)
+        .and_then(|v| v.checked_add(i64::from(ts.tv_nsec)));
+    match ns {
+        Some(ns) if ns > 0 && (0..1_000_000_000).contains(&i64::from(ts.tv_nsec)) => {
+            // SAFETY: checked non-null.
+            unsafe { *out = xr::Time::from_nanos(ns) };
+            Ok(xr::Result::SUCCESS)
         }
-    })
+        _ => bail!(
+            xr::Result::ERROR_TIME_INVALID,
+            "timespec {{{}, {}}} is not a valid time",
+            ts.tv_sec,
+            ts.tv_nsec
+        ),
+    }
 }
 
-pub unsafe extern "system" fn convert_time_to_timespec_time(
-    instance: xr::Instance,
-    time: xr::Time,
-    out: *mut libc::timespec,
-) -> xr::Result {
-    locked("xrConvertTimeToTimespecTimeKHR", |rt| {
-        rt.instance(instance)?;
-        let out = output(out, "timespecTime")?;
-        let ns = check_time(time, "time")?;
-        // SAFETY: checked non-null.
-        unsafe {
-            (*out).tv_sec = (ns / 1_000_000_000) as libc::time_t;
-            (*out).tv_nsec = (ns % 1_000_000_000) as libc::c_long;
-        }
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrConvertTimeToTimespecTimeKHR.
+pub unsafe fn convert_time_to_timespec_time(
+    rt: &mut Runtime,
+    a: ConvertTimeToTimespecTimeKHR,
+) -> Res {
+    rt.instance(a.instance)?;
+    let out = output(a.out, "timespecTime")?;
+    let ns = check_time(a.time, "time")?;
+    // SAFETY: checked non-null.
+    unsafe {
+        (*out).tv_sec = (ns / 1_000_000_000) as libc::time_t;
+        (*out).tv_nsec = (ns % 1_000_000_000) as libc::c_long;
+    }
+    Ok(xr::Result::SUCCESS)
 }
 
 #[cfg(test)]

@@ -120,7 +120,7 @@ pub unsafe extern "system" fn xrNegotiateLoaderRuntimeInterface(
             } else {
                 ours
             };
-        req.get_instance_proc_addr = Some(dispatch::get_instance_proc_addr);
+        req.get_instance_proc_addr = Some(dispatch::entry::GetInstanceProcAddr);
         Ok(xr::Result::SUCCESS)
     })
 }

@@ -10,6 +10,9 @@ use ash::vk::Handle as _;
 use openxr_sys as xr;
 use xr::Handle as _;
 
+use crate::dispatch::args::{
+    BeginSession, CreateSession, DestroySession, EndSession, RequestExitSession,
+};
 use crate::dump::Capture;
 use crate::frame::FrameClock;
 use crate::input::SyncState;
@@ -17,7 +20,7 @@ use crate::instance::{Event, EventKind, Instance};
 use crate::state::{owned, Runtime};
 use crate::system::{check_system, check_view_config};
 use crate::util::{
-    bail, find_in_chain, hand_out, locked, now_ns, output, quiet, state_name, typed_input, Res,
+    bail, find_in_chain, hand_out, now_ns, output, quiet, state_name, typed_input, Res,
 };
 use crate::vulkan::{load_instance, SessionVk};
 
@@ -220,66 +223,61 @@ impl Session {
     }
 }
 
-pub unsafe extern "system" fn create_session(
-    instance: xr::Instance,
-    info: *const xr::SessionCreateInfo,
-    out: *mut xr::Session,
-) -> xr::Result {
-    locked("xrCreateSession", |rt| {
-        let inst_raw = instance.into_raw();
-        let inst = rt.instance(instance)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "createInfo")? };
-        let out = output(out, "session")?;
-        if info.create_flags != xr::SessionCreateFlags::EMPTY {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.createFlags must be 0"
-            );
+/// xrCreateSession.
+pub unsafe fn create_session(rt: &mut Runtime, a: CreateSession) -> Res {
+    let inst_raw = a.instance.into_raw();
+    let inst = rt.instance(a.instance)?;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "createInfo")? };
+    let out = output(a.out, "session")?;
+    if info.create_flags != xr::SessionCreateFlags::EMPTY {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "createInfo.createFlags must be 0"
+        );
+    }
+    check_system(inst, info.system_id)?;
+    if !inst.vk.requirements_queried {
+        bail!(
+            xr::Result::ERROR_GRAPHICS_REQUIREMENTS_CALL_MISSING,
+            "xrGetVulkanGraphicsRequirements2KHR was not called before xrCreateSession"
+        );
+    }
+    // SAFETY: walking the application's input chain.
+    let binding =
+        unsafe { find_in_chain(info.next, xr::StructureType::GRAPHICS_BINDING_VULKAN_KHR) };
+    if binding.is_null() || !inst.ext.vulkan2 {
+        bail!(
+            xr::Result::ERROR_GRAPHICS_DEVICE_INVALID,
+            "no XrGraphicsBindingVulkan2KHR in createInfo.next (and XR_KHR_vulkan_enable2 enabled)"
+        );
+    }
+    // SAFETY: the chained structure has this type, as its `type` says.
+    let b = unsafe { &*(binding as *const xr::GraphicsBindingVulkanKHR) };
+    let mut soft = Vec::new();
+    let (ash_instance, pd, device) = check_binding(inst, b, &mut soft)?;
+    if rt.sessions.values().any(|s| s.instance == inst_raw) {
+        return Err(quiet(xr::Result::ERROR_LIMIT_REACHED));
+    }
+    let (family, queue) = (b.queue_family_index, b.queue_index);
+    // SAFETY: the device and queue were validated against the records above.
+    let svk = match unsafe { SessionVk::new(ash_instance, pd, device, family, queue) } {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("xr-headless: cannot set up Vulkan for the session: {e}");
+            return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
         }
-        check_system(inst, info.system_id)?;
-        if !inst.vk.requirements_queried {
-            bail!(
-                xr::Result::ERROR_GRAPHICS_REQUIREMENTS_CALL_MISSING,
-                "xrGetVulkanGraphicsRequirements2KHR was not called before xrCreateSession"
-            );
-        }
-        // SAFETY: walking the application's input chain.
-        let binding =
-            unsafe { find_in_chain(info.next, xr::StructureType::GRAPHICS_BINDING_VULKAN_KHR) };
-        if binding.is_null() || !inst.ext.vulkan2 {
-            bail!(
-                xr::Result::ERROR_GRAPHICS_DEVICE_INVALID,
-                "no XrGraphicsBindingVulkan2KHR in createInfo.next (and XR_KHR_vulkan_enable2 enabled)"
-            );
-        }
-        // SAFETY: the chained structure has this type, as its `type` says.
-        let b = unsafe { &*(binding as *const xr::GraphicsBindingVulkanKHR) };
-        let mut soft = Vec::new();
-        let (ash_instance, pd, device) = check_binding(inst, b, &mut soft)?;
-        if rt.sessions.values().any(|s| s.instance == inst_raw) {
-            return Err(quiet(xr::Result::ERROR_LIMIT_REACHED));
-        }
-        let (family, queue) = (b.queue_family_index, b.queue_index);
-        // SAFETY: the device and queue were validated against the records above.
-        let svk = match unsafe { SessionVk::new(ash_instance, pd, device, family, queue) } {
-            Ok(v) => v,
-            Err(e) => {
-                eprintln!("xr-headless: cannot set up Vulkan for the session: {e}");
-                return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
-            }
-        };
-        for m in soft {
-            rt.violation(inst_raw, m.to_owned());
-        }
-        let h = rt.new_handle();
-        let mut s = Session::new(inst_raw, svk);
-        let inst = rt.instances.get_mut(&inst_raw).expect("checked above");
-        queue_state(inst, &mut s, h, xr::SessionState::IDLE);
-        queue_state(inst, &mut s, h, xr::SessionState::READY);
-        rt.sessions.insert(h, s);
-        hand_out(out, h)
-    })
+    };
+    for m in soft {
+        rt.violation(inst_raw, m.to_owned());
+    }
+    let h = rt.new_handle();
+    let mut s = Session::new(inst_raw, svk);
+    let inst = rt.instances.get_mut(&inst_raw).expect("checked above");
+    queue_state(inst, &mut s, h, xr::SessionState::IDLE);
+    queue_state(inst, &mut s, h, xr::SessionState::READY);
+    rt.sessions.insert(h, s);
+    hand_out(out, h)
 }
 
 /// Tears a session down with its children (reporting children the application leaked).
@@ -328,79 +326,72 @@ pub fn destroy(rt: &mut Runtime, h: u64) {
     }
 }
 
-pub unsafe extern "system" fn destroy_session(session: xr::Session) -> xr::Result {
-    locked("xrDestroySession", |rt| {
-        rt.session(session)?;
-        destroy(rt, session.into_raw());
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrDestroySession.
+pub unsafe fn destroy_session(rt: &mut Runtime, a: DestroySession) -> Res {
+    rt.session(a.session)?;
+    destroy(rt, a.session.into_raw());
+    Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn begin_session(
-    session: xr::Session,
-    info: *const xr::SessionBeginInfo,
-) -> xr::Result {
-    locked("xrBeginSession", |rt| {
-        let s = rt.live_session(session)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "beginInfo")? };
-        if s.running {
-            bail!(
-                xr::Result::ERROR_SESSION_RUNNING,
-                "the session is already running"
-            );
-        }
-        if s.state != xr::SessionState::READY {
-            bail!(
-                xr::Result::ERROR_SESSION_NOT_READY,
-                "the session is {} (as last polled), not READY",
-                state_name(s.state)
-            );
-        }
-        check_view_config(info.primary_view_configuration_type)?;
-        s.running = true;
-        s.begin_time = now_ns();
-        s.frame = FrameClock::default();
-        s.frames_since_begin = 0;
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrBeginSession.
+pub unsafe fn begin_session(rt: &mut Runtime, a: BeginSession) -> Res {
+    let s = rt.live_session(a.session)?;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "beginInfo")? };
+    if s.running {
+        bail!(
+            xr::Result::ERROR_SESSION_RUNNING,
+            "the session is already running"
+        );
+    }
+    if s.state != xr::SessionState::READY {
+        bail!(
+            xr::Result::ERROR_SESSION_NOT_READY,
+            "the session is {} (as last polled), not READY",
+            state_name(s.state)
+        );
+    }
+    check_view_config(info.primary_view_configuration_type)?;
+    s.running = true;
+    s.begin_time = now_ns();
+    s.frame = FrameClock::default();
+    s.frames_since_begin = 0;
+    Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn end_session(session: xr::Session) -> xr::Result {
-    locked("xrEndSession", |rt| {
-        let s = rt.live_session(session)?;
-        s.require_running()?;
-        if s.state != xr::SessionState::STOPPING {
-            bail!(
-                xr::Result::ERROR_SESSION_NOT_STOPPING,
-                "the session is {} (as last polled), not STOPPING",
-                state_name(s.state)
-            );
-        }
-        let h = session.into_raw();
-        let (inst, s) = rt.instance_and_session(h);
-        s.running = false;
-        s.frame = FrameClock::default();
-        queue_state(inst, s, h, xr::SessionState::IDLE);
-        let next = if s.exit_requested {
-            xr::SessionState::EXITING
-        } else {
-            xr::SessionState::READY
-        };
-        queue_state(inst, s, h, next);
-        if inst.cfg.dump.is_some() {
-            crate::dump::write(rt, h);
-        }
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrEndSession.
+pub unsafe fn end_session(rt: &mut Runtime, a: EndSession) -> Res {
+    let s = rt.live_session(a.session)?;
+    s.require_running()?;
+    if s.state != xr::SessionState::STOPPING {
+        bail!(
+            xr::Result::ERROR_SESSION_NOT_STOPPING,
+            "the session is {} (as last polled), not STOPPING",
+            state_name(s.state)
+        );
+    }
+    let h = a.session.into_raw();
+    let (inst, s) = rt.instance_and_session(h);
+    s.running = false;
+    s.frame = FrameClock::default();
+    queue_state(inst, s, h, xr::SessionState::IDLE);
+    let next = if s.exit_requested {
+        xr::SessionState::EXITING
+    } else {
+        xr::SessionState::READY
+    };
+    queue_state(inst, s, h, next);
+    if inst.cfg.dump.is_some() {
+        crate::dump::write(rt, h);
+    }
+    Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn request_exit_session(session: xr::Session) -> xr::Result {
-    locked("xrRequestExitSession", |rt| {
-        rt.live_session(session)?.require_running()?;
-        let h = session.into_raw();
-        let (inst, s) = rt.instance_and_session(h);
-        exit_chain(inst, s, h);
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrRequestExitSession.
+pub unsafe fn request_exit_session(rt: &mut Runtime, a: RequestExitSession) -> Res {
+    rt.live_session(a.session)?.require_running()?;
+    let h = a.session.into_raw();
+    let (inst, s) = rt.instance_and_session(h);
+    exit_chain(inst, s, h);
+    Ok(xr::Result::SUCCESS)
 }

@@ -6,12 +6,16 @@
 use openxr_sys as xr;
 use xr::Handle as _;
 
+use crate::dispatch::args::{
+    CreateActionSpace, CreateReferenceSpace, DestroySpace, EnumerateReferenceSpaces,
+    GetReferenceSpaceBoundsRect, LocateSpace, LocateViews,
+};
 use crate::motion::Hand;
 use crate::state::Runtime;
 use crate::system::check_view_config;
 use crate::util::{
-    bail, check_pose, check_time, compose, fill_typed, find_in_out_chain, hand_out, invert, locked,
-    output, quiet, two_call, two_call_count, typed_input, typed_output, v3, Res, IDENTITY,
+    bail, check_pose, check_time, compose, fill_typed, find_in_out_chain, hand_out, invert, output,
+    quiet, two_call, two_call_count, typed_input, typed_output, v3, Res, IDENTITY,
 };
 
 /// Head pose in STAGE: standing at the origin, eyes 1.6 m up, looking down -Z.
@@ -137,130 +141,111 @@ pub fn check_space(rt: &mut Runtime, space: xr::Space, session: u64, what: &str)
     Ok(space.into_raw())
 }
 
-pub unsafe extern "system" fn enumerate_reference_spaces(
-    session: xr::Session,
-    capacity: u32,
-    count_out: *mut u32,
-    out: *mut xr::ReferenceSpaceType,
-) -> xr::Result {
-    locked("xrEnumerateReferenceSpaces", |rt| {
-        rt.live_session(session)?;
-        // SAFETY: the helper checks pointers and capacity.
-        unsafe { two_call(&REFERENCE_SPACES, capacity, count_out, out, "spaces") }
-    })
+/// xrEnumerateReferenceSpaces.
+pub unsafe fn enumerate_reference_spaces(rt: &mut Runtime, a: EnumerateReferenceSpaces) -> Res {
+    rt.live_session(a.session)?;
+    // SAFETY: the helper checks pointers and capacity.
+    unsafe { two_call(&REFERENCE_SPACES, a.capacity, a.count_out, a.out, "spaces") }
 }
 
-pub unsafe extern "system" fn create_reference_space(
-    session: xr::Session,
-    info: *const xr::ReferenceSpaceCreateInfo,
-    out: *mut xr::Space,
-) -> xr::Result {
-    locked("xrCreateReferenceSpace", |rt| {
-        rt.live_session(session)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "createInfo")? };
-        let out = output(out, "space")?;
-        check_reference_type(info.reference_space_type)?;
-        check_pose(
-            &info.pose_in_reference_space,
-            "createInfo.poseInReferenceSpace",
-        )?;
-        let h = rt.new_handle();
-        let space = Space {
-            session: session.into_raw(),
-            kind: SpaceKind::Reference(info.reference_space_type),
-            offset: info.pose_in_reference_space,
-        };
-        rt.spaces.insert(h, space);
-        hand_out(out, h)
-    })
+/// xrCreateReferenceSpace.
+pub unsafe fn create_reference_space(rt: &mut Runtime, a: CreateReferenceSpace) -> Res {
+    rt.live_session(a.session)?;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "createInfo")? };
+    let out = output(a.out, "space")?;
+    check_reference_type(info.reference_space_type)?;
+    check_pose(
+        &info.pose_in_reference_space,
+        "createInfo.poseInReferenceSpace",
+    )?;
+    let h = rt.new_handle();
+    let space = Space {
+        session: a.session.into_raw(),
+        kind: SpaceKind::Reference(info.reference_space_type),
+        offset: info.pose_in_reference_space,
+    };
+    rt.spaces.insert(h, space);
+    hand_out(out, h)
 }
 
-pub unsafe extern "system" fn create_action_space(
-    session: xr::Session,
-    info: *const xr::ActionSpaceCreateInfo,
-    out: *mut xr::Space,
-) -> xr::Result {
-    locked("xrCreateActionSpace", |rt| {
-        let inst_raw = rt.live_session(session)?.instance;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "createInfo")? };
-        let out = output(out, "space")?;
-        let action = rt.action(info.action)?;
-        let set = action.set;
-        if action.ty != xr::ActionType::POSE_INPUT {
+/// xrCreateActionSpace.
+pub unsafe fn create_action_space(rt: &mut Runtime, a: CreateActionSpace) -> Res {
+    let inst_raw = rt.live_session(a.session)?.instance;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "createInfo")? };
+    let out = output(a.out, "space")?;
+    let action = rt.action(info.action)?;
+    let set = action.set;
+    if action.ty != xr::ActionType::POSE_INPUT {
+        bail!(
+            xr::Result::ERROR_ACTION_TYPE_MISMATCH,
+            "createInfo.action is not a POSE_INPUT action"
+        );
+    }
+    let sub = info.subaction_path.into_raw();
+    if sub != 0 && !action.subactions.contains(&sub) {
+        let Some(name) = rt.instances[&inst_raw].paths.name(sub) else {
             bail!(
-                xr::Result::ERROR_ACTION_TYPE_MISMATCH,
-                "createInfo.action is not a POSE_INPUT action"
+                xr::Result::ERROR_PATH_INVALID,
+                "subactionPath {sub} is not a valid XrPath"
             );
-        }
-        let sub = info.subaction_path.into_raw();
-        if sub != 0 && !action.subactions.contains(&sub) {
-            let Some(name) = rt.instances[&inst_raw].paths.name(sub) else {
-                bail!(
-                    xr::Result::ERROR_PATH_INVALID,
-                    "subactionPath {sub} is not a valid XrPath"
-                );
-            };
-            bail!(
-                xr::Result::ERROR_PATH_UNSUPPORTED,
-                "subactionPath {name} is not one of the action's subaction paths"
-            );
-        }
-        if rt
-            .action_sets
-            .get(&set)
-            .is_none_or(|s| s.instance != inst_raw)
-        {
-            bail!(
-                xr::Result::ERROR_HANDLE_INVALID,
-                "createInfo.action belongs to another instance"
-            );
-        }
-        check_pose(&info.pose_in_action_space, "createInfo.poseInActionSpace")?;
-        let h = rt.new_handle();
-        let space = Space {
-            session: session.into_raw(),
-            kind: SpaceKind::Action {
-                action: info.action.into_raw(),
-                subaction: sub,
-            },
-            offset: info.pose_in_action_space,
         };
-        rt.spaces.insert(h, space);
-        hand_out(out, h)
-    })
+        bail!(
+            xr::Result::ERROR_PATH_UNSUPPORTED,
+            "subactionPath {name} is not one of the action's subaction paths"
+        );
+    }
+    if rt
+        .action_sets
+        .get(&set)
+        .is_none_or(|s| s.instance != inst_raw)
+    {
+        bail!(
+            xr::Result::ERROR_HANDLE_INVALID,
+            "createInfo.action belongs to another instance"
+        );
+    }
+    check_pose(&info.pose_in_action_space, "createInfo.poseInActionSpace")?;
+    let h = rt.new_handle();
+    let space = Space {
+        session: a.session.into_raw(),
+        kind: SpaceKind::Action {
+            action: info.action.into_raw(),
+            subaction: sub,
+        },
+        offset: info.pose_in_action_space,
+    };
+    rt.spaces.insert(h, space);
+    hand_out(out, h)
 }
 
-pub unsafe extern "system" fn destroy_space(space: xr::Space) -> xr::Result {
-    locked("xrDestroySpace", |rt| {
-        rt.space(space)?;
-        rt.spaces.remove(&space.into_raw());
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrDestroySpace.
+pub unsafe fn destroy_space(rt: &mut Runtime, a: DestroySpace) -> Res {
+    rt.space(a.space)?;
+    rt.spaces.remove(&a.space.into_raw());
+    Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn get_reference_space_bounds_rect(
-    session: xr::Session,
-    ty: xr::ReferenceSpaceType,
-    bounds: *mut xr::Extent2Df,
-) -> xr::Result {
-    locked("xrGetReferenceSpaceBoundsRect", |rt| {
-        rt.live_session(session)?;
-        let bounds = output(bounds, "bounds")?;
-        check_reference_type(ty)?;
-        let (extent, code) = if ty == xr::ReferenceSpaceType::STAGE {
-            (STAGE_BOUNDS, xr::Result::SUCCESS)
-        } else {
-            (
-                xr::Extent2Df::default(),
-                xr::Result::SPACE_BOUNDS_UNAVAILABLE,
-            )
-        };
-        // SAFETY: checked non-null.
-        unsafe { *bounds = extent };
-        Ok(code)
-    })
+/// xrGetReferenceSpaceBoundsRect.
+pub unsafe fn get_reference_space_bounds_rect(
+    rt: &mut Runtime,
+    a: GetReferenceSpaceBoundsRect,
+) -> Res {
+    rt.live_session(a.session)?;
+    let bounds = output(a.bounds, "bounds")?;
+    check_reference_type(a.ty)?;
+    let (extent, code) = if a.ty == xr::ReferenceSpaceType::STAGE {
+        (STAGE_BOUNDS, xr::Result::SUCCESS)
+    } else {
+        (
+            xr::Extent2Df::default(),
+            xr::Result::SPACE_BOUNDS_UNAVAILABLE,
+        )
+    };
+    // SAFETY: checked non-null.
+    unsafe { *bounds = extent };
+    Ok(code)
 }
 
 /// Locates `space` relative to `base`: `Some(pose)` when both can be located.
@@ -293,32 +278,29 @@ fn space_pair(rt: &mut Runtime, space: xr::Space, base: xr::Space) -> Res<u64> {
     Ok(s1)
 }
 
-pub unsafe extern "system" fn locate_space(
-    space: xr::Space,
-    base: xr::Space,
-    time: xr::Time,
-    location: *mut xr::SpaceLocation,
-) -> xr::Result {
-    locked("xrLocateSpace", |rt| {
-        space_pair(rt, space, base)?;
-        // SAFETY: the application's structure.
-        let loc = unsafe { typed_output(location, "location")? };
-        let t = check_time(time, "time")?;
-        let (sp, bs) = (&rt.spaces[&space.into_raw()], &rt.spaces[&base.into_raw()]);
-        let located = relative(rt, sp, bs, t);
-        loc.location_flags = match located {
-            Some(_) => all_location_flags(),
-            None => xr::SpaceLocationFlags::EMPTY,
-        };
-        loc.pose = located.unwrap_or(IDENTITY);
-        // SAFETY: walking the application's output chain.
-        let vel = unsafe { find_in_out_chain(loc.next, xr::StructureType::SPACE_VELOCITY) };
-        // SAFETY: the chained structure has this type, as its `type` says.
-        if let Some(v) = unsafe { (vel as *mut xr::SpaceVelocity).as_mut() } {
-            (v.velocity_flags, v.linear_velocity, v.angular_velocity) = NO_VELOCITY;
-        }
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrLocateSpace.
+pub unsafe fn locate_space(rt: &mut Runtime, a: LocateSpace) -> Res {
+    space_pair(rt, a.space, a.base)?;
+    // SAFETY: the application's structure.
+    let loc = unsafe { typed_output(a.location, "location")? };
+    let t = check_time(a.time, "time")?;
+    let (sp, bs) = (
+        &rt.spaces[&a.space.into_raw()],
+        &rt.spaces[&a.base.into_raw()],
+    );
+    let located = relative(rt, sp, bs, t);
+    loc.location_flags = match located {
+        Some(_) => all_location_flags(),
+        None => xr::SpaceLocationFlags::EMPTY,
+    };
+    loc.pose = located.unwrap_or(IDENTITY);
+    // SAFETY: walking the application's output chain.
+    let vel = unsafe { find_in_out_chain(loc.next, xr::StructureType::SPACE_VELOCITY) };
+    // SAFETY: the chained structure has this type, as its `type` says.
+    if let Some(v) = unsafe { (vel as *mut xr::SpaceVelocity).as_mut() } {
+        (v.velocity_flags, v.linear_velocity, v.angular_velocity) = NO_VELOCITY;
+    }
+    Ok(xr::Result::SUCCESS)
 }
 
 /// The pose of each eye in STAGE.
@@ -331,46 +313,38 @@ fn eye_in_stage(eye: usize) -> xr::Posef {
     compose(HEAD, eye)
 }
 
-pub unsafe extern "system" fn locate_views(
-    session: xr::Session,
-    info: *const xr::ViewLocateInfo,
-    state: *mut xr::ViewState,
-    capacity: u32,
-    count_out: *mut u32,
-    views: *mut xr::View,
-) -> xr::Result {
-    locked("xrLocateViews", |rt| {
-        rt.live_session(session)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "viewLocateInfo")? };
-        // SAFETY: the application's structure.
-        let state = unsafe { typed_output(state, "viewState")? };
-        check_view_config(info.view_configuration_type)?;
-        let t = check_time(info.display_time, "displayTime")?;
-        let base = check_space(rt, info.space, session.into_raw(), "viewLocateInfo.space")?;
-        let base_pose = pose_in_stage(rt, &rt.spaces[&base], t);
-        // SAFETY: the helper checks pointers and capacity.
-        let fill = unsafe { two_call_count(2, capacity, count_out, "views")? };
-        state.view_state_flags = if base_pose.is_some() {
-            xr::ViewStateFlags::ORIENTATION_VALID
-                | xr::ViewStateFlags::POSITION_VALID
-                | xr::ViewStateFlags::ORIENTATION_TRACKED
-                | xr::ViewStateFlags::POSITION_TRACKED
-        } else {
-            xr::ViewStateFlags::EMPTY
+/// xrLocateViews.
+pub unsafe fn locate_views(rt: &mut Runtime, a: LocateViews) -> Res {
+    rt.live_session(a.session)?;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "viewLocateInfo")? };
+    // SAFETY: the application's structure.
+    let state = unsafe { typed_output(a.state, "viewState")? };
+    check_view_config(info.view_configuration_type)?;
+    let t = check_time(info.display_time, "displayTime")?;
+    let base = check_space(rt, info.space, a.session.into_raw(), "viewLocateInfo.space")?;
+    let base_pose = pose_in_stage(rt, &rt.spaces[&base], t);
+    // SAFETY: the helper checks pointers and capacity.
+    let fill = unsafe { two_call_count(2, a.capacity, a.count_out, "views")? };
+    state.view_state_flags = if base_pose.is_some() {
+        xr::ViewStateFlags::ORIENTATION_VALID
+            | xr::ViewStateFlags::POSITION_VALID
+            | xr::ViewStateFlags::ORIENTATION_TRACKED
+            | xr::ViewStateFlags::POSITION_TRACKED
+    } else {
+        xr::ViewStateFlags::EMPTY
+    };
+    if fill {
+        // SAFETY: the application's array has `capacity` (at least 2) views.
+        unsafe {
+            fill_typed(2, a.views, "views", |i, v| {
+                v.pose = match base_pose {
+                    Some(b) => compose(invert(b), eye_in_stage(i)),
+                    None => IDENTITY,
+                };
+                v.fov = FOV[i];
+            })?
         };
-        if fill {
-            // SAFETY: the application's array has `capacity` (at least 2) views.
-            unsafe {
-                fill_typed(2, views, "views", |i, v| {
-                    v.pose = match base_pose {
-                        Some(b) => compose(invert(b), eye_in_stage(i)),
-                        None => IDENTITY,
-                    };
-                    v.fov = FOV[i];
-                })?
-            };
-        }
-        Ok(xr::Result::SUCCESS)
-    })
+    }
+    Ok(xr::Result::SUCCESS)
 }

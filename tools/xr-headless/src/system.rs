@@ -5,11 +5,15 @@
 use openxr_sys as xr;
 
 use crate::config::MAX_IMAGE_SIZE;
+use crate::dispatch::args::{
+    EnumerateEnvironmentBlendModes, EnumerateViewConfigurationViews, EnumerateViewConfigurations,
+    GetSystem, GetSystemProperties, GetViewConfigurationProperties,
+};
 use crate::instance::Instance;
 use crate::state::Runtime;
 use crate::util::{
-    bail, find_in_out_chain, locked, output, quiet, two_call, two_call_typed, typed_input,
-    typed_output, write_fixed, Res,
+    bail, find_in_out_chain, output, quiet, two_call, two_call_typed, typed_input, typed_output,
+    write_fixed, Res,
 };
 
 pub const SYSTEM_ID: u64 = 1;
@@ -46,74 +50,64 @@ pub fn check_view_config(ty: xr::ViewConfigurationType) -> Res<()> {
     )
 }
 
-pub unsafe extern "system" fn get_system(
-    instance: xr::Instance,
-    info: *const xr::SystemGetInfo,
-    out: *mut xr::SystemId,
-) -> xr::Result {
-    locked("xrGetSystem", |rt| {
-        let inst = rt.instance(instance)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "getInfo")? };
-        let out = output(out, "systemId")?;
-        match info.form_factor {
-            xr::FormFactor::HEAD_MOUNTED_DISPLAY => {}
-            xr::FormFactor::HANDHELD_DISPLAY => {
-                return Err(quiet(xr::Result::ERROR_FORM_FACTOR_UNSUPPORTED))
-            }
-            f => bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "{} is not a valid XrFormFactor",
-                f.into_raw()
-            ),
+/// xrGetSystem.
+pub unsafe fn get_system(rt: &mut Runtime, a: GetSystem) -> Res {
+    let inst = rt.instance(a.instance)?;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "getInfo")? };
+    let out = output(a.out, "systemId")?;
+    match info.form_factor {
+        xr::FormFactor::HEAD_MOUNTED_DISPLAY => {}
+        xr::FormFactor::HANDHELD_DISPLAY => {
+            return Err(quiet(xr::Result::ERROR_FORM_FACTOR_UNSUPPORTED))
         }
-        if inst.cfg.no_hmd {
-            return Err(quiet(xr::Result::ERROR_FORM_FACTOR_UNAVAILABLE));
-        }
-        inst.system_fetched = true;
-        // SAFETY: checked non-null.
-        unsafe { *out = xr::SystemId::from_raw(SYSTEM_ID) };
-        Ok(xr::Result::SUCCESS)
-    })
+        f => bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{} is not a valid XrFormFactor",
+            f.into_raw()
+        ),
+    }
+    if inst.cfg.no_hmd {
+        return Err(quiet(xr::Result::ERROR_FORM_FACTOR_UNAVAILABLE));
+    }
+    inst.system_fetched = true;
+    // SAFETY: checked non-null.
+    unsafe { *out = xr::SystemId::from_raw(SYSTEM_ID) };
+    Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn get_system_properties(
-    instance: xr::Instance,
-    system: xr::SystemId,
-    props: *mut xr::SystemProperties,
-) -> xr::Result {
-    locked("xrGetSystemProperties", |rt| {
-        let inst = rt.instance(instance)?;
-        check_system(inst, system)?;
-        // SAFETY: the application's structure.
-        let p = unsafe { typed_output(props, "properties")? };
-        p.system_id = system;
-        p.vendor_id = 0;
-        write_fixed(&mut p.system_name, SYSTEM_NAME);
-        p.graphics_properties = xr::SystemGraphicsProperties {
-            max_swapchain_image_height: MAX_IMAGE_SIZE,
-            max_swapchain_image_width: MAX_IMAGE_SIZE,
-            max_layer_count: MAX_LAYERS,
+/// xrGetSystemProperties.
+pub unsafe fn get_system_properties(rt: &mut Runtime, a: GetSystemProperties) -> Res {
+    let inst = rt.instance(a.instance)?;
+    check_system(inst, a.system)?;
+    // SAFETY: the application's structure.
+    let p = unsafe { typed_output(a.props, "properties")? };
+    p.system_id = a.system;
+    p.vendor_id = 0;
+    write_fixed(&mut p.system_name, SYSTEM_NAME);
+    p.graphics_properties = xr::SystemGraphicsProperties {
+        max_swapchain_image_height: MAX_IMAGE_SIZE,
+        max_swapchain_image_width: MAX_IMAGE_SIZE,
+        max_layer_count: MAX_LAYERS,
+    };
+    p.tracking_properties = xr::SystemTrackingProperties {
+        orientation_tracking: xr::TRUE,
+        position_tracking: xr::TRUE,
+    };
+    if inst.ext.hands {
+        // SAFETY: walking the application's output chain.
+        let ht = unsafe {
+            find_in_out_chain(
+                p.next,
+                xr::StructureType::SYSTEM_HAND_TRACKING_PROPERTIES_EXT,
+            )
         };
-        p.tracking_properties = xr::SystemTrackingProperties {
-            orientation_tracking: xr::TRUE,
-            position_tracking: xr::TRUE,
-        };
-        if inst.ext.hands {
-            // SAFETY: walking the application's output chain.
-            let ht = unsafe {
-                find_in_out_chain(
-                    p.next,
-                    xr::StructureType::SYSTEM_HAND_TRACKING_PROPERTIES_EXT,
-                )
-            };
-            // SAFETY: the chained structure has this type, as its `type` says.
-            if let Some(ht) = unsafe { (ht as *mut xr::SystemHandTrackingPropertiesEXT).as_mut() } {
-                ht.supports_hand_tracking = xr::TRUE;
-            }
+        // SAFETY: the chained structure has this type, as its `type` says.
+        if let Some(ht) = unsafe { (ht as *mut xr::SystemHandTrackingPropertiesEXT).as_mut() } {
+            ht.supports_hand_tracking = xr::TRUE;
         }
-        Ok(xr::Result::SUCCESS)
-    })
+    }
+    Ok(xr::Result::SUCCESS)
 }
 
 /// The instance and system of a view configuration query, and the configuration.
@@ -129,73 +123,72 @@ fn check_view_query(
     Ok(inst)
 }
 
-pub unsafe extern "system" fn enumerate_view_configurations(
-    instance: xr::Instance,
-    system: xr::SystemId,
-    capacity: u32,
-    count_out: *mut u32,
-    out: *mut xr::ViewConfigurationType,
-) -> xr::Result {
-    locked("xrEnumerateViewConfigurations", |rt| {
-        check_system(rt.instance(instance)?, system)?;
-        let types = [xr::ViewConfigurationType::PRIMARY_STEREO];
-        // SAFETY: the helper checks pointers and capacity.
-        unsafe { two_call(&types, capacity, count_out, out, "viewConfigurationTypes") }
-    })
+/// xrEnumerateViewConfigurations.
+pub unsafe fn enumerate_view_configurations(
+    rt: &mut Runtime,
+    a: EnumerateViewConfigurations,
+) -> Res {
+    check_system(rt.instance(a.instance)?, a.system)?;
+    let types = [xr::ViewConfigurationType::PRIMARY_STEREO];
+    // SAFETY: the helper checks pointers and capacity.
+    unsafe {
+        two_call(
+            &types,
+            a.capacity,
+            a.count_out,
+            a.out,
+            "viewConfigurationTypes",
+        )
+    }
 }
 
-pub unsafe extern "system" fn get_view_configuration_properties(
-    instance: xr::Instance,
-    system: xr::SystemId,
-    ty: xr::ViewConfigurationType,
-    props: *mut xr::ViewConfigurationProperties,
-) -> xr::Result {
-    locked("xrGetViewConfigurationProperties", |rt| {
-        check_view_query(rt, instance, system, ty)?;
-        // SAFETY: the application's structure.
-        let p = unsafe { typed_output(props, "configurationProperties")? };
-        p.view_configuration_type = ty;
-        p.fov_mutable = xr::TRUE;
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrGetViewConfigurationProperties.
+pub unsafe fn get_view_configuration_properties(
+    rt: &mut Runtime,
+    a: GetViewConfigurationProperties,
+) -> Res {
+    check_view_query(rt, a.instance, a.system, a.ty)?;
+    // SAFETY: the application's structure.
+    let p = unsafe { typed_output(a.props, "configurationProperties")? };
+    p.view_configuration_type = a.ty;
+    p.fov_mutable = xr::TRUE;
+    Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn enumerate_view_configuration_views(
-    instance: xr::Instance,
-    system: xr::SystemId,
-    ty: xr::ViewConfigurationType,
-    capacity: u32,
-    count_out: *mut u32,
-    views: *mut xr::ViewConfigurationView,
-) -> xr::Result {
-    locked("xrEnumerateViewConfigurationViews", |rt| {
-        let cfg = &check_view_query(rt, instance, system, ty)?.cfg;
-        // SAFETY: the helper checks pointers and capacity.
-        unsafe {
-            two_call_typed(2, capacity, count_out, views, "views", |_, v| {
-                v.recommended_image_rect_width = cfg.width;
-                v.recommended_image_rect_height = cfg.height;
-                v.max_image_rect_width = MAX_IMAGE_SIZE;
-                v.max_image_rect_height = MAX_IMAGE_SIZE;
-                v.recommended_swapchain_sample_count = 1;
-                v.max_swapchain_sample_count = 1;
-            })
-        }
-    })
+/// xrEnumerateViewConfigurationViews.
+pub unsafe fn enumerate_view_configuration_views(
+    rt: &mut Runtime,
+    a: EnumerateViewConfigurationViews,
+) -> Res {
+    let cfg = &check_view_query(rt, a.instance, a.system, a.ty)?.cfg;
+    // SAFETY: the helper checks pointers and capacity.
+    unsafe {
+        two_call_typed(2, a.capacity, a.count_out, a.views, "views", |_, v| {
+            v.recommended_image_rect_width = cfg.width;
+            v.recommended_image_rect_height = cfg.height;
+            v.max_image_rect_width = MAX_IMAGE_SIZE;
+            v.max_image_rect_height = MAX_IMAGE_SIZE;
+            v.recommended_swapchain_sample_count = 1;
+            v.max_swapchain_sample_count = 1;
+        })
+    }
 }
 
-pub unsafe extern "system" fn enumerate_environment_blend_modes(
-    instance: xr::Instance,
-    system: xr::SystemId,
-    ty: xr::ViewConfigurationType,
-    capacity: u32,
-    count_out: *mut u32,
-    out: *mut xr::EnvironmentBlendMode,
-) -> xr::Result {
-    locked("xrEnumerateEnvironmentBlendModes", |rt| {
-        check_view_query(rt, instance, system, ty)?;
-        let modes = [xr::EnvironmentBlendMode::OPAQUE];
-        // SAFETY: the helper checks pointers and capacity.
-        unsafe { two_call(&modes, capacity, count_out, out, "environmentBlendModes") }
-    })
+/// xrEnumerateEnvironmentBlendModes.
+pub unsafe fn enumerate_environment_blend_modes(
+    rt: &mut Runtime,
+    a: EnumerateEnvironmentBlendModes,
+) -> Res {
+    check_view_query(rt, a.instance, a.system, a.ty)?;
+    let modes = [xr::EnvironmentBlendMode::OPAQUE];
+    // SAFETY: the helper checks pointers and capacity.
+    unsafe {
+        two_call(
+            &modes,
+            a.capacity,
+            a.count_out,
+            a.out,
+            "environmentBlendModes",
+        )
+    }
 }

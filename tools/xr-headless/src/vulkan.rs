@@ -15,9 +15,14 @@ use openxr_sys::platform::{
 };
 use xr::Handle as _;
 
+use crate::dispatch::args::{
+    CreateVulkanDeviceKHR, CreateVulkanInstanceKHR, GetVulkanGraphicsDevice2KHR,
+    GetVulkanGraphicsRequirements2KHR,
+};
 use crate::instance::Instance;
+use crate::state::Runtime;
 use crate::system::check_system;
-use crate::util::{bail, locked, output, quiet, typed_input, typed_output, Res, Typed};
+use crate::util::{bail, output, quiet, typed_input, typed_output, Res, Typed};
 
 /// A VkInstance made by xrCreateVulkanInstanceKHR, with the loader entry it came from.
 pub struct VkInstanceRec {
@@ -128,21 +133,19 @@ pub fn load_instance(vkx: &InstanceVk, raw: u64) -> Res<ash::Instance> {
     Ok(unsafe { ash::Instance::load(e.static_fn(), instance) })
 }
 
-pub unsafe extern "system" fn get_vulkan_graphics_requirements2(
-    instance: xr::Instance,
-    system: xr::SystemId,
-    req: *mut xr::GraphicsRequirementsVulkanKHR,
-) -> xr::Result {
-    locked("xrGetVulkanGraphicsRequirements2KHR", |rt| {
-        let inst = rt.instance(instance)?;
-        check_system(inst, system)?;
-        // SAFETY: the application's structure.
-        let r = unsafe { typed_output(req, "graphicsRequirements")? };
-        r.min_api_version_supported = MIN_VK;
-        r.max_api_version_supported = MAX_VK;
-        inst.vk.requirements_queried = true;
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrGetVulkanGraphicsRequirements2KHR.
+pub unsafe fn get_vulkan_graphics_requirements2(
+    rt: &mut Runtime,
+    a: GetVulkanGraphicsRequirements2KHR,
+) -> Res {
+    let inst = rt.instance(a.instance)?;
+    check_system(inst, a.system)?;
+    // SAFETY: the application's structure.
+    let r = unsafe { typed_output(a.req, "graphicsRequirements")? };
+    r.min_api_version_supported = MIN_VK;
+    r.max_api_version_supported = MAX_VK;
+    inst.vk.requirements_queried = true;
+    Ok(xr::Result::SUCCESS)
 }
 
 /// The create infos of xrCreateVulkanInstanceKHR and xrCreateVulkanDeviceKHR, which share
@@ -263,36 +266,30 @@ impl<T: CreateInfo, O> Creation<'_, T, O> {
     }
 }
 
-pub unsafe extern "system" fn create_vulkan_instance(
-    instance: xr::Instance,
-    info: *const xr::VulkanInstanceCreateInfoKHR,
-    out: *mut VkInstance,
-    vk_result: *mut VkResult,
-) -> xr::Result {
-    locked("xrCreateVulkanInstanceKHR", |rt| {
-        let inst = rt.instance(instance)?;
-        // SAFETY: the application's create info and outputs.
-        let c = unsafe { creation(inst, info, out, "vulkanInstance", vk_result)? };
-        // SAFETY: vkCreateInstance, a global command.
-        let create: vk::PFN_vkCreateInstance =
-            unsafe { c.command(std::ptr::null(), c"vkCreateInstance")? };
-        let mut handle = vk::Instance::null();
-        // SAFETY: the application's create info and allocator are passed through unchanged.
-        let r = unsafe {
-            create(
-                c.info.vulkan_create_info() as *const vk::InstanceCreateInfo,
-                c.info.vulkan_allocator(),
-                &mut handle,
-            )
-        };
-        if r == vk::Result::SUCCESS {
-            inst.vk.instances.push(VkInstanceRec {
-                raw: handle.as_raw(),
-                gipa: c.gipa,
-            });
-        }
-        c.finish(r, handle.as_raw() as usize as VkInstance)
-    })
+/// xrCreateVulkanInstanceKHR.
+pub unsafe fn create_vulkan_instance(rt: &mut Runtime, a: CreateVulkanInstanceKHR) -> Res {
+    let inst = rt.instance(a.instance)?;
+    // SAFETY: the application's create info and outputs.
+    let c = unsafe { creation(inst, a.info, a.out, "vulkanInstance", a.vk_result)? };
+    // SAFETY: vkCreateInstance, a global command.
+    let create: vk::PFN_vkCreateInstance =
+        unsafe { c.command(std::ptr::null(), c"vkCreateInstance")? };
+    let mut handle = vk::Instance::null();
+    // SAFETY: the application's create info and allocator are passed through unchanged.
+    let r = unsafe {
+        create(
+            c.info.vulkan_create_info() as *const vk::InstanceCreateInfo,
+            c.info.vulkan_allocator(),
+            &mut handle,
+        )
+    };
+    if r == vk::Result::SUCCESS {
+        inst.vk.instances.push(VkInstanceRec {
+            raw: handle.as_raw(),
+            gipa: c.gipa,
+        });
+    }
+    c.finish(r, handle.as_raw() as usize as VkInstance)
 }
 
 fn graphics_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option<u32> {
@@ -323,96 +320,85 @@ fn graphics_device(instance: &ash::Instance) -> Res<vk::PhysicalDevice> {
     })
 }
 
-pub unsafe extern "system" fn get_vulkan_graphics_device2(
-    instance: xr::Instance,
-    info: *const xr::VulkanGraphicsDeviceGetInfoKHR,
-    out: *mut VkPhysicalDevice,
-) -> xr::Result {
-    locked("xrGetVulkanGraphicsDevice2KHR", |rt| {
-        let inst = rt.instance(instance)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "getInfo")? };
-        check_system(inst, info.system_id)?;
-        let out = output(out, "vulkanPhysicalDevice")?;
-        if info.vulkan_instance.is_null() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "getInfo.vulkanInstance is NULL"
-            );
-        }
-        let raw = info.vulkan_instance as usize as u64;
-        let ours = inst.vk.instances.iter().any(|r| r.raw == raw);
-        let pd = graphics_device(&load_instance(&inst.vk, raw)?)?;
-        inst.vk.physical = Some((pd.as_raw(), raw));
-        // SAFETY: checked non-null.
-        unsafe { *out = pd.as_raw() as usize as VkPhysicalDevice };
-        if !ours {
-            rt.violation(
-                instance.into_raw(),
-                "xrGetVulkanGraphicsDevice2KHR: vulkanInstance was not created with xrCreateVulkanInstanceKHR".into(),
-            );
-        }
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrGetVulkanGraphicsDevice2KHR.
+pub unsafe fn get_vulkan_graphics_device2(rt: &mut Runtime, a: GetVulkanGraphicsDevice2KHR) -> Res {
+    let inst = rt.instance(a.instance)?;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "getInfo")? };
+    check_system(inst, info.system_id)?;
+    let out = output(a.out, "vulkanPhysicalDevice")?;
+    if info.vulkan_instance.is_null() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "getInfo.vulkanInstance is NULL"
+        );
+    }
+    let raw = info.vulkan_instance as usize as u64;
+    let ours = inst.vk.instances.iter().any(|r| r.raw == raw);
+    let pd = graphics_device(&load_instance(&inst.vk, raw)?)?;
+    inst.vk.physical = Some((pd.as_raw(), raw));
+    // SAFETY: checked non-null.
+    unsafe { *out = pd.as_raw() as usize as VkPhysicalDevice };
+    if !ours {
+        rt.violation(
+            a.instance.into_raw(),
+            "xrGetVulkanGraphicsDevice2KHR: vulkanInstance was not created with xrCreateVulkanInstanceKHR".into(),
+        );
+    }
+    Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn create_vulkan_device(
-    instance: xr::Instance,
-    info: *const xr::VulkanDeviceCreateInfoKHR,
-    out: *mut VkDevice,
-    vk_result: *mut VkResult,
-) -> xr::Result {
-    locked("xrCreateVulkanDeviceKHR", |rt| {
-        let inst = rt.instance(instance)?;
-        // SAFETY: the application's create info and outputs.
-        let c = unsafe { creation(inst, info, out, "vulkanDevice", vk_result)? };
-        let pd = c.info.vulkan_physical_device as usize as u64;
-        let Some((want, vk_inst)) = inst.vk.physical else {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "xrGetVulkanGraphicsDevice2KHR was not called before xrCreateVulkanDeviceKHR"
-            );
-        };
-        if pd != want {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.vulkanPhysicalDevice is not the device returned by xrGetVulkanGraphicsDevice2KHR"
-            );
-        }
-        // SAFETY: vkCreateDevice, an instance-level command of the device's instance.
-        let create: vk::PFN_vkCreateDevice =
-            unsafe { c.command(vk_inst as usize as VkInstance, c"vkCreateDevice")? };
-        let ci = c.info.vulkan_create_info() as *const vk::DeviceCreateInfo;
-        // SAFETY: the application's VkDeviceCreateInfo; its queue array has the stated length.
-        let queues: Vec<(u32, u32)> = unsafe {
-            let ci = &*ci;
-            (0..ci.queue_create_info_count as usize)
-                .map(|i| {
-                    let q = &*ci.p_queue_create_infos.add(i);
-                    (q.queue_family_index, q.queue_count)
-                })
-                .collect()
-        };
-        let mut handle = vk::Device::null();
-        // SAFETY: the application's create info and allocator are passed through unchanged.
-        let r = unsafe {
-            create(
-                vk::PhysicalDevice::from_raw(pd),
-                ci,
-                c.info.vulkan_allocator(),
-                &mut handle,
-            )
-        };
-        if r == vk::Result::SUCCESS {
-            inst.vk.devices.push(VkDeviceRec {
-                raw: handle.as_raw(),
-                physical: pd,
-                instance: vk_inst,
-                queues,
-            });
-        }
-        c.finish(r, handle.as_raw() as usize as VkDevice)
-    })
+/// xrCreateVulkanDeviceKHR.
+pub unsafe fn create_vulkan_device(rt: &mut Runtime, a: CreateVulkanDeviceKHR) -> Res {
+    let inst = rt.instance(a.instance)?;
+    // SAFETY: the application's create info and outputs.
+    let c = unsafe { creation(inst, a.info, a.out, "vulkanDevice", a.vk_result)? };
+    let pd = c.info.vulkan_physical_device as usize as u64;
+    let Some((want, vk_inst)) = inst.vk.physical else {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "xrGetVulkanGraphicsDevice2KHR was not called before xrCreateVulkanDeviceKHR"
+        );
+    };
+    if pd != want {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "createInfo.vulkanPhysicalDevice is not the device returned by xrGetVulkanGraphicsDevice2KHR"
+        );
+    }
+    // SAFETY: vkCreateDevice, an instance-level command of the device's instance.
+    let create: vk::PFN_vkCreateDevice =
+        unsafe { c.command(vk_inst as usize as VkInstance, c"vkCreateDevice")? };
+    let ci = c.info.vulkan_create_info() as *const vk::DeviceCreateInfo;
+    // SAFETY: the application's VkDeviceCreateInfo; its queue array has the stated length.
+    let queues: Vec<(u32, u32)> = unsafe {
+        let ci = &*ci;
+        (0..ci.queue_create_info_count as usize)
+            .map(|i| {
+                let q = &*ci.p_queue_create_infos.add(i);
+                (q.queue_family_index, q.queue_count)
+            })
+            .collect()
+    };
+    let mut handle = vk::Device::null();
+    // SAFETY: the application's create info and allocator are passed through unchanged.
+    let r = unsafe {
+        create(
+            vk::PhysicalDevice::from_raw(pd),
+            ci,
+            c.info.vulkan_allocator(),
+            &mut handle,
+        )
+    };
+    if r == vk::Result::SUCCESS {
+        inst.vk.devices.push(VkDeviceRec {
+            raw: handle.as_raw(),
+            physical: pd,
+            instance: vk_inst,
+            queues,
+        });
+    }
+    c.finish(r, handle.as_raw() as usize as VkDevice)
 }
 
 // ---------------------------------------------------------------------------------------

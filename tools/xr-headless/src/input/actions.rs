@@ -7,9 +7,10 @@ use openxr_sys as xr;
 use xr::Handle as _;
 
 use super::{Action, ActionSet};
+use crate::dispatch::args::{CreateAction, CreateActionSet, DestroyAction, DestroyActionSet};
 use crate::profiles;
 use crate::state::Runtime;
-use crate::util::{bail, fixed_str, hand_out, locked, output, typed_input, Res};
+use crate::util::{bail, fixed_str, hand_out, output, typed_input, Res};
 
 fn valid_name(name: &str) -> bool {
     name.bytes()
@@ -64,42 +65,37 @@ fn check_unique<'a>(
     Ok(())
 }
 
-pub unsafe extern "system" fn create_action_set(
-    instance: xr::Instance,
-    info: *const xr::ActionSetCreateInfo,
-    out: *mut xr::ActionSet,
-) -> xr::Result {
-    locked("xrCreateActionSet", |rt| {
-        let raw = instance.into_raw();
-        rt.instance(instance)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "createInfo")? };
-        let out = output(out, "actionSet")?;
-        let (name, localized) = names(
-            &info.action_set_name,
-            &info.localized_action_set_name,
-            "action set",
-        )?;
-        let siblings = rt.action_sets.values().filter(|s| s.instance == raw);
-        check_unique(
-            siblings.map(|s| (s.name.as_str(), s.localized.as_str())),
-            (&name, &localized),
-            (
-                "an action set is already named",
-                "an action set already has the localized name",
-            ),
-        )?;
-        let h = rt.new_handle();
-        let set = ActionSet {
-            instance: raw,
-            name,
-            localized,
-            attached: false,
-            actions: Vec::new(),
-        };
-        rt.action_sets.insert(h, set);
-        hand_out(out, h)
-    })
+/// xrCreateActionSet.
+pub unsafe fn create_action_set(rt: &mut Runtime, a: CreateActionSet) -> Res {
+    let raw = a.instance.into_raw();
+    rt.instance(a.instance)?;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "createInfo")? };
+    let out = output(a.out, "actionSet")?;
+    let (name, localized) = names(
+        &info.action_set_name,
+        &info.localized_action_set_name,
+        "action set",
+    )?;
+    let siblings = rt.action_sets.values().filter(|s| s.instance == raw);
+    check_unique(
+        siblings.map(|s| (s.name.as_str(), s.localized.as_str())),
+        (&name, &localized),
+        (
+            "an action set is already named",
+            "an action set already has the localized name",
+        ),
+    )?;
+    let h = rt.new_handle();
+    let set = ActionSet {
+        instance: raw,
+        name,
+        localized,
+        attached: false,
+        actions: Vec::new(),
+    };
+    rt.action_sets.insert(h, set);
+    hand_out(out, h)
 }
 
 /// Removes an action set and its actions.
@@ -111,12 +107,11 @@ pub fn destroy_set(rt: &mut Runtime, h: u64) {
     }
 }
 
-pub unsafe extern "system" fn destroy_action_set(set: xr::ActionSet) -> xr::Result {
-    locked("xrDestroyActionSet", |rt| {
-        rt.action_set(set)?;
-        destroy_set(rt, set.into_raw());
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrDestroyActionSet.
+pub unsafe fn destroy_action_set(rt: &mut Runtime, a: DestroyActionSet) -> Res {
+    rt.action_set(a.set)?;
+    destroy_set(rt, a.set.into_raw());
+    Ok(xr::Result::SUCCESS)
 }
 
 /// The subaction paths of a new action: distinct top-level user paths.
@@ -149,73 +144,67 @@ fn subaction_paths(rt: &Runtime, instance: u64, info: &xr::ActionCreateInfo) -> 
     Ok(subs)
 }
 
-pub unsafe extern "system" fn create_action(
-    set: xr::ActionSet,
-    info: *const xr::ActionCreateInfo,
-    out: *mut xr::Action,
-) -> xr::Result {
-    locked("xrCreateAction", |rt| {
-        let set_raw = set.into_raw();
-        let s = rt.action_set(set)?;
-        let (inst_raw, attached, existing) = (s.instance, s.attached, s.actions.clone());
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "createInfo")? };
-        let out = output(out, "action")?;
-        if attached {
-            bail!(
-                xr::Result::ERROR_ACTIONSETS_ALREADY_ATTACHED,
-                "the action set is attached to a session; it can no longer get actions"
-            );
-        }
-        let (name, localized) = names(&info.action_name, &info.localized_action_name, "action")?;
-        if !matches!(
-            info.action_type,
-            xr::ActionType::BOOLEAN_INPUT
-                | xr::ActionType::FLOAT_INPUT
-                | xr::ActionType::VECTOR2F_INPUT
-                | xr::ActionType::POSE_INPUT
-                | xr::ActionType::VIBRATION_OUTPUT
-        ) {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "{} is not a valid XrActionType",
-                info.action_type.into_raw()
-            );
-        }
-        let siblings = existing.iter().filter_map(|a| rt.actions.get(a));
-        check_unique(
-            siblings.map(|a| (a.name.as_str(), a.localized.as_str())),
-            (&name, &localized),
-            (
-                "the set already has an action named",
-                "the set already has an action with the localized name",
-            ),
-        )?;
-        let subactions = subaction_paths(rt, inst_raw, info)?;
-        let h = rt.new_handle();
-        let action = Action {
-            set: set_raw,
-            name,
-            localized,
-            ty: info.action_type,
-            subactions,
-        };
-        rt.actions.insert(h, action);
-        if let Some(s) = rt.action_sets.get_mut(&set_raw) {
-            s.actions.push(h);
-        }
-        hand_out(out, h)
-    })
+/// xrCreateAction.
+pub unsafe fn create_action(rt: &mut Runtime, a: CreateAction) -> Res {
+    let set_raw = a.set.into_raw();
+    let s = rt.action_set(a.set)?;
+    let (inst_raw, attached, existing) = (s.instance, s.attached, s.actions.clone());
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "createInfo")? };
+    let out = output(a.out, "action")?;
+    if attached {
+        bail!(
+            xr::Result::ERROR_ACTIONSETS_ALREADY_ATTACHED,
+            "the action set is attached to a session; it can no longer get actions"
+        );
+    }
+    let (name, localized) = names(&info.action_name, &info.localized_action_name, "action")?;
+    if !matches!(
+        info.action_type,
+        xr::ActionType::BOOLEAN_INPUT
+            | xr::ActionType::FLOAT_INPUT
+            | xr::ActionType::VECTOR2F_INPUT
+            | xr::ActionType::POSE_INPUT
+            | xr::ActionType::VIBRATION_OUTPUT
+    ) {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{} is not a valid XrActionType",
+            info.action_type.into_raw()
+        );
+    }
+    let siblings = existing.iter().filter_map(|a| rt.actions.get(a));
+    check_unique(
+        siblings.map(|a| (a.name.as_str(), a.localized.as_str())),
+        (&name, &localized),
+        (
+            "the set already has an action named",
+            "the set already has an action with the localized name",
+        ),
+    )?;
+    let subactions = subaction_paths(rt, inst_raw, info)?;
+    let h = rt.new_handle();
+    let action = Action {
+        set: set_raw,
+        name,
+        localized,
+        ty: info.action_type,
+        subactions,
+    };
+    rt.actions.insert(h, action);
+    if let Some(s) = rt.action_sets.get_mut(&set_raw) {
+        s.actions.push(h);
+    }
+    hand_out(out, h)
 }
 
-pub unsafe extern "system" fn destroy_action(action: xr::Action) -> xr::Result {
-    locked("xrDestroyAction", |rt| {
-        let set = rt.action(action)?.set;
-        let raw = action.into_raw();
-        rt.actions.remove(&raw);
-        if let Some(s) = rt.action_sets.get_mut(&set) {
-            s.actions.retain(|a| *a != raw);
-        }
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrDestroyAction.
+pub unsafe fn destroy_action(rt: &mut Runtime, a: DestroyAction) -> Res {
+    let set = rt.action(a.action)?.set;
+    let raw = a.action.into_raw();
+    rt.actions.remove(&raw);
+    if let Some(s) = rt.action_sets.get_mut(&set) {
+        s.actions.retain(|a| *a != raw);
+    }
+    Ok(xr::Result::SUCCESS)
 }

@@ -3,18 +3,18 @@
 //! profile), the current profile, an action's bound sources and their localized names. It
 //! must not sample the motion script or compute action states.
 
-use std::ffi::c_char;
-
 use openxr_sys as xr;
 use xr::Handle as _;
 
 use super::{check_attached, kind_of, Binding};
+use crate::dispatch::args::{
+    AttachSessionActionSets, EnumerateBoundSourcesForAction, GetCurrentInteractionProfile,
+    GetInputSourceLocalizedName, SuggestInteractionProfileBindings,
+};
 use crate::instance::{path_well_formed, Event, EventKind};
 use crate::profiles::{self, Profile};
 use crate::state::Runtime;
-use crate::util::{
-    bail, locked, now_ns, quiet, two_call, two_call_str, typed_input, typed_output, Res,
-};
+use crate::util::{bail, now_ns, quiet, two_call, two_call_str, typed_input, typed_output, Res};
 
 /// XR_ERROR_ACTIONSET_NOT_ATTACHED until the session has attached its action sets.
 fn require_attached(attached: bool) -> Res<()> {
@@ -94,58 +94,57 @@ fn resolve_binding(
     }))
 }
 
-pub unsafe extern "system" fn suggest_interaction_profile_bindings(
-    instance: xr::Instance,
-    info: *const xr::InteractionProfileSuggestedBinding,
-) -> xr::Result {
-    locked("xrSuggestInteractionProfileBindings", |rt| {
-        let raw = instance.into_raw();
-        rt.instance(instance)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "suggestedBindings")? };
-        let pp = info.interaction_profile.into_raw();
-        let Some(pname) = rt.instances[&raw].paths.name(pp) else {
-            bail!(
-                xr::Result::ERROR_PATH_INVALID,
-                "interactionProfile {pp} is not a valid XrPath"
-            );
-        };
-        let Some(profile) = profiles::find(pname) else {
-            bail!(
-                xr::Result::ERROR_PATH_UNSUPPORTED,
-                "{pname} is not an interaction profile this runtime knows"
-            );
-        };
-        if info.count_suggested_bindings == 0 || info.suggested_bindings.is_null() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "countSuggestedBindings must be > 0 with an array"
-            );
-        }
-        let mut out = Vec::new();
-        let mut soft = Vec::new();
-        for i in 0..info.count_suggested_bindings as usize {
-            // SAFETY: the array has countSuggestedBindings entries.
-            let b = unsafe { &*info.suggested_bindings.add(i) };
-            let binding = resolve_binding(rt, raw, (profile, pname), (i, b), &mut soft)?;
-            out.extend(binding);
-        }
-        if rt
-            .action_sets
-            .values()
-            .any(|s| s.instance == raw && s.attached)
-        {
-            bail!(
-                xr::Result::ERROR_ACTIONSETS_ALREADY_ATTACHED,
-                "action sets of this instance are already attached to a session"
-            );
-        }
-        for m in soft {
-            rt.violation(raw, m);
-        }
-        rt.instance(instance)?.suggestions.insert(pp, out);
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrSuggestInteractionProfileBindings.
+pub unsafe fn suggest_interaction_profile_bindings(
+    rt: &mut Runtime,
+    a: SuggestInteractionProfileBindings,
+) -> Res {
+    let raw = a.instance.into_raw();
+    rt.instance(a.instance)?;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "suggestedBindings")? };
+    let pp = info.interaction_profile.into_raw();
+    let Some(pname) = rt.instances[&raw].paths.name(pp) else {
+        bail!(
+            xr::Result::ERROR_PATH_INVALID,
+            "interactionProfile {pp} is not a valid XrPath"
+        );
+    };
+    let Some(profile) = profiles::find(pname) else {
+        bail!(
+            xr::Result::ERROR_PATH_UNSUPPORTED,
+            "{pname} is not an interaction profile this runtime knows"
+        );
+    };
+    if info.count_suggested_bindings == 0 || info.suggested_bindings.is_null() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "countSuggestedBindings must be > 0 with an array"
+        );
+    }
+    let mut out = Vec::new();
+    let mut soft = Vec::new();
+    for i in 0..info.count_suggested_bindings as usize {
+        // SAFETY: the array has countSuggestedBindings entries.
+        let b = unsafe { &*info.suggested_bindings.add(i) };
+        let binding = resolve_binding(rt, raw, (profile, pname), (i, b), &mut soft)?;
+        out.extend(binding);
+    }
+    if rt
+        .action_sets
+        .values()
+        .any(|s| s.instance == raw && s.attached)
+    {
+        bail!(
+            xr::Result::ERROR_ACTIONSETS_ALREADY_ATTACHED,
+            "action sets of this instance are already attached to a session"
+        );
+    }
+    for m in soft {
+        rt.violation(raw, m);
+    }
+    rt.instance(a.instance)?.suggestions.insert(pp, out);
+    Ok(xr::Result::SUCCESS)
 }
 
 /// The interaction profile the runtime picks for an instance's suggestions (0: none).
@@ -163,115 +162,105 @@ fn pick_profile(inst: &mut crate::instance::Instance) -> u64 {
     0
 }
 
-pub unsafe extern "system" fn attach_session_action_sets(
-    session: xr::Session,
-    info: *const xr::SessionActionSetsAttachInfo,
-) -> xr::Result {
-    locked("xrAttachSessionActionSets", |rt| {
-        let sh = session.into_raw();
-        let s = rt.live_session(session)?;
-        let (inst_raw, already) = (s.instance, s.attached.is_some());
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "attachInfo")? };
-        if already {
+/// xrAttachSessionActionSets.
+pub unsafe fn attach_session_action_sets(rt: &mut Runtime, a: AttachSessionActionSets) -> Res {
+    let sh = a.session.into_raw();
+    let s = rt.live_session(a.session)?;
+    let (inst_raw, already) = (s.instance, s.attached.is_some());
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "attachInfo")? };
+    if already {
+        bail!(
+            xr::Result::ERROR_ACTIONSETS_ALREADY_ATTACHED,
+            "action sets are already attached to this session"
+        );
+    }
+    if info.count_action_sets == 0 || info.action_sets.is_null() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "countActionSets must be > 0 with an array"
+        );
+    }
+    let mut sets = Vec::new();
+    for i in 0..info.count_action_sets as usize {
+        // SAFETY: the array has countActionSets entries.
+        let h = unsafe { *info.action_sets.add(i) };
+        if rt.action_set(h)?.instance != inst_raw {
             bail!(
-                xr::Result::ERROR_ACTIONSETS_ALREADY_ATTACHED,
-                "action sets are already attached to this session"
+                xr::Result::ERROR_HANDLE_INVALID,
+                "actionSets[{i}] belongs to another instance"
             );
         }
-        if info.count_action_sets == 0 || info.action_sets.is_null() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "countActionSets must be > 0 with an array"
-            );
+        sets.push(h.into_raw());
+    }
+    for h in &sets {
+        if let Some(set) = rt.action_sets.get_mut(h) {
+            set.attached = true;
         }
-        let mut sets = Vec::new();
-        for i in 0..info.count_action_sets as usize {
-            // SAFETY: the array has countActionSets entries.
-            let h = unsafe { *info.action_sets.add(i) };
-            if rt.action_set(h)?.instance != inst_raw {
-                bail!(
-                    xr::Result::ERROR_HANDLE_INVALID,
-                    "actionSets[{i}] belongs to another instance"
-                );
-            }
-            sets.push(h.into_raw());
-        }
-        for h in &sets {
-            if let Some(set) = rt.action_sets.get_mut(h) {
-                set.attached = true;
-            }
-        }
-        let (inst, s) = rt.instance_and_session(sh);
-        let profile = pick_profile(inst);
-        if profile != 0 {
-            inst.events.push_back(Event {
-                session: sh,
-                kind: EventKind::ProfileChanged,
-                time: now_ns(),
-            });
-        }
-        s.attached = Some(sets);
-        s.profile = profile;
-        Ok(xr::Result::SUCCESS)
-    })
+    }
+    let (inst, s) = rt.instance_and_session(sh);
+    let profile = pick_profile(inst);
+    if profile != 0 {
+        inst.events.push_back(Event {
+            session: sh,
+            kind: EventKind::ProfileChanged,
+            time: now_ns(),
+        });
+    }
+    s.attached = Some(sets);
+    s.profile = profile;
+    Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn get_current_interaction_profile(
-    session: xr::Session,
-    top: xr::Path,
-    out: *mut xr::InteractionProfileState,
-) -> xr::Result {
-    locked("xrGetCurrentInteractionProfile", |rt| {
-        let s = rt.live_session(session)?;
-        let (inst_raw, attached, profile) = (s.instance, s.attached.is_some(), s.profile);
-        // SAFETY: the application's structure.
-        let out = unsafe { typed_output(out, "interactionProfile")? };
-        let Some(name) = rt.instances[&inst_raw].paths.name(top.into_raw()) else {
-            bail!(
-                xr::Result::ERROR_PATH_INVALID,
-                "topLevelUserPath is not a valid XrPath"
-            );
-        };
-        if !profiles::TOP_LEVEL.contains(&name) {
-            bail!(
-                xr::Result::ERROR_PATH_UNSUPPORTED,
-                "{name} is not a top-level user path"
-            );
-        }
-        require_attached(attached)?;
-        let hands = name == profiles::LEFT || name == profiles::RIGHT;
-        out.interaction_profile = xr::Path::from_raw(if hands { profile } else { 0 });
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrGetCurrentInteractionProfile.
+pub unsafe fn get_current_interaction_profile(
+    rt: &mut Runtime,
+    a: GetCurrentInteractionProfile,
+) -> Res {
+    let s = rt.live_session(a.session)?;
+    let (inst_raw, attached, profile) = (s.instance, s.attached.is_some(), s.profile);
+    // SAFETY: the application's structure.
+    let out = unsafe { typed_output(a.out, "interactionProfile")? };
+    let Some(name) = rt.instances[&inst_raw].paths.name(a.top.into_raw()) else {
+        bail!(
+            xr::Result::ERROR_PATH_INVALID,
+            "topLevelUserPath is not a valid XrPath"
+        );
+    };
+    if !profiles::TOP_LEVEL.contains(&name) {
+        bail!(
+            xr::Result::ERROR_PATH_UNSUPPORTED,
+            "{name} is not a top-level user path"
+        );
+    }
+    require_attached(attached)?;
+    let hands = name == profiles::LEFT || name == profiles::RIGHT;
+    out.interaction_profile = xr::Path::from_raw(if hands { profile } else { 0 });
+    Ok(xr::Result::SUCCESS)
 }
 
-pub unsafe extern "system" fn enumerate_bound_sources_for_action(
-    session: xr::Session,
-    info: *const xr::BoundSourcesForActionEnumerateInfo,
-    capacity: u32,
-    count_out: *mut u32,
-    sources: *mut xr::Path,
-) -> xr::Result {
-    locked("xrEnumerateBoundSourcesForAction", |rt| {
-        let sh = session.into_raw();
-        let s = rt.live_session(session)?;
-        let (inst_raw, profile) = (s.instance, s.profile);
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "enumerateInfo")? };
-        let set = rt.action(info.action)?.set;
-        check_attached(&rt.sessions[&sh], set)?;
-        let ah = info.action.into_raw();
-        let bindings = rt.instances[&inst_raw].suggestions.get(&profile);
-        let paths: Vec<xr::Path> = bindings
-            .into_iter()
-            .flatten()
-            .filter(|b| b.action == ah)
-            .map(|b| xr::Path::from_raw(b.path))
-            .collect();
-        // SAFETY: the helper checks pointers and capacity.
-        unsafe { two_call(&paths, capacity, count_out, sources, "sources") }
-    })
+/// xrEnumerateBoundSourcesForAction.
+pub unsafe fn enumerate_bound_sources_for_action(
+    rt: &mut Runtime,
+    a: EnumerateBoundSourcesForAction,
+) -> Res {
+    let sh = a.session.into_raw();
+    let s = rt.live_session(a.session)?;
+    let (inst_raw, profile) = (s.instance, s.profile);
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "enumerateInfo")? };
+    let set = rt.action(info.action)?.set;
+    check_attached(&rt.sessions[&sh], set)?;
+    let ah = info.action.into_raw();
+    let bindings = rt.instances[&inst_raw].suggestions.get(&profile);
+    let paths: Vec<xr::Path> = bindings
+        .into_iter()
+        .flatten()
+        .filter(|b| b.action == ah)
+        .map(|b| xr::Path::from_raw(b.path))
+        .collect();
+    // SAFETY: the helper checks pointers and capacity.
+    unsafe { two_call(&paths, a.capacity, a.count_out, a.sources, "sources") }
 }
 
 /// The localized name of `path` (a top-level user path and a component) for the parts
@@ -306,37 +295,33 @@ fn localized_name(
     parts.join(" ")
 }
 
-pub unsafe extern "system" fn get_input_source_localized_name(
-    session: xr::Session,
-    info: *const xr::InputSourceLocalizedNameGetInfo,
-    capacity: u32,
-    count_out: *mut u32,
-    buffer: *mut c_char,
-) -> xr::Result {
-    locked("xrGetInputSourceLocalizedName", |rt| {
-        let s = rt.live_session(session)?;
-        let (inst_raw, profile, attached) = (s.instance, s.profile, s.attached.is_some());
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "getInfo")? };
-        if info.which_components.is_empty() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "whichComponents must not be 0"
-            );
-        }
-        require_attached(attached)?;
-        let paths = &rt.instances[&inst_raw].paths;
-        let Some(path) = paths.name(info.source_path.into_raw()) else {
-            bail!(
-                xr::Result::ERROR_PATH_INVALID,
-                "sourcePath is not a valid XrPath"
-            );
-        };
-        if !path_well_formed(path) {
-            return Err(quiet(xr::Result::ERROR_PATH_INVALID));
-        }
-        let text = localized_name(path, paths.name(profile), info.which_components);
-        // SAFETY: the two-call helper checks the pointers.
-        unsafe { two_call_str(&text, capacity, count_out, buffer, "buffer") }
-    })
+/// xrGetInputSourceLocalizedName.
+pub unsafe fn get_input_source_localized_name(
+    rt: &mut Runtime,
+    a: GetInputSourceLocalizedName,
+) -> Res {
+    let s = rt.live_session(a.session)?;
+    let (inst_raw, profile, attached) = (s.instance, s.profile, s.attached.is_some());
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "getInfo")? };
+    if info.which_components.is_empty() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "whichComponents must not be 0"
+        );
+    }
+    require_attached(attached)?;
+    let paths = &rt.instances[&inst_raw].paths;
+    let Some(path) = paths.name(info.source_path.into_raw()) else {
+        bail!(
+            xr::Result::ERROR_PATH_INVALID,
+            "sourcePath is not a valid XrPath"
+        );
+    };
+    if !path_well_formed(path) {
+        return Err(quiet(xr::Result::ERROR_PATH_INVALID));
+    }
+    let text = localized_name(path, paths.name(profile), info.which_components);
+    // SAFETY: the two-call helper checks the pointers.
+    unsafe { two_call_str(&text, a.capacity, a.count_out, a.buffer, "buffer") }
 }

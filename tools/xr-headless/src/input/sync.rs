@@ -8,10 +8,14 @@ use openxr_sys as xr;
 use xr::Handle as _;
 
 use super::{check_attached, check_subaction, kind_of, slot, Binding, InputState};
+use crate::dispatch::args::{
+    ApplyHapticFeedback, GetActionStateBoolean, GetActionStateFloat, GetActionStatePose,
+    GetActionStateVector2f, StopHapticFeedback, SyncActions,
+};
 use crate::motion::{Hand, HandSample};
 use crate::profiles::{self, Kind, Src};
 use crate::state::Runtime;
-use crate::util::{bail, locked, now_ns, typed_input, typed_output, Res, Typed};
+use crate::util::{bail, now_ns, typed_input, typed_output, Res, Typed};
 
 /// The value a component reports for a sampled hand: (bool, float).
 fn read(src: Src, h: &HandSample) -> (bool, f32) {
@@ -155,63 +159,59 @@ fn sample_hands(
     per_hand
 }
 
-pub unsafe extern "system" fn sync_actions(
-    session: xr::Session,
-    info: *const xr::ActionsSyncInfo,
-) -> xr::Result {
-    locked("xrSyncActions", |rt| {
-        let sh = session.into_raw();
-        let s = rt.live_session(session)?;
-        let inst_raw = s.instance;
-        let attached = s.attached.clone().unwrap_or_default();
-        let focused = s.focused();
-        let secs_now = s.secs(now_ns());
-        let profile = s.profile;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { typed_input(info, "syncInfo")? };
-        let active = active_sets(rt, inst_raw, &attached, info)?;
-        let inst = &rt.instances[&inst_raw];
-        let now = now_ns();
-        let bindings = inst.suggestions.get(&profile).cloned().unwrap_or_default();
-        let hands = [
-            inst.motion.sample(Hand::Left, secs_now),
-            inst.motion.sample(Hand::Right, secs_now),
-        ];
-        let mut fresh: HashMap<(u64, u8), InputState> = HashMap::new();
-        for set in &attached {
-            let Some(set_obj) = rt.action_sets.get(set) else {
+/// xrSyncActions.
+pub unsafe fn sync_actions(rt: &mut Runtime, a: SyncActions) -> Res {
+    let sh = a.session.into_raw();
+    let s = rt.live_session(a.session)?;
+    let inst_raw = s.instance;
+    let attached = s.attached.clone().unwrap_or_default();
+    let focused = s.focused();
+    let secs_now = s.secs(now_ns());
+    let profile = s.profile;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "syncInfo")? };
+    let active = active_sets(rt, inst_raw, &attached, info)?;
+    let inst = &rt.instances[&inst_raw];
+    let now = now_ns();
+    let bindings = inst.suggestions.get(&profile).cloned().unwrap_or_default();
+    let hands = [
+        inst.motion.sample(Hand::Left, secs_now),
+        inst.motion.sample(Hand::Right, secs_now),
+    ];
+    let mut fresh: HashMap<(u64, u8), InputState> = HashMap::new();
+    for set in &attached {
+        let Some(set_obj) = rt.action_sets.get(set) else {
+            continue;
+        };
+        // The set is active for hand `hi` when listed without a subaction path or
+        // with that hand's.
+        let set_active = |hi: usize| {
+            active
+                .iter()
+                .any(|(s, sl)| s == set && (*sl == 0 || *sl == hi as u8 + 1))
+        };
+        for &ah in &set_obj.actions {
+            let Some(action) = rt.actions.get(&ah) else {
                 continue;
             };
-            // The set is active for hand `hi` when listed without a subaction path or
-            // with that hand's.
-            let set_active = |hi: usize| {
-                active
-                    .iter()
-                    .any(|(s, sl)| s == set && (*sl == 0 || *sl == hi as u8 + 1))
-            };
-            for &ah in &set_obj.actions {
-                let Some(action) = rt.actions.get(&ah) else {
-                    continue;
-                };
-                let mine: Vec<&Binding> = bindings.iter().filter(|b| b.action == ah).collect();
-                let per_hand = sample_hands(kind_of(action.ty), &mine, &hands, |hi| {
-                    focused && set_active(hi)
-                });
-                let mut all = InputState::default();
-                for h in per_hand.iter().filter(|h| h.active) {
-                    all.merge(h.b, h.f, h.xy);
-                }
-                for (slot, st) in [(0u8, all), (1, per_hand[0]), (2, per_hand[1])] {
-                    fresh.insert((ah, slot), st.since(s_prev(rt, sh, ah, slot), now));
-                }
+            let mine: Vec<&Binding> = bindings.iter().filter(|b| b.action == ah).collect();
+            let per_hand = sample_hands(kind_of(action.ty), &mine, &hands, |hi| {
+                focused && set_active(hi)
+            });
+            let mut all = InputState::default();
+            for h in per_hand.iter().filter(|h| h.active) {
+                all.merge(h.b, h.f, h.xy);
+            }
+            for (slot, st) in [(0u8, all), (1, per_hand[0]), (2, per_hand[1])] {
+                fresh.insert((ah, slot), st.since(s_prev(rt, sh, ah, slot), now));
             }
         }
-        rt.live_session(session)?.sync.states = fresh;
-        Ok(if focused {
-            xr::Result::SUCCESS
-        } else {
-            xr::Result::SESSION_NOT_FOCUSED
-        })
+    }
+    rt.live_session(a.session)?.sync.states = fresh;
+    Ok(if focused {
+        xr::Result::SUCCESS
+    } else {
+        xr::Result::SESSION_NOT_FOCUSED
     })
 }
 
@@ -255,127 +255,101 @@ unsafe fn session_action<T: Typed>(
     Ok((sh, action.into_raw(), slot))
 }
 
-/// An xrGetActionState* call: the shared checks, then the state structure (`T`, checked
-/// after them) is filled by `fill` from the last xrSyncActions.
-///
-/// # Safety
-/// The pointers come from the application, as the OpenXR call received them.
-unsafe fn get_state<T: Typed>(
-    name: &'static str,
-    session: xr::Session,
-    info: *const xr::ActionStateGetInfo,
-    want: xr::ActionType,
-    state: *mut T,
-    fill: impl FnOnce(&mut T, &InputState),
-) -> xr::Result {
-    locked(name, |rt| {
-        let fields = |i: &xr::ActionStateGetInfo| (i.action, i.subaction_path);
-        // SAFETY: the application's structure.
-        let (sh, ah, slot) = unsafe { session_action(rt, session, info, "getInfo", fields, want)? };
-        let st = s_prev(rt, sh, ah, slot);
-        // SAFETY: the application's structure.
-        fill(unsafe { typed_output(state, "state")? }, &st);
-        Ok(xr::Result::SUCCESS)
-    })
+/// The arguments of the four xrGetActionState* calls, which differ only in their state
+/// structure and the action type they ask for.
+pub trait StateQuery {
+    type State: Typed + Report;
+    const WANT: xr::ActionType;
+    fn parts(self) -> (xr::Session, *const xr::ActionStateGetInfo, *mut Self::State);
 }
 
-/// What every action state reports besides its value: isActive, changedSinceLastSync and
-/// lastChangeTime.
-fn report(st: &InputState) -> (xr::Bool32, xr::Bool32, xr::Time) {
+macro_rules! state_queries {
+    ($($args:ident => $state:ty, $want:ident;)*) => {
+        $(impl StateQuery for $args {
+            type State = $state;
+            const WANT: xr::ActionType = xr::ActionType::$want;
+            fn parts(self) -> (xr::Session, *const xr::ActionStateGetInfo, *mut $state) {
+                (self.session, self.info, self.state)
+            }
+        })*
+    };
+}
+
+state_queries! {
+    GetActionStateBoolean => xr::ActionStateBoolean, BOOLEAN_INPUT;
+    GetActionStateFloat => xr::ActionStateFloat, FLOAT_INPUT;
+    GetActionStateVector2f => xr::ActionStateVector2f, VECTOR2F_INPUT;
+    GetActionStatePose => xr::ActionStatePose, POSE_INPUT;
+}
+
+/// An action state structure, filled from the last xrSyncActions. An inactive action
+/// reports rest values and no change.
+pub trait Report {
+    fn report(&mut self, st: &InputState);
+}
+
+/// isActive, changedSinceLastSync and lastChangeTime.
+fn common(st: &InputState) -> (xr::Bool32, xr::Bool32, xr::Time) {
     let when = if st.active { st.last_change } else { 0 };
-    (
-        st.active.into(),
-        st.changed.into(),
-        xr::Time::from_nanos(when),
-    )
+    let time = xr::Time::from_nanos(when);
+    (st.active.into(), st.changed.into(), time)
 }
 
-pub unsafe extern "system" fn get_action_state_boolean(
-    session: xr::Session,
-    info: *const xr::ActionStateGetInfo,
-    state: *mut xr::ActionStateBoolean,
-) -> xr::Result {
-    let want = xr::ActionType::BOOLEAN_INPUT;
-    // SAFETY: the application's pointers.
-    unsafe {
-        get_state(
-            "xrGetActionStateBoolean",
-            session,
-            info,
-            want,
-            state,
-            |o, st| {
-                (o.is_active, o.changed_since_last_sync, o.last_change_time) = report(st);
-                o.current_state = (st.active && st.b).into();
-            },
-        )
+impl Report for xr::ActionStateBoolean {
+    fn report(&mut self, st: &InputState) {
+        (
+            self.is_active,
+            self.changed_since_last_sync,
+            self.last_change_time,
+        ) = common(st);
+        self.current_state = (st.active && st.b).into();
     }
 }
 
-pub unsafe extern "system" fn get_action_state_float(
-    session: xr::Session,
-    info: *const xr::ActionStateGetInfo,
-    state: *mut xr::ActionStateFloat,
-) -> xr::Result {
-    let want = xr::ActionType::FLOAT_INPUT;
-    // SAFETY: the application's pointers.
-    unsafe {
-        get_state(
-            "xrGetActionStateFloat",
-            session,
-            info,
-            want,
-            state,
-            |o, st| {
-                (o.is_active, o.changed_since_last_sync, o.last_change_time) = report(st);
-                o.current_state = if st.active { st.f } else { 0.0 };
-            },
-        )
+impl Report for xr::ActionStateFloat {
+    fn report(&mut self, st: &InputState) {
+        (
+            self.is_active,
+            self.changed_since_last_sync,
+            self.last_change_time,
+        ) = common(st);
+        self.current_state = if st.active { st.f } else { 0.0 };
     }
 }
 
-pub unsafe extern "system" fn get_action_state_vector2f(
-    session: xr::Session,
-    info: *const xr::ActionStateGetInfo,
-    state: *mut xr::ActionStateVector2f,
-) -> xr::Result {
-    let want = xr::ActionType::VECTOR2F_INPUT;
-    // SAFETY: the application's pointers.
-    unsafe {
-        get_state(
-            "xrGetActionStateVector2f",
-            session,
-            info,
-            want,
-            state,
-            |o, st| {
-                (o.is_active, o.changed_since_last_sync, o.last_change_time) = report(st);
-                let [x, y] = if st.active { st.xy } else { [0.0, 0.0] };
-                o.current_state = xr::Vector2f { x, y };
-            },
-        )
+impl Report for xr::ActionStateVector2f {
+    fn report(&mut self, st: &InputState) {
+        (
+            self.is_active,
+            self.changed_since_last_sync,
+            self.last_change_time,
+        ) = common(st);
+        let [x, y] = if st.active { st.xy } else { [0.0, 0.0] };
+        self.current_state = xr::Vector2f { x, y };
     }
 }
 
-pub unsafe extern "system" fn get_action_state_pose(
-    session: xr::Session,
-    info: *const xr::ActionStateGetInfo,
-    state: *mut xr::ActionStatePose,
-) -> xr::Result {
-    let want = xr::ActionType::POSE_INPUT;
-    // SAFETY: the application's pointers.
-    unsafe {
-        get_state(
-            "xrGetActionStatePose",
-            session,
-            info,
-            want,
-            state,
-            |o, st| {
-                o.is_active = st.active.into();
-            },
-        )
+impl Report for xr::ActionStatePose {
+    fn report(&mut self, st: &InputState) {
+        self.is_active = st.active.into();
     }
+}
+
+/// xrGetActionStatePose.
+/// xrGetActionStateVector2f.
+/// xrGetActionStateFloat.
+/// xrGetActionStateBoolean.
+/// xrGetActionStateBoolean, …Float, …Vector2f and …Pose: the shared checks, then the
+/// state structure (checked after them) is filled from the last xrSyncActions.
+pub unsafe fn get_action_state<Q: StateQuery>(rt: &mut Runtime, q: Q) -> Res {
+    let (session, info, state) = q.parts();
+    let fields = |i: &xr::ActionStateGetInfo| (i.action, i.subaction_path);
+    // SAFETY: the application's structure.
+    let (sh, ah, slot) = unsafe { session_action(rt, session, info, "getInfo", fields, Q::WANT)? };
+    let st = s_prev(rt, sh, ah, slot);
+    // SAFETY: the application's structure.
+    unsafe { typed_output(state, "state")? }.report(&st);
+    Ok(xr::Result::SUCCESS)
 }
 
 /// The shared checks of the haptic calls; returns whether the session is focused.
@@ -403,27 +377,18 @@ fn focused_result(focused: bool) -> xr::Result {
     }
 }
 
-pub unsafe extern "system" fn apply_haptic_feedback(
-    session: xr::Session,
-    info: *const xr::HapticActionInfo,
-    feedback: *const xr::HapticBaseHeader,
-) -> xr::Result {
-    locked("xrApplyHapticFeedback", |rt| {
-        // SAFETY: the application's structures.
-        let focused = unsafe { haptic(rt, session, info)? };
-        // SAFETY: application-provided input structure.
-        let fb = unsafe { crate::util::input(feedback, "hapticFeedback")? };
-        crate::util::check_type(fb.ty, xr::StructureType::HAPTIC_VIBRATION, "hapticFeedback")?;
-        Ok(focused_result(focused))
-    })
+/// xrApplyHapticFeedback.
+pub unsafe fn apply_haptic_feedback(rt: &mut Runtime, a: ApplyHapticFeedback) -> Res {
+    // SAFETY: the application's structures.
+    let focused = unsafe { haptic(rt, a.session, a.info)? };
+    // SAFETY: application-provided input structure.
+    let fb = unsafe { crate::util::input(a.feedback, "hapticFeedback")? };
+    crate::util::check_type(fb.ty, xr::StructureType::HAPTIC_VIBRATION, "hapticFeedback")?;
+    Ok(focused_result(focused))
 }
 
-pub unsafe extern "system" fn stop_haptic_feedback(
-    session: xr::Session,
-    info: *const xr::HapticActionInfo,
-) -> xr::Result {
-    locked("xrStopHapticFeedback", |rt| {
-        // SAFETY: the application's structure.
-        unsafe { haptic(rt, session, info) }.map(focused_result)
-    })
+/// xrStopHapticFeedback.
+pub unsafe fn stop_haptic_feedback(rt: &mut Runtime, a: StopHapticFeedback) -> Res {
+    // SAFETY: the application's structure.
+    unsafe { haptic(rt, a.session, a.info) }.map(focused_result)
 }
