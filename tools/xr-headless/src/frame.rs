@@ -16,8 +16,8 @@ use crate::space::check_space;
 use crate::state::{lock, Runtime};
 use crate::system::MAX_LAYERS;
 use crate::util::{
-    bail, check_pose, check_time, check_type, now_ns, optional_input, structure_type_name,
-    typed_input, typed_output, Res,
+    bail, check_pose, check_time, check_type, input_array, now_ns, optional_input,
+    structure_type_name, typed_input, typed_output, Res,
 };
 
 /// Frame timing and call-order state of a running session.
@@ -125,75 +125,6 @@ fn check_flags(flags: xr::CompositionLayerFlags, what: &str) -> Res<()> {
     Ok(())
 }
 
-/// Validates a sub-image and returns what it references. `stale` collects swapchains that
-/// still hold an acquired, unreleased image.
-fn check_sub_image(
-    rt: &mut Runtime,
-    sub: &xr::SwapchainSubImage,
-    session: u64,
-    what: &str,
-    stale: &mut Vec<String>,
-) -> Res<ViewRef> {
-    let sc = rt.swapchain(sub.swapchain)?;
-    if sc.session != session {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "{what}.swapchain belongs to another session"
-        );
-    }
-    if sc.depth {
-        bail!(
-            xr::Result::ERROR_LAYER_INVALID,
-            "{what}.swapchain has a depth format and cannot be a colour layer"
-        );
-    }
-    let Some(image) = sc.last_released else {
-        bail!(
-            xr::Result::ERROR_LAYER_INVALID,
-            "{what}.swapchain has no released image (acquire, wait and release one first)"
-        );
-    };
-    if sub.image_array_index >= sc.array_size {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "{what}.imageArrayIndex {} is not below the swapchain's arraySize {}",
-            sub.image_array_index,
-            sc.array_size
-        );
-    }
-    let r = sub.image_rect;
-    let inside = r.offset.x >= 0
-        && r.offset.y >= 0
-        && r.extent.width > 0
-        && r.extent.height > 0
-        && r.offset.x as i64 + r.extent.width as i64 <= sc.width as i64
-        && r.offset.y as i64 + r.extent.height as i64 <= sc.height as i64;
-    if !inside {
-        bail!(
-            xr::Result::ERROR_SWAPCHAIN_RECT_INVALID,
-            "{what}.imageRect {{({}, {}), {}x{}}} is not inside the {}x{} image",
-            r.offset.x,
-            r.offset.y,
-            r.extent.width,
-            r.extent.height,
-            sc.width,
-            sc.height
-        );
-    }
-    if !sc.acquired.is_empty() {
-        stale.push(format!(
-            "xrEndFrame: {what}.swapchain has an acquired image that was not released before xrEndFrame"
-        ));
-    }
-    Ok(ViewRef {
-        swapchain: xr::Handle::into_raw(sub.swapchain),
-        image,
-        layer: sub.image_array_index,
-        rect: r,
-        pixels: None,
-    })
-}
-
 /// What the layers of a frame submit, once every layer passed the checks.
 #[derive(Default)]
 struct Submitted {
@@ -221,66 +152,134 @@ fn check_blend_mode(mode: xr::EnvironmentBlendMode) -> Res<()> {
     }
 }
 
-/// Checks an XrCompositionLayerProjection (`what`: "layers[i]") and returns its two views.
-fn check_projection(
-    rt: &mut Runtime,
-    l: &xr::CompositionLayerProjection,
+/// The checks of the layers of one xrEndFrame of `session`, in the order the layers and
+/// their members come; `what` names the structure checked ("layers[1].views[0]").
+struct LayerCheck<'a> {
+    rt: &'a mut Runtime,
     session: u64,
-    what: &str,
-    stale: &mut Vec<String>,
-) -> Res<Vec<ViewRef>> {
-    check_flags(l.layer_flags, what)?;
-    check_space(rt, l.space, session, &format!("{what}.space"))?;
-    if l.view_count != 2 {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "{what}.viewCount is {}, must be 2 for PRIMARY_STEREO",
-            l.view_count
-        );
-    }
-    if l.views.is_null() {
-        bail!(xr::Result::ERROR_VALIDATION_FAILURE, "{what}.views is NULL");
-    }
-    let mut refs = Vec::with_capacity(2);
-    for v in 0..2 {
-        // SAFETY: `views` has viewCount (2) entries.
-        let view = unsafe { &*l.views.add(v) };
-        let vw = format!("{what}.views[{v}]");
-        check_type(
-            view.ty,
-            xr::StructureType::COMPOSITION_LAYER_PROJECTION_VIEW,
-            &vw,
-        )?;
-        check_pose(&view.pose, &format!("{vw}.pose"))?;
-        let sub = format!("{vw}.subImage");
-        refs.push(check_sub_image(rt, &view.sub_image, session, &sub, stale)?);
-    }
-    Ok(refs)
+    out: Submitted,
 }
 
-/// Checks an XrCompositionLayerQuad (`what`: "layers[i]") and returns its sub-image.
-fn check_quad(
-    rt: &mut Runtime,
-    l: &xr::CompositionLayerQuad,
-    session: u64,
-    what: &str,
-    stale: &mut Vec<String>,
-) -> Res<ViewRef> {
-    check_flags(l.layer_flags, what)?;
-    check_space(rt, l.space, session, &format!("{what}.space"))?;
-    if !matches!(
-        l.eye_visibility,
-        xr::EyeVisibility::BOTH | xr::EyeVisibility::LEFT | xr::EyeVisibility::RIGHT
-    ) {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "{what}.eyeVisibility {} is not valid",
-            l.eye_visibility.into_raw()
-        );
+impl LayerCheck<'_> {
+    /// What every layer type starts with: its flags and its space.
+    fn header(
+        &mut self,
+        flags: xr::CompositionLayerFlags,
+        space: xr::Space,
+        what: &str,
+    ) -> Res<()> {
+        check_flags(flags, what)?;
+        check_space(self.rt, space, self.session, &format!("{what}.space"))?;
+        Ok(())
     }
-    check_pose(&l.pose, &format!("{what}.pose"))?;
-    let sub = format!("{what}.subImage");
-    check_sub_image(rt, &l.sub_image, session, &sub, stale)
+
+    /// A sub-image, and what it references. A swapchain that still holds an acquired,
+    /// unreleased image is noted in `stale`.
+    fn sub_image(&mut self, sub: &xr::SwapchainSubImage, what: &str) -> Res<ViewRef> {
+        let sc = self.rt.swapchain(sub.swapchain)?;
+        if sc.session != self.session {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "{what}.swapchain belongs to another session"
+            );
+        }
+        if sc.depth {
+            bail!(
+                xr::Result::ERROR_LAYER_INVALID,
+                "{what}.swapchain has a depth format and cannot be a colour layer"
+            );
+        }
+        let Some(image) = sc.last_released else {
+            bail!(
+                xr::Result::ERROR_LAYER_INVALID,
+                "{what}.swapchain has no released image (acquire, wait and release one first)"
+            );
+        };
+        if sub.image_array_index >= sc.array_size {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "{what}.imageArrayIndex {} is not below the swapchain's arraySize {}",
+                sub.image_array_index,
+                sc.array_size
+            );
+        }
+        let r = sub.image_rect;
+        let inside = r.offset.x >= 0
+            && r.offset.y >= 0
+            && r.extent.width > 0
+            && r.extent.height > 0
+            && r.offset.x as i64 + r.extent.width as i64 <= sc.width as i64
+            && r.offset.y as i64 + r.extent.height as i64 <= sc.height as i64;
+        if !inside {
+            bail!(
+                xr::Result::ERROR_SWAPCHAIN_RECT_INVALID,
+                "{what}.imageRect {{({}, {}), {}x{}}} is not inside the {}x{} image",
+                r.offset.x,
+                r.offset.y,
+                r.extent.width,
+                r.extent.height,
+                sc.width,
+                sc.height
+            );
+        }
+        if !sc.acquired.is_empty() {
+            self.out.stale.push(format!(
+                "xrEndFrame: {what}.swapchain has an acquired image that was not released before xrEndFrame"
+            ));
+        }
+        Ok(ViewRef {
+            swapchain: sub.swapchain.into_raw(),
+            image,
+            layer: sub.image_array_index,
+            rect: r,
+            pixels: None,
+        })
+    }
+
+    /// An XrCompositionLayerProjection with its two views.
+    fn projection(&mut self, l: &xr::CompositionLayerProjection, what: &str) -> Res<()> {
+        self.header(l.layer_flags, l.space, what)?;
+        if l.view_count != 2 {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "{what}.viewCount is {}, must be 2 for PRIMARY_STEREO",
+                l.view_count
+            );
+        }
+        // SAFETY: the application's array of viewCount (2) views.
+        let views = unsafe { input_array(l.views, 2, &format!("{what}.views"))? };
+        let mut refs = Vec::with_capacity(2);
+        for (v, view) in views.iter().enumerate() {
+            let vw = format!("{what}.views[{v}]");
+            let ty = xr::StructureType::COMPOSITION_LAYER_PROJECTION_VIEW;
+            check_type(view.ty, ty, &vw)?;
+            check_pose(&view.pose, &format!("{vw}.pose"))?;
+            refs.push(self.sub_image(&view.sub_image, &format!("{vw}.subImage"))?);
+        }
+        self.out.projection_layers += 1;
+        self.out.projection.get_or_insert(refs);
+        Ok(())
+    }
+
+    /// An XrCompositionLayerQuad.
+    fn quad(&mut self, l: &xr::CompositionLayerQuad, what: &str) -> Res<()> {
+        self.header(l.layer_flags, l.space, what)?;
+        if !matches!(
+            l.eye_visibility,
+            xr::EyeVisibility::BOTH | xr::EyeVisibility::LEFT | xr::EyeVisibility::RIGHT
+        ) {
+            bail!(
+                xr::Result::ERROR_VALIDATION_FAILURE,
+                "{what}.eyeVisibility {} is not valid",
+                l.eye_visibility.into_raw()
+            );
+        }
+        check_pose(&l.pose, &format!("{what}.pose"))?;
+        let r = self.sub_image(&l.sub_image, &format!("{what}.subImage"))?;
+        self.out.quad_layers += 1;
+        self.out.quad.get_or_insert(r);
+        Ok(())
+    }
 }
 
 /// Checks every layer of a frame, in order.
@@ -298,29 +297,28 @@ fn check_layers(rt: &mut Runtime, info: &xr::FrameEndInfo, session: u64) -> Res<
             "frameEndInfo.layers is NULL"
         );
     }
-    let mut out = Submitted::default();
-    for i in 0..info.layer_count as usize {
-        // SAFETY: `layers` has layerCount entries.
-        let lp = unsafe { *info.layers.add(i) };
+    // SAFETY: the application's array of layerCount layers (checked not NULL above).
+    let layers = unsafe { input_array(info.layers, info.layer_count, "frameEndInfo.layers")? };
+    let mut check = LayerCheck {
+        rt,
+        session,
+        out: Submitted::default(),
+    };
+    for (i, &lp) in layers.iter().enumerate() {
         // SAFETY: each entry is NULL or a valid layer structure.
         let Some(base) = (unsafe { lp.as_ref() }) else {
             bail!(xr::Result::ERROR_LAYER_INVALID, "layers[{i}] is NULL");
         };
         let what = format!("layers[{i}]");
         match base.ty {
-            xr::StructureType::COMPOSITION_LAYER_PROJECTION => {
-                // SAFETY: the type says this is an XrCompositionLayerProjection.
-                let l = unsafe { &*(lp as *const xr::CompositionLayerProjection) };
-                let refs = check_projection(rt, l, session, &what, &mut out.stale)?;
-                out.projection_layers += 1;
-                out.projection.get_or_insert(refs);
-            }
+            // SAFETY: the type says this is an XrCompositionLayerProjection.
+            xr::StructureType::COMPOSITION_LAYER_PROJECTION => check.projection(
+                unsafe { &*(lp as *const xr::CompositionLayerProjection) },
+                &what,
+            )?,
+            // SAFETY: the type says this is an XrCompositionLayerQuad.
             xr::StructureType::COMPOSITION_LAYER_QUAD => {
-                // SAFETY: the type says this is an XrCompositionLayerQuad.
-                let l = unsafe { &*(lp as *const xr::CompositionLayerQuad) };
-                let r = check_quad(rt, l, session, &what, &mut out.stale)?;
-                out.quad_layers += 1;
-                out.quad.get_or_insert(r);
+                check.quad(unsafe { &*(lp as *const xr::CompositionLayerQuad) }, &what)?
             }
             t => bail!(
                 xr::Result::ERROR_LAYER_INVALID,
@@ -329,7 +327,7 @@ fn check_layers(rt: &mut Runtime, info: &xr::FrameEndInfo, session: u64) -> Res<
             ),
         }
     }
-    Ok(out)
+    Ok(check.out)
 }
 
 /// xrEndFrame.

@@ -87,21 +87,11 @@ fn joint_offsets(pinch: f32) -> [xr::Vector3f; JOINTS] {
 }
 
 fn radius(joint: usize) -> f32 {
-    let tips = [
-        xr::HandJointEXT::THUMB_TIP,
-        xr::HandJointEXT::INDEX_TIP,
-        xr::HandJointEXT::MIDDLE_TIP,
-        xr::HandJointEXT::RING_TIP,
-        xr::HandJointEXT::LITTLE_TIP,
-    ];
-    if joint == xr::HandJointEXT::PALM.into_raw() as usize
-        || joint == xr::HandJointEXT::WRIST.into_raw() as usize
-    {
-        0.02
-    } else if tips.iter().any(|t| t.into_raw() as usize == joint) {
-        0.007
-    } else {
-        0.009
+    use xr::HandJointEXT as J;
+    match J::from_raw(joint as i32) {
+        J::PALM | J::WRIST => 0.02,
+        J::THUMB_TIP | J::INDEX_TIP | J::MIDDLE_TIP | J::RING_TIP | J::LITTLE_TIP => 0.007,
+        _ => 0.009,
     }
 }
 

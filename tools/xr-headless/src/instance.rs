@@ -18,7 +18,7 @@ use crate::dispatch::args::{
 use crate::motion::Motion;
 use crate::state::{lock, owned, Runtime};
 use crate::util::{
-    bail, c_str, check_time, fixed_str, hand_out, input, output, quiet, result_name,
+    bail, c_str, check_time, fixed_str, hand_out, input, input_array, output, quiet, result_name,
     structure_type_name, two_call_count, two_call_str, two_call_typed, typed_input, typed_output,
     write_fixed, Res,
 };
@@ -154,22 +154,14 @@ pub unsafe fn enumerate_instance_extension_properties(
 /// # Safety
 /// `info.enabled_extension_names` must hold `enabled_extension_count` strings.
 unsafe fn enabled_extensions(info: &xr::InstanceCreateInfo, hands: bool) -> Res<Exts> {
-    if info.enabled_extension_count > 0 && info.enabled_extension_names.is_null() {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "enabledExtensionNames is NULL"
-        );
-    }
+    let (names, count) = (info.enabled_extension_names, info.enabled_extension_count);
+    // SAFETY: the application's array of enabledExtensionCount names.
+    let names = unsafe { input_array(names, count, "enabledExtensionNames")? };
     let offer = offered(hands);
     let mut ext = Exts::default();
-    for i in 0..info.enabled_extension_count as usize {
-        // SAFETY: the array has enabledExtensionCount entries.
-        let name = unsafe {
-            c_str(
-                *info.enabled_extension_names.add(i),
-                "enabledExtensionNames[i]",
-            )?
-        };
+    for &name in names {
+        // SAFETY: each name is a NUL-terminated string.
+        let name = unsafe { c_str(name, "enabledExtensionNames[i]")? };
         if !offer.iter().any(|(n, _)| *n == name) {
             return Err(quiet(xr::Result::ERROR_EXTENSION_NOT_PRESENT));
         }

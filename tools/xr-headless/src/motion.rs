@@ -38,16 +38,11 @@ struct FileIn {
     right: Vec<KeyIn>,
 }
 
+/// A key of the motion file: the hand at time `t`.
 #[derive(Clone, Copy, Debug)]
 struct Key {
     t: f64,
-    pose: xr::Posef,
-    trigger: f32,
-    squeeze: f32,
-    a: bool,
-    b: bool,
-    menu: bool,
-    thumbstick: [f32; 2],
+    hand: HandSample,
 }
 
 /// One hand at one moment.
@@ -127,24 +122,25 @@ fn convert(keys: Vec<KeyIn>, side: &str) -> Result<Vec<Key>, String> {
                 ));
             }
         }
-        out.push(Key {
-            t: k.t,
-            pose: xr::Posef {
-                orientation: qnorm(xr::Quaternionf {
-                    x: rot[0],
-                    y: rot[1],
-                    z: rot[2],
-                    w: rot[3],
-                }),
-                position: v3(k.pos[0], k.pos[1], k.pos[2]),
-            },
+        let pose = xr::Posef {
+            orientation: qnorm(xr::Quaternionf {
+                x: rot[0],
+                y: rot[1],
+                z: rot[2],
+                w: rot[3],
+            }),
+            position: v3(k.pos[0], k.pos[1], k.pos[2]),
+        };
+        let hand = HandSample {
+            pose,
             trigger: k.trigger,
             squeeze: k.squeeze,
             a: k.a,
             b: k.b,
             menu: k.menu,
             thumbstick: k.thumbstick,
-        });
+        };
+        out.push(Key { t: k.t, hand });
     }
     Ok(out)
 }
@@ -189,26 +185,18 @@ impl Motion {
         let (Some(first), Some(last)) = (keys.first(), keys.last()) else {
             return rest(hand);
         };
-        let from_key = |k: &Key| HandSample {
-            pose: k.pose,
-            trigger: k.trigger,
-            squeeze: k.squeeze,
-            a: k.a,
-            b: k.b,
-            menu: k.menu,
-            thumbstick: k.thumbstick,
-        };
         if t <= first.t {
-            return from_key(first);
+            return first.hand;
         }
         if t >= last.t {
-            return from_key(last);
+            return last.hand;
         }
         let i = keys.partition_point(|k| k.t <= t);
-        let (k0, k1) = (&keys[i - 1], &keys[i]);
-        let span = k1.t - k0.t;
+        let span = keys[i].t - keys[i - 1].t;
+        let t0 = keys[i - 1].t;
+        let (k0, k1) = (&keys[i - 1].hand, &keys[i].hand);
         let u = if span > 0.0 {
-            ((t - k0.t) / span) as f32
+            ((t - t0) / span) as f32
         } else {
             1.0
         };

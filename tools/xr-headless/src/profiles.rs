@@ -78,28 +78,32 @@ const SIMPLE_HAND: &[Comp] = comps![
     "/input/menu/click" Bool Menu,
 ];
 
-const TOUCH_LEFT: &[Comp] = comps![
+/// A Oculus Touch controller: the buttons given (which differ between the hands), then
+/// what both hands have.
+macro_rules! touch {
+    ($($p:literal $k:ident $s:ident),* $(,)?) => {
+        comps![
+            $($p $k $s,)*
+            "/input/squeeze/value" Float Squeeze,
+            "/input/trigger/value" Float Trigger, "/input/trigger/touch" Bool TriggerTouch,
+            "/input/thumbstick" Vec2 Thumbstick, "/input/thumbstick/x" Float ThumbstickX,
+            "/input/thumbstick/y" Float ThumbstickY,
+            "/input/thumbstick/click" Bool Zero, "/input/thumbstick/touch" Bool Zero,
+            "/input/thumbrest/touch" Bool Zero,
+        ]
+    };
+}
+
+const TOUCH_LEFT: &[Comp] = touch![
     "/input/x/click" Bool A, "/input/x/touch" Bool A,
     "/input/y/click" Bool B, "/input/y/touch" Bool B,
     "/input/menu/click" Bool Menu,
-    "/input/squeeze/value" Float Squeeze,
-    "/input/trigger/value" Float Trigger, "/input/trigger/touch" Bool TriggerTouch,
-    "/input/thumbstick" Vec2 Thumbstick, "/input/thumbstick/x" Float ThumbstickX,
-    "/input/thumbstick/y" Float ThumbstickY,
-    "/input/thumbstick/click" Bool Zero, "/input/thumbstick/touch" Bool Zero,
-    "/input/thumbrest/touch" Bool Zero,
 ];
 
-const TOUCH_RIGHT: &[Comp] = comps![
+const TOUCH_RIGHT: &[Comp] = touch![
     "/input/a/click" Bool A, "/input/a/touch" Bool A,
     "/input/b/click" Bool B, "/input/b/touch" Bool B,
     "/input/system/click" Bool Zero,
-    "/input/squeeze/value" Float Squeeze,
-    "/input/trigger/value" Float Trigger, "/input/trigger/touch" Bool TriggerTouch,
-    "/input/thumbstick" Vec2 Thumbstick, "/input/thumbstick/x" Float ThumbstickX,
-    "/input/thumbstick/y" Float ThumbstickY,
-    "/input/thumbstick/click" Bool Zero, "/input/thumbstick/touch" Bool Zero,
-    "/input/thumbrest/touch" Bool Zero,
 ];
 
 const INDEX_HAND: &[Comp] = comps![

@@ -80,6 +80,38 @@ pub unsafe fn input<'a, T>(p: *const T, what: &str) -> Res<&'a T> {
     })
 }
 
+/// An input array of `count` elements: XR_ERROR_VALIDATION_FAILURE (`{what} is NULL`) when
+/// `count` is not 0 and `p` is null.
+///
+/// # Safety
+/// `p` must be null or point to `count` readable elements for the lifetime `'a`.
+pub unsafe fn input_array<'a, T>(p: *const T, count: u32, what: &str) -> Res<&'a [T]> {
+    if count == 0 {
+        return Ok(&[]);
+    }
+    if p.is_null() {
+        bail!(xr::Result::ERROR_VALIDATION_FAILURE, "{what} is NULL");
+    }
+    // SAFETY: not null; the caller guarantees `count` elements.
+    Ok(unsafe { std::slice::from_raw_parts(p, count as usize) })
+}
+
+/// An input array that must not be empty: XR_ERROR_VALIDATION_FAILURE (`{count_name} must
+/// be > 0 with an array`) when `count` is 0 or `p` is null.
+///
+/// # Safety
+/// As [`input_array`].
+pub unsafe fn required_array<'a, T>(p: *const T, count: u32, count_name: &str) -> Res<&'a [T]> {
+    if count == 0 || p.is_null() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "{count_name} must be > 0 with an array"
+        );
+    }
+    // SAFETY: as above.
+    unsafe { input_array(p, count, count_name) }
+}
+
 /// Checks an output pointer is not null.
 pub fn output<T>(p: *mut T, what: &str) -> Res<*mut T> {
     if p.is_null() {

@@ -10,7 +10,7 @@ use super::{Action, ActionSet};
 use crate::dispatch::args::{CreateAction, CreateActionSet, DestroyAction, DestroyActionSet};
 use crate::profiles;
 use crate::state::Runtime;
-use crate::util::{bail, fixed_str, hand_out, output, typed_input, Res};
+use crate::util::{bail, fixed_str, hand_out, input_array, output, typed_input, Res};
 
 fn valid_name(name: &str) -> bool {
     name.bytes()
@@ -116,17 +116,13 @@ pub unsafe fn destroy_action_set(rt: &mut Runtime, a: DestroyActionSet) -> Res {
 
 /// The subaction paths of a new action: distinct top-level user paths.
 fn subaction_paths(rt: &Runtime, instance: u64, info: &xr::ActionCreateInfo) -> Res<Vec<u64>> {
-    if info.count_subaction_paths > 0 && info.subaction_paths.is_null() {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "subactionPaths is NULL"
-        );
-    }
+    let (paths, count) = (info.subaction_paths, info.count_subaction_paths);
+    // SAFETY: the application's array of countSubactionPaths paths.
+    let paths = unsafe { input_array(paths, count, "subactionPaths")? };
     let inst = &rt.instances[&instance];
     let mut subs = Vec::new();
-    for i in 0..info.count_subaction_paths as usize {
-        // SAFETY: the array has countSubactionPaths entries.
-        let p = unsafe { *info.subaction_paths.add(i) }.into_raw();
+    for (i, p) in paths.iter().enumerate() {
+        let p = p.into_raw();
         let Some(n) = inst.paths.name(p) else {
             bail!(
                 xr::Result::ERROR_PATH_INVALID,

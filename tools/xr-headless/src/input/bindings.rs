@@ -14,7 +14,9 @@ use crate::dispatch::args::{
 use crate::instance::{path_well_formed, Event, EventKind};
 use crate::profiles::{self, Profile};
 use crate::state::Runtime;
-use crate::util::{bail, now_ns, quiet, two_call, two_call_str, typed_input, typed_output, Res};
+use crate::util::{
+    bail, now_ns, quiet, required_array, two_call, two_call_str, typed_input, typed_output, Res,
+};
 
 /// XR_ERROR_ACTIONSET_NOT_ATTACHED until the session has attached its action sets.
 fn require_attached(attached: bool) -> Res<()> {
@@ -116,17 +118,12 @@ pub unsafe fn suggest_interaction_profile_bindings(
             "{pname} is not an interaction profile this runtime knows"
         );
     };
-    if info.count_suggested_bindings == 0 || info.suggested_bindings.is_null() {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "countSuggestedBindings must be > 0 with an array"
-        );
-    }
+    let (suggested, count) = (info.suggested_bindings, info.count_suggested_bindings);
+    // SAFETY: the application's array of countSuggestedBindings bindings.
+    let suggested = unsafe { required_array(suggested, count, "countSuggestedBindings")? };
     let mut out = Vec::new();
     let mut soft = Vec::new();
-    for i in 0..info.count_suggested_bindings as usize {
-        // SAFETY: the array has countSuggestedBindings entries.
-        let b = unsafe { &*info.suggested_bindings.add(i) };
+    for (i, b) in suggested.iter().enumerate() {
         let binding = resolve_binding(rt, raw, (profile, pname), (i, b), &mut soft)?;
         out.extend(binding);
     }
@@ -175,16 +172,11 @@ pub unsafe fn attach_session_action_sets(rt: &mut Runtime, a: AttachSessionActio
             "action sets are already attached to this session"
         );
     }
-    if info.count_action_sets == 0 || info.action_sets.is_null() {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "countActionSets must be > 0 with an array"
-        );
-    }
+    // SAFETY: the application's array of countActionSets sets.
+    let given =
+        unsafe { required_array(info.action_sets, info.count_action_sets, "countActionSets")? };
     let mut sets = Vec::new();
-    for i in 0..info.count_action_sets as usize {
-        // SAFETY: the array has countActionSets entries.
-        let h = unsafe { *info.action_sets.add(i) };
+    for (i, &h) in given.iter().enumerate() {
         if rt.action_set(h)?.instance != inst_raw {
             bail!(
                 xr::Result::ERROR_HANDLE_INVALID,

@@ -15,7 +15,7 @@ use crate::dispatch::args::{
 use crate::motion::{Hand, HandSample};
 use crate::profiles::{self, Kind, Src};
 use crate::state::Runtime;
-use crate::util::{bail, now_ns, typed_input, typed_output, Res, Typed};
+use crate::util::{bail, input_array, now_ns, typed_input, typed_output, Res, Typed};
 
 /// The value a component reports for a sampled hand: (bool, float).
 fn read(src: Src, h: &HandSample) -> (bool, f32) {
@@ -84,17 +84,12 @@ fn active_sets(
     attached: &[u64],
     info: &xr::ActionsSyncInfo,
 ) -> Res<Vec<(u64, u8)>> {
-    if info.count_active_action_sets > 0 && info.active_action_sets.is_null() {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "activeActionSets is NULL"
-        );
-    }
+    let (sets, count) = (info.active_action_sets, info.count_active_action_sets);
+    // SAFETY: the application's array of countActiveActionSets sets.
+    let sets = unsafe { input_array(sets, count, "activeActionSets")? };
     let inst = &rt.instances[&inst];
     let mut active = Vec::new();
-    for i in 0..info.count_active_action_sets as usize {
-        // SAFETY: the array has countActiveActionSets entries.
-        let a = unsafe { &*info.active_action_sets.add(i) };
+    for (i, a) in sets.iter().enumerate() {
         let set = a.action_set.into_raw();
         let Some(set_obj) = rt.action_sets.get(&set) else {
             bail!(
