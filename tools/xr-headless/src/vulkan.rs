@@ -502,6 +502,39 @@ impl SessionVk {
         })
     }
 
+    /// Allocates memory for `req` of the first memory type that has one of the `wanted`
+    /// properties (in order of preference); `none` when no type has any.
+    fn allocate(
+        &self,
+        req: vk::MemoryRequirements,
+        wanted: &[vk::MemoryPropertyFlags],
+        none: vk::Result,
+    ) -> Result<vk::DeviceMemory, vk::Result> {
+        let bits = req.memory_type_bits;
+        let ty = wanted.iter().find_map(|&w| self.memory_type(bits, w));
+        let info = vk::MemoryAllocateInfo::default()
+            .allocation_size(req.size)
+            .memory_type_index(ty.ok_or(none)?);
+        // SAFETY: an allocation on the session's device, of a type it offers.
+        unsafe { self.device.allocate_memory(&info, None) }
+    }
+
+    /// Records one pipeline barrier (`stages`: source and destination).
+    ///
+    /// # Safety
+    /// `cb` must be in the recording state.
+    unsafe fn barrier(
+        &self,
+        cb: vk::CommandBuffer,
+        (src, dst): (vk::PipelineStageFlags, vk::PipelineStageFlags),
+        buffers: &[vk::BufferMemoryBarrier],
+        images: &[vk::ImageMemoryBarrier],
+    ) {
+        let (d, none) = (&self.device, vk::DependencyFlags::empty());
+        // SAFETY: forwarded from the caller.
+        unsafe { d.cmd_pipeline_barrier(cb, src, dst, none, &[], buffers, images) };
+    }
+
     /// Records commands into a one-shot command buffer, submits it on the session's queue
     /// and waits for it.
     fn one_shot(&self, record: impl FnOnce(vk::CommandBuffer)) -> Result<(), vk::Result> {
@@ -603,27 +636,13 @@ impl SessionVk {
                     None,
                 )?;
                 let req = d.get_image_memory_requirements(image);
-                let ty = self
-                    .memory_type(req.memory_type_bits, vk::MemoryPropertyFlags::DEVICE_LOCAL)
-                    .or_else(|| {
-                        self.memory_type(req.memory_type_bits, vk::MemoryPropertyFlags::empty())
-                    });
-                let Some(ty) = ty else {
-                    d.destroy_image(image, None);
-                    return Err(vk::Result::ERROR_OUT_OF_DEVICE_MEMORY);
-                };
-                let memory = match d.allocate_memory(
-                    &vk::MemoryAllocateInfo::default()
-                        .allocation_size(req.size)
-                        .memory_type_index(ty),
-                    None,
-                ) {
-                    Ok(m) => m,
-                    Err(e) => {
-                        d.destroy_image(image, None);
-                        return Err(e);
-                    }
-                };
+                let local = [
+                    vk::MemoryPropertyFlags::DEVICE_LOCAL,
+                    vk::MemoryPropertyFlags::empty(),
+                ];
+                let memory = self
+                    .allocate(req, &local, vk::Result::ERROR_OUT_OF_DEVICE_MEMORY)
+                    .inspect_err(|_| d.destroy_image(image, None))?;
                 out.push(Image { image, memory });
                 d.bind_image_memory(image, memory, 0)?;
             }
@@ -641,34 +660,18 @@ impl SessionVk {
             base_array_layer: 0,
             layer_count: vk::REMAINING_ARRAY_LAYERS,
         };
+        let from = (vk::ImageLayout::UNDEFINED, vk::AccessFlags::empty());
+        let to = (layout, ALL_MEMORY);
         let barriers: Vec<vk::ImageMemoryBarrier> = out
             .iter()
-            .map(|img| {
-                vk::ImageMemoryBarrier::default()
-                    .src_access_mask(vk::AccessFlags::empty())
-                    .dst_access_mask(vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE)
-                    .old_layout(vk::ImageLayout::UNDEFINED)
-                    .new_layout(layout)
-                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .image(img.image)
-                    .subresource_range(range)
-            })
+            .map(|img| image_barrier(img.image, range, from, to))
             .collect();
-        self.one_shot(|cb| {
-            // SAFETY: recording into a command buffer in the recording state.
-            unsafe {
-                d.cmd_pipeline_barrier(
-                    cb,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    vk::PipelineStageFlags::ALL_COMMANDS,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &barriers,
-                )
-            }
-        })
+        let stages = (
+            vk::PipelineStageFlags::TOP_OF_PIPE,
+            vk::PipelineStageFlags::ALL_COMMANDS,
+        );
+        // SAFETY: recording into a command buffer in the recording state.
+        self.one_shot(|cb| unsafe { self.barrier(cb, stages, &[], &barriers) })
     }
 
     pub fn destroy_images(&self, images: &[Image]) {
@@ -713,25 +716,11 @@ impl SessionVk {
                 None,
             )?;
             let req = d.get_buffer_memory_requirements(buffer);
-            let Some(ty) = self.memory_type(
-                req.memory_type_bits,
-                vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT,
-            ) else {
-                d.destroy_buffer(buffer, None);
-                return Err(vk::Result::ERROR_OUT_OF_HOST_MEMORY);
-            };
-            let memory = match d.allocate_memory(
-                &vk::MemoryAllocateInfo::default()
-                    .allocation_size(req.size)
-                    .memory_type_index(ty),
-                None,
-            ) {
-                Ok(m) => m,
-                Err(e) => {
-                    d.destroy_buffer(buffer, None);
-                    return Err(e);
-                }
-            };
+            let host =
+                [vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT];
+            let memory = self
+                .allocate(req, &host, vk::Result::ERROR_OUT_OF_HOST_MEMORY)
+                .inspect_err(|_| d.destroy_buffer(buffer, None))?;
             let result = (|| -> Result<Vec<u8>, vk::Result> {
                 d.bind_buffer_memory(buffer, memory, 0)?;
                 let range = vk::ImageSubresourceRange {
@@ -742,24 +731,19 @@ impl SessionVk {
                     layer_count: 1,
                 };
                 self.one_shot(|cb| {
-                    let to_src = vk::ImageMemoryBarrier::default()
-                        .src_access_mask(vk::AccessFlags::MEMORY_WRITE)
-                        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
-                        .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                        .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-                        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                        .image(image)
-                        .subresource_range(range);
-                    d.cmd_pipeline_barrier(
-                        cb,
+                    let attachment = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+                    let source = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+                    let to_src = image_barrier(
+                        image,
+                        range,
+                        (attachment, vk::AccessFlags::MEMORY_WRITE),
+                        (source, vk::AccessFlags::TRANSFER_READ),
+                    );
+                    let stages = (
                         vk::PipelineStageFlags::ALL_COMMANDS,
                         vk::PipelineStageFlags::TRANSFER,
-                        vk::DependencyFlags::empty(),
-                        &[],
-                        &[],
-                        &[to_src],
                     );
+                    self.barrier(cb, stages, &[], &[to_src]);
                     let region = vk::BufferImageCopy {
                         buffer_offset: 0,
                         buffer_row_length: 0,
@@ -788,17 +772,12 @@ impl SessionVk {
                         buffer,
                         &[region],
                     );
-                    let back = vk::ImageMemoryBarrier::default()
-                        .src_access_mask(vk::AccessFlags::empty())
-                        .dst_access_mask(
-                            vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE,
-                        )
-                        .old_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-                        .new_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                        .image(image)
-                        .subresource_range(range);
+                    let back = image_barrier(
+                        image,
+                        range,
+                        (source, vk::AccessFlags::empty()),
+                        (attachment, ALL_MEMORY),
+                    );
                     let host = vk::BufferMemoryBarrier::default()
                         .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
                         .dst_access_mask(vk::AccessFlags::HOST_READ)
@@ -807,15 +786,11 @@ impl SessionVk {
                         .buffer(buffer)
                         .offset(0)
                         .size(vk::WHOLE_SIZE);
-                    d.cmd_pipeline_barrier(
-                        cb,
+                    let stages = (
                         vk::PipelineStageFlags::TRANSFER,
                         vk::PipelineStageFlags::ALL_COMMANDS | vk::PipelineStageFlags::HOST,
-                        vk::DependencyFlags::empty(),
-                        &[],
-                        &[host],
-                        &[back],
                     );
+                    self.barrier(cb, stages, &[host], &[back]);
                 })?;
                 let ptr = d.map_memory(memory, 0, size, vk::MemoryMapFlags::empty())? as *const u8;
                 let mut px = std::slice::from_raw_parts(ptr, size as usize).to_vec();
@@ -838,6 +813,29 @@ impl SessionVk {
             self.device.destroy_command_pool(self.pool, None);
         }
     }
+}
+
+/// Every memory access, for barriers towards the application's use of an image.
+const ALL_MEMORY: vk::AccessFlags = vk::AccessFlags::from_raw(
+    vk::AccessFlags::MEMORY_READ.as_raw() | vk::AccessFlags::MEMORY_WRITE.as_raw(),
+);
+
+/// A layout transition of `image` (`from` and `to`: layout and access), on one queue family.
+fn image_barrier(
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
+    (old, src): (vk::ImageLayout, vk::AccessFlags),
+    (new, dst): (vk::ImageLayout, vk::AccessFlags),
+) -> vk::ImageMemoryBarrier<'static> {
+    vk::ImageMemoryBarrier::default()
+        .src_access_mask(src)
+        .dst_access_mask(dst)
+        .old_layout(old)
+        .new_layout(new)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image)
+        .subresource_range(range)
 }
 
 fn srgb_lut() -> &'static [u8; 256] {
