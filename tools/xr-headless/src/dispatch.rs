@@ -98,7 +98,7 @@ commands! {
         (instance: xr::Instance, name: *const c_char, function: *mut Option<pfn::VoidFunction>);
     free EnumerateApiLayerProperties => instance::enumerate_api_layer_properties, Global,
         (capacity: u32, count_out: *mut u32, props: *mut xr::ApiLayerProperties);
-    free EnumerateInstanceExtensionProperties => instance::enumerate_instance_extension_properties, Global,
+    free EnumerateInstanceExtensionProperties => instance::extension_properties, Global,
         (layer_name: *const c_char, capacity: u32, count_out: *mut u32,
          props: *mut xr::ExtensionProperties);
     free CreateInstance => instance::create_instance, Global,
@@ -122,16 +122,16 @@ commands! {
         (instance: xr::Instance, info: *const xr::SystemGetInfo, out: *mut xr::SystemId);
     lock GetSystemProperties => system::get_system_properties, Core,
         (instance: xr::Instance, system: xr::SystemId, props: *mut xr::SystemProperties);
-    lock EnumerateViewConfigurations => system::enumerate_view_configurations, Core,
+    lock EnumerateViewConfigurations => system::view_configurations, Core,
         (instance: xr::Instance, system: xr::SystemId, capacity: u32, count_out: *mut u32,
          out: *mut xr::ViewConfigurationType);
-    lock GetViewConfigurationProperties => system::get_view_configuration_properties, Core,
+    lock GetViewConfigurationProperties => system::view_properties, Core,
         (instance: xr::Instance, system: xr::SystemId, ty: xr::ViewConfigurationType,
          props: *mut xr::ViewConfigurationProperties);
-    lock EnumerateViewConfigurationViews => system::enumerate_view_configuration_views, Core,
+    lock EnumerateViewConfigurationViews => system::configuration_views, Core,
         (instance: xr::Instance, system: xr::SystemId, ty: xr::ViewConfigurationType, capacity: u32,
          count_out: *mut u32, views: *mut xr::ViewConfigurationView);
-    lock EnumerateEnvironmentBlendModes => system::enumerate_environment_blend_modes, Core,
+    lock EnumerateEnvironmentBlendModes => system::blend_modes, Core,
         (instance: xr::Instance, system: xr::SystemId, ty: xr::ViewConfigurationType, capacity: u32,
          count_out: *mut u32, out: *mut xr::EnvironmentBlendMode);
     lock CreateSession => session::create_session, Core,
@@ -155,7 +155,7 @@ commands! {
          out: *mut xr::ReferenceSpaceType);
     lock CreateReferenceSpace => space::create_reference_space, Core,
         (session: xr::Session, info: *const xr::ReferenceSpaceCreateInfo, out: *mut xr::Space);
-    lock GetReferenceSpaceBoundsRect => space::get_reference_space_bounds_rect, Core,
+    lock GetReferenceSpaceBoundsRect => space::reference_space_bounds, Core,
         (session: xr::Session, ty: xr::ReferenceSpaceType, bounds: *mut xr::Extent2Df);
     lock CreateActionSpace => space::create_action_space, Core,
         (session: xr::Session, info: *const xr::ActionSpaceCreateInfo, out: *mut xr::Space);
@@ -189,11 +189,11 @@ commands! {
         (set: xr::ActionSet, info: *const xr::ActionCreateInfo, out: *mut xr::Action);
     lock DestroyAction => input::actions::destroy_action, Core,
         (action: xr::Action);
-    lock SuggestInteractionProfileBindings => input::bindings::suggest_interaction_profile_bindings, Core,
+    lock SuggestInteractionProfileBindings => input::bindings::suggest_bindings, Core,
         (instance: xr::Instance, info: *const xr::InteractionProfileSuggestedBinding);
     lock AttachSessionActionSets => input::bindings::attach_session_action_sets, Core,
         (session: xr::Session, info: *const xr::SessionActionSetsAttachInfo);
-    lock GetCurrentInteractionProfile => input::bindings::get_current_interaction_profile, Core,
+    lock GetCurrentInteractionProfile => input::bindings::current_profile, Core,
         (session: xr::Session, top: xr::Path, out: *mut xr::InteractionProfileState);
     lock SyncActions => input::sync::sync_actions, Core,
         (session: xr::Session, info: *const xr::ActionsSyncInfo);
@@ -214,13 +214,13 @@ commands! {
          feedback: *const xr::HapticBaseHeader);
     lock StopHapticFeedback => input::sync::stop_haptic_feedback, Core,
         (session: xr::Session, info: *const xr::HapticActionInfo);
-    lock EnumerateBoundSourcesForAction => input::bindings::enumerate_bound_sources_for_action, Core,
+    lock EnumerateBoundSourcesForAction => input::bindings::bound_sources, Core,
         (session: xr::Session, info: *const xr::BoundSourcesForActionEnumerateInfo, capacity: u32,
          count_out: *mut u32, sources: *mut xr::Path);
-    lock GetInputSourceLocalizedName => input::bindings::get_input_source_localized_name, Core,
+    lock GetInputSourceLocalizedName => input::bindings::source_localized_name, Core,
         (session: xr::Session, info: *const xr::InputSourceLocalizedNameGetInfo, capacity: u32,
          count_out: *mut u32, buffer: *mut c_char);
-    lock GetVulkanGraphicsRequirements2KHR => vulkan::get_vulkan_graphics_requirements2, Vulkan2,
+    lock GetVulkanGraphicsRequirements2KHR => vulkan::graphics_requirements, Vulkan2,
         (instance: xr::Instance, system: xr::SystemId, req: *mut xr::GraphicsRequirementsVulkanKHR);
     lock CreateVulkanInstanceKHR => vulkan::create_vulkan_instance, Vulkan2,
         (instance: xr::Instance, info: *const xr::VulkanInstanceCreateInfoKHR, out: *mut VkInstance,
@@ -231,9 +231,9 @@ commands! {
     lock CreateVulkanDeviceKHR => vulkan::create_vulkan_device, Vulkan2,
         (instance: xr::Instance, info: *const xr::VulkanDeviceCreateInfoKHR, out: *mut VkDevice,
          vk_result: *mut VkResult);
-    lock ConvertTimespecTimeToTimeKHR => instance::convert_timespec_time_to_time, Timespec,
+    lock ConvertTimespecTimeToTimeKHR => instance::timespec_to_time, Timespec,
         (instance: xr::Instance, ts: *const libc::timespec, out: *mut xr::Time);
-    lock ConvertTimeToTimespecTimeKHR => instance::convert_time_to_timespec_time, Timespec,
+    lock ConvertTimeToTimespecTimeKHR => instance::time_to_timespec, Timespec,
         (instance: xr::Instance, time: xr::Time, out: *mut libc::timespec);
     lock CreateHandTrackerEXT => hand::create_hand_tracker, Hands,
         (session: xr::Session, info: *const xr::HandTrackerCreateInfoEXT,

@@ -18,9 +18,9 @@ use crate::dispatch::args::{
 use crate::motion::Motion;
 use crate::state::{lock, owned, Runtime};
 use crate::util::{
-    bail, c_str, check_time, fixed_str, hand_out, input, input_array, output, quiet, result_name,
-    structure_type_name, two_call_count, two_call_str, two_call_typed, typed_input, typed_output,
-    write_fixed, Res,
+    bail, c_str, check_no_flags, check_time, fixed_str, hand_out, input, input_array, output,
+    quiet, result_name, structure_type_name, two_call_count, two_call_str, two_call_typed,
+    typed_input, typed_output, write_fixed, Res,
 };
 
 pub const RUNTIME_NAME: &str = "airpuppet headless";
@@ -126,9 +126,7 @@ pub unsafe fn enumerate_api_layer_properties(a: EnumerateApiLayerProperties) -> 
 }
 
 /// xrEnumerateInstanceExtensionProperties.
-pub unsafe fn enumerate_instance_extension_properties(
-    a: EnumerateInstanceExtensionProperties,
-) -> Res {
+pub unsafe fn extension_properties(a: EnumerateInstanceExtensionProperties) -> Res {
     if !a.layer_name.is_null() {
         return Err(quiet(xr::Result::ERROR_API_LAYER_NOT_PRESENT));
     }
@@ -180,12 +178,7 @@ pub unsafe fn create_instance(a: CreateInstance) -> Res {
     // SAFETY: the loader passes the application's create info.
     let info = unsafe { typed_input(a.info, "createInfo")? };
     let out = output(a.out, "instance")?;
-    if info.create_flags != xr::InstanceCreateFlags::EMPTY {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "createFlags must be 0"
-        );
-    }
+    check_no_flags(info.create_flags.into_raw(), "createFlags")?;
     let app = &info.application_info;
     match fixed_str(&app.application_name) {
         Some(n) if !n.is_empty() => {}
@@ -381,10 +374,7 @@ pub unsafe fn path_to_string(rt: &mut Runtime, a: PathToString) -> Res {
 /// xrConvertTimespecTimeToTimeKHR.
 // time_t and c_long are i64 only on 64-bit targets; the conversions keep 32-bit building.
 #[allow(clippy::useless_conversion)]
-pub unsafe fn convert_timespec_time_to_time(
-    rt: &mut Runtime,
-    a: ConvertTimespecTimeToTimeKHR,
-) -> Res {
+pub unsafe fn timespec_to_time(rt: &mut Runtime, a: ConvertTimespecTimeToTimeKHR) -> Res {
     rt.instance(a.instance)?;
     // SAFETY: the application passes a valid timespec.
     let ts = unsafe { input(a.ts, "timespecTime")? };
@@ -408,10 +398,7 @@ pub unsafe fn convert_timespec_time_to_time(
 }
 
 /// xrConvertTimeToTimespecTimeKHR.
-pub unsafe fn convert_time_to_timespec_time(
-    rt: &mut Runtime,
-    a: ConvertTimeToTimespecTimeKHR,
-) -> Res {
+pub unsafe fn time_to_timespec(rt: &mut Runtime, a: ConvertTimeToTimespecTimeKHR) -> Res {
     rt.instance(a.instance)?;
     let out = output(a.out, "timespecTime")?;
     let ns = check_time(a.time, "time")?;

@@ -20,7 +20,8 @@ use crate::instance::{Event, EventKind, Instance};
 use crate::state::{owned, Runtime};
 use crate::system::{check_system, check_view_config};
 use crate::util::{
-    bail, find_in_chain, hand_out, now_ns, output, quiet, state_name, typed_input, Res,
+    bail, check_no_flags, find_in_chain, hand_out, now_ns, output, quiet, state_name, typed_input,
+    Res,
 };
 use crate::vulkan::{load_instance, SessionVk};
 
@@ -230,12 +231,7 @@ pub unsafe fn create_session(rt: &mut Runtime, a: CreateSession) -> Res {
     // SAFETY: application-provided input structure.
     let info = unsafe { typed_input(a.info, "createInfo")? };
     let out = output(a.out, "session")?;
-    if info.create_flags != xr::SessionCreateFlags::EMPTY {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "createInfo.createFlags must be 0"
-        );
-    }
+    check_no_flags(info.create_flags.into_raw(), "createInfo.createFlags")?;
     check_system(inst, info.system_id)?;
     if !inst.vk.requirements_queried {
         bail!(

@@ -14,8 +14,8 @@ use crate::motion::Hand;
 use crate::state::Runtime;
 use crate::system::check_view_config;
 use crate::util::{
-    bail, check_pose, check_time, compose, fill_typed, find_in_out_chain, hand_out, invert, output,
-    quiet, two_call, two_call_count, typed_input, typed_output, v3, Res, IDENTITY,
+    bail, check_enum, check_pose, check_time, compose, fill_typed, find_in_out_chain, hand_out,
+    invert, output, quiet, two_call, two_call_count, typed_input, typed_output, v3, Res, IDENTITY,
 };
 
 /// Head pose in STAGE: standing at the origin, eyes 1.6 m up, looking down -Z.
@@ -66,21 +66,15 @@ const REFERENCE_SPACES: [xr::ReferenceSpaceType; 3] = [
     xr::ReferenceSpaceType::STAGE,
 ];
 
+/// VIEW, LOCAL and STAGE are supported; extension types are not (unbounded, …).
 fn check_reference_type(t: xr::ReferenceSpaceType) -> Res<()> {
-    if REFERENCE_SPACES.contains(&t) {
-        return Ok(());
-    }
-    if t.into_raw() >= 1_000_000_000 {
-        bail!(
-            xr::Result::ERROR_REFERENCE_SPACE_UNSUPPORTED,
-            "reference space type {t:?} is not supported"
-        );
-    }
-    bail!(
-        xr::Result::ERROR_VALIDATION_FAILURE,
-        "{} is not a valid XrReferenceSpaceType",
-        t.into_raw()
-    )
+    let supported = REFERENCE_SPACES.contains(&t);
+    let unsupported = (
+        xr::Result::ERROR_REFERENCE_SPACE_UNSUPPORTED,
+        format!("reference space type {t:?} is not supported"),
+    );
+    let (raw, name) = (t.into_raw(), "XrReferenceSpaceType");
+    check_enum(raw, (supported, raw >= 1_000_000_000), unsupported, name)
 }
 
 /// The pose of a hand in STAGE at XrTime `t`, if its pose action is active and bound.
@@ -228,10 +222,7 @@ pub unsafe fn destroy_space(rt: &mut Runtime, a: DestroySpace) -> Res {
 }
 
 /// xrGetReferenceSpaceBoundsRect.
-pub unsafe fn get_reference_space_bounds_rect(
-    rt: &mut Runtime,
-    a: GetReferenceSpaceBoundsRect,
-) -> Res {
+pub unsafe fn reference_space_bounds(rt: &mut Runtime, a: GetReferenceSpaceBoundsRect) -> Res {
     rt.live_session(a.session)?;
     let bounds = output(a.bounds, "bounds")?;
     check_reference_type(a.ty)?;

@@ -12,13 +12,15 @@ use crate::dispatch::args::{
 use crate::instance::Instance;
 use crate::state::Runtime;
 use crate::util::{
-    bail, find_in_out_chain, output, quiet, two_call, two_call_typed, typed_input, typed_output,
-    write_fixed, Res,
+    bail, check_enum, find_in_out_chain, output, quiet, two_call, two_call_typed, typed_input,
+    typed_output, write_fixed, Res,
 };
 
 pub const SYSTEM_ID: u64 = 1;
 pub const MAX_LAYERS: u32 = 16;
 pub const SYSTEM_NAME: &str = "airpuppet headless HMD";
+/// The one view configuration.
+const STEREO: xr::ViewConfigurationType = xr::ViewConfigurationType::PRIMARY_STEREO;
 
 /// Checks a system id was obtained from xrGetSystem on this instance.
 pub fn check_system(inst: &Instance, id: xr::SystemId) -> Res<()> {
@@ -34,20 +36,14 @@ pub fn check_system(inst: &Instance, id: xr::SystemId) -> Res<()> {
 
 /// Checks the view configuration is the one supported (PRIMARY_STEREO).
 pub fn check_view_config(ty: xr::ViewConfigurationType) -> Res<()> {
-    if ty == xr::ViewConfigurationType::PRIMARY_STEREO {
-        return Ok(());
-    }
-    if ty == xr::ViewConfigurationType::PRIMARY_MONO || ty.into_raw() >= 1000000000 {
-        bail!(
-            xr::Result::ERROR_VIEW_CONFIGURATION_TYPE_UNSUPPORTED,
-            "view configuration {ty:?} is not supported (only PRIMARY_STEREO)"
-        );
-    }
-    bail!(
-        xr::Result::ERROR_VALIDATION_FAILURE,
-        "{} is not a valid XrViewConfigurationType",
-        ty.into_raw()
-    )
+    let stereo = ty == STEREO;
+    let known = ty == xr::ViewConfigurationType::PRIMARY_MONO || ty.into_raw() >= 1_000_000_000;
+    let unsupported = (
+        xr::Result::ERROR_VIEW_CONFIGURATION_TYPE_UNSUPPORTED,
+        format!("view configuration {ty:?} is not supported (only PRIMARY_STEREO)"),
+    );
+    let name = "XrViewConfigurationType";
+    check_enum(ty.into_raw(), (stereo, known), unsupported, name)
 }
 
 /// xrGetSystem.
@@ -124,29 +120,15 @@ fn check_view_query(
 }
 
 /// xrEnumerateViewConfigurations.
-pub unsafe fn enumerate_view_configurations(
-    rt: &mut Runtime,
-    a: EnumerateViewConfigurations,
-) -> Res {
+pub unsafe fn view_configurations(rt: &mut Runtime, a: EnumerateViewConfigurations) -> Res {
     check_system(rt.instance(a.instance)?, a.system)?;
-    let types = [xr::ViewConfigurationType::PRIMARY_STEREO];
+    let (out, what) = (a.out, "viewConfigurationTypes");
     // SAFETY: the helper checks pointers and capacity.
-    unsafe {
-        two_call(
-            &types,
-            a.capacity,
-            a.count_out,
-            a.out,
-            "viewConfigurationTypes",
-        )
-    }
+    unsafe { two_call(&[STEREO], a.capacity, a.count_out, out, what) }
 }
 
 /// xrGetViewConfigurationProperties.
-pub unsafe fn get_view_configuration_properties(
-    rt: &mut Runtime,
-    a: GetViewConfigurationProperties,
-) -> Res {
+pub unsafe fn view_properties(rt: &mut Runtime, a: GetViewConfigurationProperties) -> Res {
     check_view_query(rt, a.instance, a.system, a.ty)?;
     // SAFETY: the application's structure.
     let p = unsafe { typed_output(a.props, "configurationProperties")? };
@@ -156,10 +138,7 @@ pub unsafe fn get_view_configuration_properties(
 }
 
 /// xrEnumerateViewConfigurationViews.
-pub unsafe fn enumerate_view_configuration_views(
-    rt: &mut Runtime,
-    a: EnumerateViewConfigurationViews,
-) -> Res {
+pub unsafe fn configuration_views(rt: &mut Runtime, a: EnumerateViewConfigurationViews) -> Res {
     let cfg = &check_view_query(rt, a.instance, a.system, a.ty)?.cfg;
     // SAFETY: the helper checks pointers and capacity.
     unsafe {
@@ -175,16 +154,13 @@ pub unsafe fn enumerate_view_configuration_views(
 }
 
 /// xrEnumerateEnvironmentBlendModes.
-pub unsafe fn enumerate_environment_blend_modes(
-    rt: &mut Runtime,
-    a: EnumerateEnvironmentBlendModes,
-) -> Res {
+pub unsafe fn blend_modes(rt: &mut Runtime, a: EnumerateEnvironmentBlendModes) -> Res {
     check_view_query(rt, a.instance, a.system, a.ty)?;
-    let modes = [xr::EnvironmentBlendMode::OPAQUE];
+    let opaque = xr::EnvironmentBlendMode::OPAQUE;
     // SAFETY: the helper checks pointers and capacity.
     unsafe {
         two_call(
-            &modes,
+            &[opaque],
             a.capacity,
             a.count_out,
             a.out,

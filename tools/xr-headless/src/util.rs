@@ -256,6 +256,37 @@ pub fn check_time(t: xr::Time, what: &str) -> Res<i64> {
     Ok(ns)
 }
 
+/// Checks a `createFlags` member that has no valid bits yet: XR_ERROR_VALIDATION_FAILURE
+/// (`{what} must be 0`) unless it is 0.
+pub fn check_no_flags(raw: u64, what: &str) -> Res<()> {
+    if raw != 0 {
+        bail!(xr::Result::ERROR_VALIDATION_FAILURE, "{what} must be 0");
+    }
+    Ok(())
+}
+
+/// Checks an enum argument of which the runtime supports only some values: Ok when
+/// `supported`; `unsupported` (the code and the message) for a value the specification
+/// knows (`known`); XR_ERROR_VALIDATION_FAILURE (`{raw} is not a valid {type_name}`)
+/// otherwise.
+pub fn check_enum(
+    raw: i32,
+    (supported, known): (bool, bool),
+    unsupported: (xr::Result, String),
+    type_name: &str,
+) -> Res<()> {
+    if supported {
+        return Ok(());
+    }
+    if known {
+        return Err(viol(unsupported.0, unsupported.1));
+    }
+    bail!(
+        xr::Result::ERROR_VALIDATION_FAILURE,
+        "{raw} is not a valid {type_name}"
+    )
+}
+
 /// Checks a pose the application passes: XR_ERROR_POSE_INVALID unless [`pose_valid`].
 pub fn check_pose(p: &xr::Posef, what: &str) -> Res<()> {
     if !pose_valid(p) {

@@ -22,7 +22,7 @@ use crate::dispatch::args::{
 use crate::instance::Instance;
 use crate::state::Runtime;
 use crate::system::check_system;
-use crate::util::{bail, output, quiet, typed_input, typed_output, Res, Typed};
+use crate::util::{bail, check_no_flags, output, quiet, typed_input, typed_output, Res, Typed};
 
 /// A VkInstance made by xrCreateVulkanInstanceKHR, with the loader entry it came from.
 pub struct VkInstanceRec {
@@ -134,10 +134,7 @@ pub fn load_instance(vkx: &InstanceVk, raw: u64) -> Res<ash::Instance> {
 }
 
 /// xrGetVulkanGraphicsRequirements2KHR.
-pub unsafe fn get_vulkan_graphics_requirements2(
-    rt: &mut Runtime,
-    a: GetVulkanGraphicsRequirements2KHR,
-) -> Res {
+pub unsafe fn graphics_requirements(rt: &mut Runtime, a: GetVulkanGraphicsRequirements2KHR) -> Res {
     let inst = rt.instance(a.instance)?;
     check_system(inst, a.system)?;
     // SAFETY: the application's structure.
@@ -152,7 +149,7 @@ pub unsafe fn get_vulkan_graphics_requirements2(
 /// these members.
 trait CreateInfo: Typed {
     fn system(&self) -> xr::SystemId;
-    fn flags_empty(&self) -> bool;
+    fn flags(&self) -> u64;
     fn gipa(&self) -> Option<VkGetInstanceProcAddr>;
     fn vulkan_create_info(&self) -> *const c_void;
     fn vulkan_allocator(&self) -> *const vk::AllocationCallbacks<'static>;
@@ -164,8 +161,8 @@ macro_rules! create_info {
             fn system(&self) -> xr::SystemId {
                 self.system_id
             }
-            fn flags_empty(&self) -> bool {
-                self.create_flags.into_raw() == 0
+            fn flags(&self) -> u64 {
+                self.create_flags.into_raw()
             }
             fn gipa(&self) -> Option<VkGetInstanceProcAddr> {
                 self.pfn_get_instance_proc_addr
@@ -212,12 +209,7 @@ unsafe fn creation<'a, T: CreateInfo, O>(
     check_system(inst, info.system())?;
     let out = output(out, what_out)?;
     let vk_result = output(vk_result, "vulkanResult")?;
-    if !info.flags_empty() {
-        bail!(
-            xr::Result::ERROR_VALIDATION_FAILURE,
-            "createInfo.createFlags must be 0"
-        );
-    }
+    check_no_flags(info.flags(), "createInfo.createFlags")?;
     let Some(gipa) = info.gipa() else {
         bail!(
             xr::Result::ERROR_VALIDATION_FAILURE,

@@ -109,13 +109,10 @@ fn begin_session_before_ready_is_session_not_ready() {
         // SAFETY: Vulkan made through this instance; it outlives the session.
         let (session, _w, _s) =
             unsafe { inst.create_session::<xr::Vulkan>(system, &gpu.session_info()) }.unwrap();
+        let stereo = xr::ViewConfigurationType::PRIMARY_STEREO;
+        let refused = |ty| session.begin(ty).unwrap_err();
         // READY is queued, but the application has not polled it yet.
-        assert_eq!(
-            session
-                .begin(xr::ViewConfigurationType::PRIMARY_STEREO)
-                .unwrap_err(),
-            sys::Result::ERROR_SESSION_NOT_READY
-        );
+        assert_eq!(refused(stereo), sys::Result::ERROR_SESSION_NOT_READY);
         assert_eq!(
             session.end().unwrap_err(),
             sys::Result::ERROR_SESSION_NOT_RUNNING
@@ -128,20 +125,11 @@ fn begin_session_before_ready_is_session_not_ready() {
         wait_for_state(&inst, &mut states, xr::SessionState::READY);
         assert_eq!(states, [xr::SessionState::IDLE, xr::SessionState::READY]);
         assert_eq!(
-            session
-                .begin(xr::ViewConfigurationType::PRIMARY_MONO)
-                .unwrap_err(),
+            refused(xr::ViewConfigurationType::PRIMARY_MONO),
             sys::Result::ERROR_VIEW_CONFIGURATION_TYPE_UNSUPPORTED
         );
-        session
-            .begin(xr::ViewConfigurationType::PRIMARY_STEREO)
-            .unwrap();
-        assert_eq!(
-            session
-                .begin(xr::ViewConfigurationType::PRIMARY_STEREO)
-                .unwrap_err(),
-            sys::Result::ERROR_SESSION_RUNNING
-        );
+        session.begin(stereo).unwrap();
+        assert_eq!(refused(stereo), sys::Result::ERROR_SESSION_RUNNING);
         assert_eq!(
             session.end().unwrap_err(),
             sys::Result::ERROR_SESSION_NOT_STOPPING

@@ -69,6 +69,12 @@ fn with_actions(h: &Harness) -> (Live, Actions, xr::Instance) {
     (live, acts, inst)
 }
 
+/// Syncs the action set of `acts` for both hands.
+fn sync(live: &Live, acts: &Actions) {
+    let active = [xr::ActiveActionSet::new(&acts.set)];
+    live.session().sync_actions(&active).expect("xrSyncActions");
+}
+
 /// Suggests bindings for `profile` (Touch or Index): `a` is the X button on Touch's left
 /// controller and the A button otherwise.
 fn suggest(inst: &xr::Instance, acts: &Actions, profile: &str) {
@@ -315,11 +321,8 @@ fn profile_override_and_missing_profile() {
             .unwrap(),
         xr::Path::NULL
     );
-    live.begin();
-    live.until_focused();
-    live.session()
-        .sync_actions(&[xr::ActiveActionSet::new(&acts.set)])
-        .unwrap();
+    live.focus();
+    sync(&live, &acts);
     assert!(
         !acts
             .trigger
@@ -342,11 +345,8 @@ fn malformed_motion_file_means_hands_at_rest() {
         .grip
         .create_space(live.session(), acts.left, xr::Posef::IDENTITY)
         .unwrap();
-    live.begin();
-    live.until_focused();
-    live.session()
-        .sync_actions(&[xr::ActiveActionSet::new(&acts.set)])
-        .unwrap();
+    live.focus();
+    sync(&live, &acts);
     let l = space.locate(live.stage(), xr_now(&inst)).unwrap();
     assert!(l
         .location_flags

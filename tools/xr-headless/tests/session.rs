@@ -277,8 +277,7 @@ fn unorm_and_bgra_images_are_dumped_as_a_display_shows_them() {
     };
     h.dump();
     let mut live = Live::new(&h.entry, false);
-    live.begin();
-    live.until_focused();
+    live.focus();
     let stage = live.stage.take().unwrap();
     const B8G8R8A8_UNORM: u32 = 44;
     const R8G8B8A8_UNORM: u32 = 37;

@@ -43,22 +43,25 @@ fn names(name: &[c_char], localized: &[c_char], what: &str) -> Res<(String, Stri
     }
 }
 
-/// Checks a new (name, localized name) against those `taken` by its siblings, in order:
-/// XR_ERROR_NAME_DUPLICATED / XR_ERROR_LOCALIZED_NAME_DUPLICATED, the messages saying
-/// `"{owner} … named …"`.
+/// Checks a new `what` (an action set of an instance, an action of a set) has a name and a
+/// localized name none of its siblings has, looking at them in order:
+/// XR_ERROR_NAME_DUPLICATED, XR_ERROR_LOCALIZED_NAME_DUPLICATED.
 fn check_unique<'a>(
-    taken: impl Iterator<Item = (&'a str, &'a str)>,
+    siblings: impl Iterator<Item = (&'a str, &'a str)>,
     (name, localized): (&str, &str),
-    (named, localized_named): (&str, &str),
+    what: &str,
 ) -> Res<()> {
-    for (n, l) in taken {
+    for (n, l) in siblings {
         if n == name {
-            bail!(xr::Result::ERROR_NAME_DUPLICATED, "{named} {name:?}");
+            bail!(
+                xr::Result::ERROR_NAME_DUPLICATED,
+                "another {what} is named {name:?}"
+            );
         }
         if l == localized {
             bail!(
                 xr::Result::ERROR_LOCALIZED_NAME_DUPLICATED,
-                "{localized_named} {localized:?}"
+                "another {what} has the localized name {localized:?}"
             );
         }
     }
@@ -78,14 +81,8 @@ pub unsafe fn create_action_set(rt: &mut Runtime, a: CreateActionSet) -> Res {
         "action set",
     )?;
     let siblings = rt.action_sets.values().filter(|s| s.instance == raw);
-    check_unique(
-        siblings.map(|s| (s.name.as_str(), s.localized.as_str())),
-        (&name, &localized),
-        (
-            "an action set is already named",
-            "an action set already has the localized name",
-        ),
-    )?;
+    let taken = siblings.map(|s| (s.name.as_str(), s.localized.as_str()));
+    check_unique(taken, (&name, &localized), "action set of the instance")?;
     let h = rt.new_handle();
     let set = ActionSet {
         instance: raw,
@@ -170,14 +167,8 @@ pub unsafe fn create_action(rt: &mut Runtime, a: CreateAction) -> Res {
         );
     }
     let siblings = existing.iter().filter_map(|a| rt.actions.get(a));
-    check_unique(
-        siblings.map(|a| (a.name.as_str(), a.localized.as_str())),
-        (&name, &localized),
-        (
-            "the set already has an action named",
-            "the set already has an action with the localized name",
-        ),
-    )?;
+    let taken = siblings.map(|a| (a.name.as_str(), a.localized.as_str()));
+    check_unique(taken, (&name, &localized), "action of the set")?;
     let subactions = subaction_paths(rt, inst_raw, info)?;
     let h = rt.new_handle();
     let action = Action {

@@ -97,10 +97,7 @@ fn resolve_binding(
 }
 
 /// xrSuggestInteractionProfileBindings.
-pub unsafe fn suggest_interaction_profile_bindings(
-    rt: &mut Runtime,
-    a: SuggestInteractionProfileBindings,
-) -> Res {
+pub unsafe fn suggest_bindings(rt: &mut Runtime, a: SuggestInteractionProfileBindings) -> Res {
     let raw = a.instance.into_raw();
     rt.instance(a.instance)?;
     // SAFETY: application-provided input structure.
@@ -205,10 +202,7 @@ pub unsafe fn attach_session_action_sets(rt: &mut Runtime, a: AttachSessionActio
 }
 
 /// xrGetCurrentInteractionProfile.
-pub unsafe fn get_current_interaction_profile(
-    rt: &mut Runtime,
-    a: GetCurrentInteractionProfile,
-) -> Res {
+pub unsafe fn current_profile(rt: &mut Runtime, a: GetCurrentInteractionProfile) -> Res {
     let s = rt.live_session(a.session)?;
     let (inst_raw, attached, profile) = (s.instance, s.attached.is_some(), s.profile);
     // SAFETY: the application's structure.
@@ -232,10 +226,7 @@ pub unsafe fn get_current_interaction_profile(
 }
 
 /// xrEnumerateBoundSourcesForAction.
-pub unsafe fn enumerate_bound_sources_for_action(
-    rt: &mut Runtime,
-    a: EnumerateBoundSourcesForAction,
-) -> Res {
+pub unsafe fn bound_sources(rt: &mut Runtime, a: EnumerateBoundSourcesForAction) -> Res {
     let sh = a.session.into_raw();
     let s = rt.live_session(a.session)?;
     let (inst_raw, profile) = (s.instance, s.profile);
@@ -288,10 +279,7 @@ fn localized_name(
 }
 
 /// xrGetInputSourceLocalizedName.
-pub unsafe fn get_input_source_localized_name(
-    rt: &mut Runtime,
-    a: GetInputSourceLocalizedName,
-) -> Res {
+pub unsafe fn source_localized_name(rt: &mut Runtime, a: GetInputSourceLocalizedName) -> Res {
     let s = rt.live_session(a.session)?;
     let (inst_raw, profile, attached) = (s.instance, s.profile, s.attached.is_some());
     // SAFETY: application-provided input structure.

@@ -283,45 +283,29 @@ pub trait Report {
     fn report(&mut self, st: &InputState);
 }
 
-/// isActive, changedSinceLastSync and lastChangeTime.
-fn common(st: &InputState) -> (xr::Bool32, xr::Bool32, xr::Time) {
-    let when = if st.active { st.last_change } else { 0 };
-    let time = xr::Time::from_nanos(when);
-    (st.active.into(), st.changed.into(), time)
+/// Implements [`Report`] for the states with a value: isActive, changedSinceLastSync and
+/// lastChangeTime, then currentState from the state (`$st`).
+macro_rules! report_value {
+    ($($state:ty => |$st:ident| $value:expr;)*) => {
+        $(impl Report for $state {
+            fn report(&mut self, $st: &InputState) {
+                self.is_active = $st.active.into();
+                self.changed_since_last_sync = $st.changed.into();
+                let when = if $st.active { $st.last_change } else { 0 };
+                self.last_change_time = xr::Time::from_nanos(when);
+                self.current_state = $value;
+            }
+        })*
+    };
 }
 
-impl Report for xr::ActionStateBoolean {
-    fn report(&mut self, st: &InputState) {
-        (
-            self.is_active,
-            self.changed_since_last_sync,
-            self.last_change_time,
-        ) = common(st);
-        self.current_state = (st.active && st.b).into();
-    }
-}
-
-impl Report for xr::ActionStateFloat {
-    fn report(&mut self, st: &InputState) {
-        (
-            self.is_active,
-            self.changed_since_last_sync,
-            self.last_change_time,
-        ) = common(st);
-        self.current_state = if st.active { st.f } else { 0.0 };
-    }
-}
-
-impl Report for xr::ActionStateVector2f {
-    fn report(&mut self, st: &InputState) {
-        (
-            self.is_active,
-            self.changed_since_last_sync,
-            self.last_change_time,
-        ) = common(st);
+report_value! {
+    xr::ActionStateBoolean => |st| (st.active && st.b).into();
+    xr::ActionStateFloat => |st| if st.active { st.f } else { 0.0 };
+    xr::ActionStateVector2f => |st| {
         let [x, y] = if st.active { st.xy } else { [0.0, 0.0] };
-        self.current_state = xr::Vector2f { x, y };
-    }
+        xr::Vector2f { x, y }
+    };
 }
 
 impl Report for xr::ActionStatePose {

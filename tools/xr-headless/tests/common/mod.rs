@@ -480,6 +480,12 @@ impl Live {
             .expect("xrBeginSession");
     }
 
+    /// Begins the session and runs empty frames until the application has seen FOCUSED.
+    pub fn focus(&mut self) {
+        self.begin();
+        self.until_focused();
+    }
+
     /// One frame with no layers; polls events first. Returns the frame state.
     pub fn empty_frame(&mut self) -> xr::FrameState {
         poll_states(&self.instance, &mut self.states);
