@@ -69,6 +69,13 @@ fn with_actions(h: &Harness) -> (Live, Actions, xr::Instance) {
     (live, acts, inst)
 }
 
+/// The state of `action` without a subaction path (both hands together).
+fn both_hands<T: xr::ActionInput>(action: &xr::Action<T>, live: &Live) -> xr::ActionState<T> {
+    action
+        .state(live.session(), xr::Path::NULL)
+        .expect("action state")
+}
+
 /// Syncs the action set of `acts` for both hands.
 fn sync(live: &Live, acts: &Actions) {
     let active = [xr::ActiveActionSet::new(&acts.set)];
@@ -203,7 +210,7 @@ fn action_states_follow_the_motion_file() {
     assert!(a_seen_false || a_changes == 1);
     let rt = acts.trigger.state(live.session(), acts.right).unwrap();
     assert!((rt.current_state - 0.7).abs() < 1e-6);
-    let any = acts.trigger.state(live.session(), xr::Path::NULL).unwrap();
+    let any = both_hands(&acts.trigger, &live);
     assert!(
         (any.current_state - 0.7).abs() < 1e-6,
         "no subaction path: the largest"
@@ -222,12 +229,7 @@ fn action_states_follow_the_motion_file() {
             .unwrap()
             .current_state
     );
-    assert!(
-        acts.pressed
-            .state(live.session(), xr::Path::NULL)
-            .unwrap()
-            .current_state
-    );
+    assert!(both_hands(&acts.pressed, &live).current_state);
     assert!(
         !acts
             .a
@@ -323,13 +325,7 @@ fn profile_override_and_missing_profile() {
     );
     live.focus();
     sync(&live, &acts);
-    assert!(
-        !acts
-            .trigger
-            .state(live.session(), xr::Path::NULL)
-            .unwrap()
-            .is_active
-    );
+    assert!(!both_hands(&acts.trigger, &live).is_active);
     live.exit();
     drop(live.close());
 }
@@ -356,13 +352,7 @@ fn malformed_motion_file_means_hands_at_rest() {
         p.x < 0.0 && p.y > 0.7 && p.y < 1.2,
         "left hand near the hips: {p:?}"
     );
-    assert!(
-        !acts
-            .pressed
-            .state(live.session(), xr::Path::NULL)
-            .unwrap()
-            .current_state
-    );
+    assert!(!both_hands(&acts.pressed, &live).current_state);
     live.exit();
     drop(space);
     drop(live.close());
@@ -504,7 +494,7 @@ fn thumbsticks_follow_the_motion_file() {
         );
         assert!((r.current_state.x - r.current_state.y / 4.0).abs() < 1e-5);
         // Without a subaction path, the hand pushed the furthest.
-        let any = stick.state(live.session(), xr::Path::NULL).unwrap();
+        let any = both_hands(&stick, &live);
         assert_eq!((any.current_state.x, any.current_state.y), (-0.5, -0.75));
         assert!(
             !pushed.state(live.session(), right).unwrap().current_state,
