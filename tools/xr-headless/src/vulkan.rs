@@ -13,10 +13,16 @@ use openxr_sys as xr;
 use openxr_sys::platform::{
     VkDevice, VkGetInstanceProcAddr, VkInstance, VkPhysicalDevice, VkResult,
 };
+use xr::Handle as _;
 
-use crate::state::lock;
+use crate::dispatch::args::{
+    CreateVulkanDeviceKHR, CreateVulkanInstanceKHR, GetVulkanGraphicsDevice2KHR,
+    GetVulkanGraphicsRequirements2KHR,
+};
+use crate::instance::Instance;
+use crate::state::Runtime;
 use crate::system::check_system;
-use crate::util::{bail, check_type, guard, input, output, quiet, Res};
+use crate::util::{bail, check_no_flags, output, quiet, typed_input, typed_output, Res, Typed};
 
 /// A VkInstance made by xrCreateVulkanInstanceKHR, with the loader entry it came from.
 pub struct VkInstanceRec {
@@ -127,96 +133,155 @@ pub fn load_instance(vkx: &InstanceVk, raw: u64) -> Res<ash::Instance> {
     Ok(unsafe { ash::Instance::load(e.static_fn(), instance) })
 }
 
-pub unsafe extern "system" fn get_vulkan_graphics_requirements2(
-    instance: xr::Instance,
-    system: xr::SystemId,
-    req: *mut xr::GraphicsRequirementsVulkanKHR,
-) -> xr::Result {
-    guard("xrGetVulkanGraphicsRequirements2KHR", || {
-        let mut rt = lock();
-        let inst = rt.instance(instance)?;
-        check_system(inst, system)?;
-        let req = output(req, "graphicsRequirements")?;
-        // SAFETY: checked non-null.
-        let r = unsafe { &mut *req };
-        check_type(
-            r.ty,
-            xr::StructureType::GRAPHICS_REQUIREMENTS_VULKAN_KHR,
-            "graphicsRequirements",
-        )?;
-        r.min_api_version_supported = MIN_VK;
-        r.max_api_version_supported = MAX_VK;
-        inst.vk.requirements_queried = true;
-        Ok(xr::Result::SUCCESS)
+/// xrGetVulkanGraphicsRequirements2KHR.
+pub unsafe fn graphics_requirements(rt: &mut Runtime, a: GetVulkanGraphicsRequirements2KHR) -> Res {
+    let inst = rt.instance(a.instance)?;
+    check_system(inst, a.system)?;
+    // SAFETY: the application's structure.
+    let r = unsafe { typed_output(a.req, "graphicsRequirements")? };
+    r.min_api_version_supported = MIN_VK;
+    r.max_api_version_supported = MAX_VK;
+    inst.vk.requirements_queried = true;
+    Ok(xr::Result::SUCCESS)
+}
+
+/// The create infos of xrCreateVulkanInstanceKHR and xrCreateVulkanDeviceKHR, which share
+/// these members.
+trait CreateInfo: Typed {
+    fn system(&self) -> xr::SystemId;
+    fn flags(&self) -> u64;
+    fn gipa(&self) -> Option<VkGetInstanceProcAddr>;
+    fn vulkan_create_info(&self) -> *const c_void;
+    fn vulkan_allocator(&self) -> *const vk::AllocationCallbacks<'static>;
+}
+
+macro_rules! create_info {
+    ($($t:ty),*) => {
+        $(impl CreateInfo for $t {
+            fn system(&self) -> xr::SystemId {
+                self.system_id
+            }
+            fn flags(&self) -> u64 {
+                self.create_flags.into_raw()
+            }
+            fn gipa(&self) -> Option<VkGetInstanceProcAddr> {
+                self.pfn_get_instance_proc_addr
+            }
+            fn vulkan_create_info(&self) -> *const c_void {
+                self.vulkan_create_info
+            }
+            fn vulkan_allocator(&self) -> *const vk::AllocationCallbacks<'static> {
+                self.vulkan_allocator as *const vk::AllocationCallbacks
+            }
+        })*
+    };
+}
+
+create_info!(
+    xr::VulkanInstanceCreateInfoKHR,
+    xr::VulkanDeviceCreateInfoKHR
+);
+
+/// A Vulkan object created for the application through its own vkGetInstanceProcAddr,
+/// and where to write it and the VkResult.
+struct Creation<'a, T: CreateInfo, O> {
+    info: &'a T,
+    gipa: VkGetInstanceProcAddr,
+    out: *mut O,
+    vk_result: *mut VkResult,
+}
+
+/// The checks xrCreateVulkanInstanceKHR and xrCreateVulkanDeviceKHR share, in order: the
+/// create info (`what_out` names the created object's output), the system, both outputs,
+/// createFlags (0), pfnGetInstanceProcAddr and vulkanCreateInfo (not NULL).
+///
+/// # Safety
+/// `info` must be null or point to a readable create info.
+unsafe fn creation<'a, T: CreateInfo, O>(
+    inst: &Instance,
+    info: *const T,
+    out: *mut O,
+    what_out: &str,
+    vk_result: *mut VkResult,
+) -> Res<Creation<'a, T, O>> {
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(info, "createInfo")? };
+    check_system(inst, info.system())?;
+    let out = output(out, what_out)?;
+    let vk_result = output(vk_result, "vulkanResult")?;
+    check_no_flags(info.flags(), "createInfo.createFlags")?;
+    let Some(gipa) = info.gipa() else {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "createInfo.pfnGetInstanceProcAddr is NULL"
+        );
+    };
+    if info.vulkan_create_info().is_null() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "createInfo.vulkanCreateInfo is NULL"
+        );
+    }
+    Ok(Creation {
+        info,
+        gipa,
+        out,
+        vk_result,
     })
 }
 
-pub unsafe extern "system" fn create_vulkan_instance(
-    instance: xr::Instance,
-    info: *const xr::VulkanInstanceCreateInfoKHR,
-    out: *mut VkInstance,
-    vk_result: *mut VkResult,
-) -> xr::Result {
-    guard("xrCreateVulkanInstanceKHR", || {
-        let mut rt = lock();
-        let inst = rt.instance(instance)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "createInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::VULKAN_INSTANCE_CREATE_INFO_KHR,
-            "createInfo",
-        )?;
-        check_system(inst, info.system_id)?;
-        let out = output(out, "vulkanInstance")?;
-        let vk_result = output(vk_result, "vulkanResult")?;
-        if info.create_flags != xr::VulkanInstanceCreateFlagsKHR::EMPTY {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.createFlags must be 0"
-            );
-        }
-        let Some(gipa) = info.pfn_get_instance_proc_addr else {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.pfnGetInstanceProcAddr is NULL"
-            );
-        };
-        if info.vulkan_create_info.is_null() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.vulkanCreateInfo is NULL"
-            );
-        }
-        // SAFETY: a global command looked up through the application's loader entry.
-        let f = unsafe { proc_addr(gipa, std::ptr::null(), c"vkCreateInstance") };
+impl<T: CreateInfo, O> Creation<'_, T, O> {
+    /// A Vulkan command of `instance` (null for a global command), looked up through the
+    /// application's vkGetInstanceProcAddr.
+    ///
+    /// # Safety
+    /// `F` must be the command's function pointer type.
+    unsafe fn command<F: Copy>(&self, instance: VkInstance, name: &CStr) -> Res<F> {
+        // SAFETY: the application's loader entry and an instance of it (or null).
+        let f = unsafe { proc_addr(self.gipa, instance, name) };
         if f.is_null() {
             return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
         }
-        // SAFETY: vkCreateInstance has this signature.
-        let create: vk::PFN_vkCreateInstance = unsafe { std::mem::transmute(f) };
-        let mut handle = vk::Instance::null();
-        // SAFETY: the application's create info and allocator are passed through unchanged.
-        let r = unsafe {
-            create(
-                info.vulkan_create_info as *const vk::InstanceCreateInfo,
-                info.vulkan_allocator as *const vk::AllocationCallbacks,
-                &mut handle,
-            )
-        };
-        // SAFETY: both checked non-null.
+        assert_eq!(std::mem::size_of::<F>(), std::mem::size_of_val(&f));
+        // SAFETY: the command has type `F` (the caller's promise); the sizes match.
+        Ok(unsafe { std::mem::transmute_copy(&f) })
+    }
+
+    /// Hands the application the result and the object.
+    fn finish(&self, r: vk::Result, object: O) -> Res {
+        // SAFETY: both checked non-null; the application owns them.
         unsafe {
-            *vk_result = r.as_raw();
-            *out = handle.as_raw() as usize as VkInstance;
-        }
-        if r == vk::Result::SUCCESS {
-            inst.vk.instances.push(VkInstanceRec {
-                raw: handle.as_raw(),
-                gipa,
-            });
+            *self.vk_result = r.as_raw();
+            self.out.write(object);
         }
         Ok(xr::Result::SUCCESS)
-    })
+    }
+}
+
+/// xrCreateVulkanInstanceKHR.
+pub unsafe fn create_vulkan_instance(rt: &mut Runtime, a: CreateVulkanInstanceKHR) -> Res {
+    let inst = rt.instance(a.instance)?;
+    // SAFETY: the application's create info and outputs.
+    let c = unsafe { creation(inst, a.info, a.out, "vulkanInstance", a.vk_result)? };
+    // SAFETY: vkCreateInstance, a global command.
+    let create: vk::PFN_vkCreateInstance =
+        unsafe { c.command(std::ptr::null(), c"vkCreateInstance")? };
+    let mut handle = vk::Instance::null();
+    // SAFETY: the application's create info and allocator are passed through unchanged.
+    let r = unsafe {
+        create(
+            c.info.vulkan_create_info() as *const vk::InstanceCreateInfo,
+            c.info.vulkan_allocator(),
+            &mut handle,
+        )
+    };
+    if r == vk::Result::SUCCESS {
+        inst.vk.instances.push(VkInstanceRec {
+            raw: handle.as_raw(),
+            gipa: c.gipa,
+        });
+    }
+    c.finish(r, handle.as_raw() as usize as VkInstance)
 }
 
 fn graphics_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option<u32> {
@@ -228,154 +293,104 @@ fn graphics_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option<u
         .map(|i| i as u32)
 }
 
-pub unsafe extern "system" fn get_vulkan_graphics_device2(
-    instance: xr::Instance,
-    info: *const xr::VulkanGraphicsDeviceGetInfoKHR,
-    out: *mut VkPhysicalDevice,
-) -> xr::Result {
-    guard("xrGetVulkanGraphicsDevice2KHR", || {
-        let mut rt = lock();
-        let inst_raw = xr::Handle::into_raw(instance);
-        let inst = rt.instance(instance)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "getInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::VULKAN_GRAPHICS_DEVICE_GET_INFO_KHR,
-            "getInfo",
-        )?;
-        check_system(inst, info.system_id)?;
-        let out = output(out, "vulkanPhysicalDevice")?;
-        if info.vulkan_instance.is_null() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "getInfo.vulkanInstance is NULL"
-            );
-        }
-        let raw = info.vulkan_instance as usize as u64;
-        let ours = inst.vk.instances.iter().any(|r| r.raw == raw);
-        let ash_instance = load_instance(&inst.vk, raw)?;
-        // SAFETY: a live instance.
-        let devices = match unsafe { ash_instance.enumerate_physical_devices() } {
-            Ok(d) => d,
-            Err(e) => {
-                eprintln!("xr-headless: vkEnumeratePhysicalDevices failed: {e}");
-                return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
-            }
-        };
-        let Some(pd) = devices
-            .into_iter()
-            .find(|&pd| graphics_family(&ash_instance, pd).is_some())
-        else {
-            eprintln!("xr-headless: no Vulkan physical device with a graphics queue");
+/// The first physical device of `instance` with a graphics queue.
+fn graphics_device(instance: &ash::Instance) -> Res<vk::PhysicalDevice> {
+    // SAFETY: a live instance.
+    let devices = match unsafe { instance.enumerate_physical_devices() } {
+        Ok(d) => d,
+        Err(e) => {
+            eprintln!("xr-headless: vkEnumeratePhysicalDevices failed: {e}");
             return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
-        };
-        inst.vk.physical = Some((pd.as_raw(), raw));
-        // SAFETY: checked non-null.
-        unsafe { *out = pd.as_raw() as usize as VkPhysicalDevice };
-        if !ours {
-            rt.violation(
-                inst_raw,
-                "xrGetVulkanGraphicsDevice2KHR: vulkanInstance was not created with xrCreateVulkanInstanceKHR".into(),
-            );
         }
-        Ok(xr::Result::SUCCESS)
+    };
+    let found = devices
+        .into_iter()
+        .find(|&pd| graphics_family(instance, pd).is_some());
+    found.ok_or_else(|| {
+        eprintln!("xr-headless: no Vulkan physical device with a graphics queue");
+        quiet(xr::Result::ERROR_RUNTIME_FAILURE)
     })
 }
 
-pub unsafe extern "system" fn create_vulkan_device(
-    instance: xr::Instance,
-    info: *const xr::VulkanDeviceCreateInfoKHR,
-    out: *mut VkDevice,
-    vk_result: *mut VkResult,
-) -> xr::Result {
-    guard("xrCreateVulkanDeviceKHR", || {
-        let mut rt = lock();
-        let inst = rt.instance(instance)?;
-        // SAFETY: application-provided input structure.
-        let info = unsafe { input(info, "createInfo")? };
-        check_type(
-            info.ty,
-            xr::StructureType::VULKAN_DEVICE_CREATE_INFO_KHR,
-            "createInfo",
-        )?;
-        check_system(inst, info.system_id)?;
-        let out = output(out, "vulkanDevice")?;
-        let vk_result = output(vk_result, "vulkanResult")?;
-        if info.create_flags != xr::VulkanDeviceCreateFlagsKHR::EMPTY {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.createFlags must be 0"
-            );
-        }
-        let Some(gipa) = info.pfn_get_instance_proc_addr else {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.pfnGetInstanceProcAddr is NULL"
-            );
-        };
-        if info.vulkan_create_info.is_null() {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.vulkanCreateInfo is NULL"
-            );
-        }
-        let pd = info.vulkan_physical_device as usize as u64;
-        let Some((want, vk_inst)) = inst.vk.physical else {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "xrGetVulkanGraphicsDevice2KHR was not called before xrCreateVulkanDeviceKHR"
-            );
-        };
-        if pd != want {
-            bail!(
-                xr::Result::ERROR_VALIDATION_FAILURE,
-                "createInfo.vulkanPhysicalDevice is not the device returned by xrGetVulkanGraphicsDevice2KHR"
-            );
-        }
-        // SAFETY: an instance-level command of the instance that owns the physical device.
-        let f = unsafe { proc_addr(gipa, vk_inst as usize as VkInstance, c"vkCreateDevice") };
-        if f.is_null() {
-            return Err(quiet(xr::Result::ERROR_RUNTIME_FAILURE));
-        }
-        // SAFETY: vkCreateDevice has this signature.
-        let create: vk::PFN_vkCreateDevice = unsafe { std::mem::transmute(f) };
-        let ci = info.vulkan_create_info as *const vk::DeviceCreateInfo;
-        // SAFETY: the application's VkDeviceCreateInfo; its queue array has the stated length.
-        let queues: Vec<(u32, u32)> = unsafe {
-            let ci = &*ci;
-            (0..ci.queue_create_info_count as usize)
-                .map(|i| {
-                    let q = &*ci.p_queue_create_infos.add(i);
-                    (q.queue_family_index, q.queue_count)
-                })
-                .collect()
-        };
-        let mut handle = vk::Device::null();
-        // SAFETY: the application's create info and allocator are passed through unchanged.
-        let r = unsafe {
-            create(
-                vk::PhysicalDevice::from_raw(pd),
-                ci,
-                info.vulkan_allocator as *const vk::AllocationCallbacks,
-                &mut handle,
-            )
-        };
-        // SAFETY: both checked non-null.
-        unsafe {
-            *vk_result = r.as_raw();
-            *out = handle.as_raw() as usize as VkDevice;
-        }
-        if r == vk::Result::SUCCESS {
-            inst.vk.devices.push(VkDeviceRec {
-                raw: handle.as_raw(),
-                physical: pd,
-                instance: vk_inst,
-                queues,
-            });
-        }
-        Ok(xr::Result::SUCCESS)
-    })
+/// xrGetVulkanGraphicsDevice2KHR.
+pub unsafe fn get_vulkan_graphics_device2(rt: &mut Runtime, a: GetVulkanGraphicsDevice2KHR) -> Res {
+    let inst = rt.instance(a.instance)?;
+    // SAFETY: application-provided input structure.
+    let info = unsafe { typed_input(a.info, "getInfo")? };
+    check_system(inst, info.system_id)?;
+    let out = output(a.out, "vulkanPhysicalDevice")?;
+    if info.vulkan_instance.is_null() {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "getInfo.vulkanInstance is NULL"
+        );
+    }
+    let raw = info.vulkan_instance as usize as u64;
+    let ours = inst.vk.instances.iter().any(|r| r.raw == raw);
+    let pd = graphics_device(&load_instance(&inst.vk, raw)?)?;
+    inst.vk.physical = Some((pd.as_raw(), raw));
+    // SAFETY: checked non-null.
+    unsafe { *out = pd.as_raw() as usize as VkPhysicalDevice };
+    if !ours {
+        rt.violation(
+            a.instance.into_raw(),
+            "xrGetVulkanGraphicsDevice2KHR: vulkanInstance was not created with xrCreateVulkanInstanceKHR".into(),
+        );
+    }
+    Ok(xr::Result::SUCCESS)
+}
+
+/// xrCreateVulkanDeviceKHR.
+pub unsafe fn create_vulkan_device(rt: &mut Runtime, a: CreateVulkanDeviceKHR) -> Res {
+    let inst = rt.instance(a.instance)?;
+    // SAFETY: the application's create info and outputs.
+    let c = unsafe { creation(inst, a.info, a.out, "vulkanDevice", a.vk_result)? };
+    let pd = c.info.vulkan_physical_device as usize as u64;
+    let Some((want, vk_inst)) = inst.vk.physical else {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "xrGetVulkanGraphicsDevice2KHR was not called before xrCreateVulkanDeviceKHR"
+        );
+    };
+    if pd != want {
+        bail!(
+            xr::Result::ERROR_VALIDATION_FAILURE,
+            "createInfo.vulkanPhysicalDevice is not the device returned by xrGetVulkanGraphicsDevice2KHR"
+        );
+    }
+    // SAFETY: vkCreateDevice, an instance-level command of the device's instance.
+    let create: vk::PFN_vkCreateDevice =
+        unsafe { c.command(vk_inst as usize as VkInstance, c"vkCreateDevice")? };
+    let ci = c.info.vulkan_create_info() as *const vk::DeviceCreateInfo;
+    // SAFETY: the application's VkDeviceCreateInfo; its queue array has the stated length.
+    let queues: Vec<(u32, u32)> = unsafe {
+        let ci = &*ci;
+        (0..ci.queue_create_info_count as usize)
+            .map(|i| {
+                let q = &*ci.p_queue_create_infos.add(i);
+                (q.queue_family_index, q.queue_count)
+            })
+            .collect()
+    };
+    let mut handle = vk::Device::null();
+    // SAFETY: the application's create info and allocator are passed through unchanged.
+    let r = unsafe {
+        create(
+            vk::PhysicalDevice::from_raw(pd),
+            ci,
+            c.info.vulkan_allocator(),
+            &mut handle,
+        )
+    };
+    if r == vk::Result::SUCCESS {
+        inst.vk.devices.push(VkDeviceRec {
+            raw: handle.as_raw(),
+            physical: pd,
+            instance: vk_inst,
+            queues,
+        });
+    }
+    c.finish(r, handle.as_raw() as usize as VkDevice)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -479,6 +494,39 @@ impl SessionVk {
         })
     }
 
+    /// Allocates memory for `req` of the first memory type that has one of the `wanted`
+    /// properties (in order of preference); `none` when no type has any.
+    fn allocate(
+        &self,
+        req: vk::MemoryRequirements,
+        wanted: &[vk::MemoryPropertyFlags],
+        none: vk::Result,
+    ) -> Result<vk::DeviceMemory, vk::Result> {
+        let bits = req.memory_type_bits;
+        let ty = wanted.iter().find_map(|&w| self.memory_type(bits, w));
+        let info = vk::MemoryAllocateInfo::default()
+            .allocation_size(req.size)
+            .memory_type_index(ty.ok_or(none)?);
+        // SAFETY: an allocation on the session's device, of a type it offers.
+        unsafe { self.device.allocate_memory(&info, None) }
+    }
+
+    /// Records one pipeline barrier (`stages`: source and destination).
+    ///
+    /// # Safety
+    /// `cb` must be in the recording state.
+    unsafe fn barrier(
+        &self,
+        cb: vk::CommandBuffer,
+        (src, dst): (vk::PipelineStageFlags, vk::PipelineStageFlags),
+        buffers: &[vk::BufferMemoryBarrier],
+        images: &[vk::ImageMemoryBarrier],
+    ) {
+        let (d, none) = (&self.device, vk::DependencyFlags::empty());
+        // SAFETY: forwarded from the caller.
+        unsafe { d.cmd_pipeline_barrier(cb, src, dst, none, &[], buffers, images) };
+    }
+
     /// Records commands into a one-shot command buffer, submits it on the session's queue
     /// and waits for it.
     fn one_shot(&self, record: impl FnOnce(vk::CommandBuffer)) -> Result<(), vk::Result> {
@@ -580,27 +628,13 @@ impl SessionVk {
                     None,
                 )?;
                 let req = d.get_image_memory_requirements(image);
-                let ty = self
-                    .memory_type(req.memory_type_bits, vk::MemoryPropertyFlags::DEVICE_LOCAL)
-                    .or_else(|| {
-                        self.memory_type(req.memory_type_bits, vk::MemoryPropertyFlags::empty())
-                    });
-                let Some(ty) = ty else {
-                    d.destroy_image(image, None);
-                    return Err(vk::Result::ERROR_OUT_OF_DEVICE_MEMORY);
-                };
-                let memory = match d.allocate_memory(
-                    &vk::MemoryAllocateInfo::default()
-                        .allocation_size(req.size)
-                        .memory_type_index(ty),
-                    None,
-                ) {
-                    Ok(m) => m,
-                    Err(e) => {
-                        d.destroy_image(image, None);
-                        return Err(e);
-                    }
-                };
+                let local = [
+                    vk::MemoryPropertyFlags::DEVICE_LOCAL,
+                    vk::MemoryPropertyFlags::empty(),
+                ];
+                let memory = self
+                    .allocate(req, &local, vk::Result::ERROR_OUT_OF_DEVICE_MEMORY)
+                    .inspect_err(|_| d.destroy_image(image, None))?;
                 out.push(Image { image, memory });
                 d.bind_image_memory(image, memory, 0)?;
             }
@@ -618,34 +652,18 @@ impl SessionVk {
             base_array_layer: 0,
             layer_count: vk::REMAINING_ARRAY_LAYERS,
         };
+        let from = (vk::ImageLayout::UNDEFINED, vk::AccessFlags::empty());
+        let to = (layout, ALL_MEMORY);
         let barriers: Vec<vk::ImageMemoryBarrier> = out
             .iter()
-            .map(|img| {
-                vk::ImageMemoryBarrier::default()
-                    .src_access_mask(vk::AccessFlags::empty())
-                    .dst_access_mask(vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE)
-                    .old_layout(vk::ImageLayout::UNDEFINED)
-                    .new_layout(layout)
-                    .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                    .image(img.image)
-                    .subresource_range(range)
-            })
+            .map(|img| image_barrier(img.image, range, from, to))
             .collect();
-        self.one_shot(|cb| {
-            // SAFETY: recording into a command buffer in the recording state.
-            unsafe {
-                d.cmd_pipeline_barrier(
-                    cb,
-                    vk::PipelineStageFlags::TOP_OF_PIPE,
-                    vk::PipelineStageFlags::ALL_COMMANDS,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &barriers,
-                )
-            }
-        })
+        let stages = (
+            vk::PipelineStageFlags::TOP_OF_PIPE,
+            vk::PipelineStageFlags::ALL_COMMANDS,
+        );
+        // SAFETY: recording into a command buffer in the recording state.
+        self.one_shot(|cb| unsafe { self.barrier(cb, stages, &[], &barriers) })
     }
 
     pub fn destroy_images(&self, images: &[Image]) {
@@ -690,25 +708,11 @@ impl SessionVk {
                 None,
             )?;
             let req = d.get_buffer_memory_requirements(buffer);
-            let Some(ty) = self.memory_type(
-                req.memory_type_bits,
-                vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT,
-            ) else {
-                d.destroy_buffer(buffer, None);
-                return Err(vk::Result::ERROR_OUT_OF_HOST_MEMORY);
-            };
-            let memory = match d.allocate_memory(
-                &vk::MemoryAllocateInfo::default()
-                    .allocation_size(req.size)
-                    .memory_type_index(ty),
-                None,
-            ) {
-                Ok(m) => m,
-                Err(e) => {
-                    d.destroy_buffer(buffer, None);
-                    return Err(e);
-                }
-            };
+            let host =
+                [vk::MemoryPropertyFlags::HOST_VISIBLE | vk::MemoryPropertyFlags::HOST_COHERENT];
+            let memory = self
+                .allocate(req, &host, vk::Result::ERROR_OUT_OF_HOST_MEMORY)
+                .inspect_err(|_| d.destroy_buffer(buffer, None))?;
             let result = (|| -> Result<Vec<u8>, vk::Result> {
                 d.bind_buffer_memory(buffer, memory, 0)?;
                 let range = vk::ImageSubresourceRange {
@@ -719,24 +723,19 @@ impl SessionVk {
                     layer_count: 1,
                 };
                 self.one_shot(|cb| {
-                    let to_src = vk::ImageMemoryBarrier::default()
-                        .src_access_mask(vk::AccessFlags::MEMORY_WRITE)
-                        .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
-                        .old_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                        .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-                        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                        .image(image)
-                        .subresource_range(range);
-                    d.cmd_pipeline_barrier(
-                        cb,
+                    let attachment = vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL;
+                    let source = vk::ImageLayout::TRANSFER_SRC_OPTIMAL;
+                    let to_src = image_barrier(
+                        image,
+                        range,
+                        (attachment, vk::AccessFlags::MEMORY_WRITE),
+                        (source, vk::AccessFlags::TRANSFER_READ),
+                    );
+                    let stages = (
                         vk::PipelineStageFlags::ALL_COMMANDS,
                         vk::PipelineStageFlags::TRANSFER,
-                        vk::DependencyFlags::empty(),
-                        &[],
-                        &[],
-                        &[to_src],
                     );
+                    self.barrier(cb, stages, &[], &[to_src]);
                     let region = vk::BufferImageCopy {
                         buffer_offset: 0,
                         buffer_row_length: 0,
@@ -765,17 +764,12 @@ impl SessionVk {
                         buffer,
                         &[region],
                     );
-                    let back = vk::ImageMemoryBarrier::default()
-                        .src_access_mask(vk::AccessFlags::empty())
-                        .dst_access_mask(
-                            vk::AccessFlags::MEMORY_READ | vk::AccessFlags::MEMORY_WRITE,
-                        )
-                        .old_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
-                        .new_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-                        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                        .image(image)
-                        .subresource_range(range);
+                    let back = image_barrier(
+                        image,
+                        range,
+                        (source, vk::AccessFlags::empty()),
+                        (attachment, ALL_MEMORY),
+                    );
                     let host = vk::BufferMemoryBarrier::default()
                         .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
                         .dst_access_mask(vk::AccessFlags::HOST_READ)
@@ -784,15 +778,11 @@ impl SessionVk {
                         .buffer(buffer)
                         .offset(0)
                         .size(vk::WHOLE_SIZE);
-                    d.cmd_pipeline_barrier(
-                        cb,
+                    let stages = (
                         vk::PipelineStageFlags::TRANSFER,
                         vk::PipelineStageFlags::ALL_COMMANDS | vk::PipelineStageFlags::HOST,
-                        vk::DependencyFlags::empty(),
-                        &[],
-                        &[host],
-                        &[back],
                     );
+                    self.barrier(cb, stages, &[host], &[back]);
                 })?;
                 let ptr = d.map_memory(memory, 0, size, vk::MemoryMapFlags::empty())? as *const u8;
                 let mut px = std::slice::from_raw_parts(ptr, size as usize).to_vec();
@@ -815,6 +805,29 @@ impl SessionVk {
             self.device.destroy_command_pool(self.pool, None);
         }
     }
+}
+
+/// Every memory access, for barriers towards the application's use of an image.
+const ALL_MEMORY: vk::AccessFlags = vk::AccessFlags::from_raw(
+    vk::AccessFlags::MEMORY_READ.as_raw() | vk::AccessFlags::MEMORY_WRITE.as_raw(),
+);
+
+/// A layout transition of `image` (`from` and `to`: layout and access), on one queue family.
+fn image_barrier(
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
+    (old, src): (vk::ImageLayout, vk::AccessFlags),
+    (new, dst): (vk::ImageLayout, vk::AccessFlags),
+) -> vk::ImageMemoryBarrier<'static> {
+    vk::ImageMemoryBarrier::default()
+        .src_access_mask(src)
+        .dst_access_mask(dst)
+        .old_layout(old)
+        .new_layout(new)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image)
+        .subresource_range(range)
 }
 
 fn srgb_lut() -> &'static [u8; 256] {

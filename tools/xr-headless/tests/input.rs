@@ -61,8 +61,37 @@ fn actions(inst: &xr::Instance) -> Actions {
     }
 }
 
-fn suggest(inst: &xr::Instance, acts: &Actions, profile: &str, a_left: &str, a_right: &str) {
+/// A session (not begun) and the actions of its instance.
+fn with_actions(h: &Harness) -> (Live, Actions, xr::Instance) {
+    let live = Live::new(&h.entry, false);
+    let acts = actions(&live.instance);
+    let inst = live.instance.clone();
+    (live, acts, inst)
+}
+
+/// The state of `action` without a subaction path (both hands together).
+fn both_hands<T: xr::ActionInput>(action: &xr::Action<T>, live: &Live) -> xr::ActionState<T> {
+    action
+        .state(live.session(), xr::Path::NULL)
+        .expect("action state")
+}
+
+/// Syncs the action set of `acts` for both hands.
+fn sync(live: &Live, acts: &Actions) {
+    let active = [xr::ActiveActionSet::new(&acts.set)];
+    live.session().sync_actions(&active).expect("xrSyncActions");
+}
+
+/// Suggests bindings for `profile` (Touch or Index): `a` is the X button on Touch's left
+/// controller and the A button otherwise.
+fn suggest(inst: &xr::Instance, acts: &Actions, profile: &str) {
     let p = |s: &str| inst.string_to_path(s).unwrap();
+    let a_left = if profile == TOUCH {
+        "/user/hand/left/input/x/click"
+    } else {
+        "/user/hand/left/input/a/click"
+    };
+    let a_right = "/user/hand/right/input/a/click";
     let bindings = [
         xr::Binding::new(&acts.trigger, p("/user/hand/left/input/trigger/value")),
         xr::Binding::new(&acts.trigger, p("/user/hand/right/input/trigger/value")),
@@ -80,27 +109,11 @@ fn suggest(inst: &xr::Instance, acts: &Actions, profile: &str, a_left: &str, a_r
 #[test]
 fn action_states_follow_the_motion_file() {
     let Some(h) = harness(&[]) else { return };
-    let motion = h.path("motion.json");
-    std::fs::write(&motion, MOTION).unwrap();
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_MOTION", &motion);
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
-    let mut live = Live::new(&h.entry, false);
-    let acts = actions(&live.instance);
-    let inst = live.instance.clone();
-    suggest(
-        &inst,
-        &acts,
-        INDEX,
-        "/user/hand/left/input/a/click",
-        "/user/hand/right/input/a/click",
-    );
-    suggest(
-        &inst,
-        &acts,
-        TOUCH,
-        "/user/hand/left/input/x/click",
-        "/user/hand/right/input/a/click",
-    );
+    h.motion(MOTION);
+    h.dump();
+    let (mut live, acts, inst) = with_actions(&h);
+    suggest(&inst, &acts, INDEX);
+    suggest(&inst, &acts, TOUCH);
     let bad = [xr::Binding::new(
         &acts.a,
         inst.string_to_path("/user/hand/left/input/q/click")
@@ -197,7 +210,7 @@ fn action_states_follow_the_motion_file() {
     assert!(a_seen_false || a_changes == 1);
     let rt = acts.trigger.state(live.session(), acts.right).unwrap();
     assert!((rt.current_state - 0.7).abs() < 1e-6);
-    let any = acts.trigger.state(live.session(), xr::Path::NULL).unwrap();
+    let any = both_hands(&acts.trigger, &live);
     assert!(
         (any.current_state - 0.7).abs() < 1e-6,
         "no subaction path: the largest"
@@ -216,12 +229,7 @@ fn action_states_follow_the_motion_file() {
             .unwrap()
             .current_state
     );
-    assert!(
-        acts.pressed
-            .state(live.session(), xr::Path::NULL)
-            .unwrap()
-            .current_state
-    );
+    assert!(both_hands(&acts.pressed, &live).current_state);
     assert!(
         !acts
             .a
@@ -254,12 +262,7 @@ fn action_states_follow_the_motion_file() {
 
     // Type and subaction checks.
     let fp = *live.fp();
-    let get = sys::ActionStateGetInfo {
-        ty: sys::ActionStateGetInfo::TYPE,
-        next: ptr::null(),
-        action: acts.a.as_raw(),
-        subaction_path: xr::Path::NULL,
-    };
+    let get = state_of(acts.a.as_raw());
     let mut fstate = sys::ActionStateFloat {
         ty: sys::ActionStateFloat::TYPE,
         next: ptr::null_mut(),
@@ -293,23 +296,9 @@ fn profile_override_and_missing_profile() {
     let Some(h) = harness(&[("AIRPUPPET_XR_HEADLESS_PROFILE", "valve/index_controller")]) else {
         return;
     };
-    let live = Live::new(&h.entry, false);
-    let acts = actions(&live.instance);
-    let inst = live.instance.clone();
-    suggest(
-        &inst,
-        &acts,
-        TOUCH,
-        "/user/hand/left/input/x/click",
-        "/user/hand/right/input/a/click",
-    );
-    suggest(
-        &inst,
-        &acts,
-        INDEX,
-        "/user/hand/left/input/a/click",
-        "/user/hand/right/input/a/click",
-    );
+    let (live, acts, inst) = with_actions(&h);
+    suggest(&inst, &acts, TOUCH);
+    suggest(&inst, &acts, INDEX);
     live.session().attach_action_sets(&[&acts.set]).unwrap();
     let p = live
         .session()
@@ -325,16 +314,8 @@ fn profile_override_and_missing_profile() {
     let Some(h) = harness(&[("AIRPUPPET_XR_HEADLESS_PROFILE", INDEX)]) else {
         return;
     };
-    let mut live = Live::new(&h.entry, false);
-    let acts = actions(&live.instance);
-    let inst = live.instance.clone();
-    suggest(
-        &inst,
-        &acts,
-        TOUCH,
-        "/user/hand/left/input/x/click",
-        "/user/hand/right/input/a/click",
-    );
+    let (mut live, acts, inst) = with_actions(&h);
+    suggest(&inst, &acts, TOUCH);
     live.session().attach_action_sets(&[&acts.set]).unwrap();
     assert_eq!(
         live.session()
@@ -342,18 +323,9 @@ fn profile_override_and_missing_profile() {
             .unwrap(),
         xr::Path::NULL
     );
-    live.begin();
-    live.until_focused();
-    live.session()
-        .sync_actions(&[xr::ActiveActionSet::new(&acts.set)])
-        .unwrap();
-    assert!(
-        !acts
-            .trigger
-            .state(live.session(), xr::Path::NULL)
-            .unwrap()
-            .is_active
-    );
+    live.focus();
+    sync(&live, &acts);
+    assert!(!both_hands(&acts.trigger, &live).is_active);
     live.exit();
     drop(live.close());
 }
@@ -361,29 +333,16 @@ fn profile_override_and_missing_profile() {
 #[test]
 fn malformed_motion_file_means_hands_at_rest() {
     let Some(h) = harness(&[]) else { return };
-    let motion = h.path("motion.json");
-    std::fs::write(&motion, "{\"left\": [{\"t\": 0, \"pos\": [1, 2]}]}").unwrap();
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_MOTION", &motion);
-    let mut live = Live::new(&h.entry, false);
-    let acts = actions(&live.instance);
-    let inst = live.instance.clone();
-    suggest(
-        &inst,
-        &acts,
-        TOUCH,
-        "/user/hand/left/input/x/click",
-        "/user/hand/right/input/a/click",
-    );
+    h.motion("{\"left\": [{\"t\": 0, \"pos\": [1, 2]}]}");
+    let (mut live, acts, inst) = with_actions(&h);
+    suggest(&inst, &acts, TOUCH);
     live.session().attach_action_sets(&[&acts.set]).unwrap();
     let space = acts
         .grip
         .create_space(live.session(), acts.left, xr::Posef::IDENTITY)
         .unwrap();
-    live.begin();
-    live.until_focused();
-    live.session()
-        .sync_actions(&[xr::ActiveActionSet::new(&acts.set)])
-        .unwrap();
+    live.focus();
+    sync(&live, &acts);
     let l = space.locate(live.stage(), xr_now(&inst)).unwrap();
     assert!(l
         .location_flags
@@ -393,13 +352,7 @@ fn malformed_motion_file_means_hands_at_rest() {
         p.x < 0.0 && p.y > 0.7 && p.y < 1.2,
         "left hand near the hips: {p:?}"
     );
-    assert!(
-        !acts
-            .pressed
-            .state(live.session(), xr::Path::NULL)
-            .unwrap()
-            .current_state
-    );
+    assert!(!both_hands(&acts.pressed, &live).current_state);
     live.exit();
     drop(space);
     drop(live.close());
@@ -408,17 +361,13 @@ fn malformed_motion_file_means_hands_at_rest() {
 #[test]
 fn hand_joints_follow_the_motion_file() {
     let Some(h) = harness(&[]) else { return };
-    let motion = h.path("motion.json");
-    std::fs::write(
-        &motion,
+    h.motion(
         r#"{"right": [
             {"t": 0.0, "pos": [0.2, 1.2, -0.3], "trigger": 0.0},
             {"t": 5.0, "pos": [0.2, 1.2, -0.3], "trigger": 1.0}
         ]}"#,
-    )
-    .unwrap();
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_MOTION", &motion);
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
+    );
+    h.dump();
     let mut live = Live::new(&h.entry, true);
     let tracker = live.session().create_hand_tracker(xr::Hand::RIGHT).unwrap();
     let inst = live.instance.clone();
@@ -472,16 +421,12 @@ fn hand_joints_follow_the_motion_file() {
 #[test]
 fn thumbsticks_follow_the_motion_file() {
     let Some(h) = harness(&[]) else { return };
-    let motion = h.path("motion.json");
     // The left stick held down and left; the right one pushed from rest to full up over 4 s.
-    std::fs::write(
-        &motion,
+    h.motion(
         r#"{"left": [{"t": 0.0, "pos": [-0.2, 1.0, 0.0], "thumbstick": [-0.5, -0.75]}],
             "right": [{"t": 0.0, "pos": [0.2, 1.0, 0.0]},
                       {"t": 4.0, "pos": [0.2, 1.0, 0.0], "thumbstick": [0.25, 1.0]}]}"#,
-    )
-    .unwrap();
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_MOTION", &motion);
+    );
     let mut live = Live::new(&h.entry, false);
     let inst = live.instance.clone();
     let left = inst.string_to_path("/user/hand/left").unwrap();
@@ -549,7 +494,7 @@ fn thumbsticks_follow_the_motion_file() {
         );
         assert!((r.current_state.x - r.current_state.y / 4.0).abs() < 1e-5);
         // Without a subaction path, the hand pushed the furthest.
-        let any = stick.state(live.session(), xr::Path::NULL).unwrap();
+        let any = both_hands(&stick, &live);
         assert_eq!((any.current_state.x, any.current_state.y), (-0.5, -0.75));
         assert!(
             !pushed.state(live.session(), right).unwrap().current_state,

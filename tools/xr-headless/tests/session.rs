@@ -13,8 +13,6 @@ use openxr as xr;
 const LEFT_COLOR: [f32; 4] = [1.0, 0.0, 0.0, 1.0];
 const RIGHT_COLOR: [f32; 4] = [0.0, 0.5, 1.0, 1.0];
 const QUAD_COLOR: [f32; 4] = [0.0, 1.0, 0.0, 1.0];
-const SRGB: u32 = 43; // VK_FORMAT_R8G8B8A8_SRGB
-
 struct Outcome {
     frames: u32,
     rendered: u32,
@@ -37,16 +35,10 @@ fn swapchain_of(
 ) -> (xr::Swapchain<xr::Vulkan>, Vec<u64>) {
     let sc = session
         .create_swapchain(&xr::SwapchainCreateInfo {
-            create_flags: xr::SwapchainCreateFlags::EMPTY,
+            // Cleared by transfer commands.
             usage_flags: xr::SwapchainUsageFlags::COLOR_ATTACHMENT
                 | xr::SwapchainUsageFlags::TRANSFER_DST,
-            format,
-            sample_count: 1,
-            width: w,
-            height: h,
-            face_count: 1,
-            array_size: 1,
-            mip_count: 1,
+            ..swapchain_info(format, w, h)
         })
         .expect("xrCreateSwapchain");
     let images = sc.enumerate_images().expect("xrEnumerateSwapchainImages");
@@ -61,6 +53,26 @@ fn rect(w: u32, h: u32) -> xr::Rect2Di {
             height: h as i32,
         },
     }
+}
+
+/// The projection views of both eyes: as located, showing `rect` of each eye's swapchain
+/// (array index 0).
+fn eye_views<'a>(
+    located: &[xr::View],
+    eyes: &'a [(xr::Swapchain<xr::Vulkan>, Vec<u64>); 2],
+    rect: xr::Rect2Di,
+) -> [xr::CompositionLayerProjectionView<'a, xr::Vulkan>; 2] {
+    [0, 1].map(|eye| {
+        xr::CompositionLayerProjectionView::new()
+            .pose(located[eye].pose)
+            .fov(located[eye].fov)
+            .sub_image(
+                xr::SwapchainSubImage::new()
+                    .swapchain(&eyes[eye].0)
+                    .image_array_index(0)
+                    .image_rect(rect),
+            )
+    })
 }
 
 /// The whole normal path: 30 frames, request exit, end, EXITING.
@@ -142,17 +154,7 @@ fn normal_session(h: &Harness) -> Outcome {
             quad.wait_image(xr::Duration::INFINITE).expect("wait quad");
             gpu.clear(quad_images[i as usize], QUAD_COLOR);
             quad.release_image().expect("release quad");
-            let proj_views = [0, 1].map(|eye| {
-                xr::CompositionLayerProjectionView::new()
-                    .pose(located[eye].pose)
-                    .fov(located[eye].fov)
-                    .sub_image(
-                        xr::SwapchainSubImage::new()
-                            .swapchain(&eyes[eye].0)
-                            .image_array_index(0)
-                            .image_rect(rect(w, hgt)),
-                    )
-            });
+            let proj_views = eye_views(&located, &eyes, rect(w, hgt));
             let proj = xr::CompositionLayerProjection::new()
                 .space(&stage)
                 .views(&proj_views);
@@ -210,18 +212,13 @@ fn assert_uniform(path: &Path, w: u32, h: u32, want: [u8; 4]) {
     }
 }
 
-const NORMAL_STATES: [&str; 10] = [
-    "IDLE",
-    "READY",
-    "SYNCHRONIZED",
-    "VISIBLE",
-    "FOCUSED",
-    "VISIBLE",
-    "SYNCHRONIZED",
-    "STOPPING",
-    "IDLE",
-    "EXITING",
-];
+/// The states of a session that runs until it is FOCUSED, is asked to exit (down to
+/// STOPPING) and is ended (IDLE, then EXITING).
+fn normal_states() -> Vec<&'static str> {
+    let up = ["IDLE", "READY", "SYNCHRONIZED", "VISIBLE", "FOCUSED"];
+    let down = ["VISIBLE", "SYNCHRONIZED", "STOPPING", "IDLE", "EXITING"];
+    [up, down].concat()
+}
 
 fn check_normal_dump(dump: &Path, out: &Outcome) {
     let json = read_json(&dump.join("session.json"));
@@ -229,18 +226,12 @@ fn check_normal_dump(dump: &Path, out: &Outcome) {
     assert_eq!(json["layers"]["projection"], out.rendered);
     assert_eq!(json["layers"]["quad"], out.rendered);
     assert!(out.rendered >= 25, "rendered only {} frames", out.rendered);
-    let states: Vec<&str> = json["states"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s.as_str().unwrap())
-        .collect();
-    assert_eq!(states, NORMAL_STATES);
+    assert_eq!(strings(&json["states"]), normal_states());
     assert_eq!(json["violations"].as_array().unwrap().len(), 0, "{json}");
     assert_eq!(json["hand_tracking"], false);
     assert!(json["profile"].is_null());
     let polled: Vec<String> = out.states.iter().map(|s| format!("{s:?}")).collect();
-    assert_eq!(polled, NORMAL_STATES);
+    assert_eq!(polled, normal_states());
     assert_uniform(&dump.join("view0.png"), 320, 288, [255, 0, 0, 255]);
     assert_uniform(&dump.join("view1.png"), 320, 288, [0, 188, 255, 255]);
     assert_uniform(&dump.join("quad0.png"), 64, 32, [0, 255, 0, 255]);
@@ -267,7 +258,7 @@ fn api_validation_layer_reports_nothing_on_the_normal_path() {
     }
     let Some(h) = harness(&[]) else { return };
     let report = h.path("core_validation.txt");
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
+    h.dump();
     std::env::set_var("XR_ENABLE_API_LAYERS", "XR_APILAYER_LUNARG_core_validation");
     std::env::set_var("XR_CORE_VALIDATION_EXPORT_TYPE", "text");
     std::env::set_var("XR_CORE_VALIDATION_FILE_NAME", &report);
@@ -284,10 +275,9 @@ fn unorm_and_bgra_images_are_dumped_as_a_display_shows_them() {
     let Some(h) = harness(&[("AIRPUPPET_XR_HEADLESS_SIZE", "64x48")]) else {
         return;
     };
-    std::env::set_var("AIRPUPPET_XR_HEADLESS_DUMP", h.path("dump"));
+    h.dump();
     let mut live = Live::new(&h.entry, false);
-    live.begin();
-    live.until_focused();
+    live.focus();
     let stage = live.stage.take().unwrap();
     const B8G8R8A8_UNORM: u32 = 44;
     const R8G8B8A8_UNORM: u32 = 37;
@@ -317,16 +307,7 @@ fn unorm_and_bgra_images_are_dumped_as_a_display_shows_them() {
         gpu.clear(images[i as usize], RIGHT_COLOR);
         sc.release_image().unwrap();
     }
-    let views = [0, 1].map(|eye| {
-        xr::CompositionLayerProjectionView::new()
-            .pose(located[eye].pose)
-            .fov(located[eye].fov)
-            .sub_image(
-                xr::SwapchainSubImage::new()
-                    .swapchain(&eyes[eye].0)
-                    .image_rect(rect(64, 48)),
-            )
-    });
+    let views = eye_views(&located, &eyes, rect(64, 48));
     let proj = xr::CompositionLayerProjection::new()
         .space(&stage)
         .views(&views);
