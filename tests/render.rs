@@ -713,3 +713,70 @@ fn left_hand_arc_lower() -> Track {
             .map(|k| (k.t, k.pos.as_vec3() - Vec3::new(0.0, 0.2, 0.0))),
     )
 }
+
+/// With `visible`, the frame is drawn within that rectangle only, with the pixels of the
+/// whole frame drawn there: directly, building the cached layer and from it.
+#[test]
+fn only_the_visible_rectangle_is_drawn() {
+    let take = full_take();
+    let tr = Trajectories::from_take(&take, 1);
+    let background = [0.8, 0.2, 0.6];
+    let frame = |visible| FrameInput {
+        grid: true,
+        background,
+        trajectories: Some(&tr),
+        view: airpuppet::gpu::scene::TrajectoryView {
+            time: 1.0,
+            selected: Some(Effector::LeftHand),
+            ..Default::default()
+        },
+        visible,
+        ..FrameInput::empty(OrbitCamera::from_degrees(0.0, 5.0, 2.6))
+    };
+    let mut whole = headless(W, H);
+    let full = whole.render(&frame(None)).expect("whole frame");
+    let mut part = headless(W, H);
+    let (x0, y0, w, h) = (W / 4, H / 5, W / 2, H / 2);
+    let inside = |i: usize| {
+        let (x, y) = ((i as u32) % W, (i as u32) / W);
+        (x0..x0 + w).contains(&x) && (y0..y0 + h).contains(&y)
+    };
+    let bg = background.map(|c| (c * 255.0).round() as u8);
+    for n in 0..3 {
+        let img = part.render(&frame(Some((x0, y0, w, h)))).expect("part");
+        let (mut differ, mut cleared_outside) = (0, 0);
+        for (i, (a, b)) in img
+            .pixels
+            .chunks_exact(4)
+            .zip(full.pixels.chunks_exact(4))
+            .enumerate()
+        {
+            if inside(i) {
+                differ += usize::from((0..4).any(|k| a[k].abs_diff(b[k]) > 3));
+            } else {
+                cleared_outside += usize::from(a[..3] == bg);
+            }
+        }
+        assert_eq!(
+            differ, 0,
+            "frame {n}: pixels inside differ from the whole frame's"
+        );
+        assert!(
+            cleared_outside < (W * H / 100) as usize,
+            "frame {n}: {cleared_outside} pixels outside were drawn"
+        );
+        if n == 0 {
+            assert!(
+                differing_pixels(&img, &full) > 0,
+                "the whole frame has more than the rectangle"
+            );
+        }
+    }
+    let stats = part.renderer.layer_stats();
+    assert_eq!(
+        (stats.direct, stats.builds, stats.hits),
+        (1, 1, 1),
+        "{stats:?}"
+    );
+    assert_no_validation(&part);
+}

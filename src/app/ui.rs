@@ -24,6 +24,9 @@ pub const TIMELINE_FILL: Color32 = Color32::from_rgb(34, 40, 58);
 pub struct Built {
     pub actions: Vec<Action>,
     pub deferred: Deferred,
+    /// Where the scene shows between the panels (points), when their backdrops cover all the
+    /// rest of the window: the renderer draws the scene there only.
+    pub scene_rect: Option<egui::Rect>,
 }
 
 /// What the panels leave to the renderer instead of painting it through egui: their opaque
@@ -47,6 +50,19 @@ pub fn tessellate(
         ctx.tessellate(std::mem::take(&mut out.shapes), ppp),
         ctx.tessellate(overlay, ppp),
     )
+}
+
+/// The pixels `(x, y, width, height)` of `rect` (points), every pixel it touches.
+pub fn pixels_of(rect: egui::Rect, pixels_per_point: f32) -> Option<(u32, u32, u32, u32)> {
+    let lo = |v: f32| (v * pixels_per_point).floor().max(0.0) as u32;
+    let hi = |v: f32| (v * pixels_per_point).ceil().max(0.0) as u32;
+    let (x0, y0, x1, y1) = (
+        lo(rect.min.x),
+        lo(rect.min.y),
+        hi(rect.max.x),
+        hi(rect.max.y),
+    );
+    (rect.is_finite() && x1 > x0 && y1 > y0).then_some((x0, y0, x1 - x0, y1 - y0))
 }
 
 /// Shows `panel` in `frame`; an opaque fill is left to the renderer (a cleared rectangle,
@@ -99,6 +115,8 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
         ui,
         |ui| side(ui, ed, &mut actions),
     );
+    let opaque = [&toolbar, &timeline, &side].iter().all(|b| b.is_some());
+    let scene_rect = opaque.then(|| ui.available_rect_before_wrap());
     deferred.backdrops.extend(side);
     let ctx = ui.ctx().clone();
     if ed.show_help {
@@ -157,7 +175,11 @@ pub fn build(ui: &mut egui::Ui, ed: &mut Editor) -> Built {
             });
         });
     }
-    Built { actions, deferred }
+    Built {
+        actions,
+        deferred,
+        scene_rect,
+    }
 }
 
 fn toolbar(ui: &mut egui::Ui, ed: &Editor, out: &mut Vec<Action>) {

@@ -241,8 +241,13 @@ impl WindowApp {
             overlay: &overlay,
         };
         let camera = self.editor.camera;
+        // The scene is drawn between the panels only; their backdrops cover the rest.
+        let visible = built
+            .scene_rect
+            .and_then(|r| ui::pixels_of(r, pixels_per_point));
         let rendered = frame.with_input(&self.scene, &self.meshes, camera, |input| {
-            renderer.render_with_ui(input, Some(&mut uiframe))
+            let input = crate::gpu::FrameInput { visible, ..*input };
+            renderer.render_with_ui(&input, Some(&mut uiframe))
         });
         match rendered {
             Ok(FrameStatus::Presented) => self.frames_presented += 1,

@@ -169,7 +169,11 @@ impl ExternalTarget {
             ),
         );
         // An sRGB format and its UNORM twin are of one compatibility class.
-        copy_into_attachment(d, cmd, s.raw, src, image, self.extent);
+        let whole = vk::Rect2D {
+            offset: vk::Offset2D { x: 0, y: 0 },
+            extent: self.extent,
+        };
+        copy_into_attachment(d, cmd, s.raw, src, image, whole);
     }
 
     /// Records the scene into image `index` with the renderer's frame slot `frame`.

@@ -239,16 +239,16 @@ pub fn colour_copy(r: vk::Rect2D) -> vk::ImageCopy {
     }
 }
 
-/// Records a copy of the whole of `src` (in `src_layout`) over `dst`, whose old contents are
-/// dropped, and leaves `dst` in the colour attachment layout, ready to be drawn over. Both
-/// images have `extent` and formats of one compatibility class.
+/// Records a copy of `area` of `src` (in `src_layout`) over the same pixels of `dst`, whose old
+/// contents are dropped, and leaves `dst` in the colour attachment layout, ready to be drawn
+/// over. Both images hold `area` and have formats of one compatibility class.
 pub fn copy_into_attachment(
     device: &ash::Device,
     cmd: vk::CommandBuffer,
     src: vk::Image,
     src_layout: vk::ImageLayout,
     dst: vk::Image,
-    extent: vk::Extent2D,
+    area: vk::Rect2D,
 ) {
     let colour = vk::ImageAspectFlags::COLOR;
     let write = (
@@ -269,10 +269,7 @@ pub fn copy_into_attachment(
         ),
         write,
     );
-    let region = colour_copy(vk::Rect2D {
-        offset: vk::Offset2D { x: 0, y: 0 },
-        extent,
-    });
+    let region = colour_copy(area);
     // SAFETY: recording outside a pass; `src` is in `src_layout` (caller), `dst` in the
     // destination layout (barrier above); the region lies inside both.
     unsafe { device.cmd_copy_image(cmd, src, src_layout, dst, dst_layout, &[region]) };

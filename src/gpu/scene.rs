@@ -226,6 +226,10 @@ pub struct FrameInput<'a> {
     pub view: TrajectoryView,
     /// Foot contacts marked on the paths (drawn with the markers: not part of the cached layer).
     pub contacts: &'a [ContactMark],
+    /// The pixels `(x, y, width, height)` the scene shows through when opaque UI panels cover
+    /// the rest of the frame: only those are drawn (the others are left as they are, for the
+    /// panels to cover). `None`: the whole frame.
+    pub visible: Option<(u32, u32, u32, u32)>,
 }
 
 impl<'a> FrameInput<'a> {
@@ -243,6 +247,7 @@ impl<'a> FrameInput<'a> {
             trajectories: None,
             view: TrajectoryView::default(),
             contacts: &[],
+            visible: None,
         }
     }
 }

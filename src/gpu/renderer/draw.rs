@@ -170,24 +170,29 @@ impl Renderer {
             } else if character.is_some() || !input.cubes.is_empty() {
                 // The cached paths over the pixels the character and cubes cover (those inside
                 // a rectangle around them, when they can be bounded).
-                let full = vk::Rect2D {
-                    offset: vk::Offset2D { x: 0, y: 0 },
-                    extent,
-                };
+                let full = targets.area;
+                let (ax, ay) = (full.offset.x as u32, full.offset.y as u32);
+                let (aw, ah) = (ax + full.extent.width, ay + full.extent.height);
                 let scissor = match self.drawn_rect(input, uniforms) {
                     None => Some(full),
-                    Some(rect) => rect
-                        .clamped(extent.width, extent.height)
-                        .map(|(x, y, w, h)| vk::Rect2D {
-                            offset: vk::Offset2D {
-                                x: x as i32,
-                                y: y as i32,
-                            },
-                            extent: vk::Extent2D {
-                                width: w,
-                                height: h,
-                            },
-                        }),
+                    Some(rect) => {
+                        rect.clamped(extent.width, extent.height)
+                            .and_then(|(x, y, w, h)| {
+                                // Within the pixels drawn.
+                                let (x0, y0) = (x.max(ax), y.max(ay));
+                                let (x1, y1) = ((x + w).min(aw), (y + h).min(ah));
+                                (x1 > x0 && y1 > y0).then_some(vk::Rect2D {
+                                    offset: vk::Offset2D {
+                                        x: x0 as i32,
+                                        y: y0 as i32,
+                                    },
+                                    extent: vk::Extent2D {
+                                        width: x1 - x0,
+                                        height: y1 - y0,
+                                    },
+                                })
+                            })
+                    }
                 };
                 if let Some(scissor) = scissor {
                     d.cmd_set_scissor(cmd, 0, &[scissor]);
@@ -281,10 +286,7 @@ impl Renderer {
                     stencil: 0,
                 },
             });
-        let area = vk::Rect2D {
-            offset: vk::Offset2D { x: 0, y: 0 },
-            extent,
-        };
+        let area = targets.area;
         let rendering = vk::RenderingInfo::default()
             .render_area(area)
             .layer_count(1)

@@ -27,6 +27,8 @@ pub(super) enum LayerUse {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct LayerKey {
     extent: (u32, u32),
+    /// The pixels drawn (`Attachments::area`): offset and size.
+    area: (i32, i32, u32, u32),
     clip_from_world: [f32; 16],
     eye: [f32; 4],
     background: [f32; 3],
@@ -157,8 +159,10 @@ impl Renderer {
             && targets.colour_image.is_some()
             && !ghosts_drawn
             && (input.grid || points.is_some());
+        let a = targets.area;
         let key = cacheable.then_some(LayerKey {
             extent: (targets.extent.width, targets.extent.height),
+            area: (a.offset.x, a.offset.y, a.extent.width, a.extent.height),
             clip_from_world: uniforms.clip_from_world,
             eye: uniforms.eye,
             background: input.background,
@@ -377,7 +381,7 @@ impl Renderer {
         &self,
         cmd: vk::CommandBuffer,
         image: vk::Image,
-        extent: vk::Extent2D,
+        area: vk::Rect2D,
     ) {
         if let Some(layer) = self.layer.cache.as_ref() {
             // The layer was left in the transfer source layout by `record_layer`.
@@ -387,7 +391,7 @@ impl Renderer {
                 layer.scene.raw,
                 vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
                 image,
-                extent,
+                area,
             );
         }
     }

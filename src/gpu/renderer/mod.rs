@@ -70,6 +70,8 @@ pub struct Attachments {
     /// The image behind `colour` when it can be a copy destination (`TRANSFER_DST` usage):
     /// only then can the frame start from the cached layer.
     pub colour_image: Option<vk::Image>,
+    /// The pixels drawn (the whole extent unless [`FrameInput::visible`] says less).
+    pub area: vk::Rect2D,
 }
 
 impl Attachments {
@@ -90,6 +92,7 @@ impl Attachments {
                 depth,
                 extent,
                 colour_image: None,
+                area: whole(extent),
             },
             None => Attachments {
                 colour: target,
@@ -97,8 +100,39 @@ impl Attachments {
                 depth,
                 extent,
                 colour_image: copy_in,
+                area: whole(extent),
             },
         }
+    }
+
+    /// These attachments drawing only `visible` (clamped to the extent; none: everything).
+    fn within(&self, visible: Option<(u32, u32, u32, u32)>) -> Attachments {
+        let (w, h) = (self.extent.width, self.extent.height);
+        let area = visible
+            .and_then(|(x, y, vw, vh)| {
+                let (x0, y0) = (x.min(w), y.min(h));
+                let (x1, y1) = (x.saturating_add(vw).min(w), y.saturating_add(vh).min(h));
+                (x1 > x0 && y1 > y0).then_some(vk::Rect2D {
+                    offset: vk::Offset2D {
+                        x: x0 as i32,
+                        y: y0 as i32,
+                    },
+                    extent: vk::Extent2D {
+                        width: x1 - x0,
+                        height: y1 - y0,
+                    },
+                })
+            })
+            .unwrap_or(whole(self.extent));
+        Attachments { area, ..*self }
+    }
+}
+
+/// The whole of `extent`.
+fn whole(extent: vk::Extent2D) -> vk::Rect2D {
+    vk::Rect2D {
+        offset: vk::Offset2D { x: 0, y: 0 },
+        extent,
     }
 }
 
@@ -271,6 +305,7 @@ impl Renderer {
     ) -> GpuResult<()> {
         let frame = frame % self.frames.len();
         self.sync_trajectories(input.trajectories)?;
+        let targets = &targets.within(input.visible);
         let extent = targets.extent;
         if extent.width == 0 || extent.height == 0 {
             return Err(GpuError::Invalid("cannot render to a 0x0 target".into()));
@@ -386,7 +421,7 @@ impl Renderer {
         }
         if layer != LayerUse::Direct {
             if let Some(image) = targets.colour_image {
-                self.copy_layer_into(cmd, image, extent);
+                self.copy_layer_into(cmd, image, targets.area);
             }
         }
         self.record_pass(
