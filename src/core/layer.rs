@@ -48,7 +48,7 @@ impl LayerMode {
     /// One composition step of §3.8: the layer's value `v` at time t (an offset or an absolute
     /// pose, by mode) applied with strength `k` in [0, 1] to the motion below `(p, q)`.
     /// `k = 0` returns `(p, q)` unchanged, bit for bit.
-    #[inline]
+    #[inline(always)]
     pub fn apply(self, (p, q): (DVec3, DQuat), (vp, vq): (DVec3, DQuat), k: f64) -> (DVec3, DQuat) {
         if k.is_nan() || k <= 0.0 {
             return (p, q);
@@ -66,11 +66,24 @@ impl LayerMode {
 /// `slerp(identity, q, k)` along the shorter arc: the rotation `q` with its angle scaled by
 /// `k`, in one `atan2` and one `sin_cos` (series for small angles, [`super::trig`]; the same
 /// function as glam's slerp, to rounding).
-#[inline]
+#[inline(always)]
 fn scaled(q: DQuat, k: f64) -> DQuat {
+    use super::trig::{atanc_of_square, sinc_cos_of_square, SMALL};
     let q = if q.w < 0.0 { -q } else { q };
     let v = DVec3::new(q.x, q.y, q.z);
-    let len = v.length();
+    // A small angle (the common case: a layer's offset, a blend between close poses): with
+    // r = |v| / w, the half-angle is a = r atan(r)/r and the new vector part v sin(k a) / |v|
+    // = v k/w (atan(r)/r) (sin(k a)/(k a)), all from r² and (k a)²: one division, no root.
+    let n2 = v.length_squared();
+    if q.w > 0.0 && n2 <= (SMALL * SMALL) * (q.w * q.w) && (k * k) <= 1.0 {
+        let iw = 1.0 / q.w;
+        let r2 = n2 * (iw * iw);
+        let atanc = atanc_of_square(r2);
+        let (sinc, cos) = sinc_cos_of_square(k * k * r2 * atanc * atanc);
+        let a = v * (k * iw * atanc * sinc);
+        return DQuat::from_xyzw(a.x, a.y, a.z, cos);
+    }
+    let len = n2.sqrt();
     if len < 1e-12 {
         return DQuat::IDENTITY.lerp(q, k);
     }
@@ -242,7 +255,7 @@ impl Layer {
 /// The envelope of §3.8 for a track spanning [a, b]: 0 outside; inside,
 /// r = min((t - a) / f, (b - t) / f, 1) (r = 1 when f = 0), k = w · r² (3 - 2r).
 /// `w` in [0, 1] and `f >= 0` as [`Layer::effective_weight`] / [`Layer::effective_fade`] give.
-#[inline]
+#[inline(always)]
 pub fn envelope(track: &Track, w: f64, f: f64, t: f64) -> f64 {
     let (a, b) = (track.start_time(), track.end_time());
     if !(t >= a && t <= b) {
@@ -334,5 +347,18 @@ mod tests {
             assert!(same(o, r.slerp(q, k)), "{i}");
         }
         assert_eq!(scaled(DQuat::IDENTITY, 0.3), DQuat::IDENTITY);
+        // Small angles (the series' side of `trig::SMALL`, and just past it), either sign.
+        for i in 0..400 {
+            let angle = 0.45 * (i as f64 / 400.0).powi(3);
+            let axis = glam::DVec3::new((i as f64).sin(), 1.0, (i as f64 * 0.3).cos()).normalize();
+            let q = DQuat::from_axis_angle(axis, angle);
+            let q = if i % 3 == 0 { -q } else { q };
+            for k in [0.0, 0.25, 0.5, 0.9, 1.0] {
+                assert!(
+                    same(scaled(q, k), DQuat::IDENTITY.slerp(q, k)),
+                    "{angle} {k}"
+                );
+            }
+        }
     }
 }

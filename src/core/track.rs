@@ -384,7 +384,7 @@ impl Track {
     /// Evaluates within interval `i`, which must be [`Self::interval`]`(t)`: for a caller that
     /// already knows the interval (it walks the keys), the same result as [`Self::sample`]
     /// without the search.
-    #[inline]
+    #[inline(always)]
     pub fn sample_in(&self, i: usize, t: f64) -> (DVec3, DQuat) {
         match self.local(i, t) {
             None => (self.keys[i].pos, self.keys[i].rot),
@@ -598,7 +598,7 @@ fn slope_at(keys: &[Key], k: usize) -> DVec3 {
 }
 
 /// How far ahead of the current interval [`TrackCursor::sample`] reads, keys.
-const AHEAD: usize = 8;
+const AHEAD: usize = 4;
 
 /// Caches the current interval so that forward playback is amortised O(1);
 /// any jump falls back to a binary search. One cursor per track being played.
@@ -612,7 +612,7 @@ impl TrackCursor {
     const LINEAR_STEPS: usize = 4;
 
     /// Same result as [`Track::sample`].
-    #[inline]
+    #[inline(always)]
     pub fn sample(&mut self, track: &Track, t: f64) -> (DVec3, DQuat) {
         self.seek(track, t);
         track.touch_ahead(self.index);

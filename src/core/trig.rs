@@ -72,6 +72,18 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (x * poly(&SIN, x2), poly(&COS, x2))
 }
 
+/// `(sin x / x, cos x)` from `x2` = x² <= [`SMALL`]², by the series (no square root needed).
+#[inline]
+pub fn sinc_cos_of_square(x2: f64) -> (f64, f64) {
+    (poly(&SIN, x2), poly(&COS, x2))
+}
+
+/// `atan r / r` from `r2` = r² <= [`SMALL`]², by the series.
+#[inline]
+pub fn atanc_of_square(r2: f64) -> f64 {
+    poly(&ATAN, r2)
+}
+
 /// `atan2(y, x)` for `x > 0`: the series of `atan(y / x)` when |y / x| <= [`SMALL`], else
 /// libm's.
 #[inline]
@@ -112,5 +124,13 @@ mod tests {
             assert_eq!(atan2(x, 1.0).to_bits(), x.atan2(1.0).to_bits());
         }
         assert_eq!(atan2(0.01, -1.0), 0.01f64.atan2(-1.0));
+        for x in [1e-9, 0.003, 0.05, SMALL] {
+            let (sinc, cos) = sinc_cos_of_square(x * x);
+            assert!(
+                ulps(sinc * x, x.sin()) <= 2.0 && ulps(cos, x.cos()) <= 2.0,
+                "{x}"
+            );
+            assert!(ulps(atanc_of_square(x * x) * x, x.atan()) <= 2.0, "{x}");
+        }
     }
 }
