@@ -52,19 +52,6 @@ pub fn tessellate(
     )
 }
 
-/// The pixels `(x, y, width, height)` of `rect` (points), every pixel it touches.
-pub fn pixels_of(rect: egui::Rect, pixels_per_point: f32) -> Option<(u32, u32, u32, u32)> {
-    let lo = |v: f32| (v * pixels_per_point).floor().max(0.0) as u32;
-    let hi = |v: f32| (v * pixels_per_point).ceil().max(0.0) as u32;
-    let (x0, y0, x1, y1) = (
-        lo(rect.min.x),
-        lo(rect.min.y),
-        hi(rect.max.x),
-        hi(rect.max.y),
-    );
-    (rect.is_finite() && x1 > x0 && y1 > y0).then_some((x0, y0, x1 - x0, y1 - y0))
-}
-
 /// Shows `panel` in `frame`; an opaque fill is left to the renderer (a cleared rectangle,
 /// see [`Backdrop`]) instead of being painted by egui: returned.
 fn panel_over_backdrop(

@@ -242,9 +242,17 @@ impl WindowApp {
         };
         let camera = self.editor.camera;
         // The scene is drawn between the panels only; their backdrops cover the rest.
+        let window = ash::vk::Extent2D {
+            width: size.width,
+            height: size.height,
+        };
         let visible = built
             .scene_rect
-            .and_then(|r| ui::pixels_of(r, pixels_per_point));
+            .and_then(|r| crate::gpu::ui::pixel_rect(r, pixels_per_point, window))
+            .map(|r| {
+                let (x, y) = (r.offset.x as u32, r.offset.y as u32);
+                (x, y, r.extent.width, r.extent.height)
+            });
         let rendered = frame.with_input(&self.scene, &self.meshes, camera, |input| {
             let input = crate::gpu::FrameInput { visible, ..*input };
             renderer.render_with_ui(&input, Some(&mut uiframe))

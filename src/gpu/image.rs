@@ -239,6 +239,21 @@ pub fn colour_copy(r: vk::Rect2D) -> vk::ImageCopy {
     }
 }
 
+/// The pixels from `(x0, y0)` to `(x1, y1)`, the far edges excluded; `None` when there are
+/// none.
+pub fn rect_between(x0: u32, y0: u32, x1: u32, y1: u32) -> Option<vk::Rect2D> {
+    (x1 > x0 && y1 > y0).then_some(vk::Rect2D {
+        offset: vk::Offset2D {
+            x: x0 as i32,
+            y: y0 as i32,
+        },
+        extent: vk::Extent2D {
+            width: x1 - x0,
+            height: y1 - y0,
+        },
+    })
+}
+
 /// Records a copy of `area` of `src` (in `src_layout`) over the same pixels of `dst`, whose old
 /// contents are dropped, and leaves `dst` in the colour attachment layout, ready to be drawn
 /// over. Both images hold `area` and have formats of one compatibility class.

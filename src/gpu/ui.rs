@@ -10,7 +10,7 @@ use egui_ash_renderer::{DynamicRendering, Options, RenderMode};
 use super::command::CommandPool;
 use super::device::Device;
 use super::error::{GpuError, GpuResult};
-use super::image::{colour_copy, transition, Image};
+use super::image::{colour_copy, rect_between, transition, Image};
 use super::options::RenderOptions;
 
 /// One frame of UI from `egui::Context::run_ui` + `tessellate`. The texture changes are
@@ -535,21 +535,16 @@ fn overlap(a: &vk::Rect2D, b: &vk::Rect2D) -> bool {
         && by < ay + a.extent.height as i64
 }
 
-/// The pixels of `rect` (points) inside `extent`; `None` when there are none.
-fn pixel_rect(rect: egui::Rect, pixels_per_point: f32, extent: vk::Extent2D) -> Option<vk::Rect2D> {
-    // Every pixel the rectangle touches: egui's scissors round the same way.
+/// The pixels of `rect` (points) inside `extent`: every pixel it touches (egui's scissors
+/// round the same way); `None` when there are none.
+pub fn pixel_rect(
+    rect: egui::Rect,
+    pixels_per_point: f32,
+    extent: vk::Extent2D,
+) -> Option<vk::Rect2D> {
     let lo = |v: f32, max: u32| ((v * pixels_per_point).floor().max(0.0) as u32).min(max);
     let hi = |v: f32, max: u32| ((v * pixels_per_point).ceil().max(0.0) as u32).min(max);
     let (x0, x1) = (lo(rect.min.x, extent.width), hi(rect.max.x, extent.width));
     let (y0, y1) = (lo(rect.min.y, extent.height), hi(rect.max.y, extent.height));
-    (x1 > x0 && y1 > y0).then_some(vk::Rect2D {
-        offset: vk::Offset2D {
-            x: x0 as i32,
-            y: y0 as i32,
-        },
-        extent: vk::Extent2D {
-            width: x1 - x0,
-            height: y1 - y0,
-        },
-    })
+    rect_between(x0, y0, x1, y1)
 }

@@ -7,6 +7,7 @@ use ash::vk;
 use glam::{Mat4, Quat, Vec3};
 
 use super::super::cover::{self, PixelRect};
+use super::super::image::rect_between;
 use super::super::pipeline::PUSH_STAGES;
 use super::super::scene::{EffectorCube, EffectorState, FrameInput, MeshId};
 use super::layer::LayerUse;
@@ -179,18 +180,8 @@ impl Renderer {
                         rect.clamped(extent.width, extent.height)
                             .and_then(|(x, y, w, h)| {
                                 // Within the pixels drawn.
-                                let (x0, y0) = (x.max(ax), y.max(ay));
                                 let (x1, y1) = ((x + w).min(aw), (y + h).min(ah));
-                                (x1 > x0 && y1 > y0).then_some(vk::Rect2D {
-                                    offset: vk::Offset2D {
-                                        x: x0 as i32,
-                                        y: y0 as i32,
-                                    },
-                                    extent: vk::Extent2D {
-                                        width: x1 - x0,
-                                        height: y1 - y0,
-                                    },
-                                })
+                                rect_between(x.max(ax), y.max(ay), x1, y1)
                             })
                     }
                 };

@@ -110,18 +110,8 @@ impl Attachments {
         let (w, h) = (self.extent.width, self.extent.height);
         let area = visible
             .and_then(|(x, y, vw, vh)| {
-                let (x0, y0) = (x.min(w), y.min(h));
                 let (x1, y1) = (x.saturating_add(vw).min(w), y.saturating_add(vh).min(h));
-                (x1 > x0 && y1 > y0).then_some(vk::Rect2D {
-                    offset: vk::Offset2D {
-                        x: x0 as i32,
-                        y: y0 as i32,
-                    },
-                    extent: vk::Extent2D {
-                        width: x1 - x0,
-                        height: y1 - y0,
-                    },
-                })
+                super::image::rect_between(x.min(w), y.min(h), x1, y1)
             })
             .unwrap_or(whole(self.extent));
         Attachments { area, ..*self }
