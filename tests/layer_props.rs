@@ -147,6 +147,24 @@ fn naive(take: &Take, e: Effector, t: f64, upto: usize) -> (DVec3, DQuat) {
     (p, q)
 }
 
+/// Whether a partial override not in `chosen` blends, at `t`, between rotations within 1° of
+/// half a turn apart (the motion below it and its own): a slerp's shorter arc is ill-defined
+/// there, so a motion below that changed within the flattening's tolerance may take the other
+/// side.
+fn near_the_antipode(take: &Take, e: Effector, t: f64, chosen: &[usize]) -> bool {
+    take.layers().iter().enumerate().any(|(i, l)| {
+        let Some(track) = l.track(e) else {
+            return false;
+        };
+        let k = naive_envelope(track, l.weight, l.fade, t);
+        let partial = l.mode == LayerMode::Override && k > 0.0 && k < 1.0;
+        let below = naive(take, e, t, i).1;
+        partial
+            && !chosen.contains(&i)
+            && below.angle_between(track.sample(t).1).to_degrees() > 179.0
+    })
+}
+
 /// Positions within 1 nm, rotations within 1e-9 as quaternions (either sign).
 fn close(a: (DVec3, DQuat), b: (DVec3, DQuat)) -> bool {
     let (qa, qb) = (DVec4::from(a.1), DVec4::from(b.1));
@@ -230,6 +248,12 @@ proptest! {
                 // few nanoseconds of the jump.
                 let (a, b) = (naive(&take, e, t - 1e-8, usize::MAX), naive(&take, e, t + 1e-8, usize::MAX));
                 if a.0.distance(b.0) > 1e-4 || a.1.angle_between(b.1) > 1e-3 {
+                    continue;
+                }
+                // Nor where a partial override left above the flattened layers blends from a
+                // rotation all but half a turn from its own: there the shorter arc changes sides
+                // for a change of the motion below far smaller than the flattening's tolerance.
+                if near_the_antipode(&take, e, t, &chosen) {
                     continue;
                 }
                 prop_assert!(p0.distance(p1) < 1e-3, "{e} at {t}: {p0} vs {p1}");
