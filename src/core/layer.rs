@@ -87,7 +87,7 @@ fn scaled(q: DQuat, k: f64) -> DQuat {
     if len < 1e-12 {
         return DQuat::IDENTITY.lerp(q, k);
     }
-    let (sin, cos) = super::trig::sin_cos(super::trig::atan2(len, q.w) * k);
+    let (sin, cos) = super::trig::sin_cos(len.atan2(q.w) * k);
     let a = v * (sin / len);
     DQuat::from_xyzw(a.x, a.y, a.z, cos)
 }

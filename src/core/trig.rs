@@ -84,17 +84,6 @@ pub fn atanc_of_square(r2: f64) -> f64 {
     poly(&ATAN, r2)
 }
 
-/// `atan2(y, x)` for `x > 0`: the series of `atan(y / x)` when |y / x| <= [`SMALL`], else
-/// libm's.
-#[inline]
-pub fn atan2(y: f64, x: f64) -> f64 {
-    let r = y / x;
-    if r.is_nan() || x <= 0.0 || r.abs() > SMALL {
-        return y.atan2(x);
-    }
-    r * poly(&ATAN, r * r)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -110,20 +99,12 @@ mod tests {
             let (ls, lc) = x.sin_cos();
             assert!(x == 0.0 || ulps(s, ls) <= 2.0, "sin {x}: {s} vs {ls}");
             assert!(ulps(c, lc) <= 2.0, "cos {x}: {c} vs {lc}");
-            for w in [1.0, 0.995, 0.5] {
-                let y = x * w;
-                let (a, la) = (atan2(y, w), y.atan2(w));
-                assert!(
-                    y == 0.0 || ulps(a, la) <= 2.0,
-                    "atan2({y}, {w}): {a} vs {la}"
-                );
-            }
+            let (a, la) = (x * atanc_of_square(x * x), x.atan());
+            assert!(x == 0.0 || ulps(a, la) <= 2.0, "atan {x}: {a} vs {la}");
         }
         for x in [0.2, -1.5, 3.0, f64::NAN] {
             assert_eq!(sin_cos(x).0.to_bits(), x.sin().to_bits());
-            assert_eq!(atan2(x, 1.0).to_bits(), x.atan2(1.0).to_bits());
         }
-        assert_eq!(atan2(0.01, -1.0), 0.01f64.atan2(-1.0));
         for x in [1e-9, 0.003, 0.05, SMALL] {
             let (sinc, cos) = sinc_cos_of_square(x * x);
             assert!(
